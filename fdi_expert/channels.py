@@ -1,0 +1,137 @@
+"""The channel table of interfaces.md §1: one table, used everywhere.
+
+Channel ids are the keys of snapshots, the column names of CSV files and the names used in the
+knowledge base. Units at the edge are fixed (rpm, %, kW, bar gauge, °C); the model works in SI
+(rad/s, fraction of travel, W, Pa, K) and converts with :func:`to_si` and :func:`from_si`.
+
+>>> CHANNELS["engine_power"].unit
+'kW'
+>>> ESTIMATED[:2]
+('engine_power', 'fuel_filter_inlet_pressure')
+>>> round(to_si("engine_speed", 1800.0), 3)
+188.496
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+Role = Literal["input", "estimated", "derived"]
+
+
+@dataclass(frozen=True, slots=True)
+class Channel:
+    """One sensor channel.
+
+    ``valid_range`` is the physically plausible range at the edge unit: a value outside it is a
+    sensor problem (the channel is invalid), never an engine fault.
+    """
+
+    id: str
+    paper: str
+    sensor: str
+    unit: str
+    spn: int | None
+    role: Role
+    valid_range: tuple[float, float]
+    group: str
+
+
+def _cyl(k: int) -> Channel:
+    return Channel(f"exhaust_temp_cyl{k}", f"T_ech{k}", f"cylinder {k} outlet exhaust temperature",
+                   "°C", 1136 + k, "estimated", (-40.0, 900.0), "exhaust")
+
+
+_TABLE: tuple[Channel, ...] = (
+    Channel("engine_speed", "omega", "engine speed", "rpm", 190, "input", (0.0, 2500.0), "input"),
+    Channel("rack_position", "x_rack", "injection pump rack position", "%", 1210, "input",
+            (0.0, 105.0), "input"),
+    Channel("engine_power", "Po_eng", "engine power", "kW", 1242, "estimated", (-50.0, 600.0),
+            "power"),
+    Channel("fuel_filter_inlet_pressure", "P_efc", "fuel filter inlet pressure", "bar", None,
+            "estimated", (-1.0, 15.0), "pressure"),
+    Channel("pump_inlet_pressure", "P_epi", "injection pump inlet pressure", "bar", 94,
+            "estimated", (-1.0, 15.0), "pressure"),
+    *(_cyl(k) for k in range(1, 7)),
+    Channel("turbine_inlet_temp_flywheel", "T_flw", "turbine inlet, flywheel side (cylinders 1-3)",
+            "°C", 1180, "estimated", (-40.0, 900.0), "turbine"),
+    Channel("turbine_inlet_temp_gear", "T_dis", "turbine inlet, gear side (cylinders 4-6)", "°C",
+            1181, "estimated", (-40.0, 900.0), "turbine"),
+    Channel("fuel_filter_dp", "P_dfc", "fuel filter differential pressure (derived)", "bar", None,
+            "derived", (-2.0, 15.0), "pressure"),
+)
+
+CHANNELS: dict[str, Channel] = {c.id: c for c in _TABLE}
+"""Every channel by id, in table order."""
+
+INPUTS: tuple[str, ...] = ("engine_speed", "rack_position")
+"""The model's inputs."""
+
+ESTIMATED: tuple[str, ...] = tuple(c.id for c in _TABLE if c.role == "estimated")
+"""Channels the model estimates from the inputs, each yielding a residual (measured − estimated)."""
+
+MEASURED: tuple[str, ...] = INPUTS + ESTIMATED
+"""Every channel a sensor provides (the CSV and snapshot columns)."""
+
+DERIVED: tuple[str, ...] = ("fuel_filter_dp",)
+"""Channels computed from others: fuel_filter_dp = fuel_filter_inlet_pressure − pump_inlet_pressure."""
+
+RESIDUAL_CHANNELS: tuple[str, ...] = ESTIMATED + DERIVED
+"""Every channel with a residual, in a fixed order (signatures use it)."""
+
+EXHAUST: tuple[str, ...] = tuple(f"exhaust_temp_cyl{k}" for k in range(1, 7))
+TURBINES: tuple[str, ...] = ("turbine_inlet_temp_flywheel", "turbine_inlet_temp_gear")
+TEMPERATURES: tuple[str, ...] = EXHAUST + TURBINES
+
+BANKS: dict[str, tuple[int, ...]] = {
+    "turbine_inlet_temp_flywheel": (1, 2, 3),
+    "turbine_inlet_temp_gear": (4, 5, 6),
+}
+"""Cylinders (1-based) feeding each turbine inlet (paper, Fig. 1)."""
+
+N_CYL = 6
+
+_RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+_CELSIUS_ZERO = 273.15
+
+
+def _factor(unit: str) -> tuple[float, float]:
+    """(scale, offset) so that si = edge * scale + offset."""
+    return {
+        "rpm": (_RPM_TO_RAD_S, 0.0),
+        "%": (0.01, 0.0),
+        "kW": (1e3, 0.0),
+        "bar": (1e5, 0.0),
+        "°C": (1.0, _CELSIUS_ZERO),
+    }[unit]
+
+
+def to_si(channel: str, value):
+    """Convert a value (scalar or array) from the channel's edge unit to SI."""
+    scale, offset = _factor(CHANNELS[channel].unit)
+    return value * scale + offset
+
+
+def from_si(channel: str, value):
+    """Convert a value (scalar or array) from SI to the channel's edge unit."""
+    scale, offset = _factor(CHANNELS[channel].unit)
+    return (value - offset) / scale
+
+
+def describe_known(ids: tuple[str, ...] = MEASURED) -> str:
+    """A short list of known channel ids for error messages.
+
+    >>> describe_known(("engine_speed", "exhaust_temp_cyl1", "exhaust_temp_cyl2"))
+    'engine_speed, exhaust_temp_cyl1..2'
+    """
+    out: list[str] = []
+    cyl = [i for i in ids if i.startswith("exhaust_temp_cyl")]
+    for i in ids:
+        if i in cyl:
+            if i == cyl[0]:
+                out.append(f"exhaust_temp_cyl{cyl[0][-1]}..{cyl[-1][-1]}" if len(cyl) > 1 else i)
+            continue
+        out.append(i)
+    return ", ".join(out)

@@ -1,0 +1,177 @@
+"""The command line: parse, call the library, print. The one place that prints and exits.
+
+Exit status (interfaces.md §5): 0 done; 1 ``--fail-on fault`` matched; 2 usage error or bad
+input (one line on stderr, no traceback); 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import FdiError
+
+PROG = "fdi-expert"
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # usage errors: one line, exit 2
+        raise _Usage(f"{self.prog}: {message}")
+
+
+class _Usage(Exception):
+    pass
+
+
+def _fmt(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="output format (default: text)")
+
+
+def _sub(sp, name: str, help_: str, example: str) -> argparse.ArgumentParser:
+    return sp.add_parser(name, help=help_, description=help_, epilog=f"example:\n  {example}",
+                         formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog=PROG, description="Diagnostic expert system for the fuel injection system "
+                "of marine Diesel engines.",
+                epilog="example:\n  fdi-expert diagnose examples/snapshot.json",
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    sp = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sp.required = True
+
+    q = _sub(sp, "identify", "fit the model constants and residual noise to healthy bench data",
+             "fdi-expert identify bench.csv --out models/my-engine.yaml")
+    q.add_argument("csv", metavar="HEALTHY.csv")
+    q.add_argument("--out", required=True, metavar="MODEL.yaml")
+    q.add_argument("--prior", metavar="MODEL.yaml",
+                   help="model whose fixed constants and anchors are used (default: shipped)")
+    q.add_argument("--name", default=None, help="name recorded in the model file")
+    _fmt(q)
+
+    q = _sub(sp, "simulate", "simulate a scenario (profile, faults, noise, lag) to a CSV series",
+             "fdi-expert simulate scenarios/paper-bench.yaml --out bench.csv")
+    q.add_argument("scenario", metavar="SCENARIO.yaml")
+    q.add_argument("--out", required=True, metavar="SERIES.csv")
+    q.add_argument("--model", metavar="MODEL.yaml")
+    q.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    q.add_argument("--truth", action="store_true",
+                   help="add a 'true_fault' column (ignored by monitor, used by evaluations)")
+
+    q = _sub(sp, "signatures", "the fault -> symptom table of the paper's ±1 %% variations",
+             "fdi-expert signatures --format json")
+    q.add_argument("--model", metavar="MODEL.yaml")
+    _fmt(q)
+    return p
+
+
+def _resolve_scenario(path: str) -> Path:
+    p = Path(path)
+    if p.exists():
+        return p
+    from .resources import shipped
+    alt = shipped(path if path.startswith("scenarios/") else f"scenarios/{path}")
+    return alt if alt.exists() else p
+
+
+def _cmd_identify(a) -> int:
+    from .model import load_engine
+    from .model.identify import identify
+    from .model.modelfile import dump_model
+    from .series import read_series
+    from .yamlio import atomic_write_text, sha256_file
+
+    prior = load_engine(a.prior).file
+    s = read_series(a.csv)
+    for w in s.warnings:
+        print(f"{PROG}: warning: {w}", file=sys.stderr)
+    data = dict(s.channels)
+    res = identify(data, prior=prior, source=a.csv, sha256=sha256_file(a.csv),
+                   name=a.name or Path(a.out).stem)
+    for w in res.warnings:
+        print(f"{PROG}: warning: {a.csv}: {w}", file=sys.stderr)
+    header = f"# Identified by fdi-expert identify from {a.csv}\n"
+    atomic_write_text(a.out, dump_model(res.model, header))
+    if a.format == "json":
+        print(json.dumps({"out": a.out, "rows_fit": res.n_fit, "rows_held_out": res.n_held_out,
+                          "channels": [f.__dict__ if hasattr(f, "__dict__") else
+                                       {k: getattr(f, k) for k in f.__slots__} for f in res.fits]},
+                         indent=2))
+    else:
+        print(res.format())
+        print(f"wrote {a.out}")
+    return 0
+
+
+def _cmd_simulate(a) -> int:
+    import numpy as np
+
+    from .channels import MEASURED
+    from .model import load_engine
+    from .model.simulate import load_scenario, simulate
+    from .series import write_csv
+
+    model = load_engine(a.model)
+    sc = load_scenario(_resolve_scenario(a.scenario), model)
+    if sc.model_path and not a.model:
+        model = load_engine(sc.model_path)
+        sc = load_scenario(_resolve_scenario(a.scenario), model)
+    if a.seed is not None:
+        from dataclasses import replace
+        sc = replace(sc, seed=a.seed)
+    run = simulate(model, sc)
+    cols = {"time": run["time"], **{ch: run[ch] for ch in MEASURED}}
+    if a.truth:
+        cols["true_fault"] = np.asarray(run["true_fault"])
+    write_csv(a.out, cols)
+    print(f"{PROG}: wrote {len(run['time'])} rows to {a.out}", file=sys.stderr)
+    return 0
+
+
+def _cmd_signatures(a) -> int:
+    from .model import load_engine
+    from .signatures import format_table, signature_table
+
+    rows = signature_table(load_engine(a.model))
+    if a.format == "json":
+        print(json.dumps([r.to_dict() for r in rows], indent=2, ensure_ascii=False))
+    else:
+        print(format_table(rows))
+    return 0
+
+
+_COMMANDS = {"identify": _cmd_identify, "simulate": _cmd_simulate, "signatures": _cmd_signatures}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit status (interfaces.md §5)."""
+    parser = build_parser()
+    try:
+        try:
+            a = parser.parse_args(argv)
+        except _Usage as exc:
+            print(f"{exc}", file=sys.stderr)
+            print(f"usage: see '{PROG} --help'", file=sys.stderr)
+            return 2
+        except SystemExit as exc:   # --help
+            return int(exc.code or 0)
+        return _COMMANDS[a.command](a)
+    except FdiError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+def entry() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry()

@@ -1,0 +1,153 @@
+"""Reading and writing time series (CSV): the edge where text becomes arrays.
+
+interfaces.md §2: a header row; a ``time`` column in seconds (or ISO 8601 UTC) plus any of the
+channel columns; extra columns are ignored and reported; empty cells and NaN mean "not
+measured". Degraded results, documented:
+
+* no ``time`` column: rows are taken 1 s apart from 0, with a warning;
+* unknown columns: ignored, with a warning naming them;
+* a cell that is not a number: an error naming the row and the column;
+* a ``;`` separator: an error saying so (the files here are comma-separated).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .channels import CHANNELS, MEASURED, describe_known
+from .errors import InputError
+from .yamlio import atomic_write_text
+
+MAX_CSV_BYTES = 2_000_000_000
+
+
+@dataclass(frozen=True, slots=True)
+class Series:
+    """A time series: ``time`` (s, shape (n,)) and channel arrays (edge units, shape (n,))."""
+
+    time: np.ndarray
+    channels: dict[str, np.ndarray]
+    source: str
+    warnings: tuple[str, ...]
+    time_monotonic: bool
+
+    def __len__(self) -> int:
+        return int(self.time.size)
+
+
+def read_series(path: str | os.PathLike, *, require_monotonic: bool = False) -> Series:
+    """Read a CSV series; :class:`InputError` with ``file:where: what`` on bad input."""
+    import pandas as pd
+
+    p = Path(path)
+    src = str(p)
+    try:
+        size = p.stat().st_size
+    except FileNotFoundError as exc:
+        raise InputError(f"{src}: no such file") from exc
+    except OSError as exc:
+        raise InputError(f"{src}: cannot read: {exc.strerror}") from exc
+    if p.is_dir():
+        raise InputError(f"{src}: is a directory, expected a CSV file")
+    if size == 0:
+        raise InputError(f"{src}: empty file, expected a CSV header row and data rows")
+    if size > MAX_CSV_BYTES:
+        raise InputError(f"{src}: file is {size} bytes; at most {MAX_CSV_BYTES} are read")
+    try:
+        with open(p, encoding="utf-8", newline="") as fh:
+            header = fh.readline()
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{src}:1: not UTF-8 text") from exc
+    if not header.strip():
+        raise InputError(f"{src}:1: empty header row, expected column names")
+    cols = next(csv.reader(io.StringIO(header)))
+    if len(cols) == 1 and ";" in header:
+        raise InputError(f"{src}:1: the header uses ';' as separator; expected a comma-separated "
+                         "file (time,engine_speed,...)")
+    cols = [c.strip() for c in cols]
+    dup = {c for c in cols if cols.count(c) > 1}
+    if dup:
+        raise InputError(f"{src}:1: duplicate column(s) {', '.join(sorted(dup))}")
+    try:
+        df = pd.read_csv(p, dtype=str, keep_default_na=False, skipinitialspace=True,
+                         engine="c")
+    except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(f"{src}: malformed CSV: {str(exc).splitlines()[0]}") from exc
+    df.columns = [c.strip() for c in df.columns]
+    warnings: list[str] = []
+    unknown = [c for c in df.columns if c != "time" and c not in CHANNELS]
+    if unknown:
+        warnings.append(f"{src}: ignored column(s) not in the channel table: "
+                        f"{', '.join(unknown)} (known: {describe_known()})")
+    channels: dict[str, np.ndarray] = {}
+    for ch in [c for c in df.columns if c in MEASURED]:
+        channels[ch] = _numeric(df[ch], src, ch)
+    n = len(df)
+    if n == 0:
+        raise InputError(f"{src}: no data rows after the header")
+    if "time" in df.columns:
+        time = _time_column(df["time"], src)
+    else:
+        warnings.append(f"{src}: no 'time' column; rows taken 1 s apart from 0")
+        time = np.arange(n, dtype=float)
+    diffs = np.diff(time)
+    monotonic = bool(np.all(diffs > 0)) if n > 1 else True
+    if not monotonic:
+        k = int(np.argmax(~(diffs > 0))) + 1
+        msg = (f"{src}:row {k + 1}: time {time[k]:g} does not increase (previous {time[k - 1]:g}); "
+               "expected strictly increasing time")
+        if require_monotonic:
+            raise InputError(msg)
+        warnings.append(msg)
+    return Series(time=time, channels=channels, source=src, warnings=tuple(warnings),
+                  time_monotonic=monotonic)
+
+
+def _numeric(col, src: str, name: str) -> np.ndarray:
+    import pandas as pd
+
+    s = col.str.strip()
+    s = s.mask(s.isin(["", "NaN", "nan", "NA", "null"]))
+    out = pd.to_numeric(s, errors="coerce")
+    bad = out.isna() & s.notna()
+    if bad.any():
+        i = int(np.argmax(bad.to_numpy()))
+        raise InputError(f"{src}:row {i + 1}: column {name}: {s.iloc[i]!r} is not a number; "
+                         "expected a number or an empty cell")
+    arr = np.array(out.to_numpy(dtype=float), dtype=float, copy=True)
+    arr[~np.isfinite(arr)] = np.nan   # inf is not a measurement
+    return arr
+
+
+def _time_column(col, src: str) -> np.ndarray:
+    import pandas as pd
+
+    s = col.str.strip()
+    num = pd.to_numeric(s, errors="coerce")
+    if num.notna().all():
+        return num.to_numpy(dtype=float)
+    try:
+        t = pd.to_datetime(s, utc=True, format="ISO8601")
+    except (ValueError, TypeError):
+        i = int(np.argmax(num.isna().to_numpy()))
+        raise InputError(f"{src}:row {i + 1}: column time: {s.iloc[i]!r} is neither seconds nor "
+                         "an ISO 8601 time") from None
+    if t.isna().any():
+        i = int(np.argmax(t.isna().to_numpy()))
+        raise InputError(f"{src}:row {i + 1}: column time: empty; every row needs a time")
+    return (t - t.iloc[0]).dt.total_seconds().to_numpy(dtype=float)
+
+
+def write_csv(path: str | os.PathLike, columns: dict[str, np.ndarray], *,
+              float_format: str = "%.6g") -> None:
+    """Write columns to CSV atomically (temporary file, then rename)."""
+    import pandas as pd
+
+    df = pd.DataFrame(columns)
+    atomic_write_text(path, df.to_csv(index=False, float_format=float_format))

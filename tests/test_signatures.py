@@ -1,0 +1,101 @@
+"""The signature table against the paper's Table I, cell by cell."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from fdi_expert.channels import ESTIMATED, EXHAUST, RESIDUAL_CHANNELS, TURBINES
+from fdi_expert.signatures import signature_table
+
+ROOT = Path(__file__).resolve().parents[1]
+BANK = {k: "turbine_inlet_temp_flywheel" if k <= 3 else "turbine_inlet_temp_gear"
+        for k in range(1, 7)}
+ALL_T = EXHAUST + TURBINES
+FUEL = ("engine_power", "fuel_filter_inlet_pressure", "pump_inlet_pressure") + ALL_T
+
+
+def table_i() -> dict[tuple, dict[str, str]]:
+    """Table I of the paper, over the eleven sensor channels (a blank cell is '0').
+
+    Rows keyed by (fault, detail items). fuel_filter_dp (the derived P_dfc) appears in
+    Table I only for F3 and is compared there only.
+    """
+    zero = {ch: "0" for ch in ESTIMATED}
+    t = {}
+    for k in range(1, 7):
+        for d, s in (("increase", "+"), ("decrease", "-")):
+            t[("F1", k, d)] = {**zero, f"exhaust_temp_cyl{k}": s, BANK[k]: s, "engine_power": s}
+    t[("F2", "viscosity_up")] = {**zero, "fuel_filter_inlet_pressure": "+", "pump_inlet_pressure": "+"}
+    t[("F2", "viscosity_down")] = {**zero, "fuel_filter_inlet_pressure": "-", "pump_inlet_pressure": "-"}
+    t[("F2", "density_up")] = {**zero, "fuel_filter_inlet_pressure": "+", "pump_inlet_pressure": "+"}
+    t[("F2", "density_down")] = {**zero, "fuel_filter_inlet_pressure": "-", "pump_inlet_pressure": "-"}
+    t[("F2", "lhv_down")] = {**zero, **{ch: "-" for ch in ALL_T}, "engine_power": "-"}
+    t[("F3",)] = {**zero, "fuel_filter_inlet_pressure": "+", "fuel_filter_dp": "+"}
+    for f in ("F4", "F5", "F6"):
+        t[(f,)] = {**zero, **{ch: "-" for ch in FUEL}}
+    return t
+
+
+def key(row) -> tuple:
+    s = row.spec
+    if s.fault == "F1":
+        return ("F1", s.cylinder, s.direction)
+    if s.fault == "F2":
+        return ("F2", s.mode)
+    return (s.fault,)
+
+
+# the cells where the model, kept honest, disagrees with Table I (docs/table-i.md explains)
+DOCUMENTED_DISAGREEMENTS = {(("F2", "lhv_down"), ch) for ch in ALL_T}
+
+
+@pytest.fixture(scope="module")
+def rows(model):
+    return signature_table(model)
+
+
+def test_one_row_per_variant_with_every_channel(rows):
+    assert len(rows) == 12 + 5 + 4
+    for r in rows:
+        assert set(r.symptoms) == set(RESIDUAL_CHANNELS)
+        assert set(r.symptoms.values()) <= {"+", "-", "0"}
+
+
+def test_table_i_cell_by_cell(rows):
+    want = table_i()
+    mismatches = []
+    for r in rows:
+        cells = want[key(r)]
+        for ch, sign in cells.items():
+            if (key(r), ch) in DOCUMENTED_DISAGREEMENTS:
+                continue
+            if r.symptoms[ch] != sign:
+                mismatches.append((key(r), ch, r.symptoms[ch], sign))
+    assert mismatches == []
+
+
+def test_lhv_row_disagreements_are_what_the_docs_say(rows):
+    lhv = next(r for r in rows if key(r) == ("F2", "lhv_down"))
+    assert lhv.symptoms["engine_power"] == "-"
+    assert all(lhv.symptoms[ch] == "0" for ch in ALL_T)   # LHV does not enter eq. (10)
+    doc = (ROOT / "docs" / "table-i.md").read_text(encoding="utf-8")
+    assert "lhv_down" in doc and "eq. (10)" in doc
+
+
+def test_f4_f5_f6_share_one_signature(rows):
+    sig = {key(r)[0]: r.symptoms for r in rows if r.spec.fault in ("F4", "F5", "F6")}
+    assert sig["F4"] == sig["F5"] == sig["F6"]
+
+
+def test_cli_json_matches_library(run_cli, rows):
+    code, out, err = run_cli("signatures", "--format", "json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert [d["symptoms"] for d in data] == [r.symptoms for r in rows]
+    assert data[0]["detail"] == {"cylinder": 1, "direction": "increase"}
+    assert {d["detail"].get("mode") for d in data if d["fault"] == "F2"} == {
+        "viscosity_up", "viscosity_down", "density_up", "density_down", "lhv_down"}
+    assert all(d["detail"] == {} for d in data if d["fault"] in ("F3", "F4", "F5", "F6"))
