@@ -65,7 +65,39 @@ def build_parser() -> argparse.ArgumentParser:
              "fdi-expert signatures --format json")
     q.add_argument("--model", metavar="MODEL.yaml")
     _fmt(q)
+    q = _sub(sp, "diagnose", "rank the faults F1-F6 for each snapshot",
+             "fdi-expert diagnose examples/snapshot.json")
+    q.add_argument("snapshot", metavar="SNAPSHOT.json", help="a JSON object or array ('-': stdin)")
+    q.add_argument("--model", metavar="MODEL.yaml")
+    q.add_argument("--kb", metavar="KB.yaml")
+    q.add_argument("--threshold", type=float, default=0.5,
+                   help="status is 'fault' when p_no_fault is below this (default 0.5)")
+    q.add_argument("--fail-on", choices=("fault",), default=None,
+                   help="exit 1 when a snapshot has status fault")
+    _fmt(q)
+
+    kb = _sub(sp, "kb", "build and check knowledge bases", "fdi-expert kb check knowledge/injection.yaml")
+    ksp = kb.add_subparsers(dest="kb_command", metavar="KB_COMMAND", parser_class=_Parser)
+    ksp.required = True
+    q = _sub(ksp, "build", "signature table + expert layer -> knowledge base",
+             "fdi-expert kb build --out knowledge/injection.yaml")
+    q.add_argument("--model", metavar="MODEL.yaml")
+    q.add_argument("--expert", metavar="EXPERT.yaml",
+                   help="hand-written layer merged over the simulated one (default: shipped)")
+    q.add_argument("--out", required=True, metavar="KB.yaml")
+    q = _sub(ksp, "check", "validate a knowledge base; errors name file, line and key path",
+             "fdi-expert kb check knowledge/injection.yaml")
+    q.add_argument("kb", metavar="KB.yaml")
     return p
+
+
+def _resolve_shipped(path: str, folder: str) -> str:
+    """A path as given, or the shipped file of that name when it does not exist here."""
+    if path == "-" or Path(path).exists():
+        return path
+    from .resources import shipped
+    alt = shipped(path if path.startswith(f"{folder}/") else f"{folder}/{path}")
+    return str(alt) if alt.exists() else path
 
 
 def _resolve_scenario(path: str) -> Path:
@@ -143,7 +175,68 @@ def _cmd_signatures(a) -> int:
     return 0
 
 
-_COMMANDS = {"identify": _cmd_identify, "simulate": _cmd_simulate, "signatures": _cmd_signatures}
+def _cmd_diagnose(a) -> int:
+    from .diagnosis import load_diagnoser
+    from .report import format_diagnosis
+    from .snapshot import read_snapshots
+
+    snaps, is_array = read_snapshots(_resolve_shipped(a.snapshot, "examples"))
+    dx = load_diagnoser(model=a.model, kb=a.kb, threshold=a.threshold)
+    results = [dx.diagnose(s) for s in snaps]
+    if a.format == "json":
+        body = [r.to_dict() for r in results]
+        print(json.dumps(body if is_array else body[0], indent=2, ensure_ascii=False,
+                         allow_nan=False, default=str).replace("NaN", "null"))
+    else:
+        print("\n\n".join(format_diagnosis(r, dx.kb) for r in results))
+    if a.fail_on == "fault" and any(r.status == "fault" for r in results):
+        return 1
+    return 0
+
+
+def _cmd_kb(a) -> int:
+    from .knowledge.base import load_kb
+    from .knowledge.build import build_kb
+    from .model import load_engine
+    from .resources import shipped
+    from .yamlio import atomic_write_text, dump_yaml, load_yaml
+    from .errors import KnowledgeBaseError
+
+    if a.kb_command == "check":
+        kb = load_kb(a.kb)
+        from .diagnosis import ambiguity_groups
+        groups = sorted({g for g in ambiguity_groups(kb).values() if len(g) > 1})
+        for g in groups:
+            print(f"{PROG}: warning: {a.kb}: faults {', '.join(g)} have identical signatures "
+                  "(ambiguity group)", file=sys.stderr)
+        for v in kb.variants:
+            if len(v.symptoms) == 1:
+                print(f"{PROG}: warning: {a.kb}: variant {v.id} rests on a single symptom "
+                      f"({v.symptoms[0].channel})", file=sys.stderr)
+        print(f"{a.kb}: ok ({len(kb.faults)} faults, {len(kb.variants)} variants, "
+              f"{len(kb.channels)} channels)")
+        return 0
+    model = load_engine(a.model)
+    expert_path = a.expert or shipped("knowledge/expert.yaml")
+    expert = load_yaml(expert_path, error=KnowledgeBaseError)
+    if expert.get("kind") != "fdi-expert-knowledge-expert":
+        raise KnowledgeBaseError(f"{expert_path}:1: kind: expected 'fdi-expert-knowledge-expert'")
+    from .channels import ESTIMATED
+    data = build_kb(model, {k: v for k, v in expert.items() if k not in ("kind", "schema_version")},
+                    channels=ESTIMATED)
+    from .knowledge.base import kb_from_data
+    from .yamlio import parse_yaml
+    text = ("# Built by 'fdi-expert kb build' from the signature table of the model and the\n"
+            f"# expert layer {Path(expert_path).name}. Do not edit: edit the expert layer, rebuild.\n"
+            + dump_yaml(data))
+    kb_from_data(parse_yaml(text, source=a.out, error=KnowledgeBaseError), path=a.out)
+    atomic_write_text(a.out, text)
+    print(f"{PROG}: wrote {a.out}", file=sys.stderr)
+    return 0
+
+
+_COMMANDS = {"identify": _cmd_identify, "simulate": _cmd_simulate, "signatures": _cmd_signatures,
+             "diagnose": _cmd_diagnose, "kb": _cmd_kb}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,1 @@
+"""Fuzzification, the Bayesian network (pgmpy, for building and checking) and the compiled engine."""

@@ -1,0 +1,27 @@
+"""Fuzzification of normalised residuals z = (r - bias) / sigma into decrease / normal / increase.
+
+``increase`` is scikit-fuzzy's sigmoid ``sigmf(z, b=threshold_z, c=slope)``, ``decrease`` its
+mirror ``sigmf(-z, threshold_z, slope)`` and ``normal`` the rest, so the three sum to 1. The
+formula is evaluated here with numpy (importing skfuzzy costs ~0.4 s); tests check it against
+``skfuzzy.membership.sigmf``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def sigmf(x, b: float, c: float):
+    """scikit-fuzzy's sigmoid membership: 1 / (1 + exp(-c (x - b)))."""
+    return 1.0 / (1.0 + np.exp(-c * (x - b)))
+
+
+def memberships(z, *, threshold_z: float, slope: float) -> np.ndarray:
+    """Memberships of z, shape z.shape + (3,): (decrease, normal, increase); NaN stays NaN."""
+    z = np.asarray(z, dtype=float)
+    zc = np.clip(z, -1e3, 1e3)
+    inc = sigmf(zc, threshold_z, slope)
+    dec = sigmf(-zc, threshold_z, slope)
+    out = np.stack([dec, 1.0 - inc - dec, inc], axis=-1)
+    out[~np.isfinite(z)] = np.nan
+    return out

@@ -1,0 +1,49 @@
+# Expert layer of the knowledge base: merged by id over the layer simulated from the model.
+# 'fdi-expert kb build' never rewrites this file. Each entry says who, when and why.
+schema_version: 1
+kind: fdi-expert-knowledge-expert
+faults:
+  - id: F1
+    prior: 0.02
+    description: An injector that does not inject correctly (leaking, partly or fully clogged nozzle).
+    check_first: Compare the cylinder's exhaust temperature with its neighbours; pull and pop-test that cylinder's injector.
+  - id: F2
+    prior: 0.01
+    description: Foreign matter in the fuel (water, air, soot) changing its viscosity, density or heating value.
+    check_first: Drain the water separator and take a fuel sample; check the day tank for water.
+    variants:
+      - id: F2.lhv_down
+        symptoms:
+          exhaust_temp_cyl1: {direction: decrease, strength: 0.5}
+          exhaust_temp_cyl2: {direction: decrease, strength: 0.5}
+          exhaust_temp_cyl3: {direction: decrease, strength: 0.5}
+          exhaust_temp_cyl4: {direction: decrease, strength: 0.5}
+          exhaust_temp_cyl5: {direction: decrease, strength: 0.5}
+          exhaust_temp_cyl6: {direction: decrease, strength: 0.5}
+          turbine_inlet_temp_flywheel: {direction: decrease, strength: 0.5}
+          turbine_inlet_temp_gear: {direction: decrease, strength: 0.5}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: >-
+            Table I of the paper: a lower heating value at the same rack and speed releases
+            less heat, so the exhaust gas is cooler. LHV does not enter eq. (10), so the model
+            cannot show it (docs/table-i.md).
+  - id: F3
+    prior: 0.02
+    description: Deposits reduce the flow area of the fuel filter.
+    check_first: Read the filter differential pressure; change the filter element (at 0.8-1.0 bar).
+  - id: F4
+    prior: 0.005
+    description: The lift (feed) pump cannot deliver the flow needed.
+    check_first: Check the lift pump delivery and the suction side (strainer, tank valve, air leaks).
+  - id: F5
+    prior: 0.005
+    description: The injection pump cannot deliver the flow needed.
+    check_first: Check the injection pump's delivery and rack linkage; call the pump specialist.
+  - id: F6
+    prior: 0.01
+    description: Fuel escapes the circuit (cracked line, aged seal).
+    check_first: Walk the fuel lines for wet spots and drips; check the leak-off return.
+candidate_sensors: [fuel_flow, lift_pump_outlet_pressure, injection_pump_speed_sensor]

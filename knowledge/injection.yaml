@@ -1,0 +1,657 @@
+# Built by 'fdi-expert kb build' from the signature table of the model and the
+# expert layer expert.yaml. Do not edit: edit the expert layer, rebuild.
+schema_version: 1
+kind: fdi-expert-knowledge-base
+name: injection
+description: Faults of the fuel injection system (paper, §IV) and their symptoms on the standard sensors.
+  Built by 'fdi-expert kb build'; edit knowledge/expert.yaml, not this file.
+channels:
+- engine_power
+- fuel_filter_inlet_pressure
+- pump_inlet_pressure
+- exhaust_temp_cyl1
+- exhaust_temp_cyl2
+- exhaust_temp_cyl3
+- exhaust_temp_cyl4
+- exhaust_temp_cyl5
+- exhaust_temp_cyl6
+- turbine_inlet_temp_flywheel
+- turbine_inlet_temp_gear
+false_alarm:
+  default: 0.01
+membership:
+  threshold_z: 2.5
+  slope: 2.5
+faults:
+- id: F1
+  name: faulty injector
+  prior: 0.02
+  variants:
+  - id: F1.cyl1.increase
+    detail:
+      cylinder: 1
+      direction: increase
+    symptoms:
+      engine_power:
+        direction: increase
+        strength: 0.42
+      exhaust_temp_cyl1:
+        direction: increase
+        strength: 0.95
+      turbine_inlet_temp_flywheel:
+        direction: increase
+        strength: 0.516
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f1 +1 %, ω +1 %
+      sensitivity_per_percent:
+        engine_power: 0.2251
+        exhaust_temp_cyl1: 1.2161
+        turbine_inlet_temp_flywheel: 0.4048
+    weight: 0.083333333333
+  - id: F1.cyl1.decrease
+    detail:
+      cylinder: 1
+      direction: decrease
+    symptoms:
+      engine_power:
+        direction: decrease
+        strength: 0.412
+      exhaust_temp_cyl1:
+        direction: decrease
+        strength: 0.95
+      turbine_inlet_temp_flywheel:
+        direction: decrease
+        strength: 0.515
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f1 -1 %, ω -1 %
+      sensitivity_per_percent:
+        engine_power: -0.2118
+        exhaust_temp_cyl1: -1.2326
+        turbine_inlet_temp_flywheel: -0.4082
+    weight: 0.083333333333
+  - id: F1.cyl2.increase
+    detail:
+      cylinder: 2
+      direction: increase
+    symptoms:
+      engine_power:
+        direction: increase
+        strength: 0.421
+      exhaust_temp_cyl2:
+        direction: increase
+        strength: 0.95
+      turbine_inlet_temp_flywheel:
+        direction: increase
+        strength: 0.518
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f2 +1 %, ω +1 %
+      sensitivity_per_percent:
+        engine_power: 0.2251
+        exhaust_temp_cyl2: 1.2054
+        turbine_inlet_temp_flywheel: 0.4048
+    weight: 0.083333333333
+  - id: F1.cyl2.decrease
+    detail:
+      cylinder: 2
+      direction: decrease
+    symptoms:
+      engine_power:
+        direction: decrease
+        strength: 0.413
+      exhaust_temp_cyl2:
+        direction: decrease
+        strength: 0.95
+      turbine_inlet_temp_flywheel:
+        direction: decrease
+        strength: 0.517
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f2 -1 %, ω -1 %
+      sensitivity_per_percent:
+        engine_power: -0.2118
+        exhaust_temp_cyl2: -1.2218
+        turbine_inlet_temp_flywheel: -0.4082
+    weight: 0.083333333333
+  - id: F1.cyl3.increase
+    detail:
+      cylinder: 3
+      direction: increase
+    symptoms:
+      engine_power:
+        direction: increase
+        strength: 0.421
+      exhaust_temp_cyl3:
+        direction: increase
+        strength: 0.95
+      turbine_inlet_temp_flywheel:
+        direction: increase
+        strength: 0.517
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f3 +1 %, ω +1 %
+      sensitivity_per_percent:
+        engine_power: 0.2251
+        exhaust_temp_cyl3: 1.2109
+        turbine_inlet_temp_flywheel: 0.4048
+    weight: 0.083333333333
+  - id: F1.cyl3.decrease
+    detail:
+      cylinder: 3
+      direction: decrease
+    symptoms:
+      engine_power:
+        direction: decrease
+        strength: 0.412
+      exhaust_temp_cyl3:
+        direction: decrease
+        strength: 0.95
+      turbine_inlet_temp_flywheel:
+        direction: decrease
+        strength: 0.516
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f3 -1 %, ω -1 %
+      sensitivity_per_percent:
+        engine_power: -0.2118
+        exhaust_temp_cyl3: -1.2274
+        turbine_inlet_temp_flywheel: -0.4082
+    weight: 0.083333333333
+  - id: F1.cyl4.increase
+    detail:
+      cylinder: 4
+      direction: increase
+    symptoms:
+      engine_power:
+        direction: increase
+        strength: 0.422
+      exhaust_temp_cyl4:
+        direction: increase
+        strength: 0.95
+      turbine_inlet_temp_gear:
+        direction: increase
+        strength: 0.517
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f4 +1 %, ω +1 %
+      sensitivity_per_percent:
+        engine_power: 0.2251
+        exhaust_temp_cyl4: 1.2031
+        turbine_inlet_temp_gear: 0.4023
+    weight: 0.083333333333
+  - id: F1.cyl4.decrease
+    detail:
+      cylinder: 4
+      direction: decrease
+    symptoms:
+      engine_power:
+        direction: decrease
+        strength: 0.413
+      exhaust_temp_cyl4:
+        direction: decrease
+        strength: 0.95
+      turbine_inlet_temp_gear:
+        direction: decrease
+        strength: 0.516
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f4 -1 %, ω -1 %
+      sensitivity_per_percent:
+        engine_power: -0.2118
+        exhaust_temp_cyl4: -1.2195
+        turbine_inlet_temp_gear: -0.4056
+    weight: 0.083333333333
+  - id: F1.cyl5.increase
+    detail:
+      cylinder: 5
+      direction: increase
+    symptoms:
+      engine_power:
+        direction: increase
+        strength: 0.421
+      exhaust_temp_cyl5:
+        direction: increase
+        strength: 0.95
+      turbine_inlet_temp_gear:
+        direction: increase
+        strength: 0.516
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f5 +1 %, ω +1 %
+      sensitivity_per_percent:
+        engine_power: 0.2251
+        exhaust_temp_cyl5: 1.2094
+        turbine_inlet_temp_gear: 0.4023
+    weight: 0.083333333333
+  - id: F1.cyl5.decrease
+    detail:
+      cylinder: 5
+      direction: decrease
+    symptoms:
+      engine_power:
+        direction: decrease
+        strength: 0.412
+      exhaust_temp_cyl5:
+        direction: decrease
+        strength: 0.95
+      turbine_inlet_temp_gear:
+        direction: decrease
+        strength: 0.515
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f5 -1 %, ω -1 %
+      sensitivity_per_percent:
+        engine_power: -0.2118
+        exhaust_temp_cyl5: -1.2259
+        turbine_inlet_temp_gear: -0.4056
+    weight: 0.083333333333
+  - id: F1.cyl6.increase
+    detail:
+      cylinder: 6
+      direction: increase
+    symptoms:
+      engine_power:
+        direction: increase
+        strength: 0.422
+      exhaust_temp_cyl6:
+        direction: increase
+        strength: 0.95
+      turbine_inlet_temp_gear:
+        direction: increase
+        strength: 0.518
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f6 +1 %, ω +1 %
+      sensitivity_per_percent:
+        engine_power: 0.2251
+        exhaust_temp_cyl6: 1.1997
+        turbine_inlet_temp_gear: 0.4023
+    weight: 0.083333333333
+  - id: F1.cyl6.decrease
+    detail:
+      cylinder: 6
+      direction: decrease
+    symptoms:
+      engine_power:
+        direction: decrease
+        strength: 0.413
+      exhaust_temp_cyl6:
+        direction: decrease
+        strength: 0.95
+      turbine_inlet_temp_gear:
+        direction: decrease
+        strength: 0.517
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f6 -1 %, ω -1 %
+      sensitivity_per_percent:
+        engine_power: -0.2118
+        exhaust_temp_cyl6: -1.2161
+        turbine_inlet_temp_gear: -0.4056
+    weight: 0.083333333333
+  description: An injector that does not inject correctly (leaking, partly or fully clogged nozzle).
+  check_first: Compare the cylinder's exhaust temperature with its neighbours; pull and pop-test that
+    cylinder's injector.
+- id: F2
+  name: fuel contamination
+  prior: 0.01
+  variants:
+  - id: F2.viscosity_up
+    detail:
+      mode: viscosity_up
+    symptoms:
+      fuel_filter_inlet_pressure:
+        direction: increase
+        strength: 0.95
+      pump_inlet_pressure:
+        direction: increase
+        strength: 0.828
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: μ_c +1 %
+      sensitivity_per_percent:
+        fuel_filter_inlet_pressure: 0.1719
+        pump_inlet_pressure: 0.1395
+    weight: 0.2
+  - id: F2.viscosity_down
+    detail:
+      mode: viscosity_down
+    symptoms:
+      fuel_filter_inlet_pressure:
+        direction: decrease
+        strength: 0.95
+      pump_inlet_pressure:
+        direction: decrease
+        strength: 0.828
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: μ_c -1 %
+      sensitivity_per_percent:
+        fuel_filter_inlet_pressure: -0.1732
+        pump_inlet_pressure: -0.1405
+    weight: 0.2
+  - id: F2.density_up
+    detail:
+      mode: density_up
+    symptoms:
+      fuel_filter_inlet_pressure:
+        direction: increase
+        strength: 0.95
+      pump_inlet_pressure:
+        direction: increase
+        strength: 0.828
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: ρ_c +1 %
+      sensitivity_per_percent:
+        fuel_filter_inlet_pressure: 0.5169
+        pump_inlet_pressure: 0.4195
+    weight: 0.2
+  - id: F2.density_down
+    detail:
+      mode: density_down
+    symptoms:
+      fuel_filter_inlet_pressure:
+        direction: decrease
+        strength: 0.95
+      pump_inlet_pressure:
+        direction: decrease
+        strength: 0.828
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: ρ_c -1 %
+      sensitivity_per_percent:
+        fuel_filter_inlet_pressure: -0.5182
+        pump_inlet_pressure: -0.4205
+    weight: 0.2
+  - id: F2.lhv_down
+    detail:
+      mode: lhv_down
+    symptoms:
+      engine_power:
+        direction: decrease
+        strength: 0.95
+      exhaust_temp_cyl1:
+        direction: decrease
+        strength: 0.5
+      exhaust_temp_cyl2:
+        direction: decrease
+        strength: 0.5
+      exhaust_temp_cyl3:
+        direction: decrease
+        strength: 0.5
+      exhaust_temp_cyl4:
+        direction: decrease
+        strength: 0.5
+      exhaust_temp_cyl5:
+        direction: decrease
+        strength: 0.5
+      exhaust_temp_cyl6:
+        direction: decrease
+        strength: 0.5
+      turbine_inlet_temp_flywheel:
+        direction: decrease
+        strength: 0.5
+      turbine_inlet_temp_gear:
+        direction: decrease
+        strength: 0.5
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: LHV -1 %, ω -1 %
+      sensitivity_per_percent:
+        engine_power: -2.2211
+      expert:
+        source: expert
+        author: fdi-expert founding team
+        date: 2026-12-12
+        reason: 'Table I of the paper: a lower heating value at the same rack and speed releases less
+          heat, so the exhaust gas is cooler. LHV does not enter eq. (10), so the model cannot show it
+          (docs/table-i.md).'
+    weight: 0.2
+  description: Foreign matter in the fuel (water, air, soot) changing its viscosity, density or heating
+    value.
+  check_first: Drain the water separator and take a fuel sample; check the day tank for water.
+- id: F3
+  name: clogged fuel filter
+  prior: 0.02
+  variants:
+  - id: F3
+    detail: {}
+    symptoms:
+      fuel_filter_inlet_pressure:
+        direction: increase
+        strength: 0.95
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: D_c1 -1 %
+      sensitivity_per_percent:
+        fuel_filter_inlet_pressure: 0.6498
+    weight: 1.0
+  description: Deposits reduce the flow area of the fuel filter.
+  check_first: Read the filter differential pressure; change the filter element (at 0.8-1.0 bar).
+- id: F4
+  name: defective lift pump
+  prior: 0.005
+  variants:
+  - id: F4
+    detail: {}
+    symptoms:
+      engine_power:
+        direction: decrease
+        strength: 0.95
+      fuel_filter_inlet_pressure:
+        direction: decrease
+        strength: 0.89
+      pump_inlet_pressure:
+        direction: decrease
+        strength: 0.779
+      exhaust_temp_cyl1:
+        direction: decrease
+        strength: 0.903
+      exhaust_temp_cyl2:
+        direction: decrease
+        strength: 0.898
+      exhaust_temp_cyl3:
+        direction: decrease
+        strength: 0.9
+      exhaust_temp_cyl4:
+        direction: decrease
+        strength: 0.896
+      exhaust_temp_cyl5:
+        direction: decrease
+        strength: 0.9
+      exhaust_temp_cyl6:
+        direction: decrease
+        strength: 0.895
+      turbine_inlet_temp_flywheel:
+        direction: decrease
+        strength: 0.901
+      turbine_inlet_temp_gear:
+        direction: decrease
+        strength: 0.897
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f -1 %, D_carb -1 %
+      sensitivity_per_percent:
+        engine_power: -1.3253
+        fuel_filter_inlet_pressure: -1.203
+        pump_inlet_pressure: -0.9763
+        exhaust_temp_cyl1: -1.2291
+        exhaust_temp_cyl2: -1.2183
+        exhaust_temp_cyl3: -1.2239
+        exhaust_temp_cyl4: -1.216
+        exhaust_temp_cyl5: -1.2224
+        exhaust_temp_cyl6: -1.2126
+        turbine_inlet_temp_flywheel: -1.2244
+        turbine_inlet_temp_gear: -1.2166
+    weight: 1.0
+  description: The lift (feed) pump cannot deliver the flow needed.
+  check_first: Check the lift pump delivery and the suction side (strainer, tank valve, air leaks).
+- id: F5
+  name: defective injection pump
+  prior: 0.005
+  variants:
+  - id: F5
+    detail: {}
+    symptoms:
+      engine_power:
+        direction: decrease
+        strength: 0.95
+      fuel_filter_inlet_pressure:
+        direction: decrease
+        strength: 0.89
+      pump_inlet_pressure:
+        direction: decrease
+        strength: 0.779
+      exhaust_temp_cyl1:
+        direction: decrease
+        strength: 0.903
+      exhaust_temp_cyl2:
+        direction: decrease
+        strength: 0.898
+      exhaust_temp_cyl3:
+        direction: decrease
+        strength: 0.9
+      exhaust_temp_cyl4:
+        direction: decrease
+        strength: 0.896
+      exhaust_temp_cyl5:
+        direction: decrease
+        strength: 0.9
+      exhaust_temp_cyl6:
+        direction: decrease
+        strength: 0.895
+      turbine_inlet_temp_flywheel:
+        direction: decrease
+        strength: 0.901
+      turbine_inlet_temp_gear:
+        direction: decrease
+        strength: 0.897
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f -1 %, D_carb -1 %
+      sensitivity_per_percent:
+        engine_power: -1.3253
+        fuel_filter_inlet_pressure: -1.203
+        pump_inlet_pressure: -0.9763
+        exhaust_temp_cyl1: -1.2291
+        exhaust_temp_cyl2: -1.2183
+        exhaust_temp_cyl3: -1.2239
+        exhaust_temp_cyl4: -1.216
+        exhaust_temp_cyl5: -1.2224
+        exhaust_temp_cyl6: -1.2126
+        turbine_inlet_temp_flywheel: -1.2244
+        turbine_inlet_temp_gear: -1.2166
+    weight: 1.0
+  description: The injection pump cannot deliver the flow needed.
+  check_first: Check the injection pump's delivery and rack linkage; call the pump specialist.
+- id: F6
+  name: fuel leak
+  prior: 0.01
+  variants:
+  - id: F6
+    detail: {}
+    symptoms:
+      engine_power:
+        direction: decrease
+        strength: 0.95
+      fuel_filter_inlet_pressure:
+        direction: decrease
+        strength: 0.89
+      pump_inlet_pressure:
+        direction: decrease
+        strength: 0.779
+      exhaust_temp_cyl1:
+        direction: decrease
+        strength: 0.903
+      exhaust_temp_cyl2:
+        direction: decrease
+        strength: 0.898
+      exhaust_temp_cyl3:
+        direction: decrease
+        strength: 0.9
+      exhaust_temp_cyl4:
+        direction: decrease
+        strength: 0.896
+      exhaust_temp_cyl5:
+        direction: decrease
+        strength: 0.9
+      exhaust_temp_cyl6:
+        direction: decrease
+        strength: 0.895
+      turbine_inlet_temp_flywheel:
+        direction: decrease
+        strength: 0.901
+      turbine_inlet_temp_gear:
+        direction: decrease
+        strength: 0.897
+    provenance:
+      source: simulated
+      model: reference-engine
+      model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+      variation: m_f -1 %, D_carb -1 %
+      sensitivity_per_percent:
+        engine_power: -1.3253
+        fuel_filter_inlet_pressure: -1.203
+        pump_inlet_pressure: -0.9763
+        exhaust_temp_cyl1: -1.2291
+        exhaust_temp_cyl2: -1.2183
+        exhaust_temp_cyl3: -1.2239
+        exhaust_temp_cyl4: -1.216
+        exhaust_temp_cyl5: -1.2224
+        exhaust_temp_cyl6: -1.2126
+        turbine_inlet_temp_flywheel: -1.2244
+        turbine_inlet_temp_gear: -1.2166
+    weight: 1.0
+  description: Fuel escapes the circuit (cracked line, aged seal).
+  check_first: Walk the fuel lines for wet spots and drips; check the leak-off return.
+provenance:
+  model: reference-engine
+  model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
+  tool: fdi-expert kb build
+candidate_sensors:
+- fuel_flow
+- lift_pump_outlet_pressure
+- injection_pump_speed_sensor
