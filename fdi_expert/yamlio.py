@@ -181,11 +181,12 @@ def sha256_file(path: str | os.PathLike) -> str:
     return h.hexdigest()
 
 
-def _plain(obj: Any) -> Any:
+def to_plain(obj: Any) -> Any:
+    """Loaded YAML (LineDict, LineList, numpy scalars) -> plain dicts, lists and scalars."""
     if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
+        return {str(k): to_plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
+        return [to_plain(v) for v in obj]
     if hasattr(obj, "item") and callable(obj.item):   # numpy scalars
         return obj.item()
     return obj
@@ -193,7 +194,7 @@ def _plain(obj: Any) -> Any:
 
 def dump_yaml(data: Any) -> str:
     """Dump plain data as block YAML, keys in insertion order."""
-    return yaml.safe_dump(_plain(data), sort_keys=False, allow_unicode=True, width=100)
+    return yaml.safe_dump(to_plain(data), sort_keys=False, allow_unicode=True, width=100)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:

@@ -13,7 +13,7 @@ from typing import Any
 
 from ..channels import CHANNELS, ESTIMATED, describe_known
 from ..errors import KnowledgeBaseError
-from ..yamlio import LineDict, LineList, line_of, load_yaml, require_number, sha256_file
+from ..yamlio import line_of, load_yaml, require_number, sha256_file, to_plain
 
 SCHEMA_VERSION = 1
 KIND = "fdi-expert-knowledge-base"
@@ -204,7 +204,7 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
             prov = var.get("provenance", {}) or {}
             if not isinstance(prov, dict):
                 raise v.err(var, "provenance", f"{vk}.provenance", "expected a mapping")
-            variants.append(Variant(vid, fid, _plain(detail), weight, tuple(syms), _plain(prov)))
+            variants.append(Variant(vid, fid, to_plain(detail), weight, tuple(syms), to_plain(prov)))
         total = sum(x.weight for x in variants)
         if abs(total - 1.0) > 1e-6:
             raise v.err(f, "variants", f"{kp}.variants", f"variant weights sum to {total:g}; "
@@ -223,10 +223,3 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
                          false_alarm=fa, membership=membership, faults=tuple(faults),
                          candidate_sensors=tuple(str(c) for c in cand), path=path, sha256=sha256)
 
-
-def _plain(x):
-    if isinstance(x, (LineDict, dict)):
-        return {k: _plain(val) for k, val in x.items()}
-    if isinstance(x, (LineList, list)):
-        return [_plain(val) for val in x]
-    return x

@@ -12,9 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from ..channels import ESTIMATED, RESIDUAL_CHANNELS, TEMPERATURES
+from ..channels import ESTIMATED, RESIDUAL_CHANNELS
 from ..errors import ModelError
-from ..yamlio import LineDict, dump_yaml, line_of, load_yaml, require_number, sha256_file
+from ..yamlio import (LineDict, dump_yaml, line_of, load_yaml, require_number, sha256_file,
+                      to_plain)
 from .equations import TEMP_ORDER, Constants, Pipe
 
 SCHEMA_VERSION = 1
@@ -304,16 +305,6 @@ def load_model(path: str | Path) -> ModelFile:
     name = str(data.get("name", Path(path).stem))
     return ModelFile(name=name, constants=constants, noise=noise, correlation_channels=tuple(chans),
                      correlation=M, sensors=sensors, operating_range=rng,
-                     provenance=_to_plain(prov), sources=sources, path=path,
+                     provenance=to_plain(prov), sources=sources, path=path,
                      sha256=sha256_file(path))
 
-
-def _to_plain(x):
-    if isinstance(x, dict):
-        return {k: _to_plain(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_to_plain(v) for v in x]
-    return x
-
-
-TEMPERATURE_CHANNELS = TEMPERATURES
