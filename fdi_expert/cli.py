@@ -88,6 +88,20 @@ def build_parser() -> argparse.ArgumentParser:
     q = _sub(ksp, "check", "validate a knowledge base; errors name file, line and key path",
              "fdi-expert kb check knowledge/injection.yaml")
     q.add_argument("kb", metavar="KB.yaml")
+    q = _sub(ksp, "schema", "print the JSON Schema of knowledge base files (for editors)",
+             "fdi-expert kb schema > kb.schema.json")
+    q = _sub(ksp, "isolability", "detectability and isolability matrices, ambiguity groups, "
+             "and which candidate sensor would split each group",
+             "fdi-expert kb isolability knowledge/injection.yaml")
+    q.add_argument("kb", metavar="KB.yaml", nargs="?", default=None,
+                   help="knowledge base (default: shipped)")
+    _fmt(q)
+    q = _sub(ksp, "compile", "build the Bayesian network with pgmpy, check it, export BIF/XMLBIF",
+             "fdi-expert kb compile knowledge/injection.yaml --bif injection.bif")
+    q.add_argument("kb", metavar="KB.yaml", nargs="?", default=None,
+                   help="knowledge base (default: shipped)")
+    q.add_argument("--bif", metavar="FILE.bif")
+    q.add_argument("--xmlbif", metavar="FILE.xml")
     return p
 
 
@@ -194,38 +208,78 @@ def _cmd_diagnose(a) -> int:
     return 0
 
 
-def _cmd_kb(a) -> int:
+def _kb_path(a) -> str:
+    from .diagnosis import default_kb_path
+    return a.kb if a.kb is not None else str(default_kb_path())
+
+
+def _kb_check(a) -> int:
     from .knowledge.base import load_kb
+    from .knowledge.isolability import isolability
+
+    kb = load_kb(a.kb)
+    for g in isolability(kb).groups:
+        if len(g) > 1:
+            print(f"{PROG}: warning: {a.kb}: faults {', '.join(g)} cannot be told apart "
+                  "(ambiguity group; see 'fdi-expert kb isolability')", file=sys.stderr)
+    for v in kb.variants:
+        if len(v.symptoms) == 1:
+            print(f"{PROG}: warning: {a.kb}: variant {v.id} rests on a single symptom "
+                  f"({v.symptoms[0].channel})", file=sys.stderr)
+    print(f"{a.kb}: ok ({len(kb.faults)} faults, {len(kb.variants)} variants, "
+          f"{len(kb.channels)} channels)")
+    return 0
+
+
+def _kb_schema(a) -> int:
+    from .knowledge.schema import kb_json_schema
+    print(json.dumps(kb_json_schema(), indent=2, ensure_ascii=False))
+    return 0
+
+
+def _kb_isolability(a) -> int:
+    from .knowledge.base import load_kb
+    from .knowledge.isolability import format_isolability, isolability
+
+    iso = isolability(load_kb(_kb_path(a)))
+    print(json.dumps(iso.to_dict(), indent=2, ensure_ascii=False) if a.format == "json"
+          else format_isolability(iso))
+    return 0
+
+
+def _kb_compile(a) -> int:
+    from .knowledge.base import load_kb
+    from .reasoning.compiled import compile_network
+    from .reasoning.network import to_pgmpy, write_network
+
+    path = _kb_path(a)
+    net = compile_network(load_kb(path))
+    bn = to_pgmpy(net)
+    for fmt, out in (("bif", a.bif), ("xmlbif", a.xmlbif)):
+        if out:
+            write_network(bn, out, fmt=fmt)
+            print(f"{PROG}: wrote {out} ({fmt}, read back by pgmpy)", file=sys.stderr)
+    print(f"{path}: network checked by pgmpy: 1 hypothesis node with {len(net.hypotheses)} "
+          f"states, {len(net.channels)} symptom nodes")
+    return 0
+
+
+def _kb_build(a) -> int:
+    from .channels import ESTIMATED
+    from .errors import KnowledgeBaseError
+    from .knowledge.base import kb_from_data
     from .knowledge.build import build_kb
     from .model import load_engine
     from .resources import shipped
-    from .yamlio import atomic_write_text, dump_yaml, load_yaml
-    from .errors import KnowledgeBaseError
+    from .yamlio import atomic_write_text, dump_yaml, load_yaml, parse_yaml
 
-    if a.kb_command == "check":
-        kb = load_kb(a.kb)
-        from .diagnosis import ambiguity_groups
-        groups = sorted({g for g in ambiguity_groups(kb).values() if len(g) > 1})
-        for g in groups:
-            print(f"{PROG}: warning: {a.kb}: faults {', '.join(g)} have identical signatures "
-                  "(ambiguity group)", file=sys.stderr)
-        for v in kb.variants:
-            if len(v.symptoms) == 1:
-                print(f"{PROG}: warning: {a.kb}: variant {v.id} rests on a single symptom "
-                      f"({v.symptoms[0].channel})", file=sys.stderr)
-        print(f"{a.kb}: ok ({len(kb.faults)} faults, {len(kb.variants)} variants, "
-              f"{len(kb.channels)} channels)")
-        return 0
     model = load_engine(a.model)
     expert_path = a.expert or shipped("knowledge/expert.yaml")
     expert = load_yaml(expert_path, error=KnowledgeBaseError)
-    if expert.get("kind") != "fdi-expert-knowledge-expert":
+    if not isinstance(expert, dict) or expert.get("kind") != "fdi-expert-knowledge-expert":
         raise KnowledgeBaseError(f"{expert_path}:1: kind: expected 'fdi-expert-knowledge-expert'")
-    from .channels import ESTIMATED
     data = build_kb(model, {k: v for k, v in expert.items() if k not in ("kind", "schema_version")},
                     channels=ESTIMATED)
-    from .knowledge.base import kb_from_data
-    from .yamlio import parse_yaml
     text = ("# Built by 'fdi-expert kb build' from the signature table of the model and the\n"
             f"# expert layer {Path(expert_path).name}. Do not edit: edit the expert layer, rebuild.\n"
             + dump_yaml(data))
@@ -233,6 +287,11 @@ def _cmd_kb(a) -> int:
     atomic_write_text(a.out, text)
     print(f"{PROG}: wrote {a.out}", file=sys.stderr)
     return 0
+
+
+def _cmd_kb(a) -> int:
+    return {"check": _kb_check, "schema": _kb_schema, "isolability": _kb_isolability,
+            "compile": _kb_compile, "build": _kb_build}[a.kb_command](a)
 
 
 _COMMANDS = {"identify": _cmd_identify, "simulate": _cmd_simulate, "signatures": _cmd_signatures,

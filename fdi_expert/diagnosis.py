@@ -15,6 +15,7 @@ import numpy as np
 
 from .channels import CHANNELS, INPUTS
 from .knowledge.base import KnowledgeBase, load_kb
+from .knowledge.isolability import ambiguity_groups
 from .model import EngineModel, load_engine
 from .reasoning.compiled import STATES, CompiledNetwork, compile_network, fault_posterior, posterior
 from .reasoning.fuzzy import memberships
@@ -64,13 +65,6 @@ class Diagnosis:
                 "symptoms": {k: dict(v) for k, v in self.symptoms.items()},
                 "explanation": list(self.explanation), "unobserved": list(self.unobserved),
                 "warnings": list(self.warnings), "model": dict(self.model), "kb": dict(self.kb)}
-
-
-def ambiguity_groups(kb: KnowledgeBase) -> dict[str, tuple[str, ...]]:
-    """Faults whose variant signatures (channel, direction sets) are identical."""
-    sig = {f.id: frozenset(frozenset((s.channel, s.direction) for s in v.symptoms)
-                           for v in f.variants) for f in kb.faults}
-    return {f: tuple(g for g in sig if sig[g] == sig[f]) for f in sig}
 
 
 class Diagnoser:

@@ -9,6 +9,7 @@ Only the safe loader is used (``yaml.CSafeLoader`` when present). On top of it:
 
 from __future__ import annotations
 
+import datetime
 import hashlib
 import math
 import os
@@ -189,6 +190,8 @@ def to_plain(obj: Any) -> Any:
         return [to_plain(v) for v in obj]
     if hasattr(obj, "item") and callable(obj.item):   # numpy scalars
         return obj.item()
+    if isinstance(obj, (datetime.date, datetime.datetime)):   # YAML timestamps -> ISO text
+        return obj.isoformat()
     return obj
 
 

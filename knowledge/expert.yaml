@@ -46,4 +46,35 @@ faults:
     prior: 0.01
     description: Fuel escapes the circuit (cracked line, aged seal).
     check_first: Walk the fuel lines for wet spots and drips; check the leak-off return.
-candidate_sensors: [fuel_flow, lift_pump_outlet_pressure, injection_pump_speed_sensor]
+# Sensors the engine does not have; 'fdi-expert kb isolability' says which of them would split
+# an ambiguity group. Directions are what each fault would do to the reading.
+candidate_sensors:
+  - id: fuel_flow
+    description: Fuel flow meter on the supply line, upstream of the lift pump (kg/h).
+    symptoms: {F4: decrease, F5: decrease, F6: increase}
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: 2026-12-12
+      reason: >-
+        A weak lift or injection pump moves less fuel; a leak downstream of the meter draws
+        more through it while less reaches the cylinders.
+  - id: lift_pump_outlet_pressure
+    description: Pressure between the lift pump and the filter (bar).
+    symptoms: {F3: increase, F4: decrease, F5: increase, F6: decrease}
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: 2026-12-12
+      reason: >-
+        A weak lift pump or a leak lowers the delivery pressure; a clogged filter or an
+        injection pump that takes less fuel raises it (the lift pump works against a
+        higher resistance).
+  - id: leak_off_tank_level
+    description: Level switch in the leak-off (drip) tank.
+    symptoms: {F6: increase}
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: 2026-12-12
+      reason: Escaping fuel collects in the drip tray and the leak-off tank.

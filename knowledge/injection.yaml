@@ -439,7 +439,7 @@ faults:
       expert:
         source: expert
         author: fdi-expert founding team
-        date: 2026-12-12
+        date: '2026-12-12'
         reason: 'Table I of the paper: a lower heating value at the same rack and speed releases less
           heat, so the exhaust gas is cooler. LHV does not enter eq. (10), so the model cannot show it
           (docs/table-i.md).'
@@ -652,6 +652,37 @@ provenance:
   model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed
   tool: fdi-expert kb build
 candidate_sensors:
-- fuel_flow
-- lift_pump_outlet_pressure
-- injection_pump_speed_sensor
+- id: fuel_flow
+  description: Fuel flow meter on the supply line, upstream of the lift pump (kg/h).
+  symptoms:
+    F4: decrease
+    F5: decrease
+    F6: increase
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-12'
+    reason: A weak lift or injection pump moves less fuel; a leak downstream of the meter draws more through
+      it while less reaches the cylinders.
+- id: lift_pump_outlet_pressure
+  description: Pressure between the lift pump and the filter (bar).
+  symptoms:
+    F3: increase
+    F4: decrease
+    F5: increase
+    F6: decrease
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-12'
+    reason: A weak lift pump or a leak lowers the delivery pressure; a clogged filter or an injection
+      pump that takes less fuel raises it (the lift pump works against a higher resistance).
+- id: leak_off_tank_level
+  description: Level switch in the leak-off (drip) tank.
+  symptoms:
+    F6: increase
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-12'
+    reason: Escaping fuel collects in the drip tray and the leak-off tank.

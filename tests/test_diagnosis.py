@@ -9,9 +9,7 @@ import pytest
 
 from fdi_expert.channels import MEASURED
 from fdi_expert.diagnosis import load_diagnoser
-from fdi_expert.errors import KnowledgeBaseError
 from fdi_expert.faults import fault_variation
-from fdi_expert.knowledge.base import load_kb
 from fdi_expert.reasoning.fuzzy import memberships
 from fdi_expert.resources import shipped
 
@@ -79,32 +77,6 @@ def test_memberships_match_skfuzzy_sigmf():
     assert np.allclose(mu[:, 0], skfuzzy.sigmf(-z, 2.5, 2.5), atol=1e-12)
     assert np.allclose(mu.sum(axis=1), 1.0)
     assert np.all(np.diff(mu[:, 2]) >= 0)
-
-
-def test_shipped_kb_checks_and_reports_the_f456_group(run_cli):
-    code, out, err = run_cli("kb", "check", shipped("knowledge/injection.yaml"))
-    assert code == 0, err
-    assert "F4, F5, F6 have identical signatures" in err
-
-
-@pytest.mark.parametrize(("edit", "match"), [
-    (lambda t: t.replace("prior: 0.02", "prior: 1.5", 1), r"prior: 1\.5 is outside \[0, 1\]"),
-    (lambda t: t.replace("prior: 0.02", "prior: yes", 1), r"prior: expected a number, got bool"),
-    (lambda t: t.replace("  exhaust_temp_cyl1:\n", "  exhaust_temp_cyl7:\n", 1),
-     r"unknown channel 'exhaust_temp_cyl7'"),
-    (lambda t: t.replace("name: injection", "name: injection\nbogus: 1", 1), r"bogus: unknown key"),
-    (lambda t: t.replace("name: injection", "name: injection\nname: again", 1), r"duplicate key 'name'"),
-    (lambda t: "a: &a [1,2,3,4,5,6,7,8,9]\n" + "".join(
-        f"{c}: &{c} [{','.join(['*' + chr(ord(c) - 1)] * 9)}]\n" for c in "bcdefghijklm"),
-     r"too many YAML aliases"),
-], ids=["prior-range", "yes-for-number", "unknown-channel", "unknown-key", "duplicate-key",
-        "alias-bomb"])
-def test_bad_kb_errors_name_file_line_and_key(tmp_path, edit, match):
-    text = shipped("knowledge/injection.yaml").read_text(encoding="utf-8")
-    p = tmp_path / "kb.yaml"
-    p.write_text(edit(text), encoding="utf-8")
-    with pytest.raises(KnowledgeBaseError, match=match):
-        load_kb(p)
 
 
 def test_cli_diagnose_json_and_fail_on(run_cli, tmp_path):

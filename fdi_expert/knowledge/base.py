@@ -49,13 +49,23 @@ class Fault:
 
 
 @dataclass(frozen=True, slots=True)
+class CandidateSensor:
+    """A sensor that is not installed, with the direction each fault would move it."""
+
+    id: str
+    description: str
+    symptoms: dict[str, str]            # fault id -> increase | decrease (absent: no change)
+    provenance: dict
+
+
+@dataclass(frozen=True, slots=True)
 class KnowledgeBase:
     name: str
     channels: tuple[str, ...]
     false_alarm: dict[str, float]
     membership: dict[str, float]       # threshold_z, slope
     faults: tuple[Fault, ...]
-    candidate_sensors: tuple[str, ...] = ()
+    candidate_sensors: tuple[CandidateSensor, ...] = ()
     path: str = ""
     sha256: str = ""
     warnings: tuple[str, ...] = field(default_factory=tuple)
@@ -73,6 +83,7 @@ _TOP = {"schema_version", "kind", "name", "description", "channels", "false_alar
 _FAULT = {"id", "name", "description", "prior", "check_first", "variants", "kind"}
 _VARIANT = {"id", "detail", "weight", "symptoms", "provenance"}
 _SYMPTOM = {"direction", "strength"}
+_CANDIDATE = {"id", "description", "symptoms", "provenance"}
 
 
 class _V:
@@ -216,10 +227,33 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
     if sum(f.prior for f in faults) >= 1.0:
         raise v.err(data, "faults", "faults", "fault priors sum to 1 or more; the no-fault "
                     "hypothesis needs the rest")
+    cands = _candidates(v, data, {f.id for f in faults})
+    return KnowledgeBase(name=str(data.get("name", Path(path).stem)), channels=tuple(chans),
+                         false_alarm=fa, membership=membership, faults=tuple(faults),
+                         candidate_sensors=cands, path=path, sha256=sha256)
+
+
+
+def _candidates(v: _V, data: dict, fault_ids: set[str]) -> tuple[CandidateSensor, ...]:
     cand = data.get("candidate_sensors", []) or []
     if not isinstance(cand, list):
         raise v.err(data, "candidate_sensors", "candidate_sensors", "expected a list")
-    return KnowledgeBase(name=str(data.get("name", Path(path).stem)), channels=tuple(chans),
-                         false_alarm=fa, membership=membership, faults=tuple(faults),
-                         candidate_sensors=tuple(str(c) for c in cand), path=path, sha256=sha256)
-
+    out, seen = [], set()
+    for i, c in enumerate(cand):
+        kp = f"candidate_sensors[{i}]"
+        v.keys(c, _CANDIDATE, kp)
+        cid = v.text(c, "id", f"{kp}.id")
+        if cid in seen or cid in CHANNELS:
+            raise v.err(c, "id", f"{kp}.id", f"'{cid}' is already a channel or a candidate")
+        seen.add(cid)
+        sym = c.get("symptoms", {}) or {}
+        v.keys(sym, fault_ids, f"{kp}.symptoms")
+        for fid, d in sym.items():
+            if d not in DIRECTIONS:
+                raise v.err(sym, fid, f"{kp}.symptoms.{fid}",
+                            f"expected increase or decrease, got {d!r}")
+        out.append(CandidateSensor(cid, v.text(c, "description", f"{kp}.description",
+                                                required=False),
+                                   {str(k): str(d) for k, d in sym.items()},
+                                   to_plain(c.get("provenance", {}) or {})))
+    return tuple(out)

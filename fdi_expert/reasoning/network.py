@@ -1,0 +1,105 @@
+"""The knowledge base's Bayesian network in pgmpy: build, check, export, read back.
+
+pgmpy is the reference here, never the hot path: importing ``pgmpy.models`` costs about 1.6 s
+and 180 MB, so this module is imported only by ``kb compile``, the tests and the benchmarks.
+The network is the one the compiled engine (:mod:`fdi_expert.reasoning.compiled`) evaluates:
+a hypothesis node ``H`` (``no_fault`` and every fault variant, single-fault assumption) with
+one child per symptom channel, states ``decrease``, ``normal``, ``increase``, noisy-OR CPDs
+with a leak.
+
+Hypothesis states are the variant ids with ``.`` replaced by ``_`` (BIF identifiers cannot
+hold dots); :func:`state_name` gives the mapping.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import KnowledgeBaseError
+from ..yamlio import atomic_write_text
+from .compiled import STATES, CompiledNetwork
+
+HYPOTHESIS = "H"
+
+
+def state_name(hypothesis: str) -> str:
+    """The BIF-safe state name of a hypothesis id: ``F1.cyl2.increase`` -> ``F1_cyl2_increase``."""
+    return hypothesis.replace(".", "_").replace("-", "_")
+
+
+def to_pgmpy(net: CompiledNetwork):
+    """A checked ``pgmpy.models.DiscreteBayesianNetwork`` equal to the compiled network.
+
+    Raises
+    ------
+    KnowledgeBaseError
+        If pgmpy's ``check_model`` rejects the network (it should not: that is a bug to report).
+    """
+    from pgmpy.factors.discrete import TabularCPD
+    from pgmpy.models import DiscreteBayesianNetwork
+
+    hyp_states = [state_name(h) for h in net.hypotheses]
+    if len(set(hyp_states)) != len(hyp_states):
+        raise KnowledgeBaseError("two hypothesis ids map to the same network state name: "
+                                 f"{sorted(hyp_states)}")
+    bn = DiscreteBayesianNetwork([(HYPOTHESIS, ch) for ch in net.channels])
+    cpds = [TabularCPD(HYPOTHESIS, len(hyp_states), net.prior.reshape(-1, 1),
+                       state_names={HYPOTHESIS: hyp_states})]
+    for c, ch in enumerate(net.channels):
+        values = net.cpt[:, c, :].T                      # (3 states, n_hypotheses)
+        cpds.append(TabularCPD(ch, 3, values, evidence=[HYPOTHESIS], evidence_card=[len(hyp_states)],
+                               state_names={ch: list(STATES), HYPOTHESIS: hyp_states}))
+    bn.add_cpds(*cpds)
+    try:
+        ok = bn.check_model()
+    except ValueError as exc:
+        raise KnowledgeBaseError(f"pgmpy rejects the compiled network: {exc}") from exc
+    if not ok:
+        raise KnowledgeBaseError("pgmpy rejects the compiled network")
+    return bn
+
+
+def pgmpy_posterior(bn, mu: np.ndarray, channels: tuple[str, ...]) -> np.ndarray:
+    """Exact posterior over H by pgmpy's VariableElimination with virtual evidence.
+
+    ``mu`` has shape (n_channels, 3); a NaN row is an unobserved channel (no evidence).
+    Returns an array of shape (n_hypotheses,) in the network's state order.
+    """
+    from pgmpy.factors.discrete import TabularCPD
+    from pgmpy.inference import VariableElimination
+
+    virtual = [TabularCPD(ch, 3, np.asarray(mu[c], dtype=float).reshape(3, 1),
+                          state_names={ch: list(STATES)})
+               for c, ch in enumerate(channels) if np.all(np.isfinite(mu[c]))]
+    ve = VariableElimination(bn.copy())
+    q = ve.query([HYPOTHESIS], virtual_evidence=virtual or None, show_progress=False)
+    order = [q.state_names[HYPOTHESIS].index(s) for s in bn.get_cpds(HYPOTHESIS).state_names[HYPOTHESIS]]
+    return np.asarray(q.values, dtype=float)[order]
+
+
+def write_network(bn, path: str | Path, *, fmt: str) -> None:
+    """Write the network as BIF or XMLBIF atomically, then read it back with pgmpy to check."""
+    from pgmpy.readwrite import BIFReader, BIFWriter, XMLBIFReader, XMLBIFWriter
+
+    if fmt == "bif":
+        text = str(BIFWriter(bn, round_values=None))
+        reader = BIFReader
+    elif fmt == "xmlbif":
+        text = str(XMLBIFWriter(bn))
+        reader = XMLBIFReader
+    else:
+        raise ValueError(f"unknown network format {fmt!r}; expected bif or xmlbif")
+    back = reader(string=text).get_model()
+    if set(back.nodes()) != set(bn.nodes()) or not back.check_model():
+        raise KnowledgeBaseError(f"{path}: pgmpy cannot read back the {fmt} it wrote")
+    atomic_write_text(Path(path), text)
+
+
+def read_network(path: str | Path, *, fmt: str | None = None):
+    """Read a BIF or XMLBIF file with pgmpy (format from the suffix unless given)."""
+    from pgmpy.readwrite import BIFReader, XMLBIFReader
+
+    fmt = fmt or ("xmlbif" if str(path).endswith((".xml", ".xmlbif")) else "bif")
+    return (XMLBIFReader if fmt == "xmlbif" else BIFReader)(path=str(path)).get_model()

@@ -1,0 +1,299 @@
+"""The knowledge base: validation errors, schema, isolability, the pgmpy network and its
+compiled twin, the fuzzy rules and skfuzzy's ControlSystem, the knowledge editor's workflow."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fdi_expert.errors import KnowledgeBaseError
+from fdi_expert.knowledge.base import kb_from_data, load_kb
+from fdi_expert.knowledge.isolability import isolability
+from fdi_expert.reasoning.compiled import compile_network, posterior
+from fdi_expert.reasoning.fuzzy import memberships
+from fdi_expert.reasoning.rules import activations, compile_rules
+from fdi_expert.resources import shipped
+from fdi_expert.signatures import signature_table
+from fdi_expert.yamlio import dump_yaml, parse_yaml, to_plain
+
+KB_PATH = shipped("knowledge/injection.yaml")
+
+
+@pytest.fixture(scope="module")
+def kb():
+    return load_kb(KB_PATH)
+
+
+@pytest.fixture(scope="module")
+def bn(kb):
+    from fdi_expert.reasoning.network import to_pgmpy
+    return to_pgmpy(compile_network(kb))
+
+
+# -- validation -------------------------------------------------------------------------------
+
+def test_shipped_kb_checks_and_reports_the_f456_group(run_cli):
+    code, out, err = run_cli("kb", "check", KB_PATH)
+    assert code == 0, err
+    assert "ok (6 faults, 21 variants, 11 channels)" in out
+    assert "faults F4, F5, F6 cannot be told apart" in err
+    assert "variant F3 rests on a single symptom" in err
+
+
+_F1 = "- id: F1\n  name: faulty injector\n"
+_BAD = [
+    ("prior-range", lambda t: t.replace("prior: 0.02", "prior: 1.5", 1),
+     r"kb\.yaml:\d+: faults\[0\]\.prior: 1\.5 is outside \[0, 1\]"),
+    ("yes-for-number", lambda t: t.replace("prior: 0.02", "prior: yes", 1),
+     r"faults\[0\]\.prior: expected a number, got bool"),
+    ("strength-range", lambda t: t.replace("strength: 0.95", "strength: -0.2", 1),
+     r"symptoms\.exhaust_temp_cyl1\.strength: -0\.2 is outside \[0, 1\]"),
+    ("false-alarm-range", lambda t: t.replace("default: 0.01", "default: 1.01", 1),
+     r"false_alarm\.default: 1\.01 is outside \[0, 1\]"),
+    ("unknown-channel", lambda t: t.replace("  exhaust_temp_cyl1:\n", "  exhaust_temp_cyl7:\n", 1),
+     r"unknown channel 'exhaust_temp_cyl7'; known: .*exhaust_temp_cyl1\.\.6"),
+    ("unknown-key", lambda t: t.replace("name: injection", "name: injection\nbogus: 1", 1),
+     r"kb\.yaml:\d+: bogus: unknown key"),
+    ("unknown-fault-key", lambda t: t.replace(_F1, _F1 + "  severity: 3\n", 1),
+     r"faults\[0\]\.severity: unknown key"),
+    ("duplicate-key", lambda t: t.replace("name: injection", "name: injection\nname: again", 1),
+     r"duplicate key 'name'"),
+    ("duplicate-fault-id", lambda t: t.replace("- id: F2\n", "- id: F1\n", 1),
+     r"faults\[1\]\.id: duplicate fault id 'F1' \(also faults\[0\]\)"),
+    ("duplicate-variant-id", lambda t: t.replace("id: F1.cyl1.decrease", "id: F1.cyl1.increase", 1),
+     r"faults\[0\]\.variants\[1\]\.id: duplicate variant id 'F1.cyl1.increase'"),
+    ("alias-bomb", lambda t: "a: &a [1,2,3,4,5,6,7,8,9]\n" + "".join(
+        f"{c}: &{c} [{','.join(['*' + chr(ord(c) - 1)] * 9)}]\n" for c in "bcdefghijklm"),
+     r"too many YAML aliases"),
+]
+
+
+@pytest.mark.parametrize(("edit", "match"), [c[1:] for c in _BAD], ids=[c[0] for c in _BAD])
+def test_bad_kb_errors_name_file_line_and_key(tmp_path, edit, match):
+    text = KB_PATH.read_text(encoding="utf-8")
+    p = tmp_path / "kb.yaml"
+    p.write_text(edit(text), encoding="utf-8")
+    with pytest.raises(KnowledgeBaseError, match=match):
+        load_kb(p)
+
+
+def _set(path, value):
+    def edit(data):
+        t = data
+        for k in path[:-1]:
+            t = t[k]
+        if value is None:
+            del t[path[-1]]
+        else:
+            t[path[-1]] = value
+    return edit
+
+
+@pytest.mark.parametrize(("edit", "match"), [
+    (_set(("faults", 2, "variants", 0, "symptoms"), {}),
+     r"kb\.yaml:\S+: faults\[2\]\.variants\[0\]\.symptoms: variant 'F3' has no symptom"),
+    (_set(("faults", 2, "variants"), []), r"faults\[2\]\.variants: fault 'F3' has no variant"),
+    (_set(("faults", 2, "variants"), None), r"faults\[2\]\.variants: fault 'F3' has no variant"),
+    (_set(("faults", 0, "prior"), None), r"faults\[0\]\.prior: missing"),
+    (_set(("faults", 0, "variants", 0, "weight"), 0.5), r"faults\[0\]\.variants: variant weights sum"),
+    (_set(("candidate_sensors", 0, "symptoms"), {"F9": "increase"}),
+     r"candidate_sensors\[0\]\.symptoms\.F9: unknown key; expected one of F1, F2"),
+    (_set(("schema_version",), 2), r"schema_version: version 2 not supported; expected 1"),
+], ids=["no-symptom", "no-variant", "variants-missing", "prior-missing", "weights", "candidate-fault",
+        "schema-version"])
+def test_structural_errors_name_the_key_path(edit, match):
+    data = to_plain(parse_yaml(KB_PATH.read_text(encoding="utf-8"), source="kb.yaml",
+                               error=KnowledgeBaseError))
+    edit(data)
+    with pytest.raises(KnowledgeBaseError, match=match):
+        kb_from_data(data, path="kb.yaml")
+
+
+def test_kb_check_on_a_bad_file_is_one_line_exit_2(run_cli, tmp_path):
+    p = tmp_path / "kb.yaml"
+    p.write_text(KB_PATH.read_text(encoding="utf-8").replace("prior: 0.02", "prior: 7", 1))
+    code, out, err = run_cli("kb", "check", p)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith(f"fdi-expert: error: {p}:") and "faults[0].prior" in err
+
+
+def test_kb_survives_dump_and_load_unchanged(kb, tmp_path):
+    text = KB_PATH.read_text(encoding="utf-8")
+    p = tmp_path / "again.yaml"
+    p.write_text(dump_yaml(to_plain(parse_yaml(text, source="kb", error=KnowledgeBaseError))))
+    again = load_kb(p)
+    assert again.faults == kb.faults and again.channels == kb.channels
+    assert again.false_alarm == kb.false_alarm and again.candidate_sensors == kb.candidate_sensors
+
+
+def test_json_schema_accepts_the_shipped_kb_and_rejects_broken_ones(run_cli):
+    import jsonschema
+    code, out, err = run_cli("kb", "schema")
+    assert code == 0, err
+    schema = json.loads(out)
+    jsonschema.Draft202012Validator.check_schema(schema)
+    data = to_plain(parse_yaml(KB_PATH.read_text(encoding="utf-8"), source="kb",
+                               error=KnowledgeBaseError))
+    jsonschema.validate(data, schema)
+    for path, value in [(("faults", 0, "prior"), 1.5), (("faults", 0, "name"), 3),
+                        (("channels", 0), "exhaust_temp_cyl7"), (("bogus",), 1)]:
+        bad = json.loads(json.dumps(data))
+        target = bad
+        for k in path[:-1]:
+            target = target[k]
+        target[path[-1]] = value
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(bad, schema)
+
+
+# -- the KB reproduces the signature table; isolability ------------------------------------------
+
+def test_shipped_kb_reproduces_the_signature_table(kb, model):
+    by_id = {v.id: v for v in kb.variants}
+    from fdi_expert.knowledge.build import variant_id
+    for sig in signature_table(model):
+        v = by_id[variant_id(sig)]
+        for ch in kb.channels:
+            sym = {s.channel: s.direction for s in v.symptoms}.get(ch)
+            if v.provenance.get("expert") and sig.symptoms[ch] == "0":
+                continue                               # the LHV row's expert additions
+            assert {"+": "increase", "-": "decrease", "0": None}[sig.symptoms[ch]] == sym, (v.id, ch)
+
+
+def test_isolability_is_sign_aware_and_groups_f4_f5_f6(kb, run_cli):
+    iso = isolability(kb)
+    assert [g for g in iso.groups if len(g) > 1] == [("F4", "F5", "F6")]
+    assert iso.isolable["F1"]["F2"] and not iso.isolable["F4"]["F6"]
+    assert iso.detectability["F1"]["exhaust_temp_cyl1"] == "±"
+    assert iso.detectability["F3"]["fuel_filter_inlet_pressure"] == "+"
+    full = [s.sensor for s in iso.splits[("F4", "F5", "F6")] if s.complete]
+    assert "fuel_flow + lift_pump_outlet_pressure" in full
+    code, out, err = run_cli("kb", "isolability", "--format", "json")
+    assert code == 0, err
+    assert ["F4", "F5", "F6"] in json.loads(out)["groups"]
+
+
+def test_opposite_directions_on_the_same_channels_are_isolable(kb):
+    data = to_plain(parse_yaml(KB_PATH.read_text(encoding="utf-8"), source="kb",
+                               error=KnowledgeBaseError))
+    f5 = next(f for f in data["faults"] if f["id"] == "F5")
+    for s in f5["variants"][0]["symptoms"].values():
+        s["direction"] = "increase"
+    iso = isolability(kb_from_data(data, path="kb.yaml"))
+    assert iso.isolable["F5"]["F4"] and not iso.isolable["F4"]["F6"]
+    assert ("F4", "F6") in iso.groups and ("F5",) in iso.groups
+
+
+# -- the network: pgmpy and the compiled engine ---------------------------------------------------
+
+def _random_evidence(net, rng, n):
+    mu = rng.dirichlet([0.7, 0.7, 0.7], size=(n, len(net.channels)))
+    mu[rng.random((n, len(net.channels))) < 0.15] = np.nan             # some unobserved
+    return mu
+
+
+def test_compiled_posterior_equals_pgmpy_exact_inference(kb, bn):
+    from fdi_expert.reasoning.network import pgmpy_posterior
+    net = compile_network(kb)
+    rng = np.random.default_rng(20261212)
+    mu = _random_evidence(net, rng, 25)
+    mu[0] = np.nan                                                    # no evidence at all
+    ours = posterior(net, mu)
+    for i in range(len(mu)):
+        ref = pgmpy_posterior(bn, mu[i], net.channels)
+        assert np.max(np.abs(ours[i] - ref)) <= 1e-9
+    assert np.allclose(ours[0], net.prior)
+
+
+@pytest.mark.parametrize("fmt", ["bif", "xmlbif"])
+def test_network_export_reads_back_with_the_same_posteriors(kb, run_cli, tmp_path, fmt):
+    from fdi_expert.reasoning.network import pgmpy_posterior, read_network
+    out = tmp_path / f"net.{fmt}"
+    code, _, err = run_cli("kb", "compile", KB_PATH, f"--{fmt}", out)
+    assert code == 0, err
+    back = read_network(out, fmt=fmt)
+    assert back.check_model()
+    net = compile_network(kb)
+    mu = _random_evidence(net, np.random.default_rng(7), 3)
+    ours = posterior(net, mu)
+    for i in range(len(mu)):
+        assert np.max(np.abs(pgmpy_posterior(back, mu[i], net.channels) - ours[i])) <= 1e-9
+
+
+# -- fuzzy rules: compiled numpy vs skfuzzy's ControlSystemSimulation ---------------------------
+
+def test_compiled_rules_equal_skfuzzy_control_system(kb):
+    from skfuzzy import control as ctrl
+    from fdi_expert.reasoning.rules import to_skfuzzy
+    rules = compile_rules(kb)
+    universe = np.round(np.linspace(-10, 10, 2001), 10)            # z on a 0.01 grid
+    system, consequents = to_skfuzzy(kb, universe=universe)
+    sim = ctrl.ControlSystemSimulation(system)
+    rng = np.random.default_rng(3)
+    used = sorted({s.channel for v in kb.variants for s in v.symptoms})
+    worst, strongest = 0.0, 0.0
+    for i in range(40):
+        v = kb.variants[i % len(kb.variants)]
+        z = rng.normal(0, 1, len(kb.channels))
+        for s in v.symptoms:                                       # make this rule fire
+            z[kb.channels.index(s.channel)] = rng.uniform(2, 7) * (1 if s.direction == "increase" else -1)
+        z = np.clip(np.round(z, 2), -10, 10)
+        for ch in used:
+            sim.input[ch] = z[kb.channels.index(ch)]
+        sim.compute()
+        ref = np.array([consequents[r].terms["present"].membership_value[sim] for r in rules.variants])
+        ours = activations(rules, memberships(z[None], **kb.membership))[0]
+        worst = max(worst, float(np.max(np.abs(ours - ref))))
+        strongest = max(strongest, float(ours.max()))
+    assert worst <= 1e-9
+    assert strongest > 0.5                                         # the comparison saw real firing
+
+
+def test_rules_ignore_unobserved_channels(kb):
+    rules = compile_rules(kb)
+    mu = memberships(np.full((1, len(kb.channels)), -6.0), **kb.membership)
+    mu[0, 0] = np.nan                                              # power unobserved
+    act = activations(rules, mu)[0]
+    f4 = rules.variants.index("F4")
+    assert act[f4] == pytest.approx(np.mean([s.strength for s in kb.fault("F4").variants[0].symptoms])
+                                    * mu[0, 1, 0])
+
+
+# -- the knowledge editor's workflow (knowledge/README.md), without touching code ----------------
+
+def test_editor_workflow(run_cli, model, tmp_path):
+    import re
+    from fdi_expert.channels import MEASURED
+    from fdi_expert.model.equations import HEALTHY
+    readme = shipped("knowledge/README.md").read_text(encoding="utf-8")
+    block = re.search(r"```yaml\n(.*?)```", readme, re.S).group(1)
+    expert = shipped("knowledge/expert.yaml").read_text(encoding="utf-8")
+    head, tail = expert.split("\ncandidate_sensors:", 1)
+    indent = len(block) - len(block.lstrip(" "))
+    added = "\n".join(line[indent - 2:] for line in block.rstrip().splitlines())
+    (tmp_path / "expert.yaml").write_text(f"{head}\n{added}\ncandidate_sensors:{tail}")
+    kb = tmp_path / "injection.yaml"
+    code, _, err = run_cli("kb", "build", "--expert", tmp_path / "expert.yaml", "--out", kb)
+    assert code == 0, err
+    code, out, err = run_cli("kb", "check", kb)
+    assert code == 0 and "ok (7 faults, 22 variants" in out, err
+    assert "variant S1.cyl3.increase rests on a single symptom" in err
+    code, out, err = run_cli("kb", "isolability", kb, "--format", "json")
+    assert json.loads(out)["isolable"]["S1"]["F1"] is True
+    e = model.estimate(engine_speed=[1500.0], rack_position=[70.0], variation=HEALTHY)
+    meas = {"engine_speed": 1500.0, "rack_position": 70.0,
+            **{ch: float(e[ch][0]) for ch in MEASURED[2:]}}
+    meas["exhaust_temp_cyl3"] += 35.0                              # the drift: +35 K, ~10 sigma
+    snap = tmp_path / "snapshot-with-drift.json"
+    snap.write_text(json.dumps({"measurements": meas}))
+    code, out, err = run_cli("diagnose", snap, "--kb", kb, "--format", "json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["status"] == "fault"
+    assert d["ranking"][0]["fault"] == "S1"
+    assert d["ranking"][0]["detail"] == {"cylinder": 3, "direction": "increase"}
+    code, out, _ = run_cli("diagnose", snap, "--kb", kb)
+    assert "pyrometer" in out                                     # its check_first is shown
