@@ -19,6 +19,7 @@ from .knowledge.isolability import ambiguity_groups
 from .model import EngineModel, load_engine
 from .reasoning.compiled import STATES, CompiledNetwork, compile_network, fault_posterior, posterior
 from .reasoning.fuzzy import memberships
+from .residuals import CommonMode
 from .resources import shipped
 from .snapshot import Snapshot, snapshot_from_mapping
 
@@ -79,6 +80,7 @@ class Diagnoser:
         noise = model.file.noise
         self._bias = np.array([noise[ch].bias for ch in kb.channels])
         self._std = np.array([noise[ch].std for ch in kb.channels])
+        self.common_mode = common_mode_of(model, kb.channels)
 
     # -- arrays ------------------------------------------------------------------------------
     def evaluate(self, data: dict[str, np.ndarray]):
@@ -108,12 +110,12 @@ class Diagnoser:
         res = self.model.residuals(safe)
         R = np.stack([res.get(ch, np.full(n, np.nan)) for ch in self.kb.channels], axis=1)
         R[~inside] = np.nan
-        Z = (R - self._bias) / self._std
+        Z, f = self.common_mode.remove((R - self._bias) / self._std)
         mu = memberships(Z, **self.kb.membership)
         post = posterior(self.net, mu)
         p0, pf = fault_posterior(self.net, post)
         determinate = inside & np.any(np.isfinite(Z), axis=1)
-        return {"residuals": R, "z": Z, "mu": mu, "posterior": post, "p_no_fault": p0,
+        return {"residuals": R, "z": Z, "common_mode": f, "mu": mu, "posterior": post, "p_no_fault": p0,
                 "p_fault": pf, "determinate": determinate, "ok_inputs": ok_in,
                 "running": running, "inside": inside, "invalid": invalid}
 
@@ -211,6 +213,19 @@ class Diagnoser:
                     lines.append(f"{s.channel} normal ({m['normal']:.2f}) weighs against "
                                  f"{r.fault} (expected {s.direction})")
         return lines
+
+
+def common_mode_of(model: EngineModel, channels: tuple[str, ...]) -> CommonMode:
+    """The healthy common mode of the model file's residual correlation, on ``channels``."""
+    f = model.file
+    idx = [f.correlation_channels.index(ch) if ch in f.correlation_channels else -1
+           for ch in channels]
+    corr = np.eye(len(channels))
+    for a, i in enumerate(idx):
+        for b, j in enumerate(idx):
+            if i >= 0 and j >= 0:
+                corr[a, b] = f.correlation[i, j]
+    return CommonMode.from_correlation(corr)
 
 
 def default_kb_path() -> Path:

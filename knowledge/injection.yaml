@@ -18,9 +18,9 @@ channels:
 - turbine_inlet_temp_flywheel
 - turbine_inlet_temp_gear
 false_alarm:
-  default: 0.01
+  default: 0.002
 membership:
-  threshold_z: 2.5
+  threshold_z: 1.5
   slope: 2.5
 faults:
 - id: F1

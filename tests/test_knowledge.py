@@ -50,7 +50,7 @@ _BAD = [
      r"faults\[0\]\.prior: expected a number, got bool"),
     ("strength-range", lambda t: t.replace("strength: 0.95", "strength: -0.2", 1),
      r"symptoms\.exhaust_temp_cyl1\.strength: -0\.2 is outside \[0, 1\]"),
-    ("false-alarm-range", lambda t: t.replace("default: 0.01", "default: 1.01", 1),
+    ("false-alarm-range", lambda t: t.replace("default: 0.002", "default: 1.01", 1),
      r"false_alarm\.default: 1\.01 is outside \[0, 1\]"),
     ("unknown-channel", lambda t: t.replace("  exhaust_temp_cyl1:\n", "  exhaust_temp_cyl7:\n", 1),
      r"unknown channel 'exhaust_temp_cyl7'; known: .*exhaust_temp_cyl1\.\.6"),

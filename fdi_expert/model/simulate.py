@@ -253,21 +253,33 @@ def simulate(model: EngineModel, sc: Scenario) -> dict[str, np.ndarray]:
         for ch in TEMPERATURES:
             out[ch] = first_order_lag(out[ch], tau_s=spec.temperature_tau_s, dt_s=sc.dt_s)
     if sc.noise:
-        rng = np.random.default_rng(sc.seed)
-        for ch in MEASURED:
-            sd = spec.noise_std.get(ch, 0.0)
-            noise = rng.normal(0.0, 1.0, t.size)
-            if ch == "engine_power":
-                sd = sd + spec.power_noise_rel * np.abs(out[ch])
-            out[ch] = out[ch] + sd * noise
-            if ch in TEMPERATURES and spec.probe_bias_std > 0:
-                out[ch] = out[ch] + rng.normal(0.0, spec.probe_bias_std)
+        add_sensor_noise(model, out, np.random.default_rng(sc.seed))
     out["true_fault"] = label
     return out
 
 
+def add_sensor_noise(model: EngineModel, out: dict[str, np.ndarray], rng: np.random.Generator, *,
+                     probe_bias: bool = True) -> None:
+    """Add the model file's sensor noise to true values in place (inputs included).
+
+    ``probe_bias``: one offset per thermocouple for the whole array (a run on one engine); a
+    campaign of independent snapshots from many engines draws it per sample instead (False
+    there means: per-sample offsets).
+    """
+    spec = model.file.sensors
+    n = len(out["engine_speed"])
+    for ch in MEASURED:
+        sd = spec.noise_std.get(ch, 0.0)
+        noise = rng.normal(0.0, 1.0, n)
+        if ch == "engine_power":
+            sd = sd + spec.power_noise_rel * np.abs(out[ch])
+        out[ch] = out[ch] + sd * noise
+        if ch in TEMPERATURES and spec.probe_bias_std > 0:
+            out[ch] = out[ch] + rng.normal(0.0, spec.probe_bias_std, 1 if probe_bias else n)
+
+
 __all__ = ["FAULT_NAMES", "F2_MODES", "FaultEvent", "Scenario", "first_order_lag",
-           "load_scenario", "propeller_rack", "severity_profile", "simulate"]
+           "add_sensor_noise", "load_scenario", "propeller_rack", "severity_profile", "simulate"]
 
 
 def bench_scenario(model: EngineModel, *, n_points: int = 40, hold_s: float = 60.0,

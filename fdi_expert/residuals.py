@@ -1,0 +1,90 @@
+"""Normalising residuals: bias, scale, and the common mode of input-sensor noise.
+
+On a healthy engine the residuals of power and of the eight temperatures move together
+(engine-facts note 9): speed and rack are measured with noise, and 0.3 % of rack travel moves
+the estimated fuel flow by about 0.5 %. In the reference model's healthy data the temperatures
+correlate at 0.9 and power at 0.5. Treated as independent, one noisy rack sample would read as
+a small fuel-flow fault on nine channels at once.
+
+The healthy correlation matrix (written by ``identify`` into the model file) is summarised by
+one common factor, z = g f + e, with loadings g (the leading eigenvector, scaled) and
+independent parts e of variance psi = 1 - g^2. For each snapshot the common-mode score f is
+estimated by generalised least squares with a N(0, 1) prior,
+
+    f_hat = (sum_c g_c z_c / psi_c) / (1 + sum_c g_c^2 / psi_c),
+
+and *clipped to the band healthy input noise can explain* (|f| <= ``common_mode_limit``,
+default 3). What lies inside the band is removed; a fault that moves the fuel flow further
+than input noise could (F4-F6, F2) keeps the rest. The evidence per channel is then
+
+    z*_c = (z_c - g_c clip(f_hat)) / sqrt(psi_c)
+
+which is close to independent N(0, 1) on healthy data, so the network's independence
+assumption holds. Unobserved channels (NaN) drop out of the estimate.
+
+>>> import numpy as np
+>>> R = np.full((3, 3), 0.81) + np.diag([0.19] * 3)        # three channels, one factor g = 0.9
+>>> cm = CommonMode.from_correlation(R)
+>>> np.round(cm.loadings, 3).tolist()
+[0.9, 0.9, 0.9]
+>>> zs, f = cm.remove(np.array([[2.0, 2.0, 2.0]]))        # a common shift is input noise
+>>> (np.round(zs, 6) + 0.0).tolist(), round(float(f[0]), 3)
+([[0.0, 0.0, 0.0]], 2.222)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+LOADING_MIN = 0.3         # channels that load on the factor enter its estimate
+MIN_PSI = 0.04            # an independent part of at least 20 % of the channel's std
+
+
+@dataclass(frozen=True, slots=True)
+class CommonMode:
+    """One-factor model of healthy residual correlation. ``loadings`` shape (n_channels,)."""
+
+    loadings: np.ndarray
+    psi: np.ndarray
+    limit: float = 3.0
+
+    @classmethod
+    def from_correlation(cls, corr: np.ndarray, *, limit: float = 3.0) -> CommonMode:
+        corr = np.asarray(corr, dtype=float)
+        w, v = np.linalg.eigh(corr)
+        g = v[:, -1] * np.sqrt(max(w[-1], 0.0))
+        if g.sum() < 0:
+            g = -g
+        # one-factor refinement: a few iterations of principal-axis factoring
+        for _ in range(20):
+            psi = np.clip(1.0 - g ** 2, MIN_PSI, 1.0)
+            w, v = np.linalg.eigh(corr - np.diag(psi))
+            g = v[:, -1] * np.sqrt(max(w[-1], 0.0))
+            g = -g if g.sum() < 0 else g
+        g = np.clip(g, -np.sqrt(1 - MIN_PSI), np.sqrt(1 - MIN_PSI))
+        return cls(g, 1.0 - g ** 2, limit)
+
+    @classmethod
+    def none(cls, n: int) -> CommonMode:
+        return cls(np.zeros(n), np.ones(n), 0.0)
+
+    def score(self, z: np.ndarray) -> np.ndarray:
+        """Robust common-mode score, shape (n,), from z of shape (n, n_channels); 0 if none loads."""
+        load = np.abs(self.loadings) >= LOADING_MIN
+        if not load.any():
+            return np.zeros(len(z))
+        ratio = z[:, load] / self.loadings[load]
+        out = np.zeros(len(z))
+        some = np.isfinite(ratio).any(axis=1)
+        if some.any():
+            out[some] = np.nanmedian(ratio[some], axis=1)
+        return out
+
+    def remove(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(z*, f_hat): residuals with the healthy common mode removed, and the raw score."""
+        z = np.asarray(z, dtype=float)
+        f = self.score(z)
+        fc = np.clip(f, -self.limit, self.limit)
+        return (z - self.loadings * fc[:, None]) / np.sqrt(self.psi), f
