@@ -76,6 +76,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="exit 1 when a snapshot has status fault")
     _fmt(q)
 
+    q = _sub(sp, "monitor", "diagnose a time series with persistence; one result row per input row",
+             "fdi-expert monitor bench.csv --out results.csv --plot results.png")
+    q.add_argument("series", metavar="SERIES.csv")
+    q.add_argument("--out", required=True, metavar="RESULTS.csv")
+    q.add_argument("--plot", metavar="FIG.png", help="residuals and posteriors over time")
+    q.add_argument("--model", metavar="MODEL.yaml")
+    q.add_argument("--kb", metavar="KB.yaml")
+    q.add_argument("--threshold", type=float, default=0.5,
+                   help="status is 'fault' when p_no_fault stays below this (default 0.5)")
+    q.add_argument("--fail-on", choices=("fault",), default=None,
+                   help="exit 1 when any row has status fault")
+    q.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    _fmt(q)
+
     kb = _sub(sp, "kb", "build and check knowledge bases", "fdi-expert kb check knowledge/injection.yaml")
     ksp = kb.add_subparsers(dest="kb_command", metavar="KB_COMMAND", parser_class=_Parser)
     ksp.required = True
@@ -208,6 +222,61 @@ def _cmd_diagnose(a) -> int:
     return 0
 
 
+def _progress_bar(label: str, enabled: bool):
+    def show(done: int, total: int) -> None:
+        if not enabled or total <= 0:
+            return
+        w = 30
+        k = int(w * done / total)
+        end = "\n" if done >= total else ""
+        print(f"\r{PROG}: {label} [{'#' * k}{'.' * (w - k)}] {done}/{total} rows", end=end,
+              file=sys.stderr, flush=True)
+    return show
+
+
+def _cmd_monitor(a) -> int:
+    from .diagnosis import load_diagnoser
+    from .monitor import Monitor, plot
+    from .series import read_series, write_csv
+
+    if not 0.0 < a.threshold < 1.0:
+        raise _Usage(f"{PROG} monitor: --threshold {a.threshold:g} must lie in (0, 1)")
+    s = read_series(_resolve_shipped(a.series, "examples"), require_monotonic=True)
+    for w in s.warnings:
+        print(f"{PROG}: warning: {w}", file=sys.stderr)
+    if len(s) == 0:
+        from .errors import InputError
+        raise InputError(f"{s.source}: no data rows; expected a header and at least one row")
+    dx = load_diagnoser(model=a.model, kb=a.kb, threshold=a.threshold)
+    mon = Monitor(dx)
+    bar = _progress_bar("monitor", not a.no_progress and len(s) >= 10_000)
+    res = mon.run(s.time, s.channels, progress=bar)
+    for w in res.warnings:
+        print(f"{PROG}: warning: {s.source}: {w}", file=sys.stderr)
+    df = res.to_frame()
+    cols = {c: df[c].to_numpy() for c in df.columns}
+    write_csv(a.out, cols)
+    if a.plot:
+        plot(res, a.plot, threshold_z=dx.kb.membership["threshold_z"], title=Path(s.source).name)
+    summary = [e.to_dict() for e in res.episodes]
+    if a.format == "json":
+        print(json.dumps({"rows": len(s), "out": a.out, "episodes": summary,
+                          "warnings": list(res.warnings)}, indent=2))
+    else:
+        names = {f.id: f.name for f in dx.kb.faults}
+        lines = [f"{len(s)} rows, {len(res.episodes)} episode(s); results in {a.out}"]
+        for e in res.episodes:
+            who = (f"{e.fault} {names[e.fault]}" if len(e.group) == 1 else
+                   f"{', '.join(e.group)} (cannot be told apart by these sensors)")
+            end = f"{e.end:g} s" if e.end is not None else "end of data"
+            det = "".join(f", {k} {v}" for k, v in e.detail.items())
+            lines.append(f"  {e.start:g} s - {end}: {who}{det}, peak p = {e.peak_probability:.2f}")
+        print("\n".join(lines), file=sys.stderr)
+    if a.fail_on == "fault" and res.episodes:
+        return 1
+    return 0
+
+
 def _kb_path(a) -> str:
     from .diagnosis import default_kb_path
     return a.kb if a.kb is not None else str(default_kb_path())
@@ -295,7 +364,7 @@ def _cmd_kb(a) -> int:
 
 
 _COMMANDS = {"identify": _cmd_identify, "simulate": _cmd_simulate, "signatures": _cmd_signatures,
-             "diagnose": _cmd_diagnose, "kb": _cmd_kb}
+             "diagnose": _cmd_diagnose, "monitor": _cmd_monitor, "kb": _cmd_kb}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -83,8 +83,9 @@ class Diagnoser:
         self.common_mode = common_mode_of(model, kb.channels)
 
     # -- arrays ------------------------------------------------------------------------------
-    def evaluate(self, data: dict[str, np.ndarray]):
-        """Batch core: data {channel: (n,)} -> dict of arrays (residuals, z, mu, posteriors)."""
+    def validate(self, data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Range checks and input masks: {'clean': {channel: (n,)}, 'invalid', 'ok_inputs',
+        'running', 'inside'}. An implausible value becomes NaN (invalid, never a fault)."""
         n = len(next(iter(data.values())))
         clean = {}
         invalid = np.zeros((n, len(CHANNELS)), dtype=bool)
@@ -105,19 +106,36 @@ class Diagnoser:
         rng = self.model.file.operating_range
         running = ok_in & (speed >= rng.idle_speed * 0.95)
         inside = running & rng.inside(np.nan_to_num(speed), np.nan_to_num(rack))
-        safe = {**clean, "engine_speed": np.where(ok_in, speed, 1000.0),
-                "rack_position": np.where(ok_in, rack, 50.0)}
-        res = self.model.residuals(safe)
-        R = np.stack([res.get(ch, np.full(n, np.nan)) for ch in self.kb.channels], axis=1)
-        R[~inside] = np.nan
-        Z, f = self.common_mode.remove((R - self._bias) / self._std)
-        mu = memberships(Z, **self.kb.membership)
+        clean["engine_speed"] = np.where(ok_in, speed, 1000.0)     # placeholders, masked below
+        clean["rack_position"] = np.where(ok_in, rack, 50.0)
+        return {"clean": clean, "invalid": invalid, "ok_inputs": ok_in, "running": running,
+                "inside": inside, "n": n}
+
+    def normalise(self, R: np.ndarray) -> np.ndarray:
+        """z = (r - bias) / sigma, shape (n, n_channels)."""
+        return (R - self._bias) / self._std
+
+    def infer(self, z_star: np.ndarray) -> dict[str, np.ndarray]:
+        """Evidence (decorrelated z*, NaN = unobserved) -> memberships and posteriors."""
+        mu = memberships(z_star, **self.kb.membership)
         post = posterior(self.net, mu)
         p0, pf = fault_posterior(self.net, post)
-        determinate = inside & np.any(np.isfinite(Z), axis=1)
-        return {"residuals": R, "z": Z, "common_mode": f, "mu": mu, "posterior": post, "p_no_fault": p0,
-                "p_fault": pf, "determinate": determinate, "ok_inputs": ok_in,
-                "running": running, "inside": inside, "invalid": invalid}
+        return {"mu": mu, "posterior": post, "p_no_fault": p0, "p_fault": pf}
+
+    # -- arrays ------------------------------------------------------------------------------
+    def evaluate(self, data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Batch core: data {channel: (n,)} -> dict of arrays (residuals, z, mu, posteriors)."""
+        v = self.validate(data)
+        n = v["n"]
+        res = self.model.residuals(v["clean"])
+        R = np.stack([res.get(ch, np.full(n, np.nan)) for ch in self.kb.channels], axis=1)
+        R[~v["inside"]] = np.nan
+        Z, f = self.common_mode.remove(self.normalise(R))
+        out = self.infer(Z)
+        determinate = v["inside"] & np.any(np.isfinite(Z), axis=1)
+        return {"residuals": R, "z": Z, "common_mode": f, **out, "determinate": determinate,
+                "ok_inputs": v["ok_inputs"], "running": v["running"], "inside": v["inside"],
+                "invalid": v["invalid"]}
 
     # -- one snapshot ------------------------------------------------------------------------
     def diagnose(self, measurements: dict | Snapshot) -> Diagnosis:

@@ -1,0 +1,326 @@
+"""Diagnosis over time: persistence, transient suppression, hysteresis, episodes.
+
+Per row of a series (all arrays, no per-row Python except the hysteresis scan):
+
+1. validation as for snapshots; residuals at the measured speed and rack, with the model's
+   temperature estimates passed through the thermocouple lag (``sensors.temperature_tau_s``)
+   so that load changes do not show up as temperature residuals;
+2. z = (r - bias) / sigma, clipped to +-``clip_z`` (one wild sample cannot raise an alarm on
+   its own), then an EWMA per channel, ``y_t = (1 - lambda) y_(t-1) + lambda z_t``,
+   frozen (not updated) while speed or rack change fast and for ``hold_off_s`` after, and while
+   a channel is unobserved: a small persistent fault that one noisy sample hides builds up,
+   a transient does not;
+3. the EWMA is normalised by its own healthy spread and its healthy common mode removed, both
+   measured once per model on a seeded healthy simulation of that model (calibration);
+4. memberships and posteriors as for snapshots;
+5. status with hysteresis: ``fault`` after ``on_rows`` rows with p_no_fault below the
+   threshold, back to ``normal`` after ``off_rows`` rows above ``off_threshold``;
+   ``indeterminate`` where no residual can be formed;
+6. episodes: each stretch of ``fault`` with its start, end, leading fault and peak probability.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import lfilter
+
+from .channels import TEMPERATURES
+from .diagnosis import Diagnoser
+from .model.simulate import Scenario, first_order_lag, propeller_rack, simulate
+from .residuals import CommonMode
+
+
+@dataclass(frozen=True, slots=True)
+class MonitorSettings:
+    """How evidence accumulates over time. Rates are per second of the series' time."""
+
+    ewma_lambda: float = 0.05          # weight of the newest row: about 20 s of memory
+    off_threshold: float = 0.8         # p_no_fault above this for off_rows rows ends an episode
+    on_rows: int = 10
+    off_rows: int = 30
+    rack_rate: float = 0.3             # %/s, on a 10 s moving average: above it, a transient
+    speed_rate: float = 3.0            # rpm/s, likewise
+    hold_off_s: float = 30.0           # after a transient (about 3 thermocouple time constants)
+    clip_z: float = 4.0                # a single sample moves the EWMA by at most lambda x this
+    calibration_seed: int = 20261212
+
+
+@dataclass(frozen=True, slots=True)
+class Episode:
+    start: float
+    end: float | None                  # None: still open at the end of the series
+    fault: str
+    group: tuple[str, ...]
+    peak_probability: float            # of the fault's ambiguity group (the fault if alone)
+    detail: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"start": self.start, "end": self.end, "fault": self.fault,
+                "group": list(self.group), "peak_probability": self.peak_probability,
+                "detail": dict(self.detail)}
+
+
+@dataclass(frozen=True, slots=True)
+class MonitorResult:
+    """Arrays of shape (n,) or (n, k), one row per input row."""
+
+    time: np.ndarray
+    status: np.ndarray                 # "fault" | "normal" | "indeterminate"
+    p_no_fault: np.ndarray
+    p_fault: np.ndarray                # (n, n_faults)
+    faults: tuple[str, ...]
+    top_fault: np.ndarray              # "" where status is not fault
+    transient: np.ndarray
+    evidence: np.ndarray               # (n, n_channels) normalised accumulated residuals z*
+    channels: tuple[str, ...]
+    episodes: tuple[Episode, ...]
+    warnings: tuple[str, ...]
+
+    def to_frame(self):
+        import pandas as pd
+        cols = {"time": self.time, "status": self.status, "p_no_fault": self.p_no_fault}
+        for k, f in enumerate(self.faults):
+            cols[f"p_{f}"] = self.p_fault[:, k]
+        cols["top_fault"] = self.top_fault
+        cols["transient"] = self.transient.astype(int)
+        for c, ch in enumerate(self.channels):
+            cols[f"z_{ch}"] = self.evidence[:, c]
+        return pd.DataFrame(cols)
+
+
+def _moving_average(x: np.ndarray, k: int) -> np.ndarray:
+    c = np.cumsum(np.insert(np.nan_to_num(x), 0, 0.0))
+    out = np.empty_like(x)
+    k = max(1, min(k, x.size))
+    out[k - 1:] = (c[k:] - c[:-k]) / k
+    out[:k - 1] = c[1:k] / np.arange(1, k)
+    return out
+
+
+def transients(time: np.ndarray, speed: np.ndarray, rack: np.ndarray,
+               s: MonitorSettings) -> np.ndarray:
+    """Rows where speed or rack change fast, and the hold-off after them, shape (n,) bool."""
+    n = time.size
+    if n < 2:
+        return np.zeros(n, dtype=bool)
+    dt = np.diff(time, prepend=time[0] - 1.0)
+    dt = np.where(dt > 0, dt, 1.0)
+    k = max(int(round(10.0 / np.median(dt))), 1)
+    fast = np.zeros(n, dtype=bool)
+    for x, lim in ((speed, s.speed_rate), (rack, s.rack_rate)):
+        rate = np.abs(np.diff(_moving_average(x, k), prepend=np.nan)) / dt
+        fast |= np.nan_to_num(rate) > lim
+    if not fast.any():
+        return fast
+    # hold-off: a row is transient if a fast row lies within hold_off_s before it
+    last = np.where(fast, time, -np.inf)
+    last = np.maximum.accumulate(last)
+    return (time - last) <= s.hold_off_s
+
+
+def ewma_frozen(z: np.ndarray, frozen: np.ndarray, lam: float) -> np.ndarray:
+    """EWMA down the rows of z (n, C), not updated where ``frozen`` (n,) or z is NaN.
+
+    Evaluated with ``scipy.signal.lfilter`` on each run of updatable rows, carrying the state.
+    """
+    n, C = z.shape
+    out = np.full((n, C), np.nan)
+    for c in range(C):
+        upd = ~frozen & np.isfinite(z[:, c])
+        state = 0.0
+        idx = np.flatnonzero(upd)
+        if idx.size == 0:
+            continue
+        breaks = np.flatnonzero(np.diff(idx) > 1) + 1
+        y_col = np.full(n, np.nan)
+        for run in np.split(idx, breaks):
+            y, _ = lfilter([lam], [1.0, -(1.0 - lam)], z[run, c], zi=[(1.0 - lam) * state])
+            y_col[run] = y
+            state = float(y[-1])
+        # carry the last value over frozen rows (the evidence holds), NaN before the first
+        filled = np.where(np.isfinite(y_col), y_col, np.nan)
+        pos = np.where(np.isfinite(filled), np.arange(n), -1)
+        pos = np.maximum.accumulate(pos)
+        carried = np.where(pos >= 0, filled[np.maximum(pos, 0)], np.nan)
+        out[:, c] = np.where(np.isfinite(z[:, c]) | frozen, carried, np.nan)
+    return out
+
+
+class Monitor:
+    """A diagnoser plus the persistence layer; calibrated once, then immutable."""
+
+    def __init__(self, dx: Diagnoser, settings: MonitorSettings | None = None):
+        self.dx = dx
+        self.settings = settings or MonitorSettings()
+        self._temp_cols = [c for c, ch in enumerate(dx.kb.channels) if ch in TEMPERATURES]
+        self.scale, self.common_mode = self._calibrate()
+
+    # -- stages ------------------------------------------------------------------------------
+    def accumulate(self, time: np.ndarray, data: dict[str, np.ndarray]):
+        """Residuals -> z -> frozen EWMA; returns (y (n, C), transient, validation)."""
+        dx = self.dx
+        v = dx.validate(data)
+        n = v["n"]
+        clean = v["clean"]
+        est = dx.model.estimate(engine_speed=clean["engine_speed"],
+                                rack_position=clean["rack_position"])
+        dt = float(np.median(np.diff(time))) if n > 1 else 1.0
+        tau = dx.model.file.sensors.temperature_tau_s
+        R = np.full((n, len(dx.kb.channels)), np.nan)
+        for c, ch in enumerate(dx.kb.channels):
+            if ch not in clean:
+                continue
+            e = np.asarray(est[ch], dtype=float)
+            if c in self._temp_cols and dt > 0:
+                e = first_order_lag(e, tau_s=tau, dt_s=dt)
+            R[:, c] = clean[ch] - e
+        R[~v["inside"]] = np.nan
+        z = dx.normalise(R)
+        tr = transients(time, np.where(v["ok_inputs"], clean["engine_speed"], np.nan),
+                        np.where(v["ok_inputs"], clean["rack_position"], np.nan), self.settings)
+        z = np.clip(z, -self.settings.clip_z, self.settings.clip_z)   # NaN stays NaN
+        y = ewma_frozen(z, tr | ~v["inside"], self.settings.ewma_lambda)
+        return y, tr, v
+
+    def _calibrate(self) -> tuple[np.ndarray, CommonMode]:
+        """Healthy spread and common mode of the EWMA, from a seeded simulation of the model."""
+        m = self.dx.model
+        speeds = np.array([1000.0, 1300.0, 1600.0, 1800.0])
+        lo, hi = m.file.operating_range.engine_speed
+        speeds = np.clip(speeds, lo + 1, hi - 1)
+        racks = propeller_rack(m, speeds)
+        hold = 900
+        t = np.arange(hold * speeds.size, dtype=float)
+        sc = Scenario(name="calibration", seed=self.settings.calibration_seed, dt_s=1.0, time=t,
+                      engine_speed=np.repeat(speeds, hold), rack_position=np.repeat(racks, hold),
+                      faults=(), noise=True, lag=True)
+        run = simulate(m, sc)
+        y, tr, v = self.accumulate(t, {k: run[k] for k in run if k not in ("time", "true_fault")})
+        warm = (t % hold) > 200
+        ok = warm & ~tr & v["inside"]
+        yy = y[ok]
+        scale = np.nanstd(yy, axis=0)
+        scale = np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
+        corr = np.corrcoef(np.nan_to_num(yy / scale).T)
+        return scale, CommonMode.from_correlation(np.nan_to_num(corr) + 0 * np.eye(len(scale)))
+
+    # -- the run -----------------------------------------------------------------------------
+    def run(self, time: np.ndarray, data: dict[str, np.ndarray], *, progress=None) -> MonitorResult:
+        """Diagnose a series. ``progress(done, total)`` is called as chunks finish (for a bar)."""
+        dx, s = self.dx, self.settings
+        n = time.size
+        y, tr, v = self.accumulate(time, data)
+        if progress:
+            progress(n // 2, n)
+        z_star, _ = self.common_mode.remove(y / self.scale)
+        inf = dx.infer(z_star)
+        p0, pf = inf["p_no_fault"], inf["p_fault"]
+        determinate = v["inside"] & np.any(np.isfinite(z_star), axis=1)
+        status = self._hysteresis(p0, determinate, tr)
+        faults = dx.net.faults
+        top = np.array(faults)[np.argmax(pf, axis=1)] if len(faults) else np.full(n, "")
+        top = np.where(status == "fault", top, "")
+        p0 = np.where(determinate, p0, np.nan)
+        pf = np.where(determinate[:, None], pf, np.nan)
+        episodes = self._episodes(time, status, pf, inf["posterior"])
+        warnings = []
+        if (~v["inside"] & v["ok_inputs"]).any():
+            warnings.append(f"{int((~v['inside'] & v['ok_inputs']).sum())} row(s) outside the "
+                            "model's identified range or below idle: indeterminate")
+        if (~v["ok_inputs"]).any():
+            warnings.append(f"{int((~v['ok_inputs']).sum())} row(s) without a valid speed or "
+                            "rack: indeterminate")
+        if v["invalid"].any():
+            from .channels import CHANNELS
+            names = [ch for j, ch in enumerate(CHANNELS) if v["invalid"][:, j].any()]
+            warnings.append(f"implausible values (sensor problem, excluded) in: {', '.join(names)}")
+        if progress:
+            progress(n, n)
+        return MonitorResult(time, status, p0, pf, faults, top, tr, z_star, dx.kb.channels,
+                             episodes, tuple(warnings))
+
+    def _hysteresis(self, p0, determinate, transient) -> np.ndarray:
+        s, thr = self.settings, self.dx.threshold
+        n = p0.size
+        out = np.empty(n, dtype=object)
+        state, run_on, run_off = "normal", 0, 0
+        below = (p0 < thr) & determinate
+        above = (p0 > s.off_threshold) & determinate
+        for i in range(n):
+            if not determinate[i]:
+                out[i] = "indeterminate"
+                continue
+            if state == "normal":
+                run_on = run_on + 1 if (below[i] and not transient[i]) else 0
+                if run_on >= s.on_rows:
+                    state, run_off = "fault", 0
+            else:
+                run_off = run_off + 1 if above[i] else 0
+                if run_off >= s.off_rows:
+                    state, run_on = "normal", 0
+            out[i] = state
+        return out.astype(str)
+
+    def _episodes(self, time, status, pf, post) -> tuple[Episode, ...]:
+        is_f = status == "fault"
+        if not is_f.any():
+            return ()
+        edges = np.flatnonzero(np.diff(np.r_[0, is_f.astype(int), 0]))
+        out = []
+        kb = self.dx.kb
+        for a, b in zip(edges[::2], edges[1::2]):
+            seg = np.nan_to_num(pf[a:b])
+            k = int(np.argmax(seg.sum(axis=0)))
+            fid = self.dx.net.faults[k]
+            hs = [h for h in range(1, len(self.dx.net.hypotheses)) if self.dx.net.fault_index[h] == k]
+            best = max(hs, key=lambda h: post[a:b, h].sum())
+            group = self.dx.groups[fid]
+            gk = [self.dx.net.faults.index(g) for g in group]
+            out.append(Episode(float(time[a]), float(time[b]) if b < time.size else None, fid,
+                               group, float(seg[:, gk].sum(axis=1).max()),
+                               kb.variants[best - 1].detail))
+        return tuple(out)
+
+
+def plot(result: MonitorResult, path, *, threshold_z: float, title: str = "") -> None:
+    """Residuals with their thresholds and the posteriors over time (paper Fig. 6-9)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from pathlib import Path
+    import os
+    import tempfile
+
+    t = result.time
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(11, 7), sharex=True)
+    for c, ch in enumerate(result.channels):
+        a1.plot(t, result.evidence[:, c], lw=0.8, label=ch)
+    for th in (threshold_z, -threshold_z):
+        a1.axhline(th, color="k", ls="--", lw=0.8)
+    a1.set_yscale("symlog", linthresh=max(2 * threshold_z, 1.0))
+    a1.set_ylabel("accumulated residual z* (symlog)")
+    a1.legend(fontsize=6, ncol=4, loc="upper left")
+    a2.plot(t, result.p_no_fault, color="k", lw=1.2, label="no fault")
+    for k, f in enumerate(result.faults):
+        a2.plot(t, result.p_fault[:, k], lw=1.0, label=f)
+    for e in result.episodes:
+        a2.axvspan(e.start, e.end if e.end is not None else t[-1], color="r", alpha=0.08)
+    a2.set_ylim(-0.02, 1.02)
+    a2.set_ylabel("posterior probability")
+    a2.set_xlabel("time (s)")
+    a2.legend(fontsize=7, ncol=4, loc="center left")
+    if title:
+        a1.set_title(title)
+    fig.tight_layout()
+    p = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=p.suffix or ".png", dir=p.parent or ".")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, p)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
