@@ -1,0 +1,1 @@
+"""The knowledge base: YAML schema, loading and validation, building from signatures, isolability."""
