@@ -90,6 +90,16 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     _fmt(q)
 
+    q = _sub(sp, "evaluate", "Monte-Carlo campaign through the full pipeline: detection, false "
+             "alarms, isolation, confusion, delays",
+             "fdi-expert evaluate campaigns/default.yaml --compare my-edited-kb.yaml")
+    q.add_argument("campaign", metavar="CAMPAIGN.yaml")
+    q.add_argument("--model", metavar="MODEL.yaml", help="reference model (default: shipped)")
+    q.add_argument("--kb", metavar="KB.yaml")
+    q.add_argument("--compare", metavar="KB2.yaml",
+                   help="run the same campaign with this knowledge base and show the changes")
+    _fmt(q)
+
     kb = _sub(sp, "kb", "build and check knowledge bases", "fdi-expert kb check knowledge/injection.yaml")
     ksp = kb.add_subparsers(dest="kb_command", metavar="KB_COMMAND", parser_class=_Parser)
     ksp.required = True
@@ -277,6 +287,29 @@ def _cmd_monitor(a) -> int:
     return 0
 
 
+def _cmd_evaluate(a) -> int:
+    from .diagnosis import default_kb_path
+    from .evaluate import format_report, load_campaign, run_campaign
+    from .knowledge.base import load_kb
+    from .model import load_engine
+
+    camp = load_campaign(_resolve_shipped(a.campaign, "campaigns"))
+    model = load_engine(a.model)
+    kb = load_kb(a.kb if a.kb else default_kb_path())
+    other = load_kb(a.compare) if a.compare else None
+    base = run_campaign(camp, model=model, kb=kb)
+    if other is None:
+        print(json.dumps(base, indent=2) if a.format == "json" else format_report(base))
+        return 0
+    new = run_campaign(camp, model=model, kb=other)
+    if a.format == "json":
+        print(json.dumps({"base": base, "compare": new}, indent=2))
+    else:
+        print(f"with {a.compare} (changes against {kb.path} in points)\n"
+              + format_report(new, against=base))
+    return 0
+
+
 def _kb_path(a) -> str:
     from .diagnosis import default_kb_path
     return a.kb if a.kb is not None else str(default_kb_path())
@@ -364,7 +397,8 @@ def _cmd_kb(a) -> int:
 
 
 _COMMANDS = {"identify": _cmd_identify, "simulate": _cmd_simulate, "signatures": _cmd_signatures,
-             "diagnose": _cmd_diagnose, "monitor": _cmd_monitor, "kb": _cmd_kb}
+             "diagnose": _cmd_diagnose, "monitor": _cmd_monitor,
+             "evaluate": _cmd_evaluate, "kb": _cmd_kb}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,7 +22,8 @@ A campaign (YAML)::
 
 Measures (those of the diagnosis benchmarks): detection rate (faulty samples flagged), false
 alarm rate (healthy samples flagged), isolation accuracy (the true fault, or a fault of its
-ambiguity group, ranked first, over faulty samples), the mean probability of the true fault on
+ambiguity group, ranked first, over the detected faulty samples; for a monitor run, over the
+last 10 % of the run), the mean probability of the true fault on
 detected samples, a confusion matrix per fault, and for series the detection delay.
 
 ``unseen`` is an engine the team has not fitted: the reference with its constants moved by
@@ -218,7 +219,8 @@ def score_snapshots(dx, data, specs, sev) -> dict[str, Any]:
         "healthy": int(healthy.sum()), "faulty": int((~healthy).sum()),
         "false_alarm_rate": _rate(int(flagged[healthy].sum()), int(healthy.sum())),
         "detection_rate": _rate(int(flagged[~healthy].sum()), int((~healthy).sum())),
-        "isolation_accuracy": _rate(int(group_ok[~healthy].sum()), int((~healthy).sum())),
+        "isolation_accuracy": _rate(int(group_ok[flagged & ~healthy].sum()),
+                                    int((flagged & ~healthy).sum())),
         "mean_p_true_detected": float(np.nanmean(p_true[flagged & ~healthy]))
         if (flagged & ~healthy).any() else None,
         "indeterminate": int((~out["determinate"]).sum()),
@@ -230,7 +232,7 @@ def score_snapshots(dx, data, specs, sev) -> dict[str, Any]:
         if not m.any():
             continue
         row = {"n": int(m.sum()), "detection_rate": _rate(int(flagged[m].sum()), int(m.sum())),
-               "isolation_accuracy": _rate(int(group_ok[m].sum()), int(m.sum()))}
+               "isolation_accuracy": _rate(int(group_ok[m & flagged].sum()), int((m & flagged).sum()))}
         if f == "F1":      # the sub-hypothesis: right cylinder and direction
             best = out["posterior"][:, 1:].argmax(axis=1)
             ok = [dx.kb.variants[best[i]].detail == specs[i].detail() for i in np.flatnonzero(m)]
@@ -243,7 +245,7 @@ def score_snapshots(dx, data, specs, sev) -> dict[str, Any]:
         m = (~healthy) & (sev == s)
         res["per_severity"][f"{s:g}"] = {
             "detection_rate": _rate(int(flagged[m].sum()), int(m.sum())),
-            "isolation_accuracy": _rate(int(group_ok[m].sum()), int(m.sum()))}
+            "isolation_accuracy": _rate(int(group_ok[m & flagged].sum()), int((m & flagged).sum()))}
     return res
 
 
@@ -264,3 +266,151 @@ def diagnosis_model(c: Campaign, truth: EngineModel, reference: EngineModel) -> 
     run = simulate(truth, bench_scenario(truth, n_points=80, hold_s=50, seed=c.seed + 1))
     return EngineModel(identify(run, prior=reference.file, source=f"{c.name}-bench",
                                 sha256="0" * 64).model)
+
+
+def series_runs(truth: EngineModel, plan: SeriesPlan, rng: np.random.Generator,
+                speed: tuple[float, float] = (1000.0, 1800.0)):
+    """Monitor runs: (label spec or None, severity, data dict, time) for healthy and faulty runs."""
+    from .model.simulate import FaultEvent, Scenario, simulate
+    variants = all_variants()
+    by_fault: dict[str, list[FaultSpec]] = {}
+    for v in variants:
+        by_fault.setdefault(v.fault, []).append(v)
+    jobs: list[tuple[FaultSpec | None, float]] = []
+    for _ in range(plan.runs_per_fault):
+        jobs.append((None, 0.0))
+        for f, vs in by_fault.items():
+            for s in plan.severities:
+                jobs.append((vs[int(rng.integers(len(vs)))], s))
+    n = int(round(plan.duration_s))
+    t = np.arange(n, dtype=float)
+    for spec, sev in jobs:
+        n_op = float(rng.uniform(*speed))
+        x_op = float(propeller_rack(truth, [n_op])[0] * rng.uniform(0.9, 1.1))
+        faults = () if spec is None else (FaultEvent(spec, plan.onset_s, None, sev),)
+        sc = Scenario(name="campaign", seed=int(rng.integers(2 ** 31)), dt_s=1.0, time=t,
+                      engine_speed=np.full(n, n_op), rack_position=np.full(n, x_op),
+                      faults=faults, noise=True, lag=True)
+        run = simulate(truth, sc)
+        yield spec, sev, {k: v for k, v in run.items() if k not in ("time", "true_fault")}, t
+
+
+def score_series(dx, truth: EngineModel, plan: SeriesPlan, rng: np.random.Generator) -> dict[str, Any]:
+    from .monitor import Monitor
+    mon = Monitor(dx)
+    rows = []
+    for spec, sev, data, t in series_runs(truth, plan, rng):
+        res = mon.run(t, data)
+        before = t < plan.onset_s
+        after = ~before
+        flagged = res.status == "fault"
+        alarm_before = bool(flagged[before].any())
+        if spec is None:
+            rows.append({"fault": None, "false_alarm": bool(flagged.any()),
+                         "healthy_rows_flagged": float(flagged.mean())})
+            continue
+        hit = np.flatnonzero(flagged & after)
+        tail = after & (t >= t[-1] - 0.1 * (t[-1] - plan.onset_s))
+        top = res.top_fault[tail]
+        ok = bool(hit.size) and np.mean(np.isin(top, list(dx.groups[spec.fault]))) >= 0.5
+        rows.append({"fault": spec.fault, "severity": sev, "detected": bool(hit.size),
+                     "delay_s": float(t[hit[0]] - plan.onset_s) if hit.size else None,
+                     "isolated": ok, "false_alarm": alarm_before})
+    healthy = [r for r in rows if r["fault"] is None]
+    faulty = [r for r in rows if r["fault"] is not None]
+    out: dict[str, Any] = {
+        "runs": len(rows), "duration_s": plan.duration_s, "onset_s": plan.onset_s,
+        "false_alarm_rate": _rate(sum(r["false_alarm"] for r in healthy), len(healthy)),
+        "detection_rate": _rate(sum(r["detected"] for r in faulty), len(faulty)),
+        "isolation_accuracy": _rate(sum(r["isolated"] for r in faulty),
+                                    sum(r["detected"] for r in faulty)),
+        "alarms_before_onset": sum(r["false_alarm"] for r in faulty), "per_fault": {}}
+    for f in dx.net.faults:
+        rs = [r for r in faulty if r["fault"] == f]
+        if not rs:
+            continue
+        delays = [r["delay_s"] for r in rs if r["delay_s"] is not None]
+        out["per_fault"][f] = {"runs": len(rs),
+                               "detection_rate": _rate(sum(r["detected"] for r in rs), len(rs)),
+                               "isolation_accuracy": _rate(sum(r["isolated"] for r in rs),
+                                                           sum(r["detected"] for r in rs)),
+                               "median_delay_s": float(np.median(delays)) if delays else None,
+                               "max_delay_s": float(np.max(delays)) if delays else None}
+    return out
+
+
+def run_campaign(c: Campaign, *, model: EngineModel | None = None, kb=None) -> dict[str, Any]:
+    """Run a campaign; ``model``/``kb`` override the shipped ones (``kb`` a KnowledgeBase)."""
+    from .diagnosis import Diagnoser, default_kb_path
+    from .knowledge.base import load_kb
+    from .model import load_default_model
+    reference = model or load_default_model()
+    truth = truth_engine(c, reference)
+    diag_model = diagnosis_model(c, truth, reference)
+    kb = kb or load_kb(default_kb_path())
+    dx = Diagnoser(diag_model, kb)
+    report: dict[str, Any] = {"campaign": c.name, "seed": c.seed, "truth": truth.file.name,
+                              "identified": c.identify, "kb": {"path": kb.path, "sha256": kb.sha256}}
+    if c.snapshots is not None:
+        rng = np.random.default_rng(c.seed)
+        data, specs, sev = snapshot_data(truth, c.snapshots, rng)
+        report["snapshots"] = score_snapshots(dx, data, specs, sev)
+    if c.series is not None:
+        report["series"] = score_series(dx, truth, c.series, np.random.default_rng(c.seed + 7))
+    return report
+
+
+def _pct(x) -> str:
+    return "   -  " if x is None else f"{100 * x:5.1f}%"
+
+
+def format_report(r: dict[str, Any], *, against: dict[str, Any] | None = None) -> str:
+    """The campaign report as text; with ``against``, each figure with its change."""
+    def fig(section, key, sub=None):
+        def get(rep):
+            d = rep.get(section, {})
+            d = d.get("per_fault", {}).get(sub, {}) if sub else d
+            return d.get(key)
+        v = get(r)
+        s = _pct(v)
+        if against is not None:
+            w = get(against)
+            if v is not None and w is not None and abs(v - w) > 1e-12:
+                s += f" ({100 * (v - w):+.1f})"
+        return s
+
+    lines = [f"campaign {r['campaign']} (seed {r['seed']}), data from engine '{r['truth']}'"
+             + (", model identified on its bench data" if r["identified"] else "")]
+    for section, what in (("snapshots", "snapshots"), ("series", "monitor runs")):
+        if section not in r:
+            continue
+        s = r[section]
+        lines.append("")
+        n = (f"{s['healthy']} healthy, {s['faulty']} faulty {what}" if section == "snapshots"
+             else f"{s['runs']} {what} of {s['duration_s']:g} s, fault onset at {s['onset_s']:g} s")
+        lines.append(f"{section}: {n}")
+        lines.append(f"  false alarms {fig(section, 'false_alarm_rate')}   detection "
+                     f"{fig(section, 'detection_rate')}   isolation {fig(section, 'isolation_accuracy')}")
+        if section == "snapshots" and s.get("mean_p_true_detected") is not None:
+            lines.append(f"  mean probability of the true fault when detected: "
+                         f"{s['mean_p_true_detected']:.2f}")
+        lines.append("  fault   detection  isolation" + ("  median/max delay" if section == "series" else ""))
+        for f, row in s["per_fault"].items():
+            extra = ""
+            if section == "series":
+                md, mx = row.get("median_delay_s"), row.get("max_delay_s")
+                extra = f"  {md:.0f} / {mx:.0f} s" if md is not None else "  -"
+            if "sub_hypothesis_accuracy" in row:
+                extra += f"  (cylinder and direction right: {_pct(row['sub_hypothesis_accuracy'])})"
+            lines.append(f"  {f:<6} {fig(section, 'detection_rate', f):>10} "
+                         f"{fig(section, 'isolation_accuracy', f):>10}{extra}")
+        if section == "snapshots":
+            lines.append("  by severity: " + ", ".join(
+                f"{k}: det {_pct(v['detection_rate']).strip()} iso {_pct(v['isolation_accuracy']).strip()}"
+                for k, v in s["per_severity"].items()))
+            lines.append("  confusion (rows: true fault; columns: flagged as)")
+            labels = list(next(iter(s["confusion"].values())).keys())
+            lines.append("           " + " ".join(f"{lab[:8]:>8}" for lab in labels))
+            for f, row in s["confusion"].items():
+                lines.append(f"  {f:<8} " + " ".join(f"{row[lab]:>8}" for lab in labels))
+    return "\n".join(lines)

@@ -174,7 +174,11 @@ class Monitor:
                 continue
             e = np.asarray(est[ch], dtype=float)
             if c in self._temp_cols and dt > 0:
-                e = first_order_lag(e, tau_s=tau, dt_s=dt)
+                # start from the median of the first estimates: one noisy first sample of
+                # speed or rack must not offset the lagged estimate for a whole time constant
+                k = max(int(round(tau / dt)), 1)
+                init = float(np.nanmedian(e[:k])) if np.isfinite(e[:k]).any() else None
+                e = first_order_lag(e, tau_s=tau, dt_s=dt, initial=init)
             R[:, c] = clean[ch] - e
         R[~v["inside"]] = np.nan
         z = dx.normalise(R)

@@ -218,12 +218,14 @@ def severity_profile(ev: FaultEvent, time: np.ndarray) -> np.ndarray:
     return s
 
 
-def first_order_lag(u: np.ndarray, *, tau_s: float, dt_s: float) -> np.ndarray:
-    """Thermocouple lag: exact discretisation of dy/dt = (u - y)/tau, starting at steady state."""
-    if tau_s <= 0:
+def first_order_lag(u: np.ndarray, *, tau_s: float, dt_s: float,
+                    initial: float | None = None) -> np.ndarray:
+    """Thermocouple lag: exact discretisation of dy/dt = (u - y)/tau, starting at steady state
+    (at ``initial``, default ``u[0]``)."""
+    if tau_s <= 0 or u.size == 0:
         return u
     a = 1.0 - np.exp(-dt_s / tau_s)
-    zi = np.array([(1.0 - a) * u[0]])
+    zi = np.array([(1.0 - a) * (u[0] if initial is None else initial)])
     return lfilter([a], [1.0, -(1.0 - a)], u, zi=zi)[0]
 
 

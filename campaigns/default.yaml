@@ -1,0 +1,21 @@
+# The default evaluation campaign: `fdi-expert evaluate campaigns/default.yaml`.
+# Data come from an engine the knowledge base was not built on ("unseen": the reference with
+# seeded changes to its fuel map, breathing, efficiency, temperatures and pipes); the model
+# used for diagnosis is first identified on that engine's healthy bench data, as on board.
+schema_version: 1
+kind: fdi-expert-campaign
+name: default
+seed: 1
+truth: unseen
+identify: true
+snapshots:
+  healthy: 3000
+  per_variant: 20
+  severities: [0.03, 0.05, 0.10]
+  speed: [900, 1800]
+  load_band: [0.9, 1.1]
+series:
+  runs_per_fault: 3
+  duration_s: 600
+  onset_s: 200
+  severities: [0.03]
