@@ -6,12 +6,16 @@ Per row of a series (all arrays, no per-row Python except the hysteresis scan):
    temperature estimates passed through the thermocouple lag (``sensors.temperature_tau_s``)
    so that load changes do not show up as temperature residuals;
 2. z = (r - bias) / sigma, clipped to +-``clip_z`` (one wild sample cannot raise an alarm on
-   its own), then an EWMA per channel, ``y_t = (1 - lambda) y_(t-1) + lambda z_t``,
+   its own), then two EWMAs per channel (a fast memory for rough faults, a slow one for soft), ``y_t = (1 - lambda) y_(t-1) + lambda z_t``,
    frozen (not updated) while speed or rack change fast and for ``hold_off_s`` after, and while
    a channel is unobserved: a small persistent fault that one noisy sample hides builds up,
    a transient does not;
 3. the EWMA is normalised by its own healthy spread and its healthy common mode removed, both
-   measured once per model on a seeded healthy simulation of that model (calibration);
+   measured once per model on a seeded healthy simulation of that model (calibration); then
+   scaled so that ``alarm_sigma`` (default 5) healthy-EWMA standard deviations fall on the
+   knowledge base's ``threshold_z``; per channel and row the memory with the larger deviation
+   is the evidence. A snapshot is one decision; a day at 1 Hz is thousands of
+   EWMA windows per channel, so the monitor asks for more sigmas before a symptom counts;
 4. memberships and posteriors as for snapshots;
 5. status with hysteresis: ``fault`` after ``on_rows`` rows with p_no_fault below the
    threshold, back to ``normal`` after ``off_rows`` rows above ``off_threshold``;
@@ -24,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.signal import lfilter
+
 
 from .channels import TEMPERATURES
 from .diagnosis import Diagnoser
@@ -36,13 +40,14 @@ from .residuals import CommonMode
 class MonitorSettings:
     """How evidence accumulates over time. Rates are per second of the series' time."""
 
-    ewma_lambda: float = 0.05          # weight of the newest row: about 20 s of memory
+    ewma_lambdas: tuple[float, ...] = (0.05, 0.01)   # a fast (20 s) and a slow (100 s) memory
     off_threshold: float = 0.8         # p_no_fault above this for off_rows rows ends an episode
     on_rows: int = 10
     off_rows: int = 30
     rack_rate: float = 0.3             # %/s, on a 10 s moving average: above it, a transient
     speed_rate: float = 3.0            # rpm/s, likewise
     hold_off_s: float = 30.0           # after a transient (about 3 thermocouple time constants)
+    alarm_sigma: float = 4.0          # healthy-EWMA sigmas that map onto the KB's threshold_z
     clip_z: float = 4.0                # a single sample moves the EWMA by at most lambda x this
     calibration_seed: int = 20261212
 
@@ -123,27 +128,26 @@ def transients(time: np.ndarray, speed: np.ndarray, rack: np.ndarray,
 def ewma_frozen(z: np.ndarray, frozen: np.ndarray, lam: float) -> np.ndarray:
     """EWMA down the rows of z (n, C), not updated where ``frozen`` (n,) or z is NaN.
 
-    Evaluated with ``scipy.signal.lfilter`` on each run of updatable rows, carrying the state.
+    Each run of updatable rows is smoothed from the state the previous run left; frozen rows
+    carry the last value (the evidence holds); rows where z is NaN (and not frozen) are NaN.
     """
+    from .filters import smooth
+
     n, C = z.shape
     out = np.full((n, C), np.nan)
     for c in range(C):
         upd = ~frozen & np.isfinite(z[:, c])
-        state = 0.0
         idx = np.flatnonzero(upd)
         if idx.size == 0:
             continue
-        breaks = np.flatnonzero(np.diff(idx) > 1) + 1
         y_col = np.full(n, np.nan)
-        for run in np.split(idx, breaks):
-            y, _ = lfilter([lam], [1.0, -(1.0 - lam)], z[run, c], zi=[(1.0 - lam) * state])
+        state = 0.0
+        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
+            y = smooth(z[run, c], alpha=lam, initial=state)
             y_col[run] = y
             state = float(y[-1])
-        # carry the last value over frozen rows (the evidence holds), NaN before the first
-        filled = np.where(np.isfinite(y_col), y_col, np.nan)
-        pos = np.where(np.isfinite(filled), np.arange(n), -1)
-        pos = np.maximum.accumulate(pos)
-        carried = np.where(pos >= 0, filled[np.maximum(pos, 0)], np.nan)
+        pos = np.maximum.accumulate(np.where(np.isfinite(y_col), np.arange(n), -1))
+        carried = np.where(pos >= 0, y_col[np.maximum(pos, 0)], np.nan)
         out[:, c] = np.where(np.isfinite(z[:, c]) | frozen, carried, np.nan)
     return out
 
@@ -155,7 +159,7 @@ class Monitor:
         self.dx = dx
         self.settings = settings or MonitorSettings()
         self._temp_cols = [c for c, ch in enumerate(dx.kb.channels) if ch in TEMPERATURES]
-        self.scale, self.common_mode = self._calibrate()
+        self.calibration = self._calibrate()
 
     # -- stages ------------------------------------------------------------------------------
     def accumulate(self, time: np.ndarray, data: dict[str, np.ndarray]):
@@ -185,10 +189,10 @@ class Monitor:
         tr = transients(time, np.where(v["ok_inputs"], clean["engine_speed"], np.nan),
                         np.where(v["ok_inputs"], clean["rack_position"], np.nan), self.settings)
         z = np.clip(z, -self.settings.clip_z, self.settings.clip_z)   # NaN stays NaN
-        y = ewma_frozen(z, tr | ~v["inside"], self.settings.ewma_lambda)
-        return y, tr, v
+        ys = [ewma_frozen(z, tr | ~v["inside"], lam) for lam in self.settings.ewma_lambdas]
+        return ys, tr, v
 
-    def _calibrate(self) -> tuple[np.ndarray, CommonMode]:
+    def _calibrate(self) -> list[tuple[np.ndarray, CommonMode]]:
         """Healthy spread and common mode of the EWMA, from a seeded simulation of the model."""
         m = self.dx.model
         speeds = np.array([1000.0, 1300.0, 1600.0, 1800.0])
@@ -201,24 +205,40 @@ class Monitor:
                       engine_speed=np.repeat(speeds, hold), rack_position=np.repeat(racks, hold),
                       faults=(), noise=True, lag=True)
         run = simulate(m, sc)
-        y, tr, v = self.accumulate(t, {k: run[k] for k in run if k not in ("time", "true_fault")})
+        ys, tr, v = self.accumulate(t, {k: run[k] for k in run if k not in ("time", "true_fault")})
         warm = (t % hold) > 200
         ok = warm & ~tr & v["inside"]
-        yy = y[ok]
-        scale = np.nanstd(yy, axis=0)
-        scale = np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
-        corr = np.corrcoef(np.nan_to_num(yy / scale).T)
-        return scale, CommonMode.from_correlation(np.nan_to_num(corr) + 0 * np.eye(len(scale)))
+        out = []
+        for y in ys:
+            yy = y[ok]
+            scale = np.nanstd(yy, axis=0)
+            scale = np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
+            corr = np.nan_to_num(np.corrcoef(np.nan_to_num(yy / scale).T))
+            out.append((scale, CommonMode.from_correlation(corr)))
+        return out
+
+    def evidence(self, ys: list[np.ndarray]) -> np.ndarray:
+        """Normalised, decorrelated accumulated evidence z*, shape (n, C): per channel and row,
+        the memory (fast or slow) that sees the larger deviation."""
+        best = None
+        for y, (scale, cm) in zip(ys, self.calibration):
+            z, _ = cm.remove(y / scale)
+            if best is None:
+                best = z
+            else:
+                take = np.abs(np.nan_to_num(z)) > np.abs(np.nan_to_num(best))
+                best = np.where(take, z, best)
+        return best * (self.dx.kb.membership["threshold_z"] / self.settings.alarm_sigma)
 
     # -- the run -----------------------------------------------------------------------------
     def run(self, time: np.ndarray, data: dict[str, np.ndarray], *, progress=None) -> MonitorResult:
         """Diagnose a series. ``progress(done, total)`` is called as chunks finish (for a bar)."""
         dx, s = self.dx, self.settings
         n = time.size
-        y, tr, v = self.accumulate(time, data)
+        ys, tr, v = self.accumulate(time, data)
         if progress:
             progress(n // 2, n)
-        z_star, _ = self.common_mode.remove(y / self.scale)
+        z_star = self.evidence(ys)
         inf = dx.infer(z_star)
         p0, pf = inf["p_no_fault"], inf["p_fault"]
         determinate = v["inside"] & np.any(np.isfinite(z_star), axis=1)

@@ -76,10 +76,12 @@ class CommonMode:
         if not load.any():
             return np.zeros(len(z))
         ratio = z[:, load] / self.loadings[load]
+        full = np.isfinite(ratio).all(axis=1)
         out = np.zeros(len(z))
-        some = np.isfinite(ratio).any(axis=1)
-        if some.any():
-            out[some] = np.nanmedian(ratio[some], axis=1)
+        out[full] = np.median(ratio[full], axis=1)            # fast path: every channel seen
+        part = ~full & np.isfinite(ratio).any(axis=1)
+        if part.any():
+            out[part] = np.nanmedian(ratio[part], axis=1)
         return out
 
     def remove(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

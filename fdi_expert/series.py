@@ -75,8 +75,10 @@ def read_series(path: str | os.PathLike, *, require_monotonic: bool = False) -> 
     if dup:
         raise InputError(f"{src}:1: duplicate column(s) {', '.join(sorted(dup))}")
     try:
-        df = pd.read_csv(p, dtype=str, keep_default_na=False, skipinitialspace=True,
-                         engine="c")
+        # fast path: numbers parsed by pandas' C reader; a column it cannot parse as numbers
+        # stays text and goes through _numeric, which names the bad row
+        df = pd.read_csv(p, skipinitialspace=True, engine="c", keep_default_na=False,
+                         na_values=list(_MISSING), low_memory=False)
     except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as exc:
         raise InputError(f"{src}: malformed CSV: {str(exc).splitlines()[0]}") from exc
     df.columns = [c.strip() for c in df.columns]
@@ -109,11 +111,18 @@ def read_series(path: str | os.PathLike, *, require_monotonic: bool = False) -> 
                   time_monotonic=monotonic)
 
 
+_MISSING = ("", "NaN", "nan", "NAN", "NA", "null")
+
+
 def _numeric(col, src: str, name: str) -> np.ndarray:
     import pandas as pd
 
-    s = col.str.strip()
-    s = s.mask(s.isin(["", "NaN", "nan", "NA", "null"]))
+    if col.dtype.kind in "fiu":                         # parsed by the C reader already
+        arr = col.to_numpy(dtype=float, copy=True)
+        arr[~np.isfinite(arr)] = np.nan   # inf is not a measurement
+        return arr
+    s = col.astype(str).str.strip()
+    s = s.mask(s.isin(_MISSING))
     out = pd.to_numeric(s, errors="coerce")
     bad = out.isna() & s.notna()
     if bad.any():
@@ -128,7 +137,13 @@ def _numeric(col, src: str, name: str) -> np.ndarray:
 def _time_column(col, src: str) -> np.ndarray:
     import pandas as pd
 
-    s = col.str.strip()
+    if col.dtype.kind in "fiu":
+        t = col.to_numpy(dtype=float)
+        if not np.isfinite(t).all():
+            i = int(np.argmax(~np.isfinite(t)))
+            raise InputError(f"{src}:row {i + 1}: column time: empty; every row needs a time")
+        return t
+    s = col.astype(str).str.strip()
     num = pd.to_numeric(s, errors="coerce")
     if num.notna().all():
         return num.to_numpy(dtype=float)
@@ -144,10 +159,43 @@ def _time_column(col, src: str) -> np.ndarray:
     return (t - t.iloc[0]).dt.total_seconds().to_numpy(dtype=float)
 
 
-def write_csv(path: str | os.PathLike, columns: dict[str, np.ndarray], *,
-              float_format: str = "%.6g") -> None:
-    """Write columns to CSV atomically (temporary file, then rename)."""
-    import pandas as pd
+def write_csv(path: str | os.PathLike, columns: dict[str, np.ndarray]) -> None:
+    """Write columns to CSV atomically (temporary file, then rename), with pyarrow's writer.
 
-    df = pd.DataFrame(columns)
-    atomic_write_text(path, df.to_csv(index=False, float_format=float_format))
+    ``time`` keeps double precision; other float columns are written as float32 (about seven
+    significant digits, more than any sensor here resolves), NaN as an empty cell.
+    """
+    import tempfile
+
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    arrays = []
+    for name, col in columns.items():
+        a = np.asarray(col)
+        if a.dtype.kind == "f":
+            a = a if name == "time" else a.astype(np.float32)
+            arrays.append(pa.array(a, from_pandas=True))
+        elif a.dtype.kind in "biu":
+            arrays.append(pa.array(a))
+        else:
+            arrays.append(pa.array([("" if v is None else str(v)) for v in a.tolist()],
+                                   type=pa.string()))
+    table = pa.Table.from_arrays(arrays, names=list(columns))
+    safe = all(not any(c in v for c in ',"\n\r') for a in arrays if a.type == pa.string()
+               for v in set(a.to_pylist()))
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            head = io.StringIO()
+            csv.writer(head, lineterminator="\n").writerow(list(columns))
+            fh.write(head.getvalue().encode("utf-8"))
+            pacsv.write_csv(table, fh, write_options=pacsv.WriteOptions(
+                include_header=False, quoting_style="none" if safe else "needed"))
+        os.replace(tmp, p)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

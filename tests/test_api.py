@@ -8,7 +8,8 @@ import sys
 
 import fdi_expert
 
-HEAVY = ("pgmpy", "sklearn", "statsmodels", "matplotlib", "skfuzzy", "torch", "pandas")
+HEAVY = ("pgmpy", "sklearn", "statsmodels", "matplotlib", "skfuzzy", "torch", "pandas",
+         "scipy.signal", "scipy.stats", "scipy.optimize")
 
 
 def test_all_is_sorted_explicit_and_importable():

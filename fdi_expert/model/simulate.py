@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.signal import lfilter
+
 
 from ..channels import ESTIMATED, MEASURED, TEMPERATURES
 from ..errors import ScenarioError
@@ -224,9 +224,10 @@ def first_order_lag(u: np.ndarray, *, tau_s: float, dt_s: float,
     (at ``initial``, default ``u[0]``)."""
     if tau_s <= 0 or u.size == 0:
         return u
+    from ..filters import smooth
+
     a = 1.0 - np.exp(-dt_s / tau_s)
-    zi = np.array([(1.0 - a) * (u[0] if initial is None else initial)])
-    return lfilter([a], [1.0, -(1.0 - a)], u, zi=zi)[0]
+    return smooth(u, alpha=a, initial=float(u[0] if initial is None else initial))
 
 
 def simulate(model: EngineModel, sc: Scenario) -> dict[str, np.ndarray]:

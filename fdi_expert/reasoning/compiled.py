@@ -23,6 +23,7 @@ import numpy as np
 from ..knowledge.base import KnowledgeBase
 
 STATES = ("decrease", "normal", "increase")
+CHUNK = 65536
 NO_FAULT = "no_fault"
 
 
@@ -37,6 +38,10 @@ class CompiledNetwork:
     cpt: np.ndarray                     # (n_hypotheses, n_channels, 3)
     faults: tuple[str, ...]             # fault ids in KB order
     fault_index: np.ndarray             # (n_hypotheses,) index into faults, -1 for no fault
+    rows: np.ndarray                    # (n_rows, n_channels*3): the distinct CPT rows, flattened
+    scatter: np.ndarray                 # (n_rows, n_hypotheses): which hypotheses use each row
+    log_prior: np.ndarray               # (n_hypotheses,)
+    to_fault: np.ndarray                # (n_hypotheses, n_faults) 0/1: hypothesis -> fault
 
 
 def compile_network(kb: KnowledgeBase) -> CompiledNetwork:
@@ -60,7 +65,23 @@ def compile_network(kb: KnowledgeBase) -> CompiledNetwork:
             cpt[h, c, 1] = 1.0 - cpt[h, c, d] - cpt[h, c, o]
     faults = tuple(f.id for f in kb.faults)
     idx = np.array([-1] + [faults.index(v.fault) for v in kb.variants])
-    return CompiledNetwork(tuple(hyps), tuple(fault_of), chans, np.array(prior), cpt, faults, idx)
+    # Each channel's CPT has few distinct rows (most hypotheses leave a channel at its leak):
+    # the likelihood is evaluated once per distinct row and scattered to the hypotheses.
+    C = len(chans)
+    rows, scatter = [], []
+    for c in range(C):
+        uniq, inv = np.unique(cpt[:, c, :], axis=0, return_inverse=True)
+        for u in range(len(uniq)):
+            r = np.zeros(C * 3)
+            r[3 * c:3 * c + 3] = uniq[u]
+            rows.append(r)
+            scatter.append((inv.reshape(-1) == u).astype(float))
+    to_fault = np.zeros((len(hyps), len(faults)))
+    for h in range(1, len(hyps)):
+        to_fault[h, idx[h]] = 1.0
+    prior_a = np.array(prior)
+    return CompiledNetwork(tuple(hyps), tuple(fault_of), chans, prior_a, cpt, faults, idx,
+                           np.array(rows), np.array(scatter), np.log(prior_a), to_fault)
 
 
 def posterior(net: CompiledNetwork, mu: np.ndarray) -> np.ndarray:
@@ -77,18 +98,20 @@ def posterior(net: CompiledNetwork, mu: np.ndarray) -> np.ndarray:
     array, shape (n, n_hypotheses), rows summing to 1.
     """
     mu = np.asarray(mu, dtype=float)
-    observed = np.all(np.isfinite(mu), axis=-1)                       # (n, C)
-    mu0 = np.where(observed[..., None], mu, 0.0)
-    lik = np.einsum("hcs,ncs->nhc", net.cpt, mu0)                      # (n, H, C)
-    lik = np.where(observed[:, None, :], lik, 1.0)
-    logp = np.log(net.prior)[None, :] + np.sum(np.log(np.maximum(lik, 1e-300)), axis=-1)
-    logp -= logp.max(axis=1, keepdims=True)
-    p = np.exp(logp)
-    return p / p.sum(axis=1, keepdims=True)
+    n = mu.shape[0]
+    out = np.empty((n, len(net.hypotheses)))
+    for a in range(0, n, CHUNK):                          # bounded memory for any batch
+        m = mu[a:a + CHUNK].reshape(-1, len(net.channels) * 3)
+        # an unobserved channel gets memberships (1, 1, 1): its likelihood is 1 for every H
+        m = np.where(np.isnan(m), 1.0, m)
+        lik = m @ net.rows.T                                          # (n, n_rows)
+        logp = np.log(np.maximum(lik, 1e-300)) @ net.scatter + net.log_prior
+        logp -= logp.max(axis=1, keepdims=True)
+        p = np.exp(logp)
+        out[a:a + CHUNK] = p / p.sum(axis=1, keepdims=True)
+    return out
 
 
 def fault_posterior(net: CompiledNetwork, post: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(p_no_fault (n,), p per fault (n, n_faults)) from a hypothesis posterior."""
-    pf = np.zeros((post.shape[0], len(net.faults)))
-    np.add.at(pf.T, net.fault_index[1:], post[:, 1:].T)
-    return post[:, 0], pf
+    return post[:, 0], post @ net.to_fault

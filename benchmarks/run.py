@@ -1,0 +1,222 @@
+"""Speed and memory of fdi-expert, side by side with the reference libraries, in one run.
+
+    python benchmarks/run.py            # every figure, about two minutes on 2 cores
+    python benchmarks/run.py --quick    # smaller sizes, for a smoke run
+
+Prints one line per figure: ours, the reference measured in the same run, the target.
+Nothing here is asserted by the tests (house style 15); the figures go to benchmarks/README.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from fdi_expert.diagnosis import load_diagnoser  # noqa: E402
+from fdi_expert.evaluate import SnapshotPlan, snapshot_data  # noqa: E402
+from fdi_expert.model import load_default_model  # noqa: E402
+from fdi_expert.reasoning.fuzzy import memberships  # noqa: E402
+from fdi_expert.reasoning.rules import activations, compile_rules  # noqa: E402
+
+FIGS: list[dict] = []
+
+
+def report(name: str, ours: str, reference: str, target: str, ok: bool | None) -> None:
+    FIGS.append({"figure": name, "ours": ours, "reference": reference, "target": target,
+                 "met": ok})
+    mark = {True: "met", False: "MISSED", None: ""}[ok]
+    print(f"{name:<34} {ours:<26} {reference:<34} {target:<18} {mark}", flush=True)
+
+
+def best_of(f, k: int = 3) -> float:
+    f()
+    times = []
+    for _ in range(k):
+        t = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def run_child(code: str) -> tuple[float, float, str]:
+    """Wall time (s), peak RSS (MB) and stdout of a fresh Python running ``code``."""
+    wrapped = (code + "\nimport resource, sys\n"
+               "print('RSS', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)")
+    t = time.perf_counter()
+    p = subprocess.run([sys.executable, "-c", wrapped], capture_output=True, text=True, cwd=ROOT)
+    wall = time.perf_counter() - t
+    if p.returncode not in (0, 1):
+        raise RuntimeError(p.stderr)
+    rss = [ln for ln in p.stderr.splitlines() if ln.startswith("RSS ")]
+    return wall, int(rss[-1].split()[1]) / 1024 if rss else float("nan"), p.stdout
+
+
+def run_cli(args: list[str], k: int = 5) -> tuple[float, float]:
+    """Median wall time and peak RSS (MB) of the installed console script, fresh processes."""
+    exe = Path(sys.executable).with_name("fdi-expert")
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "fdi_expert.cli"]
+    walls = []
+    for _ in range(k):
+        t = time.perf_counter()
+        subprocess.run(cmd + args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+        walls.append(time.perf_counter() - t)
+    code = (f"import subprocess, resource\n"
+            f"subprocess.run({cmd + args!r}, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n"
+            "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    return statistics.median(walls), int(p.stdout.strip() or 0) / 1024
+
+
+def python_start(code: str, k: int = 7) -> float:
+    walls = []
+    for _ in range(k):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], check=True)
+        walls.append(time.perf_counter() - t)
+    return statistics.median(walls)
+
+
+# -- figures ---------------------------------------------------------------------------------
+
+def batch(n: int, k_ref: int) -> None:
+    from fdi_expert.reasoning.compiled import posterior
+    from fdi_expert.reasoning.network import pgmpy_posterior, to_pgmpy
+
+    model, dx = load_default_model(), load_diagnoser()
+    plan = SnapshotPlan(healthy=n - 21 * 3 * 200, per_variant=200)
+    data, _, _ = snapshot_data(model, plan, np.random.default_rng(0))
+    t = best_of(lambda: dx.evaluate(data))
+    rate = n / t
+    out = dx.evaluate(data)
+    mu = out["mu"]
+    t_post = best_of(lambda: posterior(dx.net, mu))
+    bn = to_pgmpy(dx.net)
+    pick = np.random.default_rng(1).choice(n, k_ref, replace=False)
+    t0 = time.perf_counter()
+    ref = np.array([pgmpy_posterior(bn, mu[i], dx.net.channels) for i in pick])
+    t_ref = (time.perf_counter() - t0) / k_ref
+    diff = float(np.max(np.abs(ref - out["posterior"][pick])))
+    report("batch diagnosis (full pipeline)", f"{rate:,.0f} snapshots/s",
+           f"pgmpy VE {1 / t_ref:,.0f}/s ({t_ref * 1e3:.1f} ms each)", ">= 500,000/s",
+           rate >= 500_000)
+    report("  speed-up over pgmpy", f"{rate * t_ref:,.0f}x (posterior stage "
+           f"{n / t_post * t_ref:,.0f}x)", f"max |dp| {diff:.1e} on {k_ref}", ">= 1000x, 1e-9",
+           rate * t_ref >= 1000 and diff <= 1e-9)
+
+
+def fuzzy(n: int, k_ref: int) -> None:
+    from skfuzzy import control as ctrl
+
+    from fdi_expert.reasoning.rules import to_skfuzzy
+
+    dx = load_diagnoser()
+    kb = dx.kb
+    rules = compile_rules(kb)
+    rng = np.random.default_rng(2)
+    z = np.round(rng.normal(0, 3, (n, len(kb.channels))), 2)
+    z = np.clip(z, -10, 10)
+    t = best_of(lambda: activations(rules, memberships(z, **kb.membership)))
+    ours = activations(rules, memberships(z, **kb.membership))
+    system, cons = to_skfuzzy(kb, universe=np.round(np.linspace(-10, 10, 2001), 10))
+    sim = ctrl.ControlSystemSimulation(system)
+    used = sorted({s.channel for v in kb.variants for s in v.symptoms})
+    t0 = time.perf_counter()
+    worst = 0.0
+    for i in range(k_ref):
+        for ch in used:
+            sim.input[ch] = z[i, kb.channels.index(ch)]
+        sim.compute()
+        ref = np.array([cons[v].terms["present"].membership_value[sim] for v in rules.variants])
+        worst = max(worst, float(np.max(np.abs(ref - ours[i]))))
+    t_ref = (time.perf_counter() - t0) / k_ref
+    report("fuzzy rules (memberships+rules)", f"{n / t:,.0f} snapshots/s",
+           f"skfuzzy {1 / t_ref:,.0f}/s ({t_ref * 1e3:.1f} ms each)", ">= 1000x",
+           (n / t) * t_ref >= 1000)
+    report("  speed-up over skfuzzy", f"{(n / t) * t_ref:,.0f}x", f"max |d| {worst:.1e} on {k_ref}",
+           "same outputs", worst <= 1e-9)
+
+
+def cold_start() -> None:
+    snap = str(ROOT / "examples" / "snapshot.json")
+    wall, rss = run_cli(["diagnose", snap])
+    py = python_start("pass")
+    npy = python_start("import numpy")
+    report("cold start: diagnose one.json", f"{wall:.3f} s, {rss:.0f} MB",
+           f"python {py:.3f} s, +numpy {npy:.3f} s", "<= 0.35 s", wall <= 0.35)
+    w, r, _ = run_child("import pgmpy.models")
+    report("  reference: import pgmpy.models", "-", f"{w:.2f} s, {r:.0f} MB", "not on our path", None)
+
+
+def monitor(rows: int) -> None:
+    from fdi_expert.model.simulate import Scenario, propeller_rack, simulate
+    from fdi_expert.series import write_csv
+    from fdi_expert.channels import MEASURED
+
+    model = load_default_model()
+    tmp = Path(tempfile.mkdtemp(prefix="fdi-bench-"))
+    figures = {}
+    for n in (rows, 10 * rows):
+        t = np.arange(n, dtype=float)
+        speed = 1300 + 400 * np.sin(2 * np.pi * t / 7200.0)        # slow manoeuvres all day
+        x = propeller_rack(model, speed)
+        sc = Scenario(name="day", seed=5, dt_s=1.0, time=t, engine_speed=speed, rack_position=x,
+                      faults=(), noise=True, lag=True)
+        run = simulate(model, sc)
+        path = tmp / f"day-{n}.csv"
+        write_csv(path, {"time": t, **{ch: run[ch] for ch in MEASURED}})
+        out = tmp / f"res-{n}.csv"
+        wall, rss = run_cli(["monitor", str(path), "--out", str(out), "--no-progress"], k=1 if n > rows else 3)
+        figures[n] = (wall, rss)
+    (w1, r1), (w10, r10) = figures[rows], figures[10 * rows]
+    report(f"monitor {rows:,} rows end to end", f"{w1:.2f} s, {r1:.0f} MB", "(CSV read and write incl.)",
+           "<= 2 s, <= 300 MB", w1 <= 2.0 and r1 <= 300)
+    report(f"  10x rows ({10 * rows:,})", f"{w10:.2f} s, {r10:.0f} MB", f"ratio {w10 / w1:.1f}x",
+           "about 10x (linear)", w10 / w1 <= 12)
+
+
+def identification(rows: int) -> None:
+    from fdi_expert.model.identify import identify
+    from fdi_expert.model.simulate import bench_scenario, simulate
+
+    model = load_default_model()
+    run = simulate(model, bench_scenario(model, n_points=rows // 50, hold_s=50, seed=3))
+    t0 = time.perf_counter()
+    identify(run, prior=model.file, source="bench", sha256="0" * 64)
+    t = time.perf_counter() - t0
+    report(f"identify {len(run['time']):,} healthy rows", f"{t:.2f} s", "-", "<= 30 s", t <= 30)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    a = ap.parse_args()
+    q = a.quick
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, numpy {np.__version__}")
+    print(f"{'figure':<34} {'ours':<26} {'reference (same run)':<34} {'target':<18}")
+    batch(100_000 if q else 500_000, 10 if q else 40)
+    fuzzy(100_000 if q else 500_000, 10 if q else 30)
+    cold_start()
+    monitor(8_640 if q else 86_400)
+    identification(2_000 if q else 10_000)
+    if a.json:
+        Path(a.json).write_text(json.dumps(FIGS, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
