@@ -51,17 +51,22 @@ def best_of(f, k: int = 3) -> float:
     return min(times)
 
 
-def run_child(code: str) -> tuple[float, float, str]:
-    """Wall time (s), peak RSS (MB) and stdout of a fresh Python running ``code``."""
-    wrapped = (code + "\nimport resource, sys\n"
-               "print('RSS', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)")
+def run_child(code: str) -> tuple[float, float]:
+    """Wall time (s) and peak RSS (MB) of a fresh Python running ``code``.
+
+    The peak is read by a small wrapper process from its child: ``ru_maxrss`` survives
+    ``exec``, so a child forked straight from this (large) process would report our size.
+    """
     t = time.perf_counter()
-    p = subprocess.run([sys.executable, "-c", wrapped], capture_output=True, text=True, cwd=ROOT)
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     wall = time.perf_counter() - t
-    if p.returncode not in (0, 1):
-        raise RuntimeError(p.stderr)
-    rss = [ln for ln in p.stderr.splitlines() if ln.startswith("RSS ")]
-    return wall, int(rss[-1].split()[1]) / 1024 if rss else float("nan"), p.stdout
+    probe = (f"import subprocess, sys, resource\n"
+             f"subprocess.run([sys.executable, '-c', {code!r}], stdout=subprocess.DEVNULL, "
+             "stderr=subprocess.DEVNULL)\n"
+             "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+    p = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=ROOT)
+    return wall, int(p.stdout.strip() or 0) / 1024
 
 
 def run_cli(args: list[str], k: int = 5) -> tuple[float, float]:
@@ -109,12 +114,22 @@ def batch(n: int, k_ref: int) -> None:
     ref = np.array([pgmpy_posterior(bn, mu[i], dx.net.channels) for i in pick])
     t_ref = (time.perf_counter() - t0) / k_ref
     diff = float(np.max(np.abs(ref - out["posterior"][pick])))
+    # pgmpy's cheapest exact query (hard evidence, VE built once): a lower bound of its cost
+    from pgmpy.inference import VariableElimination
+    from fdi_expert.reasoning.network import HYPOTHESIS
+    ve = VariableElimination(bn)
+    ev = {ch: "normal" for ch in dx.net.channels}
+    ve.query([HYPOTHESIS], evidence=ev, show_progress=False)
+    t0 = time.perf_counter()
+    for _ in range(k_ref):
+        ve.query([HYPOTHESIS], evidence=ev, show_progress=False)
+    t_hard = (time.perf_counter() - t0) / k_ref
     report("batch diagnosis (full pipeline)", f"{rate:,.0f} snapshots/s",
-           f"pgmpy VE {1 / t_ref:,.0f}/s ({t_ref * 1e3:.1f} ms each)", ">= 500,000/s",
-           rate >= 500_000)
-    report("  speed-up over pgmpy", f"{rate * t_ref:,.0f}x (posterior stage "
-           f"{n / t_post * t_ref:,.0f}x)", f"max |dp| {diff:.1e} on {k_ref}", ">= 1000x, 1e-9",
-           rate * t_ref >= 1000 and diff <= 1e-9)
+           f"pgmpy soft-evidence VE {t_ref * 1e3:.1f} ms", ">= 500,000/s", rate >= 500_000)
+    report("  speed-up over pgmpy", f"{rate * t_ref:,.0f}x soft, {rate * t_hard:,.0f}x hard",
+           f"hard-evidence VE {t_hard * 1e3:.2f} ms", ">= 1000x (same evidence)", rate * t_ref >= 1000)
+    report("  posterior stage alone", f"{n / t_post:,.0f} snapshots/s",
+           f"max |dp| vs pgmpy {diff:.1e} ({k_ref})", "agree to 1e-9", diff <= 1e-9)
 
 
 def fuzzy(n: int, k_ref: int) -> None:
@@ -156,7 +171,7 @@ def cold_start() -> None:
     npy = python_start("import numpy")
     report("cold start: diagnose one.json", f"{wall:.3f} s, {rss:.0f} MB",
            f"python {py:.3f} s, +numpy {npy:.3f} s", "<= 0.35 s", wall <= 0.35)
-    w, r, _ = run_child("import pgmpy.models")
+    w, r = run_child("import pgmpy.models")
     report("  reference: import pgmpy.models", "-", f"{w:.2f} s, {r:.0f} MB", "not on our path", None)
 
 

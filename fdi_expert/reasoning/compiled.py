@@ -23,7 +23,7 @@ import numpy as np
 from ..knowledge.base import KnowledgeBase
 
 STATES = ("decrease", "normal", "increase")
-CHUNK = 65536
+CHUNK = 8192                  # rows per block: bounded temporaries, cache-friendly
 NO_FAULT = "no_fault"
 
 

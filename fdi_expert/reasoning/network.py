@@ -73,7 +73,7 @@ def pgmpy_posterior(bn, mu: np.ndarray, channels: tuple[str, ...]) -> np.ndarray
     virtual = [TabularCPD(ch, 3, np.asarray(mu[c], dtype=float).reshape(3, 1),
                           state_names={ch: list(STATES)})
                for c, ch in enumerate(channels) if np.all(np.isfinite(mu[c]))]
-    ve = VariableElimination(bn.copy())
+    ve = VariableElimination(bn.copy())        # virtual evidence adds nodes to the model
     q = ve.query([HYPOTHESIS], virtual_evidence=virtual or None, show_progress=False)
     order = [q.state_names[HYPOTHESIS].index(s) for s in bn.get_cpds(HYPOTHESIS).state_names[HYPOTHESIS]]
     return np.asarray(q.values, dtype=float)[order]
