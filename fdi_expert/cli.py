@@ -324,10 +324,13 @@ def _kb_check(a) -> int:
         if len(g) > 1:
             print(f"{PROG}: warning: {a.kb}: faults {', '.join(g)} cannot be told apart "
                   "(ambiguity group; see 'fdi-expert kb isolability')", file=sys.stderr)
-    for v in kb.variants:
-        if len(v.symptoms) == 1:
-            print(f"{PROG}: warning: {a.kb}: variant {v.id} rests on a single symptom "
-                  f"({v.symptoms[0].channel})", file=sys.stderr)
+    for f in kb.faults:
+        if f.kind == "sensor":          # a sensor fault shows on its own channel by nature
+            continue
+        for v in f.variants:
+            if len(v.symptoms) == 1:
+                print(f"{PROG}: warning: {a.kb}: variant {v.id} rests on a single symptom "
+                      f"({v.symptoms[0].channel})", file=sys.stderr)
     print(f"{a.kb}: ok ({len(kb.faults)} faults, {len(kb.variants)} variants, "
           f"{len(kb.channels)} channels)")
     return 0

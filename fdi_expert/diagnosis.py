@@ -22,6 +22,9 @@ from .reasoning.fuzzy import memberships
 from .residuals import CommonMode
 from .resources import shipped
 from .snapshot import Snapshot, snapshot_from_mapping
+from .validation import cross_check, describe, reason_codes, series_codes
+
+CHANNEL_INDEX = {ch: j for j, ch in enumerate(CHANNELS)}
 
 DEFAULT_KB = "knowledge/injection.yaml"
 SCHEMA_VERSION = 1
@@ -56,16 +59,18 @@ class Diagnosis:
     time: float | None = None
     engine_id: str | None = None
     check_first: dict[str, str] = field(default_factory=dict)
+    sensor_problems: tuple[RankedFault, ...] = ()
 
     def to_dict(self) -> dict:
-        """The JSON object of interfaces.md §4."""
+        """The JSON object of interfaces.md §4 (plus ``sensor_problems``, see the README)."""
         return {"schema_version": SCHEMA_VERSION, "time": self.time, "engine_id": self.engine_id,
                 "status": self.status, "p_no_fault": self.p_no_fault,
                 "ranking": [r.to_dict() for r in self.ranking],
                 "residuals": dict(self.residuals), "normalized": dict(self.normalized),
                 "symptoms": {k: dict(v) for k, v in self.symptoms.items()},
                 "explanation": list(self.explanation), "unobserved": list(self.unobserved),
-                "warnings": list(self.warnings), "model": dict(self.model), "kb": dict(self.kb)}
+                "warnings": list(self.warnings), "model": dict(self.model), "kb": dict(self.kb),
+                "sensor_problems": [r.to_dict() for r in self.sensor_problems]}
 
 
 class Diagnoser:
@@ -81,35 +86,52 @@ class Diagnoser:
         self._bias = np.array([noise[ch].bias for ch in kb.channels])
         self._std = np.array([noise[ch].std for ch in kb.channels])
         self.common_mode = common_mode_of(model, kb.channels)
+        # engine faults are ranked; sensor-fault hypotheses (kind: sensor) compete in the same
+        # network but count as "no engine fault" and are reported as sensor problems
+        self.faults = tuple(f.id for f in kb.faults if f.kind == "engine")
+        self.sensor_faults = tuple(f.id for f in kb.faults if f.kind == "sensor")
+        all_ids = self.net.faults
+        self._engine_cols = np.array([all_ids.index(f) for f in self.faults], dtype=int)
+        self._sensor_cols = np.array([all_ids.index(f) for f in self.sensor_faults], dtype=int)
+        self._hyps = {f: [h for h in range(1, len(self.net.hypotheses))
+                          if self.net.fault_of[h] == f] for f in all_ids}
 
     # -- arrays ------------------------------------------------------------------------------
-    def validate(self, data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Range checks and input masks: {'clean': {channel: (n,)}, 'invalid', 'ok_inputs',
-        'running', 'inside'}. An implausible value becomes NaN (invalid, never a fault)."""
+    def validate(self, data: dict[str, np.ndarray], *,
+                 time: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Sensor validation (:mod:`fdi_expert.validation`) and input masks.
+
+        Returns {'clean': {channel: (n,)} with invalid values as NaN, 'estimates' (the model at
+        the measured speed and rack), 'codes' (n, n_channels) reason codes, 'invalid',
+        'ok_inputs', 'running', 'inside', 'n'}. With ``time`` the series checks (frozen
+        channels, spikes) run too.
+        """
         n = len(next(iter(data.values())))
-        clean = {}
-        invalid = np.zeros((n, len(CHANNELS)), dtype=bool)
-        for j, (ch, spec) in enumerate(CHANNELS.items()):
-            if ch not in data:
-                continue
-            v = np.asarray(data[ch], dtype=float).copy()
-            lo, hi = spec.valid_range
-            bad = np.isfinite(v) & ((v < lo) | (v > hi))
-            invalid[:, j] = bad
-            v[bad] = np.nan
-            clean[ch] = v
+        data = {ch: np.asarray(v, dtype=float) for ch, v in data.items() if ch in CHANNELS}
+        rng = self.model.file.operating_range
+        nan = np.full(n, np.nan)
+        speed0 = data.get("engine_speed", nan)
+        codes = reason_codes(data, running=np.nan_to_num(speed0) >= rng.idle_speed * 0.95)
+        if time is not None:
+            series_codes(time, data, codes)
         ok_in = np.ones(n, dtype=bool)
         for ch in INPUTS:
-            ok_in &= np.isfinite(clean.get(ch, np.full(n, np.nan)))
-        speed = clean.get("engine_speed", np.full(n, np.nan))
-        rack = clean.get("rack_position", np.full(n, np.nan))
-        rng = self.model.file.operating_range
+            v = data.get(ch, nan)
+            ok_in &= np.isfinite(v) & (codes.get(ch, np.zeros(n, np.int8)) == 0)
+        speed = np.where(ok_in, data.get("engine_speed", nan), 1000.0)   # placeholders, masked
+        rack = np.where(ok_in, data.get("rack_position", nan), 50.0)
         running = ok_in & (speed >= rng.idle_speed * 0.95)
-        inside = running & rng.inside(np.nan_to_num(speed), np.nan_to_num(rack))
-        clean["engine_speed"] = np.where(ok_in, speed, 1000.0)     # placeholders, masked below
-        clean["rack_position"] = np.where(ok_in, rack, 50.0)
-        return {"clean": clean, "invalid": invalid, "ok_inputs": ok_in, "running": running,
-                "inside": inside, "n": n}
+        inside = running & rng.inside(speed, rack)
+        est = self.model.estimate(engine_speed=speed, rack_position=rack)
+        cross_check(data, est, codes)
+        clean = {ch: np.where(codes[ch] == 0, v, np.nan) for ch, v in data.items()}
+        clean["engine_speed"], clean["rack_position"] = speed, rack
+        code_arr = np.zeros((n, len(CHANNELS)), dtype=np.int8)
+        for j, ch in enumerate(CHANNELS):
+            if ch in codes:
+                code_arr[:, j] = codes[ch]
+        return {"clean": clean, "estimates": est, "codes": code_arr, "invalid": code_arr > 0,
+                "ok_inputs": ok_in, "running": running, "inside": inside, "n": n}
 
     def normalise(self, R: np.ndarray) -> np.ndarray:
         """z = (r - bias) / sigma, shape (n, n_channels)."""
@@ -119,23 +141,27 @@ class Diagnoser:
         """Evidence (decorrelated z*, NaN = unobserved) -> memberships and posteriors."""
         mu = memberships(z_star, **self.kb.membership)
         post = posterior(self.net, mu)
-        p0, pf = fault_posterior(self.net, post)
-        return {"mu": mu, "posterior": post, "p_no_fault": p0, "p_fault": pf}
+        p_healthy, pf = fault_posterior(self.net, post)
+        p_sensor = pf[:, self._sensor_cols]
+        return {"mu": mu, "posterior": post, "p_healthy": p_healthy,
+                "p_no_fault": p_healthy + p_sensor.sum(axis=1),
+                "p_fault": pf[:, self._engine_cols], "p_sensor": p_sensor}
 
     # -- arrays ------------------------------------------------------------------------------
     def evaluate(self, data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Batch core: data {channel: (n,)} -> dict of arrays (residuals, z, mu, posteriors)."""
         v = self.validate(data)
         n = v["n"]
-        res = self.model.residuals(v["clean"])
-        R = np.stack([res.get(ch, np.full(n, np.nan)) for ch in self.kb.channels], axis=1)
+        clean, est = v["clean"], v["estimates"]
+        R = np.stack([clean[ch] - est[ch] if ch in clean else np.full(n, np.nan)
+                      for ch in self.kb.channels], axis=1)
         R[~v["inside"]] = np.nan
         Z, f = self.common_mode.remove(self.normalise(R))
         out = self.infer(Z)
         determinate = v["inside"] & np.any(np.isfinite(Z), axis=1)
         return {"residuals": R, "z": Z, "common_mode": f, **out, "determinate": determinate,
                 "ok_inputs": v["ok_inputs"], "running": v["running"], "inside": v["inside"],
-                "invalid": v["invalid"]}
+                "invalid": v["invalid"], "codes": v["codes"]}
 
     # -- one snapshot ------------------------------------------------------------------------
     def diagnose(self, measurements: dict | Snapshot) -> Diagnosis:
@@ -156,20 +182,26 @@ class Diagnoser:
         status = np.where(~out["determinate"], "indeterminate",
                           np.where(out["p_no_fault"] < self.threshold, "fault", "normal"))
         cols = {"status": status, "p_no_fault": out["p_no_fault"]}
-        for k, f in enumerate(self.net.faults):
+        for k, f in enumerate(self.faults):
             cols[f"p_{f}"] = out["p_fault"][:, k]
-        top = np.array(self.net.faults)[np.argmax(out["p_fault"], axis=1)]
+        top = np.array(self.faults)[np.argmax(out["p_fault"], axis=1)]
         cols["top_fault"] = np.where(status == "fault", top, "")
+        for k, f in enumerate(self.sensor_faults):
+            cols[f"p_{f}"] = out["p_sensor"][:, k]
         return pd.DataFrame(cols, index=df.index)
+
+    def best_detail(self, fault: str, posterior_row: np.ndarray) -> dict:
+        """The detail of the fault's most probable sub-hypothesis."""
+        best = max(self._hyps[fault], key=lambda h: posterior_row[h])
+        return self.kb.variants[best - 1].detail
 
     def _record(self, out, i: int, snap: Snapshot) -> Diagnosis:
         kb = self.kb
         warnings = list(snap.warnings)
         invalid = [ch for j, ch in enumerate(CHANNELS) if out["invalid"][i, j]]
         for ch in invalid:
-            warnings.append(f"{ch}: value {snap.measurements[ch]:g} is implausible (valid "
-                            f"{CHANNELS[ch].valid_range[0]:g}..{CHANNELS[ch].valid_range[1]:g} "
-                            f"{CHANNELS[ch].unit}): sensor problem, channel excluded")
+            warnings.append(describe(ch, int(out["codes"][i, CHANNEL_INDEX[ch]]),
+                                     snap.measurements.get(ch)))
         unobserved = [ch for ch in snap.unobserved if ch in CHANNELS] + invalid
         if not out["ok_inputs"][i]:
             warnings.append("engine_speed or rack_position missing or invalid: no residual can "
@@ -183,15 +215,20 @@ class Diagnoser:
         status = ("indeterminate" if not determinate else
                   "fault" if p0 < self.threshold else "normal")
         post = out["posterior"][i]
-        pf = out["p_fault"][i]
-        ranking = []
-        for k, f in enumerate(kb.faults):
-            hs = [h for h in range(1, len(self.net.hypotheses)) if self.net.fault_index[h] == k]
-            best = max(hs, key=lambda h: post[h])
-            detail = kb.variants[best - 1].detail
-            ranking.append(RankedFault(f.id, f.name, float(pf[k]) if determinate else 0.0,
-                                       detail, self.groups[f.id]))
+        pf, ps = out["p_fault"][i], out["p_sensor"][i]
+        ranking = [RankedFault(f, kb.fault(f).name, float(pf[k]) if determinate else 0.0,
+                               self.best_detail(f, post), self.groups[f])
+                   for k, f in enumerate(self.faults)]
         ranking.sort(key=lambda r: -r.probability)
+        sensors = [RankedFault(f, kb.fault(f).name, float(ps[k]), self.best_detail(f, post),
+                               self.groups[f])
+                   for k, f in enumerate(self.sensor_faults) if determinate and ps[k] >= 0.05]
+        sensors.sort(key=lambda r: -r.probability)
+        for r in sensors:
+            if r.probability >= 0.5:
+                where = ", ".join(f"{k} {v}" for k, v in r.detail.items())
+                warnings.append(f"sensor problem probable ({r.probability:.2f}): {r.name} "
+                                f"({where}); not an engine fault")
         residuals, normalized, symptoms = {}, {}, {}
         for c, ch in enumerate(kb.channels):
             if np.isfinite(out["z"][i, c]):
@@ -209,7 +246,8 @@ class Diagnoser:
                          model={"path": self.model.file.path, "sha256": self.model.file.sha256},
                          kb={"path": kb.path, "sha256": kb.sha256}, time=snap.time,
                          engine_id=snap.engine_id,
-                         check_first={f.id: f.check_first for f in kb.faults})
+                         check_first={f.id: f.check_first for f in kb.faults},
+                         sensor_problems=tuple(sensors))
 
     def _explain(self, top: list[RankedFault], symptoms) -> list[str]:
         lines = []

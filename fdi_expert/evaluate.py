@@ -56,6 +56,20 @@ class SnapshotPlan:
     severities: tuple[float, ...] = (0.03, 0.05, 0.10)
     speed: tuple[float, float] = (900.0, 1800.0)
     load_band: tuple[float, float] = (0.9, 1.1)
+    sensor_drift_K: tuple[float, ...] = (20.0, 40.0)   # thermocouple drifts (sensor faults)
+    per_sensor: int = 10                              # snapshots per thermocouple, sign, drift
+
+
+@dataclass(frozen=True, slots=True)
+class SensorDrift:
+    """A drifting thermocouple: the label of a sensor-fault sample."""
+
+    channel: str
+    direction: str
+    fault: str = "sensor"
+
+    def detail(self) -> dict:
+        return {"channel": self.channel, "direction": self.direction}
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,13 +149,16 @@ def load_campaign(path: str | Path) -> Campaign:
     snaps = series = None
     if "snapshots" in d:
         s = d["snapshots"]
-        keys(s, {"healthy", "per_variant", "severities", "speed", "load_band"}, "snapshots.")
+        keys(s, {"healthy", "per_variant", "severities", "speed", "load_band", "sensor_drift_K",
+                 "per_sensor"}, "snapshots.")
         w = "snapshots."
         snaps = SnapshotPlan(int(num(s, "healthy", w, 3000, 0, 1e7)),
                              int(num(s, "per_variant", w, 20, 0, 1e6)),
                              nums(s, "severities", w, (0.03, 0.05, 0.10), 0.0, 0.9),
                              nums(s, "speed", w, (900.0, 1800.0), 300, 2500, 2),
-                             nums(s, "load_band", w, (0.9, 1.1), 0.3, 1.5, 2))
+                             nums(s, "load_band", w, (0.9, 1.1), 0.3, 1.5, 2),
+                             nums(s, "sensor_drift_K", w, (20.0, 40.0), 0.0, 500.0),
+                             int(num(s, "per_sensor", w, 10, 0, 1e6)))
     if "series" in d:
         s = d["series"]
         keys(s, {"runs_per_fault", "duration_s", "onset_s", "severities"}, "series.")
@@ -172,14 +189,21 @@ def operating_points(model: EngineModel, rng: np.random.Generator, n: int,
 
 
 def snapshot_data(truth: EngineModel, plan: SnapshotPlan, rng: np.random.Generator):
-    """Measured snapshots (dict of arrays, edge units) and labels (spec or None, severity)."""
-    specs: list[FaultSpec | None] = [None] * plan.healthy
+    """Measured snapshots (dict of arrays, edge units) and labels (spec, SensorDrift or None;
+    severity: fraction for engine faults, kelvin for drifts)."""
+    from .channels import TEMPERATURES
+    specs: list = [None] * plan.healthy
     sev = [0.0] * plan.healthy
     variants = all_variants()
     for spec in variants:
         for s in plan.severities:
             specs += [spec] * plan.per_variant
             sev += [s] * plan.per_variant
+    drifts = [SensorDrift(ch, d) for ch in TEMPERATURES for d in ("increase", "decrease")]
+    for dr in drifts:
+        for k in plan.sensor_drift_K:
+            specs += [dr] * plan.per_sensor
+            sev += [k] * plan.per_sensor
     n = len(specs)
     speed, rack = operating_points(truth, rng, n, plan)
     sev_arr = np.array(sev)
@@ -196,6 +220,9 @@ def snapshot_data(truth: EngineModel, plan: SnapshotPlan, rng: np.random.Generat
            **{ch: np.asarray(v, dtype=float).copy() for ch, v in est.items()
               if ch != "fuel_filter_dp"}}
     add_sensor_noise(truth, out, rng, probe_bias=False)
+    for dr in drifts:
+        mask = np.array([sp is dr for sp in specs])
+        out[dr.channel][mask] += (1 if dr.direction == "increase" else -1) * sev_arr[mask]
     return out, specs, sev_arr
 
 
@@ -208,8 +235,18 @@ def _rate(k: int, n: int) -> float | None:
 def score_snapshots(dx, data, specs, sev) -> dict[str, Any]:
     out = dx.evaluate(data)
     flagged = out["determinate"] & (out["p_no_fault"] < dx.threshold)
-    faults = dx.net.faults
+    faults = dx.faults
     top = np.argmax(out["p_fault"], axis=1)
+    is_sensor = np.array([isinstance(s, SensorDrift) for s in specs])
+    sensor_specs = [(i, s) for i, s in enumerate(specs) if isinstance(s, SensorDrift)]
+    keep = ~is_sensor
+    specs = [s for s in specs if not isinstance(s, SensorDrift)]
+    sens_out = {k: (v[is_sensor] if isinstance(v, np.ndarray) and v.shape[:1] == is_sensor.shape
+                    else v) for k, v in out.items()}
+    out = {k: (v[keep] if isinstance(v, np.ndarray) and v.shape[:1] == keep.shape else v)
+           for k, v in out.items()}
+    flagged_all, top_all = flagged, top
+    flagged, top, sev = flagged[keep], top[keep], sev[keep]
     truth = np.array([-1 if s is None else faults.index(s.fault) for s in specs])
     healthy = truth < 0
     group_ok = np.array([t >= 0 and faults[top[i]] in dx.groups[faults[t]]
@@ -241,6 +278,18 @@ def score_snapshots(dx, data, specs, sev) -> dict[str, Any]:
         res["confusion"][f] = {lab: int(np.sum(pred[m] == j)) for j, lab in enumerate(labels)}
     res["confusion"]["no_fault"] = {lab: int(np.sum(pred[healthy] == j))
                                     for j, lab in enumerate(labels)}
+    if sensor_specs:
+        idx = np.array([i for i, _ in sensor_specs])
+        named = 0
+        for j, (i, s) in enumerate(sensor_specs):
+            ps = sens_out["p_sensor"][j]
+            if ps.size and ps.max() >= 0.5:
+                f = dx.sensor_faults[int(np.argmax(ps))]
+                named += dx.best_detail(f, sens_out["posterior"][j]) == s.detail()
+        res["sensor_faults"] = {
+            "n": len(sensor_specs),
+            "flagged_as_engine_fault": _rate(int(flagged_all[idx].sum()), len(idx)),
+            "identified": _rate(int(named), len(idx))}
     for s in sorted(set(sev[~healthy].tolist())):
         m = (~healthy) & (sev == s)
         res["per_severity"][f"{s:g}"] = {
@@ -325,7 +374,7 @@ def score_series(dx, truth: EngineModel, plan: SeriesPlan, rng: np.random.Genera
         "isolation_accuracy": _rate(sum(r["isolated"] for r in faulty),
                                     sum(r["detected"] for r in faulty)),
         "alarms_before_onset": sum(r["false_alarm"] for r in faulty), "per_fault": {}}
-    for f in dx.net.faults:
+    for f in dx.faults:
         rs = [r for r in faulty if r["fault"] == f]
         if not rs:
             continue
@@ -404,6 +453,11 @@ def format_report(r: dict[str, Any], *, against: dict[str, Any] | None = None) -
                 extra += f"  (cylinder and direction right: {_pct(row['sub_hypothesis_accuracy'])})"
             lines.append(f"  {f:<6} {fig(section, 'detection_rate', f):>10} "
                          f"{fig(section, 'isolation_accuracy', f):>10}{extra}")
+        if section == "snapshots" and "sensor_faults" in s:
+            sf = s["sensor_faults"]
+            lines.append(f"  thermocouple drifts ({sf['n']}): named with the right channel and "
+                         f"direction {_pct(sf['identified']).strip()}, flagged as an engine fault "
+                         f"{_pct(sf['flagged_as_engine_fault']).strip()}")
         if section == "snapshots":
             lines.append("  by severity: " + ", ".join(
                 f"{k}: det {_pct(v['detection_rate']).strip()} iso {_pct(v['isolation_accuracy']).strip()}"

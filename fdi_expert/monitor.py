@@ -74,7 +74,8 @@ class MonitorResult:
     time: np.ndarray
     status: np.ndarray                 # "fault" | "normal" | "indeterminate"
     p_no_fault: np.ndarray
-    p_fault: np.ndarray                # (n, n_faults)
+    p_fault: np.ndarray                # (n, n_faults) engine faults
+    p_sensor: np.ndarray               # (n, n_sensor_faults) sensor-fault hypotheses
     faults: tuple[str, ...]
     top_fault: np.ndarray              # "" where status is not fault
     transient: np.ndarray
@@ -82,6 +83,7 @@ class MonitorResult:
     channels: tuple[str, ...]
     episodes: tuple[Episode, ...]
     warnings: tuple[str, ...]
+    sensor_faults: tuple[str, ...] = ()
 
     def to_frame(self):
         import pandas as pd
@@ -89,6 +91,8 @@ class MonitorResult:
         for k, f in enumerate(self.faults):
             cols[f"p_{f}"] = self.p_fault[:, k]
         cols["top_fault"] = self.top_fault
+        for k, f in enumerate(self.sensor_faults):
+            cols[f"p_{f}"] = self.p_sensor[:, k]
         cols["transient"] = self.transient.astype(int)
         for c, ch in enumerate(self.channels):
             cols[f"z_{ch}"] = self.evidence[:, c]
@@ -165,11 +169,9 @@ class Monitor:
     def accumulate(self, time: np.ndarray, data: dict[str, np.ndarray]):
         """Residuals -> z -> frozen EWMA; returns (y (n, C), transient, validation)."""
         dx = self.dx
-        v = dx.validate(data)
+        v = dx.validate(data, time=time)
         n = v["n"]
-        clean = v["clean"]
-        est = dx.model.estimate(engine_speed=clean["engine_speed"],
-                                rack_position=clean["rack_position"])
+        clean, est = v["clean"], v["estimates"]
         dt = float(np.median(np.diff(time))) if n > 1 else 1.0
         tau = dx.model.file.sensors.temperature_tau_s
         R = np.full((n, len(dx.kb.channels)), np.nan)
@@ -243,11 +245,12 @@ class Monitor:
         p0, pf = inf["p_no_fault"], inf["p_fault"]
         determinate = v["inside"] & np.any(np.isfinite(z_star), axis=1)
         status = self._hysteresis(p0, determinate, tr)
-        faults = dx.net.faults
+        faults = dx.faults
         top = np.array(faults)[np.argmax(pf, axis=1)] if len(faults) else np.full(n, "")
         top = np.where(status == "fault", top, "")
         p0 = np.where(determinate, p0, np.nan)
         pf = np.where(determinate[:, None], pf, np.nan)
+        ps = np.where(determinate[:, None], inf["p_sensor"], np.nan)
         episodes = self._episodes(time, status, pf, inf["posterior"])
         warnings = []
         if (~v["inside"] & v["ok_inputs"]).any():
@@ -258,12 +261,26 @@ class Monitor:
                             "rack: indeterminate")
         if v["invalid"].any():
             from .channels import CHANNELS
-            names = [ch for j, ch in enumerate(CHANNELS) if v["invalid"][:, j].any()]
-            warnings.append(f"implausible values (sensor problem, excluded) in: {', '.join(names)}")
+            from .validation import REASONS, TEXT
+            for j, ch in enumerate(CHANNELS):
+                codes = v["codes"][:, j]
+                for code in np.unique(codes[codes > 0]):
+                    k = int(np.sum(codes == code))
+                    warnings.append(f"{ch}: {k} row(s) {TEXT[REASONS[code]]}: sensor problem, "
+                                    "excluded")
         if progress:
             progress(n, n)
-        return MonitorResult(time, status, p0, pf, faults, top, tr, z_star, dx.kb.channels,
-                             episodes, tuple(warnings))
+        for k, f in enumerate(dx.sensor_faults):
+            hot = np.nan_to_num(ps[:, k]) >= 0.5
+            if hot.any():
+                post = inf["posterior"]
+                det = dx.best_detail(f, post[hot].sum(axis=0))
+                where = ", ".join(f"{a} {b}" for a, b in det.items())
+                warnings.append(f"sensor problem probable on {int(hot.sum())} row(s) from "
+                                f"{time[hot][0]:g} s: {dx.kb.fault(f).name} ({where}); not an "
+                                "engine fault")
+        return MonitorResult(time, status, p0, pf, ps, faults, top, tr, z_star, dx.kb.channels,
+                             episodes, tuple(warnings), dx.sensor_faults)
 
     def _hysteresis(self, p0, determinate, transient) -> np.ndarray:
         s, thr = self.settings, self.dx.threshold
@@ -297,14 +314,12 @@ class Monitor:
         for a, b in zip(edges[::2], edges[1::2]):
             seg = np.nan_to_num(pf[a:b])
             k = int(np.argmax(seg.sum(axis=0)))
-            fid = self.dx.net.faults[k]
-            hs = [h for h in range(1, len(self.dx.net.hypotheses)) if self.dx.net.fault_index[h] == k]
-            best = max(hs, key=lambda h: post[a:b, h].sum())
+            fid = self.dx.faults[k]
             group = self.dx.groups[fid]
-            gk = [self.dx.net.faults.index(g) for g in group]
+            gk = [self.dx.faults.index(g) for g in group]
             out.append(Episode(float(time[a]), float(time[b]) if b < time.size else None, fid,
                                group, float(seg[:, gk].sum(axis=1).max()),
-                               kb.variants[best - 1].detail))
+                               self.dx.best_detail(fid, post[a:b].sum(axis=0))))
         return tuple(out)
 
 

@@ -21,7 +21,14 @@ def format_diagnosis(d, kb: KnowledgeBase) -> str:
         head.append("STATUS: INDETERMINATE - no diagnosis could be made")
         head += [f"  ! {w}" for w in d.warnings]
         return "\n".join(head)
-    head.append(f"STATUS: {d.status.upper()}   (probability of no fault {d.p_no_fault:.2f})")
+    head.append(f"STATUS: {d.status.upper()}   (probability of no engine fault {d.p_no_fault:.2f})")
+    for r in d.sensor_problems:
+        if r.probability >= 0.5:
+            where = ", ".join(f"{k} {v}" for k, v in r.detail.items())
+            head.append(f"SENSOR PROBLEM ({r.probability:.2f}): {r.fault} {r.name} ({where})")
+            cf = kb.fault(r.fault).check_first
+            if cf:
+                head.append(f"  check first: {cf}")
     lines = head + ["", "Most probable faults:"]
     for r in d.ranking[:3]:
         lines.append(f"  {r.probability:5.2f}  {r.fault} {r.name}{_detail(r.detail)}")

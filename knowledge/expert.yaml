@@ -4,11 +4,12 @@ schema_version: 1
 kind: fdi-expert-knowledge-expert
 # Calibrated with the snapshot campaign (fdi-expert evaluate campaigns/default.yaml) after the
 # common mode of input noise is removed (fdi_expert/residuals.py): z* is then close to N(0, 1),
-# a symptom is half "increase" at 1.5 sigma, and the leak (false-alarm rate) is 0.2 %. On 5,000
-# healthy reference snapshots this flags 0.3 %; the 2.5-sigma / 1 % values of the first build
-# flagged none but missed half of the 3 % faults.
+# a symptom is half "increase" at 1.5 sigma, and the leak (false-alarm rate) is 0.05 %. On 3,000
+# healthy snapshots of the unseen engine this flags 0.3 %; the 2.5-sigma / 1 % values of the
+# first build flagged none but missed half of the 3 % faults. A leak of 0.2 % capped the evidence
+# of a single saturated symptom, so a thermocouple drifting by 40 K was named only 1 time in 3.
 membership: {threshold_z: 1.5, slope: 2.5}
-false_alarm: {default: 0.002}
+false_alarm: {default: 0.0005}
 faults:
   - id: F1
     prior: 0.02
@@ -53,6 +54,176 @@ faults:
     prior: 0.01
     description: Fuel escapes the circuit (cracked line, aged seal).
     check_first: Walk the fuel lines for wet spots and drips; check the leak-off return.
+  - id: S1
+    name: thermocouple drift
+    kind: sensor
+    prior: 0.02
+    description: >-
+      One exhaust or turbine-inlet thermocouple drifts (ageing, a loose junction); the engine is
+      healthy. Dead thermocouples (reading ambient), J1939 error codes, frozen and spiking
+      channels are caught by sensor validation before inference and never reach the network.
+    check_first: Compare the channel with a hand-held pyrometer on the same exhaust branch; check the connector, then replace the thermocouple.
+    variants:
+      - id: S1.cyl1.increase
+        detail: {channel: exhaust_temp_cyl1, direction: increase}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl1: {direction: increase, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.cyl1.decrease
+        detail: {channel: exhaust_temp_cyl1, direction: decrease}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl1: {direction: decrease, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.cyl2.increase
+        detail: {channel: exhaust_temp_cyl2, direction: increase}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl2: {direction: increase, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.cyl2.decrease
+        detail: {channel: exhaust_temp_cyl2, direction: decrease}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl2: {direction: decrease, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.cyl3.increase
+        detail: {channel: exhaust_temp_cyl3, direction: increase}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl3: {direction: increase, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.cyl3.decrease
+        detail: {channel: exhaust_temp_cyl3, direction: decrease}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl3: {direction: decrease, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.cyl4.increase
+        detail: {channel: exhaust_temp_cyl4, direction: increase}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl4: {direction: increase, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.cyl4.decrease
+        detail: {channel: exhaust_temp_cyl4, direction: decrease}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl4: {direction: decrease, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.cyl5.increase
+        detail: {channel: exhaust_temp_cyl5, direction: increase}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl5: {direction: increase, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.cyl5.decrease
+        detail: {channel: exhaust_temp_cyl5, direction: decrease}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl5: {direction: decrease, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.cyl6.increase
+        detail: {channel: exhaust_temp_cyl6, direction: increase}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl6: {direction: increase, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.cyl6.decrease
+        detail: {channel: exhaust_temp_cyl6, direction: decrease}
+        weight: 0.0625
+        symptoms:
+          exhaust_temp_cyl6: {direction: decrease, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.turbine_flywheel.increase
+        detail: {channel: turbine_inlet_temp_flywheel, direction: increase}
+        weight: 0.0625
+        symptoms:
+          turbine_inlet_temp_flywheel: {direction: increase, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.turbine_flywheel.decrease
+        detail: {channel: turbine_inlet_temp_flywheel, direction: decrease}
+        weight: 0.0625
+        symptoms:
+          turbine_inlet_temp_flywheel: {direction: decrease, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.turbine_gear.increase
+        detail: {channel: turbine_inlet_temp_gear, direction: increase}
+        weight: 0.0625
+        symptoms:
+          turbine_inlet_temp_gear: {direction: increase, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
+      - id: S1.turbine_gear.decrease
+        detail: {channel: turbine_inlet_temp_gear, direction: decrease}
+        weight: 0.0625
+        symptoms:
+          turbine_inlet_temp_gear: {direction: decrease, strength: 0.9}
+        provenance:
+          source: expert
+          author: fdi-expert founding team
+          date: 2026-12-12
+          reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while a faulty injector also moves its bank's turbine inlet and the power.
 # Sensors the engine does not have; 'fdi-expert kb isolability' says which of them would split
 # an ambiguity group. Directions are what each fault would do to the reading.
 candidate_sensors:

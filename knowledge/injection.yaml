@@ -18,7 +18,7 @@ channels:
 - turbine_inlet_temp_flywheel
 - turbine_inlet_temp_gear
 false_alarm:
-  default: 0.002
+  default: 0.0005
 membership:
   threshold_z: 1.5
   slope: 2.5
@@ -647,6 +647,256 @@ faults:
     weight: 1.0
   description: Fuel escapes the circuit (cracked line, aged seal).
   check_first: Walk the fuel lines for wet spots and drips; check the leak-off return.
+- id: S1
+  name: thermocouple drift
+  kind: sensor
+  prior: 0.02
+  description: One exhaust or turbine-inlet thermocouple drifts (ageing, a loose junction); the engine
+    is healthy. Dead thermocouples (reading ambient), J1939 error codes, frozen and spiking channels are
+    caught by sensor validation before inference and never reach the network.
+  check_first: Compare the channel with a hand-held pyrometer on the same exhaust branch; check the connector,
+    then replace the thermocouple.
+  variants:
+  - id: S1.cyl1.increase
+    detail:
+      channel: exhaust_temp_cyl1
+      direction: increase
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl1:
+        direction: increase
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.cyl1.decrease
+    detail:
+      channel: exhaust_temp_cyl1
+      direction: decrease
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl1:
+        direction: decrease
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.cyl2.increase
+    detail:
+      channel: exhaust_temp_cyl2
+      direction: increase
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl2:
+        direction: increase
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.cyl2.decrease
+    detail:
+      channel: exhaust_temp_cyl2
+      direction: decrease
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl2:
+        direction: decrease
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.cyl3.increase
+    detail:
+      channel: exhaust_temp_cyl3
+      direction: increase
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl3:
+        direction: increase
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.cyl3.decrease
+    detail:
+      channel: exhaust_temp_cyl3
+      direction: decrease
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl3:
+        direction: decrease
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.cyl4.increase
+    detail:
+      channel: exhaust_temp_cyl4
+      direction: increase
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl4:
+        direction: increase
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.cyl4.decrease
+    detail:
+      channel: exhaust_temp_cyl4
+      direction: decrease
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl4:
+        direction: decrease
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.cyl5.increase
+    detail:
+      channel: exhaust_temp_cyl5
+      direction: increase
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl5:
+        direction: increase
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.cyl5.decrease
+    detail:
+      channel: exhaust_temp_cyl5
+      direction: decrease
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl5:
+        direction: decrease
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.cyl6.increase
+    detail:
+      channel: exhaust_temp_cyl6
+      direction: increase
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl6:
+        direction: increase
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.cyl6.decrease
+    detail:
+      channel: exhaust_temp_cyl6
+      direction: decrease
+    weight: 0.0625
+    symptoms:
+      exhaust_temp_cyl6:
+        direction: decrease
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.turbine_flywheel.increase
+    detail:
+      channel: turbine_inlet_temp_flywheel
+      direction: increase
+    weight: 0.0625
+    symptoms:
+      turbine_inlet_temp_flywheel:
+        direction: increase
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.turbine_flywheel.decrease
+    detail:
+      channel: turbine_inlet_temp_flywheel
+      direction: decrease
+    weight: 0.0625
+    symptoms:
+      turbine_inlet_temp_flywheel:
+        direction: decrease
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.turbine_gear.increase
+    detail:
+      channel: turbine_inlet_temp_gear
+      direction: increase
+    weight: 0.0625
+    symptoms:
+      turbine_inlet_temp_gear:
+        direction: increase
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
+  - id: S1.turbine_gear.decrease
+    detail:
+      channel: turbine_inlet_temp_gear
+      direction: decrease
+    weight: 0.0625
+    symptoms:
+      turbine_inlet_temp_gear:
+        direction: decrease
+        strength: 0.9
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-12'
+      reason: A thermocouple drifts on its own channel only; nothing else on the engine changes, while
+        a faulty injector also moves its bank's turbine inlet and the power.
 provenance:
   model: reference-engine
   model_sha256: c01e3e3b9ea03dbf34b0337d805a0acf26c214e927c6c1d7aa6cd5b80fa9a8ed

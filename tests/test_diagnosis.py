@@ -66,7 +66,8 @@ def test_implausible_value_is_a_sensor_problem_not_a_fault(dx, model):
     d = dx.diagnose(s)
     assert d.status == "normal"
     assert "exhaust_temp_cyl3" in d.unobserved
-    assert any("implausible" in w for w in d.warnings)
+    assert any("exhaust_temp_cyl3: value 1774.97 °C is the J1939 'not available' code: sensor "
+               "problem" in w for w in d.warnings), d.warnings
 
 
 def test_memberships_match_skfuzzy_sigmf():

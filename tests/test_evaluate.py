@@ -34,6 +34,13 @@ def test_default_campaign_on_an_unseen_identified_engine(report):
         assert row["max_delay_s"] <= (120 if f == "F3" else 60), (f, row)
 
 
+def test_drifting_thermocouples_are_sensor_problems_not_engine_faults(report):
+    sf = report["snapshots"]["sensor_faults"]
+    assert sf["n"] == 320
+    assert sf["identified"] >= 0.75                 # right thermocouple and direction named
+    assert sf["flagged_as_engine_fault"] <= 0.10    # the rest mostly read as a faulty injector
+
+
 def test_confusion_rows_add_up(report):
     s = report["snapshots"]
     assert sum(s["confusion"]["no_fault"].values()) == s["healthy"]
@@ -52,10 +59,10 @@ def test_cli_evaluate_text_json_and_compare(run_cli, tmp_path):
     # an edit that makes F3 need a symptom it never shows: the comparison shows F3 drop
     kb = shipped("knowledge/injection.yaml").read_text(encoding="utf-8")
     edited = tmp_path / "edited.yaml"
-    edited.write_text(kb.replace("false_alarm:\n  default: 0.002", "false_alarm:\n  default: 0.05"))
+    edited.write_text(kb.replace("false_alarm:\n  default: 0.0005", "false_alarm:\n  default: 0.05"))
     code, out, err = run_cli("evaluate", camp, "--compare", edited)
     assert code == 0, err
-    assert f"with {edited}" in out and "(+" in out or "(-" in out
+    assert f"with {edited}" in out and ("(+" in out or "(-" in out)
 
 
 @pytest.mark.parametrize(("text", "match"), [

@@ -37,7 +37,7 @@ def bn(kb):
 def test_shipped_kb_checks_and_reports_the_f456_group(run_cli):
     code, out, err = run_cli("kb", "check", KB_PATH)
     assert code == 0, err
-    assert "ok (6 faults, 21 variants, 11 channels)" in out
+    assert "ok (7 faults, 37 variants, 11 channels)" in out
     assert "faults F4, F5, F6 cannot be told apart" in err
     assert "variant F3 rests on a single symptom" in err
 
@@ -50,7 +50,7 @@ _BAD = [
      r"faults\[0\]\.prior: expected a number, got bool"),
     ("strength-range", lambda t: t.replace("strength: 0.95", "strength: -0.2", 1),
      r"symptoms\.exhaust_temp_cyl1\.strength: -0\.2 is outside \[0, 1\]"),
-    ("false-alarm-range", lambda t: t.replace("default: 0.002", "default: 1.01", 1),
+    ("false-alarm-range", lambda t: t.replace("default: 0.0005", "default: 1.01", 1),
      r"false_alarm\.default: 1\.01 is outside \[0, 1\]"),
     ("unknown-channel", lambda t: t.replace("  exhaust_temp_cyl1:\n", "  exhaust_temp_cyl7:\n", 1),
      r"unknown channel 'exhaust_temp_cyl7'; known: .*exhaust_temp_cyl1\.\.6"),
@@ -279,21 +279,25 @@ def test_editor_workflow(run_cli, model, tmp_path):
     code, _, err = run_cli("kb", "build", "--expert", tmp_path / "expert.yaml", "--out", kb)
     assert code == 0, err
     code, out, err = run_cli("kb", "check", kb)
-    assert code == 0 and "ok (7 faults, 22 variants" in out, err
-    assert "variant S1.cyl3.increase rests on a single symptom" in err
+    assert code == 0 and "ok (8 faults, 38 variants" in out, err
     code, out, err = run_cli("kb", "isolability", kb, "--format", "json")
-    assert json.loads(out)["isolable"]["S1"]["F1"] is True
+    assert all(json.loads(out)["isolable"]["S2"].values())
     e = model.estimate(engine_speed=[1500.0], rack_position=[70.0], variation=HEALTHY)
     meas = {"engine_speed": 1500.0, "rack_position": 70.0,
             **{ch: float(e[ch][0]) for ch in MEASURED[2:]}}
-    meas["exhaust_temp_cyl3"] += 35.0                              # the drift: +35 K, ~10 sigma
+    meas["pump_inlet_pressure"] += 0.12                            # the drift: +0.12 bar, 8 sigma
     snap = tmp_path / "snapshot-with-drift.json"
     snap.write_text(json.dumps({"measurements": meas}))
     code, out, err = run_cli("diagnose", snap, "--kb", kb, "--format", "json")
     assert code == 0, err
     d = json.loads(out)
-    assert d["status"] == "fault"
-    assert d["ranking"][0]["fault"] == "S1"
-    assert d["ranking"][0]["detail"] == {"cylinder": 3, "direction": "increase"}
+    # a sensor fault (kind: sensor) is ranked first among the sensor problems; the engine is
+    # reported healthy: a drifting transmitter is never an engine fault
+    assert d["status"] == "normal"
+    top = d["sensor_problems"][0]
+    assert top["fault"] == "S2" and top["probability"] > 0.5
+    assert top["detail"] == {"channel": "pump_inlet_pressure", "direction": "increase"}
+    assert any("sensor problem probable" in w and "drifting fuel pressure sensor" in w
+               for w in d["warnings"])
     code, out, _ = run_cli("diagnose", snap, "--kb", kb)
-    assert "pyrometer" in out                                     # its check_first is shown
+    assert "test gauge" in out                                    # its check_first is shown
