@@ -118,11 +118,14 @@ class Diagnoser:
         for ch in INPUTS:
             v = data.get(ch, nan)
             ok_in &= np.isfinite(v) & (codes.get(ch, np.zeros(n, np.int8)) == 0)
-        speed = np.where(ok_in, data.get("engine_speed", nan), 1000.0)   # placeholders, masked
-        rack = np.where(ok_in, data.get("rack_position", nan), 50.0)
-        running = ok_in & (speed >= rng.idle_speed * 0.95)
-        inside = running & rng.inside(speed, rack)
-        est = self.model.estimate(engine_speed=speed, rack_position=rack)
+        speed = np.where(ok_in, data.get("engine_speed", nan), np.nan)
+        rack = np.where(ok_in, data.get("rack_position", nan), np.nan)
+        running = ok_in & (np.nan_to_num(speed) >= rng.idle_speed * 0.95)
+        inside = running & rng.inside(np.nan_to_num(speed), np.nan_to_num(rack))
+        # the model is evaluated only inside its range; other rows get a placeholder point
+        # (their residuals are masked: those rows are indeterminate)
+        est = self.model.estimate(engine_speed=np.where(inside, speed, 1000.0),
+                                  rack_position=np.where(inside, rack, 50.0))
         cross_check(data, est, codes)
         clean = {ch: np.where(codes[ch] == 0, v, np.nan) for ch, v in data.items()}
         clean["engine_speed"], clean["rack_position"] = speed, rack

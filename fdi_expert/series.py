@@ -25,6 +25,7 @@ from .errors import InputError
 from .yamlio import atomic_write_text
 
 MAX_CSV_BYTES = 2_000_000_000
+MAX_HEADER_CHARS = 65_536
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,9 +62,12 @@ def read_series(path: str | os.PathLike, *, require_monotonic: bool = False) -> 
         raise InputError(f"{src}: file is {size} bytes; at most {MAX_CSV_BYTES} are read")
     try:
         with open(p, encoding="utf-8", newline="") as fh:
-            header = fh.readline()
+            header = fh.readline(MAX_HEADER_CHARS + 1)
     except UnicodeDecodeError as exc:
         raise InputError(f"{src}:1: not UTF-8 text") from exc
+    if len(header) > MAX_HEADER_CHARS or "\x00" in header:
+        raise InputError(f"{src}:1: the header row is not a line of column names (longer than "
+                         f"{MAX_HEADER_CHARS} characters or binary); expected time,engine_speed,...")
     if not header.strip():
         raise InputError(f"{src}:1: empty header row, expected column names")
     cols = next(csv.reader(io.StringIO(header)))

@@ -9,6 +9,7 @@ thousands of digits and oversized files are errors naming the file and the key p
 from __future__ import annotations
 
 import json
+import reprlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -117,7 +118,7 @@ def snapshot_from_mapping(m, *, src: str = "<input>", where: str = "measurements
             continue
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise InputError(f"{src}:{where}.{k}: expected a number or null, got "
-                             f"{type(v).__name__} {json.dumps(v)[:40]}")
+                             f"{type(v).__name__} {reprlib.repr(v)}")
         try:
             fv = float(v)
         except OverflowError:

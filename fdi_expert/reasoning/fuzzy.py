@@ -19,9 +19,9 @@ def sigmf(x, b: float, c: float):
 def memberships(z, *, threshold_z: float, slope: float) -> np.ndarray:
     """Memberships of z, shape z.shape + (3,): (decrease, normal, increase); NaN stays NaN."""
     z = np.asarray(z, dtype=float)
-    zc = np.clip(z, -1e3, 1e3)
+    zc = np.clip(z, -100.0, 100.0)         # memberships are 0 or 1 long before; exp stays finite
     inc = sigmf(zc, threshold_z, slope)
     dec = sigmf(-zc, threshold_z, slope)
-    out = np.stack([dec, 1.0 - inc - dec, inc], axis=-1)
+    out = np.stack([dec, np.maximum(1.0 - inc - dec, 0.0), inc], axis=-1)
     out[~np.isfinite(z)] = np.nan
     return out

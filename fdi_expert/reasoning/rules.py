@@ -76,7 +76,7 @@ def to_skfuzzy(kb: KnowledgeBase, *, universe: np.ndarray):
         a = ctrl.Antecedent(universe, ch)
         inc = fuzz.sigmf(universe, b, c)
         dec = fuzz.sigmf(-universe, b, c)
-        a["decrease"], a["normal"], a["increase"] = dec, 1.0 - inc - dec, inc
+        a["decrease"], a["normal"], a["increase"] = dec, np.maximum(1.0 - inc - dec, 0.0), inc
         ante[ch] = a
     out, rules = {}, []
     support = np.linspace(0.0, 1.0, 11)

@@ -1,0 +1,95 @@
+"""Sensor validation: implausible values are sensor problems, never engine faults."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fdi_expert.diagnosis import load_diagnoser
+from fdi_expert.monitor import Monitor
+from fdi_expert.resources import shipped
+from fdi_expert.model.simulate import load_scenario, simulate
+from fdi_expert.validation import CODE, reason_codes, series_codes
+
+from test_diagnosis import snapshot
+
+
+@pytest.fixture(scope="module")
+def dx():
+    return load_diagnoser()
+
+
+@pytest.mark.parametrize(("channel", "value", "expect"), [
+    ("exhaust_temp_cyl3", 1774.97, "J1939 'not available' code"),
+    ("exhaust_temp_cyl3", 1760.0, "J1939 'error' code"),
+    ("exhaust_temp_cyl3", 950.0, "outside the plausible range (valid -40..900 °C)"),
+    ("exhaust_temp_cyl3", 22.0, "reads ambient on a running engine"),
+    ("turbine_inlet_temp_gear", 1774.97, "J1939 'not available' code"),
+    ("pump_inlet_pressure", 10.2, "J1939 'not available' code"),
+    ("engine_power", -400.0, "outside the plausible range"),
+], ids=["temp-na", "temp-error", "temp-range", "temp-dead", "turbine-na", "pressure-na",
+        "power-range"])
+def test_invalid_channel_is_excluded_and_reported_never_a_fault(dx, model, channel, value, expect):
+    s = snapshot(model)
+    s[channel] = value
+    d = dx.diagnose(s)
+    assert d.status == "normal", d.ranking[0]
+    assert channel in d.unobserved and channel not in d.residuals
+    assert any(w.startswith(f"{channel}: value {value:g}") and expect in w
+               and "sensor problem" in w for w in d.warnings), d.warnings
+
+
+@pytest.mark.parametrize(("channel", "value"), [
+    ("engine_speed", 8191.875), ("engine_speed", -5.0), ("rack_position", 140.0),
+    ("engine_speed", 300.0)], ids=["speed-na", "speed-negative", "rack-over", "below-idle"])
+def test_bad_inputs_are_indeterminate(dx, model, channel, value):
+    s = snapshot(model)
+    s[channel] = value
+    d = dx.diagnose(s)
+    assert d.status == "indeterminate" and d.warnings
+
+
+def test_turbine_inlet_that_disagrees_with_its_bank_is_a_sensor_problem(dx, model):
+    s = snapshot(model)
+    s["turbine_inlet_temp_flywheel"] += 150.0
+    d = dx.diagnose(s)
+    assert d.status == "normal"
+    assert any("turbine_inlet_temp_flywheel" in w and "disagrees with its bank" in w
+               for w in d.warnings)
+
+
+def test_a_drifting_thermocouple_is_a_sensor_problem_not_an_injector(dx, model):
+    s = snapshot(model)
+    s["exhaust_temp_cyl4"] += 45.0
+    d = dx.diagnose(s)
+    assert d.status == "normal"
+    assert d.sensor_problems and d.sensor_problems[0].fault == "S1"
+    assert d.sensor_problems[0].detail == {"channel": "exhaust_temp_cyl4", "direction": "increase"}
+    # an injector fault of the same cylinder moves its turbine inlet and the power too
+    from fdi_expert.faults import fault_variation
+    d = dx.diagnose(snapshot(model, fault_variation("F1", severity=0.15, cylinder=4,
+                                                    direction="increase", speed_coupling=0.0)))
+    assert d.status == "fault" and d.ranking[0].fault == "F1"
+
+
+def test_frozen_channel_and_spikes_in_a_series():
+    t = np.arange(200.0)
+    rng = np.random.default_rng(0)
+    v = 480 + rng.normal(0, 1.5, 200)
+    v[50:120] = 481.25                                  # frozen for 70 s
+    v[150] = 900.0 - 1.0                                # spike in and straight out
+    codes = reason_codes({"exhaust_temp_cyl1": v}, running=np.ones(200, bool))
+    series_codes(t, {"exhaust_temp_cyl1": v}, codes)
+    c = codes["exhaust_temp_cyl1"]
+    assert np.all(c[50:120] == CODE["frozen"]) and c[49] == 0 and c[121] == 0
+    assert c[150] == CODE["spike"] and c[149] == 0 and c[151] == 0
+
+
+def test_monitor_reports_a_frozen_thermocouple_and_raises_no_alarm(dx, model):
+    sc = load_scenario(shipped("scenarios/manoeuvres.yaml"), model)
+    run = simulate(model, sc)
+    data = {k: v.copy() for k, v in run.items() if k not in ("time", "true_fault")}
+    data["exhaust_temp_cyl2"][400:1400] = data["exhaust_temp_cyl2"][400]   # frozen 1000 s
+    res = Monitor(dx).run(run["time"], data)
+    assert not np.any(res.status == "fault"), res.episodes
+    assert any(w.startswith("exhaust_temp_cyl2: 1000 row(s) frozen") for w in res.warnings), res.warnings
