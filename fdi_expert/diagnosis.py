@@ -19,7 +19,7 @@ from .knowledge.isolability import ambiguity_groups
 from .model import EngineModel, load_engine
 from .reasoning.compiled import STATES, CompiledNetwork, compile_network, fault_posterior, posterior
 from .reasoning.fuzzy import memberships
-from .residuals import CommonMode
+from .residuals import common_mode_of
 from .resources import shipped
 from .snapshot import Snapshot, snapshot_from_mapping
 from .validation import cross_check, describe, reason_codes, series_codes
@@ -272,19 +272,6 @@ class Diagnoser:
                     lines.append(f"{s.channel} normal ({m['normal']:.2f}) weighs against "
                                  f"{r.fault} (expected {s.direction})")
         return lines
-
-
-def common_mode_of(model: EngineModel, channels: tuple[str, ...]) -> CommonMode:
-    """The healthy common mode of the model file's residual correlation, on ``channels``."""
-    f = model.file
-    idx = [f.correlation_channels.index(ch) if ch in f.correlation_channels else -1
-           for ch in channels]
-    corr = np.eye(len(channels))
-    for a, i in enumerate(idx):
-        for b, j in enumerate(idx):
-            if i >= 0 and j >= 0:
-                corr[a, b] = f.correlation[i, j]
-    return CommonMode.from_correlation(corr)
 
 
 def default_kb_path() -> Path:

@@ -90,3 +90,16 @@ class CommonMode:
         f = self.score(z)
         fc = np.clip(f, -self.limit, self.limit)
         return (z - self.loadings * fc[:, None]) / np.sqrt(self.psi), f
+
+
+def common_mode_of(model, channels: tuple[str, ...]) -> CommonMode:
+    """The healthy common mode of the model file's residual correlation, on ``channels``."""
+    f = model.file
+    idx = [f.correlation_channels.index(ch) if ch in f.correlation_channels else -1
+           for ch in channels]
+    corr = np.eye(len(channels))
+    for a, i in enumerate(idx):
+        for b, j in enumerate(idx):
+            if i >= 0 and j >= 0:
+                corr[a, b] = f.correlation[i, j]
+    return CommonMode.from_correlation(corr)

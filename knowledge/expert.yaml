@@ -19,25 +19,6 @@ faults:
     prior: 0.01
     description: Foreign matter in the fuel (water, air, soot) changing its viscosity, density or heating value.
     check_first: Drain the water separator and take a fuel sample; check the day tank for water.
-    variants:
-      - id: F2.lhv_down
-        symptoms:
-          exhaust_temp_cyl1: {direction: decrease, strength: 0.5}
-          exhaust_temp_cyl2: {direction: decrease, strength: 0.5}
-          exhaust_temp_cyl3: {direction: decrease, strength: 0.5}
-          exhaust_temp_cyl4: {direction: decrease, strength: 0.5}
-          exhaust_temp_cyl5: {direction: decrease, strength: 0.5}
-          exhaust_temp_cyl6: {direction: decrease, strength: 0.5}
-          turbine_inlet_temp_flywheel: {direction: decrease, strength: 0.5}
-          turbine_inlet_temp_gear: {direction: decrease, strength: 0.5}
-        provenance:
-          source: expert
-          author: fdi-expert founding team
-          date: 2026-12-12
-          reason: >-
-            Table I of the paper: a lower heating value at the same rack and speed releases
-            less heat, so the exhaust gas is cooler. LHV does not enter eq. (10), so the model
-            cannot show it (docs/table-i.md).
   - id: F3
     prior: 0.02
     description: Deposits reduce the flow area of the fuel filter.

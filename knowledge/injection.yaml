@@ -34,13 +34,13 @@ faults:
     symptoms:
       engine_power:
         direction: increase
-        strength: 0.42
+        strength: 0.433
       exhaust_temp_cyl1:
         direction: increase
         strength: 0.95
       turbine_inlet_temp_flywheel:
         direction: increase
-        strength: 0.516
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -58,13 +58,13 @@ faults:
     symptoms:
       engine_power:
         direction: decrease
-        strength: 0.412
+        strength: 0.402
       exhaust_temp_cyl1:
         direction: decrease
         strength: 0.95
       turbine_inlet_temp_flywheel:
         direction: decrease
-        strength: 0.515
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -82,13 +82,13 @@ faults:
     symptoms:
       engine_power:
         direction: increase
-        strength: 0.421
+        strength: 0.433
       exhaust_temp_cyl2:
         direction: increase
         strength: 0.95
       turbine_inlet_temp_flywheel:
         direction: increase
-        strength: 0.518
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -106,13 +106,13 @@ faults:
     symptoms:
       engine_power:
         direction: decrease
-        strength: 0.413
+        strength: 0.402
       exhaust_temp_cyl2:
         direction: decrease
         strength: 0.95
       turbine_inlet_temp_flywheel:
         direction: decrease
-        strength: 0.517
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -130,13 +130,13 @@ faults:
     symptoms:
       engine_power:
         direction: increase
-        strength: 0.421
+        strength: 0.433
       exhaust_temp_cyl3:
         direction: increase
         strength: 0.95
       turbine_inlet_temp_flywheel:
         direction: increase
-        strength: 0.517
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -154,13 +154,13 @@ faults:
     symptoms:
       engine_power:
         direction: decrease
-        strength: 0.412
+        strength: 0.402
       exhaust_temp_cyl3:
         direction: decrease
         strength: 0.95
       turbine_inlet_temp_flywheel:
         direction: decrease
-        strength: 0.516
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -178,13 +178,13 @@ faults:
     symptoms:
       engine_power:
         direction: increase
-        strength: 0.422
+        strength: 0.433
       exhaust_temp_cyl4:
         direction: increase
         strength: 0.95
       turbine_inlet_temp_gear:
         direction: increase
-        strength: 0.517
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -202,13 +202,13 @@ faults:
     symptoms:
       engine_power:
         direction: decrease
-        strength: 0.413
+        strength: 0.402
       exhaust_temp_cyl4:
         direction: decrease
         strength: 0.95
       turbine_inlet_temp_gear:
         direction: decrease
-        strength: 0.516
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -226,13 +226,13 @@ faults:
     symptoms:
       engine_power:
         direction: increase
-        strength: 0.421
+        strength: 0.433
       exhaust_temp_cyl5:
         direction: increase
         strength: 0.95
       turbine_inlet_temp_gear:
         direction: increase
-        strength: 0.516
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -250,13 +250,13 @@ faults:
     symptoms:
       engine_power:
         direction: decrease
-        strength: 0.412
+        strength: 0.402
       exhaust_temp_cyl5:
         direction: decrease
         strength: 0.95
       turbine_inlet_temp_gear:
         direction: decrease
-        strength: 0.515
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -274,13 +274,13 @@ faults:
     symptoms:
       engine_power:
         direction: increase
-        strength: 0.422
+        strength: 0.433
       exhaust_temp_cyl6:
         direction: increase
         strength: 0.95
       turbine_inlet_temp_gear:
         direction: increase
-        strength: 0.518
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -298,13 +298,13 @@ faults:
     symptoms:
       engine_power:
         direction: decrease
-        strength: 0.413
+        strength: 0.402
       exhaust_temp_cyl6:
         direction: decrease
         strength: 0.95
       turbine_inlet_temp_gear:
         direction: decrease
-        strength: 0.517
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -328,10 +328,10 @@ faults:
     symptoms:
       fuel_filter_inlet_pressure:
         direction: increase
-        strength: 0.95
+        strength: 0.3
       pump_inlet_pressure:
         direction: increase
-        strength: 0.828
+        strength: 0.3
     provenance:
       source: simulated
       model: reference-engine
@@ -347,10 +347,10 @@ faults:
     symptoms:
       fuel_filter_inlet_pressure:
         direction: decrease
-        strength: 0.95
+        strength: 0.3
       pump_inlet_pressure:
         direction: decrease
-        strength: 0.828
+        strength: 0.3
     provenance:
       source: simulated
       model: reference-engine
@@ -366,10 +366,10 @@ faults:
     symptoms:
       fuel_filter_inlet_pressure:
         direction: increase
-        strength: 0.95
+        strength: 0.864
       pump_inlet_pressure:
         direction: increase
-        strength: 0.828
+        strength: 0.728
     provenance:
       source: simulated
       model: reference-engine
@@ -385,10 +385,10 @@ faults:
     symptoms:
       fuel_filter_inlet_pressure:
         direction: decrease
-        strength: 0.95
+        strength: 0.866
       pump_inlet_pressure:
         direction: decrease
-        strength: 0.828
+        strength: 0.73
     provenance:
       source: simulated
       model: reference-engine
@@ -407,28 +407,28 @@ faults:
         strength: 0.95
       exhaust_temp_cyl1:
         direction: decrease
-        strength: 0.5
+        strength: 0.95
       exhaust_temp_cyl2:
         direction: decrease
-        strength: 0.5
+        strength: 0.95
       exhaust_temp_cyl3:
         direction: decrease
-        strength: 0.5
+        strength: 0.95
       exhaust_temp_cyl4:
         direction: decrease
-        strength: 0.5
+        strength: 0.95
       exhaust_temp_cyl5:
         direction: decrease
-        strength: 0.5
+        strength: 0.95
       exhaust_temp_cyl6:
         direction: decrease
-        strength: 0.5
+        strength: 0.95
       turbine_inlet_temp_flywheel:
         direction: decrease
-        strength: 0.5
+        strength: 0.95
       turbine_inlet_temp_gear:
         direction: decrease
-        strength: 0.5
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -436,13 +436,14 @@ faults:
       variation: LHV -1 %, ω -1 %
       sensitivity_per_percent:
         engine_power: -2.2211
-      expert:
-        source: expert
-        author: fdi-expert founding team
-        date: '2026-12-12'
-        reason: 'Table I of the paper: a lower heating value at the same rack and speed releases less
-          heat, so the exhaust gas is cooler. LHV does not enter eq. (10), so the model cannot show it
-          (docs/table-i.md).'
+        exhaust_temp_cyl1: -1.2326
+        exhaust_temp_cyl2: -1.2218
+        exhaust_temp_cyl3: -1.2274
+        exhaust_temp_cyl4: -1.2195
+        exhaust_temp_cyl5: -1.2259
+        exhaust_temp_cyl6: -1.2161
+        turbine_inlet_temp_flywheel: -1.2279
+        turbine_inlet_temp_gear: -1.2201
     weight: 0.2
   description: Foreign matter in the fuel (water, air, soot) changing its viscosity, density or heating
     value.
@@ -479,34 +480,34 @@ faults:
         strength: 0.95
       fuel_filter_inlet_pressure:
         direction: decrease
-        strength: 0.89
+        strength: 0.95
       pump_inlet_pressure:
         direction: decrease
-        strength: 0.779
+        strength: 0.95
       exhaust_temp_cyl1:
         direction: decrease
-        strength: 0.903
+        strength: 0.95
       exhaust_temp_cyl2:
         direction: decrease
-        strength: 0.898
+        strength: 0.95
       exhaust_temp_cyl3:
         direction: decrease
-        strength: 0.9
+        strength: 0.95
       exhaust_temp_cyl4:
         direction: decrease
-        strength: 0.896
+        strength: 0.95
       exhaust_temp_cyl5:
         direction: decrease
-        strength: 0.9
+        strength: 0.95
       exhaust_temp_cyl6:
         direction: decrease
-        strength: 0.895
+        strength: 0.95
       turbine_inlet_temp_flywheel:
         direction: decrease
-        strength: 0.901
+        strength: 0.95
       turbine_inlet_temp_gear:
         direction: decrease
-        strength: 0.897
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -539,34 +540,34 @@ faults:
         strength: 0.95
       fuel_filter_inlet_pressure:
         direction: decrease
-        strength: 0.89
+        strength: 0.95
       pump_inlet_pressure:
         direction: decrease
-        strength: 0.779
+        strength: 0.95
       exhaust_temp_cyl1:
         direction: decrease
-        strength: 0.903
+        strength: 0.95
       exhaust_temp_cyl2:
         direction: decrease
-        strength: 0.898
+        strength: 0.95
       exhaust_temp_cyl3:
         direction: decrease
-        strength: 0.9
+        strength: 0.95
       exhaust_temp_cyl4:
         direction: decrease
-        strength: 0.896
+        strength: 0.95
       exhaust_temp_cyl5:
         direction: decrease
-        strength: 0.9
+        strength: 0.95
       exhaust_temp_cyl6:
         direction: decrease
-        strength: 0.895
+        strength: 0.95
       turbine_inlet_temp_flywheel:
         direction: decrease
-        strength: 0.901
+        strength: 0.95
       turbine_inlet_temp_gear:
         direction: decrease
-        strength: 0.897
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine
@@ -599,34 +600,34 @@ faults:
         strength: 0.95
       fuel_filter_inlet_pressure:
         direction: decrease
-        strength: 0.89
+        strength: 0.95
       pump_inlet_pressure:
         direction: decrease
-        strength: 0.779
+        strength: 0.95
       exhaust_temp_cyl1:
         direction: decrease
-        strength: 0.903
+        strength: 0.95
       exhaust_temp_cyl2:
         direction: decrease
-        strength: 0.898
+        strength: 0.95
       exhaust_temp_cyl3:
         direction: decrease
-        strength: 0.9
+        strength: 0.95
       exhaust_temp_cyl4:
         direction: decrease
-        strength: 0.896
+        strength: 0.95
       exhaust_temp_cyl5:
         direction: decrease
-        strength: 0.9
+        strength: 0.95
       exhaust_temp_cyl6:
         direction: decrease
-        strength: 0.895
+        strength: 0.95
       turbine_inlet_temp_flywheel:
         direction: decrease
-        strength: 0.901
+        strength: 0.95
       turbine_inlet_temp_gear:
         direction: decrease
-        strength: 0.897
+        strength: 0.95
     provenance:
       source: simulated
       model: reference-engine

@@ -49,7 +49,7 @@ def key(row) -> tuple:
 
 
 # the cells where the model, kept honest, disagrees with Table I (docs/table-i.md explains)
-DOCUMENTED_DISAGREEMENTS = {(("F2", "lhv_down"), ch) for ch in ALL_T}
+DOCUMENTED_DISAGREEMENTS: set = set()   # none since eq. (10) reads the heat-equivalent lambda
 
 
 @pytest.fixture(scope="module")
@@ -77,12 +77,17 @@ def test_table_i_cell_by_cell(rows):
     assert mismatches == []
 
 
-def test_lhv_row_disagreements_are_what_the_docs_say(rows):
+def test_lhv_row_agrees_through_the_heat_equivalent_air_fuel_ratio(rows, model):
     lhv = next(r for r in rows if key(r) == ("F2", "lhv_down"))
     assert lhv.symptoms["engine_power"] == "-"
-    assert all(lhv.symptoms[ch] == "0" for ch in ALL_T)   # LHV does not enter eq. (10)
+    assert all(lhv.symptoms[ch] == "-" for ch in ALL_T)
+    # and the healthy model is untouched by it: LHV multiplier 1 is the paper's eq. (10)
+    from fdi_expert.model.equations import HEALTHY, Variation
+    a = model.estimate(engine_speed=[1500.0], rack_position=[70.0], variation=HEALTHY)
+    b = model.estimate(engine_speed=[1500.0], rack_position=[70.0], variation=Variation(LHV=1.0))
+    assert all(float(a[ch][0]) == float(b[ch][0]) for ch in ALL_T)
     doc = (ROOT / "docs" / "table-i.md").read_text(encoding="utf-8")
-    assert "lhv_down" in doc and "eq. (10)" in doc
+    assert "heat-equivalent" in doc and "eq. (10)" in doc
 
 
 def test_f4_f5_f6_share_one_signature(rows):

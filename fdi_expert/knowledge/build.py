@@ -28,25 +28,42 @@ def variant_id(sig: Signature) -> str:
     return s.fault
 
 
-def strength_from_sensitivity(sens: float, largest: float) -> float:
-    """How likely a symptom shows, from its share of the variant's largest normalised effect."""
-    return round(0.3 + 0.65 * min(abs(sens) / largest, 1.0), 3)
+REFERENCE_SEVERITY_PERCENT = 5.0      # "a few percent": the severity strengths refer to
+STRENGTH_RANGE = (0.3, 0.95)
 
 
-def simulated_layer(model: EngineModel, channels: tuple[str, ...]) -> dict[str, Any]:
+def strength_from_sensitivity(sens: float, *, psi: float, threshold_z: float) -> float:
+    """How likely the symptom shows: P(|z*| > threshold) for the fault at the reference severity.
+
+    ``sens`` is the residual per 1 % of the variation in units of the channel's healthy sigma;
+    the evidence z* has the healthy common mode removed, so its scale is sigma * sqrt(psi)
+    (fdi_expert/residuals.py). The probability is Phi(|shift| - threshold) with
+    shift = |sens| * REFERENCE_SEVERITY_PERCENT / sqrt(psi), kept within STRENGTH_RANGE.
+    """
+    from math import erf, sqrt
+    shift = abs(sens) * REFERENCE_SEVERITY_PERCENT / sqrt(max(psi, 1e-6))
+    p = 0.5 * (1.0 + erf((shift - threshold_z) / sqrt(2.0)))
+    lo, hi = STRENGTH_RANGE
+    return round(min(max(p, lo), hi), 3)
+
+
+def simulated_layer(model: EngineModel, channels: tuple[str, ...], *,
+                    threshold_z: float) -> dict[str, Any]:
+    from ..residuals import common_mode_of
     rows = signature_table(model)
+    psi = dict(zip(channels, common_mode_of(model, channels).psi))
     faults: dict[str, dict] = {}
     for sig in rows:
         f = faults.setdefault(sig.spec.fault, {"id": sig.spec.fault,
                                                "name": FAULT_NAMES[sig.spec.fault],
                                                "prior": 0.01, "variants": []})
         sens = {ch: sig.sensitivity[ch] for ch in channels if sig.symptoms[ch] != "0"}
-        largest = max((abs(v) for v in sens.values()), default=1.0)
         f["variants"].append({
             "id": variant_id(sig),
             "detail": sig.spec.detail(),
             "symptoms": {ch: {"direction": "increase" if sig.symptoms[ch] == "+" else "decrease",
-                              "strength": strength_from_sensitivity(s, largest)}
+                              "strength": strength_from_sensitivity(
+                                  s, psi=psi[ch], threshold_z=threshold_z)}
                          for ch, s in sens.items()},
             "provenance": {"source": "simulated", "model": model.file.name,
                            "model_sha256": model.file.sha256, "variation": sig.variation,
@@ -103,7 +120,8 @@ def build_kb(model: EngineModel, expert: dict[str, Any] | None, *, channels: tup
             "channels": list(channels),
             "false_alarm": {"default": DEFAULT_FALSE_ALARM},
             "membership": {"threshold_z": 2.5, "slope": 2.5},
-            **simulated_layer(model, channels),
+            **simulated_layer(model, channels, threshold_z=float(
+                (expert or {}).get("membership", {}).get("threshold_z", 2.5))),
             "provenance": {"model": model.file.name, "model_sha256": model.file.sha256,
                            "tool": "fdi-expert kb build"}}
     return merge_expert(base, expert or {})

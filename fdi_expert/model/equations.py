@@ -246,12 +246,16 @@ def evaluate(c: Constants, omega, x_rack, variation: Variation = HEALTHY) -> Out
     LHV_i = np.broadcast_to(LHV, omega.shape)[..., None]
     Po = (m_ei_i * LHV_i * P_i).sum(axis=-1) / c.eta_m                       # eq. (8)
 
+    # eq. (10) is read with the heat-equivalent air/fuel ratio lambda / (LHV / LHV_ref): the
+    # same for the reference fuel (identification and healthy estimates are unchanged), while
+    # a fuel with less energy per kg heats the air as a leaner mixture would (Table I, LHV row)
+    heat = np.asarray(v.LHV, dtype=float)
     T = np.empty(omega.shape + (len(TEMP_ORDER),))
     for k in range(n_cyl):                                                   # eq. (10), cylinders
-        T[..., k] = exhaust_temperature(c, lam_i[..., k], omega, k)
+        T[..., k] = exhaust_temperature(c, lam_i[..., k] / heat, omega, k)
     for j, bank in enumerate(BANK_CYLINDERS):                                # eq. (10), turbines
         lam_bank = m_ei_i[..., list(bank)].sum(-1) / m_fi[..., list(bank)].sum(-1)
-        T[..., n_cyl + j] = exhaust_temperature(c, lam_bank, omega, n_cyl + j)
+        T[..., n_cyl + j] = exhaust_temperature(c, lam_bank / heat, omega, n_cyl + j)
 
     # low-pressure fuel circuit, eq. (11)-(14)
     D_mult = np.asarray(v.D_carb, dtype=float)
