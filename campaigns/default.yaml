@@ -15,7 +15,7 @@ snapshots:
   speed: [900, 1800]
   load_band: [0.9, 1.1]
 series:
-  runs_per_fault: 3
+  runs_per_fault: 5
   duration_s: 600
   onset_s: 200
-  severities: [0.03]
+  severities: [0.03, 0.05]

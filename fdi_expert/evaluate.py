@@ -373,7 +373,13 @@ def score_series(dx, truth: EngineModel, plan: SeriesPlan, rng: np.random.Genera
         "detection_rate": _rate(sum(r["detected"] for r in faulty), len(faulty)),
         "isolation_accuracy": _rate(sum(r["isolated"] for r in faulty),
                                     sum(r["detected"] for r in faulty)),
-        "alarms_before_onset": sum(r["false_alarm"] for r in faulty), "per_fault": {}}
+        "alarms_before_onset": sum(r["false_alarm"] for r in faulty), "per_fault": {},
+        "per_severity": {}}
+    for sv in sorted({r["severity"] for r in faulty}):
+        rs = [r for r in faulty if r["severity"] == sv]
+        out["per_severity"][f"{sv:g}"] = {
+            "detection_rate": _rate(sum(r["detected"] for r in rs), len(rs)),
+            "isolation_accuracy": _rate(sum(r["isolated"] for r in rs), sum(r["detected"] for r in rs))}
     for f in dx.faults:
         rs = [r for r in faulty if r["fault"] == f]
         if not rs:
@@ -458,10 +464,11 @@ def format_report(r: dict[str, Any], *, against: dict[str, Any] | None = None) -
             lines.append(f"  thermocouple drifts ({sf['n']}): named with the right channel and "
                          f"direction {_pct(sf['identified']).strip()}, flagged as an engine fault "
                          f"{_pct(sf['flagged_as_engine_fault']).strip()}")
-        if section == "snapshots":
+        if s.get("per_severity"):
             lines.append("  by severity: " + ", ".join(
                 f"{k}: det {_pct(v['detection_rate']).strip()} iso {_pct(v['isolation_accuracy']).strip()}"
                 for k, v in s["per_severity"].items()))
+        if section == "snapshots":
             lines.append("  confusion (rows: true fault; columns: flagged as)")
             labels = list(next(iter(s["confusion"].values())).keys())
             lines.append("           " + " ".join(f"{lab[:8]:>8}" for lab in labels))

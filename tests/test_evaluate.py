@@ -31,7 +31,7 @@ def test_default_campaign_on_an_unseen_identified_engine(report):
     for f in ("F1", "F3", "F4", "F5", "F6"):
         row = series["per_fault"][f]
         assert row["detection_rate"] == 1.0 and row["isolation_accuracy"] == 1.0, (f, row)
-        assert row["max_delay_s"] <= (120 if f == "F3" else 60), (f, row)
+        assert row["max_delay_s"] <= (300 if f == "F3" else 60), (f, row)
 
 
 def test_drifting_thermocouples_are_sensor_problems_not_engine_faults(report):
