@@ -332,6 +332,8 @@ def plot(result: MonitorResult, path, *, threshold_z: float, title: str = "") ->
     import os
     import tempfile
 
+    from .yamlio import publish
+
     t = result.time
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(11, 7), sharex=True)
     for c, ch in enumerate(result.channels):
@@ -358,7 +360,7 @@ def plot(result: MonitorResult, path, *, threshold_z: float, title: str = "") ->
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110)
-        os.replace(tmp, p)
+        publish(tmp, p)
     finally:
         plt.close(fig)
         if os.path.exists(tmp):

@@ -22,7 +22,7 @@ import numpy as np
 
 from .channels import CHANNELS, MEASURED, describe_known
 from .errors import InputError
-from .yamlio import atomic_write_text
+from .yamlio import publish
 
 MAX_CSV_BYTES = 2_000_000_000
 MAX_HEADER_CHARS = 65_536
@@ -198,7 +198,7 @@ def write_csv(path: str | os.PathLike, columns: dict[str, np.ndarray]) -> None:
             fh.write(head.getvalue().encode("utf-8"))
             pacsv.write_csv(table, fh, write_options=pacsv.WriteOptions(
                 include_header=False, quoting_style="none" if safe else "needed"))
-        os.replace(tmp, p)
+        publish(tmp, p)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)

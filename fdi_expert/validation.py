@@ -106,13 +106,16 @@ def cross_check(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
     for turb, cyls in banks.items():
         if turb not in data or any(c not in data for c in cyls):
             continue
-        vals = np.stack([np.where(codes[c] == 0, data[c], np.nan) for c in cyls], axis=1)
-        ests = np.stack([estimates[c] for c in cyls], axis=1)
-        ok = np.isfinite(vals).sum(axis=1) >= 2
+        dev = [np.where(codes[c] == 0, data[c], np.nan) - estimates[c] for c in cyls]
+        a, b, c3 = dev
+        med = a + b + c3 - np.maximum(np.maximum(a, b), c3) - np.minimum(np.minimum(a, b), c3)
+        fin = np.isfinite(a).astype(int) + np.isfinite(b) + np.isfinite(c3)
+        ok = fin >= 2
+        two = fin == 2                                  # one cylinder invalid: mean of two
+        if two.any():
+            med[two] = np.nanmean(np.stack([a[two], b[two], c3[two]]), axis=0)
         if not ok.any():
             continue
-        with np.errstate(all="ignore"):
-            med = np.nanmedian(np.where(ok[:, None], vals - ests, 0.0), axis=1)
         dev = (np.asarray(data[turb], dtype=float) - estimates[turb]) - med
         bad = ok & np.isfinite(dev) & (np.abs(dev) > s.cross_check_K) & (codes[turb] == 0)
         codes[turb][bad] = CODE["cross_check"]

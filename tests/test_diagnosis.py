@@ -110,3 +110,18 @@ def test_bad_snapshots_one_line_exit_2(run_cli, tmp_path, text, match):
     assert err.count("\n") == 1 and "Traceback" not in err
     import re
     assert re.search(match, err), err
+
+
+def test_diagnose_frame_one_row_per_row_and_blocks_agree(dx, model):
+    import pandas as pd
+    from fdi_expert.diagnosis import BLOCK_ROWS
+    from fdi_expert.evaluate import SnapshotPlan, snapshot_data
+    data, _, _ = snapshot_data(model, SnapshotPlan(healthy=BLOCK_ROWS + 500, per_variant=1,
+                                                   per_sensor=0), np.random.default_rng(4))
+    df = pd.DataFrame(data)
+    frame = dx.diagnose_frame(df)
+    assert len(frame) == len(df) and list(frame.columns[:3]) == ["status", "p_no_fault", "p_F1"]
+    one = dx.evaluate({k: v[-30:] for k, v in data.items()})          # a single block
+    assert np.allclose(frame["p_no_fault"].to_numpy()[-30:], one["p_no_fault"], rtol=0, atol=1e-12)
+    empty = dx.diagnose_frame(pd.DataFrame({"bogus": [1.0, 2.0]}))
+    assert list(empty["status"]) == ["indeterminate"] * 2

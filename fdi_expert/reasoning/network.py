@@ -13,6 +13,7 @@ hold dots); :func:`state_name` gives the mapping.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -37,8 +38,11 @@ def to_pgmpy(net: CompiledNetwork):
     KnowledgeBaseError
         If pgmpy's ``check_model`` rejects the network (it should not: that is a bug to report).
     """
-    from pgmpy.factors.discrete import TabularCPD
-    from pgmpy.models import DiscreteBayesianNetwork
+    with warnings.catch_warnings():      # pgmpy 1.x announces deprecations on import
+        warnings.simplefilter("ignore", FutureWarning)
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from pgmpy.factors.discrete import TabularCPD
+        from pgmpy.models import DiscreteBayesianNetwork
 
     hyp_states = [state_name(h) for h in net.hypotheses]
     if len(set(hyp_states)) != len(hyp_states):
