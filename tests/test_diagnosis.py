@@ -9,7 +9,7 @@ import pytest
 
 from fdi_expert.channels import MEASURED
 from fdi_expert.diagnosis import load_diagnoser
-from fdi_expert.faults import fault_variation
+from fdi_expert.faults import all_variants, fault_variation
 from fdi_expert.reasoning.fuzzy import memberships
 from fdi_expert.resources import shipped
 
@@ -34,22 +34,32 @@ def test_healthy_snapshot_is_normal(dx, model):
     assert total == pytest.approx(1.0)
 
 
-@pytest.mark.parametrize(("fault", "kw", "expect"), [
-    ("F3", {}, {"F3"}),
-    ("F6", {}, {"F4", "F5", "F6"}),
-    ("F1", {"cylinder": 2, "direction": "increase"}, {"F1"}),
-    ("F2", {"mode": "viscosity_up"}, {"F2"}),
-], ids=["F3", "F6-group", "F1-cyl2", "F2-viscosity"])
-def test_simulated_faults_rank_first(dx, model, fault, kw, expect):
-    # F1 at 5 % stays "normal" with the uncalibrated priors (issue #4 note): 10 % here
-    sev = {"F3": 0.08, "F6": 0.05, "F1": 0.10, "F2": 0.3}[fault]
-    d = dx.diagnose(snapshot(model, fault_variation(fault, severity=sev, speed_coupling=0.0, **kw)))
+def _severities(spec):
+    if spec.fault == "F2":       # viscosity moves the pressures least: Table I's weakest row
+        return (0.3, 0.4) if spec.mode.startswith("viscosity") else (0.1, 0.2)
+    return {"F1": (0.05, 0.10), "F3": (0.1, 0.2)}.get(spec.fault, (0.03, 0.10))
+
+
+_CASES = [(n, spec, sev) for n in (1200.0, 1500.0, 1750.0) for spec in all_variants()
+          for sev in _severities(spec)]
+
+
+@pytest.mark.parametrize(("n", "spec", "sev"), _CASES,
+                         ids=[f"{s.fault}-{'-'.join(str(v) for v in s.detail().values()) or 'x'}"
+                              f"-{sev:g}-{n:g}rpm" for n, s, sev in _CASES])
+def test_every_fault_variant_ranks_first(dx, model, n, spec, sev):
+    from fdi_expert.model.simulate import propeller_rack
+    x = float(propeller_rack(model, [n])[0])
+    var = fault_variation(spec.fault, severity=sev, cylinder=spec.cylinder,
+                          direction=spec.direction, mode=spec.mode, speed_coupling=0.0)
+    d = dx.diagnose(snapshot(model, var, n=n, x=x))
     assert d.status == "fault"
     top = d.ranking[0]
-    assert top.fault in expect
-    assert set(top.group) >= (expect if len(expect) > 1 else {top.fault})
-    if fault == "F1":
-        assert top.detail == {"cylinder": 2, "direction": "increase"}
+    expect = {"F4", "F5", "F6"} if spec.fault in ("F4", "F5", "F6") else {spec.fault}
+    assert top.fault in expect and set(top.group) == expect
+    if spec.fault == "F1":
+        assert top.detail == spec.detail()
+    assert d.p_no_fault + sum(r.probability for r in d.ranking) == pytest.approx(1.0)
 
 
 def test_missing_input_is_indeterminate_never_normal(dx, model):
