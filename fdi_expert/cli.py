@@ -35,6 +35,25 @@ def _sub(sp, name: str, help_: str, example: str) -> argparse.ArgumentParser:
                          formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
+def _probability(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
+    if not 0.0 < v < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text}")
+    return v
+
+
+def _diagnoser_args(q: argparse.ArgumentParser, when: str) -> None:
+    q.add_argument("--model", metavar="MODEL.yaml", help="model file (default: shipped)")
+    q.add_argument("--kb", metavar="KB.yaml", help="knowledge base (default: shipped)")
+    q.add_argument("--threshold", type=_probability, default=0.5,
+                   help="status is 'fault' when p_no_fault is below this (default 0.5)")
+    q.add_argument("--fail-on", choices=("fault",), default=None,
+                   help=f"exit 1 when {when} status fault")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog=PROG, description="Diagnostic expert system for the fuel injection system "
                 "of marine Diesel engines.",
@@ -68,12 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
     q = _sub(sp, "diagnose", "rank the faults F1-F6 for each snapshot",
              "fdi-expert diagnose examples/snapshot.json")
     q.add_argument("snapshot", metavar="SNAPSHOT.json", help="a JSON object or array ('-': stdin)")
-    q.add_argument("--model", metavar="MODEL.yaml")
-    q.add_argument("--kb", metavar="KB.yaml")
-    q.add_argument("--threshold", type=float, default=0.5,
-                   help="status is 'fault' when p_no_fault is below this (default 0.5)")
-    q.add_argument("--fail-on", choices=("fault",), default=None,
-                   help="exit 1 when a snapshot has status fault")
+    _diagnoser_args(q, "a snapshot has")
     _fmt(q)
 
     q = _sub(sp, "monitor", "diagnose a time series with persistence; one result row per input row",
@@ -81,12 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("series", metavar="SERIES.csv")
     q.add_argument("--out", required=True, metavar="RESULTS.csv")
     q.add_argument("--plot", metavar="FIG.png", help="residuals and posteriors over time")
-    q.add_argument("--model", metavar="MODEL.yaml")
-    q.add_argument("--kb", metavar="KB.yaml")
-    q.add_argument("--threshold", type=float, default=0.5,
-                   help="status is 'fault' when p_no_fault stays below this (default 0.5)")
-    q.add_argument("--fail-on", choices=("fault",), default=None,
-                   help="exit 1 when any row has status fault")
+    _diagnoser_args(q, "any row has")
     q.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     _fmt(q)
 
@@ -249,8 +258,6 @@ def _cmd_monitor(a) -> int:
     from .monitor import Monitor, plot
     from .series import read_series, write_csv
 
-    if not 0.0 < a.threshold < 1.0:
-        raise _Usage(f"{PROG} monitor: --threshold {a.threshold:g} must lie in (0, 1)")
     s = read_series(_resolve_shipped(a.series, "examples"), require_monotonic=True)
     for w in s.warnings:
         print(f"{PROG}: warning: {w}", file=sys.stderr)

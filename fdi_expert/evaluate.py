@@ -14,6 +14,8 @@ A campaign (YAML)::
       severities: [0.03, 0.05, 0.10]
       speed: [900, 1800]      # rpm, uniform
       load_band: [0.9, 1.1]   # rack = propeller-law rack x uniform factor
+      sensor_drift_K: [20, 40]  # thermocouple drifts (sensor faults), each thermocouple and sign
+      per_sensor: 10
     series:                   # optional: monitor runs (persistence)
       runs_per_fault: 2
       duration_s: 900
@@ -23,8 +25,9 @@ A campaign (YAML)::
 Measures (those of the diagnosis benchmarks): detection rate (faulty samples flagged), false
 alarm rate (healthy samples flagged), isolation accuracy (the true fault, or a fault of its
 ambiguity group, ranked first, over the detected faulty samples; for a monitor run, over the
-last 10 % of the run), the mean probability of the true fault on
-detected samples, a confusion matrix per fault, and for series the detection delay.
+last 10 % of the run), the mean probability of the true fault on detected samples, a
+confusion matrix per fault, for series the detection delay, and for drifting thermocouples how
+often the right one is named and how often an engine fault is reported instead.
 
 ``unseen`` is an engine the team has not fitted: the reference with its constants moved by
 a seeded random amount (fuel map, breathing, efficiency, temperatures, pipes), see
