@@ -167,7 +167,7 @@ def _cmd_identify(a) -> int:
     s = read_series(a.csv)
     for w in s.warnings:
         print(f"{PROG}: warning: {w}", file=sys.stderr)
-    data = dict(s.channels)
+    data = {"time": s.time, **s.channels} if s.time_monotonic else dict(s.channels)
     res = identify(data, prior=prior, source=a.csv, sha256=sha256_file(a.csv),
                    name=a.name or Path(a.out).stem)
     for w in res.warnings:

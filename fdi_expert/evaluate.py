@@ -315,7 +315,8 @@ def diagnosis_model(c: Campaign, truth: EngineModel, reference: EngineModel) -> 
         return reference if c.truth == "reference" else truth
     from .model.identify import identify
     from .model.simulate import bench_scenario, simulate
-    run = simulate(truth, bench_scenario(truth, n_points=80, hold_s=50, seed=c.seed + 1))
+    run = simulate(truth, bench_scenario(truth, n_points=80, hold_s=120, seed=c.seed + 1,
+                                         lag=True))      # bench data: thermocouples lag
     return EngineModel(identify(run, prior=reference.file, source=f"{c.name}-bench",
                                 sha256="0" * 64).model)
 

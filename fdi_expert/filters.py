@@ -24,3 +24,31 @@ def smooth(x: np.ndarray, *, alpha: float, initial: float) -> np.ndarray:
         return x.copy()
     s = pd.Series(np.concatenate([[initial], x]))
     return s.ewm(alpha=alpha, adjust=False).mean().to_numpy()[1:]
+
+
+def moving_average(x: np.ndarray, k: int, *, center: bool = False) -> np.ndarray:
+    """Mean of the last (or, centred, the surrounding) ``k`` values; NaN are skipped."""
+    import pandas as pd
+
+    return pd.Series(np.asarray(x, dtype=float)).rolling(max(int(k), 1), min_periods=1,
+                                                         center=center).mean().to_numpy()
+
+
+def transient_rows(time: np.ndarray, speed: np.ndarray, rack: np.ndarray, *,
+                   speed_rate: float, rack_rate: float, hold_off_s: float) -> np.ndarray:
+    """Rows where speed (rpm/s) or rack (%/s) change faster than the given rates, on a 10 s
+    moving average, and the rows within ``hold_off_s`` after them; shape (n,) bool."""
+    n = time.size
+    if n < 2:
+        return np.zeros(n, dtype=bool)
+    dt = np.diff(time, prepend=time[0] - 1.0)
+    dt = np.where(dt > 0, dt, 1.0)
+    k = max(int(round(10.0 / np.median(dt))), 1)
+    fast = np.zeros(n, dtype=bool)
+    for x, lim in ((speed, speed_rate), (rack, rack_rate)):
+        rate = np.abs(np.diff(moving_average(x, k), prepend=np.nan)) / dt
+        fast |= np.nan_to_num(rate) > lim
+    if not fast.any():
+        return fast
+    last = np.maximum.accumulate(np.where(fast, time, -np.inf))
+    return (time - last) <= hold_off_s

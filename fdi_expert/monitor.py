@@ -32,6 +32,7 @@ import numpy as np
 
 from .channels import TEMPERATURES
 from .diagnosis import Diagnoser
+from .filters import transient_rows
 from .model.simulate import Scenario, first_order_lag, propeller_rack, simulate
 from .residuals import CommonMode
 
@@ -99,34 +100,11 @@ class MonitorResult:
         return pd.DataFrame(cols)
 
 
-def _moving_average(x: np.ndarray, k: int) -> np.ndarray:
-    c = np.cumsum(np.insert(np.nan_to_num(x), 0, 0.0))
-    out = np.empty_like(x)
-    k = max(1, min(k, x.size))
-    out[k - 1:] = (c[k:] - c[:-k]) / k
-    out[:k - 1] = c[1:k] / np.arange(1, k)
-    return out
-
-
 def transients(time: np.ndarray, speed: np.ndarray, rack: np.ndarray,
                s: MonitorSettings) -> np.ndarray:
     """Rows where speed or rack change fast, and the hold-off after them, shape (n,) bool."""
-    n = time.size
-    if n < 2:
-        return np.zeros(n, dtype=bool)
-    dt = np.diff(time, prepend=time[0] - 1.0)
-    dt = np.where(dt > 0, dt, 1.0)
-    k = max(int(round(10.0 / np.median(dt))), 1)
-    fast = np.zeros(n, dtype=bool)
-    for x, lim in ((speed, s.speed_rate), (rack, s.rack_rate)):
-        rate = np.abs(np.diff(_moving_average(x, k), prepend=np.nan)) / dt
-        fast |= np.nan_to_num(rate) > lim
-    if not fast.any():
-        return fast
-    # hold-off: a row is transient if a fast row lies within hold_off_s before it
-    last = np.where(fast, time, -np.inf)
-    last = np.maximum.accumulate(last)
-    return (time - last) <= s.hold_off_s
+    return transient_rows(time, speed, rack, speed_rate=s.speed_rate, rack_rate=s.rack_rate,
+                          hold_off_s=s.hold_off_s)
 
 
 def ewma_frozen(z: np.ndarray, frozen: np.ndarray, lam: float) -> np.ndarray:

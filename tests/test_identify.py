@@ -109,3 +109,28 @@ def test_cli_identify_refusal_is_one_line_exit_2_and_writes_nothing(tmp_path, ru
     assert code == 2
     assert err.count("\n") == 1 and err.startswith("fdi-expert: error:") and "Traceback" not in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("tau", [6.0, 20.0])
+def test_thermocouple_time_constant_is_identified_from_settling_rows(model, tau):
+    from fdi_expert.model.simulate import bench_scenario
+    truth = EngineModel(replace(model.file, sensors=replace(model.file.sensors,
+                                                            temperature_tau_s=tau)))
+    run = simulate(truth, bench_scenario(truth, n_points=50, hold_s=60 + 6 * tau, seed=21, lag=True))
+    res = identify(run, prior=model.file, source="lagged.csv", sha256="0" * 64)
+    got = res.model.sensors.temperature_tau_s
+    assert abs(got - tau) <= 0.15 * tau, got
+    assert "fitted on" in res.model.provenance["temperature_tau"]
+    floor = noise_floor(truth, seed=22)               # steady rows reach the noise again
+    for f in res.fits:
+        if f.channel.startswith("exhaust_temp"):
+            assert f.rms_held_out <= 1.2 * floor[f.channel], (f.channel, f.rms_held_out)
+
+
+def test_without_time_the_prior_time_constant_is_kept(model):
+    from fdi_expert.model.simulate import bench_scenario
+    run = simulate(model, bench_scenario(model, n_points=40, hold_s=40, seed=3))
+    run = {k: v for k, v in run.items() if k != "time"}
+    res = identify(run, prior=model.file, source="x.csv", sha256="0" * 64)
+    assert res.model.sensors.temperature_tau_s == model.file.sensors.temperature_tau_s
+    assert "kept from the prior" in res.model.provenance["temperature_tau"]

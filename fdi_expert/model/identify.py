@@ -30,6 +30,7 @@ from scipy.optimize import least_squares, minimize
 
 from ..channels import ESTIMATED, MEASURED, RESIDUAL_CHANNELS, TEMPERATURES, to_si
 from ..errors import ModelError
+from ..filters import transient_rows
 from .engine import EngineModel
 from .equations import (Constants, Pipe, air_flow, evaluate, fuel_flow, paper_from_reduced,
                         pipe_flow, pipe_pressure_drop, temperature_basis)
@@ -68,6 +69,7 @@ class IdentifyResult:
             lines.append(f"{f.channel:30} {f.rms_fit:10.4g} {f.r2_fit:8.4f} "
                          f"{f.rms_held_out:13.4g} {f.r2_held_out:12.4f} "
                          f"{self.model.noise[f.channel].std:10.4g}")
+        lines.append(self.model.provenance.get("temperature_tau", ""))
         return "\n".join(lines)
 
 
@@ -210,12 +212,43 @@ def _combustion_fit(prior: Constants, w, x, Po, T, weights, theta, bsfc_ref, w_r
 
 def identify(data: dict[str, np.ndarray], *, prior: ModelFile, source: str, sha256: str,
              name: str = "identified") -> IdentifyResult:
-    """Fit the model constants and the residual noise to healthy data (edge units)."""
+    """Fit the model constants and the residual noise to healthy data (edge units).
+
+    With a ``time`` column the rows within four thermocouple time constants of a change of
+    speed or rack are left out of the steady-state fit and used to fit the time constant. When
+    the fitted constant is longer than the prior's, the fit is run again with it, so that the
+    left-out window matches the engine's thermocouples.
+    """
+    res = _identify(data, prior=prior, source=source, sha256=sha256, name=name)
+    tau0, tau = prior.sensors.temperature_tau_s, res.model.sensors.temperature_tau_s
+    if tau > 1.2 * tau0:
+        again = replace(prior, sensors=replace(prior.sensors, temperature_tau_s=tau))
+        res = _identify(data, prior=again, source=source, sha256=sha256, name=name)
+    return res
+
+
+def _identify(data: dict[str, np.ndarray], *, prior: ModelFile, source: str, sha256: str,
+              name: str) -> IdentifyResult:
     ok, warnings = check_identifiable(data, source, prior.operating_range.idle_speed)
+    warnings = list(warnings)
     d = {ch: np.asarray(data[ch], dtype=float)[ok] for ch in MEASURED}
     n = len(d["engine_speed"])
     hold = held_out_mask(n)
-    fit = ~hold
+    t = np.asarray(data["time"], dtype=float)[ok] if "time" in data else None
+    # rows within 4 time constants of a change of speed or rack: the thermocouples are still
+    # settling there (first-order lag), so the steady-state equations are fitted on the others
+    tau0 = prior.sensors.temperature_tau_s
+    if t is not None and n > 2 and np.all(np.diff(t) > 0):
+        settling = transient_rows(t, d["engine_speed"], d["rack_position"], speed_rate=3.0,
+                                  rack_rate=0.3, hold_off_s=4.0 * max(tau0, 1.0))
+        if (~settling).sum() < max(0.2 * n, 100):   # too few steady rows: use everything
+            warnings.append(f"{source}: fewer than 20 % of the rows are steady (4 thermocouple "
+                            "time constants after a change of speed or rack); the fit uses all "
+                            "rows and temperatures keep some lag")
+            settling[:] = False
+    else:
+        settling = np.zeros(n, dtype=bool)
+    fit = ~hold & ~settling
     w_all = to_si("engine_speed", d["engine_speed"])
     x_all = to_si("rack_position", d["rack_position"])
     Po_all = to_si("engine_power", d["engine_power"])
@@ -263,14 +296,24 @@ def identify(data: dict[str, np.ndarray], *, prior: ModelFile, source: str, sha2
             weights[ch] = max(np.var(out.T[:, j] - T[:, j]), 1e-12)
     constants = replace(best, filter=filt, feed=feed, P_ref=P_ref)
 
-    # residual statistics
-    tmp = replace(prior, constants=constants)
+    # thermocouple time constant, from the settling rows (kept at the prior's without them)
+    sensors = prior.sensors
+    tau_note = f"thermocouple time constant {tau0:g} s kept from the prior (no transients)"
+    if settling.any() and t is not None:
+        tau = _fit_tau(constants, d, t, settling, tau0)
+        if tau is not None:
+            sensors = replace(sensors, temperature_tau_s=tau)
+            tau_note = f"thermocouple time constant {tau:.1f} s fitted on {int(settling.sum())} settling rows"
+
+    # residual statistics (steady rows; a snapshot is diagnosed at steady state)
+    tmp = replace(prior, constants=constants, sensors=sensors)
     model = EngineModel(tmp)
     res = model.residuals(d)
     ref = {**{ch: d[ch] for ch in ESTIMATED}, "fuel_filter_dp":
            d["fuel_filter_inlet_pressure"] - d["pump_inlet_pressure"]}
     fits = []
     noise = {}
+    hold = hold & ~settling                   # held-out figures on steady rows, like the fit
     for ch in RESIDUAL_CHANNELS:
         r = res[ch]
         noise[ch] = NoiseStats(std=float(max(np.std(r[fit]), 1e-9)), bias=float(np.mean(r[fit])))
@@ -288,12 +331,43 @@ def identify(data: dict[str, np.ndarray], *, prior: ModelFile, source: str, sha2
                "a_c": f"shape identified from {source}; scale held at the prior's eta_v at 1800 rpm"}
     mf = ModelFile(
         name=name, constants=constants, noise=noise, correlation_channels=ESTIMATED,
-        correlation=R, sensors=prior.sensors, operating_range=rng,
+        correlation=R, sensors=sensors, operating_range=rng,
         provenance={"method": "least squares (eq. 8, reduced eq. 10), Nelder-Mead (eq. 3, 5 "
                               "shapes), scipy least_squares (eq. 11-13)",
                     "data": source, "data_sha256": sha256, "rows_used": n,
                     "rows_fit": int(fit.sum()), "rows_held_out": int(hold.sum()),
+                    "temperature_tau": tau_note,
                     "prior": prior.name, "date": _dt.datetime.now(_dt.timezone.utc)
                     .replace(microsecond=0).isoformat()},
         sources=sources)
     return IdentifyResult(mf, tuple(fits), n, int(fit.sum()), int(hold.sum()), tuple(warnings))
+
+
+def _fit_tau(c, d: dict[str, np.ndarray], t: np.ndarray, settling: np.ndarray,
+             tau0: float) -> float | None:
+    """Time constant (s) that makes the lagged estimates follow the measured temperatures best
+    on the settling rows. Inputs are smoothed over 5 samples first, so that rack noise (which
+    a lag also smooths) does not pull the estimate up. None if the fit is not conclusive."""
+    from scipy.optimize import minimize_scalar
+
+    from ..filters import moving_average
+    from .simulate import first_order_lag
+    dt = float(np.median(np.diff(t)))
+    w = to_si("engine_speed", moving_average(d["engine_speed"], 5, center=True))
+    x = to_si("rack_position", moving_average(d["rack_position"], 5, center=True))
+    T_est = evaluate(c, w, x).T                                    # (n, 8) K
+    T_meas = np.stack([to_si(ch, d[ch]) for ch in TEMPERATURES], axis=1)
+
+    def cost(tau: float) -> float:
+        r = [T_meas[:, j] - first_order_lag(T_est[:, j], tau_s=tau, dt_s=dt)
+             for j in range(T_est.shape[1])]
+        return float(np.mean([np.mean((rj[settling] - np.median(rj)) ** 2) for rj in r]))
+
+    grid = np.r_[0.0, np.geomspace(0.5, 120.0, 25)]
+    costs = [cost(g) for g in grid]
+    k = int(np.argmin(costs))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    sol = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": 0.05})
+    if not sol.success or not np.isfinite(sol.fun) or sol.x >= 119.0:
+        return None
+    return float(round(sol.x, 2))
