@@ -19,6 +19,7 @@ from .knowledge.isolability import ambiguity_groups
 from .model import EngineModel, load_engine
 from .reasoning.compiled import STATES, CompiledNetwork, compile_network, fault_posterior, posterior
 from .reasoning.fuzzy import memberships
+from .reasoning.rules import activations, compile_rules
 from .residuals import common_mode_of
 from .resources import shipped
 from .snapshot import Snapshot, snapshot_from_mapping
@@ -87,6 +88,7 @@ class Diagnoser:
         self._bias = np.array([noise[ch].bias for ch in kb.channels])
         self._std = np.array([noise[ch].std for ch in kb.channels])
         self.common_mode = common_mode_of(model, kb.channels)
+        self.rules = compile_rules(kb)
         # engine faults are ranked; sensor-fault hypotheses (kind: sensor) compete in the same
         # network but count as "no engine fault" and are reported as sensor problems
         self.faults = tuple(f.id for f in kb.faults if f.kind == "engine")
@@ -257,9 +259,16 @@ class Diagnoser:
                 normalized[ch] = round(float(out["z"][i, c]), 4)
                 symptoms[ch] = {s: round(float(out["mu"][i, c, j]), 4)
                                 for j, s in enumerate(STATES)}
-        expl = self._explain(ranking[:2], symptoms) if status == "fault" else []
+        expl = self._explain(ranking[:2], symptoms, out["mu"][i]) if status == "fault" else []
         if status == "normal":
             expl = ["no symptom strong enough to outweigh the no-fault hypothesis"]
+        f = float(out["common_mode"][i]) if determinate else 0.0
+        lim = self.common_mode.limit
+        if abs(f) >= 1.0:
+            expl.append(f"power and temperatures moved together by {f:+.1f} sigma: "
+                        + (f"read as speed/rack sensor noise and removed" if abs(f) <= lim else
+                           f"more than speed/rack noise explains ({lim:g} sigma); the rest is "
+                           "kept as evidence"))
         return Diagnosis(status=status, p_no_fault=p0, ranking=tuple(ranking),
                          residuals=residuals, normalized=normalized, symptoms=symptoms,
                          explanation=tuple(expl), unobserved=tuple(dict.fromkeys(unobserved)),
@@ -270,10 +279,16 @@ class Diagnoser:
                          check_first={f.id: f.check_first for f in kb.faults},
                          sensor_problems=tuple(sensors))
 
-    def _explain(self, top: list[RankedFault], symptoms) -> list[str]:
+    def _explain(self, top: list[RankedFault], symptoms, mu: np.ndarray) -> list[str]:
         lines = []
+        act = activations(self.rules, mu[None])[0]
         for r in top:
             v = next(v for v in self.kb.fault(r.fault).variants if v.detail == r.detail)
+            a = act[self.rules.variants.index(v.id)]
+            if np.isfinite(a):
+                what = ("its symptom shows" if len(v.symptoms) == 1 else
+                        f"all {len(v.symptoms)} of its symptoms show together")
+                lines.append(f"fuzzy rule {v.id}: {a:.2f} (how strongly {what})")
             for s in v.symptoms:
                 m = symptoms.get(s.channel)
                 if m is None:

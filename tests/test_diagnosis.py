@@ -135,3 +135,14 @@ def test_diagnose_frame_one_row_per_row_and_blocks_agree(dx, model):
     assert np.allclose(frame["p_no_fault"].to_numpy()[-30:], one["p_no_fault"], rtol=0, atol=1e-12)
     empty = dx.diagnose_frame(pd.DataFrame({"bogus": [1.0, 2.0]}))
     assert list(empty["status"]) == ["indeterminate"] * 2
+
+
+def test_explanation_names_the_rule_and_the_common_mode(dx, model):
+    from fdi_expert.faults import fault_variation
+    d = dx.diagnose(snapshot(model, fault_variation("F3", severity=0.1, speed_coupling=0.0)))
+    assert d.explanation[0].startswith("fuzzy rule F3: 0.9")
+    s = snapshot(model, x=70.0)
+    s["rack_position"] = 70.0 * 1.006                   # a rack reading 0.4 % high: noise
+    d = dx.diagnose(s)
+    assert d.status == "normal"
+    assert any("moved together by" in e and "sensor noise" in e for e in d.explanation), d.explanation
