@@ -272,6 +272,8 @@ def _cmd_monitor(a) -> int:
         print(f"{PROG}: warning: {s.source}: {w}", file=sys.stderr)
     df = res.to_frame()
     cols = {c: df[c].to_numpy() for c in df.columns}
+    if s.time_text is not None:              # ISO 8601 in, the same times out
+        cols["time"] = s.time_text
     write_csv(a.out, cols)
     if a.plot:
         plot(res, a.plot, threshold_z=dx.kb.membership["threshold_z"], title=Path(s.source).name)

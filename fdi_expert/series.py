@@ -37,6 +37,7 @@ class Series:
     source: str
     warnings: tuple[str, ...]
     time_monotonic: bool
+    time_text: np.ndarray | None = None   # the ISO 8601 times as given, when the file had them
 
     def __len__(self) -> int:
         return int(self.time.size)
@@ -99,9 +100,12 @@ def read_series(path: str | os.PathLike, *, require_monotonic: bool = False) -> 
         raise InputError(f"{src}: no data rows after the header")
     if "time" in df.columns:
         time = _time_column(df["time"], src)
+        time_text = None if df["time"].dtype.kind in "fiu" else \
+            df["time"].astype(str).str.strip().to_numpy(dtype=object)
     else:
         warnings.append(f"{src}: no 'time' column; rows taken 1 s apart from 0")
         time = np.arange(n, dtype=float)
+        time_text = None
     diffs = np.diff(time)
     monotonic = bool(np.all(diffs > 0)) if n > 1 else True
     if not monotonic:
@@ -112,7 +116,7 @@ def read_series(path: str | os.PathLike, *, require_monotonic: bool = False) -> 
             raise InputError(msg)
         warnings.append(msg)
     return Series(time=time, channels=channels, source=src, warnings=tuple(warnings),
-                  time_monotonic=monotonic)
+                  time_monotonic=monotonic, time_text=time_text)
 
 
 _MISSING = ("", "NaN", "nan", "NAN", "NA", "null")

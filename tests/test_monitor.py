@@ -146,3 +146,19 @@ def test_missing_channel_degrades_never_crashes(mon, model):
     assert np.all(res.status[100:200] == "indeterminate")
     assert np.all(np.isnan(res.evidence[:, 0]))                       # power: unobserved
     assert any("without a valid speed or rack" in w for w in res.warnings)
+
+
+def test_iso_times_come_back_as_given(run_cli, tmp_path, model):
+    from fdi_expert.channels import MEASURED
+    sc = load_scenario(shipped("scenarios/manoeuvres.yaml"), model)
+    run = simulate(model, sc)
+    t = pd.Timestamp("2026-12-01T00:00:00Z") + pd.to_timedelta(run["time"][:600], unit="s")
+    iso = t.strftime("%Y-%m-%dT%H:%M:%SZ")
+    df = pd.DataFrame({"time": iso, **{ch: run[ch][:600] for ch in MEASURED}})
+    p = tmp_path / "iso.csv"
+    df.to_csv(p, index=False)
+    out = tmp_path / "r.csv"
+    code, _, err = run_cli("monitor", p, "--out", out)
+    assert code == 0, err
+    back = pd.read_csv(out, keep_default_na=False)
+    assert list(back["time"][:2]) == ["2026-12-01T00:00:00Z", "2026-12-01T00:00:01Z"]
