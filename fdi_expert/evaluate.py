@@ -235,34 +235,41 @@ def _rate(k: int, n: int) -> float | None:
     return k / n if n else None
 
 
+def _rows(out: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]:
+    """The rows ``mask`` of every per-row array of a Diagnoser.evaluate result."""
+    return {k: v[mask] for k, v in out.items()
+            if isinstance(v, np.ndarray) and v.shape[:1] == mask.shape}
+
+
 def score_snapshots(dx, data, specs, sev) -> dict[str, Any]:
-    out = dx.evaluate(data)
-    flagged = out["determinate"] & (out["p_no_fault"] < dx.threshold)
+    """Measures over labelled snapshots: engine faults, healthy cases and thermocouple drifts."""
+    out_all = dx.evaluate(data)
+    is_drift = np.array([isinstance(s, SensorDrift) for s in specs])
+    res = _score_engine(dx, _rows(out_all, ~is_drift),
+                        [s for s, d in zip(specs, is_drift) if not d], sev[~is_drift])
+    if is_drift.any():
+        res["sensor_faults"] = _score_drifts(dx, _rows(out_all, is_drift),
+                                             [s for s, d in zip(specs, is_drift) if d])
+    return res
+
+
+def _score_engine(dx, out, specs, sev) -> dict[str, Any]:
     faults = dx.faults
+    flagged = out["determinate"] & (out["p_no_fault"] < dx.threshold)
     top = np.argmax(out["p_fault"], axis=1)
-    is_sensor = np.array([isinstance(s, SensorDrift) for s in specs])
-    sensor_specs = [(i, s) for i, s in enumerate(specs) if isinstance(s, SensorDrift)]
-    keep = ~is_sensor
-    specs = [s for s in specs if not isinstance(s, SensorDrift)]
-    sens_out = {k: (v[is_sensor] if isinstance(v, np.ndarray) and v.shape[:1] == is_sensor.shape
-                    else v) for k, v in out.items()}
-    out = {k: (v[keep] if isinstance(v, np.ndarray) and v.shape[:1] == keep.shape else v)
-           for k, v in out.items()}
-    flagged_all, top_all = flagged, top
-    flagged, top, sev = flagged[keep], top[keep], sev[keep]
     truth = np.array([-1 if s is None else faults.index(s.fault) for s in specs])
     healthy = truth < 0
+    faulty = ~healthy
     group_ok = np.array([t >= 0 and faults[top[i]] in dx.groups[faults[t]]
                          for i, t in enumerate(truth)])
     p_true = np.array([out["p_fault"][i, t] if t >= 0 else np.nan for i, t in enumerate(truth)])
+    hit = flagged & faulty
     res: dict[str, Any] = {
-        "healthy": int(healthy.sum()), "faulty": int((~healthy).sum()),
+        "healthy": int(healthy.sum()), "faulty": int(faulty.sum()),
         "false_alarm_rate": _rate(int(flagged[healthy].sum()), int(healthy.sum())),
-        "detection_rate": _rate(int(flagged[~healthy].sum()), int((~healthy).sum())),
-        "isolation_accuracy": _rate(int(group_ok[flagged & ~healthy].sum()),
-                                    int((flagged & ~healthy).sum())),
-        "mean_p_true_detected": float(np.nanmean(p_true[flagged & ~healthy]))
-        if (flagged & ~healthy).any() else None,
+        "detection_rate": _rate(int(hit.sum()), int(faulty.sum())),
+        "isolation_accuracy": _rate(int(group_ok[hit].sum()), int(hit.sum())),
+        "mean_p_true_detected": float(np.nanmean(p_true[hit])) if hit.any() else None,
         "indeterminate": int((~out["determinate"]).sum()),
         "per_fault": {}, "per_severity": {}, "confusion": {}}
     labels = ["no_fault", *faults]
@@ -272,33 +279,36 @@ def score_snapshots(dx, data, specs, sev) -> dict[str, Any]:
         if not m.any():
             continue
         row = {"n": int(m.sum()), "detection_rate": _rate(int(flagged[m].sum()), int(m.sum())),
-               "isolation_accuracy": _rate(int(group_ok[m & flagged].sum()), int((m & flagged).sum()))}
-        if f == "F1":      # the sub-hypothesis: right cylinder and direction
-            best = out["posterior"][:, 1:].argmax(axis=1)
-            ok = [dx.kb.variants[best[i]].detail == specs[i].detail() for i in np.flatnonzero(m)]
-            row["sub_hypothesis_accuracy"] = float(np.mean(ok))
+               "isolation_accuracy": _rate(int(group_ok[m & flagged].sum()),
+                                           int((m & flagged).sum()))}
+        if f == "F1":      # the sub-hypothesis on detected samples: right cylinder and direction
+            ok = [dx.best_detail("F1", out["posterior"][i]) == specs[i].detail()
+                  for i in np.flatnonzero(m & flagged)]
+            row["sub_hypothesis_accuracy"] = float(np.mean(ok)) if ok else None
         res["per_fault"][f] = row
         res["confusion"][f] = {lab: int(np.sum(pred[m] == j)) for j, lab in enumerate(labels)}
     res["confusion"]["no_fault"] = {lab: int(np.sum(pred[healthy] == j))
                                     for j, lab in enumerate(labels)}
-    if sensor_specs:
-        idx = np.array([i for i, _ in sensor_specs])
-        named = 0
-        for j, (i, s) in enumerate(sensor_specs):
-            ps = sens_out["p_sensor"][j]
-            if ps.size and ps.max() >= 0.5:
-                f = dx.sensor_faults[int(np.argmax(ps))]
-                named += dx.best_detail(f, sens_out["posterior"][j]) == s.detail()
-        res["sensor_faults"] = {
-            "n": len(sensor_specs),
-            "flagged_as_engine_fault": _rate(int(flagged_all[idx].sum()), len(idx)),
-            "identified": _rate(int(named), len(idx))}
-    for s in sorted(set(sev[~healthy].tolist())):
-        m = (~healthy) & (sev == s)
-        res["per_severity"][f"{s:g}"] = {
+    for sv in sorted(set(sev[faulty].tolist())):
+        m = faulty & (sev == sv)
+        res["per_severity"][f"{sv:g}"] = {
             "detection_rate": _rate(int(flagged[m].sum()), int(m.sum())),
             "isolation_accuracy": _rate(int(group_ok[m & flagged].sum()), int((m & flagged).sum()))}
     return res
+
+
+def _score_drifts(dx, out, drifts: list[SensorDrift]) -> dict[str, Any]:
+    """How often a drifting thermocouple is named (channel, direction), and how often an
+    engine fault is reported instead."""
+    flagged = out["determinate"] & (out["p_no_fault"] < dx.threshold)
+    named = 0
+    for j, d in enumerate(drifts):
+        ps = out["p_sensor"][j]
+        if ps.size and ps.max() >= 0.5:
+            f = dx.sensor_faults[int(np.argmax(ps))]
+            named += dx.best_detail(f, out["posterior"][j]) == d.detail()
+    return {"n": len(drifts), "flagged_as_engine_fault": _rate(int(flagged.sum()), len(drifts)),
+            "identified": _rate(int(named), len(drifts))}
 
 
 def truth_engine(c: Campaign, reference: EngineModel) -> EngineModel:
@@ -459,7 +469,7 @@ def format_report(r: dict[str, Any], *, against: dict[str, Any] | None = None) -
             if section == "series":
                 md, mx = row.get("median_delay_s"), row.get("max_delay_s")
                 extra = f"  {md:.0f} / {mx:.0f} s" if md is not None else "  -"
-            if "sub_hypothesis_accuracy" in row:
+            if row.get("sub_hypothesis_accuracy") is not None:
                 extra += f"  (cylinder and direction right: {_pct(row['sub_hypothesis_accuracy'])})"
             lines.append(f"  {f:<6} {fig(section, 'detection_rate', f):>10} "
                          f"{fig(section, 'isolation_accuracy', f):>10}{extra}")
