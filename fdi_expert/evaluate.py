@@ -38,7 +38,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -48,6 +48,10 @@ from .model import EngineModel, load_engine
 from .model.equations import HEALTHY, paper_from_reduced, reduced_from_paper
 from .model.simulate import add_sensor_noise, propeller_rack
 from .yamlio import LineDict, line_of, load_yaml, require_number
+
+if TYPE_CHECKING:
+    from .diagnosis import Diagnoser
+    from .knowledge.base import KnowledgeBase
 
 KIND = "fdi-expert-campaign"
 
@@ -191,7 +195,8 @@ def operating_points(model: EngineModel, rng: np.random.Generator, n: int,
     return speed, rack
 
 
-def snapshot_data(truth: EngineModel, plan: SnapshotPlan, rng: np.random.Generator):
+def snapshot_data(truth: EngineModel, plan: SnapshotPlan, rng: np.random.Generator
+                  ) -> tuple[dict[str, np.ndarray], list, np.ndarray]:
     """Measured snapshots (dict of arrays, edge units) and labels (spec, SensorDrift or None;
     severity: fraction for engine faults, kelvin for drifts)."""
     from .channels import TEMPERATURES
@@ -241,7 +246,8 @@ def _rows(out: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]
             if isinstance(v, np.ndarray) and v.shape[:1] == mask.shape}
 
 
-def score_snapshots(dx, data, specs, sev) -> dict[str, Any]:
+def score_snapshots(dx: Diagnoser, data: dict[str, np.ndarray], specs: list,
+                    sev: np.ndarray) -> dict[str, Any]:
     """Measures over labelled snapshots: engine faults, healthy cases and thermocouple drifts."""
     out_all = dx.evaluate(data)
     is_drift = np.array([isinstance(s, SensorDrift) for s in specs])
@@ -253,7 +259,8 @@ def score_snapshots(dx, data, specs, sev) -> dict[str, Any]:
     return res
 
 
-def _score_engine(dx, out, specs, sev) -> dict[str, Any]:
+def _score_engine(dx: Diagnoser, out: dict[str, np.ndarray], specs: list,
+                  sev: np.ndarray) -> dict[str, Any]:
     faults = dx.faults
     flagged = out["determinate"] & (out["p_no_fault"] < dx.threshold)
     top = np.argmax(out["p_fault"], axis=1)
@@ -297,7 +304,8 @@ def _score_engine(dx, out, specs, sev) -> dict[str, Any]:
     return res
 
 
-def _score_drifts(dx, out, drifts: list[SensorDrift]) -> dict[str, Any]:
+def _score_drifts(dx: Diagnoser, out: dict[str, np.ndarray],
+                  drifts: list[SensorDrift]) -> dict[str, Any]:
     """How often a drifting thermocouple is named (channel, direction), and how often an
     engine fault is reported instead."""
     flagged = out["determinate"] & (out["p_no_fault"] < dx.threshold)
@@ -358,7 +366,8 @@ def series_runs(truth: EngineModel, plan: SeriesPlan, rng: np.random.Generator,
         yield spec, sev, {k: v for k, v in run.items() if k not in ("time", "true_fault")}, t
 
 
-def score_series(dx, truth: EngineModel, plan: SeriesPlan, rng: np.random.Generator) -> dict[str, Any]:
+def score_series(dx: Diagnoser, truth: EngineModel, plan: SeriesPlan,
+                 rng: np.random.Generator) -> dict[str, Any]:
     from .monitor import Monitor
     mon = Monitor(dx)
     rows = []
@@ -408,7 +417,8 @@ def score_series(dx, truth: EngineModel, plan: SeriesPlan, rng: np.random.Genera
     return out
 
 
-def run_campaign(c: Campaign, *, model: EngineModel | None = None, kb=None) -> dict[str, Any]:
+def run_campaign(c: Campaign, *, model: EngineModel | None = None,
+                 kb: KnowledgeBase | None = None) -> dict[str, Any]:
     """Run a campaign; ``model``/``kb`` override the shipped ones (``kb`` a KnowledgeBase)."""
     from .diagnosis import Diagnoser, default_kb_path
     from .knowledge.base import load_kb

@@ -26,6 +26,8 @@ Per row of a series (all arrays, no per-row Python except the hysteresis scan):
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,6 +37,9 @@ from .diagnosis import Diagnoser
 from .filters import transient_rows
 from .model.simulate import Scenario, first_order_lag, propeller_rack, simulate
 from .residuals import CommonMode
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,7 +91,7 @@ class MonitorResult:
     warnings: tuple[str, ...]
     sensor_faults: tuple[str, ...] = ()
 
-    def to_frame(self):
+    def to_frame(self) -> pd.DataFrame:
         import pandas as pd
         cols = {"time": self.time, "status": self.status, "p_no_fault": self.p_no_fault}
         for k, f in enumerate(self.faults):
@@ -144,7 +149,8 @@ class Monitor:
         self.calibration = self._calibrate()
 
     # -- stages ------------------------------------------------------------------------------
-    def accumulate(self, time: np.ndarray, data: dict[str, np.ndarray]):
+    def accumulate(self, time: np.ndarray, data: dict[str, np.ndarray]
+                   ) -> tuple[list[np.ndarray], np.ndarray, dict[str, np.ndarray]]:
         """Residuals -> z -> frozen EWMA; returns (y (n, C), transient, validation)."""
         dx = self.dx
         v = dx.validate(data, time=time)
@@ -301,12 +307,11 @@ class Monitor:
         return tuple(out)
 
 
-def plot(result: MonitorResult, path, *, threshold_z: float, title: str = "") -> None:
+def plot(result: MonitorResult, path: str | Path, *, threshold_z: float, title: str = "") -> None:
     """Residuals with their thresholds and the posteriors over time (paper Fig. 6-9)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from pathlib import Path
     import os
     import tempfile
 
