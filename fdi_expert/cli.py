@@ -235,7 +235,8 @@ def _cmd_diagnose(a) -> int:
         print(json.dumps(body if is_array else body[0], indent=2, ensure_ascii=False,
                          allow_nan=False, default=str).replace("NaN", "null"))
     else:
-        print("\n\n".join(format_diagnosis(r, dx.kb) for r in results))
+        print("\n\n".join(format_diagnosis(r, dx.kb, splits=dx.isolability.splits)
+                           for r in results))
     if a.fail_on == "fault" and any(r.status == "fault" for r in results):
         return 1
     return 0

@@ -15,7 +15,7 @@ import numpy as np
 
 from .channels import CHANNELS, INPUTS
 from .knowledge.base import KnowledgeBase, load_kb
-from .knowledge.isolability import ambiguity_groups
+from .knowledge.isolability import isolability
 from .model import EngineModel, load_engine
 from .reasoning.compiled import STATES, CompiledNetwork, compile_network, fault_posterior, posterior
 from .reasoning.fuzzy import memberships
@@ -83,7 +83,8 @@ class Diagnoser:
         self.kb = kb
         self.net: CompiledNetwork = compile_network(kb)
         self.threshold = threshold
-        self.groups = ambiguity_groups(kb)
+        self.isolability = isolability(kb)
+        self.groups = {f: self.isolability.group_of(f) for f in self.isolability.faults}
         noise = model.file.noise
         self._bias = np.array([noise[ch].bias for ch in kb.channels])
         self._std = np.array([noise[ch].std for ch in kb.channels])

@@ -13,7 +13,9 @@ def _detail(d: dict) -> str:
     return ""
 
 
-def format_diagnosis(d, kb: KnowledgeBase) -> str:
+def format_diagnosis(d, kb: KnowledgeBase, *, splits: dict | None = None) -> str:
+    """The text report of one Diagnosis; ``splits`` (Isolability.splits) adds which candidate
+    sensor would tell an ambiguity group apart."""
     head = []
     if d.engine_id or d.time is not None:
         head.append(" ".join(x for x in (d.engine_id or "", f"t={d.time:g} s" if d.time is not None else "") if x))
@@ -37,6 +39,9 @@ def format_diagnosis(d, kb: KnowledgeBase) -> str:
         if len(top.group) > 1:
             names = ", ".join(top.group[:-1]) + f" and {top.group[-1]}"
             lines.append(f"  note: {names} cannot be told apart by these sensors")
+            full = [sp.sensor for sp in (splits or {}).get(tuple(top.group), ()) if sp.complete]
+            if full:
+                lines.append(f"  (adding {full[0].replace(' + ', ' and ')} would tell them apart)")
         lines += ["", "Symptoms seen:"]
         seen = [(ch, m) for ch, m in d.symptoms.items() if max(m["increase"], m["decrease"]) >= 0.5]
         for ch, m in seen or []:

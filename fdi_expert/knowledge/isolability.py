@@ -101,12 +101,6 @@ def _split(group: tuple[str, ...], sensors) -> Split | None:
                  all(len(p) == 1 for p in parts.values()))
 
 
-def ambiguity_groups(kb: KnowledgeBase) -> dict[str, tuple[str, ...]]:
-    """Each fault's ambiguity group (itself included)."""
-    iso = isolability(kb)
-    return {f: iso.group_of(f) for f in iso.faults}
-
-
 def format_isolability(iso: Isolability) -> str:
     """The matrices and groups as text an editor reads."""
     short = {ch: ch.replace("exhaust_temp_", "T_").replace("turbine_inlet_temp_", "T_")
