@@ -146,3 +146,17 @@ def test_explanation_names_the_rule_and_the_common_mode(dx, model):
     d = dx.diagnose(s)
     assert d.status == "normal"
     assert any("moved together by" in e and "sensor noise" in e for e in d.explanation), d.explanation
+
+
+def test_text_report_states_the_ambiguity_and_what_would_split_it(run_cli, model, tmp_path):
+    from fdi_expert.faults import fault_variation
+    p = tmp_path / "leak.json"
+    p.write_text(json.dumps({"measurements": snapshot(
+        model, fault_variation("F6", severity=0.05, speed_coupling=0.0))}))
+    code, out, err = run_cli("diagnose", p)
+    assert code == 0, err
+    assert "STATUS: FAULT" in out
+    assert "F4, F5 and F6 cannot be told apart by these sensors" in out
+    assert "adding fuel_flow and lift_pump_outlet_pressure would tell them apart" in out
+    for f in ("F4:", "F5:", "F6:"):                     # what to check first, for each
+        assert f"  {f} " in out
