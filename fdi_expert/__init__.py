@@ -1,7 +1,7 @@
 """fdi-expert: a diagnostic expert system for the fuel injection system of marine Diesel engines.
 
 The data flows one way: model -> signatures -> knowledge base -> compiled rules and network ->
-diagnosis. ``import fdi_expert`` stays light: numpy, scipy and yaml, never pgmpy, scikit-learn
+diagnosis. ``import fdi_expert`` stays light: numpy and yaml, never pgmpy, scikit-learn
 or matplotlib.
 
 >>> from fdi_expert import load_diagnoser
