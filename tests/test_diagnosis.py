@@ -106,12 +106,16 @@ def test_cli_diagnose_json_and_fail_on(run_cli, tmp_path):
     ("42", r"expected a JSON object or an array"),
     ('{"time": 1}', r"measurements: missing"),
     ('{"measurements": {"engine_speed": "fast"}}', r"engine_speed: expected a number or null, got str"),
+    ('{"measurements": {"engine_speed": true}}', r"engine_speed: expected a number or null, got bool"),
+    ('{"measurements": {"engine_speed": [1500]}}', r"engine_speed: expected a number or null, got list"),
+    ('{"measurements": {"engine_speed": {"v": 1}}}', r"engine_speed: expected a number or null, got dict"),
+    ('{"measurements": 5}', r"measurements: expected an object of channel values, got int"),
     ('{"measurements": {"engine_speed": Infinity}}', r"Infinity is not a measurement"),
     ('{"measurements": {"engine_speed": 1, "engine_speed": 2}}', r"duplicate key 'engine_speed'"),
     ("[" * 100000 + "]" * 100000, r"nested too deeply|not JSON"),
     ('{"measurements": {"engine_speed": ' + "9" * 5000 + "}}", r"bad JSON number"),
-], ids=["empty", "not-json", "scalar", "no-measurements", "string", "infinity", "duplicate",
-        "deep", "huge-int"])
+], ids=["empty", "not-json", "scalar", "no-measurements", "string", "bool", "list", "object",
+        "measurements-not-object", "infinity", "duplicate", "deep", "huge-int"])
 def test_bad_snapshots_one_line_exit_2(run_cli, tmp_path, text, match):
     p = tmp_path / "s.json"
     p.write_text(text, encoding="utf-8")
@@ -160,3 +164,21 @@ def test_text_report_states_the_ambiguity_and_what_would_split_it(run_cli, model
     assert "adding fuel_flow and lift_pump_outlet_pressure would tell them apart" in out
     for f in ("F4:", "F5:", "F6:"):                     # what to check first, for each
         assert f"  {f} " in out
+
+
+def test_unknown_null_nan_and_huge_values_degrade_as_documented(run_cli, model, tmp_path):
+    s = snapshot(model)
+    s["exhaust_temp_cyl7"] = 500.0                     # unknown channel: ignored, warned
+    s["engine_power"] = None                            # null: unobserved
+    s["pump_inlet_pressure"] = 1e308                    # huge: implausible, invalid
+    text = json.dumps({"measurements": s}).replace('"fuel_filter_inlet_pressure": ',
+                                                  '"fuel_filter_inlet_pressure": NaN, "x": ')
+    p = tmp_path / "s.json"
+    p.write_text(text)
+    code, out, err = run_cli("diagnose", p, "--format", "json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["status"] == "normal"
+    assert {"engine_power", "fuel_filter_inlet_pressure", "pump_inlet_pressure"} <= set(d["unobserved"])
+    assert any("exhaust_temp_cyl7" in w and "ignored" in w for w in d["warnings"])
+    assert any(w.startswith("pump_inlet_pressure: value 1e+308") for w in d["warnings"])
