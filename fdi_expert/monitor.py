@@ -4,7 +4,8 @@ Per row of a series (all arrays, no per-row Python except the hysteresis scan):
 
 1. validation as for snapshots; residuals at the measured speed and rack, with the model's
    temperature estimates passed through the thermocouple lag (``sensors.temperature_tau_s``)
-   so that load changes do not show up as temperature residuals;
+   so that load changes do not show up as temperature residuals; a gap in the data (a step
+   of more than ``gap_factor`` sampling periods) restarts the lag and the memories;
 2. z = (r - bias) / sigma, clipped to +-``clip_z`` (one wild sample cannot raise an alarm on
    its own), then two EWMAs per channel (a fast memory for rough faults, a slow one for soft), ``y_t = (1 - lambda) y_(t-1) + lambda z_t``,
    frozen (not updated) while speed or rack change fast and for ``hold_off_s`` after, and while
@@ -53,6 +54,7 @@ class MonitorSettings:
     rack_rate: float = 0.3             # %/s, on a 10 s moving average: above it, a transient
     speed_rate: float = 3.0            # rpm/s, likewise
     hold_off_s: float = 30.0           # after a transient (about 3 thermocouple time constants)
+    gap_factor: float = 5.0            # a time step above this many periods is a restart
     alarm_sigma: float = 4.0          # healthy-EWMA sigmas that map onto the KB's threshold_z
     clip_z: float = 4.0                # a single sample moves the EWMA by at most lambda x this
     calibration_seed: int = 20261212
@@ -112,11 +114,13 @@ def transients(time: np.ndarray, speed: np.ndarray, rack: np.ndarray,
                           hold_off_s=s.hold_off_s)
 
 
-def ewma_frozen(z: np.ndarray, frozen: np.ndarray, lam: float) -> np.ndarray:
+def ewma_frozen(z: np.ndarray, frozen: np.ndarray, lam: float, *,
+                restart: np.ndarray | None = None) -> np.ndarray:
     """EWMA down the rows of z (n, C), not updated where ``frozen`` (n,) or z is NaN.
 
-    Each run of updatable rows is smoothed from the state the previous run left; frozen rows
-    carry the last value (the evidence holds); rows where z is NaN (and not frozen) are NaN.
+    Each run of updatable rows is smoothed from the state the previous run left (0 after a
+    row marked in ``restart``); frozen rows carry the last value (the evidence holds); rows
+    where z is NaN (and not frozen) are NaN.
     """
     from .filters import smooth
 
@@ -128,8 +132,15 @@ def ewma_frozen(z: np.ndarray, frozen: np.ndarray, lam: float) -> np.ndarray:
         if idx.size == 0:
             continue
         y_col = np.full(n, np.nan)
-        state = 0.0
-        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
+        state, prev_end = 0.0, -1
+        restarts = np.flatnonzero(restart) if restart is not None else np.zeros(0, int)
+        cut = np.diff(idx) > 1
+        if restart is not None:
+            cut |= restart[idx[1:]]                      # a restart also ends a run
+        for run in np.split(idx, np.flatnonzero(cut) + 1):
+            if prev_end >= 0 and np.any((restarts > prev_end) & (restarts <= run[0])):
+                state = 0.0
+            prev_end = int(run[-1])
             y = smooth(z[run, c], alpha=lam, initial=state)
             y_col[run] = y
             state = float(y[-1])
@@ -158,24 +169,35 @@ class Monitor:
         clean, est = v["clean"], v["estimates"]
         dt = float(np.median(np.diff(time))) if n > 1 else 1.0
         tau = dx.model.file.sensors.temperature_tau_s
+        # a gap in the data (more than gap_factor sampling periods) is a restart: the lag
+        # starts again, the EWMAs forget, and the hold-off of a transient applies
+        restart = np.r_[True, np.diff(time) > self.settings.gap_factor * dt] if n else \
+            np.zeros(0, dtype=bool)
+        starts = np.flatnonzero(restart)
         R = np.full((n, len(dx.kb.channels)), np.nan)
         for c, ch in enumerate(dx.kb.channels):
             if ch not in clean:
                 continue
-            e = np.asarray(est[ch], dtype=float)
+            e = np.asarray(est[ch], dtype=float).copy()
             if c in self._temp_cols and dt > 0:
-                # start from the median of the first estimates: one noisy first sample of
-                # speed or rack must not offset the lagged estimate for a whole time constant
-                k = max(int(round(tau / dt)), 1)
-                init = float(np.nanmedian(e[:k])) if np.isfinite(e[:k]).any() else None
-                e = first_order_lag(e, tau_s=tau, dt_s=dt, initial=init)
+                for a, b in zip(starts, np.r_[starts[1:], n]):
+                    # start from the median of the first estimates: one noisy first sample
+                    # must not offset the lagged estimate for a whole time constant
+                    k = max(int(round(tau / dt)), 1)
+                    seg = e[a:b]
+                    init = float(np.nanmedian(seg[:k])) if np.isfinite(seg[:k]).any() else None
+                    e[a:b] = first_order_lag(seg, tau_s=tau, dt_s=dt, initial=init)
             R[:, c] = clean[ch] - e
         R[~v["inside"]] = np.nan
         z = dx.normalise(R)
         tr = transients(time, np.where(v["ok_inputs"], clean["engine_speed"], np.nan),
                         np.where(v["ok_inputs"], clean["rack_position"], np.nan), self.settings)
+        if starts.size > 1:                      # the hold-off after each restart
+            last = np.maximum.accumulate(np.where(restart, time, -np.inf))
+            tr = tr | ((time - last) <= self.settings.hold_off_s) & (np.arange(n) >= starts[1])
         z = np.clip(z, -self.settings.clip_z, self.settings.clip_z)   # NaN stays NaN
-        ys = [ewma_frozen(z, tr | ~v["inside"], lam) for lam in self.settings.ewma_lambdas]
+        ys = [ewma_frozen(z, tr | ~v["inside"], lam, restart=restart)
+              for lam in self.settings.ewma_lambdas]
         return ys, tr, v
 
     def _calibrate(self) -> list[tuple[np.ndarray, CommonMode]]:

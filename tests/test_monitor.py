@@ -162,3 +162,27 @@ def test_iso_times_come_back_as_given(run_cli, tmp_path, model):
     assert code == 0, err
     back = pd.read_csv(out, keep_default_na=False)
     assert list(back["time"][:2]) == ["2026-12-01T00:00:00Z", "2026-12-01T00:00:01Z"]
+
+
+def test_a_gap_in_the_data_restarts_and_raises_no_alarm(mon, model):
+    from dataclasses import replace
+    sc = load_scenario(shipped("scenarios/manoeuvres.yaml"), model)
+    run = simulate(model, sc)
+    keep = np.r_[np.arange(0, 1000), np.arange(1900, run["time"].size)]  # 15 min missing
+    data = {k: v[keep] for k, v in run.items() if k not in ("time", "true_fault")}
+    t = run["time"][keep]
+    res = mon.run(t, data)
+    assert not np.any(res.status == "fault"), res.episodes
+    assert res.transient[1000]                            # the hold-off after the restart
+    # and a fault that starts during the gap is found after it
+    sc2 = replace(sc, faults=(FaultEvent(FaultSpec("F6"), 1500.0, None, 0.05),))
+    run2 = simulate(model, sc2)
+    res2 = mon.run(t, {k: v[keep] for k, v in run2.items() if k not in ("time", "true_fault")})
+    assert np.any(res2.status[t >= 1900] == "fault") and not np.any(res2.status[t < 1000] == "fault")
+
+
+def test_ewma_restarts_from_zero():
+    z = np.ones((6, 1))
+    restart = np.array([True, False, False, True, False, False])
+    y = ewma_frozen(z, np.zeros(6, bool), 0.5, restart=restart)[:, 0]
+    assert y[2] == pytest.approx(0.875) and y[3] == pytest.approx(0.5)
