@@ -18,14 +18,15 @@ Per row of a series (all arrays, no per-row Python except the hysteresis scan):
    is the evidence. A snapshot is one decision; a day at 1 Hz is thousands of
    EWMA windows per channel, so the monitor asks for more sigmas before a symptom counts;
 4. memberships and posteriors as for snapshots;
-5. status with hysteresis: ``fault`` after ``on_rows`` rows with p_no_fault below the
-   threshold, back to ``normal`` after ``off_rows`` rows above ``off_threshold``;
+5. status with hysteresis: ``fault`` after ``on_s`` seconds with p_no_fault below the
+   threshold, back to ``normal`` after ``off_s`` seconds above ``off_threshold``;
    ``indeterminate`` where no residual can be formed;
 6. episodes: each stretch of ``fault`` with its start, end, leading fault and peak probability.
 """
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -45,12 +46,13 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True, slots=True)
 class MonitorSettings:
-    """How evidence accumulates over time. Rates are per second of the series' time."""
+    """How evidence accumulates over time. Times are seconds of the series' own time, so the
+    same settings hold at 1 Hz and at 10 Hz (the EWMA weight is 1 - exp(-dt / memory))."""
 
-    ewma_lambdas: tuple[float, ...] = (0.05, 0.01)   # a fast (20 s) and a slow (100 s) memory
-    off_threshold: float = 0.8         # p_no_fault above this for off_rows rows ends an episode
-    on_rows: int = 10
-    off_rows: int = 30
+    memories_s: tuple[float, ...] = (20.0, 100.0)   # a fast and a slow memory
+    off_threshold: float = 0.8         # p_no_fault above this for off_s ends an episode
+    on_s: float = 10.0                 # p_no_fault below the threshold this long raises one
+    off_s: float = 30.0
     rack_rate: float = 0.3             # %/s, on a 10 s moving average: above it, a transient
     speed_rate: float = 3.0            # rpm/s, likewise
     hold_off_s: float = 30.0           # after a transient (about 3 thermocouple time constants)
@@ -151,13 +153,16 @@ def ewma_frozen(z: np.ndarray, frozen: np.ndarray, lam: float, *,
 
 
 class Monitor:
-    """A diagnoser plus the persistence layer; calibrated once, then immutable."""
+    """A diagnoser plus the persistence layer; calibrated once per sampling period (the first
+    series at a new period pays about 50 ms), safe to share between threads."""
 
     def __init__(self, dx: Diagnoser, settings: MonitorSettings | None = None):
         self.dx = dx
         self.settings = settings or MonitorSettings()
         self._temp_cols = [c for c, ch in enumerate(dx.kb.channels) if ch in TEMPERATURES]
-        self.calibration = self._calibrate()
+        self._calibrations: dict[float, list[tuple[np.ndarray, CommonMode]]] = {}
+        self._lock = threading.Lock()
+        self.calibration_for(1.0)                  # the usual 1 Hz, computed up front
 
     # -- stages ------------------------------------------------------------------------------
     def accumulate(self, time: np.ndarray, data: dict[str, np.ndarray]
@@ -197,24 +202,37 @@ class Monitor:
             tr = tr | ((time - last) <= self.settings.hold_off_s) & (np.arange(n) >= starts[1])
         z = np.clip(z, -self.settings.clip_z, self.settings.clip_z)   # NaN stays NaN
         ys = [ewma_frozen(z, tr | ~v["inside"], lam, restart=restart)
-              for lam in self.settings.ewma_lambdas]
+              for lam in self.lambdas(dt)]
         return ys, tr, v
 
-    def _calibrate(self) -> list[tuple[np.ndarray, CommonMode]]:
+    def lambdas(self, dt: float) -> list[float]:
+        """EWMA weights of the memories at sampling period ``dt`` (s)."""
+        return [float(1.0 - np.exp(-max(dt, 1e-9) / m)) for m in self.settings.memories_s]
+
+    def calibration_for(self, dt: float) -> list[tuple[np.ndarray, CommonMode]]:
+        """Healthy spread and common mode of each memory at sampling period ``dt``, computed
+        once per period (the spread of an EWMA depends on how many samples it averages)."""
+        key = round(float(dt), 6)
+        with self._lock:
+            if key not in self._calibrations:
+                self._calibrations[key] = self._calibrate(key)
+            return self._calibrations[key]
+
+    def _calibrate(self, dt: float) -> list[tuple[np.ndarray, CommonMode]]:
         """Healthy spread and common mode of the EWMA, from a seeded simulation of the model."""
         m = self.dx.model
         speeds = np.array([1000.0, 1300.0, 1600.0, 1800.0])
         lo, hi = m.file.operating_range.engine_speed
         speeds = np.clip(speeds, lo + 1, hi - 1)
         racks = propeller_rack(m, speeds)
-        hold = 900
-        t = np.arange(hold * speeds.size, dtype=float)
-        sc = Scenario(name="calibration", seed=self.settings.calibration_seed, dt_s=1.0, time=t,
+        hold = max(int(round(900.0 / dt)), 50)            # 15 minutes per speed
+        t = np.arange(hold * speeds.size, dtype=float) * dt
+        sc = Scenario(name="calibration", seed=self.settings.calibration_seed, dt_s=dt, time=t,
                       engine_speed=np.repeat(speeds, hold), rack_position=np.repeat(racks, hold),
                       faults=(), noise=True, lag=True)
         run = simulate(m, sc)
         ys, tr, v = self.accumulate(t, {k: run[k] for k in run if k not in ("time", "true_fault")})
-        warm = (t % hold) > 200
+        warm = (np.arange(t.size) % hold) * dt > 200.0
         ok = warm & ~tr & v["inside"]
         out = []
         for y in ys:
@@ -225,11 +243,11 @@ class Monitor:
             out.append((scale, CommonMode.from_correlation(corr)))
         return out
 
-    def evidence(self, ys: list[np.ndarray]) -> np.ndarray:
+    def evidence(self, ys: list[np.ndarray], dt: float = 1.0) -> np.ndarray:
         """Normalised, decorrelated accumulated evidence z*, shape (n, C): per channel and row,
         the memory (fast or slow) that sees the larger deviation."""
         best = None
-        for y, (scale, cm) in zip(ys, self.calibration):
+        for y, (scale, cm) in zip(ys, self.calibration_for(dt)):
             z, _ = cm.remove(y / scale)
             if best is None:
                 best = z
@@ -246,11 +264,12 @@ class Monitor:
         ys, tr, v = self.accumulate(time, data)
         if progress:
             progress(n // 2, n)
-        z_star = self.evidence(ys)
+        dt = float(np.median(np.diff(time))) if n > 1 else 1.0
+        z_star = self.evidence(ys, dt)
         inf = dx.infer(z_star)
         p0, pf = inf["p_no_fault"], inf["p_fault"]
         determinate = v["inside"] & np.any(np.isfinite(z_star), axis=1)
-        status = self._hysteresis(p0, determinate, tr)
+        status = self._hysteresis(p0, determinate, tr, dt)
         faults = dx.faults
         top = np.array(faults)[np.argmax(pf, axis=1)] if len(faults) else np.full(n, "")
         top = np.where(status == "fault", top, "")
@@ -288,9 +307,12 @@ class Monitor:
         return MonitorResult(time, status, p0, pf, ps, faults, top, tr, z_star, dx.kb.channels,
                              episodes, tuple(warnings), dx.sensor_faults)
 
-    def _hysteresis(self, p0, determinate, transient) -> np.ndarray:
+    def _hysteresis(self, p0: np.ndarray, determinate: np.ndarray, transient: np.ndarray,
+                    dt: float) -> np.ndarray:
         s, thr = self.settings, self.dx.threshold
         n = p0.size
+        on_rows = max(int(round(s.on_s / max(dt, 1e-9))), 1)
+        off_rows = max(int(round(s.off_s / max(dt, 1e-9))), 1)
         out = np.empty(n, dtype=object)
         state, run_on, run_off = "normal", 0, 0
         below = (p0 < thr) & determinate
@@ -301,11 +323,11 @@ class Monitor:
                 continue
             if state == "normal":
                 run_on = run_on + 1 if (below[i] and not transient[i]) else 0
-                if run_on >= s.on_rows:
+                if run_on >= on_rows:
                     state, run_off = "fault", 0
             else:
                 run_off = run_off + 1 if above[i] else 0
-                if run_off >= s.off_rows:
+                if run_off >= off_rows:
                     state, run_on = "normal", 0
             out[i] = state
         return out.astype(str)

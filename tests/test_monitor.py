@@ -186,3 +186,20 @@ def test_ewma_restarts_from_zero():
     restart = np.array([True, False, False, True, False, False])
     y = ewma_frozen(z, np.zeros(6, bool), 0.5, restart=restart)[:, 0]
     assert y[2] == pytest.approx(0.875) and y[3] == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("dt", [0.2, 5.0], ids=["5Hz", "0.2Hz"])
+def test_other_sampling_rates_use_the_same_times(mon, model, dt):
+    from fdi_expert.model.simulate import Scenario, propeller_rack
+    n = int(round(1500 / dt))
+    t = np.arange(n) * dt
+    x = float(propeller_rack(model, [1500.0])[0])
+    sc = Scenario(name="rate", seed=8, dt_s=dt, time=t, engine_speed=np.full(n, 1500.0),
+                  rack_position=np.full(n, x), faults=(FaultEvent(FaultSpec("F6"), 800.0, None, 0.05),),
+                  noise=True, lag=True)
+    run = simulate(model, sc)
+    res = mon.run(t, {k: v for k, v in run.items() if k not in ("time", "true_fault")})
+    assert not np.any(res.status[t < 800] == "fault")
+    delay = first_fault(res, 800)
+    assert delay is not None and delay <= 60, delay
+    assert set(res.episodes[0].group) == {"F4", "F5", "F6"}
