@@ -259,7 +259,7 @@ class Monitor:
     # -- the run -----------------------------------------------------------------------------
     def run(self, time: np.ndarray, data: dict[str, np.ndarray], *, progress=None) -> MonitorResult:
         """Diagnose a series. ``progress(done, total)`` is called as chunks finish (for a bar)."""
-        dx, s = self.dx, self.settings
+        dx = self.dx
         n = time.size
         ys, tr, v = self.accumulate(time, data)
         if progress:
