@@ -165,14 +165,14 @@ class Monitor:
         self.calibration_for(1.0)                  # the usual 1 Hz, computed up front
 
     # -- stages ------------------------------------------------------------------------------
-    def accumulate(self, time: np.ndarray, data: dict[str, np.ndarray]
+    def accumulate(self, time: np.ndarray, data: dict[str, np.ndarray], *, dt: float
                    ) -> tuple[list[np.ndarray], np.ndarray, dict[str, np.ndarray]]:
-        """Residuals -> z -> frozen EWMA; returns (y (n, C), transient, validation)."""
+        """Residuals -> z -> frozen EWMA at sampling period ``dt`` (s); returns
+        (y (n, C) per memory, transient, validation)."""
         dx = self.dx
         v = dx.validate(data, time=time)
         n = v["n"]
         clean, est = v["clean"], v["estimates"]
-        dt = float(np.median(np.diff(time))) if n > 1 else 1.0
         tau = dx.model.file.sensors.temperature_tau_s
         # a gap in the data (more than gap_factor sampling periods) is a restart: the lag
         # starts again, the EWMAs forget, and the hold-off of a transient applies
@@ -231,7 +231,8 @@ class Monitor:
                       engine_speed=np.repeat(speeds, hold), rack_position=np.repeat(racks, hold),
                       faults=(), noise=True, lag=True)
         run = simulate(m, sc)
-        ys, tr, v = self.accumulate(t, {k: run[k] for k in run if k not in ("time", "true_fault")})
+        ys, tr, v = self.accumulate(t, {k: run[k] for k in run if k not in ("time", "true_fault")},
+                                    dt=dt)
         warm = (np.arange(t.size) % hold) * dt > 200.0
         ok = warm & ~tr & v["inside"]
         out = []
@@ -261,10 +262,10 @@ class Monitor:
         """Diagnose a series. ``progress(done, total)`` is called as chunks finish (for a bar)."""
         dx = self.dx
         n = time.size
-        ys, tr, v = self.accumulate(time, data)
+        dt = float(np.median(np.diff(time))) if n > 1 else 1.0
+        ys, tr, v = self.accumulate(time, data, dt=dt)
         if progress:
             progress(n // 2, n)
-        dt = float(np.median(np.diff(time))) if n > 1 else 1.0
         z_star = self.evidence(ys, dt)
         inf = dx.infer(z_star)
         p0, pf = inf["p_no_fault"], inf["p_fault"]
@@ -338,7 +339,6 @@ class Monitor:
             return ()
         edges = np.flatnonzero(np.diff(np.r_[0, is_f.astype(int), 0]))
         out = []
-        kb = self.dx.kb
         for a, b in zip(edges[::2], edges[1::2]):
             seg = np.nan_to_num(pf[a:b])
             k = int(np.argmax(seg.sum(axis=0)))
@@ -356,10 +356,7 @@ def plot(result: MonitorResult, path: str | Path, *, threshold_z: float, title: 
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import os
-    import tempfile
-
-    from .yamlio import publish
+    from .yamlio import atomic_path
 
     t = result.time
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(11, 7), sharex=True)
@@ -382,13 +379,8 @@ def plot(result: MonitorResult, path: str | Path, *, threshold_z: float, title: 
     if title:
         a1.set_title(title)
     fig.tight_layout()
-    p = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=p.suffix or ".png", dir=p.parent or ".")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110)
-        publish(tmp, p)
+        with atomic_path(path, suffix=Path(path).suffix or ".png") as tmp:
+            fig.savefig(tmp, dpi=110)
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)

@@ -22,7 +22,7 @@ import numpy as np
 
 from .channels import CHANNELS, MEASURED, describe_known
 from .errors import InputError
-from .yamlio import publish
+from .yamlio import atomic_path
 
 MAX_CSV_BYTES = 2_000_000_000
 MAX_HEADER_CHARS = 65_536
@@ -173,8 +173,6 @@ def write_csv(path: str | os.PathLike, columns: dict[str, np.ndarray]) -> None:
     ``time`` keeps double precision; other float columns are written as float32 (about seven
     significant digits, more than any sensor here resolves), NaN as an empty cell.
     """
-    import tempfile
-
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
@@ -192,18 +190,9 @@ def write_csv(path: str | os.PathLike, columns: dict[str, np.ndarray]) -> None:
     table = pa.Table.from_arrays(arrays, names=list(columns))
     safe = all(not any(c in v for c in ',"\n\r') for a in arrays if a.type == pa.string()
                for v in set(a.to_pylist()))
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            head = io.StringIO()
-            csv.writer(head, lineterminator="\n").writerow(list(columns))
-            fh.write(head.getvalue().encode("utf-8"))
-            pacsv.write_csv(table, fh, write_options=pacsv.WriteOptions(
-                include_header=False, quoting_style="none" if safe else "needed"))
-        publish(tmp, p)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        head = io.StringIO()
+        csv.writer(head, lineterminator="\n").writerow(list(columns))
+        fh.write(head.getvalue().encode("utf-8"))
+        pacsv.write_csv(table, fh, write_options=pacsv.WriteOptions(
+            include_header=False, quoting_style="none" if safe else "needed"))
