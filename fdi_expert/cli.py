@@ -176,6 +176,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seconds between state saves (default 10)")
     q.add_argument("--period", type=_positive, default=1.0, metavar="S",
                    help="with --can: the row period in seconds (default 1)")
+    q.add_argument("--idle-exit", type=_positive, default=None, metavar="S",
+                   help="with --can: end cleanly once the bus has been quiet for S seconds "
+                        "(default: listen until interrupted)")
     _diagnoser_args(q, "an episode of that kind occurs (indeterminate: any such row)")
     q.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     _fmt(q)
@@ -417,10 +420,13 @@ def _cmd_monitor(a: Any) -> int:
     from .io.parquet import ParquetAppender, open_series
     from .io.series import CsvAppender
     from .monitor import Monitor, MonitorResult
-    from .monitor.driver import MonitorRun, load_run_state
+    from .monitor.driver import MonitorRun, describe_change, load_run_state
+    from .monitor.result import format_time
 
     PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 
+    if a.idle_exit is not None and a.can is None:
+        raise InputError("monitor: --idle-exit applies to --can only")
     if (a.series is None) == (a.can is None):
         raise InputError("monitor: give a series (a CSV file, or '-' for standard input) or "
                          "--can INTERFACE:CHANNEL, not both")
@@ -452,13 +458,16 @@ def _cmd_monitor(a: Any) -> int:
             keep.append(res)
         if streaming:
             for c in res.changes:
-                print(f"{PROG}: {c.time:g} s: status {c.before} -> {c.after}", file=sys.stderr,
+                print(f"{PROG}: {describe_change(c, origin=run.time_origin)}", file=sys.stderr,
                       flush=True)
             for e in res.episodes:
                 if e.end is not None:
-                    print(f"{PROG}: episode {e.describe(names).strip()}", file=sys.stderr,
-                          flush=True)
+                    print(f"{PROG}: episode {e.describe(names, when).strip()}",
+                          file=sys.stderr, flush=True)
         bar(mon.rows_seen)
+
+    def when(t: float) -> str:
+        return format_time(t, run.time_origin)
 
     bar = _progress(not a.no_progress and not streaming and sys.stderr.isatty())
     # results: a whole file written through a rename; a resumable or live run appended
@@ -519,7 +528,7 @@ def _cmd_monitor(a: Any) -> int:
         lines = [f"{rows} rows" + (f" ({run.summary.rows_skipped} already covered by the state, "
                                     "skipped)" if run.summary.rows_skipped else "")
                  + f", {len(episodes)} episode(s)" + (f"; results in {a.out}" if a.out else "")]
-        lines += [e.describe(names) for e in episodes]
+        lines += [e.describe(names, when) for e in episodes]
         # standard output carries the result rows when there is no --out
         print("\n".join(lines), file=sys.stdout if a.out else sys.stderr)
     fail = _fail_set(a)
@@ -574,7 +583,7 @@ def _monitor_can(run: Any, a: Any) -> None:
     import numpy as np
 
     from .io.j1939 import CHANNEL_IDS, iter_bus
-    for t, row in iter_bus(a.can, period_s=a.period):
+    for t, row in iter_bus(a.can, period_s=a.period, idle_exit_s=a.idle_exit):
         run.feed_rows(np.array([t]), {ch: np.array([row.get(ch, np.nan)]) for ch in CHANNEL_IDS})
 
 

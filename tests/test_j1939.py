@@ -453,3 +453,72 @@ def test_bad_arguments_are_input_errors():
                                          r"pump_inlet_pressure \(SPN 95\) = -1 bar is outside"):
         J.encode_frames([(0.0, {"pump_inlet_pressure": 4.0,
                                 "fuel_filter_inlet_pressure": 3.0})])
+
+
+# -- monitor --can ------------------------------------------------------------------------------
+
+def _wait_for_listener(channel: str, timeout_s: float = 10.0) -> None:
+    """Until the CLI has opened its virtual bus (python-can keeps the open channels here)."""
+    from can.interfaces import virtual
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        with virtual.channels_lock:
+            if virtual.channels.get(channel):
+                return
+        time.sleep(0.01)
+    raise AssertionError(f"monitor --can never opened virtual:{channel}")
+
+
+def test_monitor_on_a_virtual_bus_gives_the_rows_of_monitor_on_the_decoded_log(model, tmp_path):
+    """The paper's bench test (clogged filter, then a leak) sent on python-can's virtual
+    bus as J1939 frames: `monitor --can` writes exactly the rows of `j1939 decode` then
+    `monitor` on the same frames written to a candump log."""
+    from fdi_expert import cli
+    from fdi_expert.channels import PAPER_SENSORS
+    from fdi_expert.model.simulate import load_scenario, simulate
+    from fdi_expert.resources import shipped
+
+    run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
+    n = len(run["time"])                # clog and leak, soft and rough (3800 s)
+    frames = []
+    for k in range(n):
+        row = {ch: float(run[ch][k]) for ch in PAPER_SENSORS}
+        frames += J.encode_frames([(T0 + k + 0.25, row)])
+    frames.sort(key=lambda f: f[0])
+    log, decoded = tmp_path / "bench.log", tmp_path / "decoded.csv"
+    write_candump(log, frames)
+    assert cli.main(["j1939", "decode", str(log), "--out", str(decoded)]) == 0
+    from_log = tmp_path / "from-log.csv"
+    assert cli.main(["monitor", str(decoded), "--out", str(from_log), "--no-progress"]) == 0
+
+    channel = f"fdi-monitor-{uuid.uuid4().hex}"
+    from_bus = tmp_path / "from-bus.csv"
+    codes: list[int] = []
+    errors: list[BaseException] = []
+
+    def listen():
+        try:
+            codes.append(cli.main(["monitor", "--can", f"virtual:{channel}", "--out",
+                                   str(from_bus), "--idle-exit", "1.5"]))
+        except BaseException as exc:    # surfaced in the main thread
+            errors.append(exc)
+
+    listener = threading.Thread(target=listen, daemon=True)
+    listener.start()
+    _wait_for_listener(channel)
+    with can.Bus(interface="virtual", channel=channel, preserve_timestamps=True) as sender:
+        for msg in messages(frames):
+            sender.send(msg)
+    listener.join(120.0)
+    assert not listener.is_alive() and not errors, errors
+    assert codes == [0]
+    bus_text, log_text = from_bus.read_text(), from_log.read_text()
+    assert bus_text.count("\n") == n + 1            # a header and one row per second
+    assert ",fault," in log_text                    # the faults are seen
+    assert bus_text == log_text
+
+
+def test_idle_exit_is_refused_without_can(tmp_path, capsys):
+    from fdi_expert import cli
+    assert cli.main(["monitor", "-", "--idle-exit", "2"]) == 2
+    assert "--idle-exit applies to --can only" in capsys.readouterr().err

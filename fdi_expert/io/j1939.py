@@ -822,7 +822,8 @@ def _stopper(stop: StopSignal | None) -> Callable[[], bool]:
 def iter_bus(channel_spec: str, *, period_s: float = 1.0, max_age_s: float | None = None,
              stop: StopSignal | None = None, source_address: int | None = None,
              bitrate: int | None = None, ready: threading.Event | None = None,
-             idle_flush_s: float | None = None, poll_s: float = 0.05) -> Iterator[Row]:
+             idle_flush_s: float | None = None, poll_s: float = 0.05,
+             idle_exit_s: float | None = None) -> Iterator[Row]:
     """Listen to a live CAN bus and yield the same rows as :func:`decode_frames`.
 
     The bus is opened with python-can, ``can.Bus(interface=..., channel=...,
@@ -850,6 +851,10 @@ def iter_bus(channel_spec: str, *, period_s: float = 1.0, max_age_s: float | Non
         then counts in the next row.
     poll_s
         Receive timeout between checks of ``stop``.
+    idle_exit_s
+        End the loop (as ``stop`` would) once no frame has arrived for this many seconds,
+        counted from the last frame or, before any, from the opening of the bus. ``None``
+        (default): a quiet bus never ends the loop.
 
     Yields
     ------
@@ -869,6 +874,7 @@ def iter_bus(channel_spec: str, *, period_s: float = 1.0, max_age_s: float | Non
     builder = _RowBuilder(period_s=period_s, max_age_s=max_age_s, source_address=source_address)
     idle = builder.period if idle_flush_s is None else _check_age(idle_flush_s)
     poll = _check_age(poll_s)
+    idle_exit = None if idle_exit_s is None else _check_age(idle_exit_s)
     kwargs: dict[str, object] = {"interface": interface, "channel": channel,
                                  "receive_own_messages": False}
     if bitrate is not None:
@@ -886,6 +892,7 @@ def iter_bus(channel_spec: str, *, period_s: float = 1.0, max_age_s: float | Non
         if ready is not None:
             ready.set()
         last_frame: tuple[float, float] | None = None   # (bus time, monotonic) of the last frame
+        opened = time.monotonic()
         while not should_stop():
             try:
                 msg = bus.recv(timeout=poll)
@@ -893,6 +900,9 @@ def iter_bus(channel_spec: str, *, period_s: float = 1.0, max_age_s: float | Non
                 raise InputError(f"{channel_spec}: bus error on CAN interface {interface!r} "
                                  f"channel {channel!r}: {exc}") from exc
             if msg is None:
+                if idle_exit is not None and (time.monotonic() - (
+                        last_frame[1] if last_frame is not None else opened)) >= idle_exit:
+                    break
                 if builder.pending and last_frame is not None:
                     quiet = time.monotonic() - last_frame[1]
                     assert builder.k is not None

@@ -26,7 +26,7 @@ from ..io.files import atomic_write_text
 from ..io.jsonout import dumps
 from ..io.series import CsvAppender, Series
 from .core import Monitor
-from .result import Episode, MonitorResult, StatusChange
+from .result import Episode, MonitorResult, StatusChange, format_time
 
 RUN_KIND = "fdi-expert-monitor-run"
 RUN_VERSION = 1
@@ -143,8 +143,9 @@ class MonitorRun:
         return self.summary.episodes + ([open_ep] if open_ep else [])
 
 
-def describe_change(c: StatusChange, names: Mapping[str, str] | None = None) -> str:
-    return f"{c.time:g} s: status {c.before} -> {c.after}"
+def describe_change(c: StatusChange, names: Mapping[str, str] | None = None,
+                    origin: str | None = None) -> str:
+    return f"{format_time(c.time, origin)}: status {c.before} -> {c.after}"
 
 
 __all__ = ["MonitorRun", "RunSummary", "describe_change", "load_run_state", "save_run_state",

@@ -45,11 +45,12 @@ class Episode:
                 "detail": dict(self.detail), "channels": dict(self.channels)}
 
     def describe(self, names: dict[str, str], time_text: Any = None) -> str:
-        """One line for the engineer."""
+        """One line for the engineer; ``time_text(t)`` formats a time (default
+        :func:`format_time`)."""
         def when(t: float | None) -> str:
             if t is None:
                 return "end of data"
-            return str(time_text(t)) if time_text else f"{t:g} s"
+            return str(time_text(t)) if time_text else format_time(t)
         span = f"{when(self.start)} - {when(self.end)}"
         if self.kind == "anomaly":
             chans = ", ".join(f"{c} {d}" for c, d in self.channels.items())
@@ -62,6 +63,29 @@ class Episode:
                     f"{self.peak_group_probability:.2f}")
         return f"  {span}: {self.fault} {names.get(self.fault, '')}{det}, peak p = " \
                f"{self.peak_probability:.2f}"
+
+
+EPOCH_MIN_S = 1e8      # a time above this (1973-03-03) is read as Unix time
+
+
+def format_time(t: float, origin: str | None = None) -> str:
+    """A monitor time as the engineer reads it: ``origin`` + ``t`` as an ISO 8601 time when the
+    series had ISO times, a Unix time (a CAN bus, a decoded log) as ISO 8601 UTC, seconds
+    otherwise.
+
+    >>> format_time(1054.0), format_time(1670000000.0)
+    ('1054 s', '2022-12-02T16:53:20Z')
+    >>> format_time(90.0, "2026-12-01T00:00:00+00:00")
+    '2026-12-01T00:01:30+00:00'
+    """
+    import datetime as dt
+    if origin is not None:
+        return (dt.datetime.fromisoformat(origin) + dt.timedelta(seconds=float(t))).isoformat()
+    if t >= EPOCH_MIN_S:
+        stamp = dt.datetime.fromtimestamp(float(t), dt.timezone.utc)
+        text = stamp.isoformat(timespec="seconds" if float(t).is_integer() else "milliseconds")
+        return text.replace("+00:00", "Z")
+    return f"{t:g} s"
 
 
 @dataclass(frozen=True, slots=True)
