@@ -155,8 +155,22 @@ def build_parser() -> argparse.ArgumentParser:
              "fdi-expert diagnose shipped:examples/snapshot.json")
     q.add_argument("snapshot", metavar="SNAPSHOT.json", help="a JSON object or array ('-': stdin)")
     _diagnoser_args(q, "a snapshot has that status (or a sensor problem)")
+    q.add_argument("--observe", action="append", default=[], metavar="CHECK=OUTCOME",
+                   help="the outcome of a check made on the engine (repeatable), e.g. "
+                        "leak_inspection=not_found; see 'fdi-expert kb checks'")
     q.add_argument("--verbose", action="store_true",
                    help="for an array, the full report of every snapshot after the summary")
+    _fmt(q)
+
+    q = _sub(sp, "troubleshoot", "from a diagnosis to a confirmed fault: the next best check, "
+             "its outcome, the updated ranking, until one fault passes --stop-at",
+             "fdi-expert troubleshoot shipped:examples/snapshot.json")
+    q.add_argument("snapshot", metavar="SNAPSHOT.json", help="one snapshot (a JSON object)")
+    _diagnoser_args(q, "the session ends without a conclusion")
+    q.add_argument("--observe", action="append", default=[], metavar="CHECK=OUTCOME",
+                   help="outcomes already known (repeatable)")
+    q.add_argument("--stop-at", type=_probability, default=0.95, metavar="P",
+                   help="stop when one hypothesis passes this probability (default 0.95)")
     _fmt(q)
 
     q = _sub(sp, "monitor", "diagnose a time series with persistence; one result row per input "
@@ -385,7 +399,8 @@ def _cmd_diagnose(a: Any) -> int:
 
     snaps, is_array = read_snapshots(resolve(a.snapshot) or "-")
     dx = _dx(a)
-    results = [dx.diagnose(s) for s in snaps]
+    obs = _observations(a.observe)
+    results = [dx.diagnose(s, observations=obs) for s in snaps]
     if a.format == "json":
         body = [r.to_dict() for r in results]
         _print(dumps(body if is_array else body[0], indent=2))
@@ -397,6 +412,105 @@ def _cmd_diagnose(a: Any) -> int:
     else:
         _print(format_diagnosis(results[0], dx.kb, splits=dx.isolability.splits))
     return 1 if _matches(results, _fail_set(a)) else 0
+
+
+def _observations(items: list[str]) -> dict[str, str]:
+    from .reasoning.checks import parse_observation
+    obs: dict[str, str] = {}
+    for text in items:
+        cid, outcome = parse_observation(text)
+        if cid in obs and obs[cid] != outcome:
+            raise InputError(f"--observe: {cid} given twice ({obs[cid]}, {outcome})")
+        obs[cid] = outcome
+    return obs
+
+
+def _cmd_troubleshoot(a: Any) -> int:
+    from .io.jsonout import dumps
+    from .io.snapshot import read_snapshots
+    from .report.text import format_checks, format_diagnosis
+    from .troubleshoot import Session
+
+    path = resolve(a.snapshot) or "-"
+    snaps, is_array = read_snapshots(path)
+    if is_array and len(snaps) != 1:
+        raise InputError(f"{path}: troubleshoot takes one snapshot; this file has "
+                         f"{len(snaps)} (diagnose them with 'fdi-expert diagnose')")
+    dx = _dx(a)
+    if not dx.kb.checks:
+        raise InputError(f"{dx.kb.path}: this knowledge base has no checks (checks: in the "
+                         "expert layer)")
+    session = Session(dx, snaps[0], stop_at=a.stop_at)
+    for cid, outcome in _observations(a.observe).items():
+        session.observe(cid, outcome)
+    # the dialogue goes to stdout, or to stderr when stdout carries the JSON transcript
+    say = sys.stderr if a.format == "json" else sys.stdout
+
+    def emit(text: str = "") -> None:
+        print(text, file=say, flush=True)
+
+    d = session.diagnosis
+    assert d is not None
+    emit(format_diagnosis(d, dx.kb, splits=dx.isolability.splits).split("\nNext check:")[0]
+         .rstrip())
+    if d.status == "indeterminate":
+        emit("No diagnosis: nothing to troubleshoot from this snapshot.")
+        if a.format == "json":
+            _print(dumps(session.to_dict(), indent=2))
+        return 1 if "indeterminate" in _fail_set(a) else 0
+    ended = "answers ended"
+    while True:
+        c = session.conclusion
+        if c is not None:
+            who = "no fault" if c[0] == "no_fault" else f"{c[0]} {dx.kb.fault(c[0]).name}"
+            emit(f"\nCONCLUSION: {who}, p = {c[1]:.2f}, after {len(session.steps)} check(s), "
+                 f"{session.minutes:g} min")
+            ended = ""
+            break
+        adv = session.next_check
+        if adv is None:
+            emit("\nNo check left that would tell more; the most probable remain as ranked.")
+            ended = "no check left"
+            break
+        for line in format_checks(session.diagnosis):
+            if not line.startswith(("  enter the result", "Checks entered")):
+                emit(line)
+        chk = adv.check
+        answer = _ask(f"Outcome of {chk.id} ({' / '.join(chk.outcomes)} / skip / quit): ", say)
+        if answer is None or answer == "quit":
+            ended = "answers ended" if answer is None else "quit"
+            break
+        if answer == "skip":
+            session.skip(chk.id)
+            continue
+        if answer not in chk.outcomes:
+            emit(f"  '{answer}' is not an outcome of {chk.id}; expected one of "
+                 f"{', '.join(chk.outcomes)}, skip or quit")
+            continue
+        session.observe(chk.id, answer)
+        p = session.probabilities
+        top = sorted(p, key=lambda k: -p[k])[:3]
+        emit("  now: " + ", ".join(f"{'no fault' if k == 'no_fault' else k} {p[k]:.2f}"
+                                   for k in top))
+    if ended:
+        emit(f"Session ended ({ended}) without a conclusion at {a.stop_at:g}; checks made: "
+             + (", ".join(f"{s.check}={s.outcome}" for s in session.steps) or "none"))
+    if a.format == "json":
+        _print(dumps(session.to_dict(), indent=2))
+    return 1 if ended and _fail_set(a) & {"fault", "anomaly", "indeterminate", "sensor"} else 0
+
+
+def _ask(prompt: str, out: Any) -> str | None:
+    """One answer from standard input (None at its end)."""
+    print(prompt, end="", file=out, flush=True)
+    line = sys.stdin.readline()
+    if not line:
+        print(file=out, flush=True)
+        return None
+    text = line.strip()
+    if not sys.stdin.isatty():
+        print(text, file=out, flush=True)       # a scripted answer is echoed
+    return text
 
 
 def _progress(enabled: bool) -> Any:
@@ -691,8 +805,9 @@ def _kb_compile(a: Any) -> int:
                                ("--xmlbif", a.xmlbif, (".xml", ".xmlbif"))):
         if out:
             check_output(out, option=opt, inputs=(path,), suffixes=suffixes)
-    net = compile_network(load_kb(path))
-    bn = to_pgmpy(net)
+    kb = load_kb(path)
+    net = compile_network(kb)
+    bn = to_pgmpy(net, kb.checks)
     for fmt, out in (("bif", a.bif), ("xmlbif", a.xmlbif)):
         if out:
             write_network(bn, out, fmt=fmt)
@@ -700,7 +815,7 @@ def _kb_compile(a: Any) -> int:
     cond = (f", a condition node with {len(net.conditions)} states"
             if len(net.conditions) > 1 else "")
     _print(f"{path}: network checked by pgmpy: a hypothesis node with {len(net.hypotheses)} "
-           f"states{cond}, {len(net.channels)} symptom nodes")
+           f"states{cond}, {len(net.channels)} symptom nodes, {len(kb.checks)} check nodes")
     return 0
 
 
@@ -750,7 +865,8 @@ def _cmd_fleet(a: Any) -> int:
 
 _COMMANDS = {"identify": _cmd_identify, "simulate": _cmd_simulate, "signatures": _cmd_signatures,
              "diagnose": _cmd_diagnose, "monitor": _cmd_monitor, "j1939": _cmd_j1939,
-             "evaluate": _cmd_evaluate, "kb": _cmd_kb, "fleet": _cmd_fleet}
+             "evaluate": _cmd_evaluate, "kb": _cmd_kb, "fleet": _cmd_fleet,
+             "troubleshoot": _cmd_troubleshoot}
 
 
 def _on_term(_sig: int, _frame: Any) -> None:

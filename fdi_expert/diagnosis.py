@@ -36,6 +36,8 @@ from .model import EngineModel, load_engine
 from .model.engine import Prediction
 from .reasoning.compiled import (STATES, CompiledNetwork, compile_network, marginals,
                                  posterior, posterior_marginals)
+from .reasoning.checks import (SETTLE_AT, CheckAdvice, CompiledChecks, check_order,
+                               compile_checks, log_evidence, rank_checks)
 from .reasoning.fuzzy import memberships
 from .reasoning.rules import CompiledRules, activations, compile_rules
 from .residuals import CommonMode, common_mode_of
@@ -53,6 +55,7 @@ NORMAL, FAULT, ANOMALY, INDETERMINATE = range(4)
 DEFAULT_KB = "knowledge/injection.yaml"
 SCHEMA_VERSION = 1
 ANOMALY_MARGIN_Z = 3.0
+MIN_GAIN_BITS = 1e-4      # a check expected to tell less than this is not proposed
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,6 +107,9 @@ class Diagnosis:
     sensor_problems: tuple[RankedFault, ...] = ()
     conditions: tuple[RankedFault, ...] = ()
     unexplained: tuple[Unexplained, ...] = ()
+    observed: dict[str, str] = field(default_factory=dict)
+    next_checks: tuple[CheckAdvice, ...] = ()
+    check_order: tuple[dict[str, Any], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of the contract (docs/interfaces.md §4): strict JSON, a value that is
@@ -119,7 +125,10 @@ class Diagnosis:
                 "warnings": list(self.warnings), "model": dict(self.model), "kb": dict(self.kb),
                 "sensor_problems": [r.to_dict() for r in self.sensor_problems],
                 "conditions": [r.to_dict() for r in self.conditions],
-                "unexplained": [u.to_dict() for u in self.unexplained]}
+                "unexplained": [u.to_dict() for u in self.unexplained],
+                "observed": dict(self.observed),
+                "next_checks": [a.to_dict() for a in self.next_checks],
+                "check_order": [dict(r) for r in self.check_order]}
 
 
 @dataclass(frozen=True, slots=True)
@@ -206,7 +215,7 @@ class Diagnoser:
     compiled.
     """
 
-    __slots__ = ("model", "kb", "net", "threshold", "isolability", "groups", "faults",
+    __slots__ = ("model", "kb", "net", "checks", "threshold", "isolability", "groups", "faults",
                  "sensor_faults", "condition_faults", "common_mode", "rules", "anomaly_z",
                  "_bias", "_std", "_slow", "_uncertain", "_engine_cols", "_sensor_cols",
                  "_hyps", "_conds", "_explains", "_frozen")
@@ -214,6 +223,7 @@ class Diagnoser:
     model: EngineModel
     kb: KnowledgeBase
     net: CompiledNetwork
+    checks: CompiledChecks
     threshold: float
     isolability: Isolability
     groups: dict[str, tuple[str, ...]]
@@ -242,6 +252,7 @@ class Diagnoser:
         s(self, "threshold", _check_threshold(threshold))
         net = compile_network(kb)
         s(self, "net", net)
+        s(self, "checks", compile_checks(kb, net))
         iso = isolability(kb)
         s(self, "isolability", iso)
         s(self, "groups", {f: iso.group_of(f) for f in iso.faults})
@@ -367,10 +378,12 @@ class Diagnoser:
         z = (R - self._bias) / fast
         return self.common_mode.remove(z, extra=(slow / fast) ** 2)
 
-    def infer(self, z_star: np.ndarray, determinate: np.ndarray) -> dict[str, np.ndarray]:
-        """Evidence (decorrelated z*, NaN = unobserved) -> memberships, posteriors, status."""
+    def infer(self, z_star: np.ndarray, determinate: np.ndarray,
+              extra_log: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Evidence (decorrelated z*, NaN = unobserved; ``extra_log`` the log-likelihood of
+        checks' outcomes per joint state) -> memberships, posteriors, status."""
         mu = memberships(z_star, **self.kb.membership)
-        post, cpost, scaled = posterior_marginals(self.net, mu)
+        post, cpost, scaled = posterior_marginals(self.net, mu, extra_log)
         p_healthy, pf, p_cond = post[:, 0], post @ self.net.to_fault, cpost @ self.net.to_condition
         p_sensor = pf[:, self._sensor_cols]
         p0 = p_healthy + p_sensor.sum(axis=1)
@@ -403,28 +416,31 @@ class Diagnoser:
         return out
 
     def evaluate(self, data: Mapping[str, np.ndarray], *,
-                 threads: int | None = None) -> Evaluation:
+                 threads: int | None = None, extra_log: np.ndarray | None = None
+                 ) -> Evaluation:
         """Batch core: data {channel: (n,)} -> :class:`Evaluation`.
 
         Large batches are evaluated in blocks of ``BLOCK_ROWS`` rows (the temporaries then
         stay in cache), the blocks on ``threads`` threads (default: one per core).
+        ``extra_log`` (n_H * n_C,): checks' outcomes, the same for every row
+        (:func:`fdi_expert.reasoning.checks.log_evidence`).
         """
         data = {ch: np.asarray(v, dtype=float) for ch, v in data.items() if ch in CHANNELS}
         n = len(next(iter(data.values()))) if data else 0
         if n <= BLOCK_ROWS:
-            return self._evaluate_block(data)
+            return self._evaluate_block(data, extra_log)
         blocks = [{ch: v[a:a + BLOCK_ROWS] for ch, v in data.items()}
                   for a in range(0, n, BLOCK_ROWS)]
         workers = min(len(blocks), threads if threads is not None else (os.cpu_count() or 1))
         if workers <= 1:
-            return Evaluation.concat([self._evaluate_block(b) for b in blocks])
+            return Evaluation.concat([self._evaluate_block(b, extra_log) for b in blocks])
         # numpy releases the GIL in its loops: blocks on a thread pool use every core (the
         # diagnoser is immutable, so threads share it safely); the BLAS then runs one thread
         # per call, or its own threads and ours would compete for the same cores
         from concurrent.futures import ThreadPoolExecutor
 
         from threadpoolctl import threadpool_limits
-        first = self._evaluate_block(blocks[0])
+        first = self._evaluate_block(blocks[0], extra_log)
         names = [f.name for f in dataclasses.fields(Evaluation)]
         # each block writes its rows into the result in place (no concatenation at the end)
         out = {k: np.empty((n,) + getattr(first, k).shape[1:], dtype=getattr(first, k).dtype)
@@ -437,11 +453,13 @@ class Diagnoser:
         put(0, first)
         with threadpool_limits(limits=1, user_api="blas"), \
                 ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(lambda i: put(i * BLOCK_ROWS, self._evaluate_block(blocks[i])),
+            list(pool.map(lambda i: put(i * BLOCK_ROWS,
+                                        self._evaluate_block(blocks[i], extra_log)),
                           range(1, len(blocks))))
         return Evaluation(**out)
 
-    def _evaluate_block(self, data: dict[str, np.ndarray]) -> Evaluation:
+    def _evaluate_block(self, data: dict[str, np.ndarray],
+                        extra_log: np.ndarray | None = None) -> Evaluation:
         v = self.validate(data)
         n = v.n
         est = v.prediction.values
@@ -452,7 +470,7 @@ class Diagnoser:
         R[~v.inside] = np.nan
         Z, f = self.normalise(R, v.prediction)
         determinate = v.inside & np.any(np.isfinite(Z), axis=1)
-        out = self.infer(Z, determinate)
+        out = self.infer(Z, determinate, extra_log)
         return Evaluation(residuals=R, z=Z, common_mode=f, determinate=determinate,
                           ok_inputs=v.ok_inputs, running=v.running, inside=v.inside,
                           codes=v.codes, distance=v.prediction.distance,
@@ -460,15 +478,22 @@ class Diagnoser:
 
     # -- one snapshot ------------------------------------------------------------------------
     def diagnose(self, measurements: Mapping[str, Any] | Snapshot | Any, *,
-                 time: float | str | None = None, engine_id: str | None = None) -> Diagnosis:
+                 time: float | str | None = None, engine_id: str | None = None,
+                 observations: Mapping[str, str] | None = None,
+                 settle_at: float = SETTLE_AT) -> Diagnosis:
         """Diagnose one snapshot.
 
         ``measurements`` is a mapping of channel values (numbers, numpy scalars or None), a
         pandas Series indexed by channel, a parsed :class:`~fdi_expert.io.snapshot.Snapshot`,
         or a whole snapshot object ``{"time": ..., "engine_id": ..., "measurements": {...}}``
         as in the JSON contract. ``time`` (seconds or ISO 8601 text) and ``engine_id`` are
-        echoed in the result.
+        echoed in the result. ``observations`` maps check ids to the outcome the engineer
+        found (``{"leak_inspection": "not_found"}``): each is evidence with the likelihoods of
+        the knowledge base, and the report's ``next_checks`` leave them out; ``settle_at`` is
+        the probability at which a check's outcome "settles it".
         """
+        obs = {str(k): str(v) for k, v in (observations or {}).items()}
+        extra = log_evidence(self.checks, obs)
         if isinstance(measurements, Snapshot):
             snap = measurements
         elif isinstance(measurements, Mapping) and "measurements" in measurements:
@@ -483,7 +508,8 @@ class Diagnoser:
         data = {ch: np.array([v]) for ch, v in snap.measurements.items()}
         if not data:
             data = {"engine_speed": np.array([np.nan])}
-        return self._record(self.evaluate(data), 0, snap)
+        return self._record(self.evaluate(data, extra_log=extra), 0, snap, observed=obs,
+                            extra_log=extra, settle_at=settle_at)
 
     def diagnose_frame(self, frame: pd.DataFrame | Mapping[str, Any], *,
                        threads: int | None = None) -> pd.DataFrame:
@@ -543,7 +569,22 @@ class Diagnoser:
         out.sort(key=lambda r: -nan0(r.probability))
         return out
 
-    def _record(self, out: Evaluation, i: int, snap: Snapshot) -> Diagnosis:
+    def joint_posterior(self, out: Evaluation, i: int,
+                        extra_log: np.ndarray | None = None) -> np.ndarray:
+        """The joint posterior over (H, C) of row ``i``, flattened (n_H * n_C,)."""
+        return posterior(self.net, out.mu[i:i + 1], extra_log).reshape(-1)
+
+    def advise(self, joint: np.ndarray, *, done: Any = (), settle_at: float = SETTLE_AT
+               ) -> tuple[tuple[CheckAdvice, ...], tuple[dict[str, Any], ...]]:
+        """(the checks not in ``done`` ranked by expected information per minute, Heckerman's
+        p/c order of them) from a joint posterior (:meth:`joint_posterior`)."""
+        ranked = rank_checks(self.checks, joint, exclude=done, settle_at=settle_at)
+        order = check_order(ranked)
+        return tuple(a for a in ranked if a.expected_gain_bits >= MIN_GAIN_BITS), tuple(order)
+
+    def _record(self, out: Evaluation, i: int, snap: Snapshot, *,
+                observed: Mapping[str, str] | None = None, extra_log: np.ndarray | None = None,
+                settle_at: float = SETTLE_AT) -> Diagnosis:
         kb = self.kb
         warnings = list(snap.warnings)
         invalid = [ch for j, ch in enumerate(CHANNELS) if out.codes[i, j]]
@@ -602,6 +643,13 @@ class Diagnoser:
             expl.append(f"unexplained: {what}; no fault, sensor problem or change of conditions "
                         "of the knowledge base produces this")
             warnings.append(f"unexplained anomaly: {what}")
+        advice: tuple[CheckAdvice, ...] = ()
+        order: tuple[dict[str, Any], ...] = ()
+        concern = status in ("fault", "anomaly") or observed or any(
+            r.probability >= 0.5 for r in (*sensors, *conditions))
+        if determinate and self.kb.checks and concern:
+            advice, order = self.advise(self.joint_posterior(out, i, extra_log),
+                                        done=tuple(observed or ()), settle_at=settle_at)
         f = float(out.common_mode[i]) if determinate else 0.0
         lim = self.common_mode.limit
         if abs(f) >= 1.0:
@@ -618,7 +666,8 @@ class Diagnoser:
                          engine_id=snap.engine_id,
                          check_first={f.id: f.check_first for f in kb.faults},
                          sensor_problems=tuple(sensors), conditions=tuple(conditions),
-                         unexplained=unexplained)
+                         unexplained=unexplained, observed=dict(observed or {}),
+                         next_checks=advice, check_order=order)
 
     def _input_warnings(self, out: Evaluation, i: int, snap: Snapshot) -> list[str]:
         m = snap.measurements

@@ -1062,3 +1062,546 @@ candidate_sensors:
     author: fdi-expert founding team
     date: '2026-12-12'
     reason: Escaping fuel collects in the drip tray and the leak-off tank.
+checks:
+- id: filter_dp_reading
+  name: filter differential pressure reading
+  procedure: Read the differential pressure gauge across the fuel filter (or fit a test gauge before and
+    after it) at the current load; above 0.8 bar, or 0.3 bar above the value after the last element change,
+    is high.
+  cost:
+    minutes: 5
+    engine_stopped: false
+  outcomes:
+  - high
+  - normal
+  likelihoods:
+    F3:
+      high: 0.9
+      normal: 0.1
+    default:
+      high: 0.05
+      normal: 0.95
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: A clogged filter shows on its differential pressure, which the standard sensors see only as
+      the difference of two noisy pressures; a gauge reading is quick and rarely wrong.
+- id: leak_inspection
+  name: leak inspection along the fuel lines
+  procedure: Walk the low-pressure and high-pressure fuel lines from the day tank to the injectors with
+    a torch and a clean cloth; look for wet spots, drips and fuel in the leak-off return and the drip
+    tray alarms.
+  cost:
+    minutes: 20
+    engine_stopped: false
+  outcomes:
+  - found
+  - not_found
+  likelihoods:
+    F6:
+      found: 0.85
+      not_found: 0.15
+    default:
+      found: 0.03
+      not_found: 0.97
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: Leaks large enough to move the fuel pressures are usually visible; small weeping at fittings
+      is common on healthy engines and accounts for the false positives.
+- id: lift_pump_delivery
+  name: lift pump delivery measurement
+  procedure: With the engine stopped, disconnect the lift pump delivery line before the filter and measure
+    the delivery into a graduated container over one minute with the pump driven (hand priming or the
+    electric drive); compare with the maker's figure.
+  cost:
+    minutes: 45
+    engine_stopped: true
+  outcomes:
+  - low
+  - normal
+  likelihoods:
+    F4:
+      low: 0.9
+      normal: 0.1
+    default:
+      low: 0.05
+      normal: 0.95
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: The delivery test is the maker's acceptance test of the feed pump; measured before the filter
+      it does not see filter clogging.
+- id: injection_pump_element_test
+  name: injection pump element test
+  procedure: With the engine stopped, test the injection pump elements for delivery and leak-back (spill-timing
+    or element pressure test, per the maker's manual); worn elements or a sticking rack show as low delivery.
+  cost:
+    minutes: 120
+    engine_stopped: true
+  outcomes:
+  - worn
+  - good
+  likelihoods:
+    F5:
+      worn: 0.85
+      good: 0.15
+    default:
+      worn: 0.05
+      good: 0.95
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: The element test needs the pump specialist's tools and a stopped engine; partial wear is missed
+      about one time in seven.
+- id: water_separator_drain
+  name: water separator drain
+  procedure: Open the water separator's drain (and the day tank's sludge cock) into a clear jar; water,
+    sludge or a milky fuel is a finding.
+  cost:
+    minutes: 5
+    engine_stopped: false
+  outcomes:
+  - water
+  - clean
+  likelihoods:
+    F2.lhv_down:
+      water: 0.6
+      clean: 0.4
+    F2.density_up:
+      water: 0.5
+      clean: 0.5
+    F2:
+      water: 0.2
+      clean: 0.8
+    default:
+      water: 0.05
+      clean: 0.95
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: Water in the fuel (a lower heating value, a higher density) usually shows at the separator;
+      other contamination (air, a wrong grade) does not.
+- id: fuel_sample
+  name: fuel sample density and viscosity
+  procedure: Take a fuel sample after the filter and measure its density (hydrometer, at 15 °C) and viscosity
+    (viscometer, at 40 °C); compare with the bunker delivery note.
+  cost:
+    minutes: 30
+    engine_stopped: false
+  outcomes:
+  - off_spec
+  - in_spec
+  likelihoods:
+    F2:
+      off_spec: 0.85
+      in_spec: 0.15
+    default:
+      off_spec: 0.05
+      in_spec: 0.95
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: A sample measured on board finds most density and viscosity deviations large enough to move
+      the injection; bunker fuel at the edge of its specification gives the false positives.
+- id: injector_pop_test_cyl1
+  name: injector pop test, cylinder 1
+  procedure: 'With the engine stopped, pull the injector of cylinder 1 and test it on the pop-test bench:
+    opening pressure, spray pattern, dribble and back-leak, per the maker''s manual.'
+  cost:
+    minutes: 60
+    engine_stopped: true
+  outcomes:
+  - fails
+  - passes
+  likelihoods:
+    F1.cyl1.increase:
+      fails: 0.9
+      passes: 0.1
+    F1.cyl1.decrease:
+      fails: 0.9
+      passes: 0.1
+    default:
+      fails: 0.04
+      passes: 0.96
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: The pop test is the shop test of an injector; a worn nozzle that still opens at pressure is
+      missed about one time in ten, and some healthy injectors fail on dribble.
+- id: injector_pop_test_cyl2
+  name: injector pop test, cylinder 2
+  procedure: 'With the engine stopped, pull the injector of cylinder 2 and test it on the pop-test bench:
+    opening pressure, spray pattern, dribble and back-leak, per the maker''s manual.'
+  cost:
+    minutes: 60
+    engine_stopped: true
+  outcomes:
+  - fails
+  - passes
+  likelihoods:
+    F1.cyl2.increase:
+      fails: 0.9
+      passes: 0.1
+    F1.cyl2.decrease:
+      fails: 0.9
+      passes: 0.1
+    default:
+      fails: 0.04
+      passes: 0.96
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: The pop test is the shop test of an injector; a worn nozzle that still opens at pressure is
+      missed about one time in ten, and some healthy injectors fail on dribble.
+- id: injector_pop_test_cyl3
+  name: injector pop test, cylinder 3
+  procedure: 'With the engine stopped, pull the injector of cylinder 3 and test it on the pop-test bench:
+    opening pressure, spray pattern, dribble and back-leak, per the maker''s manual.'
+  cost:
+    minutes: 60
+    engine_stopped: true
+  outcomes:
+  - fails
+  - passes
+  likelihoods:
+    F1.cyl3.increase:
+      fails: 0.9
+      passes: 0.1
+    F1.cyl3.decrease:
+      fails: 0.9
+      passes: 0.1
+    default:
+      fails: 0.04
+      passes: 0.96
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: The pop test is the shop test of an injector; a worn nozzle that still opens at pressure is
+      missed about one time in ten, and some healthy injectors fail on dribble.
+- id: injector_pop_test_cyl4
+  name: injector pop test, cylinder 4
+  procedure: 'With the engine stopped, pull the injector of cylinder 4 and test it on the pop-test bench:
+    opening pressure, spray pattern, dribble and back-leak, per the maker''s manual.'
+  cost:
+    minutes: 60
+    engine_stopped: true
+  outcomes:
+  - fails
+  - passes
+  likelihoods:
+    F1.cyl4.increase:
+      fails: 0.9
+      passes: 0.1
+    F1.cyl4.decrease:
+      fails: 0.9
+      passes: 0.1
+    default:
+      fails: 0.04
+      passes: 0.96
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: The pop test is the shop test of an injector; a worn nozzle that still opens at pressure is
+      missed about one time in ten, and some healthy injectors fail on dribble.
+- id: injector_pop_test_cyl5
+  name: injector pop test, cylinder 5
+  procedure: 'With the engine stopped, pull the injector of cylinder 5 and test it on the pop-test bench:
+    opening pressure, spray pattern, dribble and back-leak, per the maker''s manual.'
+  cost:
+    minutes: 60
+    engine_stopped: true
+  outcomes:
+  - fails
+  - passes
+  likelihoods:
+    F1.cyl5.increase:
+      fails: 0.9
+      passes: 0.1
+    F1.cyl5.decrease:
+      fails: 0.9
+      passes: 0.1
+    default:
+      fails: 0.04
+      passes: 0.96
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: The pop test is the shop test of an injector; a worn nozzle that still opens at pressure is
+      missed about one time in ten, and some healthy injectors fail on dribble.
+- id: injector_pop_test_cyl6
+  name: injector pop test, cylinder 6
+  procedure: 'With the engine stopped, pull the injector of cylinder 6 and test it on the pop-test bench:
+    opening pressure, spray pattern, dribble and back-leak, per the maker''s manual.'
+  cost:
+    minutes: 60
+    engine_stopped: true
+  outcomes:
+  - fails
+  - passes
+  likelihoods:
+    F1.cyl6.increase:
+      fails: 0.9
+      passes: 0.1
+    F1.cyl6.decrease:
+      fails: 0.9
+      passes: 0.1
+    default:
+      fails: 0.04
+      passes: 0.96
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: The pop test is the shop test of an injector; a worn nozzle that still opens at pressure is
+      missed about one time in ten, and some healthy injectors fail on dribble.
+- id: thermocouple_cross_check_cyl1
+  name: thermocouple cross-check, exhaust_temp_cyl1
+  procedure: Measure the exhaust temperature at the cylinder 1 exhaust thermocouple with a hand-held pyrometer
+    or a reference probe and compare with the logged exhaust_temp_cyl1; a difference above 15 K is a finding.
+    Check the connector and the compensating cable.
+  cost:
+    minutes: 10
+    engine_stopped: false
+  outcomes:
+  - disagrees
+  - agrees
+  likelihoods:
+    S1.cyl1.increase:
+      disagrees: 0.9
+      agrees: 0.1
+    S1.cyl1.decrease:
+      disagrees: 0.9
+      agrees: 0.1
+    default:
+      disagrees: 0.03
+      agrees: 0.97
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: A drifting thermocouple reads differently from a reference probe; an injector fault moves
+      the real temperature, so the two agree.
+- id: thermocouple_cross_check_cyl2
+  name: thermocouple cross-check, exhaust_temp_cyl2
+  procedure: Measure the exhaust temperature at the cylinder 2 exhaust thermocouple with a hand-held pyrometer
+    or a reference probe and compare with the logged exhaust_temp_cyl2; a difference above 15 K is a finding.
+    Check the connector and the compensating cable.
+  cost:
+    minutes: 10
+    engine_stopped: false
+  outcomes:
+  - disagrees
+  - agrees
+  likelihoods:
+    S1.cyl2.increase:
+      disagrees: 0.9
+      agrees: 0.1
+    S1.cyl2.decrease:
+      disagrees: 0.9
+      agrees: 0.1
+    default:
+      disagrees: 0.03
+      agrees: 0.97
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: A drifting thermocouple reads differently from a reference probe; an injector fault moves
+      the real temperature, so the two agree.
+- id: thermocouple_cross_check_cyl3
+  name: thermocouple cross-check, exhaust_temp_cyl3
+  procedure: Measure the exhaust temperature at the cylinder 3 exhaust thermocouple with a hand-held pyrometer
+    or a reference probe and compare with the logged exhaust_temp_cyl3; a difference above 15 K is a finding.
+    Check the connector and the compensating cable.
+  cost:
+    minutes: 10
+    engine_stopped: false
+  outcomes:
+  - disagrees
+  - agrees
+  likelihoods:
+    S1.cyl3.increase:
+      disagrees: 0.9
+      agrees: 0.1
+    S1.cyl3.decrease:
+      disagrees: 0.9
+      agrees: 0.1
+    default:
+      disagrees: 0.03
+      agrees: 0.97
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: A drifting thermocouple reads differently from a reference probe; an injector fault moves
+      the real temperature, so the two agree.
+- id: thermocouple_cross_check_cyl4
+  name: thermocouple cross-check, exhaust_temp_cyl4
+  procedure: Measure the exhaust temperature at the cylinder 4 exhaust thermocouple with a hand-held pyrometer
+    or a reference probe and compare with the logged exhaust_temp_cyl4; a difference above 15 K is a finding.
+    Check the connector and the compensating cable.
+  cost:
+    minutes: 10
+    engine_stopped: false
+  outcomes:
+  - disagrees
+  - agrees
+  likelihoods:
+    S1.cyl4.increase:
+      disagrees: 0.9
+      agrees: 0.1
+    S1.cyl4.decrease:
+      disagrees: 0.9
+      agrees: 0.1
+    default:
+      disagrees: 0.03
+      agrees: 0.97
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: A drifting thermocouple reads differently from a reference probe; an injector fault moves
+      the real temperature, so the two agree.
+- id: thermocouple_cross_check_cyl5
+  name: thermocouple cross-check, exhaust_temp_cyl5
+  procedure: Measure the exhaust temperature at the cylinder 5 exhaust thermocouple with a hand-held pyrometer
+    or a reference probe and compare with the logged exhaust_temp_cyl5; a difference above 15 K is a finding.
+    Check the connector and the compensating cable.
+  cost:
+    minutes: 10
+    engine_stopped: false
+  outcomes:
+  - disagrees
+  - agrees
+  likelihoods:
+    S1.cyl5.increase:
+      disagrees: 0.9
+      agrees: 0.1
+    S1.cyl5.decrease:
+      disagrees: 0.9
+      agrees: 0.1
+    default:
+      disagrees: 0.03
+      agrees: 0.97
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: A drifting thermocouple reads differently from a reference probe; an injector fault moves
+      the real temperature, so the two agree.
+- id: thermocouple_cross_check_cyl6
+  name: thermocouple cross-check, exhaust_temp_cyl6
+  procedure: Measure the exhaust temperature at the cylinder 6 exhaust thermocouple with a hand-held pyrometer
+    or a reference probe and compare with the logged exhaust_temp_cyl6; a difference above 15 K is a finding.
+    Check the connector and the compensating cable.
+  cost:
+    minutes: 10
+    engine_stopped: false
+  outcomes:
+  - disagrees
+  - agrees
+  likelihoods:
+    S1.cyl6.increase:
+      disagrees: 0.9
+      agrees: 0.1
+    S1.cyl6.decrease:
+      disagrees: 0.9
+      agrees: 0.1
+    default:
+      disagrees: 0.03
+      agrees: 0.97
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: A drifting thermocouple reads differently from a reference probe; an injector fault moves
+      the real temperature, so the two agree.
+- id: thermocouple_cross_check_turbine_flywheel
+  name: thermocouple cross-check, turbine_inlet_temp_flywheel
+  procedure: Measure the exhaust temperature at the turbine inlet thermocouple, cylinders 1-3 with a hand-held
+    pyrometer or a reference probe and compare with the logged turbine_inlet_temp_flywheel; a difference
+    above 15 K is a finding. Check the connector and the compensating cable.
+  cost:
+    minutes: 10
+    engine_stopped: false
+  outcomes:
+  - disagrees
+  - agrees
+  likelihoods:
+    S1.turbine_flywheel.increase:
+      disagrees: 0.9
+      agrees: 0.1
+    S1.turbine_flywheel.decrease:
+      disagrees: 0.9
+      agrees: 0.1
+    default:
+      disagrees: 0.03
+      agrees: 0.97
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: A drifting thermocouple reads differently from a reference probe; an injector fault moves
+      the real temperature, so the two agree.
+- id: thermocouple_cross_check_turbine_gear
+  name: thermocouple cross-check, turbine_inlet_temp_gear
+  procedure: Measure the exhaust temperature at the turbine inlet thermocouple, cylinders 4-6 with a hand-held
+    pyrometer or a reference probe and compare with the logged turbine_inlet_temp_gear; a difference above
+    15 K is a finding. Check the connector and the compensating cable.
+  cost:
+    minutes: 10
+    engine_stopped: false
+  outcomes:
+  - disagrees
+  - agrees
+  likelihoods:
+    S1.turbine_gear.increase:
+      disagrees: 0.9
+      agrees: 0.1
+    S1.turbine_gear.decrease:
+      disagrees: 0.9
+      agrees: 0.1
+    default:
+      disagrees: 0.03
+      agrees: 0.97
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: A drifting thermocouple reads differently from a reference probe; an injector fault moves
+      the real temperature, so the two agree.
+- id: charge_air_comparison
+  name: charge-air temperature comparison
+  procedure: Compare the charge-air temperature after the cooler (or the sea-water and engine-room temperatures)
+    with those of the healthy data the model was identified on; a difference above 3 K is a finding.
+  cost:
+    minutes: 10
+    engine_stopped: false
+  outcomes:
+  - differs
+  - same
+  likelihoods:
+    C1:
+      differs: 0.85
+      same: 0.15
+    default:
+      differs: 0.1
+      same: 0.9
+  provenance:
+    source: expert
+    author: fdi-expert founding team
+    date: '2026-12-13'
+    reason: Intake air a few kelvin away from identification moves every exhaust temperature together;
+      the comparison is read off gauges, and weather changes make it differ about one time in ten anyway.

@@ -31,6 +31,7 @@ from ..errors import KnowledgeBaseError
 from ..io.files import sha256_file
 from ..io.validate import MISSING, Node
 from ..io.yamlio import load_yaml, to_plain
+from .checks import Check, read_checks
 
 SCHEMA_VERSION = 1
 KIND = "fdi-expert-knowledge-base"
@@ -87,6 +88,7 @@ class KnowledgeBase:
     membership: dict[str, float]       # threshold_z, slope
     faults: tuple[Fault, ...]
     candidate_sensors: tuple[CandidateSensor, ...] = ()
+    checks: tuple[Check, ...] = ()
     path: str = ""
     sha256: str = ""
     warnings: tuple[str, ...] = field(default_factory=tuple)
@@ -102,11 +104,14 @@ class KnowledgeBase:
         """Ids of the faults of one kind, in knowledge-base order."""
         return tuple(f.id for f in self.faults if f.kind == kind)
 
+    def check(self, cid: str) -> Check:
+        return next(c for c in self.checks if c.id == cid)
+
 
 _TOP = {"schema_version", "kind", "name", "description", "channels", "false_alarm",
-        "membership", "faults", "candidate_sensors", "provenance"}
+        "membership", "faults", "candidate_sensors", "checks", "provenance"}
 _EXPERT_TOP = {"schema_version", "kind", "description", "false_alarm", "membership", "faults",
-               "candidate_sensors"}
+               "candidate_sensors", "checks"}
 _FAULT = {"id", "name", "description", "prior", "check_first", "variants", "kind", "provenance"}
 _VARIANT = {"id", "detail", "weight", "symptoms", "provenance"}
 _SYMPTOM = {"direction", "strength"}
@@ -278,9 +283,12 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
         raise root.fail("fault priors sum to 1 or more; the no-fault hypothesis needs the rest",
                         "faults")
     cands = read_candidates(root, {f.id for f in faults})
+    checks = read_checks(root, fault_ids={f.id: f.kind for f in faults},
+                         variant_ids={v.id: f.id for f in faults for v in f.variants},
+                         complete=True)
     return KnowledgeBase(name=root.text("name", default=Path(path).stem), channels=channels,
                          false_alarm=false_alarm, membership=membership, faults=tuple(faults),
-                         candidate_sensors=cands, path=path, sha256=sha256)
+                         candidate_sensors=cands, checks=checks, path=path, sha256=sha256)
 
 
 def _false_alarm(root: Node, channels: tuple[str, ...]) -> dict[str, float]:
@@ -318,10 +326,13 @@ def check_expert(data: Any, *, path: str, known_faults: dict[str, set[str]] | No
     _check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}
     ids = set(known)
+    kinds = {fid: "engine" for fid in known}
+    variants_of = {vid: fid for fid, vids in known.items() for vid in vids}
     for f in faults_n:
         f.mapping(_FAULT, required=("id",))
         fid = f.text("id")
         ids.add(fid)
+        kinds[fid] = f.get("kind") if f.get("kind") in FAULT_KINDS else kinds.get(fid, "engine")
         new = fid not in known
         if new:
             f.mapping(_FAULT, required=("id", "name", "prior", "variants"))
@@ -336,6 +347,7 @@ def check_expert(data: Any, *, path: str, known_faults: dict[str, set[str]] | No
         for v in f.list("variants", default=[], min_items=1 if new else 0):
             v.mapping(_VARIANT, required=("id",))
             vid = _variant_id(v, variant_ids)
+            variants_of[vid] = fid
             new_variant = vid not in known.get(fid, set())
             if v.has("weight"):
                 v.number("weight", lo=0.0, hi=1.0)
@@ -343,4 +355,5 @@ def check_expert(data: Any, *, path: str, known_faults: dict[str, set[str]] | No
             read_symptoms(v, channels, required=new_variant)
             read_provenance(v)
     read_candidates(root, ids)
+    read_checks(root, fault_ids=kinds, variant_ids=variants_of, complete=False)
     return root

@@ -100,8 +100,9 @@ def merge_expert(base: dict[str, Any], expert: dict[str, Any]) -> dict[str, Any]
         if key in expert:
             merged = {**out.get(key, {}), **expert[key]}
             out[key] = _from_expert(merged, expert[key])
-    if "candidate_sensors" in expert:
-        out["candidate_sensors"] = expert["candidate_sensors"]
+    for key in ("candidate_sensors", "checks"):
+        if key in expert:
+            out[key] = expert[key]
     faults = LineList(out["faults"])
     efaults = expert.get("faults") or []
     faults.source = getattr(efaults, "source", "")

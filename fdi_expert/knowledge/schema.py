@@ -76,7 +76,27 @@ def _common(p: dict[str, Any]) -> dict[str, Any]:
                                 "provenance": p["provenance"],
                                 "symptoms": {"type": "object",
                                              "additionalProperties": p["direction"]}}}
+    row = {"type": "object", "description": "P(outcome | hypothesis) for every outcome, "
+           "summing to 1", "additionalProperties": _PROB, "minProperties": 2}
+    check = {"type": "object", "additionalProperties": False,
+             "required": ["id", "name", "procedure", "cost", "outcomes", "likelihoods",
+                          "provenance"],
+             "properties": {
+                 "id": _TEXT, "name": _TEXT, "procedure": _TEXT,
+                 "cost": {"type": "object", "additionalProperties": False,
+                          "required": ["minutes", "engine_stopped"],
+                          "properties": {"minutes": {"type": "number", "exclusiveMinimum": 0},
+                                         "engine_stopped": {"type": "boolean"}}},
+                 "outcomes": {"type": "array", "minItems": 2, "uniqueItems": True,
+                              "items": _TEXT},
+                 "likelihoods": {"type": "object", "minProperties": 1,
+                                 "description": "keys: a variant id, a fault id, no_fault or "
+                                                "default (the most specific applies)",
+                                 "additionalProperties": row},
+                 "provenance": p["provenance"]}}
     return {
+        "checks": {"type": "array", "items": check,
+                   "description": "checks the engineer can make, ranked by the diagnosis"},
         "false_alarm": {"type": "object", "propertyNames": {"enum": ["default", *ESTIMATED]},
                         "additionalProperties": {"type": "number", "minimum": 0,
                                                  "maximum": 0.49}},

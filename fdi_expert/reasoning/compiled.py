@@ -155,9 +155,11 @@ def _cpd_row(h: tuple[int, float] | None, k: tuple[int, float] | None, a: float)
     return row
 
 
-def _scaled_joint(net: CompiledNetwork, m: np.ndarray) -> np.ndarray:
+def _scaled_joint(net: CompiledNetwork, m: np.ndarray,
+                  extra_log: np.ndarray | None = None) -> np.ndarray:
     """exp(log P(h, k, evidence) - its row maximum), shape (n, n_H * n_C): the joint posterior
-    up to a factor per row. ``m`` is (n, n_channels * 3) memberships, NaN where unobserved."""
+    up to a factor per row. ``m`` is (n, n_channels * 3) memberships, NaN where unobserved;
+    ``extra_log`` (n_H * n_C,) is added to the log prior (the outcomes of checks)."""
     # an unobserved channel gets memberships (1, 1, 1): its likelihood is 1 for every state
     m = np.where(np.isnan(m), 1.0, m)
     # the likelihood of each distinct CPT row: a row touches one channel's three memberships,
@@ -168,13 +170,14 @@ def _scaled_joint(net: CompiledNetwork, m: np.ndarray) -> np.ndarray:
     np.maximum(lik, 1e-300, out=lik)
     np.log(lik, out=lik)
     logp = lik @ net.scatter
-    logp += net.log_prior
+    logp += net.log_prior if extra_log is None else net.log_prior + extra_log
     logp -= logp.max(axis=1, keepdims=True)
     np.exp(logp, out=logp)
     return logp
 
 
-def posterior(net: CompiledNetwork, mu: np.ndarray) -> np.ndarray:
+def posterior(net: CompiledNetwork, mu: np.ndarray,
+              extra_log: np.ndarray | None = None) -> np.ndarray:
     """Joint posterior over (hypothesis, condition) given memberships.
 
     Parameters
@@ -182,6 +185,8 @@ def posterior(net: CompiledNetwork, mu: np.ndarray) -> np.ndarray:
     mu : array, shape (n, n_channels, 3)
         Memberships (decrease, normal, increase) per channel; NaN rows of a channel mean
         unobserved (likelihood 1).
+    extra_log : array, shape (n_H * n_C,), optional
+        Log-likelihood of other evidence per joint state (checks' outcomes).
 
     Returns
     -------
@@ -192,13 +197,14 @@ def posterior(net: CompiledNetwork, mu: np.ndarray) -> np.ndarray:
     H, K = len(net.hypotheses), len(net.conditions)
     out = np.empty((n, H * K))
     for a in range(0, n, CHUNK):                          # bounded memory for any batch
-        p = _scaled_joint(net, mu[a:a + CHUNK].reshape(-1, len(net.channels) * 3))
+        p = _scaled_joint(net, mu[a:a + CHUNK].reshape(-1, len(net.channels) * 3), extra_log)
         p /= p.sum(axis=1, keepdims=True)
         out[a:a + CHUNK] = p
     return out.reshape(n, H, K)
 
 
-def posterior_marginals(net: CompiledNetwork, mu: np.ndarray
+def posterior_marginals(net: CompiledNetwork, mu: np.ndarray,
+                        extra_log: np.ndarray | None = None
                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(posterior over H (n, n_H), over C (n, n_C), the joint up to a factor per row
     (n, n_H * n_C), for the most probable joint state): the marginals of :func:`posterior`
@@ -206,7 +212,7 @@ def posterior_marginals(net: CompiledNetwork, mu: np.ndarray
     mu = np.asarray(mu, dtype=float)
     n = mu.shape[0]
     H = len(net.hypotheses)
-    p = _scaled_joint(net, mu.reshape(n, len(net.channels) * 3))
+    p = _scaled_joint(net, mu.reshape(n, len(net.channels) * 3), extra_log)
     both = p @ net.marginal
     both /= both[:, :H].sum(axis=1, keepdims=True)
     return both[:, :H], both[:, H:], p

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -32,8 +33,17 @@ def state_name(hypothesis: str) -> str:
     return hypothesis.replace(".", "_").replace("-", "_")
 
 
-def to_pgmpy(net: CompiledNetwork):
+def check_node(cid: str) -> str:
+    """The network node of a check: ``check_<id>``."""
+    return "check_" + state_name(cid)
+
+
+def to_pgmpy(net: CompiledNetwork, checks: Any = None):
     """A checked ``pgmpy.models.DiscreteBayesianNetwork`` equal to the compiled network.
+
+    ``checks`` (the knowledge base's :class:`~fdi_expert.knowledge.checks.Check` tuple) adds
+    one node per check, ``check_<id>``, child of H (or of C for a check of the operating
+    conditions), states its outcomes, CPD its likelihoods.
 
     Raises
     ------
@@ -74,6 +84,22 @@ def to_pgmpy(net: CompiledNetwork):
             cpds.append(TabularCPD(ch, 3, values, evidence=[HYPOTHESIS],
                                    evidence_card=[len(hyp_states)],
                                    state_names={ch: list(STATES), HYPOTHESIS: hyp_states}))
+    for chk in checks or ():
+        node = check_node(chk.id)
+        if chk.about == "conditions":
+            if not with_c:
+                continue
+            parent, ids, of, states = CONDITIONS, net.conditions, net.condition_of, cond_states
+            keys = [(ids[k], of[k]) for k in range(len(ids))]
+        else:
+            parent, states = HYPOTHESIS, hyp_states
+            keys = [("no_fault", "no_fault")] + [(net.hypotheses[h], net.fault_of[h])
+                                                 for h in range(1, len(net.hypotheses))]
+        rows = [chk.likelihood(v, f) or chk.likelihoods["default"] for v, f in keys]
+        bn.add_edge(parent, node)
+        cpds.append(TabularCPD(node, len(chk.outcomes), np.array(rows, dtype=float).T,
+                               evidence=[parent], evidence_card=[len(states)],
+                               state_names={node: list(chk.outcomes), parent: states}))
     bn.add_cpds(*cpds)
     try:
         ok = bn.check_model()
@@ -85,11 +111,14 @@ def to_pgmpy(net: CompiledNetwork):
 
 
 def pgmpy_posterior(bn, mu: np.ndarray, channels: tuple[str, ...],
-                    node: str = HYPOTHESIS) -> np.ndarray:
-    """Exact posterior over H (or C) by pgmpy's VariableElimination with virtual evidence.
+                    node: str = HYPOTHESIS, evidence: dict[str, str] | None = None
+                    ) -> np.ndarray:
+    """Exact posterior over H (or C, or a check node) by pgmpy's VariableElimination with
+    virtual evidence.
 
-    ``mu`` has shape (n_channels, 3); a NaN row is an unobserved channel (no evidence).
-    Returns an array of shape (n_states,) in the network's state order.
+    ``mu`` has shape (n_channels, 3); a NaN row is an unobserved channel (no evidence);
+    ``evidence`` maps check nodes (:func:`check_node`) to observed outcomes. Returns an array
+    of shape (n_states,) in the network's state order.
     """
     from pgmpy.factors.discrete import TabularCPD
     from pgmpy.inference import VariableElimination
@@ -98,7 +127,8 @@ def pgmpy_posterior(bn, mu: np.ndarray, channels: tuple[str, ...],
                           state_names={ch: list(STATES)})
                for c, ch in enumerate(channels) if np.all(np.isfinite(mu[c]))]
     ve = VariableElimination(bn.copy())        # virtual evidence adds nodes to the model
-    q = ve.query([node], virtual_evidence=virtual or None, show_progress=False)
+    q = ve.query([node], evidence=evidence or None, virtual_evidence=virtual or None,
+                 show_progress=False)
     order = [q.state_names[node].index(s) for s in bn.get_cpds(node).state_names[node]]
     return np.asarray(q.values, dtype=float)[order]
 

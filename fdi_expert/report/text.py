@@ -90,10 +90,42 @@ def format_diagnosis(d: Any, kb: KnowledgeBase, *, splits: Mapping[Any, Any] | N
             cf = kb.fault(f).check_first
             if cf:
                 lines.append(f"  {f}: {cf}")
+    lines += format_checks(d)
     if d.unobserved:
         lines += ["", f"Unobserved: {', '.join(d.unobserved)}"]
     lines += [f"  ! {w}" for w in d.warnings if not any(w.startswith(s) for s in shown)]
     return "\n".join(lines)
+
+
+def _cost(c: Any) -> str:
+    return f"{c.minutes:g} min, " + ("engine stopped" if c.engine_stopped else "engine running")
+
+
+def _lead(o: Any) -> str:
+    who = "no fault" if o.leading == "no_fault" else o.leading
+    return f"{who} {o.leading_probability:.2f}"
+
+
+def format_checks(d: Any, *, more: int = 2) -> list[str]:
+    """The checks entered and the next best check, for the text report."""
+    lines: list[str] = []
+    if d.observed:
+        lines += ["", "Checks entered: " + ", ".join(f"{k} = {v}" for k, v in d.observed.items())]
+    if not d.next_checks:
+        return lines
+    a = d.next_checks[0]
+    c = a.check
+    lines += ["", f"Next check: {c.name} [{c.id}], {_cost(c)}",
+              f"  settles it with probability {a.p_settles:.2f} (expected gain "
+              f"{a.expected_gain_bits:.2f} bits, {a.gain_per_minute:.3f} bits/min)",
+              "  if " + "; if ".join(f"{o.outcome} (p {o.probability:.2f}): {_lead(o)}"
+                                      for o in a.outcomes),
+              f"  how: {c.procedure}"]
+    then = [f"{x.check.id} ({x.check.minutes:g} min)" for x in d.next_checks[1:1 + more]]
+    if then:
+        lines.append(f"  then: {', '.join(then)}")
+    lines.append("  enter the result: --observe " + f"{c.id}={c.outcomes[0]}")
+    return lines
 
 
 def format_summary(results: Sequence[Any]) -> str:
