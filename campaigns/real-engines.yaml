@@ -3,7 +3,8 @@
 # its knowledge base built from that model (kb build --model), with and without the
 # charge-air channels; then snapshots (faults 4-12 %, intake air +-4 K from identification),
 # monitor runs with faults, 4.5 h of holds at 18 points, an 8 h voyage with the intake air
-# drifting +-4 K, the paper's bench test replayed, rough faults and a power drop alone.
+# drifting +-4 K, the paper's bench test replayed, rough faults and a power drop alone;
+# simulated troubleshooting sessions on the flagged snapshots.
 #   fdi-expert evaluate shipped:campaigns/real-engines.yaml
 schema_version: 1
 kind: fdi-expert-campaign
@@ -33,3 +34,4 @@ long_runs:
   holds: {points: 18, hold_s: 900}
   voyage: {duration_s: 28800, intake_drift_K: 4}
   bench: true
+troubleshooting: {cases: 300, sessions: 1, stop_at: 0.95}

@@ -236,9 +236,10 @@ def simulate_sessions(dx: Diagnoser, joints: np.ndarray, truths: Sequence[tuple[
                       seed: int, stop_at: float = STOP_AT, sessions: int = 1
                       ) -> dict[str, dict[str, Any]]:
     """Every policy of :data:`POLICIES` on the same cases and the same outcome draws: per
-    policy the
-    mean minutes and checks until the true fault is confirmed, the share confirmed and the
-    share misled on the way (a wrong fault passed ``stop_at`` first)."""
+    policy the mean minutes and checks of a session (until the true fault is confirmed, or
+    until no check is left: a check that misses the fault is not repeated), the mean minutes of
+    the confirmed sessions, the share confirmed and the share misled on the way (a wrong fault
+    passed ``stop_at`` first)."""
     out: dict[str, dict[str, Any]] = {}
     for name, policy in POLICIES.items():
         rows = []
@@ -247,8 +248,10 @@ def simulate_sessions(dx: Diagnoser, joints: np.ndarray, truths: Sequence[tuple[
                 rng = np.random.default_rng([seed, i, r])
                 rows.append(simulate_session(dx, joint, truth, policy, rng, stop_at=stop_at))
         n = len(rows)
+        ok = [x["minutes"] for x in rows if x["confirmed"]]
         out[name] = {"sessions": n,
                      "mean_minutes": float(np.mean([x["minutes"] for x in rows])) if n else None,
+                     "mean_minutes_confirmed": float(np.mean(ok)) if ok else None,
                      "mean_checks": float(np.mean([x["checks"] for x in rows])) if n else None,
                      "confirmed": float(np.mean([x["confirmed"] for x in rows])) if n else None,
                      "misled": float(np.mean([x["wrong"] for x in rows])) if n else None}

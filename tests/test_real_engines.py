@@ -89,3 +89,18 @@ def test_monitor_runs_with_faults(configs):
         assert s["false_alarm_rate"] == 0.0 and s["alarms_before_onset"] == 0, _name(c)
         for f in ("F1", "F3", "F4", "F5", "F6"):
             assert s["per_fault"][f]["detection_rate"] == 1.0, (_name(c), f)
+
+
+def test_troubleshooting_sessions_recommended_order_costs_least(configs):
+    """Simulated sessions on the flagged snapshots of each engine: the recommended order (next
+    best check) confirms the true fault at a lower mean cost than the fixed "check first"
+    order, itself below a random order, with as many faults confirmed."""
+    for c in configs:
+        t = c["troubleshooting"]
+        assert t["cases"] == 300 and t["by_kind"]["sensor"] > 0, _name(c)
+        p = t["policies"]
+        rec, fix, rnd = (p[k]["mean_minutes"] for k in ("recommended", "fixed", "random"))
+        assert rec < 0.7 * fix and fix < rnd, (_name(c), rec, fix, rnd)
+        assert p["recommended"]["confirmed"] >= 0.8, _name(c)
+        assert p["recommended"]["confirmed"] >= p["fixed"]["confirmed"] - 0.03, _name(c)
+        assert p["recommended"]["sessions"] == p["fixed"]["sessions"] == 300

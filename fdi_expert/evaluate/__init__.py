@@ -23,7 +23,8 @@ from .engines import ModelTruth, Truth, drop_charge_air, truth_engine, unseen_en
 from .format import format_report
 from .runs import (BENCH_FAULTS, bench_run, holds_run, identification_data, series_runs,
                    snapshot_data, voyage_run)
-from .scoring import score_bench, score_long, score_series, score_snapshots
+from .scoring import (score_bench, score_long, score_series, score_snapshots,
+                      score_troubleshooting)
 
 ALONE = (("F3", (FaultSpec("F3"), 600.0, None, 0.08)),
          ("F6", (FaultSpec("F6"), 600.0, None, 0.05)),
@@ -88,6 +89,9 @@ def run_configuration(c: Campaign, truth: Truth, reference: EngineModel, *, char
         data, specs, sev, offsets = snapshot_data(truth, c.snapshots,
                                                   np.random.default_rng(seed))
         out["snapshots"] = score_snapshots(dx, keep(data), specs, sev, offsets)
+        if c.troubleshooting is not None:
+            out["troubleshooting"] = score_troubleshooting(dx, keep(data), specs,
+                                                           c.troubleshooting, seed=seed)
     if c.series is not None:
         rng = np.random.default_rng(seed + 7)
         runs = ((spec, sv, keep(d), t) for spec, sv, d, t in series_runs(truth, c.series, rng))

@@ -36,6 +36,10 @@ A campaign::
       holds: {points: 18, hold_s: 900}
       voyage: {duration_s: 28800, intake_drift_K: 4}
       bench: true             # the paper's bench test replayed on the truth engine
+    troubleshooting:          # optional: simulated troubleshooting sessions on the snapshots
+      cases: 300              #   flagged faulty snapshots (engine faults and drifts), evenly
+      sessions: 1             #   sessions per case (outcomes drawn from the likelihoods)
+      stop_at: 0.95           #   the true fault is confirmed at this probability
 
 Every key of a section is optional (its default is shown); unknown keys are errors.
 """
@@ -102,6 +106,13 @@ class LongRunsPlan:
 
 
 @dataclass(frozen=True, slots=True)
+class TroubleshootingPlan:
+    cases: int = 300
+    sessions: int = 1
+    stop_at: float = 0.95
+
+
+@dataclass(frozen=True, slots=True)
 class Campaign:
     name: str
     seed: int
@@ -113,6 +124,7 @@ class Campaign:
     charge_air: tuple[bool, ...] = (False,)
     long_runs: LongRunsPlan | None = None
     kb_from_model: bool = False
+    troubleshooting: TroubleshootingPlan | None = None
     path: str = ""
 
 
@@ -167,13 +179,25 @@ def _long_runs(node: Node) -> LongRunsPlan:
     return LongRunsPlan(holds, voyage, node.flag("bench", default=False))
 
 
+def _troubleshooting(root: Node) -> TroubleshootingPlan | None:
+    if not root.has("troubleshooting"):
+        return None
+    if not root.has("snapshots"):
+        raise root.fail("troubleshooting runs on the snapshots; add a snapshots section",
+                        "troubleshooting")
+    t = root.child("troubleshooting").mapping(fields_of(TroubleshootingPlan))
+    return TroubleshootingPlan(t.integer("cases", lo=1, hi=1_000_000, default=300),
+                               t.integer("sessions", lo=1, hi=1000, default=1),
+                               t.number("stop_at", lo=0.5, hi=0.999, default=0.95))
+
+
 def load_campaign(path: str | Path) -> Campaign:
     """Read and validate a campaign file."""
     path = str(path)
     root = Node.root(load_yaml(path, error=ScenarioError), source=path, error=ScenarioError)
     root.mapping({"schema_version", "kind", "name", "description", "seed", "truth", "identify",
                   "kb_from_model", "charge_air", "identification", "snapshots", "series",
-                  "long_runs"}, required=("kind",))
+                  "long_runs", "troubleshooting"}, required=("kind",))
     root.kind(KIND, what="a campaign")
     if root.has("schema_version"):
         root.version(SCHEMA_VERSION)
@@ -212,4 +236,4 @@ def load_campaign(path: str | Path) -> Campaign:
         series=_series(root.child("series")) if root.has("series") else None,
         identification=ident, charge_air=ca,
         long_runs=_long_runs(root.child("long_runs")) if root.has("long_runs") else None,
-        path=path)
+        troubleshooting=_troubleshooting(root), path=path)

@@ -86,6 +86,20 @@ def format_report(r: dict[str, Any], *, against: dict[str, Any] | None = None) -
                              f"{f['model_error']:.3g})")
         if "snapshots" in cfg:
             lines += _snapshots(F, r, base + ("snapshots",), cfg["snapshots"])
+        if cfg.get("troubleshooting", {}).get("cases"):
+            t = cfg["troubleshooting"]
+            lines.append(f"troubleshooting, {t['cases']} flagged snapshots ({t['by_kind']['engine']} "
+                         f"engine faults, {t['by_kind']['sensor']} drifts), confirmed at "
+                         f"{t['stop_at']:g}: mean minutes (checks) of a session, minutes when "
+                         "confirmed, share confirmed")
+            for name in ("recommended", "fixed", "random"):
+                p = base + ("troubleshooting", "policies", name)
+                lines.append(f"  {name:12s} {F.num(r, p + ('mean_minutes',), '{:.0f}')} min "
+                             f"({F.num(r, p + ('mean_checks',), '{:.1f}')} checks), "
+                             f"{F.num(r, p + ('mean_minutes_confirmed',), '{:.0f}')} min when "
+                             "confirmed, confirmed "
+                             f"{F.pct(r, p + ('confirmed',))}, misled on the way "
+                             f"{F.pct(r, p + ('misled',))}")
         if "series" in cfg:
             lines += _series(F, r, base + ("series",), cfg["series"])
         for key, what in (("holds", "holds"), ("voyage", "voyage")):

@@ -215,3 +215,46 @@ def score_bench(res: MonitorResult, *, faults: tuple[tuple[FaultSpec, float, flo
                                            else float(ep[-1].end - b))
         out["faults"].append(item)
     return out
+
+
+def _true_state(dx: Diagnoser, spec: Any) -> int | None:
+    """The hypothesis index of a snapshot's label (an engine fault variant or a drifting
+    thermocouple), None for anything else."""
+    from ..knowledge.build import variant_id
+    if isinstance(spec, FaultSpec) and spec.fault != "P":
+        vid = variant_id(spec)
+    elif isinstance(spec, SensorDrift):
+        ch = spec.channel
+        tag = ch.replace("exhaust_temp_", "").replace("turbine_inlet_temp_", "turbine_")
+        vid = f"S1.{tag}.{spec.direction}"
+    else:
+        return None
+    hyps = dx.net.hypotheses
+    return hyps.index(vid) if vid in hyps else None
+
+
+def score_troubleshooting(dx: Diagnoser, data: dict[str, np.ndarray], specs: list[Any],
+                          plan: Any, *, seed: int) -> dict[str, Any]:
+    """Simulated troubleshooting sessions (:func:`fdi_expert.troubleshoot.simulate_sessions`)
+    from the snapshots a diagnosis flags (status fault, or a sensor problem above 0.5) whose
+    label is a fault the knowledge base knows: the mean minutes until the true fault is
+    confirmed with the recommended order, the fixed "check first" order and a random one."""
+    from ..reasoning.compiled import posterior
+    from ..troubleshoot import simulate_sessions
+    if not dx.kb.checks:
+        return {"cases": 0, "note": "the knowledge base has no checks"}
+    truth = np.array([-1 if (h := _true_state(dx, sp)) is None else h for sp in specs])
+    out = dx.evaluate(data)
+    flagged = (out.status == FAULT) | (np.nan_to_num(out.p_sensor).max(axis=1, initial=0.0)
+                                       >= 0.5)
+    rows = np.flatnonzero(flagged & (truth >= 0))
+    if rows.size > plan.cases:
+        rows = rows[np.linspace(0, rows.size - 1, plan.cases).round().astype(int)]
+    joints = posterior(dx.net, out.mu[rows]).reshape(rows.size, -1)
+    res = simulate_sessions(dx, joints, [(int(truth[i]), 0) for i in rows], seed=seed,
+                            stop_at=plan.stop_at, sessions=plan.sessions)
+    kinds = {"engine": 0, "sensor": 0}
+    for i in rows:
+        kinds["sensor" if isinstance(specs[i], SensorDrift) else "engine"] += 1
+    return {"cases": int(rows.size), "by_kind": kinds, "stop_at": plan.stop_at,
+            "sessions_per_case": plan.sessions, "policies": res}
