@@ -197,6 +197,17 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     _fmt(q)
 
+    q = _sub(sp, "report", "a self-contained HTML report of a monitor's results (status "
+             "timeline, evidence and posteriors, episodes with their evidence and next checks)",
+             "fdi-expert report results.csv --html report.html")
+    q.add_argument("results", metavar="RESULTS.csv", help="results of 'fdi-expert monitor' "
+                   "(CSV or Parquet)")
+    q.add_argument("--html", required=True, metavar="REPORT.html", help="the report to write")
+    q.add_argument("--model", metavar="MODEL.yaml", help="model file (default: shipped)")
+    q.add_argument("--kb", metavar="KB.yaml", help="knowledge base the monitor used (default: "
+                   "shipped): fault names and checks")
+    q.add_argument("--title", help="the report's title (default: from the file name)")
+
     q = _sub(sp, "j1939", "SAE J1939 CAN logs", "fdi-expert j1939 decode engine.log --out "
              "series.csv")
     jsp = q.add_subparsers(dest="j1939_command", metavar="J1939_COMMAND", parser_class=_Parser)
@@ -701,6 +712,24 @@ def _monitor_can(run: Any, a: Any) -> None:
         run.feed_rows(np.array([t]), {ch: np.array([row.get(ch, np.nan)]) for ch in CHANNEL_IDS})
 
 
+def _cmd_report(a: Any) -> int:
+    from .diagnosis import load_diagnoser
+    from .io.files import check_output
+    from .report.html import read_results, write_html
+
+    src = resolve(a.results)
+    assert src is not None
+    check_output(a.html, option="--html", inputs=(src,), suffixes=(".html", ".htm"))
+    results = read_results(src)
+    dx = load_diagnoser(model=resolve(a.model), kb=resolve(a.kb))
+    write_html(results, a.html, dx=dx, threshold_z=dx.kb.membership["threshold_z"],
+               title=a.title or "")
+    r = results.result
+    print(f"{PROG}: wrote {a.html} ({len(r):,} rows, {len(r.episodes)} episode(s))",
+          file=sys.stderr)
+    return 0
+
+
 def _cmd_j1939(a: Any) -> int:
     from .io.files import check_output
     from .io.j1939 import decode_log
@@ -866,7 +895,7 @@ def _cmd_fleet(a: Any) -> int:
 _COMMANDS = {"identify": _cmd_identify, "simulate": _cmd_simulate, "signatures": _cmd_signatures,
              "diagnose": _cmd_diagnose, "monitor": _cmd_monitor, "j1939": _cmd_j1939,
              "evaluate": _cmd_evaluate, "kb": _cmd_kb, "fleet": _cmd_fleet,
-             "troubleshoot": _cmd_troubleshoot}
+             "troubleshoot": _cmd_troubleshoot, "report": _cmd_report}
 
 
 def _on_term(_sig: int, _frame: Any) -> None:

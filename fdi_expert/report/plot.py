@@ -49,10 +49,23 @@ def monitor_figure(result: Any, *, threshold_z: float, title: str = "") -> Any:
     a1.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), title="channel",
               title_fontsize=8)
     a2.plot(t, result.p_no_fault, color="k", lw=1.4, label="no engine fault")
+    # the members of an ambiguity group often have equal posteriors: drawn as nested lines
+    # (the first widest, underneath) so that each stays visible where they coincide
+    place: dict[str, tuple[int, int]] = {}
+    for e in result.episodes:
+        if e.kind == "fault" and len(e.group) > 1:
+            for pos, g in enumerate(e.group):
+                place.setdefault(g, (pos, len(e.group)))
     for k, f in enumerate(result.faults):
         colour, ls = FAULT_STYLES.get(f, (None, "-"))
-        a2.plot(t, result.p_fault[:, k], lw=1.3 if ls != "-" else 1.0, ls=ls, color=colour,
-                label=f)
+        if f in place:
+            pos, size = place[f]
+            a2.plot(t, result.p_fault[:, k], lw=1.0 + 1.6 * (size - 1 - pos), ls="-",
+                    color=colour, zorder=2 + pos, solid_capstyle="butt",
+                    label=f"{f} (group {'/'.join(e for e in place if place[e][1] == size)})")
+        else:
+            a2.plot(t, result.p_fault[:, k], lw=1.3 if ls != "-" else 1.0, ls=ls, color=colour,
+                    label=f)
     handles: list[Any] = []
     for e in result.episodes:
         end = e.end if e.end is not None else float(t[-1])

@@ -1,0 +1,157 @@
+"""`fdi-expert report RESULTS --html`: one self-contained, well-formed file with the status
+timeline, the plots, the episodes with their evidence and next checks; rendered in headless
+Chromium when it is installed."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+from fdi_expert.channels import PAPER_SENSORS
+from fdi_expert.diagnosis import load_diagnoser
+from fdi_expert.io.series import write_csv
+from fdi_expert.model.simulate import load_scenario, simulate
+from fdi_expert.monitor import Monitor
+from fdi_expert.report.html import read_results
+from fdi_expert.resources import shipped
+
+XHTML = "{http://www.w3.org/1999/xhtml}"
+
+
+@pytest.fixture(scope="module")
+def bench(model, tmp_path_factory):
+    """The paper's bench test, its monitor results (CSV) and the in-memory run."""
+    d = tmp_path_factory.mktemp("report")
+    run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
+    data = {ch: run[ch] for ch in PAPER_SENSORS}
+    res = Monitor(load_diagnoser()).run(run["time"], data)
+    path = d / "results.csv"
+    write_csv(path, res.columns())
+    return {"dir": d, "results": path, "run": res}
+
+
+@pytest.fixture(scope="module")
+def report(bench, run_cli_module):
+    out = bench["dir"] / "report.html"
+    code, _out, err = run_cli_module("report", bench["results"], "--html", out)
+    assert code == 0, err
+    assert re.search(r"wrote .*report\.html \(3,800 rows, 2 episode\(s\)\)", err)
+    return out.read_text(encoding="utf-8")
+
+
+@pytest.fixture(scope="module")
+def run_cli_module():
+    import sys
+
+    def _run(*args, input=None):
+        p = subprocess.run([sys.executable, "-m", "fdi_expert.cli", *map(str, args)],
+                           capture_output=True, text=True, input=input, timeout=300)
+        return p.returncode, p.stdout, p.stderr
+    return _run
+
+
+def test_the_report_is_well_formed_xhtml(report):
+    assert report.startswith("<!DOCTYPE html>")
+    root = ET.fromstring(report[report.index("<html"):])     # raises if not well-formed
+    assert root.tag == XHTML + "html"
+    assert root.find(f"{XHTML}head/{XHTML}meta").get("charset") == "utf-8"
+
+
+def test_the_report_is_self_contained(report):
+    root = ET.fromstring(report[report.index("<html"):])
+    for el in root.iter():
+        for attr in ("src", "href", "{http://www.w3.org/1999/xlink}href"):
+            v = el.get(attr)
+            assert v is None or v.startswith(("#", "data:")), (el.tag, attr, v)
+        assert not el.tag.endswith(("}script", "}link", "}iframe", "}img", "}object")), el.tag
+    assert "@import" not in report and not re.search(r"url\((?!#)", report)
+    # the only URLs are XML namespace names
+    for url in re.findall(r"https?://[^\s\"'<>)]+", report):
+        assert url.startswith(("http://www.w3.org/", "https://www.w3.org/")), url
+
+
+def test_the_report_has_the_timeline_the_plots_and_the_episodes(report, bench):
+    root = ET.fromstring(report[report.index("<html"):])
+    svgs = list(root.iter("{http://www.w3.org/2000/svg}svg"))
+    assert len(svgs) == 2                                    # the timeline and the figure
+    timeline = svgs[0]
+    fills = {r.get("fill") for r in timeline.iter("{http://www.w3.org/2000/svg}rect")}
+    assert {"#4daf4a", "#e41a1c", "#bdbdbd"} <= fills        # normal, fault, indeterminate
+    rows = root.findall(f".//{XHTML}table/{XHTML}tr")[1:]
+    assert len(rows) == len(bench["run"].episodes) == 2
+    first, second = ("".join(r.itertext()) for r in rows)
+    assert "F3 clogged fuel filter" in first
+    assert "fuel_filter_inlet_pressure increase" in first
+    assert "filter differential pressure reading [filter_dp_reading]" in first
+    assert "F4, F5, F6 (cannot be told apart" in second and "end of data" in second
+    assert "leak inspection along the fuel lines [leak_inspection]" in second
+    assert "Indeterminate rows" in report and "warming up after a start or a gap" in report
+
+
+def test_episodes_read_back_from_the_results_are_the_monitors(bench):
+    back = read_results(bench["results"]).result.episodes
+    run = bench["run"].episodes
+    assert [(e.kind, e.fault, e.group) for e in back] == [(e.kind, e.fault, e.group) for e in run]
+    for a, b in zip(back, run):
+        assert a.start == pytest.approx(b.start) and (a.end is None) == (b.end is None)
+        if a.end is not None:
+            assert a.end == pytest.approx(b.end)
+        assert a.peak_probability == pytest.approx(b.peak_probability, abs=1e-6)
+
+
+@pytest.mark.parametrize("content, match", [
+    ("time,engine_speed\n0,1500\n", r"column\(s\) status, p_no_fault, top_fault, group missing"),
+    ("time,status,p_no_fault,p_F1,top_fault,group\n0,broken,0.5,0.5,,\n",
+     r"results\.csv:2: status 'broken'; expected one of normal, fault"),
+    ("time,status,p_no_fault,p_F1,top_fault,group\n0,normal,high,0.5,,\n",
+     r"results\.csv:2: column p_no_fault: 'high' is not a number"),
+    ("time,status,p_no_fault,p_F1,top_fault,group\n", r"results\.csv: no rows"),
+    ("time,status,p_no_fault,top_fault,group\n0,normal,0.9,,\n", r"no p_<fault> column"),
+    ("time,status,p_no_fault,p_F1,top_fault,group\nyesterday,normal,0.9,0.1,,\n",
+     r"results\.csv:2: time 'yesterday' is neither seconds nor an ISO 8601 time"),
+])
+def test_bad_results_are_one_line_exit_2_and_nothing_written(run_cli_module, tmp_path, content,
+                                                             match):
+    src = tmp_path / "results.csv"
+    src.write_text(content)
+    out = tmp_path / "report.html"
+    code, stdout, err = run_cli_module("report", src, "--html", out)
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert re.search(match, err), err
+    assert not out.exists()
+
+
+def test_report_refuses_a_wrong_suffix_and_a_missing_file(run_cli_module, bench, tmp_path):
+    code, _o, err = run_cli_module("report", bench["results"], "--html", tmp_path / "r.txt")
+    assert code == 2 and "--html" in err and ".html" in err
+    code, _o, err = run_cli_module("report", tmp_path / "none.csv", "--html", tmp_path / "r.html")
+    assert code == 2 and "none.csv: no such file" in err
+
+
+def test_iso_times_are_shown_as_iso(run_cli_module, tmp_path):
+    src = tmp_path / "results.csv"
+    src.write_text("time,status,p_no_fault,p_F1,top_fault,group,z_engine_power\n"
+                   "2026-12-01T00:00:00Z,normal,0.9,0.1,,,0.1\n"
+                   "2026-12-01T00:00:01Z,fault,0.1,0.9,F1,F1,3.0\n")
+    out = tmp_path / "r.html"
+    code, _o, err = run_cli_module("report", src, "--html", out)
+    assert code == 0, err
+    text = out.read_text()
+    assert "2026-12-01T00:00:01+00:00" in text
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="Chromium not installed "
+                    "(Debian: apt-get install chromium)")
+def test_the_bench_report_renders_in_headless_chromium(tmp_path):
+    out = tmp_path / "report.png"
+    script = Path(__file__).resolve().parents[1] / "docs" / "render-report.sh"
+    p = subprocess.run(["sh", str(script), str(out)], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 0, p.stderr
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 50_000
