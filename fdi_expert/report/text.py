@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -120,7 +121,8 @@ def format_checks(d: Any, *, more: int = 2) -> list[str]:
               f"{a.expected_gain_bits:.2f} bits, {a.gain_per_minute:.3f} bits/min)",
               "  if " + "; if ".join(f"{o.outcome} (p {o.probability:.2f}): {_lead(o)}"
                                       for o in a.outcomes),
-              f"  how: {c.procedure}"]
+              textwrap.fill(c.procedure, 96, initial_indent="  how: ",
+                            subsequent_indent="       ")]
     then = [f"{x.check.id} ({x.check.minutes:g} min)" for x in d.next_checks[1:1 + more]]
     if then:
         lines.append(f"  then: {', '.join(then)}")
