@@ -106,6 +106,13 @@ def batch(n: int, k_ref: int) -> None:
     plan = SnapshotPlan(healthy=n - 21 * 3 * 200, per_variant=200, per_sensor=0)
     data, _, _, _ = snapshot_data(ModelTruth(model, "reference"), plan,
                                   np.random.default_rng(0))
+    import pandas as pd
+    df = pd.DataFrame(data)
+    t0 = time.perf_counter()
+    dx.diagnose_frame(df)                           # the public call, first time in the process
+    t_first = time.perf_counter() - t0
+    t_frame = best_of(lambda: dx.diagnose_frame(df))
+    t_frame1 = best_of(lambda: dx.diagnose_frame(df, threads=1))
     t = best_of(lambda: dx.evaluate(data))
     rate = n / t
     out = dx.evaluate(data)
@@ -127,6 +134,12 @@ def batch(n: int, k_ref: int) -> None:
     for _ in range(k_ref):
         ve.query([HYPOTHESIS], evidence=ev, show_progress=False)
     t_hard = (time.perf_counter() - t0) / k_ref
+    cores = os.cpu_count() or 1
+    report("diagnose_frame (public batch call)", f"{n / t_frame:,.0f}/s, first {n / t_first:,.0f}/s",
+           f"1 thread {n / t_frame1:,.0f}/s ({t_frame1 / t_frame:.2f}x on {cores})",
+           ">= 500,000/s, >= 1.6x", n / t_frame >= 500_000 and t_frame1 / t_frame >= 1.6)
+    report("  diagnose_frame over pgmpy", f"{n / t_frame * t_ref:,.0f}x",
+           f"pgmpy {1 / t_ref:,.0f} queries/s", ">= 2000x", n / t_frame * t_ref >= 2000)
     report("batch diagnosis (full pipeline)", f"{rate:,.0f} snapshots/s",
            f"pgmpy soft-evidence VE {t_ref * 1e3:.1f} ms", ">= 500,000/s", rate >= 500_000)
     report("  speed-up over pgmpy", f"{rate * t_ref:,.0f}x soft, {rate * t_hard:,.0f}x hard",

@@ -15,7 +15,7 @@ from fdi_expert.model.faults import fault_variation
 
 COMMANDS = ["identify", "simulate", "signatures", "diagnose", "monitor", "evaluate", "kb",
             "kb check", "kb build", "kb compile", "kb schema", "kb isolability", "j1939",
-            "j1939 decode"]
+            "j1939 decode", "troubleshoot", "report", "fleet", "fleet monitor", "fleet backtest"]
 
 
 def strict_json(text):
@@ -66,6 +66,23 @@ def test_version_and_no_command(run_cli):
     code, out, err = run_cli()
     assert code == 2 and "Traceback" not in err and out == ""
     assert "required: COMMAND (see 'fdi-expert --help')" in err
+
+
+@pytest.mark.parametrize("status", ["normal", "fault", "anomaly", "indeterminate"])
+@pytest.mark.parametrize("fmt", ["text", "json"])
+def test_troubleshoot_on_each_status_ends_cleanly(run_cli, snaps, status, fmt):
+    """No answers (standard input at its end): every status ends with exit 0, and the JSON
+    transcript is strict whatever the status."""
+    code, out, err = run_cli("troubleshoot", snaps[status], "--format", fmt, input="")
+    assert code == 0, err
+    assert "Traceback" not in err
+    if fmt == "json":
+        t = strict_json(out)
+        assert t["diagnosis"]["status"] == status and t["steps"] == []
+        if status == "indeterminate":
+            assert t["conclusion"] is None and t["probabilities"] == {}
+    else:
+        assert f"STATUS: {status.upper()}" in out
 
 
 @pytest.mark.parametrize("status", ["normal", "fault", "anomaly", "indeterminate"])
