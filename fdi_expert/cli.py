@@ -226,9 +226,12 @@ def build_parser() -> argparse.ArgumentParser:
              "fdi-expert evaluate shipped:campaigns/default.yaml --compare my-edited-kb.yaml")
     q.add_argument("campaign", metavar="CAMPAIGN.yaml")
     q.add_argument("--model", metavar="MODEL.yaml", help="reference model (default: shipped)")
-    q.add_argument("--kb", metavar="KB.yaml")
+    q.add_argument("--kb", metavar="KB.yaml",
+                   help="a knowledge base, or an expert layer (built over each engine's "
+                        "model, as kb build --model does)")
     q.add_argument("--compare", metavar="KB2.yaml",
-                   help="run the same campaign with this knowledge base and show the changes")
+                   help="run the same campaign with this knowledge base or expert layer and "
+                        "show the changes")
     _fmt(q)
 
     fl = _sub(sp, "fleet", "many engines' history (Parquet, hive layout) on a Dask cluster",
@@ -752,13 +755,32 @@ def _cmd_evaluate(a: Any) -> int:
 
     camp = load_campaign(resolve(a.campaign) or "")
     model = load_engine(resolve(a.model))
-    kb = load_kb(resolve(a.kb)) if a.kb else None
-    other = load_kb(resolve(a.compare)) if a.compare else None
-    base = run_campaign(camp, model=model, kb=kb)
-    if other is None:
+
+    def knowledge(path: str | None, option: str) -> dict[str, Any]:
+        """--kb / --compare: a knowledge base (used as it is) or an expert layer (built over
+        each configuration's model)."""
+        from .errors import KnowledgeBaseError
+        from .io.yamlio import load_yaml
+        from .knowledge.base import EXPERT_KIND
+        if path is None:
+            return {}
+        p = resolve(path)
+        assert p is not None
+        data = load_yaml(p, error=KnowledgeBaseError)
+        if isinstance(data, dict) and data.get("kind") == EXPERT_KIND:
+            return {"expert": p}          # validated when it is built over the first model
+        kb = load_kb(p)
+        if camp.kb_from_model and camp.identify:
+            _warn(f"{option} {path}: a knowledge base replaces the campaign's per-engine builds "
+                  "(kb_from_model); give an expert layer to have it built over each engine's "
+                  "model")
+        return {"kb": kb}
+
+    base = run_campaign(camp, model=model, **knowledge(a.kb, "--kb"))
+    if a.compare is None:
         _print(dumps(base, indent=2) if a.format == "json" else format_report(base))
         return 0
-    new = run_campaign(camp, model=model, kb=other)
+    new = run_campaign(camp, model=model, **knowledge(a.compare, "--compare"))
     if a.format == "json":
         _print(dumps({"base": base, "compare": new}, indent=2))
     else:

@@ -83,3 +83,31 @@ def test_bad_campaigns_name_the_place(tmp_path, text, match):
     p.write_text(text)
     with pytest.raises(ScenarioError, match=match):
         load_campaign(p)
+
+
+def test_compare_with_an_expert_layer_builds_it_over_each_engines_model(run_cli, tmp_path):
+    """On a campaign that builds its knowledge bases from each identified model, --compare
+    takes an edited expert layer (a lower symptom threshold here): it is built over each
+    engine's model, so the two runs differ by the edit alone, and the change shows."""
+    from fdi_expert.resources import shipped
+    camp = tmp_path / "c.yaml"
+    camp.write_text("schema_version: 1\nkind: fdi-expert-campaign\nseed: 3\ntruth: physics-a\n"
+                    "identify: true\nkb_from_model: true\n"
+                    "snapshots: {healthy: 300, per_variant: 3, severities: [0.06], "
+                    "per_sensor: 0, power_drop: 0}\n")
+    text = shipped("knowledge/expert.yaml").read_text(encoding="utf-8")
+    edited = text.replace("membership: {threshold_z: 1.5, slope: 2.5}",
+                          "membership: {threshold_z: 0.8, slope: 2.5}")
+    assert edited != text
+    exp = tmp_path / "expert.yaml"
+    exp.write_text(edited, encoding="utf-8")
+    code, out, err = run_cli("evaluate", camp, "--compare", exp, "--format", "json")
+    assert code == 0, err
+    r = json.loads(out)
+    base, new = (r[k]["configurations"][0]["snapshots"] for k in ("base", "compare"))
+    assert new["false_alarm_rate"] > base["false_alarm_rate"]
+    assert new["detection_rate"] > base["detection_rate"]
+    assert "built on" in r["compare"]["configurations"][0]["kb"]["path"]
+    # a knowledge base there replaces the per-engine builds: said on stderr
+    code, out, err = run_cli("evaluate", camp, "--kb", shipped("knowledge/injection.yaml"))
+    assert code == 0 and "replaces the campaign's per-engine builds" in err

@@ -52,31 +52,33 @@ def diagnosis_model(c: Campaign, truth: Truth, reference: EngineModel, *, charge
     return EngineModel(res.model), summary
 
 
-def knowledge_for(c: Campaign, model: EngineModel, kb: KnowledgeBase | None) -> KnowledgeBase:
-    """The knowledge base: the one given, or (``kb_from_model``) the shipped expert layer over
-    the identified model's signature table, as ``kb build --model`` makes it."""
+def knowledge_for(c: Campaign, model: EngineModel, kb: KnowledgeBase | None,
+                  expert: str | None = None) -> KnowledgeBase:
+    """The knowledge base: the one given; else an expert layer (``expert``, or the shipped one
+    with ``kb_from_model``) over the diagnosis model's signature table, as ``kb build --model``
+    makes it; else the shipped knowledge base."""
     if kb is not None:
         return kb
     from ..diagnosis import default_kb_path
     from ..knowledge.base import load_kb
-    if not (c.kb_from_model and c.identify):
+    if expert is None and not (c.kb_from_model and c.identify):
         return load_kb(default_kb_path())
     from ..channels import ESTIMATED
     from ..knowledge.build import build_checked
     from ..resources import shipped
-    _text, built = build_checked(model, str(shipped("knowledge/expert.yaml")),
+    _text, built = build_checked(model, expert or str(shipped("knowledge/expert.yaml")),
                                  out=f"<knowledge base built on {model.file.name}>",
                                  channels=ESTIMATED)
     return built
 
 
 def run_configuration(c: Campaign, truth: Truth, reference: EngineModel, *, charge_air: bool,
-                      kb: KnowledgeBase | None) -> dict[str, Any]:
+                      kb: KnowledgeBase | None, expert: str | None = None) -> dict[str, Any]:
     """One engine, with or without the charge-air channels: identify, then every measure."""
     seed = c.seed                  # the same data with and without the charge-air channels
     model, ident = diagnosis_model(c, truth, reference, charge_air=charge_air,
                                    rng=np.random.default_rng(seed + 1))
-    knowledge = knowledge_for(c, model, kb)
+    knowledge = knowledge_for(c, model, kb, expert)
     dx = Diagnoser(model, knowledge)
     mon = Monitor(dx)
     keep = (lambda d: d) if charge_air else drop_charge_air
@@ -128,14 +130,16 @@ def run_configuration(c: Campaign, truth: Truth, reference: EngineModel, *, char
 
 
 def run_campaign(c: Campaign, *, model: EngineModel | None = None,
-                 kb: KnowledgeBase | None = None) -> dict[str, Any]:
-    """Run a campaign; ``model``/``kb`` override the shipped ones (``kb`` a KnowledgeBase)."""
+                 kb: KnowledgeBase | None = None, expert: str | None = None) -> dict[str, Any]:
+    """Run a campaign; ``model``/``kb`` override the shipped ones (``kb`` a KnowledgeBase);
+    ``expert`` (an expert layer's path) is built over each configuration's model instead."""
     reference = model or load_default_model()
     configs = []
     for name in c.truths:
         truth = truth_engine(name, reference, seed=c.seed)
         for ca in (c.charge_air if c.identify else (False,)):
-            configs.append(run_configuration(c, truth, reference, charge_air=ca, kb=kb))
+            configs.append(run_configuration(c, truth, reference, charge_air=ca, kb=kb,
+                                             expert=expert))
     return {"campaign": c.name, "seed": c.seed, "configurations": configs}
 
 
