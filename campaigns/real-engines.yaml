@@ -2,7 +2,7 @@
 # (docs/engines.md): each engine's model is identified from 600 of its own healthy rows,
 # its knowledge base built from that model (kb build --model), with and without the
 # charge-air channels; then snapshots (faults 4-12 %, intake air +-4 K from identification),
-# monitor runs with faults, 4.5 h of holds at 18 points, an 8 h voyage with the intake air
+# monitor runs with faults, 4.8 h of holds at 18 points, an 8 h voyage with the intake air
 # drifting +-4 K, the paper's bench test replayed, rough faults and a power drop alone;
 # simulated troubleshooting sessions on the flagged snapshots.
 #   fdi-expert evaluate shipped:campaigns/real-engines.yaml

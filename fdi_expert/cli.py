@@ -784,8 +784,9 @@ def _cmd_evaluate(a: Any) -> int:
     if a.format == "json":
         _print(dumps({"base": base, "compare": new}, indent=2))
     else:
-        _print(f"with {a.compare} (changes against {a.kb or 'the base knowledge base'} in "
-               "points)\n" + format_report(new, against=base))
+        _print(f"with {a.compare}; changes against {a.kb or 'the base knowledge base'} in "
+               "parentheses (percentage points for rates, the figure's own unit otherwise)\n"
+               + format_report(new, against=base))
     return 0
 
 

@@ -13,7 +13,7 @@ estimated by generalised least squares with a N(0, 1) prior,
 
     f_hat = (sum_c g_c z_c / psi_c) / (1 + sum_c g_c^2 / psi_c),
 
-and *clipped to the band healthy input noise can explain* (|f| <= ``common_mode_limit``,
+and *clipped to the band healthy input noise can explain* (|f| <= ``CommonMode.limit``,
 default 3). What lies inside the band is removed; a fault that moves the fuel flow further
 than input noise could (F4-F6, F2) keeps the rest. Each channel loses it only as far as it
 moved in that direction itself (``m_c``, the smaller of g_c clip(f_hat) and z_c when they

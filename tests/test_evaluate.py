@@ -111,3 +111,37 @@ def test_compare_with_an_expert_layer_builds_it_over_each_engines_model(run_cli,
     # a knowledge base there replaces the per-engine builds: said on stderr
     code, out, err = run_cli("evaluate", camp, "--kb", shipped("knowledge/injection.yaml"))
     assert code == 0 and "replaces the campaign's per-engine builds" in err
+
+
+@pytest.mark.parametrize("body, match", [
+    ("truth: reference\n", r"nothing to run: give at least one of snapshots, series, long_runs"),
+    ("charge_air: true\nsnapshots: {healthy: 10}\n", r"'charge_air' needs identify: true"),
+    ("kb_from_model: true\nsnapshots: {healthy: 10}\n", r"'kb_from_model' needs identify: true"),
+    ("truth: nowhere.yaml\nsnapshots: {healthy: 10}\n",
+     r"model file 'nowhere\.yaml' not found \(looked for .*c\.yaml\.d|model file 'nowhere\.yaml' "
+     r"not found"),
+])
+def test_campaign_mistakes_are_refused(tmp_path, body, match):
+    from fdi_expert.errors import FdiError
+    from fdi_expert.evaluate import load_campaign
+    p = tmp_path / "c.yaml"
+    p.write_text("schema_version: 1\nkind: fdi-expert-campaign\n" + body)
+    with pytest.raises(FdiError, match=match):
+        load_campaign(p)
+
+
+def test_a_model_truth_is_found_beside_the_campaign_or_shipped(tmp_path, monkeypatch):
+    import shutil
+
+    from fdi_expert.evaluate import load_campaign
+    from fdi_expert.resources import shipped
+    d = tmp_path / "campaigns"
+    d.mkdir()
+    shutil.copy(shipped("models/reference-engine.yaml"), d / "engine.yaml")
+    p = d / "c.yaml"
+    p.write_text("schema_version: 1\nkind: fdi-expert-campaign\ntruth: [engine.yaml, "
+                 "shipped:models/reference-engine.yaml]\nsnapshots: {healthy: 10}\n")
+    monkeypatch.chdir(tmp_path)                  # not the campaign's folder
+    c = load_campaign(p)
+    assert c.truths[0] == str(d / "engine.yaml")
+    assert c.truths[1] == str(shipped("models/reference-engine.yaml"))

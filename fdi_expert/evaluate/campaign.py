@@ -4,11 +4,13 @@ A campaign::
 
     schema_version: 1
     kind: fdi-expert-campaign
-    name: default
-    seed: 1
+    name: default             # default: the file name
+    description: ...          # free text, not used
+    seed: 1                   # default 0
     truth: unseen             # the engine that makes the data: reference | unseen | MODEL.yaml
-                              #   | physics-a | physics-b (engines of other physics,
-                              #   docs/engines.md), or a list of them
+                              #   (relative to this file, or shipped:...) | physics-a |
+                              #   physics-b (engines of other physics, docs/engines.md), or a
+                              #   list of them; default reference
     identify: true            # identify a model on the truth's healthy data first, as on board
     kb_from_model: false      # build the knowledge base from the identified model and the
                               #   shipped expert layer (kb build --model), as on board
@@ -41,7 +43,10 @@ A campaign::
       sessions: 1             #   sessions per case (outcomes drawn from the likelihoods)
       stop_at: 0.95           #   the true fault is confirmed at this probability
 
-Every key of a section is optional (its default is shown); unknown keys are errors.
+The values shown are examples; every key of a section is optional and has a default (see the
+loader below and docs/evaluation.md); unknown keys are errors. ``charge_air`` and
+``kb_from_model`` need ``identify: true``; a campaign needs at least one of ``snapshots``,
+``series``, ``long_runs``.
 """
 
 from __future__ import annotations
@@ -207,10 +212,22 @@ def load_campaign(path: str | Path) -> Campaign:
     else:
         truths = (root.text("truth", default="reference"),)
         nodes = [root.child("truth", default="reference")]
+    from ..resources import resolve
+    resolved = []
     for name, node in zip(truths, nodes):
         if name not in TRUTHS and not name.endswith((".yaml", ".yml")):
             raise node.fail(f"expected one of {', '.join(TRUTHS)} or a model file path "
                             f"(.yaml), got {name!r}")
+        if name not in TRUTHS:          # a model file: shipped:, absolute, or beside the campaign
+            p = resolve(name)
+            assert p is not None
+            if not name.startswith("shipped:") and not Path(p).is_absolute():
+                p = str(Path(path).parent / p)
+            if not Path(p).is_file():
+                raise node.fail(f"model file {name!r} not found (looked for {p})")
+            name = p
+        resolved.append(name)
+    truths = tuple(resolved)
     ca: tuple[bool, ...] = (False,)
     if root.has("charge_air"):
         node = root.child("charge_air")
@@ -227,7 +244,7 @@ def load_campaign(path: str | Path) -> Campaign:
         ident = IdentificationPlan(i.integer("rows", lo=50, hi=10_000_000, default=600),
                                    i.number("hold_s", lo=10, hi=1e5, default=60.0),
                                    i.number("intake_spread_K", lo=0.0, hi=30.0, default=0.0))
-    return Campaign(
+    camp = Campaign(
         name=root.text("name", default=Path(path).stem),
         seed=root.integer("seed", lo=0, hi=2**32 - 1, default=0),
         truths=truths, identify=root.flag("identify", default=False),
@@ -237,3 +254,11 @@ def load_campaign(path: str | Path) -> Campaign:
         identification=ident, charge_air=ca,
         long_runs=_long_runs(root.child("long_runs")) if root.has("long_runs") else None,
         troubleshooting=_troubleshooting(root), path=path)
+    if not root.flag("identify", default=False):
+        for key in ("charge_air", "kb_from_model"):
+            if root.has(key):
+                raise root.fail(f"'{key}' needs identify: true (it applies to the model "
+                                "identified on the engine's own data)", key)
+    if not any(root.has(k) for k in ("snapshots", "series", "long_runs")):
+        raise root.fail("nothing to run: give at least one of snapshots, series, long_runs")
+    return camp
