@@ -187,7 +187,8 @@ def score_long(res: MonitorResult, *, hours: float) -> dict[str, Any]:
 
 def score_bench(res: MonitorResult, *, faults: tuple[tuple[FaultSpec, float, float | None,
                                                             float], ...]) -> dict[str, Any]:
-    """The bench replay: alarms in healthy stretches, when each fault is found, when the
+    """The bench replay: alarms in healthy stretches, when each fault is found (status fault
+    with the fault, or its ambiguity group, in front: ``found_as`` says which), when the
     episode of a removed fault ends."""
     t = res.time
     status = res.status
@@ -206,9 +207,15 @@ def score_bench(res: MonitorResult, *, faults: tuple[tuple[FaultSpec, float, flo
     episodes = res.episodes
     for spec, a, b, sev in faults:
         window = (t >= a) & (t < (b if b is not None else np.inf))
-        found = np.flatnonzero(window & (status == "fault"))
+        right = np.array([spec.fault == f or spec.fault in str(g).split()
+                          for f, g in zip(res.top_fault, res.group)], dtype=bool)
+        found = np.flatnonzero(window & (status == "fault") & right)
+        first = found[0] if found.size else None
         item: dict[str, Any] = {"fault": spec.fault, "severity": sev, "onset_s": a, "end_s": b,
-                                "found_after_s": float(t[found[0]] - a) if found.size else None}
+                                "found_after_s": float(t[first] - a) if first is not None
+                                else None,
+                                "found_as": (str(res.group[first]) or str(res.top_fault[first]))
+                                if first is not None else None}
         if b is not None and not any(a2 == b for _s2, a2, _b2, _v2 in faults):
             ep = [e for e in episodes if e.start < b and (e.end is None or e.end >= b)]
             item["episode_end_after_s"] = (None if not ep or ep[-1].end is None
