@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import FdiError, InputError
-from .dataset import Partition, write_partition
+from .dataset import Partition, partition_path
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,8 +111,8 @@ def run_engine(job: EngineJob) -> dict[str, Any]:
 
 
 def _run(job: EngineJob, t0: float) -> dict[str, Any]:
-    from ..io.parquet import ParquetReader
-    from ..monitor import Monitor, MonitorResult
+    from ..io.parquet import ParquetAppender, ParquetReader
+    from ..monitor import Monitor
 
     tracks = [_Track(Monitor(_diagnoser(job.model, kb, job.threshold))) for kb in job.kbs]
     origin: str | None = None
@@ -120,38 +120,46 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
     has_labels = False
     warnings: list[str] = []
     for part in job.partitions:
-        day_rows: list[MonitorResult] = []          # the first knowledge base's, to write
-        day_times: list[Any] = []
-        for path in part.files:
-            reader = ParquetReader(path, require_monotonic=True, time_origin=origin)
-            warnings += [w for w in reader.header.warnings if w not in warnings]
-            file_rows: list[list[MonitorResult]] = [[] for _ in tracks]
-            for chunk in reader:
-                if origin is None and reader.time_origin is not None:
-                    origin = reader.time_origin
-                for i, tr in enumerate(tracks):
-                    try:
-                        res = tr.monitor.update(chunk.time, chunk.channels)
-                    except InputError as exc:
-                        raise InputError(f"{path}:{chunk.first_line}: {exc}") from None
-                    file_rows[i].append(res)
-                    tr.rows += len(res)
-                    for st, c in zip(*np.unique(res.status, return_counts=True)):
-                        tr.status_rows[str(st)] = tr.status_rows.get(str(st), 0) + int(c)
-                    tr.episodes += [e.to_dict() for e in res.episodes if e.end is not None]
-                day_times.append(chunk.time_text)
-            day_rows += file_rows[0]
-            truth = _truth(path, sum(len(r) for r in file_rows[0]))
-            if truth is not None:
-                has_labels = True
-                for tr, rows in zip(tracks, file_rows):
-                    status = np.concatenate([r.status for r in rows]) if rows else np.zeros(0)
-                    tr.labels.add(truth, status)
-        if job.out is not None and day_rows:
-            cols = MonitorResult.concat(day_rows).columns()
-            if all(t is not None for t in day_times):
-                cols["time"] = np.concatenate(day_times)
-            write_partition(job.out, job.engine_id, part.day, cols)
+        # the first knowledge base's rows are written as they are decided (bounded memory)
+        writer = None
+        if job.out is not None:
+            dest = partition_path(job.out, job.engine_id, part.day)
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            writer = ParquetAppender(dest)
+        ok = False
+        try:
+            for path in part.files:
+                reader = ParquetReader(path, require_monotonic=True, time_origin=origin)
+                warnings += [w for w in reader.header.warnings if w not in warnings]
+                statuses: list[list[np.ndarray]] = [[] for _ in tracks]
+                for chunk in reader:
+                    if origin is None and reader.time_origin is not None:
+                        origin = reader.time_origin
+                    for i, tr in enumerate(tracks):
+                        try:
+                            res = tr.monitor.update(chunk.time, chunk.channels)
+                        except InputError as exc:
+                            raise InputError(f"{path}:{chunk.first_line}: {exc}") from None
+                        statuses[i].append(res.status)
+                        tr.rows += len(res)
+                        for st, c in zip(*np.unique(res.status, return_counts=True)):
+                            tr.status_rows[str(st)] = tr.status_rows.get(str(st), 0) + int(c)
+                        tr.episodes += [e.to_dict() for e in res.episodes if e.end is not None]
+                        if i == 0 and writer is not None and len(res):
+                            cols = res.columns()
+                            if chunk.time_text is not None:
+                                cols["time"] = chunk.time_text
+                            writer.write(cols)
+                truth = _truth(path, sum(len(x) for x in statuses[0]))
+                if truth is not None:
+                    has_labels = True
+                    for tr, st_list in zip(tracks, statuses):
+                        tr.labels.add(truth, np.concatenate(st_list) if st_list
+                                      else np.zeros(0))
+            ok = True
+        finally:
+            if writer is not None:
+                writer.close(ok and writer.rows > 0)
     if origin is not None:
         import pandas as pd
         origin_ts = pd.Timestamp(origin)
