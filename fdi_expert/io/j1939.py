@@ -378,7 +378,11 @@ class _RowBuilder:
                         f"and 0x{sa:02X}; keeping 0x{kept:02X}, the first seen (pass "
                         "source_address= to choose)", J1939Warning, stacklevel=3)
                 return None
-        k = math.ceil(t / self.period - 1e-9)
+        q = t / self.period
+        if not math.isfinite(q):
+            raise InputError(f"time {t!r} s is not a finite number of periods of "
+                             f"{self.period:g} s")
+        k = math.ceil(q - 1e-9)
         out = None
         if self.k is not None and k > self.k:
             out = self._emit()
@@ -667,6 +671,10 @@ def _messages(reader: Iterable[can.Message], src: str, lines: _Lines | None,
             raise InputError(f"{place}: cannot parse the log: {exc}") from exc
         if msg.is_error_frame or msg.is_remote_frame or not msg.is_extended_id:
             continue
+        if not math.isfinite(msg.timestamp):
+            place = where(src, lines.lineno) if lines is not None else src
+            raise InputError(f"{place}: timestamp {msg.timestamp} is not a finite number of "
+                             "seconds")
         if sa is not None and source_address_of(msg.arbitration_id) != sa:
             continue
         yield float(msg.timestamp), int(msg.arbitration_id), bytes(msg.data)
@@ -707,7 +715,10 @@ def decode_log(path: str | Path, *, period_s: float = 1.0, max_age_s: float | No
                 cols[ch].append(row[1][ch])
 
     for t, arbitration_id, data in read_log(path):
-        add(builder.push(t, arbitration_id, data))
+        try:
+            add(builder.push(t, arbitration_id, data))
+        except InputError as exc:
+            raise InputError(f"{src}: {exc}") from None
     add(builder.flush())
     if builder.n_frames == 0:
         raise InputError(f"{src}: empty log, no extended CAN frame; expected J1939 frames")

@@ -141,6 +141,9 @@ class ParquetReader(_Checked):
         schema = self._file.schema_arrow
         _check_units(schema, src)
         names = list(schema.names)
+        dup = sorted({c for c in names if names.count(c) > 1})
+        if dup:
+            raise InputError(f"{src}: duplicate column(s) {', '.join(dup)}")
         self.header = _Header(src, names, "time" in names)
         unknown = [c for c in names if c != "time" and c not in CHANNELS]
         if unknown:

@@ -70,6 +70,7 @@ class _Header:
 
 
 def _check_header(header: str, src: str) -> _Header:
+    header = header.removeprefix("\ufeff")     # a byte order mark (spreadsheets write one)
     if len(header) > MAX_HEADER_CHARS or "\x00" in header:
         raise InputError(f"{src}:1: the header row is not a line of column names (longer than "
                          f"{MAX_HEADER_CHARS} characters or binary); expected time,engine_speed,...")
@@ -105,7 +106,7 @@ class _Converter:
         self.require_monotonic = require_monotonic
         self.rows_before = 0
         # the first ISO time (seconds count from it); a resumed run gives the original one
-        self.t0: Any = pd.Timestamp(time_origin) if time_origin else None
+        self.t0: Any = _origin(time_origin, header.source) if time_origin else None
         self.last_time: float | None = None
         self.monotonic = True
         self.warned: list[str] = []
@@ -187,6 +188,22 @@ class _Converter:
             self.t0 = ts.iloc[0]
         return ((ts - self.t0).dt.total_seconds().to_numpy(dtype=float),
                 s.to_numpy(dtype=object))
+
+
+def _origin(time_origin: Any, src: str) -> Any:
+    """The ISO 8601 time seconds are counted from (given by a resumed run's state)."""
+    import pandas as pd
+
+    try:
+        if not isinstance(time_origin, str):
+            raise TypeError
+        t0 = pd.Timestamp(time_origin)
+        if pd.isna(t0):
+            raise ValueError
+    except (ValueError, TypeError, OverflowError, ArithmeticError):
+        raise InputError(f"{src}: time origin {time_origin!r} is not an ISO 8601 time "
+                         "(a damaged monitor state?)") from None
+    return t0
 
 
 def _open_checked(path: str | os.PathLike[str]) -> tuple[Path, str]:

@@ -16,6 +16,7 @@ import datetime
 import json
 import math
 import numbers
+import re
 import reprlib
 import sys
 from collections.abc import Mapping
@@ -53,9 +54,39 @@ def _constant(name: str) -> float:
     raise InputError(f"{name} is not a measurement; expected a finite number or null")
 
 
+_SURROGATE_ESCAPE = re.compile(r"\\u[dD][89a-fA-F][0-9a-fA-F]{2}")
+
+
+def _shown(k: str) -> str:
+    """A key as it can be shown on one line."""
+    return k if k.isprintable() and k.isascii() else ascii(k)
+
+
+def _check_text(obj: Any, source: str) -> None:
+    """Refuse a string holding a lone UTF-16 surrogate: JSON allows the escape (``\\ud800``)
+    alone, but no output can encode it."""
+    stack: list[tuple[Any, str]] = [(obj, "")]
+    while stack:
+        v, at = stack.pop()
+        if isinstance(v, str):
+            try:
+                v.encode("utf-8")
+            except UnicodeEncodeError as exc:
+                raise InputError(f"{source}:{at or '(top)'}: text with a lone UTF-16 surrogate "
+                                 f"({v[exc.start]!a}); expected valid Unicode text") from None
+        elif isinstance(v, dict):
+            for k, x in v.items():
+                path = f"{at}.{_shown(k)}".lstrip(".")
+                stack += [(k, path), (x, path)]
+        elif isinstance(v, list):
+            stack += [(x, f"{at}[{i}]") for i, x in enumerate(v)]
+
+
 def parse_json(text: str, source: str) -> Any:
+    """JSON text to data: duplicate keys, Infinity, deep nesting, numbers too long and text that
+    is not valid Unicode are errors naming ``source``; ``NaN`` is read as NaN."""
     try:
-        return json.loads(text, object_pairs_hook=_no_dupes, parse_constant=_constant)
+        data = json.loads(text, object_pairs_hook=_no_dupes, parse_constant=_constant)
     except InputError as exc:
         raise InputError(f"{source}: {exc}") from None
     except json.JSONDecodeError as exc:
@@ -64,6 +95,9 @@ def parse_json(text: str, source: str) -> Any:
         raise InputError(f"{source}: JSON nested too deeply") from None
     except ValueError as exc:   # e.g. integers of thousands of digits
         raise InputError(f"{source}: bad JSON number: {str(exc).splitlines()[0]}") from None
+    if _SURROGATE_ESCAPE.search(text):
+        _check_text(data, source)
+    return data
 
 
 def read_snapshots(path: str) -> tuple[list[Snapshot], bool]:

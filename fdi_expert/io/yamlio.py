@@ -8,7 +8,8 @@ Only the safe loader is used (``yaml.CSafeLoader`` when present). On top of it:
   laughs"); the size is counted with the aliases expanded (memoised, so the count itself is
   cheap) and refused above :data:`MAX_EXPANDED_NODES`, and so is a file with more than
   :data:`MAX_ALIASES` aliases;
-* merge keys (``<<``) are refused;
+* merge keys (``<<``) are refused, and so are documents nested more than :data:`MAX_DEPTH`
+  levels deep;
 * every mapping and list remembers its source file and the line of each item, so errors can
   say ``file:line: key.path`` (:mod:`fdi_expert.io.validate` formats them).
 """
@@ -29,6 +30,7 @@ _Base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 MAX_ALIASES = 100
 MAX_EXPANDED_NODES = 1_000_000
 MAX_BYTES = 20_000_000
+MAX_DEPTH = 64
 
 
 class LineDict(dict[str, Any]):
@@ -87,8 +89,14 @@ def parse_yaml(text: str, *, source: str, error: type[FdiError]) -> Any:
             mark = exc.problem_mark or exc.context_mark
             line = mark.line + 1 if mark else "?"
             raise error(f"{source}:{line}: malformed YAML: {exc.problem or exc.context}") from exc
+        except yaml.reader.ReaderError as exc:      # a character YAML does not allow
+            line = text.count("\n", 0, exc.position) + 1 if isinstance(exc.position, int) else "?"
+            ch = exc.character
+            shown = f"U+{ch:04X}" if isinstance(ch, int) else repr(ch)
+            raise error(f"{source}:{line}: malformed YAML: character {shown} is not allowed in "
+                        "YAML text (control characters are not)") from exc
         except yaml.YAMLError as exc:
-            raise error(f"{source}: malformed YAML: {exc}") from exc
+            raise error(f"{source}: malformed YAML: {' '.join(str(exc).split())}") from exc
         if root is None:
             raise error(f"{source}: empty document, expected a YAML mapping")
         _check_size(root, source, error)
@@ -110,9 +118,9 @@ def _check_size(root: yaml.Node, source: str, error: type[FdiError]) -> None:
     size: dict[int, int] = {}          # expanded size of each node, memoised by identity
     open_: set[int] = set()
     aliases = 0
-    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    stack: list[tuple[yaml.Node, bool, int]] = [(root, False, 1)]
     while stack:
-        n, done = stack.pop()
+        n, done, depth = stack.pop()
         if done:
             kids = _children(n)
             if any(id(c) not in size for c in kids):
@@ -130,9 +138,12 @@ def _check_size(root: yaml.Node, source: str, error: type[FdiError]) -> None:
                 raise error(f"{source}:{n.start_mark.line + 1}: too many YAML aliases "
                             f"(more than {MAX_ALIASES}); write the values out instead")
             continue
+        if depth > MAX_DEPTH:
+            raise error(f"{source}:{n.start_mark.line + 1}: nested more than {MAX_DEPTH} levels "
+                        "deep; expected a document of a few levels")
         open_.add(id(n))
-        stack.append((n, True))
-        stack.extend((c, False) for c in reversed(_children(n)))
+        stack.append((n, True, depth))
+        stack.extend((c, False, depth + 1) for c in reversed(_children(n)))
 
 
 def _construct(loader: Any, node: yaml.Node, source: str, error: type[FdiError]) -> Any:
@@ -164,9 +175,18 @@ def _construct(loader: Any, node: yaml.Node, source: str, error: type[FdiError])
             out_l.lines.append(item.start_mark.line + 1)
         return out_l
     try:
-        return loader.construct_object(node, deep=True)
+        value = loader.construct_object(node, deep=True)
+        if isinstance(value, int) and value.bit_length() > 1024:   # 1:2:3:... is base 60
+            raise ValueError("a whole number beyond any float")
+        return value
     except yaml.YAMLError as exc:
         raise error(f"{source}:{node.start_mark.line + 1}: bad YAML value: {exc}") from exc
+    except (ValueError, OverflowError) as exc:
+        # a scalar the resolver typed but Python cannot hold: an impossible date (2026-02-30),
+        # an integer of thousands of digits
+        shown = node.value if len(node.value) <= 40 else node.value[:37] + "..."
+        raise error(f"{source}:{node.start_mark.line + 1}: bad YAML value {shown!r}: "
+                    f"{str(exc).split(';')[0]}") from None
 
 
 def line_of(container: Any, key: str | int | None = None) -> int | str:

@@ -21,7 +21,7 @@ A scenario (YAML)::
 ``hold`` and ``ramp`` take a duration in seconds and a target; a target's rack is either
 ``rack_position`` or ``propeller_law: true`` (the rack that puts the engine on
 P = 331 kW (n / 1800)^3, scaled to the model's rated power). A fault ramps in over
-``ramp_s`` seconds (default 0: a step).
+``ramp_s`` seconds (default 0: a step). A scenario has at most :data:`MAX_SAMPLES` samples.
 """
 
 from __future__ import annotations
@@ -92,6 +92,8 @@ _TOP_KEYS = {"schema_version", "kind", "name", "description", "seed", "dt_s", "p
              "faults", "noise", "lag", "speed_coupling", "model"}
 SCHEMA_VERSION = 1
 KIND = "fdi-expert-scenario"
+MAX_SAMPLES = 10_000_000
+"""Samples a scenario may have (about 116 days at 1 Hz), so that its arrays fit in memory."""
 
 
 def load_scenario(path: str | Path, model: EngineModel) -> Scenario:
@@ -106,6 +108,7 @@ def load_scenario(path: str | Path, model: EngineModel) -> Scenario:
     dt = root.number("dt_s", lo=1e-3, hi=3600, default=1.0)
     times, speeds, racks = [], [], []
     t0 = 0.0
+    total = 0
     cur_n: float | None = None
     cur_x: float | None = None
     for seg in root.list("profile", min_items=1):
@@ -117,6 +120,11 @@ def load_scenario(path: str | Path, model: EngineModel) -> Scenario:
         kind = kinds[0]
         dur = seg.number(kind, lo=dt, hi=1e7)
         m = max(int(round(dur / dt)), 1)
+        total += m
+        if total > MAX_SAMPLES:
+            raise seg.fail(f"the profile reaches {total:,} samples here (dt_s {dt:g} s); a "
+                           f"scenario has at most {MAX_SAMPLES:,}: shorten it or raise dt_s",
+                           kind)
         t = t0 + dt * np.arange(m)
         if kind == "propeller_sweep":
             nn = np.linspace(seg.number("from_speed", lo=100, hi=2500),
