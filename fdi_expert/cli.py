@@ -334,11 +334,11 @@ def _cmd_identify(a: Any) -> int:
     check_output(a.out, option="--out", inputs=(src, prior_path), suffixes=YAML_SUFFIXES)
     prior = load_engine(prior_path).file
     s = read_series(src)
-    for w in s.warnings:
-        _warn(w)
     data = {"time": s.time, **s.channels} if s.time_monotonic else dict(s.channels)
     res = identify(data, prior=prior, source=src, sha256=sha256_file(src),
                    name=a.name or Path(a.out).stem, correct=not a.no_correction)
+    for w in s.warnings:                # after the work: an error stays the only line
+        _warn(w)
     for w in res.warnings:
         _warn(f"{src}: {w}")
     header = f"# Identified by fdi-expert identify from {a.csv}\n"
@@ -597,6 +597,7 @@ def _cmd_monitor(a: Any) -> int:
     def when(t: float) -> str:
         return format_time(t, run.time_origin)
 
+    out_was_new = bool(a.out) and not Path(a.out).exists()
     bar = _progress(not a.no_progress and not streaming and sys.stderr.isatty())
     # results: a whole file written through a rename; a resumable or live run appended
     tmp_ctx = None
@@ -613,6 +614,10 @@ def _cmd_monitor(a: Any) -> int:
         writer = CsvAppender(sys.stdout.buffer)
     run = MonitorRun(mon, writer=writer, state_path=a.state, state_every_s=a.state_every,
                      on_result=on_result, time_origin=origin)
+    # a file's warnings are shown after the run (an error is then the only line); a live
+    # source's at once
+    pending: list[str] = []
+    say = _warn if streaming else pending.append
     ok = False
     try:
         if a.can:
@@ -623,23 +628,29 @@ def _cmd_monitor(a: Any) -> int:
             assert source is not None
             reader = open_series(source, require_monotonic=True, time_origin=origin)
             for w in reader.header.warnings:
-                _warn(w)
+                say(w)
             for chunk in reader:
                 for w in chunk.warnings:
                     if w not in reader.header.warnings:
-                        _warn(w)
+                        say(w)
                 run.feed(chunk, time_origin=reader.time_origin)
         ok = True
     finally:
         bar(mon.rows_seen, final=True)
-        if a.state:
+        # a run that failed before deciding any row leaves no state and no results file
+        nothing = not ok and resume is None and run.summary.rows_out == 0
+        if a.state and not nothing:
             run.save()
         writer.close(ok)
+        if nothing and a.out and out_was_new and a.state:
+            Path(a.out).unlink(missing_ok=True)
         if tmp_ctx is not None:
             if ok:
                 tmp_ctx.__exit__(None, None, None)
             else:
                 tmp_ctx.__exit__(Exception, Exception(), None)
+    for w in pending:
+        _warn(w)
     for w in mon.warnings():
         _warn(f"{source or a.can}: {w}")
     episodes = run.episodes()
@@ -741,8 +752,13 @@ def _cmd_j1939(a: Any) -> int:
     log = resolve(a.log)
     assert log is not None
     check_output(a.out, option="--out", inputs=(log,), suffixes=SERIES_SUFFIXES)
-    cols = decode_log(log, period_s=a.period, source_address=a.source_address)
+    import warnings as _warnings
+    with _warnings.catch_warnings(record=True) as caught:
+        _warnings.simplefilter("always")
+        cols = decode_log(log, period_s=a.period, source_address=a.source_address)
     write_series(a.out, cols)
+    for w in dict.fromkeys(str(c.message) for c in caught):     # one line each, after the work
+        _warn(w if w.startswith(str(log)) else f"{log}: {w}")
     print(f"{PROG}: wrote {len(cols['time'])} rows to {a.out}", file=sys.stderr)
     return 0
 

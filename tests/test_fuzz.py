@@ -53,12 +53,11 @@ SCALE = float(os.environ.get("FDI_FUZZ_SCALE", "1"))
 """More examples for a longer search (FDI_FUZZ_SCALE=10 pytest tests/test_fuzz.py)."""
 
 
-def fuzz(n: int, *, known_defect: bool = False):
-    """Settings of a property: ``n`` examples (times FDI_FUZZ_SCALE). Under a known defect
-    (strict xfail) the first failure is reported as found: one exception (not a group), and
-    no time spent shrinking what the defect's own test already shows minimally."""
+def fuzz(n: int):
+    """Settings of a property: ``n`` examples (times FDI_FUZZ_SCALE); FDI_FUZZ_NOSHRINK=1
+    reports the first failure as found, without shrinking it."""
     extra: dict = {}
-    if known_defect or os.environ.get("FDI_FUZZ_NOSHRINK"):
+    if os.environ.get("FDI_FUZZ_NOSHRINK"):
         from hypothesis import Phase
         extra["phases"] = [Phase.explicit, Phase.reuse, Phase.generate]
         extra["report_multiple_bugs"] = False
@@ -137,14 +136,6 @@ def check_contract(code, out, err, *, names=(), json_out=False, before=None, wor
                 raise HalfWritten(f"left after a status-2 run: {sorted(after - before)}")
     if json_out and (code in (0, 1) or out.strip()):
         strict_json(out)                     # an error prints nothing, or strict JSON
-
-
-def known_defect(reason: str, *raises: type[BaseException]):
-    """A property that fails today on a defect in code this test's author may not edit
-    (fdi_expert/cli.py, monitor/, knowledge/): strict xfail, only for the exception types the
-    defect raises, so that any other failure still fails the test; see the defect's own test
-    (test_defect_*) for the minimal reproduction."""
-    return pytest.mark.xfail(raises=raises or None, strict=True, reason=reason)
 
 
 @pytest.fixture()
@@ -671,8 +662,7 @@ def csv_files(draw, base):
     return data
 
 
-@known_defect(DEFECT_A, WarningBeforeError)
-@fuzz(40, known_defect=True)
+@fuzz(40)
 @given(data=st.data())
 def test_identify_takes_any_csv(capsys, workdir, healthy_rows, data):
     d = workdir()
@@ -700,8 +690,7 @@ MONITOR_OPTIONS = [[], ["--out", "r.csv"], ["--out", "r.parquet"],
                    ["--out", "r.parquet", "--format", "json", "--threshold", "0.9"]]
 
 
-@known_defect(DEFECT_A + "; " + DEFECT_G, WarningBeforeError, HalfWritten)
-@fuzz(80, known_defect=True)
+@fuzz(80)
 @given(data=st.data())
 def test_monitor_takes_any_csv(capsys, workdir, healthy_rows, data):
     d = workdir()
@@ -746,9 +735,7 @@ def saved_run_state(tmp_path_factory, healthy_rows):
     return _Quiet(json.loads((d / "st.json").read_text()), name="saved state")
 
 
-@known_defect(DEFECT_MONITOR_STATE, ValueError, TypeError, OverflowError, OSError,
-              AttributeError, IndexError)
-@fuzz(50, known_defect=True)
+@fuzz(50)
 @given(data=st.data())
 def test_monitor_resumes_from_any_state_file(capsys, workdir, healthy_rows, saved_run_state,
                                              data):
@@ -807,8 +794,7 @@ def parquet_tables(draw, base):
     return table
 
 
-@known_defect(DEFECT_A, WarningBeforeError)
-@fuzz(30, known_defect=True)
+@fuzz(30)
 @given(data=st.data())
 def test_monitor_takes_any_parquet(capsys, workdir, healthy_rows, data):
     import pyarrow.parquet as pq
@@ -1019,8 +1005,7 @@ def test_library_diagnose_frame_takes_any_columns(dx, frame):
         assert set(out["status"]) <= {"normal", "fault", "anomaly", "indeterminate"}
 
 
-@known_defect(DEFECT_MONITOR_UPDATE, MemoryError, ValueError, RuntimeWarning)
-@fuzz(60, known_defect=True)
+@fuzz(60)
 @given(data=st.data())
 def test_library_monitor_update_takes_any_samples(dx, base_measurements, data):
     from fdi_expert import Monitor
@@ -1043,9 +1028,7 @@ def test_library_monitor_update_takes_any_samples(dx, base_measurements, data):
     json.dumps(mon.state_dict(), allow_nan=False)
 
 
-@known_defect(DEFECT_MONITOR_STATE, ValueError, TypeError, OverflowError, AttributeError,
-              IndexError)
-@fuzz(60, known_defect=True)
+@fuzz(60)
 @given(data=st.data())
 def test_library_monitor_from_state_takes_any_document(dx, saved_run_state, data):
     from fdi_expert import Monitor
@@ -1294,12 +1277,8 @@ def test_fixed_a_damaged_time_origin_is_an_input_error(workdir, origin):
         CsvReader(p, time_origin=origin)
 
 
-# -- defects found by these properties, NOT fixed (code the author may not edit) ----------------
-# Each test is the minimal reproduction, a strict xfail: it passes (and then fails as XPASS, so
-# that the mark is removed) once the defect is fixed.
+# -- defects these properties found (A-J), fixed: each test is the minimal reproduction ---------
 
-@known_defect("A: fdi_expert/cli.py _cmd_monitor and _cmd_identify print reader warnings "
-              "(_warn) before the reader's error", AssertionError)
 @pytest.mark.parametrize("command", ["monitor", "identify"])
 def test_defect_a_warnings_before_the_error_give_two_lines(capsys, workdir, base_measurements,
                                                          command):
@@ -1315,9 +1294,6 @@ def test_defect_a_warnings_before_the_error_give_two_lines(capsys, workdir, base
     assert code == 2 and len(err.splitlines()) == 1, err
 
 
-@known_defect("G: fdi_expert/cli.py _cmd_monitor opens the appended results file (CsvAppender) "
-              "before the series is checked and saves the state in its finally block",
-              HalfWritten)
 def test_defect_g_a_bad_series_with_state_leaves_results_and_state(capsys, workdir):
     d = workdir()
     p = d / "bad.csv"
@@ -1329,8 +1305,6 @@ def test_defect_g_a_bad_series_with_state_leaves_results_and_state(capsys, workd
                    outputs=(d / "r.csv", d / "s.json"))
 
 
-@known_defect("H: fdi_expert/cli.py lets io/j1939.py's J1939Warning reach stderr through "
-              "Python's warnings display (a path, a source line)", RawPythonWarning)
 def test_defect_h_a_j1939_warning_is_shown_as_python_shows_it(capsys, workdir):
     d = workdir()
     log = d / "w.log"
@@ -1340,9 +1314,6 @@ def test_defect_h_a_j1939_warning_is_shown_as_python_shows_it(capsys, workdir):
     check_contract(code, out, err, names=(log,), outputs=(d / "s.csv",))
 
 
-@known_defect("B: fdi_expert/monitor/core.py _fast_rows (np.full(k - 1) with k = rate window / "
-              "period) and monitor/calibration.py allocate per sampling period: MemoryError",
-              MemoryError)
 def test_defect_b_a_nanosecond_sampling_period_exhausts_memory(capsys, workdir):
     d = workdir()
     p = d / "ns.csv"
@@ -1366,9 +1337,6 @@ def resumable(tmp_path_factory):
     return d, json.loads((d / "st.json").read_text())
 
 
-@known_defect("C: fdi_expert/monitor/driver.py load_run_state: dict(d['monitor']) and "
-              "int(d['out_bytes']) unchecked (ValueError, TypeError, OverflowError, OSError)",
-              ValueError, TypeError, OverflowError, OSError)
 @pytest.mark.parametrize(("key", "value"), [("monitor", "x"), ("monitor", None),
                                             ("out_bytes", "yes"), ("out_bytes", -5),
                                             ("out_bytes", 1e400)])
@@ -1385,9 +1353,6 @@ def test_defect_c_a_damaged_run_state_raises_a_python_error(capsys, workdir, res
     assert code == 2
 
 
-@known_defect("D: fdi_expert/monitor/state.py MonitorState.from_dict does not catch "
-              "OverflowError (int(inf)) and does not check list lengths (ValueError in "
-              "monitor/core.py at the next update)", OverflowError, ValueError)
 @pytest.mark.parametrize(("key", "value"), [("n_rows", float("inf")), ("normal_since", "short")])
 def test_defect_d_a_damaged_monitor_state_raises_a_python_error(dx, key, value):
     from fdi_expert import Monitor
@@ -1400,24 +1365,18 @@ def test_defect_d_a_damaged_monitor_state_raises_a_python_error(dx, key, value):
             [3.0, 4.0], {"engine_speed": [1500.0] * 2, "rack_position": [70.0] * 2})
 
 
-@known_defect("E: fdi_expert/monitor/core.py load_state calls dict(state) on what it is given",
-              TypeError)
 def test_defect_e_a_state_that_is_not_a_mapping_raises_type_error(dx):
     from fdi_expert import Monitor
     with pytest.raises(InputError):
         Monitor.from_state(dx, 0.0)
 
 
-@known_defect("I: fdi_expert/monitor/core.py _check: np.asarray on ragged samples raises "
-              "ValueError (not InputError)", ValueError)
 def test_defect_i_ragged_samples_raise_value_error(dx):
     from fdi_expert import Monitor
     with pytest.raises(InputError):
         Monitor(dx).update([0.0, 1.0], {"engine_speed": [1500.0, [1.0]]})
 
 
-@known_defect("D: fdi_expert/monitor/state.py MonitorState.from_dict does not check list "
-              "lengths: IndexError in monitor/core.py _fast_rows at the next update", IndexError)
 def test_defect_d_a_state_with_a_short_list_raises_index_error(dx):
     from fdi_expert import Monitor
     m = Monitor(dx)
@@ -1429,18 +1388,17 @@ def test_defect_d_a_state_with_a_short_list_raises_index_error(dx):
             [3.0, 4.0], {"engine_speed": [1500.0] * 2, "rack_position": [70.0] * 2})
 
 
-@known_defect("J: fdi_expert/monitor/core.py:249 gap_factor * period overflows for times "
-              "spanning 1e308 s: a RuntimeWarning printed on stderr (status 0)", RuntimeWarning)
 def test_defect_j_times_near_the_float_limit_overflow(dx):
+    """Times near the float limit are refused (an InputError), not an overflow warning."""
     from fdi_expert import Monitor
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
-        Monitor(dx).update([-1e308, 0.0, 10.2], {"engine_speed": [1500.0] * 3,
-                                                 "rack_position": [70.0] * 3})
+        with pytest.raises(InputError, match=r"time\[0\]: expected a finite number of seconds "
+                                             r"within \+-1e\+11"):
+            Monitor(dx).update([-1e308, 0.0, 10.2], {"engine_speed": [1500.0] * 3,
+                                                     "rack_position": [70.0] * 3})
 
 
-@known_defect("F: fdi_expert/knowledge/build.py blames the expert layer for a variant the "
-              "model's signature table left without symptoms", AssertionError)
 def test_defect_f_kb_build_names_the_expert_layer_for_a_broken_model(capsys, workdir):
     d = workdir()
     text = shipped("models/reference-engine.yaml").read_text(encoding="utf-8")

@@ -37,6 +37,8 @@ if TYPE_CHECKING:
 
 MAX_CSV_BYTES = 20_000_000_000
 MAX_HEADER_CHARS = 65_536
+MIN_STEP_S = 0.01           # the monitor's fastest sampling (100 Hz)
+MAX_TIME_S = 1e11           # |time| the monitor takes, in seconds (Unix times are about 1.8e9)
 CHUNK_ROWS = 8192          # rows per chunk: bounded memory (about 200 MB for a file of any size)
 _MISSING = ("", "NaN", "nan", "NAN", "NA", "null")
 
@@ -139,6 +141,18 @@ class _Converter:
             if self.monotonic:
                 self.warned.append(msg)
             self.monotonic = False
+        elif self.require_monotonic:
+            # what the monitor takes (its memories count samples): at most 100 per second, and
+            # times it can add periods to
+            short = (time - prev) < MIN_STEP_S
+            huge = np.abs(time) > MAX_TIME_S
+            if short.any() or huge.any():
+                k = int(np.argmax(short | huge))
+                raise InputError(
+                    f"{src}:{lines[k]}: time {time[k]:g}: " + (
+                        f"a step of {time[k] - prev[k]:g} s; the monitor takes at most "
+                        f"{1 / MIN_STEP_S:g} samples per second (resample faster data first)"
+                        if short[k] else f"beyond +-{MAX_TIME_S:g} s"))
         self.rows_before += n
         if n:
             self.last_time = float(time[-1])

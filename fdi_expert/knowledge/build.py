@@ -8,6 +8,8 @@ variant with a known id overrides the symptoms it lists, channel by channel; new
 
 from __future__ import annotations
 
+import math
+
 import copy
 from typing import Any
 
@@ -71,6 +73,14 @@ def simulated_layer(model: EngineModel, channels: tuple[str, ...], *,
                            "model_sha256": model.file.sha256, "variation": sig.variation,
                            "sensitivity_per_percent": {ch: round(s, 4) for ch, s in sens.items()}},
         })
+    empty = [v["id"] for f in faults.values() for v in f["variants"] if not v["symptoms"]]
+    sensitivities = [abs(x) for sig in rows for x in sig.sensitivity.values()]
+    if empty or not all(math.isfinite(x) for x in sensitivities):
+        what = (f"fault variant(s) {', '.join(empty)} move no channel" if empty else
+                "a sensitivity is not a finite number")
+        raise KnowledgeBaseError(f"{model.file.path or model.file.name}: {what} on this model's "
+                                 "signature table (eq. 1-14 with its constants); the model is "
+                                 "implausible, check its constants (or identify it again)")
     for f in faults.values():
         k = len(f["variants"])
         for var in f["variants"]:

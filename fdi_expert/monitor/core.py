@@ -49,7 +49,7 @@ from ..channels import CHANNELS, ESTIMATED, INPUTS, TEMPERATURES
 from ..diagnosis import ANOMALY, FAULT, Diagnoser
 from ..errors import InputError
 from ..filters import recursion
-from ..io.series import numeric_column
+from ..io.series import MAX_TIME_S, MIN_STEP_S, numeric_column
 from ..model.correction import FADE_SCALE
 from ..validation import REASONS, TEXT, series_codes
 from .calibration import MemoryCalibration, calibrate, white_uncertainty
@@ -108,10 +108,30 @@ class Monitor:
     def load_state(self, state: Mapping[str, Any], *, source: str = "state") -> None:
         """Continue from a saved state (it must come from the same model, knowledge base,
         threshold and settings)."""
+        if not isinstance(state, Mapping):
+            raise InputError(f"{source}: not a monitor state (expected a mapping, got "
+                             f"{type(state).__name__})")
         st = MonitorState.from_dict(dict(state), identity=self.identity(), source=source)
         C = len(self.channels)
         if len(st.y) != 2 or any(len(r) != C for r in st.y) or len(st.lag) != len(self._temp):
             raise InputError(f"{source}: the state does not match this knowledge base's channels")
+        big = 2 ** 62
+        counts_ok = all(0 <= v < big for v in (*[x for r in st.k for x in r], *st.ref_n,
+                                               st.run_on, st.run_off, st.run_anomaly,
+                                               st.n_rows, *st.counts.values()))
+        sizes = {"k": (len(st.k) == 2 and all(len(r) == C for r in st.k)),
+                 "counts": counts_ok,
+                 "ma_prev": len(st.ma_prev) == 2, "normal_since": len(st.normal_since) == C,
+                 "anchor": len(st.anchor) in (0, 2),
+                 "reference": len(st.reference) in (0, C) and len(st.ref_sum) == len(
+                     st.reference) and len(st.ref_n) == len(st.reference),
+                 "ma_speed": len(st.ma_speed) == len(st.ma_rack),
+                 "dts": len(st.dts) <= PERIOD_SAMPLES and all(x > 0 for x in st.dts),
+                 "n_rows": st.n_rows >= 0}
+        bad = [k for k, ok in sizes.items() if not ok]
+        if bad:
+            raise InputError(f"{source}: damaged monitor state ({', '.join(bad)} of the wrong "
+                             "size or value)")
         with self._feed:
             self._state = st
 
@@ -189,17 +209,26 @@ class Monitor:
                              f"{type(time).__name__}") from None
         if t.ndim != 1:
             raise InputError(f"time: expected one value per sample, got shape {t.shape}")
-        if not np.all(np.isfinite(t)):
-            i = int(np.argmax(~np.isfinite(t)))
-            raise InputError(f"time[{i}]: expected a finite number of seconds")
+        if not np.all(np.isfinite(t)) or np.any(np.abs(t) > MAX_TIME_S):
+            i = int(np.argmax(~np.isfinite(t) | (np.abs(t) > MAX_TIME_S)))
+            raise InputError(f"time[{i}]: expected a finite number of seconds within "
+                             f"+-{MAX_TIME_S:g} (Unix times included)")
         if t.size > 1 and not np.all(np.diff(t) > 0):
             i = int(np.argmax(~(np.diff(t) > 0))) + 1
             raise InputError(f"time[{i}]: {t[i]:g} does not increase (previous {t[i - 1]:g}); "
                              "expected strictly increasing time")
+        if t.size > 1 and np.any(np.diff(t) < MIN_STEP_S):
+            i = int(np.argmax(np.diff(t) < MIN_STEP_S)) + 1
+            raise InputError(f"time[{i}]: a step of {t[i] - t[i - 1]:g} s; the monitor takes "
+                             f"at most {1 / MIN_STEP_S:g} samples per second (resample faster "
+                             "data first)")
         last = None if fresh else self._state.last_time
         if last is not None and t.size and t[0] <= last:
             raise InputError(f"time[0]: {t[0]:g} is not after the last time fed ({last:g}); "
                              "expected strictly increasing time")
+        if last is not None and t.size and t[0] - last < MIN_STEP_S:
+            raise InputError(f"time[0]: a step of {t[0] - last:g} s from the last time fed; the "
+                             f"monitor takes at most {1 / MIN_STEP_S:g} samples per second")
         if not isinstance(samples, Mapping):
             raise InputError(f"samples: expected a mapping of channel -> values, got "
                              f"{type(samples).__name__}")
@@ -207,8 +236,14 @@ class Monitor:
         for ch, v in samples.items():
             if ch not in CHANNELS:
                 continue
-            arr = numeric_column(np.atleast_1d(v) if scalar or np.ndim(v) == 0 else v,
-                                 source="samples", name=str(ch))
+            try:
+                arr = numeric_column(np.atleast_1d(v) if scalar or np.ndim(v) == 0 else v,
+                                     source="samples", name=str(ch))
+            except InputError:
+                raise
+            except (ValueError, TypeError):
+                raise InputError(f"samples[{ch!r}]: expected a number or a flat sequence of "
+                                 "numbers, one per time") from None
             if arr.size != t.size:
                 raise InputError(f"samples[{ch!r}]: {arr.size} value(s) for {t.size} time(s); "
                                  "expected one value per time")

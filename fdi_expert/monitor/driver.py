@@ -56,11 +56,18 @@ def load_run_state(path: str | Path, mon: Monitor) -> tuple[int | None, str | No
     if not isinstance(d, dict) or d.get("kind") != RUN_KIND or d.get("version") != RUN_VERSION:
         raise InputError(f"{p}: not a monitor state file (expected kind '{RUN_KIND}', version "
                          f"{RUN_VERSION})")
-    mon.load_state(d.get("monitor", {}), source=str(p))
     out = d.get("out_bytes")
     origin = d.get("time_origin")
-    return (int(out) if out is not None else None,
-            str(origin) if origin is not None else None)
+    if out is not None and (isinstance(out, bool) or not isinstance(out, int) or out < 0):
+        raise InputError(f"{p}: out_bytes: expected a whole number of bytes (0 or more), got "
+                         f"{out!r}")
+    if origin is not None and not isinstance(origin, str):
+        raise InputError(f"{p}: time_origin: expected an ISO 8601 time or null, got {origin!r}")
+    if not isinstance(d.get("monitor"), dict):
+        raise InputError(f"{p}: monitor: expected the monitor's state (an object), got "
+                         f"{type(d.get('monitor')).__name__}")
+    mon.load_state(d["monitor"], source=str(p))
+    return out, origin
 
 
 def save_run_state(path: str | Path, mon: Monitor, *, out_bytes: int | None,

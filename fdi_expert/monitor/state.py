@@ -147,7 +147,7 @@ class MonitorState:
                 run_anomaly=int(d["run_anomaly"]),
                 episode=episode, counts={str(a): int(b) for a, b in d["counts"].items()},
                 first_seen={str(a): float(b) for a, b in d["first_seen"].items()})
-        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as exc:
             raise InputError(f"{source}: damaged monitor state ({type(exc).__name__}: {exc})") \
                 from None
 
