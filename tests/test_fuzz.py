@@ -1409,3 +1409,85 @@ def test_defect_f_kb_build_names_the_expert_layer_for_a_broken_model(capsys, wor
     code, out, err = cli(capsys, "kb", "build", "--model", model, "--out", d / "kb.yaml")
     assert code == 2
     check_contract(code, out, err, names=(model,), outputs=(d / "kb.yaml",))
+
+
+# -- troubleshoot and report --------------------------------------------------------------------
+
+ANSWERS = ["found", "not_found", "high", "normal", "low", "worn", "good", "skip", "quit", "",
+           "?", "found=1", "\x00", "é", "fails", "disagrees", "x" * 300]
+
+
+@fuzz(60)
+@given(data=st.data())
+def test_troubleshoot_takes_any_snapshot_and_any_answers(capsys, workdir, base_measurements,
+                                                         data, monkeypatch):
+    import io
+    d = workdir()
+    snap = d / "snap.json"
+    snap.write_bytes(data.draw(snapshot_files(base_measurements), label="file"))
+    answers = data.draw(st.lists(st.one_of(st.sampled_from(ANSWERS), st.text(max_size=8)),
+                                 max_size=6), label="answers")
+    monkeypatch.setattr(sys, "stdin", io.StringIO("".join(a.replace("\n", " ") + "\n"
+                                                          for a in answers)))
+    fmt = data.draw(st.sampled_from(["json", "text"]), label="format")
+    args = ["troubleshoot", snap, "--format", fmt]
+    obs = data.draw(st.lists(st.sampled_from(["leak_inspection=found", "leak_inspection=maybe",
+                                              "nope=found", "filter_dp_reading", "=",
+                                              "fuel_sample=in_spec"]), max_size=2),
+                    label="observe")
+    for o in obs:
+        args += ["--observe", o]
+    stop = data.draw(st.sampled_from([None, "0.5", "0.99", "1.5", "nan", "x"]), label="stop")
+    if stop is not None:
+        args += [f"--stop-at={stop}"]
+    before = listing(d)
+    code, out, err = cli(capsys, *args)
+    names = (snap, "--observe", "--stop-at", "leak_inspection", "nope", "fuel_sample",
+             "filter_dp_reading", "=")
+    check_contract(code, out, err, names=names, json_out=fmt == "json", before=before,
+                   workdir=d)
+    if code == 0 and fmt == "json":
+        t = strict_json(out)
+        assert t["conclusion"] is None or t["conclusion"]["probability"] >= 0.5
+
+
+@pytest.fixture(scope="module")
+def results_csv(tmp_path_factory, healthy_rows):
+    import io
+    from contextlib import redirect_stderr, redirect_stdout
+    from fdi_expert.io.series import write_csv
+    d = tmp_path_factory.mktemp("results")
+    cols, values = healthy_rows
+    write_csv(d / "s.csv", {c: values[:, j] for j, c in enumerate(cols)})
+    with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
+        assert main(["monitor", str(d / "s.csv"), "--out", str(d / "r.csv"),
+                     "--no-progress"]) == 0
+    return (d / "r.csv").read_text(encoding="utf-8")
+
+
+@fuzz(40)
+@given(data=st.data())
+def test_report_takes_any_results_table(capsys, workdir, results_csv, data):
+    d = workdir()
+    lines = results_csv.splitlines()
+    n_mut = data.draw(st.integers(0, 3), label="mutations")
+    for _ in range(n_mut):
+        i = data.draw(st.integers(0, len(lines) - 1), label="line")
+        cells = lines[i].split(",")
+        j = data.draw(st.integers(0, len(cells) - 1), label="cell")
+        cells[j] = data.draw(st.one_of(st.sampled_from(["", "nan", "fault", "x", "1e400", "-1",
+                                                        "\"", "F9", "2026-13-01"]),
+                                       st.text(max_size=5)), label="value")
+        lines[i] = ",".join(cells)
+    if data.draw(st.booleans(), label="truncate"):
+        lines = lines[:data.draw(st.integers(0, len(lines)), label="keep")]
+    src = d / "r.csv"
+    src.write_text("\n".join(lines) + "\n", encoding="utf-8", errors="surrogatepass")
+    out = d / "report.html"
+    before = listing(d)
+    code, stdout, err = cli(capsys, "report", src, "--html", out)
+    check_contract(code, stdout, err, names=(src,), before=before, workdir=d, outputs=(out,))
+    if code == 0:
+        import xml.etree.ElementTree as ET
+        text = out.read_text(encoding="utf-8")
+        ET.fromstring(text[text.index("<html"):])          # well-formed, whatever the input
