@@ -470,13 +470,16 @@ def _cmd_troubleshoot(a: Any) -> int:
     if d.status == "indeterminate":
         emit("No diagnosis: nothing to troubleshoot from this snapshot.")
         if a.format == "json":
-            _print(dumps(session.to_dict(), indent=2))
+            doc = session.to_dict()
+            doc["ended"] = "indeterminate"
+            _print(dumps(doc, indent=2))
         return 1 if "indeterminate" in _fail_set(a) else 0
     ended = "answers ended"
     while True:
         c = session.conclusion
         if c is not None:
-            who = "no fault" if c[0] == "no_fault" else f"{c[0]} {dx.kb.fault(c[0]).name}"
+            who = ("no fault (a healthy engine and sensors)" if c[0] == "no_fault"
+                   else f"{c[0]} {dx.kb.fault(c[0]).name}")
             emit(f"\nCONCLUSION: {who}, p = {c[1]:.2f}, after {len(session.steps)} check(s), "
                  f"{session.minutes:g} min")
             ended = ""
@@ -497,6 +500,8 @@ def _cmd_troubleshoot(a: Any) -> int:
         if answer == "skip":
             session.skip(chk.id)
             continue
+        match = {o.lower(): o for o in chk.outcomes}
+        answer = match.get(answer.lower(), answer)         # FOUND is found
         if answer not in chk.outcomes:
             emit(f"  '{answer}' is not an outcome of {chk.id}; expected one of "
                  f"{', '.join(chk.outcomes)}, skip or quit")
@@ -507,10 +512,15 @@ def _cmd_troubleshoot(a: Any) -> int:
         emit("  now: " + ", ".join(f"{'no fault' if k == 'no_fault' else k} {p[k]:.2f}"
                                    for k in top))
     if ended:
+        made = [f"{s.check}={s.outcome}" for s in session.steps if s.outcome != "skip"]
+        skipped = [s.check for s in session.steps if s.outcome == "skip"]
         emit(f"Session ended ({ended}) without a conclusion at {a.stop_at:g}; checks made: "
-             + (", ".join(f"{s.check}={s.outcome}" for s in session.steps) or "none"))
+             + (", ".join(made) or "none") + (f"; skipped: {', '.join(skipped)}" if skipped
+                                              else ""))
     if a.format == "json":
-        _print(dumps(session.to_dict(), indent=2))
+        doc = session.to_dict()
+        doc["ended"] = ended or "conclusion"
+        _print(dumps(doc, indent=2))
     return 1 if ended and _fail_set(a) & {"fault", "anomaly", "indeterminate", "sensor"} else 0
 
 

@@ -297,9 +297,13 @@ def test_troubleshoot_ends_cleanly_when_the_answers_end(run_cli):
     assert code == 0, err
     t = strict(out)
     assert t["conclusion"] is None and [s["outcome"] for s in t["steps"]] == ["not_found"]
+    assert t["ended"] == "answers ended"
     assert t["minutes"] == 20 and "answers ended" in err
-    code, out, err = run_cli("troubleshoot", LEAK, "--fail-on", "fault", input="quit\n")
+    code, out, err = run_cli("troubleshoot", LEAK, "--fail-on", "fault", input="skip\nquit\n")
     assert code == 1 and "Session ended (quit)" in out
+    assert "checks made: none; skipped: leak_inspection" in out
+    code, out, err = run_cli("troubleshoot", LEAK, input="FOUND\n")    # any case
+    assert code == 0 and "CONCLUSION: F6" in out
 
 
 def test_troubleshoot_json_transcript_with_a_conclusion(run_cli):
@@ -307,6 +311,7 @@ def test_troubleshoot_json_transcript_with_a_conclusion(run_cli):
     assert code == 0, err
     t = strict(out)
     assert t["conclusion"]["hypothesis"] == "F3" and t["conclusion"]["probability"] >= 0.95
+    assert t["ended"] == "conclusion"
     assert t["steps"][0]["check"] == "filter_dp_reading" and t["diagnosis"]["status"] == "fault"
     assert "Outcome of filter_dp_reading" in err         # the dialogue went to stderr
 

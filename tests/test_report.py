@@ -126,6 +126,17 @@ def test_bad_results_are_one_line_exit_2_and_nothing_written(run_cli_module, tmp
     assert not out.exists()
 
 
+def test_report_refuses_a_directory_an_empty_file_and_binary_junk(run_cli_module, tmp_path):
+    (tmp_path / "d").mkdir()
+    (tmp_path / "empty.csv").write_text("")
+    (tmp_path / "junk.csv").write_bytes(bytes(range(128, 256)))
+    for name, match in (("d", "is a directory"), ("empty.csv", "empty file"),
+                        ("junk.csv", "not UTF-8 text")):
+        code, _o, err = run_cli_module("report", tmp_path / name, "--html", tmp_path / "r.html")
+        assert code == 2 and err.count("\n") == 1 and match in err, err
+        assert not (tmp_path / "r.html").exists()
+
+
 def test_report_refuses_a_wrong_suffix_and_a_missing_file(run_cli_module, bench, tmp_path):
     code, _o, err = run_cli_module("report", bench["results"], "--html", tmp_path / "r.txt")
     assert code == 2 and "--html" in err and ".html" in err

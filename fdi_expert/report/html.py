@@ -45,8 +45,13 @@ def read_results(path: str | Path) -> Results:
     import pandas as pd
     src = str(path)
     p = Path(src)
+    if p.is_dir():
+        raise InputError(f"{src}: is a directory; expected the results file of "
+                         "'fdi-expert monitor' (CSV or Parquet)")
     if not p.is_file():
         raise InputError(f"{src}: no such file")
+    if p.stat().st_size == 0:
+        raise InputError(f"{src}: empty file; expected the results of 'fdi-expert monitor'")
     try:
         if src.lower().endswith(".parquet"):
             df = pd.read_parquet(p)
@@ -54,7 +59,13 @@ def read_results(path: str | Path) -> Results:
             df = pd.read_csv(p, dtype={"status": str, "top_fault": str, "group": str,
                                        "note": str}, keep_default_na=False,
                              na_values=[""], low_memory=False)
-    except (ValueError, OSError, UnicodeDecodeError, pd.errors.ParserError) as exc:
+    except UnicodeDecodeError:
+        raise InputError(f"{src}: not UTF-8 text; expected the results of 'fdi-expert monitor' "
+                         "(CSV or Parquet)") from None
+    except pd.errors.EmptyDataError:
+        raise InputError(f"{src}: no header row; expected the results of 'fdi-expert monitor'"
+                         ) from None
+    except (ValueError, OSError, pd.errors.ParserError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise InputError(f"{src}: not a results table ({first})") from None
     need = ["time", "status", "p_no_fault", "top_fault", "group"]
