@@ -1183,8 +1183,10 @@ def test_the_installed_command_on_a_bad_scenario_and_model(tmp_path):
     ("base-60", "a: " + "1:" * 3000 + "0\n", r"x\.yaml:1: bad YAML value .*beyond any float"),
     ("control-character", "a: 1\nb:\x00 2\n", r"x\.yaml:2: malformed YAML: character U\+0000 is "
                                                 r"not allowed"),
-    ("deep-nesting", "a: " + "[" * 2000 + "]" * 2000 + "\n", r"x\.yaml:1: nested more than 64 "
-                                                                r"levels deep"),
+    # ours, or PyYAML's own limit (6.0.4 and later parse no deeper than their maximum)
+    ("deep-nesting", "a: " + "[" * 2000 + "]" * 2000 + "\n",
+     r"x\.yaml:1: (nested more than 64 levels deep|malformed YAML: exceeded maximum nesting "
+     r"depth)"),
 ], ids=lambda v: v if isinstance(v, str) and len(v) < 20 else None)
 def test_fixed_yaml_values_python_cannot_hold_are_one_line_errors(capsys, workdir, name, text,
                                                                   match):

@@ -110,6 +110,9 @@ class MonitorState:
             raise InputError(f"{source}: state version {d.get('version')!r} is not supported; "
                              f"expected {STATE_VERSION}")
         saved = d.get("identity", {})
+        if not isinstance(saved, dict):
+            raise InputError(f"{source}: damaged monitor state (identity: expected an object, "
+                             f"got {type(saved).__name__})")
         for key, value in identity.items():
             if saved.get(key) != value:
                 raise InputError(f"{source}: the state was saved with {key} {saved.get(key)!r}; "
