@@ -205,12 +205,15 @@ def test_p_over_c_order_is_heckermans(dx, leak):
 
 
 def test_a_healthy_snapshot_gets_no_checks_unless_asked(dx):
+    from fdi_expert.report.text import format_checks
     snap = json.loads(shipped("examples/snapshot.json").read_text())
     d = dx.diagnose(snap)
-    if d.status == "normal":
-        assert d.next_checks == ()
-    d = dx.diagnose(snap, observations={"leak_inspection": "not_found"})
-    assert d.observed == {"leak_inspection": "not_found"}
+    assert d.status == "normal" and d.next_checks == ()
+    d = dx.diagnose(snap, observations={"leak_inspection": "found"})
+    assert d.observed == {"leak_inspection": "found"} and d.next_checks
+    # no fault is already above 0.95 whatever comes out: nothing to "settle"
+    text = "\n".join(format_checks(d))
+    assert "either outcome leaves no fault in front" in text and "settles it" not in text
 
 
 def test_unknown_check_or_outcome_is_an_input_error(dx, leak):

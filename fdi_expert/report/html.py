@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..monitor.result import Episode, MonitorResult, format_time
-from .text import detail_text
+from .text import _settled, detail_text
 
 STATUS_COLOURS = {"normal": "#4daf4a", "fault": "#e41a1c", "anomaly": "#377eb8",
                   "indeterminate": "#bdbdbd"}
@@ -331,8 +331,8 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
             chk = "".join(
                 f"<li><b>{esc(a.check.name)}</b> [{esc(a.id)}], {a.check.minutes:g} min"
                 f"{', engine stopped' if a.check.engine_stopped else ''}: "
-                + (f"settles it with probability {a.p_settles:.2f}; " if a.p_settles >= 0.005
-                   else "")
+                + (f"settles it with probability {a.p_settles:.2f}; "
+                   if a.p_settles >= 0.005 and not _settled(a) else "")
                 + "; ".join(f"{esc(o.outcome)} (p {o.probability:.2f}) leaves "
                             f"{esc('no fault' if o.leading == 'no_fault' else o.leading)} "
                             f"{o.leading_probability:.2f}" for o in a.outcomes)

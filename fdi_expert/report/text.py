@@ -107,6 +107,14 @@ def _lead(o: Any) -> str:
     return f"{who} {o.leading_probability:.2f}"
 
 
+def _settled(a: Any, at: float = 0.95) -> bool:
+    """Every outcome leaves the same hypothesis in front, and it is already above ``at`` (its
+    probability now is the outcomes' weighted mean): the check would not settle anything."""
+    leads = {o.leading for o in a.outcomes}
+    now = sum(o.probability * o.leading_probability for o in a.outcomes)
+    return len(leads) == 1 and now >= at
+
+
 def format_checks(d: Any, *, more: int = 2) -> list[str]:
     """The checks entered and the next best check, for the text report."""
     lines: list[str] = []
@@ -117,8 +125,10 @@ def format_checks(d: Any, *, more: int = 2) -> list[str]:
     a = d.next_checks[0]
     c = a.check
     lines += ["", f"Next check: {c.name} [{c.id}], {_cost(c)}",
-              f"  settles it with probability {a.p_settles:.2f} (expected gain "
-              f"{a.expected_gain_bits:.2f} bits, {a.gain_per_minute:.3f} bits/min)",
+              (f"  either outcome leaves {_lead(a.outcomes[0]).rsplit(' ', 1)[0]} in front"
+               if _settled(a) else f"  settles it with probability {a.p_settles:.2f}")
+              + f" (expected gain {a.expected_gain_bits:.2f} bits, "
+                f"{a.gain_per_minute:.3f} bits/min)",
               "  if " + "; if ".join(f"{o.outcome} (p {o.probability:.2f}): {_lead(o)}"
                                       for o in a.outcomes),
               textwrap.fill(c.procedure, 96, initial_indent="  how: ",
