@@ -252,7 +252,7 @@ class Diagnoser:
         s(self, "threshold", _check_threshold(threshold))
         net = compile_network(kb)
         s(self, "net", net)
-        s(self, "checks", compile_checks(kb, net))
+        s(self, "checks", compile_checks(kb.checks, net))
         iso = isolability(kb)
         s(self, "isolability", iso)
         s(self, "groups", {f: iso.group_of(f) for f in iso.faults})
@@ -481,7 +481,16 @@ class Diagnoser:
                  time: float | str | None = None, engine_id: str | None = None,
                  observations: Mapping[str, str] | None = None,
                  settle_at: float = SETTLE_AT) -> Diagnosis:
-        """Diagnose one snapshot.
+        """Diagnose one snapshot (:meth:`assess` without the joint posterior)."""
+        return self.assess(measurements, time=time, engine_id=engine_id,
+                           observations=observations, settle_at=settle_at)[0]
+
+    def assess(self, measurements: Mapping[str, Any] | Snapshot | Any, *,
+               time: float | str | None = None, engine_id: str | None = None,
+               observations: Mapping[str, str] | None = None,
+               settle_at: float = SETTLE_AT) -> tuple[Diagnosis, np.ndarray | None]:
+        """Diagnose one snapshot; returns the :class:`Diagnosis` and the joint posterior over
+        (H, C) behind it, flattened (None when the snapshot is indeterminate).
 
         ``measurements`` is a mapping of channel values (numbers, numpy scalars or None), a
         pandas Series indexed by channel, a parsed :class:`~fdi_expert.io.snapshot.Snapshot`,
@@ -508,8 +517,10 @@ class Diagnoser:
         data = {ch: np.array([v]) for ch, v in snap.measurements.items()}
         if not data:
             data = {"engine_speed": np.array([np.nan])}
-        return self._record(self.evaluate(data, extra_log=extra), 0, snap, observed=obs,
-                            extra_log=extra, settle_at=settle_at)
+        out = self.evaluate(data, extra_log=extra)
+        joint = self.joint_posterior(out, 0, extra) if out.determinate[0] else None
+        return (self._record(out, 0, snap, observed=obs, joint=joint, settle_at=settle_at),
+                joint)
 
     def diagnose_frame(self, frame: pd.DataFrame | Mapping[str, Any], *,
                        threads: int | None = None) -> pd.DataFrame:
@@ -583,7 +594,7 @@ class Diagnoser:
         return tuple(a for a in ranked if a.expected_gain_bits >= MIN_GAIN_BITS), tuple(order)
 
     def _record(self, out: Evaluation, i: int, snap: Snapshot, *,
-                observed: Mapping[str, str] | None = None, extra_log: np.ndarray | None = None,
+                observed: Mapping[str, str] | None = None, joint: np.ndarray | None = None,
                 settle_at: float = SETTLE_AT) -> Diagnosis:
         kb = self.kb
         warnings = list(snap.warnings)
@@ -647,9 +658,8 @@ class Diagnoser:
         order: tuple[dict[str, Any], ...] = ()
         concern = status in ("fault", "anomaly") or observed or any(
             r.probability >= 0.5 for r in (*sensors, *conditions))
-        if determinate and self.kb.checks and concern:
-            advice, order = self.advise(self.joint_posterior(out, i, extra_log),
-                                        done=tuple(observed or ()), settle_at=settle_at)
+        if joint is not None and self.kb.checks and concern:
+            advice, order = self.advise(joint, done=tuple(observed or ()), settle_at=settle_at)
         f = float(out.common_mode[i]) if determinate else 0.0
         lim = self.common_mode.limit
         if abs(f) >= 1.0:

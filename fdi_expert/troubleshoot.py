@@ -10,7 +10,7 @@ likelihoods, to compare orders of checks.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -60,27 +60,9 @@ class Session:
         self._refresh()
 
     def _refresh(self) -> None:
-        self.diagnosis = self.dx.diagnose(self.snapshot, observations=self.observations,
-                                          settle_at=self.stop_at)
-        if self.diagnosis.status == "indeterminate":
-            self.joint = None
-            return
-        data = {ch: np.array([v]) for ch, v in self.diagnosis_input().items()}
-        from .reasoning.checks import log_evidence
-        extra = log_evidence(self.dx.checks, self.observations)
-        out = self.dx.evaluate(data, extra_log=extra)
-        self.joint = self.dx.joint_posterior(out, 0, extra)
-
-    def diagnosis_input(self) -> Mapping[str, float]:
-        from .io.snapshot import Snapshot, snapshot_from_mapping, snapshot_from_obj
-        s = self.snapshot
-        if isinstance(s, Snapshot):
-            snap = s
-        elif isinstance(s, Mapping) and "measurements" in s:
-            snap = snapshot_from_obj(dict(s), "<input>", "")
-        else:
-            snap = snapshot_from_mapping(s)
-        return snap.measurements
+        self.diagnosis, self.joint = self.dx.assess(self.snapshot,
+                                                    observations=self.observations,
+                                                    settle_at=self.stop_at)
 
     @property
     def probabilities(self) -> dict[str, float]:

@@ -166,11 +166,7 @@ def _snapshots(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, 
         out.append(f"  power {100 * u['severity']:g} % low alone ({u['n']}): reported "
                    f"{F.pct(r, p + ('unexplained', 'reported'))} (as an unexplained anomaly "
                    f"{F.pct(r, p + ('unexplained', 'as_anomaly'))})")
-    if s.get("per_severity"):
-        out.append("  by severity: " + ", ".join(
-            f"{k}: det {F.pct(r, p + ('per_severity', k, 'detection_rate'))} iso "
-            f"{F.pct(r, p + ('per_severity', k, 'isolation_accuracy'))}"
-            for k in s["per_severity"]))
+    out += _per_severity(F, r, p, s)
     out.append("  confusion (rows: true fault; columns: flagged as)")
     labels = list(next(iter(s["confusion"].values())).keys())
     out.append("           " + " ".join(f"{lab[:8]:>10}" for lab in labels))
@@ -178,6 +174,17 @@ def _snapshots(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, 
         out.append(f"  {f:<8} " + " ".join(f"{F.num(r, p + ('confusion', f, lab)):>10}"
                                            for lab in labels))
     return out
+
+
+def _per_severity(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, Any]
+                  ) -> list[str]:
+    """The by-severity line of snapshots and of monitor runs (none when absent)."""
+    if not s.get("per_severity"):
+        return []
+    return ["  by severity: " + ", ".join(
+        f"{k}: det {F.pct(r, p + ('per_severity', k, 'detection_rate'))} iso "
+        f"{F.pct(r, p + ('per_severity', k, 'isolation_accuracy'))}"
+        for k in s["per_severity"])]
 
 
 def _series(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, Any]) -> list[str]:
@@ -191,9 +198,5 @@ def _series(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, Any
         out.append(f"  {f:<6} {F.pct(r, q + ('detection_rate',)):>10} "
                    f"{F.pct(r, q + ('isolation_accuracy',)):>10}  "
                    f"{F.num(r, q + ('median_delay_s',))} / {F.num(r, q + ('max_delay_s',))} s")
-    if s.get("per_severity"):
-        out.append("  by severity: " + ", ".join(
-            f"{k}: det {F.pct(r, p + ('per_severity', k, 'detection_rate'))} iso "
-            f"{F.pct(r, p + ('per_severity', k, 'isolation_accuracy'))}"
-            for k in s["per_severity"]))
+    out += _per_severity(F, r, p, s)
     return out

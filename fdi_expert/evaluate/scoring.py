@@ -230,10 +230,9 @@ def _true_state(dx: Diagnoser, spec: Any) -> int | None:
     from ..knowledge.build import variant_id
     if isinstance(spec, FaultSpec) and spec.fault != "P":
         vid = variant_id(spec)
-    elif isinstance(spec, SensorDrift):
-        ch = spec.channel
-        tag = ch.replace("exhaust_temp_", "").replace("turbine_inlet_temp_", "turbine_")
-        vid = f"S1.{tag}.{spec.direction}"
+    elif isinstance(spec, SensorDrift):        # the sensor variant with the drift's detail
+        vid = next((v.id for f in dx.sensor_faults for v in dx.kb.fault(f).variants
+                    if v.detail == spec.detail()), "")
     else:
         return None
     hyps = dx.net.hypotheses

@@ -27,8 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..knowledge.base import KnowledgeBase
-from ..knowledge.checks import DEFAULT_KEY, NO_FAULT_KEY, Check
+from ..knowledge.checks import NO_FAULT_KEY, Check
 from .compiled import NO_FAULT, CompiledNetwork
 
 SETTLE_AT = 0.95         # a check "settles it" when an outcome leaves one fault above this
@@ -48,25 +47,26 @@ class CompiledChecks:
         raise KeyError(cid)
 
 
-def compile_checks(kb: KnowledgeBase, net: CompiledNetwork) -> CompiledChecks:
+def compile_checks(checks: tuple[Check, ...], net: CompiledNetwork) -> CompiledChecks:
+    """The checks of a knowledge base (validated: every state has a row) on its network."""
     H, K = len(net.hypotheses), len(net.conditions)
     lik = []
-    for c in kb.checks:
+    for c in checks:
         if c.about == "conditions":
-            rows = [c.likelihood(net.conditions[k], net.condition_of[k]) for k in range(K)]
-            per = np.array([r if r is not None else c.likelihoods[DEFAULT_KEY] for r in rows])
+            per = np.array([c.likelihood(net.conditions[k], net.condition_of[k])
+                            for k in range(K)])
             L = np.repeat(per[None, :, :], H, axis=0)               # (H, K, n_out)
         else:
-            rows = [c.likelihood(NO_FAULT_KEY if h == 0 else net.hypotheses[h],
-                                 NO_FAULT_KEY if h == 0 else net.fault_of[h]) for h in range(H)]
-            per = np.array([r if r is not None else c.likelihoods[DEFAULT_KEY] for r in rows])
+            per = np.array([c.likelihood(NO_FAULT_KEY, NO_FAULT_KEY)]
+                           + [c.likelihood(net.hypotheses[h], net.fault_of[h])
+                              for h in range(1, H)])
             L = np.repeat(per[:, None, :], K, axis=1)               # (H, K, n_out)
         lik.append(L.reshape(H * K, len(c.outcomes)))
     targets = (NO_FAULT,) + net.faults
     T = np.zeros((H, len(targets)))
     T[0, 0] = 1.0
     T[1:, 1:] = net.to_fault[1:]
-    return CompiledChecks(tuple(kb.checks), tuple(lik), targets, np.repeat(T, K, axis=0))
+    return CompiledChecks(tuple(checks), tuple(lik), targets, np.repeat(T, K, axis=0))
 
 
 def parse_observation(text: str, *, where: str = "--observe") -> tuple[str, str]:

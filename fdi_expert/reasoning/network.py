@@ -84,20 +84,19 @@ def to_pgmpy(net: CompiledNetwork, checks: Any = None):
             cpds.append(TabularCPD(ch, 3, values, evidence=[HYPOTHESIS],
                                    evidence_card=[len(hyp_states)],
                                    state_names={ch: list(STATES), HYPOTHESIS: hyp_states}))
-    for chk in checks or ():
+    from .checks import compile_checks
+    cc = compile_checks(tuple(checks or ()), net)
+    for chk, lik in zip(cc.checks, cc.lik):
         node = check_node(chk.id)
+        L = lik.reshape(len(hyp_states), len(cond_states), len(chk.outcomes))
         if chk.about == "conditions":
             if not with_c:
                 continue
-            parent, ids, of, states = CONDITIONS, net.conditions, net.condition_of, cond_states
-            keys = [(ids[k], of[k]) for k in range(len(ids))]
+            parent, states, rows = CONDITIONS, cond_states, L[0]
         else:
-            parent, states = HYPOTHESIS, hyp_states
-            keys = [("no_fault", "no_fault")] + [(net.hypotheses[h], net.fault_of[h])
-                                                 for h in range(1, len(net.hypotheses))]
-        rows = [chk.likelihood(v, f) or chk.likelihoods["default"] for v, f in keys]
+            parent, states, rows = HYPOTHESIS, hyp_states, L[:, 0]
         bn.add_edge(parent, node)
-        cpds.append(TabularCPD(node, len(chk.outcomes), np.array(rows, dtype=float).T,
+        cpds.append(TabularCPD(node, len(chk.outcomes), rows.T,
                                evidence=[parent], evidence_card=[len(states)],
                                state_names={node: list(chk.outcomes), parent: states}))
     bn.add_cpds(*cpds)

@@ -98,13 +98,11 @@ def read_results(path: str | Path) -> Results:
         i = int(np.flatnonzero(~np.isfinite(t))[0])
         raise InputError(f"{src}:{i + 2}: time is not a number")
 
+    from ..io.series import _numeric
+    lines = 2 + np.arange(len(df))
+
     def numbers(col: str) -> np.ndarray:
-        v = pd.to_numeric(df[col], errors="coerce")
-        bad = v.isna() & df[col].notna()
-        if bad.any():
-            i = int(np.flatnonzero(bad.to_numpy())[0])
-            raise InputError(f"{src}:{i + 2}: column {col}: {df[col].iloc[i]!r} is not a number")
-        return v.to_numpy(dtype=float)
+        return _numeric(df[col], src, col, lines)
 
     pcols = [c for c in df.columns if c.startswith("p_") and c != "p_no_fault"]
     faults = tuple(c[2:] for c in pcols if re.fullmatch(r"p_F\d+", c))
