@@ -465,8 +465,7 @@ def _cmd_troubleshoot(a: Any) -> int:
 
     d = session.diagnosis
     assert d is not None
-    emit(format_diagnosis(d, dx.kb, splits=dx.isolability.splits).split("\nNext check:")[0]
-         .rstrip())
+    emit(format_diagnosis(d, dx.kb, splits=dx.isolability.splits, checks=False))
     if d.status == "indeterminate":
         emit("No diagnosis: nothing to troubleshoot from this snapshot.")
         if a.format == "json":
@@ -484,15 +483,15 @@ def _cmd_troubleshoot(a: Any) -> int:
                  f"{session.minutes:g} min")
             ended = ""
             break
-        adv = session.next_check
-        if adv is None:
+        ranked = session.advice()             # what is left (entered and skipped ones out)
+        if not ranked:
             emit("\nNo check left that would tell more; the most probable remain as ranked.")
             ended = "no check left"
             break
-        for line in format_checks(session.diagnosis):
+        for line in format_checks(session.diagnosis, advice=ranked):
             if not line.startswith(("  enter the result", "Checks entered")):
                 emit(line)
-        chk = adv.check
+        chk = ranked[0].check
         answer = _ask(f"Outcome of {chk.id} ({' / '.join(chk.outcomes)} / skip / quit): ", say)
         if answer is None or answer == "quit":
             ended = "answers ended" if answer is None else "quit"

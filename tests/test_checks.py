@@ -291,6 +291,8 @@ def test_troubleshoot_walks_on_after_a_negative_outcome_skips_and_bad_answers(ru
     assert "'perhaps' is not an outcome" in out
     assert asked[:4] == ["leak_inspection", "lift_pump_delivery", "lift_pump_delivery",
                          "injection_pump_element_test"]              # the skipped one is left
+    shown = re.findall(r"Next check: .*? \[(\w+)\]", out)
+    assert shown == asked             # each question shows its own check (after a skip: the next)
     assert re.search(r"CONCLUSION: F5 defective injection pump, p = 0\.9\d, after 3 check\(s\), "
                      r"140 min", out), out
 

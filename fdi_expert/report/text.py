@@ -30,9 +30,11 @@ def _when(d: Any) -> str:
     return " ".join(p for p in parts if p)
 
 
-def format_diagnosis(d: Any, kb: KnowledgeBase, *, splits: Mapping[Any, Any] | None = None) -> str:
+def format_diagnosis(d: Any, kb: KnowledgeBase, *, splits: Mapping[Any, Any] | None = None,
+                     checks: bool = True) -> str:
     """The text report of one Diagnosis; ``splits`` (Isolability.splits) adds which candidate
-    sensor would tell an ambiguity group apart."""
+    sensor would tell an ambiguity group apart; ``checks`` the checks entered and the next
+    check (:func:`format_checks`)."""
     head = []
     if _when(d):
         head.append(_when(d))
@@ -91,7 +93,8 @@ def format_diagnosis(d: Any, kb: KnowledgeBase, *, splits: Mapping[Any, Any] | N
             cf = kb.fault(f).check_first
             if cf:
                 lines.append(f"  {f}: {cf}")
-    lines += format_checks(d)
+    if checks:
+        lines += format_checks(d)
     if d.unobserved:
         lines += ["", f"Unobserved: {', '.join(d.unobserved)}"]
     lines += [f"  ! {w}" for w in d.warnings if not any(w.startswith(s) for s in shown)]
@@ -115,14 +118,16 @@ def _settled(a: Any, at: float = 0.95) -> bool:
     return len(leads) == 1 and now >= at
 
 
-def format_checks(d: Any, *, more: int = 2) -> list[str]:
-    """The checks entered and the next best check, for the text report."""
+def format_checks(d: Any, *, more: int = 2, advice: Sequence[Any] | None = None) -> list[str]:
+    """The checks entered and the next best check, for the text report; ``advice`` (a ranking
+    of checks, default the diagnosis' ``next_checks``) is what to show."""
+    ranked = d.next_checks if advice is None else advice
     lines: list[str] = []
     if d.observed:
         lines += ["", "Checks entered: " + ", ".join(f"{k} = {v}" for k, v in d.observed.items())]
-    if not d.next_checks:
+    if not ranked:
         return lines
-    a = d.next_checks[0]
+    a = ranked[0]
     c = a.check
     lines += ["", f"Next check: {c.name} [{c.id}], {_cost(c)}",
               (f"  either outcome leaves {_lead(a.outcomes[0]).rsplit(' ', 1)[0]} in front"
@@ -133,7 +138,7 @@ def format_checks(d: Any, *, more: int = 2) -> list[str]:
                                       for o in a.outcomes),
               textwrap.fill(c.procedure, 96, initial_indent="  how: ",
                             subsequent_indent="       ")]
-    then = [f"{x.check.id} ({x.check.minutes:g} min)" for x in d.next_checks[1:1 + more]]
+    then = [f"{x.check.id} ({x.check.minutes:g} min)" for x in ranked[1:1 + more]]
     if then:
         lines.append(f"  then: {', '.join(then)}")
     lines.append("  enter the result: --observe " + f"{c.id}={c.outcomes[0]}")
