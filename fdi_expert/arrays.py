@@ -9,6 +9,8 @@ its index). On one row of the monitor they are called dozens of times.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -26,3 +28,21 @@ def prepend(first: Any, rest: np.ndarray) -> np.ndarray:
     out[0] = first
     out[1:] = rest
     return out
+
+
+def columns(arrays: Sequence[Any], n: int) -> np.ndarray:
+    """Arrays of length ``n`` as the columns of one (n, len(arrays)) float array
+    (``np.stack(arrays, axis=1)``, at a fraction of its cost on a few rows)."""
+    out = np.empty((n, len(arrays)))
+    for j, a in enumerate(arrays):
+        out[:, j] = a
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def const_array(values: tuple[Any, ...]) -> np.ndarray:
+    """A constant table (a tuple, or a tuple of tuples) as a read-only float array, converted
+    once per table instead of at every call."""
+    a = np.asarray(values, dtype=float)
+    a.flags.writeable = False
+    return a

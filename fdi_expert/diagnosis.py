@@ -42,7 +42,7 @@ from .reasoning.fuzzy import memberships
 from .reasoning.rules import CompiledRules, activations, compile_rules
 from .residuals import CommonMode, common_mode_of
 from .resources import shipped
-from .validation import cross_check, describe, implausible, reason_codes
+from .validation import cross_check, describe, implausible, reason_matrix
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -317,7 +317,8 @@ class Diagnoser:
         rng = self.model.file.operating_range
         nan = np.full(n, np.nan)
         speed0 = data.get("engine_speed", nan)
-        codes = reason_codes(data, running=nan0(speed0) >= rng.idle_speed * 0.95)
+        chans, V, code = reason_matrix(data, running=nan0(speed0) >= rng.idle_speed * 0.95)
+        codes = {ch: code[:, j] for j, ch in enumerate(chans)}    # views: marked in place below
         ok_in = np.ones(n, dtype=bool)
         for ch in INPUTS:
             ok_in &= np.isfinite(data.get(ch, nan)) & (codes.get(ch, np.zeros(n, np.int8)) == 0)
@@ -334,12 +335,12 @@ class Diagnoser:
         est = pred.values
         cross_check(data, est, codes)
         implausible(data, est, codes, running=running)
-        clean = {ch: np.where(codes[ch] == 0, v, np.nan) for ch, v in data.items()}
+        kept = np.where(code == 0, V, np.nan)
+        clean = {ch: kept[:, j] for j, ch in enumerate(chans)}
         clean["engine_speed"], clean["rack_position"] = speed, rack
         code_arr = np.zeros((n, len(CHANNELS)), dtype=np.int8)
-        for j, ch in enumerate(CHANNELS):
-            if ch in codes:
-                code_arr[:, j] = codes[ch]
+        if chans:
+            code_arr[:, [CHANNEL_INDEX[ch] for ch in chans]] = code
         return Validated(clean, pred, code_arr, ok_in, running, inside)
 
     @property

@@ -105,7 +105,7 @@ class CommonMode:
         """
         z = np.asarray(z, dtype=float)
         f = self.score(z)
-        fc = np.clip(f, -self.limit, self.limit)
+        fc = np.minimum(np.maximum(f, -self.limit), self.limit)           # clip, cheaper
         delta = self.loadings * fc[:, None]
         with np.errstate(invalid="ignore"):
             removed = np.sign(delta) * np.minimum(np.abs(delta),

@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from .arrays import columns
 from .channels import BANKS, CHANNELS, TEMPERATURES
 
 REASONS = ("ok", "range", "j1939_not_available", "j1939_error", "dead", "cross_check", "frozen",
@@ -113,15 +114,26 @@ def reason_codes(data: dict[str, np.ndarray], *, running: np.ndarray,
     """Per channel an int8 array of reason codes (0: valid) for the per-row checks: J1939
     "error" and "not available" values, the valid range, a dead thermocouple. All channels
     are checked together, as the columns of one array."""
+    chans, _, code = reason_matrix(data, running=running, settings=settings)
+    return {ch: code[..., j] for j, ch in enumerate(chans)}
+
+
+def reason_matrix(data: dict[str, np.ndarray], *, running: np.ndarray,
+                  settings: ValidationSettings | None = None
+                  ) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+    """:func:`reason_codes` as arrays: (the channels checked, their values (n, C) as float,
+    the codes (n, C) int8), column j for ``chans[j]``."""
     s = settings or ValidationSettings()
     chans = tuple(ch for ch in data if ch in CHANNELS)
     if not chans:
-        return {}
+        return chans, np.zeros((0, 0)), np.zeros((0, 0), dtype=np.int8)
     key = (chans, tuple(_J1939_1BYTE.items()), tuple(_J1939_2BYTE.items()))
     tab = _TABLES.get(key)
     if tab is None:
         tab = _TABLES[key] = _code_table(chans)
-    V = np.stack([np.asarray(data[ch], dtype=float) for ch in chans], axis=-1)
+    V = columns([data[ch] for ch in chans], np.shape(data[chans[0]])[0]) \
+        if np.ndim(data[chans[0]]) == 1 else \
+        np.stack([np.asarray(data[ch], dtype=float) for ch in chans], axis=-1)
     code = np.zeros(V.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):        # comparisons with NaN are False: no code
         code[np.abs(V - tab["err1"]) <= 1e-6] = CODE["j1939_error"]
@@ -133,7 +145,7 @@ def reason_codes(data: dict[str, np.ndarray], *, running: np.ndarray,
         dead = (code == 0) & (tab["temp"] > 0) & (V < s.dead_below_C) \
             & np.asarray(running, dtype=bool)[..., None]
         code[dead] = CODE["dead"]
-    return {ch: code[..., j] for j, ch in enumerate(chans)}
+    return chans, V, code
 
 
 def cross_check(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
@@ -187,6 +199,9 @@ class SeriesMemory:
     run_estimate: float = float("nan")
 
 
+_NO_MEMORY = SeriesMemory()
+
+
 def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str, np.ndarray],
                  memory: dict[str, SeriesMemory], *, estimates: dict[str, np.ndarray],
                  noise: dict[str, float],
@@ -217,7 +232,7 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
         V[:, j] = data[ch]
         if ch in estimates:
             E[:, j] = estimates[ch]
-    mems = [memory.get(ch, SeriesMemory()) for ch in chans]
+    mems = [memory.get(ch, _NO_MEMORY) for ch in chans]
     m_val = np.array([m.value for m in mems])
     m_time = np.array([m.time for m in mems])
     m_start = np.array([m.run_start for m in mems])
@@ -249,13 +264,13 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
         rate = np.abs(V - prev_v) / (t[:, None] - prev_t)
         limit = np.array([rates.get(ch, np.inf) for ch in chans])
         spike = fin & np.isfinite(rate) & (rate > limit)
-    for j, ch in enumerate(chans):
-        c = codes[ch]
-        if frozen[:, j].any():
+    hit = frozen | spike
+    if hit.any():                      # rare: only the channels with a verdict are touched
+        for j in np.flatnonzero(hit.any(axis=0)):
+            c = codes[chans[j]]
             c[frozen[:, j] & (c == 0)] = CODE["frozen"]
-        if spike[:, j].any():
             c[spike[:, j] & (c == 0)] = CODE["spike"]
-    lastrow = np.where(fin.any(axis=0), np.max(np.where(fin, rows, -1), axis=0), -1)
+    lastrow = np.max(np.where(fin, rows, -1), axis=0)
     for j, ch in enumerate(chans):
         r = int(lastrow[j])
         if r >= 0:

@@ -26,8 +26,9 @@ def outputs_to_channels(out: Outputs) -> dict[str, np.ndarray]:
         "fuel_filter_inlet_pressure": from_si("fuel_filter_inlet_pressure", out.P_efc),
         "pump_inlet_pressure": from_si("pump_inlet_pressure", out.P_epi),
     }
+    T = from_si(EXHAUST[0], out.T)               # the eight temperatures (°C) converted at once
     for k, ch in enumerate(EXHAUST + TURBINES):
-        res[ch] = from_si(ch, out.T[..., k])
+        res[ch] = T[..., k]
     res["fuel_filter_dp"] = from_si("fuel_filter_dp", out.P_dfc)
     return res
 

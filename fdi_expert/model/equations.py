@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..arrays import const_array
 from ..channels import BANKS, N_CYL, TURBINES
 
 RE_LAMINAR = 2000.0
@@ -40,6 +41,9 @@ TEMP_ORDER: tuple[str, ...] = ("ech1", "ech2", "ech3", "ech4", "ech5", "ech6", "
 """Subscripts alpha of eq. (10), in the order of :data:`fdi_expert.channels.TEMPERATURES`."""
 BANK_CYLINDERS: tuple[tuple[int, ...], ...] = tuple(tuple(k - 1 for k in BANKS[t]) for t in TURBINES)
 """0-based cylinders of the flywheel-side and gear-side banks (from channels.BANKS)."""
+# the banks as indices: slices where a bank's cylinders are consecutive (cheaper than a list)
+_BANK_INDEX = tuple(slice(b[0], b[-1] + 1) if b == tuple(range(b[0], b[-1] + 1)) else list(b)
+                    for b in BANK_CYLINDERS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -187,7 +191,7 @@ def paper_from_reduced(cr) -> np.ndarray:
 def exhaust_temperature(c: Constants, lambda_, omega, which: int | slice, T_a=None):
     """eq. (10) for subscript ``TEMP_ORDER[which]``, K (``T_a`` measured, or the constant); a
     slice evaluates several subscripts at once along the last axis."""
-    a4, a5, a6, a7, a8 = np.asarray(c.a_T)[which].T
+    a4, a5, a6, a7, a8 = const_array(c.a_T)[which].T
     return ((c.T_a if T_a is None else T_a)
             + (a4 + a5 * lambda_ + a6 * lambda_**2) / (1.2 + lambda_ / 15.0) + a7 / omega + a8)
 
@@ -197,7 +201,7 @@ def friction_factor(Re):
     Re = np.maximum(Re, 1e-9)
     f_lam = 16.0 / Re
     f_turb = 0.079 * Re**-0.25
-    s = np.clip((Re - RE_LAMINAR) / (RE_TURBULENT - RE_LAMINAR), 0.0, 1.0)
+    s = np.minimum(np.maximum((Re - RE_LAMINAR) / (RE_TURBULENT - RE_LAMINAR), 0.0), 1.0)
     w = s * s * (3.0 - 2.0 * s)
     return (1.0 - w) * f_lam + w * f_turb
 
@@ -240,7 +244,8 @@ def evaluate(c: Constants, omega, x_rack, variation: Variation = HEALTHY, *, p_a
     v = variation
     omega = np.asarray(omega, dtype=float) * np.asarray(v.omega, dtype=float)
     x = np.asarray(x_rack, dtype=float)
-    omega, x = np.broadcast_arrays(omega, x)
+    if omega.shape != x.shape:
+        omega, x = np.broadcast_arrays(omega, x)
     n_cyl = c.n_cyl
     LHV = c.LHV * np.asarray(v.LHV, dtype=float)
     rho = c.rho_c * np.asarray(v.rho_c, dtype=float)
@@ -248,8 +253,11 @@ def evaluate(c: Constants, omega, x_rack, variation: Variation = HEALTHY, *, p_a
 
     # combustion: per-cylinder fuel (eq. 3, 15, 22) and air (eq. 4-6)
     m_f_total = fuel_flow(c, omega, x) * np.asarray(v.m_f, dtype=float)
-    m_fi = (m_f_total / n_cyl)[..., None] * np.asarray(v.m_fi, dtype=float)   # eq. (15)
-    m_fi = np.maximum(np.broadcast_to(m_fi, omega.shape + (n_cyl,)), 1e-12)
+    m_fi = (m_f_total / n_cyl)[..., None] * (np.asarray(v.m_fi, dtype=float)   # eq. (15)
+                                             * np.ones(n_cyl))
+    if m_fi.shape != omega.shape + (n_cyl,):
+        m_fi = np.broadcast_to(m_fi, omega.shape + (n_cyl,))
+    m_fi = np.maximum(m_fi, 1e-12)
     if p_a is not None:
         p_a = np.broadcast_to(np.asarray(p_a, dtype=float), omega.shape)
     if T_a is not None:
@@ -258,7 +266,7 @@ def evaluate(c: Constants, omega, x_rack, variation: Variation = HEALTHY, *, p_a
     m_ei_i = (m_ei / n_cyl)[..., None] * np.ones(n_cyl)
     lam_i = m_ei_i / m_fi                                                    # eq. (9)
     P_i = efficiency_poly(c, lam_i, omega[..., None])
-    LHV_i = np.broadcast_to(LHV, omega.shape)[..., None]
+    LHV_i = LHV[..., None] if LHV.ndim else LHV
     Po = (m_ei_i * LHV_i * P_i).sum(axis=-1) / c.eta_m                       # eq. (8)
 
     # eq. (10) is read with the heat-equivalent air/fuel ratio lambda / (LHV / LHV_ref): the
@@ -267,8 +275,7 @@ def evaluate(c: Constants, omega, x_rack, variation: Variation = HEALTHY, *, p_a
     heat = np.asarray(v.LHV, dtype=float)
     # eq. (10) for the cylinders and, with each bank's mixed air/fuel ratio, the turbines: all
     # eight temperatures in one evaluation (subscripts in TEMP_ORDER)
-    lam_banks = [m_ei_i[..., list(b)].sum(-1) / m_fi[..., list(b)].sum(-1)
-                 for b in BANK_CYLINDERS]
+    lam_banks = [m_ei_i[..., b].sum(-1) / m_fi[..., b].sum(-1) for b in _BANK_INDEX]
     lam_all = np.concatenate([lam_i] + [lb[..., None] for lb in lam_banks], axis=-1)
     T = exhaust_temperature(c, lam_all / np.asarray(heat)[..., None] if np.ndim(heat)
                             else lam_all / heat, omega[..., None], slice(None),

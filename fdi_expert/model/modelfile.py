@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from ..arrays import nan0
+from ..arrays import const_array, nan0
 from ..channels import CHARGE_AIR, ESTIMATED, INPUTS, RESIDUAL_CHANNELS, TEMPERATURES
 from ..errors import ModelError
 from ..io.files import sha256_file
@@ -115,8 +115,9 @@ class OperatingRange:
         if not self.envelope_speed:
             return (np.full(np.shape(engine_speed), self.rack_position[0]),
                     np.full(np.shape(engine_speed), self.rack_position[1]))
-        return (np.interp(engine_speed, self.envelope_speed, self.envelope_rack_min),
-                np.interp(engine_speed, self.envelope_speed, self.envelope_rack_max))
+        xp = const_array(self.envelope_speed)
+        return (np.interp(engine_speed, xp, const_array(self.envelope_rack_min)),
+                np.interp(engine_speed, xp, const_array(self.envelope_rack_max)))
 
     def distance(self, inputs: Mapping[str, Any]) -> np.ndarray:
         """How far outside the envelope each point lies, in fade scales (0 inside)."""

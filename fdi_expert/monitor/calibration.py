@@ -63,7 +63,8 @@ class MemoryCalibration:
         """(fast std of the debiased memory in z units, (slow / fast)^2): the part of its
         spread that the common mode of input noise shapes, and the model error beside it."""
         idx = np.arange(self.V.shape[1]) if cols is None else np.asarray(cols)
-        kk = np.clip(np.asarray(k, dtype=np.int64), 1, self.V.shape[0] - 1)
+        # np.minimum/np.maximum: np.clip's wrapper costs more than the work on one row
+        kk = np.minimum(np.maximum(np.asarray(k, dtype=np.int64), 1), self.V.shape[0] - 1)
         f = self.fast[idx] * np.sqrt(self.V[kk, idx])
         return f / sigma, (slow_d / f) ** 2
 

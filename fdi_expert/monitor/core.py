@@ -74,6 +74,14 @@ class Monitor:
         self.channels: tuple[str, ...] = kb.channels
         self._temp = np.array([c for c, ch in enumerate(kb.channels) if ch in TEMPERATURES],
                               dtype=int)
+        self._channel_codes = [CHANNEL_INDEX[ch] for ch in self.channels]
+        self._input_codes = [CHANNEL_INDEX[ch] for ch in INPUTS]
+        sensors = dx.model.file.sensors
+        taus = np.array([sensors.tau_of(kb.channels[c]) for c in self._temp])
+        # probes of one time constant are lagged together (one group: all of them, by slice)
+        groups = [(float(tau), np.flatnonzero(taus == tau)) for tau in np.unique(taus)]
+        self._lag_groups: list[tuple[float, Any]] = (
+            [(groups[0][0], slice(None))] if len(groups) == 1 else groups)
         self._u = dx.model.file.uncertainty or white_uncertainty(dx.model.file, kb.channels)
         self._noise = {ch: dx.model.file.noise[ch].std for ch in ESTIMATED}
         self._cal: dict[float, tuple[MemoryCalibration, MemoryCalibration]] = {}
@@ -201,6 +209,11 @@ class Monitor:
     # -- input checks ------------------------------------------------------------------------
     def _check(self, time: Any, samples: Mapping[str, Any], *, fresh: bool = False
                ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        if isinstance(time, (int, float)) and not isinstance(time, bool) \
+                and isinstance(samples, Mapping):
+            fast = self._check_one(float(time), samples, fresh)
+            if fast is not None:
+                return fast
         scalar = np.ndim(time) == 0
         try:
             t = np.atleast_1d(np.asarray(time, dtype=float))
@@ -250,6 +263,26 @@ class Monitor:
             data[str(ch)] = arr
         return t, data
 
+    def _check_one(self, t: float, samples: Mapping[str, Any], fresh: bool
+                   ) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+        """The common live case, one sample of plain numbers, checked without numpy's
+        per-call costs; None when anything needs the general path (which also words the
+        errors)."""
+        if not math.isfinite(t) or abs(t) > MAX_TIME_S:
+            return None
+        last = None if fresh else self._state.last_time
+        if last is not None and (t <= last or t - last < MIN_STEP_S):
+            return None
+        data: dict[str, np.ndarray] = {}
+        for ch, v in samples.items():
+            if ch not in CHANNELS:
+                continue
+            if type(v) is not float and type(v) is not int and not isinstance(v, np.floating):
+                return None
+            x = float(v)
+            data[str(ch)] = np.array([x if math.isfinite(x) else math.nan])
+        return np.array([t]), data
+
     # -- the pipeline ------------------------------------------------------------------------
     def _process(self, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray]
                  ) -> MonitorResult:
@@ -266,13 +299,13 @@ class Monitor:
         usable0 = v.inside
         # series checks (causal, with memory)
         raw = {ch: a for ch, a in data.items() if ch in CHANNELS}
-        views = {ch: codes[:, CHANNEL_INDEX[ch]].copy() for ch in raw}
+        views = {ch: codes[:, CHANNEL_INDEX[ch]] for ch in raw}   # columns: marked in place
+        every = bool(usable0.all())
         st.series = series_codes(time, raw, views, st.series, noise=self._noise,
-                                 estimates={ch: np.where(usable0, est[ch], np.nan)
+                                 estimates={ch: est[ch] if every else
+                                            np.where(usable0, est[ch], np.nan)
                                             for ch in raw if ch in ESTIMATED})
-        for ch, view in views.items():
-            codes[:, CHANNEL_INDEX[ch]] = view
-        ok_inputs = v.ok_inputs & np.all(codes[:, [CHANNEL_INDEX[c] for c in INPUTS]] == 0, axis=1)
+        ok_inputs = v.ok_inputs & np.all(codes[:, self._input_codes] == 0, axis=1)
         usable = usable0 & ok_inputs
 
         # sampling period and restarts
@@ -290,15 +323,12 @@ class Monitor:
         # residuals with lagged temperature estimates
         E = np.stack([est[ch] for ch in self.channels], axis=1)
         self._lag(st, E, segments, period)
-        R = np.full((n, C), np.nan)
-        for c, ch in enumerate(self.channels):
-            if ch in data:
-                x = np.where(codes[:, CHANNEL_INDEX[ch]] == 0, data[ch], np.nan)
-                R[:, c] = x - E[:, c]
+        X = np.stack([data.get(ch, nan) for ch in self.channels], axis=1)
+        R = np.where(codes[:, self._channel_codes] == 0, X, np.nan) - E
         R[~usable] = np.nan
         sigma, slow_d = dx.uncertainty_at(v.prediction.distance, v.prediction.extrapolation,
                                           v.prediction.data_distance)
-        z = np.clip((R - dx.bias) / sigma, -S.clip_z, S.clip_z)
+        z = np.minimum(np.maximum((R - dx.bias) / sigma, -S.clip_z), S.clip_z)   # clip
 
         # transients (speed or rack changing fast, the hold-off after them and after restarts)
         speed = np.where(usable, data.get("engine_speed", nan), np.nan)
@@ -403,17 +433,14 @@ class Monitor:
     def _lag(self, st: MonitorState, E: np.ndarray, segments: list[tuple[int, int, bool, float]],
              period: np.ndarray) -> None:
         """Thermocouple lag of the temperature estimates, in place on E's temperature columns."""
-        sensors = self.dx.model.file.sensors
         cols = self._temp
         if cols.size == 0:
             return
-        taus = np.array([sensors.tau_of(self.channels[c]) for c in cols])
         lag = np.array(st.lag, dtype=float)
         for a, b, restarted, p in segments:
-            x = E[a:b][:, cols]
+            x = E[a:b, cols]
             out = np.empty_like(x)
-            for tau in np.unique(taus):            # probes of one time constant together
-                j = np.flatnonzero(taus == tau)
+            for tau, j in self._lag_groups:        # probes of one time constant together
                 if tau <= 0:
                     out[:, j] = x[:, j]
                     continue
@@ -450,8 +477,9 @@ class Monitor:
                 pad = np.concatenate((np.full(k - 1, np.nan), xs))
                 # the window ending at each row of x: rows of pad[j .. j + k - 1]
                 first = pad.size - x.size - k + 1
-                win = pad[first + np.arange(x.size)[:, None] + np.arange(k)[None, :]]
-                m_ = win.mean(axis=1)
+                win = (pad[first:][None, :] if x.size == 1 else
+                       pad[first + np.arange(x.size)[:, None] + np.arange(k)[None, :]])
+                m_ = win.sum(axis=1) / k            # win.mean(axis=1), without its wrapper
                 gaps = np.isnan(m_)                 # windows reaching back before a restart
                 if gaps.any():
                     m_[gaps] = np.nanmean(win[gaps], axis=1)
@@ -461,7 +489,7 @@ class Monitor:
                 f = np.zeros(b - a, dtype=bool)
                 for j, (m_, lim) in enumerate(zip(ma, (S.speed_rate, S.rack_rate))):
                     before = prepend(prev[j], m_[:-1])
-                    f |= nan0(np.abs(m_ - before) / p) > lim
+                    f |= np.abs(m_ - before) / p > lim             # False where NaN
             fast[a:b] = f & (seen > k)
             prev = [float(ma[0][-1]), float(ma[1][-1])]
         if segments and segments[-1][1] == speed.size:
@@ -584,7 +612,7 @@ class Monitor:
         fast memory, the slow memory or the slow memory's change since its reference, which
         ever departs most."""
         n, C = ys[0].shape
-        periods = np.unique(period)
+        periods = period[:1] if period.size and (period == period[0]).all() else np.unique(period)
         # the fast and the slow memory normalised (their own calibration) ...
         vals = np.full((2, n, C), np.nan)
         q2s = np.zeros((2, n, C))
@@ -803,6 +831,8 @@ def _since(since0: np.ndarray, normal: np.ndarray, t: np.ndarray) -> np.ndarray:
     """For each row and channel, the time the current run of ``normal`` rows started (NaN when
     not normal); ``since0`` carries a run from before."""
     m, C = normal.shape
+    if m == 1:                  # one row (a stream): a run continues or starts here
+        return np.where(normal, np.where(np.isfinite(since0), since0, t[0]), np.nan)
     prev = np.vstack([np.zeros((1, C), dtype=bool), normal[:-1]])
     start = np.where(normal & ~prev, t[:, None], np.nan)
     # the first row continues a run from before when that run was normal

@@ -155,6 +155,9 @@ def _cpd_row(h: tuple[int, float] | None, k: tuple[int, float] | None, a: float)
     return row
 
 
+SMALL_BATCH = 8          # up to this many rows the dense likelihood product is the cheaper
+
+
 def _scaled_joint(net: CompiledNetwork, m: np.ndarray,
                   extra_log: np.ndarray | None = None) -> np.ndarray:
     """exp(log P(h, k, evidence) - its row maximum), shape (n, n_H * n_C): the joint posterior
@@ -164,9 +167,12 @@ def _scaled_joint(net: CompiledNetwork, m: np.ndarray,
     m = np.where(np.isnan(m), 1.0, m)
     # the likelihood of each distinct CPT row: a row touches one channel's three memberships,
     # so one small product per channel (the full (n, 3C) x (3C, n_rows) product is mostly 0s)
-    lik = np.empty((m.shape[0], net.rows.shape[0]))
-    for c, (a, b) in enumerate(net.row_spans):
-        np.matmul(m[:, 3 * c:3 * c + 3], net.rows[a:b, 3 * c:3 * c + 3].T, out=lik[:, a:b])
+    if m.shape[0] <= SMALL_BATCH:          # a few rows (a stream): one product costs less
+        lik = m @ net.rows.T
+    else:
+        lik = np.empty((m.shape[0], net.rows.shape[0]))
+        for c, (a, b) in enumerate(net.row_spans):
+            np.matmul(m[:, 3 * c:3 * c + 3], net.rows[a:b, 3 * c:3 * c + 3].T, out=lik[:, a:b])
     np.maximum(lik, 1e-300, out=lik)
     np.log(lik, out=lik)
     logp = lik @ net.scatter

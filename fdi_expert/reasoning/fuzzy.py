@@ -20,7 +20,9 @@ def sigmf(x, b: float, c: float):
 def memberships(z, *, threshold_z: float, slope: float) -> np.ndarray:
     """Memberships of z, shape z.shape + (3,): (decrease, normal, increase); NaN stays NaN."""
     z = np.asarray(z, dtype=float)
-    zc = np.clip(z, -100.0, 100.0)         # memberships are 0 or 1 long before; exp stays finite
+    # clipped: memberships are 0 or 1 long before; exp stays finite (np.minimum/np.maximum:
+    # np.clip's wrapper costs more than the work on the one row of a stream)
+    zc = np.minimum(np.maximum(z, -100.0), 100.0)
     inc = sigmf(zc, threshold_z, slope)
     dec = sigmf(-zc, threshold_z, slope)
     out = np.empty(z.shape + (3,))                 # filled in place: np.stack is 10x slower
