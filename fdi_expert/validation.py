@@ -29,7 +29,7 @@ Each check works on whole arrays, shape (n,) per channel.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -187,11 +187,11 @@ def implausible(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
         codes[ch][bad & (codes[ch] == 0)] = CODE["implausible"]
 
 
-@dataclass(frozen=True, slots=True)
-class SeriesMemory:
+class SeriesMemory(NamedTuple):
     """What the series checks remember of one channel between chunks (plain data, so that the
     monitor's state can be saved as JSON): the last finite value and its time, when the current
-    run of identical values started and the model's estimate then."""
+    run of identical values started and the model's estimate then. A named tuple: made for
+    every channel at every sample of a stream, where a dataclass costs more."""
 
     value: float = float("nan")
     time: float = float("nan")
@@ -232,11 +232,8 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
         V[:, j] = data[ch]
         if ch in estimates:
             E[:, j] = estimates[ch]
-    mems = [memory.get(ch, _NO_MEMORY) for ch in chans]
-    m_val = np.array([m.value for m in mems])
-    m_time = np.array([m.time for m in mems])
-    m_start = np.array([m.run_start for m in mems])
-    m_est = np.array([m.run_estimate for m in mems])
+    m_val, m_time, m_start, m_est = np.array([memory.get(ch, _NO_MEMORY) for ch in chans],
+                                             dtype=float).T
     fin = np.isfinite(V)
     rows = np.arange(n)[:, None]
     cols = np.arange(C)[None, :]
@@ -271,11 +268,12 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
             c[frozen[:, j] & (c == 0)] = CODE["frozen"]
             c[spike[:, j] & (c == 0)] = CODE["spike"]
     lastrow = np.max(np.where(fin, rows, -1), axis=0)
-    for j, ch in enumerate(chans):
-        r = int(lastrow[j])
-        if r >= 0:
-            out[ch] = SeriesMemory(float(V[r, j]), float(t[r]), float(run_start[r, j]),
-                                   float(run_est[r, j]))
+    seen = np.flatnonzero(lastrow >= 0)
+    if seen.size:
+        r, j = lastrow[seen], seen
+        for c, m in zip(seen.tolist(), np.stack([V[r, j], t[r], run_start[r, j], run_est[r, j]],
+                                                axis=1).tolist()):
+            out[chans[c]] = SeriesMemory._make(m)
     return out
 
 

@@ -40,11 +40,11 @@ import math
 import statistics
 import threading
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..arrays import nan0, prepend
+from ..arrays import columns, nan0, prepend
 from ..channels import CHANNELS, ESTIMATED, INPUTS, TEMPERATURES
 from ..diagnosis import ANOMALY, FAULT, Diagnoser
 from ..errors import InputError
@@ -62,6 +62,18 @@ PERIOD_SAMPLES = 31          # the sampling period is the median of the first st
 CHUNK_ROWS = 65536
 NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below idle",
          "outside the model's identified range", "warming up after a start or a gap")
+
+
+class _Readings(NamedTuple):
+    """The memories of a chunk as the evidence reads them: ``val`` (2, n, C) the fast and the
+    slow memory debiased and divided by their fast spread (NaN before a first update), ``q2``
+    (2, n, C) their (model error / fast spread)^2, and the slow memory's debiased value and
+    fast spread (n, C) for the change detector."""
+
+    val: np.ndarray
+    q2: np.ndarray
+    x_slow: np.ndarray
+    sf_slow: np.ndarray
 
 
 class Monitor:
@@ -321,9 +333,9 @@ class Monitor:
         segments = self._segments(usable, restart, period)
 
         # residuals with lagged temperature estimates
-        E = np.stack([est[ch] for ch in self.channels], axis=1)
+        E = columns([est[ch] for ch in self.channels], n)
         self._lag(st, E, segments, period)
-        X = np.stack([data.get(ch, nan) for ch in self.channels], axis=1)
+        X = columns([data.get(ch, nan) for ch in self.channels], n)
         R = np.where(codes[:, self._channel_codes] == 0, X, np.nan) - E
         R[~usable] = np.nan
         sigma, slow_d = dx.uncertainty_at(v.prediction.distance, v.prediction.extrapolation,
@@ -341,10 +353,10 @@ class Monitor:
 
         # the memories
         upd = usable & ~transient
-        ys, ks = self._memories(st, z, upd, segments, time, sigma, slow_d)
-        change = self._change(st, ys[1], ks[1], z, upd, speed, rack, usable, restart, time,
+        mem = self._memories(st, z, upd, segments, time, sigma, slow_d)
+        change = self._change(st, mem, z, upd, speed, rack, usable, restart, time,
                               period, sigma, slow_d)
-        evidence = self._evidence(ys, ks, period, sigma, slow_d, usable, change)
+        evidence = self._evidence(mem, period, usable, change)
 
         determinate = usable & np.any(np.isfinite(evidence), axis=1)
         inf = dx.infer(evidence, determinate)
@@ -453,7 +465,7 @@ class Monitor:
                     out[:, j] = recursion(lag[j], x[:, j], a_)
             E[a:b, cols] = out
             lag = out[-1].copy()
-        st.lag = [float(v) for v in lag]
+        st.lag = lag.tolist()
 
     def _fast_rows(self, st: MonitorState, speed: np.ndarray, rack: np.ndarray,
                    segments: list[tuple[int, int, bool, float]], period: np.ndarray
@@ -484,7 +496,7 @@ class Monitor:
                 if gaps.any():
                     m_[gaps] = np.nanmean(win[gaps], axis=1)
                 ma.append(m_)
-                bufs[j] = [float(v) for v in xs[-(k - 1):]] if k > 1 else []
+                bufs[j] = xs[-(k - 1):].tolist() if k > 1 else []
             with np.errstate(invalid="ignore"):
                 f = np.zeros(b - a, dtype=bool)
                 for j, (m_, lim) in enumerate(zip(ma, (S.speed_rate, S.rack_rate))):
@@ -501,12 +513,15 @@ class Monitor:
     def _memories(self, st: MonitorState, z: np.ndarray, upd: np.ndarray,
                   segments: list[tuple[int, int, bool, float]],
                   time: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray
-                  ) -> tuple[list[np.ndarray], list[np.ndarray]]:
-        """The fast and slow memories (y, k) at every row, shape (n, C) each."""
+                  ) -> _Readings:
+        """The fast and slow memories at every row, debiased and normalised by their own
+        calibration (what the evidence and the change detector read)."""
         n, C = z.shape
         S = self.settings
-        ys = [np.full((n, C), np.nan), np.full((n, C), np.nan)]
-        ks = [np.zeros((n, C), dtype=np.int64), np.zeros((n, C), dtype=np.int64)]
+        vals = np.full((2, n, C), np.nan)
+        q2s = np.zeros((2, n, C))
+        x_slow = np.full((n, C), np.nan)
+        sf_slow = np.full((n, C), np.nan)
         y = [np.array(st.y[0], dtype=float), np.array(st.y[1], dtype=float)]
         k = [np.array(st.k[0], dtype=np.int64), np.array(st.k[1], dtype=np.int64)]
         since = np.array(st.normal_since, dtype=float)
@@ -523,23 +538,31 @@ class Monitor:
             # the fast memory's normalised reading, and how long it has been normal
             with np.errstate(invalid="ignore", divide="ignore"):
                 xf = yf / (1.0 - (1.0 - lam_f) ** kf)
-                nf = xf / fast_cal.scale(np.maximum(kf, 1), sigma[a:b], slow_d[a:b])
+                sf_f, q2_f = fast_cal.parts(np.maximum(kf, 1), sigma[a:b], slow_d[a:b])
+                nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over fast_cal.scale
+                vf = xf / sf_f
             nf[kf == 0] = np.nan
+            vf[kf == 0] = np.nan
             normal = np.abs(nf) < S.reset_band
             sn = _since(since, normal, time[a:b])
             ys_, ks_ = _slow_with_resets(y[1], k[1], zz, u, lam_s, xf, sn, time[a:b],
                                          slow_cal, sigma[a:b], slow_d[a:b], S)
-            ys[0][a:b], ks[0][a:b] = yf, kf
-            ys[1][a:b], ks[1][a:b] = ys_, ks_
+            with np.errstate(invalid="ignore", divide="ignore"):
+                xs_ = ys_ / (1.0 - (1.0 - lam_s) ** ks_)
+                sf_s, q2_s = slow_cal.parts(np.maximum(ks_, 1), sigma[a:b], slow_d[a:b])
+                vs = xs_ / sf_s
+            vs[ks_ == 0] = np.nan
+            vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
+            x_slow[a:b], sf_slow[a:b] = xs_, sf_s
             y = [yf[-1].copy(), ys_[-1].copy()]
             k = [kf[-1].copy(), ks_[-1].copy()]
             since = sn[-1].copy()
-        st.y = [[float(v) for v in y[0]], [float(v) for v in y[1]]]
-        st.k = [[int(v) for v in k[0]], [int(v) for v in k[1]]]
-        st.normal_since = [float(v) for v in since]
-        return ys, ks
+        st.y = [y[0].tolist(), y[1].tolist()]          # plain floats and ints (JSON)
+        st.k = [k[0].tolist(), k[1].tolist()]
+        st.normal_since = since.tolist()
+        return _Readings(vals, q2s, x_slow, sf_slow)
 
-    def _change(self, st: MonitorState, y: np.ndarray, k: np.ndarray, z: np.ndarray,
+    def _change(self, st: MonitorState, mem: _Readings, z: np.ndarray,
                 upd: np.ndarray, speed: np.ndarray, rack: np.ndarray, usable: np.ndarray,
                 restart: np.ndarray, time: np.ndarray, period: np.ndarray, sigma: np.ndarray,
                 slow_d: np.ndarray) -> np.ndarray:
@@ -552,10 +575,9 @@ class Monitor:
         only); leaving that neighbourhood, a restart or an unusable row starts a new one.
         """
         S = self.settings
-        n, C = y.shape
+        n, C = z.shape
         out = np.full((n, C), np.nan)
-        P = np.stack([speed / FADE_SCALE["engine_speed"], rack / FADE_SCALE["rack_position"]],
-                     axis=1)
+        P = columns([speed / FADE_SCALE["engine_speed"], rack / FADE_SCALE["rack_position"]], n)
         nan2 = [float("nan")] * 2
         anchor = list(st.anchor) if len(st.anchor) == 2 else nan2
         a_time = st.anchor_time
@@ -586,17 +608,18 @@ class Monitor:
             ref_rows[i] = ref
             ref_n[i] = rn
         st.anchor, st.anchor_time = anchor, a_time
-        st.reference = [float(v) for v in ref]
-        st.ref_sum, st.ref_n = [float(v) for v in rsum], [int(v) for v in rn]
+        st.reference = np.asarray(ref, dtype=float).tolist()
+        st.ref_sum = np.asarray(rsum, dtype=float).tolist()
+        st.ref_n = np.asarray(rn, dtype=np.int64).tolist()
         have = np.isfinite(ref_rows).any(axis=1) & usable
         if not have.any():
             return out
-        for p in np.unique(period[have]):
+        ps = period[have]
+        for p in (ps[:1] if (ps == ps[0]).all() else np.unique(ps)):
             rows = have & (period == p)
             cal = self.calibration(p)[1]
             with np.errstate(invalid="ignore", divide="ignore"):
-                x = y[rows] / (1.0 - (1.0 - cal.lam) ** k[rows])
-                sf, _q2 = cal.parts(np.maximum(k[rows], 1), sigma[rows], slow_d[rows])
+                x, sf = mem.x_slow[rows], mem.sf_slow[rows]
                 # the reference's noise: the fast part's over its samples (white-noise bound
                 # scaled by the memory's correlation, 1 + 2 sum rho, as V_k carries it)
                 infl = cal.V[-1] * (2.0 - cal.lam) / cal.lam
@@ -605,30 +628,16 @@ class Monitor:
                 out[rows] = (x - ref_rows[rows]) / np.sqrt(sf ** 2 + ref_var + allow ** 2)
         return out * (S.alarm_sigma / S.change_alarm_sigma)
 
-    def _evidence(self, ys: list[np.ndarray], ks: list[np.ndarray], period: np.ndarray,
-                  sigma: np.ndarray, slow_d: np.ndarray, usable: np.ndarray,
+    def _evidence(self, mem: _Readings, period: np.ndarray, usable: np.ndarray,
                   change: np.ndarray | None = None) -> np.ndarray:
         """Normalised, decorrelated accumulated evidence z*, shape (n, C): per channel, the
         fast memory, the slow memory or the slow memory's change since its reference, which
         ever departs most."""
-        n, C = ys[0].shape
-        periods = period[:1] if period.size and (period == period[0]).all() else np.unique(period)
-        # the fast and the slow memory normalised (their own calibration) ...
-        vals = np.full((2, n, C), np.nan)
-        q2s = np.zeros((2, n, C))
-        for m in range(2):
-            for p in periods:
-                rows = period == p if periods.size > 1 else slice(None)
-                cal = self.calibration(p)[m]
-                y, k = ys[m][rows], ks[m][rows]
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    x = y / (1.0 - (1.0 - cal.lam) ** k)
-                    sf, q2 = cal.parts(np.maximum(k, 1), sigma[rows], slow_d[rows])
-                    val = x / sf
-                val[k == 0] = np.nan
-                vals[m][rows], q2s[m][rows] = val, q2
-        # ... and decorrelated together (one common mode: the fast correlation of the noise)
-        cm = self.calibration(float(periods[0]) if periods.size else 1.0)[0].common_mode
+        vals, q2s = mem.val, mem.q2
+        n, C = vals.shape[1:]
+        # the fast and the slow memory normalised (their own calibration, in _memories),
+        # decorrelated together (one common mode: the fast correlation of the noise)
+        cm = self.calibration(float(period[0]) if period.size else 1.0)[0].common_mode
         have_change = change is not None and bool(np.isfinite(change).any())
         stack = [vals[0], vals[1]] + ([change] if have_change else [])
         extra = [q2s[0], q2s[1]] + ([np.zeros((n, C))] if have_change else [])
@@ -702,9 +711,9 @@ class Monitor:
         F = len(dx.faults)
         H = inf["posterior"].shape[1]
         # stretches of one mode (indeterminate rows belong to the mode around them)
-        cut = np.r_[True, modes[1:] != modes[:-1]] if n else np.zeros(0, dtype=bool)
+        cut = prepend(True, modes[1:] != modes[:-1]) if n else np.zeros(0, dtype=bool)
         starts = np.flatnonzero(cut)
-        ends = np.r_[starts[1:], n]
+        ends = np.append(starts[1:], n)
         for a, b in zip(starts, ends):
             m = modes[a]
             ep = st.episode
