@@ -150,41 +150,61 @@ def reason_matrix(data: dict[str, np.ndarray], *, running: np.ndarray,
 
 def cross_check(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
                 codes: dict[str, np.ndarray], *, settings: ValidationSettings | None = None) -> None:
-    """Flag turbine inlets that disagree with their bank (in place on ``codes``)."""
+    """Flag turbine inlets that disagree with their bank (in place on ``codes``). The banks
+    are checked together, as the columns of one array."""
     s = settings or ValidationSettings()
-    for turb, bank in BANKS.items():
-        cyls = tuple(f"exhaust_temp_cyl{k}" for k in bank)
-        if turb not in data or any(c not in data for c in cyls):
-            continue
-        dev = [np.where(codes[c] == 0, data[c], np.nan) - estimates[c] for c in cyls]
-        a, b, c3 = dev
-        med = a + b + c3 - np.maximum(np.maximum(a, b), c3) - np.minimum(np.minimum(a, b), c3)
-        fin = np.isfinite(a).astype(int) + np.isfinite(b) + np.isfinite(c3)
-        ok = fin >= 2
-        two = fin == 2                                  # one cylinder invalid: mean of two
-        if two.any():
-            med[two] = np.nanmean(np.stack([a[two], b[two], c3[two]]), axis=0)
-        if not ok.any():
-            continue
-        dev = (np.asarray(data[turb], dtype=float) - estimates[turb]) - med
-        bad = ok & np.isfinite(dev) & (np.abs(dev) > s.cross_check_K) & (codes[turb] == 0)
-        codes[turb][bad] = CODE["cross_check"]
+    banks = [(turb, _BANK_CYLS[turb]) for turb in BANKS
+             if turb in data and all(c in data for c in _BANK_CYLS[turb])]
+    if not banks:
+        return
+    n = np.shape(data[banks[0][0]])[0]
+    cyls = [c for _, cs in banks for c in cs]
+    turbs = [t for t, _ in banks]
+    # each cylinder's departure from the model, invalid ones NaN: (n, banks, 3)
+    dev = (np.where(columns([codes[c] for c in cyls], n) == 0, columns([data[c] for c in cyls], n),
+                    np.nan) - columns([estimates[c] for c in cyls], n)).reshape(n, len(banks), 3)
+    a, b, c3 = dev[..., 0], dev[..., 1], dev[..., 2]
+    med = a + b + c3 - np.maximum(np.maximum(a, b), c3) - np.minimum(np.minimum(a, b), c3)
+    fin = np.isfinite(dev).sum(axis=-1)
+    ok = fin >= 2
+    two = fin == 2                                      # one cylinder invalid: mean of two
+    if two.any():
+        med[two] = np.nanmean(dev[two], axis=-1)
+    if not ok.any():
+        return
+    dev_t = (columns([data[t] for t in turbs], n) - columns([estimates[t] for t in turbs], n)) - med
+    with np.errstate(invalid="ignore"):
+        bad = ok & np.isfinite(dev_t) & (np.abs(dev_t) > s.cross_check_K) \
+            & (columns([codes[t] for t in turbs], n) == 0)
+    if bad.any():
+        for j in np.flatnonzero(bad.any(axis=0)):
+            codes[turbs[j]][bad[:, j]] = CODE["cross_check"]
+
+
+_BANK_CYLS = {turb: tuple(f"exhaust_temp_cyl{k}" for k in bank) for turb, bank in BANKS.items()}
 
 
 def implausible(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
                 codes: dict[str, np.ndarray], *, running: np.ndarray,
                 settings: ValidationSettings | None = None) -> None:
-    """Flag power and fuel pressures that the operating point makes impossible (in place)."""
+    """Flag power and fuel pressures that the operating point makes impossible (in place).
+    The channels are checked together, as the columns of one array."""
     s = settings or ValidationSettings()
-    for ch, margin in s.implausible_margin:
-        if ch not in data or ch not in estimates:
-            continue
-        v = np.asarray(data[ch], dtype=float)
-        e = np.asarray(estimates[ch], dtype=float)
-        with np.errstate(invalid="ignore"):
-            bad = running & np.isfinite(v) & np.isfinite(e) & (e > 2.0 * margin) & (
-                (v < s.implausible_low * e - margin) | (v > s.implausible_high * e + margin))
-        codes[ch][bad & (codes[ch] == 0)] = CODE["implausible"]
+    chans = [(ch, m) for ch, m in s.implausible_margin if ch in data and ch in estimates]
+    if not chans:
+        return
+    n = np.shape(data[chans[0][0]])[0]
+    v = columns([data[ch] for ch, _ in chans], n)
+    e = columns([estimates[ch] for ch, _ in chans], n)
+    margin = np.array([m for _, m in chans])
+    with np.errstate(invalid="ignore"):
+        bad = np.asarray(running, dtype=bool).reshape(n, 1) & np.isfinite(v) & np.isfinite(e) \
+            & (e > 2.0 * margin) & (
+            (v < s.implausible_low * e - margin) | (v > s.implausible_high * e + margin))
+    if bad.any():
+        for j in np.flatnonzero(bad.any(axis=0)):
+            c = codes[chans[j][0]]
+            c[bad[:, j] & (c == 0)] = CODE["implausible"]
 
 
 class SeriesMemory(NamedTuple):

@@ -87,6 +87,8 @@ class Monitor:
         self._temp = np.array([c for c, ch in enumerate(kb.channels) if ch in TEMPERATURES],
                               dtype=int)
         self._channel_codes = [CHANNEL_INDEX[ch] for ch in self.channels]
+        self._fault_ids = np.array(dx.faults, dtype=object)
+        self._fault_groups = np.array([" ".join(dx.groups[f]) for f in dx.faults], dtype=object)
         self._input_codes = [CHANNEL_INDEX[ch] for ch in INPUTS]
         sensors = dx.model.file.sensors
         taus = np.array([sensors.tau_of(kb.channels[c]) for c in self._temp])
@@ -298,10 +300,16 @@ class Monitor:
     # -- the pipeline ------------------------------------------------------------------------
     def _process(self, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray]
                  ) -> MonitorResult:
+        if time.size == 0:
+            return self._empty()
+        # NaN is "unobserved" throughout: the private steps below run under this errstate
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self._pipeline(st, time, data)
+
+    def _pipeline(self, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray]
+                  ) -> MonitorResult:
         dx, S = self.dx, self.settings
         n, C = time.size, len(self.channels)
-        if n == 0:
-            return self._empty()
         nan = np.full(n, np.nan)
         if not data:
             data = {"engine_speed": nan}
@@ -325,8 +333,7 @@ class Monitor:
         dt = time - t_prev
         period = self._periods(st, dt)
         usable_prev = prepend(st.usable_prev, usable[:-1])
-        with np.errstate(invalid="ignore"):
-            gap = nan0(dt) > S.gap_factor * period
+        gap = nan0(dt) > S.gap_factor * period
         restart = usable & (~usable_prev | gap)
         rt0 = st.restart_time if st.restart_time is not None else -np.inf
         restart_time = np.maximum.accumulate(prepend(rt0, np.where(restart, time, -np.inf)))[1:]
@@ -364,11 +371,14 @@ class Monitor:
                                                      inf)
         # notes, top fault, counts
         note = np.full(n, "", dtype=object)
-        note[~v.ok_inputs | ~ok_inputs] = NOTES[1]
-        note[ok_inputs & ~v.running] = NOTES[2]
-        note[ok_inputs & v.running & ~v.inside] = NOTES[3]
-        note[usable & ~determinate] = NOTES[4]
-        anomalous = np.flatnonzero((inf["unexplained"] != 0).any(axis=1) & determinate)
+        if not determinate.all():          # (a usable, determinate row has no note)
+            note[~v.ok_inputs | ~ok_inputs] = NOTES[1]
+            note[ok_inputs & ~v.running] = NOTES[2]
+            note[ok_inputs & v.running & ~v.inside] = NOTES[3]
+            note[usable & ~determinate] = NOTES[4]
+        unexplained = inf["unexplained"] != 0
+        anomalous = (np.flatnonzero(unexplained.any(axis=1) & determinate) if unexplained.any()
+                     else ())
         for i in anomalous:
             note[i] = "unexplained: " + ", ".join(
                 f"{self.channels[c]} {'increase' if inf['unexplained'][i, c] > 0 else 'decrease'}"
@@ -377,11 +387,10 @@ class Monitor:
         top = np.full(n, "", dtype=object)
         group = np.full(n, "", dtype=object)
         is_fault = status == "fault"
-        if is_fault.any() and dx.faults:
+        if dx.faults and is_fault.any():
             k = np.argmax(nan0(pf[is_fault]), axis=1)
-            top[is_fault] = np.array(dx.faults, dtype=object)[k]
-            group[is_fault] = np.array([" ".join(dx.groups[f]) for f in dx.faults],
-                                       dtype=object)[k]
+            top[is_fault] = self._fault_ids[k]
+            group[is_fault] = self._fault_groups[k]
         self._count(st, time, v, ok_inputs, usable, determinate, codes, inf)
         st.n_rows += n
         st.last_time = float(time[-1])
@@ -497,11 +506,10 @@ class Monitor:
                     m_[gaps] = np.nanmean(win[gaps], axis=1)
                 ma.append(m_)
                 bufs[j] = xs[-(k - 1):].tolist() if k > 1 else []
-            with np.errstate(invalid="ignore"):
-                f = np.zeros(b - a, dtype=bool)
-                for j, (m_, lim) in enumerate(zip(ma, (S.speed_rate, S.rack_rate))):
-                    before = prepend(prev[j], m_[:-1])
-                    f |= np.abs(m_ - before) / p > lim             # False where NaN
+            f = np.zeros(b - a, dtype=bool)
+            for j, (m_, lim) in enumerate(zip(ma, (S.speed_rate, S.rack_rate))):
+                before = prepend(prev[j], m_[:-1])
+                f |= np.abs(m_ - before) / p > lim             # False where NaN
             fast[a:b] = f & (seen > k)
             prev = [float(ma[0][-1]), float(ma[1][-1])]
         if segments and segments[-1][1] == speed.size:
@@ -536,21 +544,19 @@ class Monitor:
             zz = z[a:b]
             yf, kf = _ewma_frozen(y[0], k[0], zz, u, lam_f)
             # the fast memory's normalised reading, and how long it has been normal
-            with np.errstate(invalid="ignore", divide="ignore"):
-                xf = yf / (1.0 - (1.0 - lam_f) ** kf)
-                sf_f, q2_f = fast_cal.parts(np.maximum(kf, 1), sigma[a:b], slow_d[a:b])
-                nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over fast_cal.scale
-                vf = xf / sf_f
+            xf = yf / (1.0 - (1.0 - lam_f) ** kf)
+            sf_f, q2_f = fast_cal.parts(np.maximum(kf, 1), sigma[a:b], slow_d[a:b])
+            nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over fast_cal.scale
+            vf = xf / sf_f
             nf[kf == 0] = np.nan
             vf[kf == 0] = np.nan
             normal = np.abs(nf) < S.reset_band
             sn = _since(since, normal, time[a:b])
             ys_, ks_ = _slow_with_resets(y[1], k[1], zz, u, lam_s, xf, sn, time[a:b],
                                          slow_cal, sigma[a:b], slow_d[a:b], S)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                xs_ = ys_ / (1.0 - (1.0 - lam_s) ** ks_)
-                sf_s, q2_s = slow_cal.parts(np.maximum(ks_, 1), sigma[a:b], slow_d[a:b])
-                vs = xs_ / sf_s
+            xs_ = ys_ / (1.0 - (1.0 - lam_s) ** ks_)
+            sf_s, q2_s = slow_cal.parts(np.maximum(ks_, 1), sigma[a:b], slow_d[a:b])
+            vs = xs_ / sf_s
             vs[ks_ == 0] = np.nan
             vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
             x_slow[a:b], sf_slow[a:b] = xs_, sf_s
@@ -618,14 +624,13 @@ class Monitor:
         for p in (ps[:1] if (ps == ps[0]).all() else np.unique(ps)):
             rows = have & (period == p)
             cal = self.calibration(p)[1]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                x, sf = mem.x_slow[rows], mem.sf_slow[rows]
-                # the reference's noise: the fast part's over its samples (white-noise bound
-                # scaled by the memory's correlation, 1 + 2 sum rho, as V_k carries it)
-                infl = cal.V[-1] * (2.0 - cal.lam) / cal.lam
-                ref_var = (cal.fast / sigma[rows]) ** 2 * infl / np.maximum(ref_n[rows], 1)
-                allow = S.change_allowance * slow_d[rows] / sigma[rows]
-                out[rows] = (x - ref_rows[rows]) / np.sqrt(sf ** 2 + ref_var + allow ** 2)
+            x, sf = mem.x_slow[rows], mem.sf_slow[rows]
+            # the reference's noise: the fast part's over its samples (white-noise bound
+            # scaled by the memory's correlation, 1 + 2 sum rho, as V_k carries it)
+            infl = cal.V[-1] * (2.0 - cal.lam) / cal.lam
+            ref_var = (cal.fast / sigma[rows]) ** 2 * infl / np.maximum(ref_n[rows], 1)
+            allow = S.change_allowance * slow_d[rows] / sigma[rows]
+            out[rows] = (x - ref_rows[rows]) / np.sqrt(sf ** 2 + ref_var + allow ** 2)
         return out * (S.alarm_sigma / S.change_alarm_sigma)
 
     def _evidence(self, mem: _Readings, period: np.ndarray, usable: np.ndarray,
@@ -773,8 +778,7 @@ class Monitor:
                              ("condition", self.dx.condition_faults, inf["p_condition"])):
             if not ids:
                 continue
-            with np.errstate(invalid="ignore"):
-                probable = p >= 0.5                              # False on NaN
+            probable = p >= 0.5                              # False on NaN
             for k in np.flatnonzero(probable.any(axis=0)):
                 add(f"{kind}:{ids[k]}", probable[:, k])
 
@@ -858,23 +862,22 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
                       cal: MemoryCalibration, sigma: np.ndarray, slow_d: np.ndarray,
                       S: MonitorSettings) -> tuple[np.ndarray, np.ndarray]:
     """The slow memory, restarted from the fast memory's reading where the fast memory has been
-    normal for ``reset_s`` while the slow one still alarms."""
+    normal for ``reset_s`` while the slow one still alarms (called under the pipeline's
+    errstate: NaN readings are expected)."""
     m, C = z.shape
     y, k = _ewma_frozen(y0, k0, z, u, lam)
     # which channels could restart at all in this stretch (one vectorised test first: most
     # stretches have none, and only those channels are walked row by row)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        val = y / (1.0 - (1.0 - lam) ** k) / cal.scale(np.maximum(k, 1), sigma, slow_d)
-        possible = u & (k > 0) & (np.abs(val) > S.alarm_sigma) & \
-            ((t[:, None] - since) >= S.reset_s) & np.isfinite(x_fast)
+    val = y / (1.0 - (1.0 - lam) ** k) / cal.scale(np.maximum(k, 1), sigma, slow_d)
+    possible = u & (k > 0) & (np.abs(val) > S.alarm_sigma) & \
+        ((t[:, None] - since) >= S.reset_s) & np.isfinite(x_fast)
     for c in np.flatnonzero(possible.any(axis=0)):
         start = 0
         while True:
             yc, kc = y[start:, c], k[start:, c]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                val = yc / (1.0 - (1.0 - lam) ** kc) / cal.scale(
-                    np.maximum(kc, 1)[:, None], sigma[start:, c:c + 1], slow_d[start:, c:c + 1],
-                    cols=[int(c)])[:, 0]
+            val = yc / (1.0 - (1.0 - lam) ** kc) / cal.scale(
+                np.maximum(kc, 1)[:, None], sigma[start:, c:c + 1], slow_d[start:, c:c + 1],
+                cols=[int(c)])[:, 0]
             cand = u[start:, c] & (kc > 0) & (np.abs(nan0(val)) > S.alarm_sigma) & \
                 np.isfinite(since[start:, c]) & (t[start:] - since[start:, c] >= S.reset_s) & \
                 np.isfinite(x_fast[start:, c])
