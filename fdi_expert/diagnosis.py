@@ -198,6 +198,10 @@ class Evaluation:
         return np.asarray(STATUSES, dtype=object)[self.status]
 
 
+EVALUATION_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Evaluation))
+FRAME_FIELDS = ("status", "p_no_fault", "p_fault", "p_sensor", "p_condition")
+
+
 def _check_threshold(threshold: Any) -> float:
     import numbers
     if not isinstance(threshold, numbers.Real) or isinstance(threshold, bool):
@@ -426,23 +430,23 @@ class Diagnoser:
         ``extra_log`` (n_H * n_C,): checks' outcomes, the same for every row
         (:func:`fdi_expert.reasoning.checks.log_evidence`).
         """
+        return Evaluation(**self._evaluate_fields(data, EVALUATION_FIELDS, threads=threads,
+                                                  extra_log=extra_log))
+
+    def _evaluate_fields(self, data: Mapping[str, np.ndarray], names: tuple[str, ...], *,
+                         threads: int | None = None, extra_log: np.ndarray | None = None
+                         ) -> dict[str, np.ndarray]:
+        """:meth:`evaluate`, keeping only the fields ``names`` of the result (a caller that
+        needs a few columns of a large batch does not pay for writing the others)."""
         data = {ch: np.asarray(v, dtype=float) for ch, v in data.items() if ch in CHANNELS}
         n = len(next(iter(data.values()))) if data else 0
         if n <= BLOCK_ROWS:
-            return self._evaluate_block(data, extra_log)
+            ev = self._evaluate_block(data, extra_log)
+            return {k: getattr(ev, k) for k in names}
         blocks = [{ch: v[a:a + BLOCK_ROWS] for ch, v in data.items()}
                   for a in range(0, n, BLOCK_ROWS)]
         workers = min(len(blocks), threads if threads is not None else (os.cpu_count() or 1))
-        if workers <= 1:
-            return Evaluation.concat([self._evaluate_block(b, extra_log) for b in blocks])
-        # numpy releases the GIL in its loops: blocks on a thread pool use every core (the
-        # diagnoser is immutable, so threads share it safely); the BLAS then runs one thread
-        # per call, or its own threads and ours would compete for the same cores
-        from concurrent.futures import ThreadPoolExecutor
-
-        from threadpoolctl import threadpool_limits
         first = self._evaluate_block(blocks[0], extra_log)
-        names = [f.name for f in dataclasses.fields(Evaluation)]
         # each block writes its rows into the result in place (no concatenation at the end)
         out = {k: np.empty((n,) + getattr(first, k).shape[1:], dtype=getattr(first, k).dtype)
                for k in names}
@@ -452,12 +456,22 @@ class Diagnoser:
                 out[k][a:a + len(ev.status)] = getattr(ev, k)
 
         put(0, first)
+        if workers <= 1:
+            for i in range(1, len(blocks)):
+                put(i * BLOCK_ROWS, self._evaluate_block(blocks[i], extra_log))
+            return out
+        # numpy releases the GIL in its loops: blocks on a thread pool use every core (the
+        # diagnoser is immutable, so threads share it safely); the BLAS then runs one thread
+        # per call, or its own threads and ours would compete for the same cores
+        from concurrent.futures import ThreadPoolExecutor
+
+        from threadpoolctl import threadpool_limits
         with threadpool_limits(limits=1, user_api="blas"), \
                 ThreadPoolExecutor(max_workers=workers) as pool:
             list(pool.map(lambda i: put(i * BLOCK_ROWS,
                                         self._evaluate_block(blocks[i], extra_log)),
                           range(1, len(blocks))))
-        return Evaluation(**out)
+        return out
 
     def _evaluate_block(self, data: dict[str, np.ndarray],
                         extra_log: np.ndarray | None = None) -> Evaluation:
@@ -536,31 +550,37 @@ class Diagnoser:
         data, index = frame_columns(frame)
         if not data:                      # no channel at all: every row is indeterminate
             data = {"engine_speed": np.full(len(index), np.nan)}
-        return self.frame_of(self.evaluate(data, threads=threads), index)
+        return self._frame(self._evaluate_fields(data, FRAME_FIELDS, threads=threads), index)
 
     def frame_of(self, out: Evaluation, index: Any = None) -> pd.DataFrame:
         """The result table of an :class:`Evaluation` (see :meth:`diagnose_frame`)."""
+        return self._frame({k: getattr(out, k) for k in FRAME_FIELDS}, index)
+
+    def _frame(self, out: Mapping[str, np.ndarray], index: Any) -> pd.DataFrame:
         import pandas as pd
-        status = pd.Categorical.from_codes(out.status, categories=pd.Index(list(STATUSES)))
-        cols: dict[str, Any] = {"status": status, "p_no_fault": out.p_no_fault}
+        st = out["status"]
+        status = pd.Categorical.from_codes(st, categories=pd.Index(list(STATUSES)))
+        cols: dict[str, Any] = {"status": status, "p_no_fault": out["p_no_fault"]}
         for k, f in enumerate(self.faults):
-            cols[f"p_{f}"] = out.p_fault[:, k]
-        fault_rows = out.status == FAULT
-        top = np.full(out.status.size, "", dtype=object)
-        group = np.full(out.status.size, "", dtype=object)
+            cols[f"p_{f}"] = out["p_fault"][:, k]
+        # the most probable fault and its ambiguity group where the status is fault, "" on the
+        # other rows: categoricals like the status (a table of strings costs more to build
+        # than the diagnosis of its rows)
+        fault_rows = st == FAULT
+        top = np.zeros(st.size, dtype=np.int16)                # 0: "", k + 1: fault k
         if fault_rows.any() and self.faults:
-            k = np.argmax(out.p_fault[fault_rows], axis=1)
-            names = np.array(self.faults, dtype=object)
-            groups = np.array([" ".join(self.groups[f]) for f in self.faults], dtype=object)
-            top[fault_rows] = names[k]
-            group[fault_rows] = groups[k]
-        cols["top_fault"] = top
-        cols["group"] = group
+            top[fault_rows] = np.argmax(out["p_fault"][fault_rows], axis=1) + 1
+        groups = [" ".join(self.groups[f]) for f in self.faults]
+        group_names = list(dict.fromkeys(["", *groups]))
+        group_of = np.array([0] + [group_names.index(g) for g in groups], dtype=np.int16)
+        cols["top_fault"] = pd.Categorical.from_codes(top, categories=pd.Index(["", *self.faults]))
+        cols["group"] = pd.Categorical.from_codes(group_of[top], categories=pd.Index(group_names))
         for k, f in enumerate(self.sensor_faults):
-            cols[f"p_{f}"] = out.p_sensor[:, k]
+            cols[f"p_{f}"] = out["p_sensor"][:, k]
         for k, f in enumerate(self.condition_faults):
-            cols[f"p_{f}"] = out.p_condition[:, k]
-        return pd.DataFrame(cols, index=index)
+            cols[f"p_{f}"] = out["p_condition"][:, k]
+        # the columns are this call's own arrays: no copy (pandas copies on write)
+        return pd.DataFrame(cols, index=index, copy=False)
 
     def best_detail(self, fault: str, posterior_row: np.ndarray) -> dict[str, Any]:
         """The detail of the fault's most probable sub-hypothesis (``posterior_row`` over the

@@ -283,17 +283,17 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
         spike = fin & np.isfinite(rate) & (rate > limit)
     hit = frozen | spike
     if hit.any():                      # rare: only the channels with a verdict are touched
-        for j in np.flatnonzero(hit.any(axis=0)):
-            c = codes[chans[j]]
-            c[frozen[:, j] & (c == 0)] = CODE["frozen"]
-            c[spike[:, j] & (c == 0)] = CODE["spike"]
+        for col in np.flatnonzero(hit.any(axis=0)):
+            code = codes[chans[col]]
+            code[frozen[:, col] & (code == 0)] = CODE["frozen"]
+            code[spike[:, col] & (code == 0)] = CODE["spike"]
     lastrow = np.max(np.where(fin, rows, -1), axis=0)
     seen = np.flatnonzero(lastrow >= 0)
     if seen.size:
-        r, j = lastrow[seen], seen
-        for c, m in zip(seen.tolist(), np.stack([V[r, j], t[r], run_start[r, j], run_est[r, j]],
-                                                axis=1).tolist()):
-            out[chans[c]] = SeriesMemory._make(m)
+        r = lastrow[seen]
+        kept = np.stack([V[r, seen], t[r], run_start[r, seen], run_est[r, seen]], axis=1)
+        for j, m in zip(seen.tolist(), kept.tolist()):
+            out[chans[j]] = SeriesMemory._make(m)
     return out
 
 

@@ -199,7 +199,17 @@ def _equal(a: MonitorResult, b: MonitorResult):
         assert np.array_equal(np.isnan(x), np.isnan(y)), name
         assert np.nanmax(np.abs(x - y), initial=0.0) <= 1e-12, name
     assert np.array_equal(a.top_fault, b.top_fault) and np.array_equal(a.note, b.note)
-    assert [e.to_dict() for e in a.episodes] == [e.to_dict() for e in b.episodes]
+    # episodes: the same, their probabilities (posteriors) to 1e-12 like the rows' (the BLAS
+    # may sum a product of one row and of many rows in another order)
+    assert len(a.episodes) == len(b.episodes)
+    for ea, eb in zip(a.episodes, b.episodes):
+        da, db = ea.to_dict(), eb.to_dict()
+        assert da.keys() == db.keys()
+        for k in da:
+            if isinstance(da[k], float) and isinstance(db[k], float):
+                assert da[k] == pytest.approx(db[k], rel=0, abs=1e-12), k
+            else:
+                assert da[k] == db[k], k
 
 
 @pytest.fixture(scope="module")

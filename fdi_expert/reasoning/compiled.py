@@ -26,7 +26,7 @@ out: :func:`posterior` gives the joint, (n, n_H, n_C).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -62,6 +62,16 @@ class CompiledNetwork:
     to_condition: np.ndarray            # (n_C, n_condition_faults) 0/1
     marginal: np.ndarray                # (n_H * n_C, n_H + n_C) 0/1: joint state -> H, C
     row_spans: tuple[tuple[int, int], ...] = ()   # per channel: its rows of ``rows``
+    # derived: ``rows`` transposed and contiguous (one likelihood product for all channels),
+    # and whether every row's probabilities are positive (then no likelihood can be 0)
+    rows_t: np.ndarray = field(init=False, repr=False, compare=False)
+    positive: bool = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rows_t", np.ascontiguousarray(self.rows.T))
+        object.__setattr__(self, "positive", bool(all(
+            (self.rows[a:b, 3 * c:3 * c + 3] > 0).all() for c, (a, b) in enumerate(self.row_spans)))
+            and bool(self.row_spans))
 
     @property
     def variants(self) -> tuple[str, ...]:
@@ -155,29 +165,31 @@ def _cpd_row(h: tuple[int, float] | None, k: tuple[int, float] | None, a: float)
     return row
 
 
-SMALL_BATCH = 8          # up to this many rows the dense likelihood product is the cheaper
+# logp below this (log of the smallest normal float is about -708) would underflow in exp
+UNDERFLOW_LOG = -700.0
 
 
 def _scaled_joint(net: CompiledNetwork, m: np.ndarray,
                   extra_log: np.ndarray | None = None) -> np.ndarray:
-    """exp(log P(h, k, evidence) - its row maximum), shape (n, n_H * n_C): the joint posterior
-    up to a factor per row. ``m`` is (n, n_channels * 3) memberships, NaN where unobserved;
-    ``extra_log`` (n_H * n_C,) is added to the log prior (the outcomes of checks)."""
+    """exp(log P(h, k, evidence)), shifted per row where it would underflow, shape
+    (n, n_H * n_C): the joint posterior up to a factor per row. ``m`` is (n, n_channels * 3)
+    memberships, NaN where unobserved; ``extra_log`` (n_H * n_C,) is added to the log prior
+    (the outcomes of checks)."""
     # an unobserved channel gets memberships (1, 1, 1): its likelihood is 1 for every state
     m = np.where(np.isnan(m), 1.0, m)
-    # the likelihood of each distinct CPT row: a row touches one channel's three memberships,
-    # so one small product per channel (the full (n, 3C) x (3C, n_rows) product is mostly 0s)
-    if m.shape[0] <= SMALL_BATCH:          # a few rows (a stream): one product costs less
-        lik = m @ net.rows.T
-    else:
-        lik = np.empty((m.shape[0], net.rows.shape[0]))
-        for c, (a, b) in enumerate(net.row_spans):
-            np.matmul(m[:, 3 * c:3 * c + 3], net.rows[a:b, 3 * c:3 * c + 3].T, out=lik[:, a:b])
-    np.maximum(lik, 1e-300, out=lik)
+    # the likelihood of each distinct CPT row (a row touches one channel's three memberships)
+    lik = m @ net.rows_t
+    if not net.positive:       # a zero probability in a row: its likelihood can be 0
+        np.maximum(lik, 1e-300, out=lik)
     np.log(lik, out=lik)
     logp = lik @ net.scatter
     logp += net.log_prior if extra_log is None else net.log_prior + extra_log
-    logp -= logp.max(axis=1, keepdims=True)
+    # log P <= 0 (memberships and rows sum to 1): exp only underflows far below; only the rows
+    # that reach there are shifted by their maximum (a row's values do not depend on the
+    # others in its block, so a stream and a batch give the same bits)
+    if logp.size and logp.min() < UNDERFLOW_LOG:
+        low = np.flatnonzero(logp.min(axis=1) < UNDERFLOW_LOG)
+        logp[low] -= logp[low].max(axis=1, keepdims=True)
     np.exp(logp, out=logp)
     return logp
 
