@@ -17,8 +17,10 @@ of conditions of the knowledge base produces: never a silent ``normal``); ``norm
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import os
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -446,31 +448,40 @@ class Diagnoser:
         blocks = [{ch: v[a:a + BLOCK_ROWS] for ch, v in data.items()}
                   for a in range(0, n, BLOCK_ROWS)]
         workers = min(len(blocks), threads if threads is not None else (os.cpu_count() or 1))
-        first = self._evaluate_block(blocks[0], extra_log)
-        # each block writes its rows into the result in place (no concatenation at the end)
-        out = {k: np.empty((n,) + getattr(first, k).shape[1:], dtype=getattr(first, k).dtype)
-               for k in names}
+        out: dict[str, np.ndarray] = {}
+        made = threading.Lock()
+        taken = itertools.count()              # next() on a count is atomic: each block once
 
-        def put(a: int, ev: Evaluation) -> None:
-            for k in names:
-                out[k][a:a + len(ev.status)] = getattr(ev, k)
+        def work() -> None:
+            # each block writes its rows into the result in place (no concatenation at the
+            # end); the result is allocated when the first block tells the shapes
+            while (i := next(taken)) < len(blocks):
+                ev = self._evaluate_block(blocks[i], extra_log)
+                if not out:
+                    with made:
+                        if not out:
+                            out.update({k: np.empty((n,) + getattr(ev, k).shape[1:],
+                                                    dtype=getattr(ev, k).dtype) for k in names})
+                a = i * BLOCK_ROWS
+                for k in names:
+                    out[k][a:a + len(ev.status)] = getattr(ev, k)
 
-        put(0, first)
-        if workers <= 1:
-            for i in range(1, len(blocks)):
-                put(i * BLOCK_ROWS, self._evaluate_block(blocks[i], extra_log))
-            return out
-        # numpy releases the GIL in its loops: blocks on a thread pool use every core (the
-        # diagnoser is immutable, so threads share it safely); the BLAS then runs one thread
-        # per call, or its own threads and ours would compete for the same cores
+        # numpy releases the GIL in its loops: blocks on ``workers`` threads use that many
+        # cores (the diagnoser is immutable, so threads share it safely); the BLAS runs one
+        # thread per call, or its threads and ours would compete for the same cores (and
+        # threads=1 would not be one core)
         from concurrent.futures import ThreadPoolExecutor
 
         from threadpoolctl import threadpool_limits
-        with threadpool_limits(limits=1, user_api="blas"), \
-                ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(lambda i: put(i * BLOCK_ROWS,
-                                        self._evaluate_block(blocks[i], extra_log)),
-                          range(1, len(blocks))))
+        with threadpool_limits(limits=1, user_api="blas"):
+            if workers <= 1:
+                work()
+                return out
+            with ThreadPoolExecutor(max_workers=workers - 1) as pool:
+                helpers = [pool.submit(work) for _ in range(workers - 1)]
+                work()                                  # this thread takes blocks too
+                for f in helpers:
+                    f.result()                          # a helper's exception is raised here
         return out
 
     def _evaluate_block(self, data: dict[str, np.ndarray],
