@@ -59,6 +59,34 @@ def test_faulty_snapshots_regression_guard(configs):
         assert s["sensor_faults"]["flagged_as_engine_fault"] <= 0.10, _name(c)
 
 
+def test_no_snapshot_detector_reaches_the_target_on_this_campaign(configs):
+    # The ideal detector (it knows each snapshot's fault signature; Neyman-Pearson at 1 %
+    # false alarms) bounds every single-snapshot detector: ours stays below it, and the bound
+    # itself is below the issue's 97 % (F2 and F3 at 4-12 % are within the sensors' noise),
+    # while the large faults are detectable by it.
+    for c in configs:
+        s = c["snapshots"]
+        ideal = s["ideal"]
+        assert ideal["false_alarm_rate"] == 0.01
+        for key in ("perfect_model", "this_model"):
+            b = ideal[key]
+            assert s["detection_rate"] <= b["detection_rate"], (_name(c), key)
+            assert b["detection_rate"] < 0.97, (_name(c), key)
+            for f in ("F1", "F4", "F5", "F6"):
+                assert b["per_fault"][f] >= 0.98, (_name(c), key, f)
+            for f in ("F2", "F3"):
+                assert b["per_fault"][f] <= 0.7, (_name(c), key, f)
+            # a larger fault is never harder for the ideal detector
+            sev = [b["per_severity"][k] for k in ("0.04", "0.08", "0.12")]
+            assert sev == sorted(sev), (_name(c), key)
+        # a perfect model can only help
+        assert ideal["this_model"]["detection_rate"] <= ideal["perfect_model"]["detection_rate"] \
+            + 0.005, _name(c)
+        for f, row in s["per_fault"].items():
+            assert row["detection_rate"] <= ideal["perfect_model"]["per_fault"][f] + 0.05, \
+                (_name(c), f)
+
+
 def test_bench_replay_and_faults_alone(configs):
     for c in configs:
         b = c["bench"]

@@ -23,7 +23,7 @@ from .engines import ModelTruth, Truth, drop_charge_air, truth_engine, unseen_en
 from .format import format_report
 from .runs import (BENCH_FAULTS, bench_run, holds_run, identification_data, series_runs,
                    snapshot_data, voyage_run)
-from .scoring import (score_bench, score_long, score_series, score_snapshots,
+from .scoring import (score_bench, score_ideal, score_long, score_series, score_snapshots,
                       score_troubleshooting)
 
 ALONE = (("F3", (FaultSpec("F3"), 600.0, None, 0.08)),
@@ -91,6 +91,13 @@ def run_configuration(c: Campaign, truth: Truth, reference: EngineModel, *, char
         data, specs, sev, offsets = snapshot_data(truth, c.snapshots,
                                                   np.random.default_rng(seed))
         out["snapshots"] = score_snapshots(dx, keep(data), specs, sev, offsets)
+        # the same snapshots without noise, and healthy: what one snapshot can tell at best
+        clean, *_ = snapshot_data(truth, c.snapshots, np.random.default_rng(seed), noise=False)
+        clean_h, *_ = snapshot_data(truth, c.snapshots, np.random.default_rng(seed),
+                                    noise=False, faults=False)
+        ideal = score_ideal(dx, keep(data), keep(clean), keep(clean_h), specs, sev, offsets)
+        if ideal is not None:
+            out["snapshots"]["ideal"] = ideal
         if c.troubleshooting is not None:
             out["troubleshooting"] = score_troubleshooting(dx, keep(data), specs,
                                                            c.troubleshooting, seed=seed)

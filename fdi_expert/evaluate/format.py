@@ -167,6 +167,18 @@ def _snapshots(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, 
                    f"{F.pct(r, p + ('unexplained', 'reported'))} (as an unexplained anomaly "
                    f"{F.pct(r, p + ('unexplained', 'as_anomaly'))})")
     out += _per_severity(F, r, p, s)
+    if "ideal" in s:
+        q = p + ("ideal",)
+        fa = 100 * s["ideal"]["false_alarm_rate"]
+        out.append(f"  at best (an ideal detector that knows each snapshot's fault signature, "
+                   f"{fa:g} % false alarms): detection {F.pct(r, q + ('perfect_model', 'detection_rate'))}"
+                   f" with a perfect model, {F.pct(r, q + ('this_model', 'detection_rate'))} with "
+                   "this one")
+        out.append("    per fault: " + ", ".join(
+            f"{f} {F.pct(r, q + ('perfect_model', 'per_fault', f))}"
+            for f in s["ideal"]["perfect_model"]["per_fault"]) + "; by severity: " + ", ".join(
+            f"{k} {F.pct(r, q + ('perfect_model', 'per_severity', k))}"
+            for k in s["ideal"]["perfect_model"]["per_severity"]))
     out.append("  confusion (rows: true fault; columns: flagged as)")
     labels = list(next(iter(s["confusion"].values())).keys())
     out.append("           " + " ".join(f"{lab[:8]:>10}" for lab in labels))

@@ -88,11 +88,12 @@ def identification_data(truth: Truth, plan: IdentificationPlan, rng: np.random.G
 
 
 def snapshot_data(truth: Truth, plan: SnapshotPlan, rng: np.random.Generator, *,
-                  fleet: bool = False) -> tuple[dict[str, np.ndarray], list[Any], np.ndarray,
-                                                np.ndarray]:
+                  fleet: bool = False, noise: bool = True, faults: bool = True
+                  ) -> tuple[dict[str, np.ndarray], list[Any], np.ndarray, np.ndarray]:
     """Independent snapshots (dict of arrays, edge units) and their labels: None (healthy), a
     FaultSpec, a SensorDrift or a PowerDrop; their severities (fraction, or kelvin for
-    drifts) and intake-air offsets (K)."""
+    drifts) and intake-air offsets (K). ``noise=False`` gives the true values, ``faults=False``
+    the same operating points healthy (the same generator gives the same points)."""
     specs: list[Any] = []
     sev: list[float] = []
     off: list[float] = []
@@ -134,9 +135,10 @@ def snapshot_data(truth: Truth, plan: SnapshotPlan, rng: np.random.Generator, *,
     if drop.any():
         load.append((FaultSpec("P"), np.where(drop, sev_arr, 0.0)))
     cond = Conditions(room_C=BASE_ROOM_C, sea_C=_sea_for_intake(np.array(off)))
-    out = truth.measure(time=np.arange(n, dtype=float), speed=speed, rack=rack, faults=load,
-                        conditions=cond, rng=rng, lag=False, fleet=fleet)
-    for dr in drifts:
+    out = truth.measure(time=np.arange(n, dtype=float), speed=speed, rack=rack,
+                        faults=load if faults else [], conditions=cond, rng=rng, noise=noise,
+                        lag=False, fleet=fleet)
+    for dr in drifts if faults else ():
         mask = np.array([sp is dr for sp in specs])
         out[dr.channel][mask] += (1 if dr.direction == "increase" else -1) * sev_arr[mask]
     return out, specs, sev_arr, np.array(off)

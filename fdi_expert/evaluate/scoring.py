@@ -54,6 +54,55 @@ def score_snapshots(dx: Diagnoser, data: dict[str, np.ndarray], specs: list[Any]
     return res
 
 
+IDEAL_FALSE_ALARMS = 0.01       # the false-alarm budget the ideal detector is held to
+
+
+def score_ideal(dx: Diagnoser, noisy: dict[str, np.ndarray], clean: dict[str, np.ndarray],
+                clean_healthy: dict[str, np.ndarray], specs: list[Any], sev: np.ndarray,
+                offsets: np.ndarray, *, false_alarms: float = IDEAL_FALSE_ALARMS
+                ) -> dict[str, Any] | None:
+    """What one snapshot can tell at best: the detection of an ideal detector that knows each
+    faulty snapshot's fault signature exactly (its fault, severity and operating point), held
+    to ``false_alarms`` on healthy snapshots (the Neyman-Pearson test of "healthy" against
+    "this signature": no detector with these sensors does better on one snapshot).
+
+    ``noisy`` are the snapshots as measured, ``clean`` the same without sensor noise and
+    ``clean_healthy`` the same operating points healthy and without noise. Residuals are the
+    diagnosis model's (measured - estimate). The signature of a faulty snapshot is its clean
+    residual minus its clean healthy one; the healthy spread is either the sensors' noise alone
+    (``perfect_model``: a model without error, the limit of any method) or the whole spread of
+    the healthy residuals at identification conditions (``this_model``: sensor noise and this
+    model's remaining error). Detection = mean over faulty snapshots of
+    Phi(d - z), d the signature's Mahalanobis length, z the (1 - false_alarms) normal quantile.
+    """
+    from scipy.stats import norm
+
+    R = dx.evaluate(noisy).residuals
+    Rc = dx.evaluate(clean).residuals
+    Rh = dx.evaluate(clean_healthy).residuals
+    ok = np.isfinite(R).all(axis=1) & np.isfinite(Rc).all(axis=1) & np.isfinite(Rh).all(axis=1)
+    healthy = np.array([s is None for s in specs]) & (offsets == 0) & ok
+    faulty = np.array([isinstance(s, FaultSpec) for s in specs]) & ok
+    if healthy.sum() <= 2 * R.shape[1] or not faulty.any():
+        return None
+    spreads = {"perfect_model": np.cov((R[healthy] - Rh[healthy]).T),
+               "this_model": np.cov(R[healthy].T)}
+    D = (Rc - Rh)[faulty]
+    z = float(norm.ppf(1.0 - false_alarms))
+    fault = np.array([s.fault for s, f in zip(specs, faulty) if f])
+    severity = sev[faulty]
+    out: dict[str, Any] = {"false_alarm_rate": false_alarms, "faulty": int(faulty.sum())}
+    for key, cov in spreads.items():
+        d = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", D, np.linalg.pinv(cov), D), 0.0))
+        pd_ = norm.cdf(d - z)
+        out[key] = {"detection_rate": float(pd_.mean()),
+                    "per_fault": {f: float(pd_[fault == f].mean()) for f in dx.faults
+                                  if (fault == f).any()},
+                    "per_severity": {f"{v:g}": float(pd_[severity == v].mean())
+                                     for v in sorted(set(severity.tolist()))}}
+    return out
+
+
 def _score_engine(dx: Diagnoser, out: Evaluation, specs: list[FaultSpec | None],
                   sev: np.ndarray, offsets: np.ndarray) -> dict[str, Any]:
     faults = dx.faults
