@@ -62,16 +62,11 @@ class CompiledNetwork:
     to_condition: np.ndarray            # (n_C, n_condition_faults) 0/1
     marginal: np.ndarray                # (n_H * n_C, n_H + n_C) 0/1: joint state -> H, C
     row_spans: tuple[tuple[int, int], ...] = ()   # per channel: its rows of ``rows``
-    # derived: ``rows`` transposed and contiguous (one likelihood product for all channels),
-    # and whether every row's probabilities are positive (then no likelihood can be 0)
+    # derived: ``rows`` transposed and contiguous (one likelihood product for all channels)
     rows_t: np.ndarray = field(init=False, repr=False, compare=False)
-    positive: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rows_t", np.ascontiguousarray(self.rows.T))
-        object.__setattr__(self, "positive", bool(all(
-            (self.rows[a:b, 3 * c:3 * c + 3] > 0).all() for c, (a, b) in enumerate(self.row_spans)))
-            and bool(self.row_spans))
 
     @property
     def variants(self) -> tuple[str, ...]:
@@ -179,7 +174,7 @@ def _scaled_joint(net: CompiledNetwork, m: np.ndarray,
     m = np.where(np.isnan(m), 1.0, m)
     # the likelihood of each distinct CPT row (a row touches one channel's three memberships)
     lik = m @ net.rows_t
-    if not net.positive:       # a zero probability in a row: its likelihood can be 0
+    if lik.size and lik.min() <= 1e-300:     # a zero probability met a zero membership
         np.maximum(lik, 1e-300, out=lik)
     np.log(lik, out=lik)
     logp = lik @ net.scatter
