@@ -587,7 +587,11 @@ def _cmd_monitor(a: Any) -> int:
     names = {f.id: f.name for f in dx.kb.faults}
     streaming = source == "-" or a.can is not None
     resume = load_run_state(a.state, mon) if a.state else None
-    out_bytes, origin = resume if resume else (None, None)
+    out_bytes, origin, out_sha256 = resume if resume else (None, None, None)
+    if resume and a.out and out_bytes is None:
+        raise InputError(f"{a.state}: the state was saved by a run that wrote no results file "
+                         f"(its rows went to standard output); {a.out} would miss them (start "
+                         "without the state, or resume without --out)")
     keep: list[MonitorResult] = []
 
     def on_result(res: MonitorResult, _text: Any) -> None:
@@ -618,7 +622,8 @@ def _cmd_monitor(a: Any) -> int:
             tmp_ctx = atomic_path(a.out)
             writer = CsvAppender(tmp_ctx.__enter__())
     elif a.out:
-        writer = CsvAppender(a.out, resume_at=out_bytes if resume else None)
+        writer = CsvAppender(a.out, resume_at=out_bytes if resume else None,
+                             resume_sha256=out_sha256)
     else:
         writer = CsvAppender(sys.stdout.buffer)
     run = MonitorRun(mon, writer=writer, state_path=a.state, state_every_s=a.state_every,
@@ -651,7 +656,7 @@ def _cmd_monitor(a: Any) -> int:
         if a.state and not nothing:
             run.save()
         writer.close(ok)
-        if nothing and a.out and out_was_new and a.state:
+        if nothing and a.out and out_was_new and tmp_ctx is None:
             Path(a.out).unlink(missing_ok=True)
         if tmp_ctx is not None:
             if ok:
@@ -691,12 +696,14 @@ def _cmd_monitor(a: Any) -> int:
 def _monitor_stdin(run: Any, origin: str | None) -> None:
     """Rows as they arrive on standard input: every complete line read is decided and written
     at once."""
+    import copy
     import os
 
     from .io.series import LineParser
     fd = sys.stdin.fileno()
     buf = b""
     parser = None
+    rows = 0
     while True:
         try:
             data = os.read(fd, 1 << 16)
@@ -714,16 +721,30 @@ def _monitor_stdin(run: Any, origin: str | None) -> None:
             for w in parser.header.warnings:
                 _warn(w)
             lines = lines[1:]
-        chunk = parser.parse(lines)             # blank lines counted, so errors name the line
+        before = copy.deepcopy(parser)
+        try:
+            chunk = parser.parse(lines)         # blank lines counted, so errors name the line
+        except InputError:
+            # the rows before the bad one are decided and written first, then it is reported
+            for line in lines:
+                one = before.parse([line])      # raises again at the bad line
+                if one.time.size:
+                    run.feed(one, time_origin=before.time_origin)
+            raise
         if chunk.time.size:
+            rows += chunk.time.size
             run.feed(chunk, time_origin=parser.time_origin)
     rest = buf.decode("utf-8", errors="replace").strip()
     if rest:
         if parser is None:
             raise InputError("<stdin>:1: a header row and no data rows")
-        run.feed(parser.parse([rest]), time_origin=parser.time_origin)
+        chunk = parser.parse([rest])
+        rows += chunk.time.size
+        run.feed(chunk, time_origin=parser.time_origin)
     elif parser is None:
         raise InputError("<stdin>: no input; expected a CSV header row and rows")
+    if rows == 0:
+        raise InputError("<stdin>: no data rows after the header")
 
 
 def _monitor_can(run: Any, a: Any) -> None:

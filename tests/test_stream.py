@@ -155,3 +155,63 @@ def test_sigterm_and_ctrl_c_end_cleanly_with_the_state_saved(bench, tmp_path, si
     # and it continues from there
     _restart(bench, out, state, bench["rows"][300:])
     assert out.read_text(encoding="utf-8") == bench["ref"]
+
+
+def _monitor_stdin(args, text, timeout=300):
+    return subprocess.run([*CLI, "monitor", "-", *args], input=text, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize("damage", ["shorter", "missing", "another file"])
+def test_a_results_file_that_is_not_the_one_the_state_covers_is_refused(bench, tmp_path,
+                                                                         damage):
+    out, state = tmp_path / "r.csv", tmp_path / "state.json"
+    _restart(bench, out, state, bench["rows"][:500])
+    covered = out.read_bytes()
+    if damage == "shorter":
+        out.write_bytes(covered[:1000])
+    elif damage == "missing":
+        out.unlink()
+    else:
+        out.write_bytes(bench["csv"].read_bytes())       # an input series, not results
+    before = out.read_bytes() if out.exists() else None
+    p = _monitor_stdin(["--out", str(out), "--state", str(state)],
+                       bench["header"] + "".join(bench["rows"]))
+    assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
+    assert p.stderr.count("\n") == 1 and "r.csv" in p.stderr, p.stderr
+    # nothing padded, cut or created
+    assert (out.read_bytes() if out.exists() else None) == before
+
+
+def test_a_state_with_results_on_a_pipe_resumes_there(bench, tmp_path):
+    # standard output may be a pipe: the state then covers no results file
+    state = tmp_path / "state.json"
+    cmd = [*CLI, "monitor", "-", "--state", str(state)]
+    with subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                          stderr=subprocess.PIPE, text=True) as p:
+        out, err = p.communicate(bench["header"] + "".join(bench["rows"][:300]), timeout=300)
+    assert p.returncode == 0 and "Traceback" not in err, err
+    assert out.splitlines()[1:] == bench["ref"].splitlines()[1:301]
+    d = json.loads(state.read_text())
+    assert d["out_bytes"] is None and d["monitor"]["n_rows"] == 300
+    # a results file cannot take over from a run whose rows went to the pipe
+    p = _monitor_stdin(["--state", str(state), "--out", str(tmp_path / "r.csv")],
+                       bench["header"] + "".join(bench["rows"][300:]))
+    assert p.returncode == 2 and "standard output" in p.stderr, p.stderr
+    assert not (tmp_path / "r.csv").exists()
+
+
+def test_the_rows_before_a_bad_row_are_decided_and_written(bench, tmp_path):
+    out = tmp_path / "r.csv"
+    rows = list(bench["rows"])
+    rows[1500] = "oops," + rows[1500].split(",", 1)[1]
+    p = _monitor_stdin(["--out", str(out)], bench["header"] + "".join(rows))
+    assert p.returncode == 2 and "<stdin>:1502:" in p.stderr and "oops" in p.stderr, p.stderr
+    assert out.read_text(encoding="utf-8").splitlines() == bench["ref"].splitlines()[:1501]
+
+
+def test_a_header_without_rows_is_an_error_and_writes_nothing(bench, tmp_path):
+    out = tmp_path / "r.csv"
+    p = _monitor_stdin(["--out", str(out)], bench["header"])
+    assert p.returncode == 2 and "no data rows" in p.stderr, p.stderr
+    assert not out.exists()

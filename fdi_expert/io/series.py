@@ -436,49 +436,109 @@ def write_csv(path: str | os.PathLike[str], columns: Mapping[str, Any]) -> None:
         write_rows(fh, columns, header=True)
 
 
+class _Hashed:
+    """A binary file that keeps the SHA-256 of everything written through it."""
+
+    def __init__(self, fh: IO[bytes], digest: Any):
+        self.fh, self.digest, self.closed = fh, digest, False
+
+    def write(self, b: bytes) -> int:
+        self.digest.update(b)
+        return self.fh.write(b)
+
+    def flush(self) -> None:
+        self.fh.flush()
+
+    def writable(self) -> bool:
+        return True
+
+    def tell(self) -> int:
+        return self.fh.tell()
+
+
 class CsvAppender:
     """Results written as they are decided: the header first, then rows appended and flushed.
 
     On a file it can be made durable (``sync``: flush and fsync) and cut back to a length
-    (``truncate``): the monitor's state records the length of the results it covers, so that
-    a restart after a crash drops the rows written after the last saved state and writes them
-    again, no row lost, none duplicated.
+    (``resume_at``): the monitor's state records the length of the results it covers and their
+    SHA-256 (``digest``), so that a restart after a crash drops the rows written after the last
+    saved state and writes them again, no row lost, none duplicated. A results file shorter
+    than that length, missing, or whose first bytes are not those results (another file) is
+    refused, never padded or cut.
     """
 
-    def __init__(self, target: str | os.PathLike[str] | IO[bytes], *, resume_at: int | None = None):
+    def __init__(self, target: str | os.PathLike[str] | IO[bytes], *, resume_at: int | None = None,
+                 resume_sha256: str | None = None):
+        import hashlib
+
         self._own = not hasattr(target, "write")
+        digest = hashlib.sha256()
         if self._own:
             p = Path(target)                      # type: ignore[arg-type]
-            p.parent.mkdir(parents=True, exist_ok=True)
-            if resume_at is not None and p.exists():
+            if resume_at is not None and resume_at > 0:
+                _check_resumed(p, resume_at, resume_sha256, digest)
                 self.fh: IO[bytes] = open(p, "r+b")
                 self.fh.truncate(resume_at)
                 self.fh.seek(resume_at)
             else:
+                p.parent.mkdir(parents=True, exist_ok=True)
                 self.fh = open(p, "wb")
         else:
             self.fh = target                      # type: ignore[assignment]
+        self._out = _Hashed(self.fh, digest)
         self.header_written = resume_at is not None and resume_at > 0
 
     def write(self, columns: Mapping[str, Any]) -> None:
-        write_rows(self.fh, columns, header=not self.header_written)
+        write_rows(self._out, columns, header=not self.header_written)  # type: ignore[arg-type]
         self.header_written = True
         self.fh.flush()
 
     def tell(self) -> int:
         return self.fh.tell()
 
-    def sync(self) -> int:
-        """Flush to the disk; the length of what is written."""
+    def sha256(self) -> str:
+        """The SHA-256 of the results written (from the file's start, on a resumed file)."""
+        return str(self._out.digest.hexdigest())
+
+    def sync(self) -> int | None:
+        """Flush to the disk; the length of what is written (None on a stream such as
+        standard output, which a state cannot cover: it may be a pipe)."""
         self.fh.flush()
-        if self._own:
-            os.fsync(self.fh.fileno())
+        if not self._own:
+            return None
+        os.fsync(self.fh.fileno())
         return self.fh.tell()
 
     def close(self, ok: bool = True) -> None:
         self.fh.flush()
         if self._own:
             self.fh.close()
+
+
+def _check_resumed(p: Path, length: int, sha256: str | None, digest: Any) -> None:
+    """The results file a state covers: at least ``length`` bytes whose SHA-256 is the
+    state's (when it has one); ``digest`` is left holding those bytes' hash."""
+    why = "start without the state, or give the results file that run wrote"
+    if not p.exists():
+        raise InputError(f"{p}: missing; the monitor state covers its first {length:,} bytes "
+                         f"of results ({why})")
+    if not p.is_file():
+        raise InputError(f"{p}: not a file; expected the results file the state covers")
+    size = p.stat().st_size
+    if size < length:
+        raise InputError(f"{p}: {size:,} bytes, shorter than the {length:,} bytes of results the "
+                         f"monitor state covers ({why})")
+    with open(p, "rb") as fh:
+        left = length
+        while left:
+            block = fh.read(min(left, 1 << 20))
+            if not block:
+                break
+            digest.update(block)
+            left -= len(block)
+    if sha256 is not None and digest.hexdigest() != sha256:
+        raise InputError(f"{p}: its first {length:,} bytes are not the results the monitor state "
+                         f"covers (another file?; {why})")
 
 
 def frame_columns(frame: Any, *, source: str = "frame") -> tuple[dict[str, np.ndarray], Any]:

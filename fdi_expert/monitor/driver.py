@@ -43,9 +43,10 @@ class RunSummary:
     resumed: bool = False
 
 
-def load_run_state(path: str | Path, mon: Monitor) -> tuple[int | None, str | None] | None:
-    """Restore a monitor from a state file; (results length, time origin), or None when the
-    file does not exist."""
+def load_run_state(path: str | Path, mon: Monitor
+                   ) -> tuple[int | None, str | None, str | None] | None:
+    """Restore a monitor from a state file; (results length, time origin, SHA-256 of those
+    results), or None when the file does not exist."""
     p = Path(path)
     if not p.exists():
         return None
@@ -61,19 +62,24 @@ def load_run_state(path: str | Path, mon: Monitor) -> tuple[int | None, str | No
     if out is not None and (isinstance(out, bool) or not isinstance(out, int) or out < 0):
         raise InputError(f"{p}: out_bytes: expected a whole number of bytes (0 or more), got "
                          f"{out!r}")
+    digest = d.get("out_sha256")
+    if digest is not None and (not isinstance(digest, str) or len(digest) != 64):
+        raise InputError(f"{p}: out_sha256: expected the SHA-256 of the results (64 hex digits), "
+                         f"got {digest!r}")
     if origin is not None and not isinstance(origin, str):
         raise InputError(f"{p}: time_origin: expected an ISO 8601 time or null, got {origin!r}")
     if not isinstance(d.get("monitor"), dict):
         raise InputError(f"{p}: monitor: expected the monitor's state (an object), got "
                          f"{type(d.get('monitor')).__name__}")
     mon.load_state(d["monitor"], source=str(p))
-    return out, origin
+    return out, origin, digest
 
 
 def save_run_state(path: str | Path, mon: Monitor, *, out_bytes: int | None,
-                   time_origin: str | None) -> None:
+                   time_origin: str | None, out_sha256: str | None = None) -> None:
     atomic_write_text(path, dumps({"kind": RUN_KIND, "version": RUN_VERSION,
-                                   "out_bytes": out_bytes, "time_origin": time_origin,
+                                   "out_bytes": out_bytes, "out_sha256": out_sha256,
+                                   "time_origin": time_origin,
                                    "monitor": mon.state_dict()}))
 
 
@@ -141,7 +147,10 @@ class MonitorRun:
         if not self.state_path:
             return
         out = self.writer.sync() if self.writer is not None else None
-        save_run_state(self.state_path, self.mon, out_bytes=out, time_origin=self.time_origin)
+        digest = self.writer.sha256() if out is not None and hasattr(self.writer, "sha256") \
+            else None
+        save_run_state(self.state_path, self.mon, out_bytes=out, time_origin=self.time_origin,
+                       out_sha256=digest)
         self._last_save = _time.monotonic()
 
     def episodes(self) -> list[Episode]:
