@@ -623,7 +623,7 @@ def _cmd_monitor(a: Any) -> int:
             writer = CsvAppender(tmp_ctx.__enter__())
     elif a.out:
         writer = CsvAppender(a.out, resume_at=out_bytes if resume else None,
-                             resume_sha256=out_sha256)
+                             resume_sha256=out_sha256, state=f"the monitor state {a.state}")
     else:
         writer = CsvAppender(sys.stdout.buffer)
     run = MonitorRun(mon, writer=writer, state_path=a.state, state_every_s=a.state_every,

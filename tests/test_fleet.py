@@ -87,6 +87,21 @@ def test_the_layout_is_checked(tmp_path):
         discover(tmp_path / "nope")
 
 
+def test_a_day_folder_holds_parquet_files_of_a_calendar_day(tmp_path):
+    day = tmp_path / "engine_id=ME-1" / "day=2026-12-01"
+    day.mkdir(parents=True)
+    write_parquet(day / "part-0.parquet", {"time": [0.0, 1.0], "engine_speed": [1500.0, 1500.0]})
+    (day / "part-1.csv").write_text("time,engine_speed\n2,1500\n")
+    with pytest.raises(InputError, match=r"part-1\.csv: not a Parquet file"):
+        discover(tmp_path)
+    (day / "part-1.csv").unlink()
+    assert len(discover(tmp_path)["ME-1"]) == 1
+    (tmp_path / "engine_id=ME-1" / "day=2026-13-45").mkdir()
+    with pytest.raises(InputError, match=r"day=2026-13-45: not in the layout; expected a folder "
+                                         r"day=<YYYY-MM-DD> \(a calendar date\)"):
+        discover(tmp_path)
+
+
 def test_the_registry_is_validated_like_every_yaml_file(tmp_path, history):
     p = tmp_path / "engines.yaml"
     p.write_text("kind: fdi-expert-fleet-registry\nengines:\n  ME-001: {model: nope.yaml}\n")
@@ -195,3 +210,36 @@ def test_cli_fleet_monitor_text_json_and_bad_paths(run_cli, history, tmp_path):
     assert (tmp_path / "full" / "keep.txt").read_text() == "mine"
     code, out, err = run_cli("fleet", "backtest", history, "--kb", tmp_path / "nope.yaml")
     assert code == 2 and "nope.yaml: no such file" in err and "Traceback" not in err
+
+
+def test_registry_files_are_loaded_before_the_run_and_old_results_replaced(run_cli, history,
+                                                                            tmp_path):
+    reg = tmp_path / "engines.yaml"
+    reg.write_text("kind: fdi-expert-fleet-registry\nengines:\n  ME-001:\n"
+                   "    kb: shipped:models/reference-engine.yaml\n")
+    out = tmp_path / "r"
+    code, _, err = run_cli("fleet", "monitor", history, "--out", out, "--registry", reg)
+    assert code == 2 and "reference-engine.yaml" in err and "Traceback" not in err, err
+    assert not out.exists() or not any(out.iterdir())          # nothing ran, nothing written
+    # results of an engine the history no longer has do not stay in the results dataset
+    code, _, err = run_cli("fleet", "monitor", history, "--out", out, "--workers", "1")
+    assert code == 0, err
+    (out / "engine_id=ME-OLD" / "day=2026-11-30").mkdir(parents=True)
+    code, _, err = run_cli("fleet", "monitor", history, "--out", out, "--workers", "1")
+    assert code == 0, err
+    assert sorted(p.name for p in out.glob("engine_id=*")) == [
+        "engine_id=ME-001", "engine_id=ME-002", "engine_id=ME-003"]
+
+
+def test_an_engine_without_usable_channels_is_shown_undecided_with_its_warnings(run_cli,
+                                                                                 tmp_path):
+    h = tmp_path / "h"
+    day = h / "engine_id=ME-X" / "day=2026-12-01"
+    day.mkdir(parents=True)
+    t = 1796170000.0 + np.arange(120.0)                     # Unix times
+    write_parquet(day / "part-0.parquet", {"time": t, "ENGINE_SPEED": np.full(120, 1500.0)})
+    code, out, err = run_cli("fleet", "monitor", h, "--out", tmp_path / "r", "--workers", "1")
+    assert code == 0, err
+    row = next(line for line in out.splitlines() if line.strip().startswith("ME-X "))
+    assert "100.00%" in row                                  # undecided, not "0 % in fault"
+    assert "ME-X: warning:" in out and "ENGINE_SPEED" in out

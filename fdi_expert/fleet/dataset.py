@@ -27,6 +27,17 @@ from .registry import ENGINE_ID
 DAY = re.compile(r"^\d{4}-\d{2}-\d{2}$")
 
 
+def _is_day(text: str) -> bool:
+    import datetime as dt
+    if not DAY.match(text):
+        return False
+    try:
+        dt.date.fromisoformat(text)
+    except ValueError:
+        return False
+    return True
+
+
 @dataclass(frozen=True, slots=True)
 class Partition:
     """One day of one engine: its files in name order."""
@@ -61,9 +72,15 @@ def discover(history: str | Path) -> dict[str, tuple[Partition, ...]]:
             if day.name.startswith((".", "_")):
                 continue
             dkey, _, d = day.name.partition("=")
-            if not day.is_dir() or dkey != "day" or not DAY.match(d):
+            if not day.is_dir() or dkey != "day" or not _is_day(d):
                 raise InputError(f"{day}: not in the layout; expected a folder "
-                                 "day=<YYYY-MM-DD>")
+                                 "day=<YYYY-MM-DD> (a calendar date)")
+            other = [f for f in sorted(day.iterdir()) if not f.name.startswith((".", "_"))
+                     and not (f.is_file() and f.name.endswith(".parquet"))]
+            if other:
+                raise InputError(f"{other[0]}: not a Parquet file; a day folder holds the "
+                                 "day's *.parquet files only (convert CSV first, for example "
+                                 "with pandas: read_csv, then to_parquet)")
             files = tuple(str(f) for f in sorted(day.glob("*.parquet")))
             if files:
                 parts.append(Partition(eid, d, files))

@@ -106,6 +106,10 @@ def run_engine(job: EngineJob) -> dict[str, Any]:
     try:
         return _run(job, t0)
     except FdiError as exc:
+        if job.out is not None:            # no half an engine in the results dataset
+            import shutil
+            shutil.rmtree(partition_path(job.out, job.engine_id, "x").parent.parent,
+                          ignore_errors=True)
         return {"engine_id": job.engine_id, "error": str(exc), "rows": 0,
                 "seconds": _time.perf_counter() - t0}
 

@@ -10,11 +10,12 @@ def _pct(x: float | None) -> str:
 
 
 def _when(e: dict[str, Any], key: str) -> str:
+    from ..monitor.result import format_time
     iso = e.get(f"{key}_time")
     v = e.get(key)
     if v is None:
         return "end of data"
-    return str(iso) if iso else f"{v:g} s"
+    return str(iso) if iso else format_time(float(v))        # Unix times as ISO 8601 UTC
 
 
 def _episode(e: dict[str, Any]) -> str:
@@ -36,14 +37,18 @@ def format_fleet(s: dict[str, Any]) -> str:
     if t["false_alarm_rate"] is not None:
         lines.append(f"  false alarms (rows in fault where the labels say healthy): "
                      f"{_pct(t['false_alarm_rate'])}")
-    lines.append(f"  {'engine':<14} {'rows':>12} {'days':>5} {'in fault':>9} {'episodes':>9}  model")
+    lines.append(f"  {'engine':<14} {'rows':>12} {'days':>5} {'in fault':>9} "
+                 f"{'undecided':>9} {'episodes':>9}  model")
     for e in s["engines"]:
         if "error" in e:
             lines.append(f"  {e['engine_id']:<14} error: {e['error']}")
             continue
         lines.append(f"  {e['engine_id']:<14} {e['rows']:>12,} {e['days']:>5} "
-                     f"{_pct(e['time_in_fault']):>9} {e['episodes']:>9}  "
+                     f"{_pct(e['time_in_fault']):>9} {_pct(e.get('time_indeterminate')):>9} "
+                     f"{e['episodes']:>9}  "
                      f"{e['model'].rsplit('/', 1)[-1]}{'' if e['registered'] else ' (default)'}")
+    for e in s["engines"]:
+        lines += [f"  {e['engine_id']}: warning: {w}" for w in e.get("warnings", [])]
     for eid, eps in s.get("episodes", {}).items():
         for ep in eps:
             lines.append(f"  {eid}: {_episode(ep)}")

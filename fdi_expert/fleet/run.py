@@ -77,6 +77,11 @@ def _jobs(history: str | Path, registry: Registry, kbs: list[str | None], out: s
         job_kbs = tuple(kb if kb is not None else entry.kb for kb in kbs)
         jobs.append(EngineJob(eid, p, entry.model, job_kbs, entry.threshold, out,
                               entry.registered))
+    # every model and knowledge base the run names is loaded here first: a wrong file is an
+    # error before the cluster starts, not an engine failing halfway through the fleet
+    from ..diagnosis import load_diagnoser
+    for model, kb, thr in sorted({(j.model, k, j.threshold) for j in jobs for k in j.kbs}):
+        load_diagnoser(model=model, kb=kb, threshold=thr)
     size = {j.engine_id: sum(os.path.getsize(f) for pt in j.partitions for f in pt.files)
             for j in jobs}
     jobs.sort(key=lambda j: -size[j.engine_id])         # the largest first: a shorter tail
@@ -93,8 +98,11 @@ def _prepare_out(out: str | Path, history: str | Path, engines: list[str]) -> Pa
         raise InputError(f"{out}: --out is not empty and holds no fleet results "
                          f"({SUMMARY}); choose a new or empty directory")
     o.mkdir(parents=True, exist_ok=True)
-    for eid in engines:                              # results of a previous run are replaced
-        shutil.rmtree(o / f"engine_id={eid}", ignore_errors=True)
+    # the results of a previous run are replaced, engines this history no longer has included
+    for old in o.glob("engine_id=*"):
+        if old.is_dir():
+            shutil.rmtree(old, ignore_errors=True)
+    (o / SUMMARY).unlink(missing_ok=True)
     return o
 
 
@@ -133,7 +141,8 @@ def _engine_summary(r: dict[str, Any], k: int = 0) -> dict[str, Any]:
             "time_in_fault": res["status_rows"].get("fault", 0) / rows,
             "time_indeterminate": res["status_rows"].get("indeterminate", 0) / rows,
             "episodes": len(res["episodes"]), "episodes_per_fault": _episode_counts(res["episodes"]),
-            "labels": res["labels"], "seconds": r["seconds"]}
+            "labels": res["labels"], "seconds": r["seconds"],
+            "warnings": list(dict.fromkeys(r.get("warnings", []) + res.get("warnings", [])))}
 
 
 def _daily(client: Any, out: Path) -> list[dict[str, Any]]:

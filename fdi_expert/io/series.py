@@ -468,7 +468,7 @@ class CsvAppender:
     """
 
     def __init__(self, target: str | os.PathLike[str] | IO[bytes], *, resume_at: int | None = None,
-                 resume_sha256: str | None = None):
+                 resume_sha256: str | None = None, state: str | None = None):
         import hashlib
 
         self._own = not hasattr(target, "write")
@@ -476,7 +476,7 @@ class CsvAppender:
         if self._own:
             p = Path(target)                      # type: ignore[arg-type]
             if resume_at is not None and resume_at > 0:
-                _check_resumed(p, resume_at, resume_sha256, digest)
+                _check_resumed(p, resume_at, resume_sha256, digest, state or "the monitor state")
                 self.fh: IO[bytes] = open(p, "r+b")
                 self.fh.truncate(resume_at)
                 self.fh.seek(resume_at)
@@ -515,19 +515,19 @@ class CsvAppender:
             self.fh.close()
 
 
-def _check_resumed(p: Path, length: int, sha256: str | None, digest: Any) -> None:
+def _check_resumed(p: Path, length: int, sha256: str | None, digest: Any, state: str) -> None:
     """The results file a state covers: at least ``length`` bytes whose SHA-256 is the
     state's (when it has one); ``digest`` is left holding those bytes' hash."""
     why = "start without the state, or give the results file that run wrote"
     if not p.exists():
-        raise InputError(f"{p}: missing; the monitor state covers its first {length:,} bytes "
-                         f"of results ({why})")
+        raise InputError(f"{p}: missing; {state} covers its first {length:,} bytes of results "
+                         f"({why})")
     if not p.is_file():
-        raise InputError(f"{p}: not a file; expected the results file the state covers")
+        raise InputError(f"{p}: not a file; expected the results file {state} covers")
     size = p.stat().st_size
     if size < length:
-        raise InputError(f"{p}: {size:,} bytes, shorter than the {length:,} bytes of results the "
-                         f"monitor state covers ({why})")
+        raise InputError(f"{p}: {size:,} bytes, shorter than the {length:,} bytes of results "
+                         f"{state} covers ({why})")
     with open(p, "rb") as fh:
         left = length
         while left:
@@ -537,8 +537,8 @@ def _check_resumed(p: Path, length: int, sha256: str | None, digest: Any) -> Non
             digest.update(block)
             left -= len(block)
     if sha256 is not None and digest.hexdigest() != sha256:
-        raise InputError(f"{p}: its first {length:,} bytes are not the results the monitor state "
-                         f"covers (another file?; {why})")
+        raise InputError(f"{p}: its first {length:,} bytes are not the results {state} covers "
+                         f"(another file?; {why})")
 
 
 def frame_columns(frame: Any, *, source: str = "frame") -> tuple[dict[str, np.ndarray], Any]:

@@ -53,7 +53,7 @@ from ..io.series import MAX_TIME_S, MIN_STEP_S, numeric_column
 from ..model.correction import FADE_SCALE
 from ..validation import REASONS, TEXT, series_codes
 from .calibration import MemoryCalibration, calibrate, white_uncertainty
-from .result import Episode, MonitorResult, StatusChange
+from .result import Episode, MonitorResult, StatusChange, format_time
 from .settings import MonitorSettings
 from .state import Episode_, MonitorState, settings_identity
 
@@ -62,6 +62,12 @@ PERIOD_SAMPLES = 31          # the sampling period is the median of the first st
 CHUNK_ROWS = 65536
 NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below idle",
          "outside the model's identified range", "warming up after a start or a gap")
+
+
+def _num(x: Any) -> str:
+    """A time in an error message, every digit kept (a Unix time in %g loses the seconds)."""
+    x = float(x)
+    return f"{x:.0f}" if x.is_integer() else repr(x)
 
 
 class _Readings(NamedTuple):
@@ -242,7 +248,8 @@ class Monitor:
                              f"+-{MAX_TIME_S:g} (Unix times included)")
         if t.size > 1 and not np.all(np.diff(t) > 0):
             i = int(np.argmax(~(np.diff(t) > 0))) + 1
-            raise InputError(f"time[{i}]: {t[i]:g} does not increase (previous {t[i - 1]:g}); "
+            raise InputError(f"time[{i}]: {_num(t[i])} does not increase (previous "
+                             f"{_num(t[i - 1])}); "
                              "expected strictly increasing time")
         if t.size > 1 and np.any(np.diff(t) < MIN_STEP_S):
             i = int(np.argmax(np.diff(t) < MIN_STEP_S)) + 1
@@ -251,7 +258,8 @@ class Monitor:
                              "data first)")
         last = None if fresh else self._state.last_time
         if last is not None and t.size and t[0] <= last:
-            raise InputError(f"time[0]: {t[0]:g} is not after the last time fed ({last:g}); "
+            raise InputError(f"time[0]: {_num(t[0])} is not after the last time fed "
+                             f"({_num(last)}); "
                              "expected strictly increasing time")
         if last is not None and t.size and t[0] - last < MIN_STEP_S:
             raise InputError(f"time[0]: a step of {t[0] - last:g} s from the last time fed; the "
@@ -811,7 +819,7 @@ class Monitor:
             what = ("not an engine fault" if kind == "sensor" else
                     "operating conditions differ from identification; not an engine fault")
             out.append(f"{dx.kb.fault(f).name} probable on {c[key]} row(s) from "
-                       f"{first[key]:g} s: {what}")
+                       f"{format_time(first[key])}: {what}")
         return tuple(out)
 
 
