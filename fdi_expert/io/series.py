@@ -21,6 +21,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -304,7 +305,13 @@ class CsvReader(_Checked):
             if rows == 0:
                 raise InputError(f"{src}: no data rows after the header")
         except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-            raise InputError(f"{src}: malformed CSV: {str(exc).splitlines()[0]}") from exc
+            first = str(exc).splitlines()[0]
+            m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", first)
+            if m:                                    # the same words as a live source's
+                n, at, saw = m.groups()
+                raise InputError(f"{src}:{at}: {saw} field(s); expected {n} "
+                                 f"({','.join(self.header.columns)})") from None
+            raise InputError(f"{src}: malformed CSV: {first}") from exc
         except pd.errors.EmptyDataError as exc:
             raise InputError(f"{src}: no data rows after the header") from exc
         except ValueError as exc:
