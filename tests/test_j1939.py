@@ -436,6 +436,25 @@ def test_a_corrupt_blf_is_an_input_error(tmp_path):
         J.decode_log(path)
 
 
+def test_a_truncated_blf_is_an_input_error(tmp_path):
+    import random
+    path = tmp_path / "engine.blf"
+    writer = can.BLFWriter(str(path))
+    rnd = random.Random(1)
+    for i in range(5000):                      # enough frames for several compressed blocks
+        writer.on_message_received(can.Message(
+            timestamp=1.0 + i * 0.01, arbitration_id=0x0CF00400, is_extended_id=True,
+            data=bytes(rnd.randrange(256) for _ in range(8))))
+    writer.stop()
+    whole = path.read_bytes()
+    assert len(J.decode_log(path)["time"]) > 0
+    cut = tmp_path / "cut.blf"
+    cut.write_bytes(whole[:len(whole) // 2])
+    with pytest.raises(InputError, match=rf"cut\.blf: truncated: {len(whole) // 2:,} bytes, its "
+                                         rf"header says {len(whole):,}"):
+        J.decode_log(cut)
+
+
 def test_bad_arguments_are_input_errors():
     with pytest.raises(InputError, match=r"period_s: 0 is not a positive number of seconds"):
         list(J.decode_frames([], period_s=0))

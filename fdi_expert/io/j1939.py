@@ -644,6 +644,12 @@ def read_log(path: str | Path, *, source_address: int | None = None) -> Iterator
     except (can.io.blf.BLFParseError, struct.error, ValueError, OSError) as exc:
         fh.close()
         raise InputError(f"{src}: not a readable {LOG_FORMATS[suffix]} file: {exc}") from exc
+    # a closed BLF log records its length in its header: a shorter file was cut
+    size = p.stat().st_size
+    if isinstance(reader, can.BLFReader) and reader.file_size and size < reader.file_size:
+        reader.stop()
+        raise InputError(f"{src}: truncated: {size:,} bytes, its header says "
+                         f"{reader.file_size:,} (a log cut short; decode a whole copy)")
     try:
         yield from _messages(reader, src, lines, sa)
     finally:
