@@ -665,8 +665,9 @@ def _cmd_monitor(a: Any) -> int:
                 tmp_ctx.__exit__(Exception, Exception(), None)
     for w in pending:
         _warn(w)
+    where = "<stdin>" if source == "-" else (source or a.can)
     for w in mon.warnings():
-        _warn(f"{source or a.can}: {w}")
+        _warn(f"{where}: {w}")
     episodes = run.episodes()
     if a.plot and keep:
         from .report.plot import plot
