@@ -188,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="save the monitor's state here (atomically) and resume from it")
     q.add_argument("--state-every", type=_positive, default=10.0, metavar="S",
                    help="seconds between state saves (default 10)")
-    q.add_argument("--period", type=_positive, default=1.0, metavar="S",
+    q.add_argument("--period", type=_positive, default=None, metavar="S",
                    help="with --can: the row period in seconds (default 1)")
     q.add_argument("--idle-exit", type=_positive, default=None, metavar="S",
                    help="with --can: end cleanly once the bus has been quiet for S seconds "
@@ -564,6 +564,8 @@ def _cmd_monitor(a: Any) -> int:
 
     if a.idle_exit is not None and a.can is None:
         raise InputError("monitor: --idle-exit applies to --can only")
+    if a.period is not None and a.can is None:
+        raise InputError("monitor: --period applies to --can only (a series has its own times)")
     if (a.series is None) == (a.can is None):
         raise InputError("monitor: give a series (a CSV file, or '-' for standard input) or "
                          "--can INTERFACE:CHANNEL, not both")
@@ -753,7 +755,7 @@ def _monitor_can(run: Any, a: Any) -> None:
     import numpy as np
 
     from .io.j1939 import CHANNEL_IDS, iter_bus
-    for t, row in iter_bus(a.can, period_s=a.period, idle_exit_s=a.idle_exit):
+    for t, row in iter_bus(a.can, period_s=a.period or 1.0, idle_exit_s=a.idle_exit):
         run.feed_rows(np.array([t]), {ch: np.array([row.get(ch, np.nan)]) for ch in CHANNEL_IDS})
 
 
