@@ -180,7 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a CSV file, '-' for rows arriving on standard input")
     q.add_argument("--can", metavar="INTERFACE:CHANNEL",
                    help="listen to a J1939 CAN bus instead (python-can, listen-only), e.g. "
-                        "socketcan:can0 or virtual:test")
+                        "socketcan:can0, or udp_multicast:239.74.163.2 to try it without hardware")
     q.add_argument("--out", metavar="RESULTS.csv",
                    help="results file (default: standard output, CSV)")
     q.add_argument("--plot", metavar="FIG.png", help="evidence and posteriors over time")
@@ -974,8 +974,44 @@ def _on_term(_sig: int, _frame: Any) -> None:
     raise _Terminated()
 
 
+class _Stderr:
+    """Standard error that a vanished reader cannot stop: messages are for the engineer, the
+    results are the job. Once a write fails (the pipe closed), later messages are dropped and
+    the run goes on."""
+
+    def __init__(self, f: Any):
+        self.f, self.ok = f, True
+
+    def write(self, text: str) -> int:
+        if self.ok:
+            try:
+                return int(self.f.write(text))
+            except (BrokenPipeError, OSError, ValueError):
+                self.ok = False
+        return len(text)
+
+    def flush(self) -> None:
+        if self.ok:
+            try:
+                self.f.flush()
+            except (BrokenPipeError, OSError, ValueError):
+                self.ok = False
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.f, name)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (docs/interfaces.md §5)."""
+    saved = sys.stderr
+    sys.stderr = _Stderr(saved)  # type: ignore[assignment]
+    try:
+        return _main(argv)
+    finally:
+        sys.stderr = saved
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     try:
         try:

@@ -215,3 +215,22 @@ def test_a_header_without_rows_is_an_error_and_writes_nothing(bench, tmp_path):
     p = _monitor_stdin(["--out", str(out)], bench["header"])
     assert p.returncode == 2 and "no data rows" in p.stderr, p.stderr
     assert not out.exists()
+
+
+def test_a_reader_of_stderr_going_away_does_not_stop_the_run(bench, tmp_path):
+    # status changes and episodes go to stderr; whoever reads them (a log pipe) may go away
+    out = tmp_path / "r.csv"
+    with subprocess.Popen([*CLI, "monitor", "-", "--out", str(out)], stdin=subprocess.PIPE,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) as p:
+        p.stderr.close()                               # the reader is gone before the first line
+        p.stdin.write(bench["header"] + "".join(bench["rows"]))
+        p.stdin.close()
+        assert p.wait(timeout=300) == 0
+    assert out.read_text(encoding="utf-8") == bench["ref"]
+
+
+def test_rows_without_their_header_are_refused(bench, tmp_path):
+    # following a file from its middle (tail -f without the header line)
+    p = _monitor_stdin(["--out", str(tmp_path / "r.csv")], "".join(bench["rows"][:50]))
+    assert p.returncode == 2 and "<stdin>:1: the first row is numbers, not a header" in p.stderr
+    assert not (tmp_path / "r.csv").exists()

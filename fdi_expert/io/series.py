@@ -72,6 +72,14 @@ class _Header:
     warnings: list[str] = field(default_factory=list)
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _check_header(header: str, src: str) -> _Header:
     header = header.removeprefix("\ufeff")     # a byte order mark (spreadsheets write one)
     if len(header) > MAX_HEADER_CHARS or "\x00" in header:
@@ -84,6 +92,11 @@ def _check_header(header: str, src: str) -> _Header:
         raise InputError(f"{src}:1: the header uses ';' as separator; expected a comma-separated "
                          "file (time,engine_speed,...)")
     cols = [c.strip() for c in cols]
+    named = [c for c in cols if c]
+    if named and all(_is_number(c) for c in named):
+        raise InputError(f"{src}:1: the first row is numbers, not a header; expected a header row "
+                         "naming the columns (time,engine_speed,...), for example the first line "
+                         "of the file being followed")
     dup = sorted({c for c in cols if cols.count(c) > 1})
     if dup:
         raise InputError(f"{src}:1: duplicate column(s) {', '.join(dup)}")

@@ -242,6 +242,8 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
     """Validate plain or loaded data as a knowledge base (errors name the file each entry came
     from: an entry merged from an expert layer names the expert file and its line)."""
     root = Node.root(data, source=path, error=KnowledgeBaseError)
+    if isinstance(data, dict) and "kind" in data:      # another kind of file says so first
+        root.kind(KIND, what="a knowledge base; an expert layer has kind " + EXPERT_KIND)
     root.mapping(_TOP, required=("schema_version", "kind", "channels", "faults"))
     root.kind(KIND, what="a knowledge base; an expert layer has kind " + EXPERT_KIND)
     root.version(SCHEMA_VERSION)
