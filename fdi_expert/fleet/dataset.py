@@ -92,9 +92,14 @@ def discover(history: str | Path) -> dict[str, tuple[Partition, ...]]:
     return out
 
 
+def engine_path(out: str | Path, engine_id: str) -> Path:
+    """The folder of one engine's results."""
+    return Path(out) / f"engine_id={engine_id}"
+
+
 def partition_path(out: str | Path, engine_id: str, day: str) -> Path:
     """The results file of one partition."""
-    return Path(out) / f"engine_id={engine_id}" / f"day={day}" / "part-0.parquet"
+    return engine_path(out, engine_id) / f"day={day}" / "part-0.parquet"
 
 
 def write_partition(out: str | Path, engine_id: str, day: str,

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import FdiError, InputError
-from .dataset import Partition, partition_path
+from .dataset import Partition, engine_path, partition_path
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,8 +108,7 @@ def run_engine(job: EngineJob) -> dict[str, Any]:
     except FdiError as exc:
         if job.out is not None:            # no half an engine in the results dataset
             import shutil
-            shutil.rmtree(partition_path(job.out, job.engine_id, "x").parent.parent,
-                          ignore_errors=True)
+            shutil.rmtree(engine_path(job.out, job.engine_id), ignore_errors=True)
         return {"engine_id": job.engine_id, "error": str(exc), "rows": 0,
                 "seconds": _time.perf_counter() - t0}
 

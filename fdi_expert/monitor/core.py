@@ -552,20 +552,14 @@ class Monitor:
             zz = z[a:b]
             yf, kf = _ewma_frozen(y[0], k[0], zz, u, lam_f)
             # the fast memory's normalised reading, and how long it has been normal
-            xf = yf / (1.0 - (1.0 - lam_f) ** kf)
-            sf_f, q2_f = fast_cal.parts(np.maximum(kf, 1), sigma[a:b], slow_d[a:b])
-            nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over fast_cal.scale
-            vf = xf / sf_f
+            xf, sf_f, q2_f, vf = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b])
+            nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over its whole healthy spread
             nf[kf == 0] = np.nan
-            vf[kf == 0] = np.nan
             normal = np.abs(nf) < S.reset_band
             sn = _since(since, normal, time[a:b])
             ys_, ks_ = _slow_with_resets(y[1], k[1], zz, u, lam_s, xf, sn, time[a:b],
                                          slow_cal, sigma[a:b], slow_d[a:b], S)
-            xs_ = ys_ / (1.0 - (1.0 - lam_s) ** ks_)
-            sf_s, q2_s = slow_cal.parts(np.maximum(ks_, 1), sigma[a:b], slow_d[a:b])
-            vs = xs_ / sf_s
-            vs[ks_ == 0] = np.nan
+            xs_, sf_s, q2_s, vs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b])
             vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
             x_slow[a:b], sf_slow[a:b] = xs_, sf_s
             y = [yf[-1].copy(), ys_[-1].copy()]
@@ -846,6 +840,17 @@ def _ewma_frozen(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, l
         carried = vals[np.maximum(pos, 0)]
         y[:, sel] = np.where(pos[:, None] >= 0, carried, y0[sel][None, :])
     return y, k
+
+
+def _reading(y: np.ndarray, k: np.ndarray, cal: MemoryCalibration, sigma: np.ndarray,
+             slow_d: np.ndarray) -> tuple[np.ndarray, ...]:
+    """A memory as read: (debiased value x, its fast spread sf, (model error / sf)^2, x / sf
+    with NaN before a first update)."""
+    x = y / (1.0 - (1.0 - cal.lam) ** k)
+    sf, q2 = cal.parts(np.maximum(k, 1), sigma, slow_d)
+    v = x / sf
+    v[k == 0] = np.nan
+    return x, sf, q2, v
 
 
 def _since(since0: np.ndarray, normal: np.ndarray, t: np.ndarray) -> np.ndarray:
