@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import Any, overload
 
 from . import __version__
-from .errors import FdiError, InputError
+from .errors import FdiError, InputError, one_line
+from .extras import require
 
 PROG = "fdi-expert"
 YAML_SUFFIXES = (".yaml", ".yml")
@@ -569,6 +570,8 @@ def _cmd_monitor(a: Any) -> int:
     if (a.series is None) == (a.can is None):
         raise InputError("monitor: give a series (a CSV file, or '-' for standard input) or "
                          "--can INTERFACE:CHANNEL, not both")
+    if a.can is not None:
+        require("can", what=f"{PROG} monitor --can")
     source = resolve(a.series) if a.series else None
     inputs = (source, resolve(a.model), resolve(a.kb))
     if a.out:
@@ -778,6 +781,7 @@ def _cmd_report(a: Any) -> int:
 
 
 def _cmd_j1939(a: Any) -> int:
+    require("can", what=f"{PROG} j1939 decode")
     from .io.files import check_output
     from .io.j1939 import decode_log
     from .io.parquet import write_series
@@ -949,6 +953,7 @@ def _fleet_progress(p: dict[str, Any]) -> None:
 
 
 def _cmd_fleet(a: Any) -> int:
+    require("fleet", what=f"{PROG} fleet {a.fleet_command}")
     from .fleet import fleet_backtest, fleet_monitor
     from .fleet.report import format_backtest, format_fleet
     from .io.jsonout import dumps
@@ -1032,7 +1037,7 @@ def _main(argv: list[str] | None) -> int:
             if previous is not None:
                 signal.signal(signal.SIGTERM, previous)
     except FdiError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        print(f"{PROG}: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, _Terminated):
         print(f"{PROG}: interrupted", file=sys.stderr)

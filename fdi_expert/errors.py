@@ -3,10 +3,11 @@
 ::
 
     FdiError(Exception)                 base of every error fdi_expert raises
-    ├── InputError(FdiError, ValueError)          a snapshot, series or CLI argument that cannot be used
-    ├── ModelError(FdiError, ValueError)          a model file that cannot be used, or data that cannot identify one
+    ├── InputError(FdiError, ValueError)          a snapshot, series or CLI argument unfit for use
+    ├── ModelError(FdiError, ValueError)          an unusable model file, or data that cannot identify one
     ├── KnowledgeBaseError(FdiError, ValueError)  bad knowledge base content (file, line, key path)
-    └── ScenarioError(FdiError, ValueError)       a simulation scenario that cannot be run
+    ├── ScenarioError(FdiError, ValueError)       a simulation scenario that cannot be run
+    └── MissingExtraError(FdiError, ImportError)  a job whose extra of the install is missing
 
 Every message says what was wrong, where (file, line or row, key path) and what was expected.
 """
@@ -34,6 +35,10 @@ class ScenarioError(FdiError, ValueError):
     """A simulation scenario that cannot be run."""
 
 
+class MissingExtraError(FdiError, ImportError):
+    """A job that needs an extra of the install (``fleet``, ``can``) that is not installed."""
+
+
 def where(path: object, place: object | None = None) -> str:
     """Format the ``<file>:<where>`` prefix of an error message.
 
@@ -43,3 +48,12 @@ def where(path: object, place: object | None = None) -> str:
     'a.csv'
     """
     return f"{path}:{place}" if place not in (None, "") else f"{path}"
+
+
+def one_line(text: object) -> str:
+    r"""Any message (a dependency's included, which may span lines) as one line.
+
+    >>> one_line("while constructing\n  in line 1\nexceeded maximum (1000) places")
+    'while constructing in line 1 exceeded maximum (1000) places'
+    """
+    return " ".join(str(text).split())

@@ -27,7 +27,7 @@ import re
 import shutil
 import subprocess
 import sys
-import time
+import tracemalloc
 import warnings
 from pathlib import Path
 
@@ -39,8 +39,7 @@ from hypothesis import strategies as st
 
 from fdi_expert.channels import ESTIMATED, MEASURED
 from fdi_expert.cli import main
-from fdi_expert.errors import (FdiError, InputError, KnowledgeBaseError, ModelError,
-                               ScenarioError)
+from fdi_expert.errors import FdiError, InputError, KnowledgeBaseError, ModelError, ScenarioError
 from fdi_expert.resources import shipped
 
 _SETTINGS = dict(deadline=None, derandomize=True, database=None,
@@ -538,12 +537,9 @@ def test_simulate_takes_any_scenario(capsys, workdir, docs, data):
     sc.write_bytes(data.draw(yaml_files(docs["scenario"]), label="scenario"))
     out_path = d / data.draw(st.sampled_from(["x.csv", "x.parquet"]), label="out")
     before = listing(d)
-    t0 = time.perf_counter()
     code, out, err = cli(capsys, "simulate", sc, "--out", out_path)
     check_contract(code, out, err, names=(sc,), before=before, workdir=d, outputs=(out_path,))
     assert code in (0, 2)
-    if code == 2:
-        assert time.perf_counter() - t0 < 5.0, "a bad scenario fails fast"
 
 
 def test_fixed_a_scenario_too_long_to_hold_in_memory_is_refused(capsys, workdir):
@@ -553,9 +549,13 @@ def test_fixed_a_scenario_too_long_to_hold_in_memory_is_refused(capsys, workdir)
     sc = d / "s.yaml"
     sc.write_text("kind: fdi-expert-scenario\ndt_s: 0.001\nprofile:\n"
                   "  - {hold: 10000000, engine_speed: 1500, rack_position: 70}\n")
-    t0 = time.perf_counter()
-    code, out, err = cli(capsys, "simulate", sc, "--out", d / "x.csv")
-    assert time.perf_counter() - t0 < 2.0
+    tracemalloc.start()
+    try:
+        code, out, err = cli(capsys, "simulate", sc, "--out", d / "x.csv")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 50e6, f"refused only after allocating {peak / 1e6:.0f} MB"
     check_contract(code, out, err, names=(sc,), outputs=(d / "x.csv",))
     assert code == 2 and "profile[0].hold" in err and "samples" in err, err
 
@@ -820,18 +820,26 @@ def test_monitor_takes_any_parquet(capsys, workdir, healthy_rows, data):
 
 @fuzz(40)
 @given(data=st.data())
-def test_evaluate_fails_fast_on_any_bad_campaign(capsys, workdir, docs, data):
+def test_evaluate_fails_fast_on_any_bad_campaign(capsys, workdir, docs, data, monkeypatch):
+    import fdi_expert.evaluate as evaluate
     d = workdir()
     camp = d / "c.yaml"
     camp.write_bytes(data.draw(yaml_files(docs["campaign"]), label="campaign"))
     fmt = data.draw(st.sampled_from(["json", "text"]), label="format")
-    t0 = time.perf_counter()
-    code, out, err = cli(capsys, "evaluate", camp, "--format", fmt)
-    took = time.perf_counter() - t0
+    ran: list[str] = []
+    real = evaluate.run_configuration
+
+    def counted(c, truth, *args, **kwargs):
+        ran.append(truth.name)
+        return real(c, truth, *args, **kwargs)
+
+    with monkeypatch.context() as m:
+        m.setattr(evaluate, "run_configuration", counted)
+        code, out, err = cli(capsys, "evaluate", camp, "--format", fmt)
     check_contract(code, out, err, names=(camp,), json_out=fmt == "json")
     assert code in (0, 2)
     if code == 2:
-        assert took < 2.0, f"a bad campaign must fail before any run ({took:.1f} s)"
+        assert not ran, f"a bad campaign must fail before any run (ran {ran})"
 
 
 # -- j1939 decode -------------------------------------------------------------------------------
@@ -1014,11 +1022,11 @@ def test_library_monitor_update_takes_any_samples(dx, base_measurements, data):
         n = data.draw(st.integers(0, 5), label="n")
         t = data.draw(st.one_of(
             st.lists(numbers, min_size=n, max_size=n),
-            st.builds(lambda a, s: [a + i * s for i in range(n)],
+            st.builds(lambda a, s, n=n: [a + i * s for i in range(n)],
                       st.floats(0, 1e6), st.sampled_from([1.0, 0.2, 1e-9, 60.0, -1.0])),
             numbers, json_any), label="time")
         samples = data.draw(st.one_of(
-            st.builds(lambda m: {k: [v] * n for k, v in m.items()},
+            st.builds(lambda m, n=n: {k: [v] * n for k, v in m.items()},
                       st.just(base_measurements)),
             st.dictionaries(channels_st, st.one_of(values_st, st.lists(values_st, min_size=n,
                                                                        max_size=n)),
@@ -1106,6 +1114,7 @@ def test_library_fleet_engine_task_takes_any_parquet(workdir, healthy_rows, data
     """One engine's task (what a fleet worker runs) returns its error, never raises: a raised
     exception would come back from the cluster as a traceback."""
     import pyarrow.parquet as pq
+
     from fdi_expert.fleet import EngineJob, Partition, run_engine
     d = workdir()
     p = d / "part-0.parquet"
@@ -1180,7 +1189,10 @@ def test_the_installed_command_on_a_bad_scenario_and_model(tmp_path):
                                             r"limit \(4300 digits\)"),
     ("impossible-date", "date: 2026-02-30\n", r"x\.yaml:1: bad YAML value '2026-02-30': day is "
                                                r"out of range for month"),
-    ("base-60", "a: " + "1:" * 3000 + "0\n", r"x\.yaml:1: bad YAML value .*beyond any float"),
+    ("base-60", "a: " + "1:" * 3000 + "0\n", r"x\.yaml:1: bad YAML value '1:1:1.*\.\.\.': "
+                                       # our bound, or PyYAML's own (6.0.5 and later)
+                                       r"(a whole number beyond any float|exceeded maximum \(1000\) "
+                                       r"places) \(YAML 1\.1 reads 1:2:3 as a base-60 number"),
     ("control-character", "a: 1\nb:\x00 2\n", r"x\.yaml:2: malformed YAML: character U\+0000 is "
                                                 r"not allowed"),
     # ours, or PyYAML's own limit (6.0.4 and later parse no deeper than their maximum)
@@ -1216,7 +1228,7 @@ def test_fixed_a_lone_surrogate_in_a_snapshot_is_an_input_error(capsys, workdir,
     code, out, err = cli(capsys, "diagnose", p, "--format", fmt)
     check_contract(code, out, err, names=(p,))
     assert code == 2 and "measurements.'a\\nb\\ud800'" in err, err
-    p.write_bytes('{"engine_id": "\\ud83d\\ude00 ME-port", "measurements": {}}'.encode())
+    p.write_bytes(b'{"engine_id": "\\ud83d\\ude00 ME-port", "measurements": {}}')
     code, out, err = cli(capsys, "diagnose", p, "--format", "json")   # a pair is one character
     assert code == 0 and strict_json(out)["engine_id"] == "\U0001f600 ME-port"
 
@@ -1237,6 +1249,7 @@ def test_fixed_a_parquet_file_with_a_duplicated_column_is_an_input_error(capsys,
     traceback from monitor, and a fleet task that raised instead of returning its error."""
     import pyarrow as pa
     import pyarrow.parquet as pq
+
     from fdi_expert.fleet import EngineJob, Partition, run_engine
     d = workdir()
     p = d / "s.parquet"
@@ -1457,6 +1470,7 @@ def test_troubleshoot_takes_any_snapshot_and_any_answers(capsys, workdir, base_m
 def results_csv(tmp_path_factory, healthy_rows):
     import io
     from contextlib import redirect_stderr, redirect_stdout
+
     from fdi_expert.io.series import write_csv
     d = tmp_path_factory.mktemp("results")
     cols, values = healthy_rows

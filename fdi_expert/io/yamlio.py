@@ -24,7 +24,7 @@ from typing import Any
 
 import yaml
 
-from ..errors import FdiError
+from ..errors import FdiError, one_line
 
 _Base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 MAX_ALIASES = 100
@@ -88,7 +88,8 @@ def parse_yaml(text: str, *, source: str, error: type[FdiError]) -> Any:
         except yaml.MarkedYAMLError as exc:
             mark = exc.problem_mark or exc.context_mark
             line = mark.line + 1 if mark else "?"
-            raise error(f"{source}:{line}: malformed YAML: {exc.problem or exc.context}") from exc
+            raise error(f"{source}:{line}: malformed YAML: "
+                        f"{one_line(exc.problem or exc.context)}") from exc
         except yaml.reader.ReaderError as exc:      # a character YAML does not allow
             line = text.count("\n", 0, exc.position) + 1 if isinstance(exc.position, int) else "?"
             ch = exc.character
@@ -96,7 +97,7 @@ def parse_yaml(text: str, *, source: str, error: type[FdiError]) -> Any:
             raise error(f"{source}:{line}: malformed YAML: character {shown} is not allowed in "
                         "YAML text (control characters are not)") from exc
         except yaml.YAMLError as exc:
-            raise error(f"{source}: malformed YAML: {' '.join(str(exc).split())}") from exc
+            raise error(f"{source}: malformed YAML: {one_line(exc)}") from exc
         if root is None:
             raise error(f"{source}: empty document, expected a YAML mapping")
         _check_size(root, source, error)
@@ -177,16 +178,30 @@ def _construct(loader: Any, node: yaml.Node, source: str, error: type[FdiError])
     try:
         value = loader.construct_object(node, deep=True)
         if isinstance(value, int) and value.bit_length() > 1024:   # 1:2:3:... is base 60
-            raise ValueError("a whole number beyond any float")
+            raise ValueError("a whole number beyond any float" + _base60_hint(node))
         return value
+    except yaml.MarkedYAMLError as exc:     # e.g. "exceeded maximum (1000) places" (PyYAML 6.0.5)
+        raise error(f"{source}:{node.start_mark.line + 1}: bad YAML value "
+                    f"{_shown(node.value)}: {one_line(exc.problem or exc.context)}"
+                    f"{_base60_hint(node)}") from None
     except yaml.YAMLError as exc:
-        raise error(f"{source}:{node.start_mark.line + 1}: bad YAML value: {exc}") from exc
+        raise error(f"{source}:{node.start_mark.line + 1}: bad YAML value "
+                    f"{_shown(node.value)}: {one_line(exc)}") from None
     except (ValueError, OverflowError) as exc:
         # a scalar the resolver typed but Python cannot hold: an impossible date (2026-02-30),
         # an integer of thousands of digits
-        shown = node.value if len(node.value) <= 40 else node.value[:37] + "..."
-        raise error(f"{source}:{node.start_mark.line + 1}: bad YAML value {shown!r}: "
-                    f"{str(exc).split(';')[0]}") from None
+        raise error(f"{source}:{node.start_mark.line + 1}: bad YAML value {_shown(node.value)}: "
+                    f"{one_line(str(exc).split(';')[0])}") from None
+
+
+def _base60_hint(node: yaml.Node) -> str:
+    if node.tag == "tag:yaml.org,2002:int" and ":" in str(node.value):
+        return " (YAML 1.1 reads 1:2:3 as a base-60 number: quote the value if it is text)"
+    return ""
+
+
+def _shown(text: str) -> str:
+    return repr(text if len(text) <= 40 else text[:37] + "...")
 
 
 def line_of(container: Any, key: str | int | None = None) -> int | str:
