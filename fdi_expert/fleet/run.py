@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..extras import require
 from ..io.files import atomic_write_text
 from ..io.jsonout import dumps
 from .dataset import discover
@@ -35,6 +36,7 @@ Progress = Callable[[dict[str, Any]], None]
 def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
     """A ``distributed.Client``: on the scheduler given, or on a LocalCluster of ``workers``
     single-threaded processes (one per core by default) that is stopped afterwards."""
+    require("fleet", what="a fleet run on Dask")
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -165,6 +167,7 @@ def fleet_monitor(history: str | Path, *, out: str | Path, registry: str | Path 
                   progress: Progress | None = None) -> dict[str, Any]:
     """Monitor every engine of a history dataset; results to ``out`` (hive layout) and a
     summary (also written to ``out/fleet-summary.json``)."""
+    require("fleet", what="fleet_monitor")
     reg = load_registry(registry)
     jobs, notes = _jobs(history, reg, [None], str(out))
     o = _prepare_out(out, history, [j.engine_id for j in jobs])
@@ -230,6 +233,7 @@ def fleet_backtest(history: str | Path, *, kb: str | Path, against: str | Path |
     ``against``: by default each engine's own from the registry) and report, per engine and in
     total, the episodes gained, lost and changed."""
     from ..resources import resolve
+    require("fleet", what="fleet_backtest")
     reg = load_registry(registry)
     new = resolve(str(kb))
     old = resolve(str(against)) if against is not None else None

@@ -90,6 +90,7 @@ from typing import IO, TYPE_CHECKING, Any, Literal
 import numpy as np
 
 from ..errors import InputError, where
+from ..extras import require
 
 if TYPE_CHECKING:
     import can
@@ -209,6 +210,7 @@ def load_database() -> cantools.database.Database:
     InputError
         If the file is missing or cannot be parsed.
     """
+    require("can", what="the J1939 database")
     import cantools
     import cantools.database.errors
 
@@ -609,6 +611,7 @@ def read_log(path: str | Path, *, source_address: int | None = None) -> Iterator
         Missing file, unknown suffix, a line that is not a log line (with its number), or a
         file python-can cannot read.
     """
+    require("can", what="reading a CAN log")
     import can
 
     sa = _check_sa(source_address, "source_address", allow_none=True)
@@ -884,6 +887,7 @@ def iter_bus(channel_spec: str, *, period_s: float = 1.0, max_age_s: float | Non
         A bad ``channel_spec``, an interface that cannot be opened, or a bus error; the message
         names the interface and channel.
     """
+    require("can", what="listening to a CAN bus")
     import can
 
     interface, channel = _parse_spec(channel_spec)
