@@ -126,6 +126,7 @@ def batch(n: int, k_ref: int) -> None:
     diff = float(np.max(np.abs(ref - out.posterior[pick])))
     # pgmpy's cheapest exact query (hard evidence, VE built once): a lower bound of its cost
     from pgmpy.inference import VariableElimination
+
     from fdi_expert.reasoning.network import HYPOTHESIS
     ve = VariableElimination(bn)
     ev = {ch: "normal" for ch in dx.net.channels}

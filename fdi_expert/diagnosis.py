@@ -36,10 +36,22 @@ from .knowledge.base import KnowledgeBase, load_kb
 from .knowledge.isolability import Isolability, isolability
 from .model import EngineModel, load_engine
 from .model.engine import Prediction
-from .reasoning.compiled import (STATES, CompiledNetwork, compile_network, marginals,
-                                 posterior, posterior_marginals)
-from .reasoning.checks import (SETTLE_AT, CheckAdvice, CompiledChecks, check_order,
-                               compile_checks, log_evidence, rank_checks)
+from .reasoning.checks import (
+    SETTLE_AT,
+    CheckAdvice,
+    CompiledChecks,
+    check_order,
+    compile_checks,
+    log_evidence,
+    rank_checks,
+)
+from .reasoning.compiled import (
+    STATES,
+    CompiledNetwork,
+    compile_network,
+    posterior,
+    posterior_marginals,
+)
 from .reasoning.fuzzy import memberships
 from .reasoning.rules import CompiledRules, activations, compile_rules
 from .residuals import CommonMode, common_mode_of
@@ -562,10 +574,6 @@ class Diagnoser:
         if not data:                      # no channel at all: every row is indeterminate
             data = {"engine_speed": np.full(len(index), np.nan)}
         return self._frame(self._evaluate_fields(data, FRAME_FIELDS, threads=threads), index)
-
-    def frame_of(self, out: Evaluation, index: Any = None) -> pd.DataFrame:
-        """The result table of an :class:`Evaluation` (see :meth:`diagnose_frame`)."""
-        return self._frame({k: getattr(out, k) for k in FRAME_FIELDS}, index)
 
     def _frame(self, out: Mapping[str, np.ndarray], index: Any) -> pd.DataFrame:
         import pandas as pd

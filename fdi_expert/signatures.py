@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .channels import RESIDUAL_CHANNELS
-from .model.faults import FaultSpec, all_variants, fault_variation
 from .model.engine import EngineModel
+from .model.faults import FaultSpec, all_variants, fault_variation
 from .model.simulate import propeller_rack
 
 EVALUATION_SPEEDS: tuple[float, ...] = (1000.0, 1200.0, 1400.0, 1600.0, 1800.0)

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .diagnosis import Diagnosis, Diagnoser
+from .diagnosis import Diagnoser, Diagnosis
 from .errors import InputError
 from .reasoning.checks import CheckAdvice, fault_probabilities, update
 

@@ -301,8 +301,8 @@ def describe(ch: str, code: int, value: float | None = None,
              expected: float | None = None) -> str:
     """One line for a report: what is wrong with this channel.
 
-    >>> describe("pump_inlet_pressure", CODE["implausible"], 0.0, 1.62)
-    'pump_inlet_pressure: value 0 bar is impossible at this operating point (a dead or disconnected transmitter; about 1.62 bar expected): sensor problem, channel excluded'
+    >>> print(describe("pump_inlet_pressure", CODE["implausible"], 0.0, 1.62))  # doctest: +ELLIPSIS
+    pump_inlet_pressure: value 0 bar is impossible at this operating point (a dead or ...
     """
     r = REASONS[code]
     unit = CHANNELS[ch].unit

@@ -37,8 +37,15 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fdi_expert.model.equations import (  # noqa: E402
-    TEMP_ORDER, Constants, Pipe, air_flow, evaluate, paper_from_reduced, pipe_flow,
-    pipe_pressure_drop, temperature_basis)
+    Constants,
+    Pipe,
+    air_flow,
+    evaluate,
+    paper_from_reduced,
+    pipe_flow,
+    pipe_pressure_drop,
+    temperature_basis,
+)
 
 RPM = 2 * np.pi / 60
 MAP = np.array([  # n rpm, P kW, rack %, fuel g/s, AFR, T cyl, T turb, P_epi, P_dfc, P_efc
@@ -212,11 +219,16 @@ if __name__ == "__main__":
     worst = report(C)
     print(f"worst relative error on the nominal map: {worst:.1f} %")
     from fdi_expert.channels import ESTIMATED, RESIDUAL_CHANNELS
-    from fdi_expert.model.engine import EngineModel
-    from fdi_expert.model.modelfile import (ModelFile, NoiseStats, OperatingRange, SensorSpec,
-                                            dump_model)
-    from fdi_expert.model.simulate import bench_scenario, simulate
     from fdi_expert.io.files import atomic_write_text
+    from fdi_expert.model.engine import EngineModel
+    from fdi_expert.model.modelfile import (
+        ModelFile,
+        NoiseStats,
+        OperatingRange,
+        SensorSpec,
+        dump_model,
+    )
+    from fdi_expert.model.simulate import bench_scenario, simulate
 
     ENVELOPE = OperatingRange((600.0, 1900.0), (10.0, 100.0), 650.0, **ENVELOPE_ARGS)
     sensors = SensorSpec(

@@ -7,11 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from fdi_expert.channels import ESTIMATED, MEASURED, PAPER_SENSORS
+from fdi_expert.channels import ESTIMATED
 from fdi_expert.diagnosis import load_diagnoser
 from fdi_expert.model.faults import all_variants, fault_variation
 from fdi_expert.reasoning.fuzzy import memberships
-from fdi_expert.resources import shipped
 
 
 @pytest.fixture(scope="module")
@@ -128,6 +127,7 @@ def test_bad_snapshots_one_line_exit_2(run_cli, tmp_path, text, match):
 
 def test_diagnose_frame_one_row_per_row_and_blocks_agree(dx, model):
     import pandas as pd
+
     from fdi_expert.diagnosis import BLOCK_ROWS
     from fdi_expert.evaluate.campaign import SnapshotPlan
     from fdi_expert.evaluate.engines import ModelTruth

@@ -11,7 +11,13 @@ import pandas as pd
 import pytest
 
 from fdi_expert.errors import InputError
-from fdi_expert.fleet import compare_episodes, discover, fleet_backtest, fleet_monitor, load_registry
+from fdi_expert.fleet import (
+    compare_episodes,
+    discover,
+    fleet_backtest,
+    fleet_monitor,
+    load_registry,
+)
 from fdi_expert.fleet.synth import SeededFault, make_fleet
 from fdi_expert.io.parquet import read_parquet_series, write_parquet
 from fdi_expert.resources import shipped

@@ -15,9 +15,7 @@ import pytest
 
 from fdi_expert.channels import ESTIMATED
 from fdi_expert.diagnosis import load_diagnoser
-from fdi_expert.errors import (FdiError, InputError, KnowledgeBaseError, ModelError,
-                               ScenarioError)
-from fdi_expert.model.faults import fault_variation
+from fdi_expert.errors import InputError, ModelError, ScenarioError
 from fdi_expert.resources import shipped
 
 
@@ -352,4 +350,13 @@ def test_mypy_is_clean_on_the_package():
     root = Path(__file__).resolve().parents[1]
     p = subprocess.run([sys.executable, "-m", "mypy", "fdi_expert"], cwd=root,
                        capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stdout[-4000:]
+
+
+def test_ruff_is_clean_on_the_project():
+    """pyproject.toml's [tool.ruff] rules hold on the package, the tests and the scripts."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    p = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", "."], cwd=root,
+                       capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stdout[-4000:]

@@ -7,13 +7,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from fdi_expert.channels import PAPER_SENSORS as MEASURED, RESIDUAL_CHANNELS
+from fdi_expert.channels import PAPER_SENSORS as MEASURED
+from fdi_expert.channels import RESIDUAL_CHANNELS
 from fdi_expert.errors import ModelError
+from fdi_expert.io.series import write_csv
 from fdi_expert.model import EngineModel
 from fdi_expert.model.equations import paper_from_reduced, reduced_from_paper
 from fdi_expert.model.identify import identify
 from fdi_expert.model.simulate import bench_scenario, simulate
-from fdi_expert.io.series import write_csv
 
 
 def noise_floor(model: EngineModel, seed: int) -> dict[str, float]:

@@ -14,10 +14,9 @@ import time
 import uuid
 import warnings
 
+import can
 import numpy as np
 import pytest
-
-import can
 
 from fdi_expert import validation
 from fdi_expert.errors import InputError
@@ -355,7 +354,8 @@ def test_iter_bus_on_a_virtual_bus_yields_the_rows_of_decode_frames():
     ready = threading.Event()
     rows: list = []
     deadline = time.monotonic() + 8.0
-    stop = (lambda: len(rows) >= len(expected) or time.monotonic() > deadline)
+    def stop():
+        return len(rows) >= len(expected) or time.monotonic() > deadline
     errors: list[BaseException] = []
 
     def listen():

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from fdi_expert.errors import KnowledgeBaseError
+from fdi_expert.io.yamlio import dump_yaml, parse_yaml, to_plain
 from fdi_expert.knowledge.base import kb_from_data, load_kb
 from fdi_expert.knowledge.isolability import isolability
 from fdi_expert.reasoning.compiled import compile_network, posterior
@@ -16,7 +17,6 @@ from fdi_expert.reasoning.fuzzy import memberships
 from fdi_expert.reasoning.rules import activations, compile_rules
 from fdi_expert.resources import shipped
 from fdi_expert.signatures import signature_table
-from fdi_expert.io.yamlio import dump_yaml, parse_yaml, to_plain
 
 KB_PATH = shipped("knowledge/injection.yaml")
 
@@ -235,6 +235,7 @@ def test_network_export_reads_back_with_the_same_posteriors(kb, run_cli, tmp_pat
 
 def test_compiled_rules_equal_skfuzzy_control_system(kb):
     from skfuzzy import control as ctrl
+
     from fdi_expert.reasoning.rules import to_skfuzzy
     rules = compile_rules(kb)
     universe = np.round(np.linspace(-10, 10, 2001), 10)            # z on a 0.01 grid
@@ -274,7 +275,8 @@ def test_rules_ignore_unobserved_channels(kb):
 
 def test_editor_workflow(run_cli, model, tmp_path):
     import re
-    from fdi_expert.channels import ESTIMATED, MEASURED, PAPER_SENSORS
+
+    from fdi_expert.channels import ESTIMATED
     from fdi_expert.model.equations import HEALTHY
     readme = shipped("knowledge/README.md").read_text(encoding="utf-8")
     block = re.search(r"```yaml\n(.*?)```", readme, re.S).group(1)

@@ -7,9 +7,15 @@ import pytest
 
 from fdi_expert.channels import ESTIMATED, RESIDUAL_CHANNELS
 from fdi_expert.model import Variation, load_model
-from fdi_expert.model.equations import (RE_LAMINAR, RE_TURBULENT, friction_factor,
-                                        paper_from_reduced, pipe_pressure_drop,
-                                        reduced_from_paper, temperature_basis)
+from fdi_expert.model.equations import (
+    RE_LAMINAR,
+    RE_TURBULENT,
+    friction_factor,
+    paper_from_reduced,
+    pipe_pressure_drop,
+    reduced_from_paper,
+    temperature_basis,
+)
 from fdi_expert.model.simulate import propeller_rack
 
 # engine-facts.md, nominal map on the propeller law

@@ -12,17 +12,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from test_diagnosis import snapshot
 
 from fdi_expert.channels import MEASURED
 from fdi_expert.diagnosis import load_diagnoser
 from fdi_expert.errors import FdiError, InputError, KnowledgeBaseError
+from fdi_expert.io.series import read_series
+from fdi_expert.io.snapshot import read_snapshots
 from fdi_expert.knowledge.base import load_kb
 from fdi_expert.reasoning.compiled import posterior
 from fdi_expert.reasoning.fuzzy import memberships
-from fdi_expert.io.series import read_series
-from fdi_expert.io.snapshot import read_snapshots
-
-from test_diagnosis import snapshot
 
 SETTINGS = settings(max_examples=60, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -184,7 +183,7 @@ def test_one_diagnoser_shared_by_threads_gives_the_same_results(dx, model):
     from fdi_expert.model.faults import fault_variation
     rng = np.random.default_rng(9)
     snaps = []
-    for i in range(64):
+    for _ in range(64):
         var = fault_variation("F3", severity=float(rng.uniform(0, 0.1)), speed_coupling=0.0)
         s = snapshot(model, var, n=float(rng.uniform(1000, 1700)), x=60.0)
         s["exhaust_temp_cyl1"] += float(rng.normal(0, 5))

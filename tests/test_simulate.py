@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from fdi_expert.errors import ScenarioError
+from fdi_expert.io.series import read_series
 from fdi_expert.model.simulate import first_order_lag, load_scenario, simulate
 from fdi_expert.resources import shipped
-from fdi_expert.io.series import read_series
 
 
 def write(tmp_path, text):

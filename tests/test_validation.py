@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_diagnosis import snapshot
 
 from fdi_expert.diagnosis import load_diagnoser
+from fdi_expert.model.simulate import load_scenario, simulate
 from fdi_expert.monitor import Monitor
 from fdi_expert.resources import shipped
-from fdi_expert.model.simulate import load_scenario, simulate
 from fdi_expert.validation import CODE, reason_codes, series_codes
-
-from test_diagnosis import snapshot
 
 
 @pytest.fixture(scope="module")

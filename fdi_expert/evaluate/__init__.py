@@ -21,10 +21,23 @@ from ..monitor import Monitor
 from .campaign import Campaign, load_campaign
 from .engines import ModelTruth, Truth, drop_charge_air, truth_engine, unseen_engine
 from .format import format_report
-from .runs import (BENCH_FAULTS, bench_run, holds_run, identification_data, series_runs,
-                   snapshot_data, voyage_run)
-from .scoring import (score_bench, score_ideal, score_long, score_series, score_snapshots,
-                      score_troubleshooting)
+from .runs import (
+    BENCH_FAULTS,
+    bench_run,
+    holds_run,
+    identification_data,
+    series_runs,
+    snapshot_data,
+    voyage_run,
+)
+from .scoring import (
+    score_bench,
+    score_ideal,
+    score_long,
+    score_series,
+    score_snapshots,
+    score_troubleshooting,
+)
 
 ALONE = (("F3", (FaultSpec("F3"), 600.0, None, 0.08)),
          ("F6", (FaultSpec("F6"), 600.0, None, 0.05)),

@@ -81,8 +81,9 @@ def format_report(r: dict[str, Any], *, against: dict[str, Any] | None = None) -
             for ch, f in ident["channels"].items():
                 if ch == "fuel_filter_dp":
                     continue
+                how = f"degree {f['degree']}" if f["degree"] >= 0 else "no correction"
                 lines.append(f"  {ch:28s} {f['rms_physical']:8.3g} -> {f['rms_corrected']:8.3g}"
-                             f"  ({'degree ' + str(f['degree']) if f['degree'] >= 0 else 'no correction'}, noise {f['noise']:.3g}, model error "
+                             f"  ({how}, noise {f['noise']:.3g}, model error "
                              f"{f['model_error']:.3g})")
         if "snapshots" in cfg:
             lines += _snapshots(F, r, base + ("snapshots",), cfg["snapshots"])
@@ -182,7 +183,7 @@ def _snapshots(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, 
     out.append("  confusion (rows: true fault; columns: flagged as)")
     labels = list(next(iter(s["confusion"].values())).keys())
     out.append("           " + " ".join(f"{lab[:8]:>10}" for lab in labels))
-    for f, row in s["confusion"].items():
+    for f in s["confusion"]:
         out.append(f"  {f:<8} " + " ".join(f"{F.num(r, p + ('confusion', f, lab)):>10}"
                                            for lab in labels))
     return out
@@ -205,7 +206,7 @@ def _series(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, Any
            f"{F.pct(r, p + ('detection_rate',))}   isolation "
            f"{F.pct(r, p + ('isolation_accuracy',))}",
            "  fault   detection  isolation  median/max delay"]
-    for f, row in s["per_fault"].items():
+    for f in s["per_fault"]:
         q = p + ("per_fault", f)
         out.append(f"  {f:<6} {F.pct(r, q + ('detection_rate',)):>10} "
                    f"{F.pct(r, q + ('isolation_accuracy',)):>10}  "

@@ -156,7 +156,7 @@ def series_runs(truth: Truth, plan: SeriesPlan, rng: np.random.Generator,
     jobs: list[tuple[FaultSpec | None, float]] = []
     for _ in range(plan.runs_per_fault):
         jobs.append((None, 0.0))
-        for f, vs in by_fault.items():
+        for vs in by_fault.values():
             for s in plan.severities:
                 jobs.append((vs[int(rng.integers(len(vs)))], s))
     n = int(round(plan.duration_s))

@@ -22,7 +22,7 @@ import numpy as np
 from ..diagnosis import ANOMALY, FAULT, NORMAL, Diagnoser, Evaluation
 from ..model.faults import FaultSpec
 from ..monitor import Monitor, MonitorResult
-from .runs import PowerDrop, SensorDrift
+from .runs import SensorDrift
 
 
 def _rate(k: int, n: int) -> float | None:

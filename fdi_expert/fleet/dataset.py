@@ -11,7 +11,7 @@
 
 ``time`` is seconds or timestamps; times increase from one day to the next of an engine. The
 results of ``fleet monitor`` use the same layout by ``engine_id`` and day, with the monitor's
-columns. :func:`write_partition` writes one partition of it (atomically).
+columns; :func:`partition_path` names one partition's file.
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from ..errors import InputError
 from .registry import ENGINE_ID
@@ -101,11 +100,3 @@ def partition_path(out: str | Path, engine_id: str, day: str) -> Path:
     """The results file of one partition."""
     return engine_path(out, engine_id) / f"day={day}" / "part-0.parquet"
 
-
-def write_partition(out: str | Path, engine_id: str, day: str,
-                    columns: dict[str, Any]) -> Path:
-    """Write one partition of results (atomically); returns its path."""
-    from ..io.parquet import write_parquet
-    p = partition_path(out, engine_id, day)
-    write_parquet(p, columns)
-    return p

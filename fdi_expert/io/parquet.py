@@ -46,7 +46,7 @@ def _table(columns: Mapping[str, Any]) -> Any:
     import pyarrow as pa
 
     arrays = []
-    for name, col in columns.items():
+    for col in columns.values():
         a = np.asarray(col)
         if a.dtype.kind == "f":
             arrays.append(pa.array(a, from_pandas=True))

@@ -116,7 +116,6 @@ class _Converter:
 
     def __init__(self, header: _Header, *, require_monotonic: bool,
                  time_origin: str | None = None):
-        import pandas as pd
 
         self.h = header
         self.require_monotonic = require_monotonic

@@ -29,7 +29,7 @@ from typing import Any
 from ..channels import CHANNELS, ESTIMATED, MEASURED, N_CYL, describe_known
 from ..errors import KnowledgeBaseError
 from ..io.files import sha256_file
-from ..io.validate import MISSING, Node
+from ..io.validate import Node
 from ..io.yamlio import load_yaml, to_plain
 from .checks import Check, read_checks
 

@@ -8,9 +8,8 @@ variant with a known id overrides the symptoms it lists, channel by channel; new
 
 from __future__ import annotations
 
-import math
-
 import copy
+import math
 from typing import Any
 
 from ..errors import KnowledgeBaseError

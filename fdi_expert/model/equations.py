@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..arrays import const_array
-from ..channels import BANKS, N_CYL, TURBINES
+from ..channels import BANKS, TURBINES
 
 RE_LAMINAR = 2000.0
 """Below this Reynolds number the laminar law of eq. (11b) holds exactly."""
@@ -105,10 +105,6 @@ class Variation:
     LHV: object = 1.0
     D_c1: object = 1.0
     omega: object = 1.0
-
-    @property
-    def is_healthy(self) -> bool:
-        return all(np.all(np.asarray(getattr(self, f)) == 1.0) for f in self.__slots__)
 
 
 HEALTHY = Variation()

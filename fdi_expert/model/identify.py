@@ -37,20 +37,42 @@ from __future__ import annotations
 import datetime as _dt
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares, minimize
 
-from ..channels import (CHARGE_AIR, ESTIMATED, INPUTS, P_AMBIENT_BAR, PAPER_SENSORS,
-                        RESIDUAL_CHANNELS, TEMPERATURES, to_si)
+from ..channels import (
+    CHARGE_AIR,
+    ESTIMATED,
+    INPUTS,
+    P_AMBIENT_BAR,
+    PAPER_SENSORS,
+    RESIDUAL_CHANNELS,
+    TEMPERATURES,
+    to_si,
+)
 from ..errors import ModelError
 from ..filters import transient_rows
-from .correction import (Polynomial, fit_correction, fold_distance, operating_groups,
-                         region_groups, support_of)
+from .correction import (
+    Polynomial,
+    fit_correction,
+    fold_distance,
+    operating_groups,
+    region_groups,
+    support_of,
+)
 from .engine import EngineModel
-from .equations import (Constants, Pipe, air_flow, evaluate, fuel_flow, paper_from_reduced,
-                        pipe_flow, pipe_pressure_drop, temperature_basis)
+from .equations import (
+    Constants,
+    Pipe,
+    air_flow,
+    evaluate,
+    fuel_flow,
+    paper_from_reduced,
+    pipe_flow,
+    pipe_pressure_drop,
+    temperature_basis,
+)
 from .modelfile import ChargeAirFallback, ModelFile, NoiseStats, OperatingRange
 from .simulate import propeller_rack
 from .uncertainty import Uncertainty, measure, total_correlation
@@ -255,13 +277,6 @@ class _Lag:
                 out[a + 1:b] = recursion(flat[a], flat[a + 1:b], a_)
         return out.reshape(X.shape)
 
-    def with_tau(self, tau: float) -> _Lag:
-        other = object.__new__(_Lag)
-        other.__dict__.update(self.__dict__)
-        other.tau = tau
-        other.active = self._timed and tau > 0
-        return other
-
 
 def _combustion_fit(prior: Constants, w: np.ndarray, x: np.ndarray, Po: np.ndarray,
                     T: np.ndarray, weights: Mapping[str, float], theta: np.ndarray,
@@ -384,7 +399,7 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
                    for ch in ("engine_power",) + TEMPERATURES}
         best: Constants | None = None
         for _pass in range(2):
-            def obj(th: np.ndarray) -> float:
+            def obj(th: np.ndarray, weights: dict[str, float] = weights) -> float:
                 r = _combustion_fit(c0, w, x, Po, T, weights, th, bsfc_ref, w_ref, pa, Ta,
                                     fit, lag, taus)
                 return 1e30 if r is None or not np.isfinite(r[0]) else r[0]
@@ -543,7 +558,7 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
                     "rows_fit": int(fit.sum()), "rows_held_out": int((hold & usable).sum()),
                     "regions": n_regions, "inputs": list(inputs),
                     "temperature_tau": tau_note,
-                    "prior": prior.name, "date": _dt.datetime.now(_dt.timezone.utc)
+                    "prior": prior.name, "date": _dt.datetime.now(_dt.UTC)
                     .replace(microsecond=0).isoformat()},
         sources=sources, rated=prior.rated, inputs=inputs, charge_air=fallback,
         correction=correction, uncertainty=uncertainty, support=support_of(feats_u))
@@ -598,7 +613,7 @@ def _fit_tau(c: Constants, w: np.ndarray, x: np.ndarray, pa: np.ndarray | None,
             return None
         k = int(np.argmin(arr))
         lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
-        sol = minimize_scalar(lambda v: cost(v, j), bounds=(lo, hi), method="bounded",
+        sol = minimize_scalar(cost, args=(j,), bounds=(lo, hi), method="bounded",
                               options={"xatol": 0.05})
         if not sol.success or not np.isfinite(sol.fun) or sol.x >= 119.0:
             return None

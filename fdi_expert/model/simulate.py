@@ -32,7 +32,6 @@ from typing import Any
 
 import numpy as np
 
-
 from ..channels import ESTIMATED, PAPER_SENSORS, TEMPERATURES
 from ..errors import ScenarioError
 from ..io.validate import Node

@@ -12,22 +12,16 @@ over time:
 ``identify`` measures both on held-out healthy rows: cross-validation blocked by operating
 region gives residuals at unseen points; their mean per region is the slow part, the rest the
 fast part, whose autocorrelation is measured at the data's sampling period. A snapshot's
-memberships use ``sqrt(fast**2 + slow**2)``; a monitor memory (an EWMA of weight lambda) has
-variance ``fast**2 * g(lambda) + slow**2`` with
-
-    g(lambda) = lambda / (2 - lambda) * (1 + 2 sum_k rho_k (1 - lambda)**k),
-
-so no memory can turn a model bias into a symptom by averaging the noise away.
+memberships use ``sqrt(fast**2 + slow**2)``; a monitor memory's healthy spread is its fast
+part averaged by the memory's weights (with this autocorrelation) beside the slow part, which
+no averaging removes (:mod:`fdi_expert.monitor.calibration`), so no memory can turn a model
+bias into a symptom by averaging the noise away.
 
 The slow part is not the same everywhere: it grows with the distance ``delta`` from the
 operating point to the nearest healthy data the model was identified on (in the correction's
 fade scales), at the rate cross-validation measured (each held-out region lies at some
 distance from the regions fitted): ``slow(delta)**2 = slow**2 + (growth * delta)**2``. Outside
 the identified envelope it grows further with the envelope distance ``d``, ``(1 + d)``.
-
->>> u = ChannelUncertainty(fast=1.0, slow=0.0, acf=())
->>> round(ewma_factor(u, lam=0.5, period_s=1.0, acf_period_s=1.0), 4)      # white noise
-0.3333
 """
 
 from __future__ import annotations
@@ -50,13 +44,6 @@ class ChannelUncertainty:
     slow: float                 # std of the model error left, next to the healthy data
     acf: tuple[float, ...]      # autocorrelation of the fast part at lags 1, 2, ... periods
     growth: float = 0.0         # growth of the model error per fade scale from the data
-
-    def slow_at(self, delta: np.ndarray, distance: np.ndarray | float = 0.0) -> np.ndarray:
-        """The slow part at a distance ``delta`` from the healthy data and ``distance``
-        outside the identified envelope (both in fade scales)."""
-        dl = np.maximum(np.nan_to_num(np.asarray(delta, dtype=float)), 0.0)
-        d = np.maximum(np.nan_to_num(np.asarray(distance, dtype=float)), 0.0)
-        return np.sqrt(self.slow ** 2 + (self.growth * dl) ** 2) * (1.0 + d)
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,30 +68,6 @@ class Uncertainty:
                         R[a, b] = M[i, j]
             out.append(R)
         return out[0], out[1]
-
-    def memory_covariance(self, channels: Sequence[str], *, lam: float, period_s: float
-                          ) -> np.ndarray:
-        """Covariance (edge units squared) of an EWMA of weight ``lam`` of the residuals,
-        sampled every ``period_s``; shape (C, C)."""
-        Rf, Rs = self.submatrices(channels)
-        f = np.array([self.channels[c].fast for c in channels])
-        s = np.array([self.channels[c].slow for c in channels])
-        g = np.array([ewma_factor(self.channels[c], lam=lam, period_s=period_s,
-                                  acf_period_s=self.period_s) for c in channels])
-        G = np.sqrt(np.outer(g, g))
-        return G * Rf * np.outer(f, f) + Rs * np.outer(s, s)
-
-
-def ewma_factor(u: ChannelUncertainty, *, lam: float, period_s: float,
-                acf_period_s: float) -> float:
-    """Variance of an EWMA of the fast part, as a fraction of the fast part's variance."""
-    total = 1.0
-    if u.acf:
-        lags_s = acf_period_s * np.arange(1, len(u.acf) + 1)
-        k = np.arange(1, int(MAX_LAG_S / period_s) + 1)
-        rho = np.interp(k * period_s, lags_s, np.asarray(u.acf), right=0.0)
-        total += 2.0 * float(np.sum(rho * (1.0 - lam) ** k))
-    return lam / (2.0 - lam) * max(total, 0.05)
 
 
 def measure(residuals: Mapping[str, np.ndarray], *, groups: np.ndarray,

@@ -46,7 +46,7 @@ import numpy as np
 
 from ..arrays import columns, nan0, prepend
 from ..channels import CHANNELS, ESTIMATED, INPUTS, TEMPERATURES
-from ..diagnosis import ANOMALY, FAULT, Diagnoser
+from ..diagnosis import ANOMALY, Diagnoser
 from ..errors import InputError
 from ..filters import recursion
 from ..io.series import MAX_TIME_S, MIN_STEP_S, numeric_column
@@ -234,8 +234,8 @@ class Monitor:
             fast = self._check_one(float(time), samples, fresh)
             if fast is not None:
                 return fast
-        scalar = np.ndim(time) == 0
         try:
+            scalar = np.ndim(time) == 0
             t = np.atleast_1d(np.asarray(time, dtype=float))
         except (TypeError, ValueError):
             raise InputError(f"time: expected seconds (a number or a sequence of numbers), got "
@@ -317,7 +317,7 @@ class Monitor:
     def _pipeline(self, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray]
                   ) -> MonitorResult:
         dx, S = self.dx, self.settings
-        n, C = time.size, len(self.channels)
+        n = time.size
         nan = np.full(n, np.nan)
         if not data:
             data = {"engine_speed": nan}

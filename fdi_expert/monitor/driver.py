@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import InputError
 from ..io.files import atomic_write_text
 from ..io.jsonout import dumps
-from ..io.series import CsvAppender, Series
+from ..io.series import Series
 from .core import Monitor
 from .result import Episode, MonitorResult, StatusChange, format_time
 
@@ -39,8 +39,6 @@ class RunSummary:
     rows_skipped: int = 0
     episodes: list[Episode] = field(default_factory=list)
     indeterminate_rows: int = 0
-    sensor_rows: int = 0
-    resumed: bool = False
 
 
 def load_run_state(path: str | Path, mon: Monitor

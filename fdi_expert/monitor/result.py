@@ -82,7 +82,7 @@ def format_time(t: float, origin: str | None = None) -> str:
     if origin is not None:
         return (dt.datetime.fromisoformat(origin) + dt.timedelta(seconds=float(t))).isoformat()
     if t >= EPOCH_MIN_S:
-        stamp = dt.datetime.fromtimestamp(float(t), dt.timezone.utc)
+        stamp = dt.datetime.fromtimestamp(float(t), dt.UTC)
         text = stamp.isoformat(timespec="seconds" if float(t).is_integer() else "milliseconds")
         return text.replace("+00:00", "Z")
     return f"{t:g} s"

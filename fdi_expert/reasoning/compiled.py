@@ -239,10 +239,3 @@ def marginals(net: CompiledNetwork, joint: np.ndarray) -> tuple[np.ndarray, np.n
     H = len(net.hypotheses)
     return both[:, :H], both[:, H:]
 
-
-def fault_posterior(net: CompiledNetwork, joint: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(p_no_fault (n,), p per fault of H (n, n_faults), p per condition (n, n_conditions))
-    from a joint posterior."""
-    post_h, post_c = marginals(net, joint)
-    return post_h[:, 0], post_h @ net.to_fault, post_c @ net.to_condition

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..monitor.result import Episode, MonitorResult, format_time
-from .text import _settled, detail_text
+from .text import _settled
 
 STATUS_COLOURS = {"normal": "#4daf4a", "fault": "#e41a1c", "anomaly": "#377eb8",
                   "indeterminate": "#bdbdbd"}
@@ -118,8 +118,9 @@ def read_results(path: str | Path) -> Results:
             return np.empty((len(df), 0))
         return np.column_stack([numbers(prefix + c) for c in cols])
 
-    text = (lambda col: df[col].fillna("").astype(str).to_numpy(dtype=object)
-            if col in df.columns else np.full(len(df), "", dtype=object))
+    def text(col: str) -> np.ndarray:
+        return (df[col].fillna("").astype(str).to_numpy(dtype=object) if col in df.columns
+                else np.full(len(df), "", dtype=object))
     res = MonitorResult(
         time=t, status=status.astype(object), p_no_fault=numbers("p_no_fault"),
         p_fault=stack(faults, "p_"), p_sensor=stack(sensors, "p_"),
@@ -270,7 +271,8 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
     r, origin = results.result, results.origin
     names = {f.id: f.name for f in dx.kb.faults} if dx is not None else {}
     esc = html.escape
-    when = (lambda x: format_time(x, origin))
+    def when(x: float) -> str:
+        return format_time(x, origin)
     n = len(r)
     st = np.asarray(r.status)
     share = {s: float(np.mean(st == s)) for s in STATUS_COLOURS}
