@@ -19,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .channels import RESIDUAL_CHANNELS
+from .faults import CATALOGUE, Catalogue, FaultSpec
 from .model.engine import EngineModel
-from .model.faults import FaultSpec, all_variants, fault_variation
+from .model.faults import faults_variation
 from .model.simulate import propeller_rack
 
 EVALUATION_SPEEDS: tuple[float, ...] = (1000.0, 1200.0, 1400.0, 1600.0, 1800.0)
@@ -46,28 +47,12 @@ class Signature:
                 "sensitivity": {k: round(v, 6) for k, v in self.sensitivity.items()}}
 
 
-def describe_variation(spec: FaultSpec) -> str:
-    if spec.fault == "F1":
-        s = "+" if spec.direction == "increase" else "-"
-        return f"m_f{spec.cylinder} {s}1 %, ω {s}1 %"
-    if spec.fault == "F2":
-        # keyed by the spec's mode as given (a missing mode, None, is a KeyError as any other)
-        modes: dict[str | None, str] = {
-            "viscosity_up": "μ_c +1 %", "viscosity_down": "μ_c -1 %",
-            "density_up": "ρ_c +1 %", "density_down": "ρ_c -1 %",
-            "lhv_down": "LHV -1 %, ω -1 %"}
-        return modes[spec.mode]
-    if spec.fault == "F3":
-        return "D_c1 -1 %"
-    return "m_f -1 %, D_carb -1 %"
-
-
 def variant_residuals(model: EngineModel, spec: FaultSpec, engine_speed, rack_position,
-                      severity=SEVERITY, speed_coupling: float = 1.0) -> dict[str, np.ndarray]:
+                      severity=SEVERITY, speed_coupling: float = 1.0, *,
+                      catalogue: Catalogue = CATALOGUE) -> dict[str, np.ndarray]:
     """Residuals of one fault variant at the given (healthy) operating points."""
-    var = fault_variation(spec.fault, severity=severity, cylinder=spec.cylinder,
-                          direction=spec.direction, mode=spec.mode,
-                          speed_coupling=speed_coupling)
+    var = faults_variation([(spec, severity)], speed_coupling=speed_coupling,
+                           catalogue=catalogue)
     n = np.asarray(engine_speed, dtype=float)
     x = np.asarray(rack_position, dtype=float)
     faulty = model.estimate(engine_speed=n, rack_position=x, variation=var)
@@ -79,14 +64,16 @@ def variant_residuals(model: EngineModel, spec: FaultSpec, engine_speed, rack_po
 
 
 def signature_table(model: EngineModel, *, speeds=EVALUATION_SPEEDS,
-                    significance: float = SIGNIFICANCE) -> list[Signature]:
-    """Every variant of §IV.A of the paper -> its symptom directions on every residual channel."""
+                    significance: float = SIGNIFICANCE,
+                    catalogue: Catalogue = CATALOGUE) -> list[Signature]:
+    """Every variant of §IV.A of the paper (of the catalogue) -> its symptom directions on
+    every residual channel."""
     n = np.asarray(speeds, dtype=float)
     x = propeller_rack(model, n)
     sigma = {ch: model.file.noise[ch].std for ch in RESIDUAL_CHANNELS}
     rows = []
-    for spec in all_variants():
-        res = variant_residuals(model, spec, n, x)
+    for spec in catalogue.variants():
+        res = variant_residuals(model, spec, n, x, catalogue=catalogue)
         symptoms, sens = {}, {}
         for ch in RESIDUAL_CHANNELS:
             z = res[ch] / sigma[ch] / (SEVERITY * 100)
@@ -98,7 +85,7 @@ def signature_table(model: EngineModel, *, speeds=EVALUATION_SPEEDS,
             else:
                 symptoms[ch] = "0"
             sens[ch] = float(z[k]) if symptoms[ch] != "0" else 0.0
-        rows.append(Signature(spec, describe_variation(spec), symptoms, sens))
+        rows.append(Signature(spec, catalogue.describe(spec), symptoms, sens))
     return rows
 
 

@@ -16,15 +16,17 @@ from typing import Any, Protocol
 import numpy as np
 
 from ..channels import CHARGE_AIR, ESTIMATED, P_AMBIENT_BAR, PAPER_SENSORS, TEMPERATURES
+from ..faults import CATALOGUE, FaultSpec, apply
 from ..model import EngineModel, load_engine
-from ..model.equations import HEALTHY, paper_from_reduced, reduced_from_paper
-from ..model.faults import FaultSpec, combine, fault_variation
+from ..model.equations import paper_from_reduced, reduced_from_paper
+from ..model.faults import faults_variation
 from ..model.simulate import add_sensor_noise, first_order_lag, propeller_rack
 from .physics import ENGINES, Conditions, PhysicsEngine, faults_of
 
 FaultLoad = Sequence[tuple[FaultSpec, Any]]
-"""(fault, severity) pairs; a severity is a fraction, a scalar or an array over time. A fault
-``P`` is a power-sensor drop by its severity (a symptom no fault explains)."""
+"""(fault, severity) pairs; a severity is a fraction, a scalar or an array over time. Any kind of
+the fault catalogue, several at once; ``P`` is a power-sensor drop by its severity (a symptom
+no fault explains)."""
 
 
 class Truth(Protocol):
@@ -59,15 +61,10 @@ class ModelTruth:
                 noise: bool = True, lag: bool = True, fleet: bool = False
                 ) -> dict[str, np.ndarray]:
         c = self.model.constants
-        variations, power = [], np.ones(speed.shape)
-        for spec, sev in faults:
-            if spec.fault == "P":
-                power = power * (1.0 - np.asarray(sev, dtype=float))
-                continue
-            variations.append(fault_variation(spec.fault, severity=sev, cylinder=spec.cylinder,
-                                              direction=spec.direction, mode=spec.mode,
-                                              speed_coupling=0.0))
-        v = combine(variations) if variations else HEALTHY
+        load = list(faults)
+        v = faults_variation([f for f in load if CATALOGUE[f[0].fault].variation is not None],
+                             speed_coupling=0.0)
+        readings = apply("readings", load)
         T_a = c.T_a - 273.15 + 0.88 * (np.asarray(conditions.sea_C, dtype=float) - 20.0) \
             + 0.17 * (np.asarray(conditions.room_C, dtype=float) - 30.0)
         T_a = np.broadcast_to(T_a, speed.shape)
@@ -77,7 +74,8 @@ class ModelTruth:
                                   charge_air=ca)
         out = {"engine_speed": speed.copy(), "rack_position": rack.copy(),
                **{ch: np.asarray(est[ch], dtype=float).copy() for ch in ESTIMATED}}
-        out["engine_power"] = out["engine_power"] * power
+        for ch, m in readings.items():
+            out[ch] = out[ch] * np.asarray(m, dtype=float)
         dt = float(np.median(np.diff(time))) if time.size > 1 else 1.0
         if lag:
             for ch in TEMPERATURES:

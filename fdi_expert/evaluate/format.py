@@ -153,7 +153,7 @@ def _snapshots(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, 
     for f, row in s["per_fault"].items():
         extra = ""
         if row.get("sub_hypothesis_accuracy") is not None:
-            extra = (f"  (cylinder and direction right: "
+            extra = (f"  (the right variant: "
                      f"{F.pct(r, p + ('per_fault', f, 'sub_hypothesis_accuracy'))})")
         out.append(f"  {f:<6} {F.pct(r, p + ('per_fault', f, 'detection_rate')):>10} "
                    f"{F.pct(r, p + ('per_fault', f, 'isolation_accuracy')):>10}{extra}")

@@ -29,21 +29,22 @@ engines have laws of their own (docs/engines.md gives them with their reasons):
   sensors with their own noise and lag.
 
 Faults are the paper's parameter variations (eq. 15-22) applied to these engines' own
-quantities: F1 one cylinder's fuel; F2 the fuel's viscosity, density or heating value; F3 the
-filter's flow diameter; F4-F6 the fuel burnt and the circuit flow (the lift pump's
-displacement) together. A power-sensor drop (a symptom no fault explains) can be added too.
+quantities, as the fault catalogue (:mod:`fdi_expert.faults`) says for each kind: F1 one
+cylinder's fuel; F2 the fuel's viscosity, density or heating value; F3 the filter's flow
+diameter; F4-F6 the fuel burnt and the circuit flow (the lift pump's displacement) together.
+A power-sensor drop (``P``, a symptom no fault explains) can be added too.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ..channels import CHARGE_AIR, ESTIMATED, EXHAUST, P_AMBIENT_BAR, PAPER_SENSORS, TEMPERATURES
-from ..model.faults import FaultSpec
+from ..faults import CATALOGUE, Catalogue, FaultSpec, apply
 from ..model.simulate import first_order_lag
 
 R_AIR = 287.05
@@ -125,7 +126,9 @@ class Conditions:
 
 @dataclass(frozen=True, slots=True)
 class Faults:
-    """Multipliers (1.0 healthy), each a scalar or an array over time; ``m_fi`` (.., 6)."""
+    """Multipliers (1.0 healthy) of this physics' own quantities, each a scalar or an array over
+    time; ``m_fi`` (.., 6). ``readings`` multiplies sensor readings themselves (channel ->
+    multiplier: a power sensor reading low)."""
 
     m_fi: Any = 1.0
     m_f: Any = 1.0
@@ -134,33 +137,20 @@ class Faults:
     rho: Any = 1.0
     LHV: Any = 1.0
     D_filter: Any = 1.0
-    power_sensor: Any = 1.0
+    readings: Any = None
 
 
-def faults_of(specs: Sequence[tuple[FaultSpec, Any]]) -> Faults:
-    """The multipliers of the paper's variations (eq. 15-22) for (spec, severity) pairs;
-    ``spec.fault == "P"`` is a power-sensor drop by the severity."""
-    f = Faults()
-    for spec, sev in specs:
-        s = np.asarray(sev, dtype=float)
-        if spec.fault == "F1":
-            m = np.ones(np.shape(s) + (6,))
-            m[..., (spec.cylinder or 1) - 1] = 1.0 + (s if spec.direction == "increase" else -s)
-            f = replace(f, m_fi=np.asarray(f.m_fi) * m)
-        elif spec.fault == "F2":
-            key, sign = {"viscosity_up": ("mu", 1), "viscosity_down": ("mu", -1),
-                         "density_up": ("rho", 1), "density_down": ("rho", -1),
-                         "lhv_down": ("LHV", -1)}[spec.mode or ""]
-            f = replace(f, **{key: np.asarray(getattr(f, key)) * (1.0 + sign * s)})
-        elif spec.fault == "F3":
-            f = replace(f, D_filter=np.asarray(f.D_filter) * (1.0 - s))
-        elif spec.fault in ("F4", "F5", "F6"):
-            f = replace(f, m_f=np.asarray(f.m_f) * (1.0 - s), disp=np.asarray(f.disp) * (1.0 - s))
-        elif spec.fault == "P":
-            f = replace(f, power_sensor=np.asarray(f.power_sensor) * (1.0 - s))
-        else:
-            raise ValueError(f"unknown fault {spec.fault!r}")
-    return f
+def faults_of(specs: Sequence[tuple[FaultSpec, Any]], *,
+              catalogue: Catalogue = CATALOGUE) -> Faults:
+    """The multipliers of (spec, severity) pairs on these engines, as the fault catalogue
+    applies each kind to them (several faults at once multiply)."""
+    load = list(specs)
+    for spec, _ in load:
+        why = catalogue.check(spec, diagnosable=False)
+        if why:
+            raise ValueError(why)
+    return Faults(**apply("physics", load, catalogue=catalogue),
+                  readings=apply("readings", load, catalogue=catalogue) or None)
 
 
 @dataclass(frozen=True, slots=True)
@@ -242,13 +232,15 @@ class PhysicsEngine:
             P_epi = p.valve_open + p.valve_k * Q_ret + p.valve_orifice * rho * Q_ret ** 2
             P_efc = P_epi + (p.filter_lam * mu * Q + p.filter_quad * rho * Q ** 2) / D_f
             Q = Q_disp - p.slip * P_efc / mu
-        out["engine_power"] = P_brake / 1e3 * np.asarray(f.power_sensor, dtype=float)
+        out["engine_power"] = P_brake / 1e3
         out["pump_inlet_pressure"] = P_epi / 1e5
         out["fuel_filter_inlet_pressure"] = P_efc / 1e5
         out["charge_air_pressure"] = boost
         out["charge_air_temp"] = T_a - 273.15
         out["engine_speed"] = n.astype(float)
         out["rack_position"] = x.astype(float)
+        for ch, m in (f.readings or {}).items():
+            out[ch] = out[ch] * np.asarray(m, dtype=float)
         return {k: np.asarray(v, dtype=float) for k, v in out.items()}
 
     def _rated_fuel(self) -> float:

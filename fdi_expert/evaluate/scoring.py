@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..diagnosis import ANOMALY, FAULT, NORMAL, Diagnoser, Evaluation
-from ..model.faults import FaultSpec
+from ..faults import CATALOGUE, FaultSpec
 from ..monitor import Monitor, MonitorResult
 from .runs import SensorDrift
 
@@ -135,8 +135,11 @@ def _score_engine(dx: Diagnoser, out: Evaluation, specs: list[FaultSpec | None],
                                "detection_rate": _rate(int(flagged[m].sum()), int(m.sum())),
                                "isolation_accuracy": _rate(int(group_ok[m & flagged].sum()),
                                                            int((m & flagged).sum()))}
-        if f == "F1":      # the sub-hypothesis on detected samples: right cylinder and direction
-            ok = [dx.best_detail("F1", out.posterior[i]) == specs[i].detail()   # type: ignore[union-attr]
+        kind = CATALOGUE.get(f)
+        if kind is not None and len(kind.variants) > 1:
+            # the sub-hypothesis on detected samples: the right variant (F1: cylinder and
+            # direction, F2: mode)
+            ok = [dx.best_detail(f, out.posterior[i]) == specs[i].detail()   # type: ignore[union-attr]
                   for i in np.flatnonzero(m & flagged)]
             row["sub_hypothesis_accuracy"] = float(np.mean(ok)) if ok else None
         res["per_fault"][f] = row
@@ -277,7 +280,7 @@ def _true_state(dx: Diagnoser, spec: Any) -> int | None:
     """The hypothesis index of a snapshot's label (an engine fault variant or a drifting
     thermocouple), None for anything else."""
     from ..knowledge.build import variant_id
-    if isinstance(spec, FaultSpec) and spec.fault != "P":
+    if isinstance(spec, FaultSpec) and CATALOGUE[spec.fault].diagnosable:
         vid = variant_id(spec)
     elif isinstance(spec, SensorDrift):        # the sensor variant with the drift's detail
         vid = next((v.id for f in dx.sensor_faults for v in dx.kb.fault(f).variants

@@ -28,6 +28,7 @@ from typing import Any
 
 from ..channels import CHANNELS, ESTIMATED, MEASURED, N_CYL, describe_known
 from ..errors import KnowledgeBaseError
+from ..faults import CATALOGUE
 from ..io.files import sha256_file
 from ..io.validate import Node
 from ..io.yamlio import load_yaml, to_plain
@@ -38,7 +39,6 @@ KIND = "fdi-expert-knowledge-base"
 EXPERT_KIND = "fdi-expert-knowledge-expert"
 DIRECTIONS = ("increase", "decrease")
 FAULT_KINDS = ("engine", "sensor", "condition")
-F2_MODES = ("viscosity_up", "viscosity_down", "density_up", "density_down", "lhv_down")
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,8 +146,9 @@ def _expert_provenance(p: Node) -> None:
 
 
 def read_detail(node: Node, fault_id: str) -> dict[str, Any]:
-    """A variant's ``detail``: known keys are checked (cylinder 1-6, direction, F2 mode, a
-    known channel); others are kept as the editor wrote them."""
+    """A variant's ``detail``: known keys are checked (cylinder 1-6, direction, a known
+    channel, and the text choices the fault catalogue gives the fault, such as F2's mode);
+    others are kept as the editor wrote them."""
     if not node.has("detail") or node.get("detail") is None:
         return {}
     d = node.child("detail").mapping()
@@ -159,8 +160,10 @@ def read_detail(node: Node, fault_id: str) -> dict[str, Any]:
         ch = d.get("channel")
         if not isinstance(ch, str) or ch not in MEASURED:
             raise d.child("channel").fail(f"unknown channel {ch!r}; known: {describe_known()}")
-    if d.has("mode") and fault_id == "F2":
-        d.choice("mode", F2_MODES)
+    kind = CATALOGUE.get(fault_id)
+    for key, allowed in (kind.choices.items() if kind is not None else ()):
+        if key not in ("cylinder", "direction") and d.has(key):
+            d.choice(key, tuple(allowed))
     return to_plain(d.value)
 
 

@@ -13,22 +13,18 @@ import math
 from typing import Any
 
 from ..errors import KnowledgeBaseError
+from ..faults import CATALOGUE, Catalogue, FaultSpec
 from ..io.yamlio import LineDict, LineList, dump_yaml, load_yaml
 from ..model.engine import EngineModel
-from ..model.faults import FAULT_NAMES, FaultSpec, all_variants
 from ..signatures import signature_table
 from .base import KIND, SCHEMA_VERSION, KnowledgeBase, check_expert, kb_from_data
 
 DEFAULT_FALSE_ALARM = 0.01
 
 
-def variant_id(s: FaultSpec) -> str:
-    """The knowledge-base id of a paper fault variant: F1.cyl2.increase, F2.viscosity_up, F3."""
-    if s.fault == "F1":
-        return f"F1.cyl{s.cylinder}.{s.direction}"
-    if s.fault == "F2":
-        return f"F2.{s.mode}"
-    return s.fault
+def variant_id(s: FaultSpec, *, catalogue: Catalogue = CATALOGUE) -> str:
+    """The knowledge-base id of a fault variant: F1.cyl2.increase, F2.viscosity_up, F3."""
+    return catalogue.variant_id(s)
 
 
 REFERENCE_SEVERITY_PERCENT = 5.0      # "a few percent": the severity strengths refer to
@@ -51,18 +47,18 @@ def strength_from_sensitivity(sens: float, *, psi: float, threshold_z: float) ->
 
 
 def simulated_layer(model: EngineModel, channels: tuple[str, ...], *,
-                    threshold_z: float) -> dict[str, Any]:
+                    threshold_z: float, catalogue: Catalogue = CATALOGUE) -> dict[str, Any]:
     from ..residuals import common_mode_of
-    rows = signature_table(model)
+    rows = signature_table(model, catalogue=catalogue)
     psi = dict(zip(channels, common_mode_of(model, channels).psi))
     faults: dict[str, dict] = {}
     for sig in rows:
         f = faults.setdefault(sig.spec.fault, {"id": sig.spec.fault,
-                                               "name": FAULT_NAMES[sig.spec.fault],
+                                               "name": catalogue[sig.spec.fault].name,
                                                "prior": 0.01, "variants": []})
         sens = {ch: sig.sensitivity[ch] for ch in channels if sig.symptoms[ch] != "0"}
         f["variants"].append({
-            "id": variant_id(sig.spec),
+            "id": catalogue.variant_id(sig.spec),
             "detail": sig.spec.detail(),
             "symptoms": {ch: {"direction": "increase" if sig.symptoms[ch] == "+" else "decrease",
                               "strength": strength_from_sensitivity(
@@ -160,7 +156,7 @@ def merge_expert(base: dict[str, Any], expert: dict[str, Any]) -> dict[str, Any]
 
 
 def build_kb(model: EngineModel, expert: dict[str, Any] | None, *, channels: tuple[str, ...],
-             name: str = "injection") -> dict[str, Any]:
+             name: str = "injection", catalogue: Catalogue = CATALOGUE) -> dict[str, Any]:
     """The knowledge base as plain data: simulated layer + expert layer."""
     base = {"schema_version": SCHEMA_VERSION, "kind": KIND, "name": name,
             "description": "Faults of the fuel injection system (paper, §IV) and their symptoms "
@@ -170,7 +166,8 @@ def build_kb(model: EngineModel, expert: dict[str, Any] | None, *, channels: tup
             "false_alarm": {"default": DEFAULT_FALSE_ALARM},
             "membership": {"threshold_z": 2.5, "slope": 2.5},
             **simulated_layer(model, channels, threshold_z=float(
-                (expert or {}).get("membership", {}).get("threshold_z", 2.5))),
+                (expert or {}).get("membership", {}).get("threshold_z", 2.5)),
+                catalogue=catalogue),
             "provenance": {"model": model.file.name, "model_sha256": model.file.sha256,
                            "tool": "fdi-expert kb build"}}
     return merge_expert(base, expert or {})
@@ -181,7 +178,8 @@ HEADER = ("# Built by 'fdi-expert kb build' from the signature table of the mode
 
 
 def build_checked(model: EngineModel, expert_path: str, *, out: str,
-                  channels: tuple[str, ...]) -> tuple[str, KnowledgeBase]:
+                  channels: tuple[str, ...], catalogue: Catalogue = CATALOGUE
+                  ) -> tuple[str, KnowledgeBase]:
     """The text of the knowledge base built from ``model`` and the expert layer at
     ``expert_path``, and the base itself, validated.
 
@@ -192,11 +190,11 @@ def build_checked(model: EngineModel, expert_path: str, *, out: str,
 
     expert = load_yaml(expert_path, error=KnowledgeBaseError)
     known: dict[str, set[str]] = {}
-    for spec in all_variants():
-        known.setdefault(spec.fault, set()).add(variant_id(spec))
+    for spec in catalogue.variants():
+        known.setdefault(spec.fault, set()).add(catalogue.variant_id(spec))
     check_expert(expert, path=str(expert_path), known_faults=known)
     layer = {k: v for k, v in expert.items() if k not in ("kind", "schema_version", "description")}
-    data = build_kb(model, layer, channels=channels)
+    data = build_kb(model, layer, channels=channels, catalogue=catalogue)
     kb = kb_from_data(data, path=out)
     text = HEADER.format(expert=Path(expert_path).name) + dump_yaml(data)
     return text, kb

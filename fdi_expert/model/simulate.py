@@ -37,7 +37,7 @@ from ..errors import ScenarioError
 from ..io.validate import Node
 from ..io.yamlio import load_yaml
 from .engine import EngineModel
-from .faults import F2_MODES, FAULT_NAMES, FaultSpec, check_spec, combine, fault_variation
+from .faults import F2_MODES, FAULT_NAMES, FaultSpec, check_spec, faults_variation
 
 
 @dataclass(frozen=True, slots=True)
@@ -203,17 +203,13 @@ def first_order_lag(u: np.ndarray, *, tau_s: float, dt_s: float,
 def simulate(model: EngineModel, sc: Scenario) -> dict[str, np.ndarray]:
     """Run a scenario: {'time': ..., channel: measured values (edge units)} and 'true_fault'."""
     t = sc.time
-    variations = []
     label = np.array(["none"] * t.size, dtype=object)
+    load = []
     for ev in sc.faults:
         s = severity_profile(ev, t)
-        variations.append(fault_variation(ev.spec.fault, severity=s, cylinder=ev.spec.cylinder,
-                                          direction=ev.spec.direction, mode=ev.spec.mode,
-                                          speed_coupling=sc.speed_coupling))
+        load.append((ev.spec, s))
         label[s > 0] = ev.spec.fault
-    var = combine(variations) if variations else None
-    from .equations import HEALTHY
-    v = var if var is not None else HEALTHY
+    v = faults_variation(load, speed_coupling=sc.speed_coupling)      # eq. (15)-(22) together
     true_speed = sc.engine_speed * np.asarray(v.omega, dtype=float)
     est = model.estimate(engine_speed=sc.engine_speed, rack_position=sc.rack_position,
                          variation=v)

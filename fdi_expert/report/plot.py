@@ -7,13 +7,14 @@ from typing import Any
 
 import numpy as np
 
+from ..faults import CATALOGUE
+
 PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")   # also in cli.py (kept light)
 
 # 11 distinct colours (tab10 has 10: two channels would share one)
 CHANNEL_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
                    "#7f7f7f", "#bcbd22", "#17becf", "#000080", "#808000", "#800000")
-FAULT_STYLES = {"F1": ("#d62728", "-"), "F2": ("#9467bd", "-"), "F3": ("#ff7f0e", "-"),
-                "F4": ("#2ca02c", "--"), "F5": ("#1f77b4", ":"), "F6": ("#8c564b", "-.")}
+FAULT_STYLES = {k.id: (k.colour, k.line) for k in CATALOGUE}
 
 
 def _spans(mask: np.ndarray, t: np.ndarray) -> list[tuple[float, float]]:
