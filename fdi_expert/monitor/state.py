@@ -1,13 +1,22 @@
-"""The monitor's memory between samples, explicit and serialisable.
+"""The monitor's memory between samples, explicit and serialisable: one part per stage.
 
-Everything the monitor remembers of the past lives here: the sampling period it measured, where
-the current stretch of usable data started, the thermocouple lag of each temperature estimate,
-the recent speed and rack (for the transient detector), the two memories of every channel and
-how many samples each has seen, how long each fast memory has been back to normal, the series
-checks of every channel, the status and its hysteresis timers, the episode in progress, and
-the counts behind the warnings. :meth:`MonitorState.to_dict` gives plain JSON (``NaN`` as
-``null``) with a ``version`` and the identity of what produced it (model and knowledge-base
-hashes, threshold, settings); restoring it into another configuration is refused.
+Everything the monitor remembers of the past lives here, each stage's own part apart
+(:mod:`.stages` reads a part and returns the next one, never changing the one it was given):
+
+* :class:`ClockState`: rows seen, the last time, the steps the sampling period is measured on,
+  whether the last row was usable, when the current stretch of usable data started;
+* ``series``: the series checks of every channel (:class:`~fdi_expert.validation.SeriesMemory`);
+* :class:`LagState`: the thermocouple lag of each temperature estimate;
+* :class:`TransientState`: the recent speed and rack, and the last fast change;
+* :class:`MemoryState`: the two memories of every channel, how many samples each has seen, how
+  long each fast memory has been back to normal;
+* :class:`ChangeState`: the change detector's operating point and its reference;
+* :class:`StatusState`: the status, its hysteresis timers and the episode in progress;
+* :class:`CountState`: the counts behind the warnings.
+
+:meth:`MonitorState.to_dict` gives plain JSON (``NaN`` as ``null``) with a ``version`` and the
+identity of what produced it (model and knowledge-base hashes, threshold, settings); restoring
+it into another configuration is refused.
 """
 
 from __future__ import annotations
@@ -32,9 +41,13 @@ def _back(v: Any) -> float:
     return float("nan") if v is None else float(v)
 
 
+def _opt(v: Any) -> float | None:
+    return None if v is None else float(v)
+
+
 @dataclass(slots=True)
 class Episode_:
-    """The episode in progress (mutable while it lasts)."""
+    """The episode in progress (its sums grow while it lasts)."""
 
     kind: str
     start: float
@@ -50,57 +63,105 @@ class Episode_:
                 "p_peak": self.p_peak, "g_peak": self.g_peak, "post_sum": self.post_sum,
                 "channels": self.channels}
 
+    def copy(self) -> Episode_:
+        return Episode_(self.kind, self.start, self.rows, list(self.p_sum), list(self.p_peak),
+                        list(self.g_peak), list(self.post_sum), dict(self.channels))
 
-@dataclass(slots=True)
-class MonitorState:
-    """See the module docstring. Lists are per channel of the knowledge base (or per
-    temperature channel for ``lag``); ``y`` and ``k`` are [fast, slow] x channels."""
 
+@dataclass(frozen=True, slots=True)
+class ClockState:
     n_rows: int = 0
     last_time: float | None = None
-    dts: list[float] = field(default_factory=list)
+    dts: tuple[float, ...] = ()          # the first steps (the sampling period's median)
     usable_prev: bool = False
     restart_time: float | None = None
-    lag: list[float] = field(default_factory=list)
+
+
+@dataclass(frozen=True, slots=True)
+class LagState:
+    values: list[float] = field(default_factory=list)       # per temperature channel
+
+
+@dataclass(frozen=True, slots=True)
+class TransientState:
     ma_speed: list[float] = field(default_factory=list)
     ma_rack: list[float] = field(default_factory=list)
-    ma_prev: list[float] = field(default_factory=list)        # [speed, rack] moving averages
+    ma_prev: list[float] = field(default_factory=lambda: [math.nan, math.nan])  # [speed, rack]
     last_fast: float | None = None
-    y: list[list[float]] = field(default_factory=list)
+
+
+@dataclass(frozen=True, slots=True)
+class MemoryState:
+    y: list[list[float]] = field(default_factory=list)      # [fast, slow] x channels
     k: list[list[int]] = field(default_factory=list)
-    normal_since: list[float] = field(default_factory=list)   # fast memory normal since (NaN: not)
-    anchor: list[float] = field(default_factory=list)         # operating point of the reference
-    anchor_time: float | None = None                          # when the engine came there
-    reference: list[float] = field(default_factory=list)      # mean of z there (the reference)
-    ref_sum: list[float] = field(default_factory=list)        # ... being formed: sum and count
+    normal_since: list[float] = field(default_factory=list)  # fast memory normal since (NaN: not)
+
+
+@dataclass(frozen=True, slots=True)
+class ChangeState:
+    anchor: list[float] = field(default_factory=list)       # operating point of the reference
+    anchor_time: float | None = None                        # when the engine came there
+    reference: list[float] = field(default_factory=list)    # mean of z there (the reference)
+    ref_sum: list[float] = field(default_factory=list)      # ... being formed: sum and count
     ref_n: list[int] = field(default_factory=list)
-    series: dict[str, SeriesMemory] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True)
+class StatusState:
     mode: str = "normal"
     run_on: int = 0                     # rows in a row with p_no_fault below the threshold
     run_off: int = 0                    # ... above off_threshold (or quiet, for an anomaly)
     run_anomaly: int = 0                # ... with an unexplained residual
     episode: Episode_ | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class CountState:
     counts: dict[str, int] = field(default_factory=dict)
     first_seen: dict[str, float] = field(default_factory=dict)
 
+
+@dataclass(frozen=True, slots=True)
+class MonitorState:
+    """See the module docstring: the parts of every stage."""
+
+    clock: ClockState = ClockState()
+    series: dict[str, SeriesMemory] = field(default_factory=dict)
+    lag: LagState = LagState()
+    transient: TransientState = TransientState()
+    memory: MemoryState = MemoryState()
+    change: ChangeState = ChangeState()
+    status: StatusState = StatusState()
+    counts: CountState = CountState()
+
+    @classmethod
+    def new(cls, n_channels: int, n_temperatures: int) -> MonitorState:
+        C = n_channels
+        return cls(lag=LagState([math.nan] * n_temperatures),
+                   memory=MemoryState([[0.0] * C, [0.0] * C], [[0] * C, [0] * C],
+                                      [math.nan] * C))
+
     def to_dict(self, identity: dict[str, Any]) -> dict[str, Any]:
+        c, t, m, ch, s, n = (self.clock, self.transient, self.memory, self.change, self.status,
+                             self.counts)
         return {
             "kind": KIND, "version": STATE_VERSION, "identity": identity,
-            "n_rows": self.n_rows, "last_time": _f(self.last_time), "dts": self.dts,
-            "usable_prev": self.usable_prev, "restart_time": _f(self.restart_time),
-            "lag": [_f(v) for v in self.lag], "ma_speed": self.ma_speed, "ma_rack": self.ma_rack,
-            "ma_prev": [_f(v) for v in self.ma_prev], "last_fast": _f(self.last_fast),
-            "y": [[_f(v) for v in row] for row in self.y], "k": self.k,
-            "normal_since": [_f(v) for v in self.normal_since],
-            "anchor": [_f(v) for v in self.anchor], "anchor_time": _f(self.anchor_time),
-            "reference": [_f(v) for v in self.reference],
-            "ref_sum": [_f(v) for v in self.ref_sum], "ref_n": list(self.ref_n),
-            "series": {ch: [_f(m.value), _f(m.time), _f(m.run_start), _f(m.run_estimate)]
-                       for ch, m in self.series.items()},
-            "mode": self.mode, "run_on": self.run_on, "run_off": self.run_off,
-            "run_anomaly": self.run_anomaly,
-            "episode": self.episode.to_dict() if self.episode else None,
-            "counts": dict(self.counts), "first_seen": dict(self.first_seen)}
+            "n_rows": c.n_rows, "last_time": _f(c.last_time), "dts": list(c.dts),
+            "usable_prev": c.usable_prev, "restart_time": _f(c.restart_time),
+            "lag": [_f(v) for v in self.lag.values], "ma_speed": t.ma_speed,
+            "ma_rack": t.ma_rack, "ma_prev": [_f(v) for v in t.ma_prev],
+            "last_fast": _f(t.last_fast),
+            "y": [[_f(v) for v in row] for row in m.y], "k": m.k,
+            "normal_since": [_f(v) for v in m.normal_since],
+            "anchor": [_f(v) for v in ch.anchor], "anchor_time": _f(ch.anchor_time),
+            "reference": [_f(v) for v in ch.reference],
+            "ref_sum": [_f(v) for v in ch.ref_sum], "ref_n": list(ch.ref_n),
+            "series": {name: [_f(x.value), _f(x.time), _f(x.run_start), _f(x.run_estimate)]
+                       for name, x in self.series.items()},
+            "mode": s.mode, "run_on": s.run_on, "run_off": s.run_off,
+            "run_anomaly": s.run_anomaly,
+            "episode": s.episode.to_dict() if s.episode else None,
+            "counts": dict(n.counts), "first_seen": dict(n.first_seen)}
 
     @classmethod
     def from_dict(cls, d: Any, *, identity: dict[str, Any], source: str = "state") -> MonitorState:
@@ -129,27 +190,27 @@ class MonitorState:
                                    [float(x) for x in ep["post_sum"]],
                                    {str(a): str(b) for a, b in ep["channels"].items()})
             return cls(
-                n_rows=int(d["n_rows"]),
-                last_time=None if d["last_time"] is None else float(d["last_time"]),
-                dts=[float(x) for x in d["dts"]], usable_prev=bool(d["usable_prev"]),
-                restart_time=None if d["restart_time"] is None else float(d["restart_time"]),
-                lag=[_back(v) for v in d["lag"]], ma_speed=[float(x) for x in d["ma_speed"]],
-                ma_rack=[float(x) for x in d["ma_rack"]],
-                ma_prev=[_back(v) for v in d["ma_prev"]],
-                last_fast=None if d["last_fast"] is None else float(d["last_fast"]),
-                y=[[_back(v) for v in row] for row in d["y"]],
-                k=[[int(v) for v in row] for row in d["k"]],
-                normal_since=[_back(v) for v in d["normal_since"]],
-                anchor=[_back(v) for v in d["anchor"]],
-                anchor_time=None if d["anchor_time"] is None else float(d["anchor_time"]),
-                reference=[_back(v) for v in d["reference"]],
-                ref_sum=[_back(v) for v in d["ref_sum"]], ref_n=[int(v) for v in d["ref_n"]],
-                series={str(ch): SeriesMemory(*(_back(x) for x in m))
-                        for ch, m in d["series"].items()},
-                mode=str(d["mode"]), run_on=int(d["run_on"]), run_off=int(d["run_off"]),
-                run_anomaly=int(d["run_anomaly"]),
-                episode=episode, counts={str(a): int(b) for a, b in d["counts"].items()},
-                first_seen={str(a): float(b) for a, b in d["first_seen"].items()})
+                clock=ClockState(int(d["n_rows"]), _opt(d["last_time"]),
+                                 tuple(float(x) for x in d["dts"]), bool(d["usable_prev"]),
+                                 _opt(d["restart_time"])),
+                series={str(name): SeriesMemory(*(_back(x) for x in m))
+                        for name, m in d["series"].items()},
+                lag=LagState([_back(v) for v in d["lag"]]),
+                transient=TransientState([float(x) for x in d["ma_speed"]],
+                                         [float(x) for x in d["ma_rack"]],
+                                         [_back(v) for v in d["ma_prev"]],
+                                         _opt(d["last_fast"])),
+                memory=MemoryState([[_back(v) for v in row] for row in d["y"]],
+                                   [[int(v) for v in row] for row in d["k"]],
+                                   [_back(v) for v in d["normal_since"]]),
+                change=ChangeState([_back(v) for v in d["anchor"]], _opt(d["anchor_time"]),
+                                   [_back(v) for v in d["reference"]],
+                                   [_back(v) for v in d["ref_sum"]],
+                                   [int(v) for v in d["ref_n"]]),
+                status=StatusState(str(d["mode"]), int(d["run_on"]), int(d["run_off"]),
+                                   int(d["run_anomaly"]), episode),
+                counts=CountState({str(a): int(b) for a, b in d["counts"].items()},
+                                  {str(a): float(b) for a, b in d["first_seen"].items()}))
         except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as exc:
             raise InputError(f"{source}: damaged monitor state ({type(exc).__name__}: {exc})") \
                 from None

@@ -1,0 +1,79 @@
+"""What every stage of the monitor reads and never changes: the diagnoser, the settings, the
+channel layout, and the memories' calibration (computed once per sampling period)."""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..channels import CHANNELS, ESTIMATED, INPUTS, TEMPERATURES
+from ..diagnosis import Diagnoser
+from .calibration import MemoryCalibration, calibrate, white_uncertainty
+from .settings import MonitorSettings
+
+CHANNEL_INDEX = {ch: j for j, ch in enumerate(CHANNELS)}
+
+
+@dataclass(frozen=True, slots=True)
+class Context:
+    """The fixed part of one engine's monitor (shared by its stages, safe across threads).
+
+    ``temp`` are the columns of the temperature channels, ``lag_groups`` the probes of one
+    thermocouple time constant (lagged together), ``groups`` (F, F) the ambiguity-group matrix
+    of the engine faults.
+    """
+
+    dx: Diagnoser
+    settings: MonitorSettings
+    channels: tuple[str, ...]
+    temp: np.ndarray
+    channel_codes: list[int]
+    input_codes: list[int]
+    lag_groups: list[tuple[float, Any]]
+    noise: dict[str, float]
+    fault_ids: np.ndarray
+    fault_groups: np.ndarray
+    groups: np.ndarray
+    uncertainty: Any
+    _cal: dict[float, tuple[MemoryCalibration, MemoryCalibration]] = field(
+        default_factory=dict, repr=False, compare=False)
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
+
+    @classmethod
+    def of(cls, dx: Diagnoser, settings: MonitorSettings) -> Context:
+        kb = dx.kb
+        channels: tuple[str, ...] = kb.channels
+        temp = np.array([c for c, ch in enumerate(channels) if ch in TEMPERATURES], dtype=int)
+        sensors = dx.model.file.sensors
+        taus = np.array([sensors.tau_of(channels[c]) for c in temp])
+        # probes of one time constant are lagged together (one group: all of them, by slice)
+        tau_groups = [(float(tau), np.flatnonzero(taus == tau)) for tau in np.unique(taus)]
+        lag_groups: list[tuple[float, Any]] = (
+            [(tau_groups[0][0], slice(None))] if len(tau_groups) == 1 else tau_groups)
+        F = len(dx.faults)
+        return cls(
+            dx=dx, settings=settings, channels=channels, temp=temp,
+            channel_codes=[CHANNEL_INDEX[ch] for ch in channels],
+            input_codes=[CHANNEL_INDEX[ch] for ch in INPUTS], lag_groups=lag_groups,
+            noise={ch: dx.model.file.noise[ch].std for ch in ESTIMATED},
+            fault_ids=np.array(dx.faults, dtype=object),
+            fault_groups=np.array([" ".join(dx.groups[f]) for f in dx.faults], dtype=object),
+            groups=np.array([[g in dx.groups[f] for g in dx.faults] for f in dx.faults],
+                            dtype=float).reshape(F, F),
+            uncertainty=dx.model.file.uncertainty or white_uncertainty(dx.model.file, channels))
+
+    def calibration(self, period_s: float) -> tuple[MemoryCalibration, MemoryCalibration]:
+        """The (fast, slow) memory calibrations at a sampling period (computed once each)."""
+        key = round(float(period_s), 9)
+        got = self._cal.get(key)                  # computed already: no lock needed to read
+        if got is not None:
+            return got
+        with self._lock:
+            if key not in self._cal:
+                self._cal[key] = tuple(calibrate(self.uncertainty, self.channels,  # type: ignore[assignment]
+                                                 memory_s=m, period_s=key)
+                                       for m in self.settings.memories_s)
+            return self._cal[key]

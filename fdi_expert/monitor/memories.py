@@ -1,0 +1,269 @@
+"""The monitor's memories and the evidence they give (stages, as in :mod:`.stages`).
+
+* :func:`memories`: two EWMA memories per channel, not updated during transients, the hold-off
+  after them and after every restart, and where a channel is unobserved; each memory is
+  debiased by the number of samples it has seen and normalised by its healthy spread measured
+  on the engine's own healthy data (:mod:`.calibration`): no memory can turn a model bias into
+  a symptom. When a channel's fast memory has been back inside its healthy band for
+  ``reset_s`` while its slow memory still alarms, the slow memory restarts from the fast one's
+  reading (a cleared fault ends promptly).
+* :func:`change`: the slow memory's departure from the reference of the current operating
+  point (a soft fault that appears during steady running stands out of the noise long before
+  it stands out of the model error).
+* :func:`evidence`: per channel the memory with the larger deviation, its healthy common mode
+  removed, scaled so that ``alarm_sigma`` of its spread falls on the knowledge base's
+  ``threshold_z``.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..arrays import columns, nan0
+from ..filters import recursion
+from ..model.correction import FADE_SCALE
+from .calibration import MemoryCalibration
+from .context import Context
+from .settings import MonitorSettings
+from .stages import Segments
+from .state import ChangeState, MemoryState
+
+
+class Readings(NamedTuple):
+    """The memories of a chunk as the evidence reads them: ``val`` (2, n, C) the fast and the
+    slow memory debiased and divided by their fast spread (NaN before a first update), ``q2``
+    (2, n, C) their (model error / fast spread)^2, and the slow memory's debiased value and
+    fast spread (n, C) for the change detector."""
+
+    val: np.ndarray
+    q2: np.ndarray
+    x_slow: np.ndarray
+    sf_slow: np.ndarray
+
+
+def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segments: Segments,
+             time: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray
+             ) -> tuple[MemoryState, Readings]:
+    """The fast and slow memories at every row, debiased and normalised by their own
+    calibration (what the evidence and the change detector read); ``upd`` (n,) the rows that
+    update them."""
+    n, C = z.shape
+    S = ctx.settings
+    vals = np.full((2, n, C), np.nan)
+    q2s = np.zeros((2, n, C))
+    x_slow = np.full((n, C), np.nan)
+    sf_slow = np.full((n, C), np.nan)
+    y = [np.array(st.y[0], dtype=float), np.array(st.y[1], dtype=float)]
+    k = [np.array(st.k[0], dtype=np.int64), np.array(st.k[1], dtype=np.int64)]
+    since = np.array(st.normal_since, dtype=float)
+    for a, b, restarted, p in segments:
+        if restarted:
+            y = [np.zeros(C), np.zeros(C)]
+            k = [np.zeros(C, dtype=np.int64), np.zeros(C, dtype=np.int64)]
+            since = np.full(C, np.nan)
+        fast_cal, slow_cal = ctx.calibration(p)
+        lam_f, lam_s = fast_cal.lam, slow_cal.lam
+        u = upd[a:b, None] & np.isfinite(z[a:b])
+        zz = z[a:b]
+        yf, kf = _ewma_frozen(y[0], k[0], zz, u, lam_f)
+        # the fast memory's normalised reading, and how long it has been normal
+        xf, sf_f, q2_f, vf = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b])
+        nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over its whole healthy spread
+        nf[kf == 0] = np.nan
+        normal = np.abs(nf) < S.reset_band
+        sn = _since(since, normal, time[a:b])
+        ys_, ks_ = _slow_with_resets(y[1], k[1], zz, u, lam_s, xf, sn, time[a:b],
+                                     slow_cal, sigma[a:b], slow_d[a:b], S)
+        xs_, sf_s, q2_s, vs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b])
+        vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
+        x_slow[a:b], sf_slow[a:b] = xs_, sf_s
+        y = [yf[-1].copy(), ys_[-1].copy()]
+        k = [kf[-1].copy(), ks_[-1].copy()]
+        since = sn[-1].copy()
+    new = MemoryState([y[0].tolist(), y[1].tolist()],          # plain floats and ints (JSON)
+                      [k[0].tolist(), k[1].tolist()], since.tolist())
+    return new, Readings(vals, q2s, x_slow, sf_slow)
+
+
+def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.ndarray,
+           speed: np.ndarray, rack: np.ndarray, usable: np.ndarray, restart: np.ndarray,
+           time: np.ndarray, period: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray
+           ) -> tuple[ChangeState, np.ndarray]:
+    """The slow memory's departure from the reference of the current operating point,
+    normalised by the noise of both (and a share of the model error), shape (n, C); NaN where
+    there is no reference yet.
+
+    The reference is the mean of the normalised residual over the first ``change_settle_s``
+    the engine spends within ``change_radius`` of a point (updated rows only); leaving that
+    neighbourhood, a restart or an unusable row starts a new one.
+    """
+    S = ctx.settings
+    n, C = z.shape
+    out = np.full((n, C), np.nan)
+    P = columns([speed / FADE_SCALE["engine_speed"], rack / FADE_SCALE["rack_position"]], n)
+    nan2 = [float("nan")] * 2
+    anchor = list(st.anchor) if len(st.anchor) == 2 else nan2
+    a_time = st.anchor_time
+    ref = np.array(st.reference, dtype=float) if len(st.reference) == C else np.full(C, np.nan)
+    rsum = np.array(st.ref_sum, dtype=float) if len(st.ref_sum) == C else np.zeros(C)
+    rn = np.array(st.ref_n, dtype=np.int64) if len(st.ref_n) == C else np.zeros(C, np.int64)
+    ref_rows = np.full((n, C), np.nan)
+    ref_n = np.zeros((n, C))
+    r2 = S.change_radius ** 2
+    zz = np.where(np.isfinite(z), z, 0.0)
+    for i in range(n):
+        if not usable[i]:
+            anchor, a_time = nan2, None
+            ref, rsum, rn = np.full(C, np.nan), np.zeros(C), np.zeros(C, np.int64)
+            continue
+        p0, p1 = P[i, 0], P[i, 1]
+        if a_time is None or restart[i] or (p0 - anchor[0]) ** 2 + (p1 - anchor[1]) ** 2 > r2:
+            anchor, a_time = [float(p0), float(p1)], float(time[i])
+            ref, rsum, rn = np.full(C, np.nan), np.zeros(C), np.zeros(C, np.int64)
+        if np.isnan(ref[0]):
+            if time[i] - a_time < S.change_settle_s:
+                if upd[i]:
+                    ok = np.isfinite(z[i])
+                    rsum = rsum + zz[i] * ok
+                    rn = rn + ok
+                continue
+            ref = np.where(rn > 0, rsum / np.maximum(rn, 1), np.nan)
+        ref_rows[i] = ref
+        ref_n[i] = rn
+    new = ChangeState(list(anchor), a_time, np.asarray(ref, dtype=float).tolist(),
+                      np.asarray(rsum, dtype=float).tolist(),
+                      np.asarray(rn, dtype=np.int64).tolist())
+    have = np.isfinite(ref_rows).any(axis=1) & usable
+    if not have.any():
+        return new, out
+    ps = period[have]
+    for p in (ps[:1] if (ps == ps[0]).all() else np.unique(ps)):
+        rows = have & (period == p)
+        cal = ctx.calibration(p)[1]
+        x, sf = mem.x_slow[rows], mem.sf_slow[rows]
+        # the reference's noise: the fast part's over its samples (white-noise bound
+        # scaled by the memory's correlation, 1 + 2 sum rho, as V_k carries it)
+        infl = cal.V[-1] * (2.0 - cal.lam) / cal.lam
+        ref_var = (cal.fast / sigma[rows]) ** 2 * infl / np.maximum(ref_n[rows], 1)
+        allow = S.change_allowance * slow_d[rows] / sigma[rows]
+        out[rows] = (x - ref_rows[rows]) / np.sqrt(sf ** 2 + ref_var + allow ** 2)
+    return new, out * (S.alarm_sigma / S.change_alarm_sigma)
+
+
+def evidence(ctx: Context, mem: Readings, period: np.ndarray, usable: np.ndarray,
+             change: np.ndarray | None = None) -> np.ndarray:
+    """Normalised, decorrelated accumulated evidence z*, shape (n, C): per channel, the
+    fast memory, the slow memory or the slow memory's change since its reference, which
+    ever departs most."""
+    vals, q2s = mem.val, mem.q2
+    n, C = vals.shape[1:]
+    # the fast and the slow memory normalised (their own calibration, in memories),
+    # decorrelated together (one common mode: the fast correlation of the noise)
+    cm = ctx.calibration(float(period[0]) if period.size else 1.0)[0].common_mode
+    have_change = change is not None and bool(np.isfinite(change).any())
+    stack = [vals[0], vals[1]] + ([change] if have_change else [])
+    extra = [q2s[0], q2s[1]] + ([np.zeros((n, C))] if have_change else [])
+    zs, _ = cm.remove(np.concatenate(stack), extra=np.concatenate(extra))
+    best = zs[:n]
+    for part in range(1, len(stack)):
+        z = zs[part * n:(part + 1) * n]
+        take = np.isnan(best) | (np.abs(nan0(z)) > np.abs(nan0(best)))
+        best = np.where(take & np.isfinite(z), z, best)
+    best[~usable] = np.nan
+    return best * (ctx.dx.kb.membership["threshold_z"] / ctx.settings.alarm_sigma)
+
+
+def _ewma_frozen(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, lam: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """EWMA down the rows of z (m, C) from y0 (C,), updated only where ``u`` (m, C); frozen
+    rows carry the last value. Returns (y, k) at every row, k the updates since the start."""
+    m, C = z.shape
+    k = k0[None, :] + np.cumsum(u, axis=0)
+    y = np.empty((m, C))
+    cols = np.arange(C)
+    # channels with the same update rows are smoothed together
+    if u.all():
+        y[:] = recursion(y0, z, lam)
+        return y, k
+    for mask_bytes in {u[:, c].tobytes() for c in cols}:
+        sel = [c for c in cols if u[:, c].tobytes() == mask_bytes]
+        rows = np.flatnonzero(u[:, sel[0]])
+        if rows.size == 0:
+            y[:, sel] = y0[sel]
+            continue
+        vals = recursion(y0[sel], z[np.ix_(rows, sel)], lam)
+        pos = np.searchsorted(rows, np.arange(m), side="right") - 1
+        carried = vals[np.maximum(pos, 0)]
+        y[:, sel] = np.where(pos[:, None] >= 0, carried, y0[sel][None, :])
+    return y, k
+
+
+def _reading(y: np.ndarray, k: np.ndarray, cal: MemoryCalibration, sigma: np.ndarray,
+             slow_d: np.ndarray) -> tuple[np.ndarray, ...]:
+    """A memory as read: (debiased value x, its fast spread sf, (model error / sf)^2, x / sf
+    with NaN before a first update)."""
+    x = y / (1.0 - (1.0 - cal.lam) ** k)
+    sf, q2 = cal.parts(np.maximum(k, 1), sigma, slow_d)
+    v = x / sf
+    v[k == 0] = np.nan
+    return x, sf, q2, v
+
+
+def _since(since0: np.ndarray, normal: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """For each row and channel, the time the current run of ``normal`` rows started (NaN when
+    not normal); ``since0`` carries a run from before."""
+    m, C = normal.shape
+    if m == 1:                  # one row (a stream): a run continues or starts here
+        return np.where(normal, np.where(np.isfinite(since0), since0, t[0]), np.nan)
+    prev = np.vstack([np.zeros((1, C), dtype=bool), normal[:-1]])
+    start = np.where(normal & ~prev, t[:, None], np.nan)
+    # the first row continues a run from before when that run was normal
+    start[0] = np.where(normal[0], np.where(np.isfinite(since0), since0, t[0]), np.nan)
+    # forward fill within runs
+    idx = np.where(np.isfinite(start), np.arange(m)[:, None], -1)
+    last = np.maximum.accumulate(idx, axis=0)
+    filled = np.take_along_axis(start, np.maximum(last, 0), axis=0)
+    return np.where(normal & (last >= 0), filled, np.nan)
+
+
+def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, lam: float,
+                      x_fast: np.ndarray, since: np.ndarray, t: np.ndarray,
+                      cal: MemoryCalibration, sigma: np.ndarray, slow_d: np.ndarray,
+                      S: MonitorSettings) -> tuple[np.ndarray, np.ndarray]:
+    """The slow memory, restarted from the fast memory's reading where the fast memory has been
+    normal for ``reset_s`` while the slow one still alarms (called under the pipeline's
+    errstate: NaN readings are expected)."""
+    m, C = z.shape
+    y, k = _ewma_frozen(y0, k0, z, u, lam)
+    # which channels could restart at all in this stretch (one vectorised test first: most
+    # stretches have none, and only those channels are walked row by row)
+    val = y / (1.0 - (1.0 - lam) ** k) / cal.scale(np.maximum(k, 1), sigma, slow_d)
+    possible = u & (k > 0) & (np.abs(val) > S.alarm_sigma) & \
+        ((t[:, None] - since) >= S.reset_s) & np.isfinite(x_fast)
+    for c in np.flatnonzero(possible.any(axis=0)):
+        start = 0
+        while True:
+            yc, kc = y[start:, c], k[start:, c]
+            val = yc / (1.0 - (1.0 - lam) ** kc) / cal.scale(
+                np.maximum(kc, 1)[:, None], sigma[start:, c:c + 1], slow_d[start:, c:c + 1],
+                cols=[int(c)])[:, 0]
+            cand = u[start:, c] & (kc > 0) & (np.abs(nan0(val)) > S.alarm_sigma) & \
+                np.isfinite(since[start:, c]) & (t[start:] - since[start:, c] >= S.reset_s) & \
+                np.isfinite(x_fast[start:, c])
+            hits = np.flatnonzero(cand)
+            if hits.size == 0:
+                break
+            j = start + int(hits[0])
+            # the slow memory restarts with the fast memory's reading as its one sample
+            y_new = lam * x_fast[j, c]
+            y[j, c], k[j, c] = y_new, 1
+            if j + 1 < m:
+                yy, kk = _ewma_frozen(np.array([y_new]), np.array([1]), z[j + 1:, c:c + 1],
+                                      u[j + 1:, c:c + 1], lam)
+                y[j + 1:, c], k[j + 1:, c] = yy[:, 0], kk[:, 0]
+            start = j + 1
+            if start >= m:
+                break
+    return y, k

@@ -1,0 +1,223 @@
+"""The monitor's first stages: sensors, clock, thermocouple lag, residuals, transients.
+
+Each stage is a function ``stage(ctx, state, inputs) -> (state', outputs)`` over a chunk of
+rows (one row or many: the same code), its state the part of
+:class:`~fdi_expert.monitor.state.MonitorState` it owns, never changed in place. The later
+stages are in :mod:`.memories` (the EWMA memories, the change detector, the evidence) and
+:mod:`.status` (hysteresis, episodes, counts). :class:`~fdi_expert.monitor.core.Monitor` runs
+them in order.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+from collections.abc import Mapping
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..arrays import columns, nan0, prepend
+from ..channels import CHANNELS, ESTIMATED
+from ..filters import recursion
+from ..validation import SeriesMemory, series_codes
+from .context import CHANNEL_INDEX, Context
+from .state import ClockState, LagState, TransientState
+
+PERIOD_SAMPLES = 31          # the sampling period is the median of the first steps
+
+Segments = list[tuple[int, int, bool, float]]
+"""Runs of usable rows of one sampling period: (start, end, starts with a restart, period)."""
+
+
+class Sensors(NamedTuple):
+    """The sensor stage's verdicts on a chunk: the diagnoser's validation ``v``, the reason
+    codes (n, all channels), the model's estimates, rows with valid speed and rack, usable rows
+    (valid inputs, running, inside the identified range)."""
+
+    v: Any
+    codes: np.ndarray
+    est: dict[str, np.ndarray]
+    ok_inputs: np.ndarray
+    usable: np.ndarray
+
+
+class Clock(NamedTuple):
+    """The clock stage's view of a chunk: the sampling period per row, restarts (the first
+    usable row after a stretch without, or after a gap), when the current stretch started, and
+    the usable segments."""
+
+    period: np.ndarray
+    restart: np.ndarray
+    restart_time: np.ndarray
+    segments: Segments
+
+
+class Residuals(NamedTuple):
+    """Normalised, clipped residuals ``z`` (n, C), the single-sample spread ``sigma`` and the
+    model error ``slow_d`` at each row (n, C), edge units."""
+
+    z: np.ndarray
+    sigma: np.ndarray
+    slow_d: np.ndarray
+
+
+def sensors(ctx: Context, series: dict[str, SeriesMemory], time: np.ndarray,
+            data: dict[str, np.ndarray]) -> tuple[dict[str, SeriesMemory], Sensors]:
+    """Sensor validation as for snapshots, plus the series checks (frozen, spike) with their
+    memory; a row is usable when speed and rack are valid and the point is inside the
+    identified range."""
+    dx = ctx.dx
+    v = dx.validate(data)
+    codes = v.codes.copy()
+    est = dict(v.prediction.values)
+    usable0 = v.inside
+    raw = {ch: a for ch, a in data.items() if ch in CHANNELS}
+    views = {ch: codes[:, CHANNEL_INDEX[ch]] for ch in raw}   # columns: marked in place
+    every = bool(usable0.all())
+    series = series_codes(time, raw, views, series, noise=ctx.noise,
+                          estimates={ch: est[ch] if every else np.where(usable0, est[ch], np.nan)
+                                     for ch in raw if ch in ESTIMATED})
+    ok_inputs = v.ok_inputs & np.all(codes[:, ctx.input_codes] == 0, axis=1)
+    return series, Sensors(v, codes, est, ok_inputs, usable0 & ok_inputs)
+
+
+def clock(ctx: Context, st: ClockState, time: np.ndarray, usable: np.ndarray
+          ) -> tuple[ClockState, Clock]:
+    """The sampling period (the setting, or the median of the first PERIOD_SAMPLES steps seen,
+    fixed once that many have been seen) and the restarts: a step of more than ``gap_factor``
+    periods, or the first usable row after unusable ones."""
+    S = ctx.settings
+    n = time.size
+    t_prev = prepend(st.last_time if st.last_time is not None else np.nan, time[:-1])
+    dt = time - t_prev
+    dts = list(st.dts)
+    if S.period_s is not None:
+        period = np.full(n, float(S.period_s))
+    else:
+        period = np.empty(n)
+        i = 0
+        while i < n and len(dts) < PERIOD_SAMPLES:
+            if np.isfinite(dt[i]) and dt[i] > 0:
+                dts.append(float(dt[i]))
+            period[i] = float(statistics.median(dts)) if dts else 1.0
+            i += 1
+        if i < n:
+            period[i:] = float(statistics.median(dts)) if dts else 1.0
+    usable_prev = prepend(st.usable_prev, usable[:-1])
+    gap = nan0(dt) > S.gap_factor * period
+    restart = usable & (~usable_prev | gap)
+    rt0 = st.restart_time if st.restart_time is not None else -np.inf
+    restart_time = np.maximum.accumulate(prepend(rt0, np.where(restart, time, -np.inf)))[1:]
+    new = ClockState(n_rows=st.n_rows + n, last_time=float(time[-1]), dts=tuple(dts),
+                     usable_prev=bool(usable[-1]),
+                     restart_time=(float(restart_time[-1]) if np.isfinite(restart_time[-1])
+                                   else None))
+    return new, Clock(period, restart, restart_time, _segments(usable, restart, period))
+
+
+def _segments(usable: np.ndarray, restart: np.ndarray, period: np.ndarray) -> Segments:
+    n = usable.size
+    cut = np.zeros(n + 1, dtype=bool)
+    cut[0] = True
+    cut[1:n] = (usable[1:] != usable[:-1]) | restart[1:] | (period[1:] != period[:-1])
+    cut[n] = True
+    edges = np.flatnonzero(cut)
+    out = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        if usable[a]:
+            out.append((int(a), int(b), bool(restart[a]), float(period[a])))
+    return out
+
+
+def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments
+        ) -> tuple[LagState, np.ndarray]:
+    """The temperature estimates through each probe's thermocouple lag (a copy of ``E`` (n, C)
+    with its temperature columns lagged); a restart starts the lag from the current estimate."""
+    cols = ctx.temp
+    if cols.size == 0:
+        return st, E
+    E = E.copy()
+    lagged = np.array(st.values, dtype=float)
+    for a, b, restarted, p in segments:
+        x = E[a:b, cols]
+        out = np.empty_like(x)
+        for tau, j in ctx.lag_groups:        # probes of one time constant together
+            if tau <= 0:
+                out[:, j] = x[:, j]
+                continue
+            a_ = 1.0 - math.exp(-p / tau)
+            if restarted:                  # start from the current estimate
+                out[0, j] = x[0, j]
+                if b - a > 1:
+                    out[1:, j] = recursion(x[0, j], x[1:, j], a_)
+            else:
+                out[:, j] = recursion(lagged[j], x[:, j], a_)
+        E[a:b, cols] = out
+        lagged = out[-1].copy()
+    return LagState(lagged.tolist()), E
+
+
+def residuals(ctx: Context, sen: Sensors, E: np.ndarray, data: Mapping[str, np.ndarray]
+              ) -> Residuals:
+    """Residuals against the (lagged) estimates, normalised by the single-sample healthy spread
+    (sensor noise plus model error, larger outside the envelope) and clipped to ``clip_z``."""
+    dx, S = ctx.dx, ctx.settings
+    n = E.shape[0]
+    nan = np.full(n, np.nan)
+    X = columns([data.get(ch, nan) for ch in ctx.channels], n)
+    R = np.where(sen.codes[:, ctx.channel_codes] == 0, X, np.nan) - E
+    R[~sen.usable] = np.nan
+    pred = sen.v.prediction
+    sigma, slow_d = dx.uncertainty_at(pred.distance, pred.extrapolation, pred.data_distance)
+    z = np.minimum(np.maximum((R - dx.bias) / sigma, -S.clip_z), S.clip_z)   # clip
+    return Residuals(z, sigma, slow_d)
+
+
+def transients(ctx: Context, st: TransientState, time: np.ndarray, speed: np.ndarray,
+               rack: np.ndarray, usable: np.ndarray, clk: Clock
+               ) -> tuple[TransientState, np.ndarray]:
+    """Rows in a transient: where the trailing moving average of speed or rack (over
+    ``rate_window_s``, since the last restart) changes faster than the settings' rates, and
+    the ``hold_off_s`` after such a row and after every restart."""
+    S = ctx.settings
+    fast = np.zeros(speed.size, dtype=bool)
+    bufs = [list(st.ma_speed), list(st.ma_rack)]
+    prev = list(st.ma_prev)
+    for a, b, restarted, p in clk.segments:
+        k = max(int(round(S.rate_window_s / p)), 1)
+        if restarted:
+            bufs, prev = [[], []], [float("nan"), float("nan")]
+        ma = []
+        # samples of the window since the restart: a rate needs a full window
+        seen = len(bufs[0]) + np.arange(1, b - a + 1)
+        for j, x in enumerate((speed[a:b], rack[a:b])):
+            xs = np.concatenate((np.asarray(bufs[j][-(k - 1):] if k > 1 else [],
+                                            dtype=float), x))
+            pad = np.concatenate((np.full(k - 1, np.nan), xs))
+            # the window ending at each row of x: rows of pad[j .. j + k - 1]
+            first = pad.size - x.size - k + 1
+            win = (pad[first:][None, :] if x.size == 1 else
+                   pad[first + np.arange(x.size)[:, None] + np.arange(k)[None, :]])
+            m_ = win.sum(axis=1) / k            # win.mean(axis=1), without its wrapper
+            gaps = np.isnan(m_)                 # windows reaching back before a restart
+            if gaps.any():
+                m_[gaps] = np.nanmean(win[gaps], axis=1)
+            ma.append(m_)
+            bufs[j] = xs[-(k - 1):].tolist() if k > 1 else []
+        f = np.zeros(b - a, dtype=bool)
+        for j, (m_, lim) in enumerate(zip(ma, (S.speed_rate, S.rack_rate))):
+            before = prepend(prev[j], m_[:-1])
+            f |= np.abs(m_ - before) / p > lim             # False where NaN
+        fast[a:b] = f & (seen > k)
+        prev = [float(ma[0][-1]), float(ma[1][-1])]
+    lf0 = st.last_fast if st.last_fast is not None else -np.inf
+    last_fast = np.maximum.accumulate(prepend(lf0, np.where(fast, time, -np.inf)))[1:]
+    transient = usable & (((time - last_fast) <= S.hold_off_s)
+                          | ((time - clk.restart_time) <= S.hold_off_s))
+    lf = float(last_fast[-1]) if np.isfinite(last_fast[-1]) else None
+    if clk.segments and clk.segments[-1][1] == speed.size:
+        new = TransientState(bufs[0], bufs[1], prev, lf)
+    else:                               # the chunk ends unusable: the next usable row restarts
+        new = TransientState([], [], [float("nan"), float("nan")], lf)
+    return new, transient

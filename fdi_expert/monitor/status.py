@@ -1,0 +1,223 @@
+"""The monitor's last stages: status with hysteresis, episodes, row labels, counts, warnings.
+
+Status: ``fault`` after ``on_s`` with p_no_fault below the threshold, back to ``normal`` after
+``off_s`` above ``off_threshold``; ``anomaly`` likewise for strong evidence no hypothesis
+explains; ``indeterminate`` where no evidence exists (invalid inputs, outside the range, or
+warming up after a restart); episodes with their leading fault or group. Stages as in
+:mod:`.stages`: ``stage(ctx, state, inputs) -> (state', outputs)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..arrays import nan0, prepend
+from ..channels import CHANNELS
+from ..diagnosis import ANOMALY
+from ..validation import REASONS, TEXT
+from .context import Context
+from .result import Episode, StatusChange, format_time
+from .state import CountState, Episode_, StatusState
+
+NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below idle",
+         "outside the model's identified range", "warming up after a start or a gap")
+
+
+def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, period: np.ndarray,
+               determinate: np.ndarray, transient: np.ndarray, inf: dict[str, np.ndarray]
+               ) -> tuple[StatusState, np.ndarray, np.ndarray, list[StatusChange]]:
+    """(state', status per row, mode per row (indeterminate rows keep the mode around them),
+    status changes)."""
+    S, thr = ctx.settings, ctx.dx.threshold
+    n = time.size
+    p0 = inf["p_no_fault"]
+    code = inf["status"]
+    below = (p0 < thr) & determinate
+    above = (p0 > S.off_threshold) & determinate
+    unexpl = (code == ANOMALY) & determinate
+    on_rows = np.maximum(np.rint(S.on_s / period), 1)
+    off_rows = np.maximum(np.rint(S.off_s / period), 1)
+    mode = st.mode
+    run_on, run_off, run_an = st.run_on, st.run_off, st.run_anomaly
+    status = np.empty(n, dtype=object)
+    modes = np.empty(n, dtype=object)
+    changes: list[StatusChange] = []
+    for i in range(n):
+        if not determinate[i]:
+            status[i] = "indeterminate"
+            modes[i] = mode
+            continue
+        before = mode
+        quiet_t = bool(transient[i])
+        if mode == "normal":
+            run_on = run_on + 1 if (below[i] and not quiet_t) else 0
+            run_an = run_an + 1 if (unexpl[i] and not quiet_t) else 0
+            if run_on >= on_rows[i]:
+                mode, run_off = "fault", 0
+            elif run_an >= on_rows[i]:
+                mode, run_off = "anomaly", 0
+        elif mode == "fault":
+            run_off = run_off + 1 if above[i] else 0
+            if run_off >= off_rows[i]:
+                mode, run_on, run_an = "normal", 0, 0
+        else:                                      # anomaly
+            run_on = run_on + 1 if (below[i] and not quiet_t) else 0
+            run_off = run_off + 1 if (not unexpl[i] and not below[i]) else 0
+            if run_on >= on_rows[i]:
+                mode, run_off = "fault", 0
+            elif run_off >= off_rows[i]:
+                mode, run_on, run_an = "normal", 0, 0
+        if mode != before:
+            changes.append(StatusChange(float(time[i]), before, mode))
+        status[i] = mode
+        modes[i] = mode
+    new = StatusState(mode, run_on, run_off, run_an, st.episode)
+    return new, status, modes, changes
+
+
+def episodes(ctx: Context, st: StatusState, time: np.ndarray, status: np.ndarray,
+             modes: np.ndarray, inf: dict[str, np.ndarray]
+             ) -> tuple[StatusState, list[Episode]]:
+    """Close and open episodes along the chunk; aggregate each episode's rows. Returns the
+    state with the episode in progress and the episodes that ended in the chunk."""
+    F = len(ctx.dx.faults)
+    H = inf["posterior"].shape[1]
+    out: list[Episode] = []
+    n = time.size
+    ep = st.episode.copy() if st.episode is not None else None
+    # stretches of one mode (indeterminate rows belong to the mode around them)
+    cut = prepend(True, modes[1:] != modes[:-1]) if n else np.zeros(0, dtype=bool)
+    starts = np.flatnonzero(cut)
+    ends = np.append(starts[1:], n)
+    for a, b in zip(starts, ends):
+        m = modes[a]
+        if ep is not None and ep.kind != m:          # the open episode ends here
+            out.append(episode_of(ctx, ep, float(time[a])))
+            ep = None
+        if m == "normal":
+            continue
+        if ep is None:
+            ep = Episode_(m, float(time[a]), 0, [0.0] * F, [0.0] * F, [0.0] * F, [0.0] * H, {})
+        rows = np.arange(a, b)[status[a:b] == m]     # determinate rows of the stretch
+        if rows.size == 0:
+            continue
+        pf = nan0(inf["p_fault"][rows])
+        ep.rows += int(rows.size)
+        ep.p_sum = list(np.asarray(ep.p_sum) + pf.sum(axis=0))
+        ep.p_peak = list(np.maximum(ep.p_peak, pf.max(axis=0)))
+        ep.g_peak = list(np.maximum(ep.g_peak, (pf @ ctx.groups.T).max(axis=0)))
+        ep.post_sum = list(np.asarray(ep.post_sum) + nan0(inf["posterior"][rows]).sum(axis=0))
+        if m == "anomaly":
+            un = inf["unexplained"][rows]
+            for c in np.flatnonzero((un != 0).any(axis=0)):
+                last = un[:, c][un[:, c] != 0][-1]
+                ep.channels[ctx.channels[c]] = "increase" if last > 0 else "decrease"
+    return StatusState(st.mode, st.run_on, st.run_off, st.run_anomaly, ep), out
+
+
+def episode_of(ctx: Context, ep: Episode_, end: float | None) -> Episode:
+    """The episode as reported (its leading fault: the highest mean probability)."""
+    dx = ctx.dx
+    if ep.kind == "anomaly" or not dx.faults:
+        return Episode(ep.start, end, ep.kind, channels=dict(ep.channels))
+    k = int(np.argmax(ep.p_sum))
+    fid = dx.faults[k]
+    return Episode(ep.start, end, "fault", fid, dx.groups[fid], float(ep.p_peak[k]),
+                   float(ep.g_peak[k]), dx.best_detail(fid, np.asarray(ep.post_sum)))
+
+
+def labels(ctx: Context, sen: Any, determinate: np.ndarray, status: np.ndarray,
+           inf: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(note, top fault, its group) per row: why a row is indeterminate or which channels are
+    unexplained; the most probable fault where the status is fault."""
+    v, usable, ok_inputs = sen.v, sen.usable, sen.ok_inputs
+    n = status.size
+    note = np.full(n, "", dtype=object)
+    if not determinate.all():          # (a usable, determinate row has no note)
+        note[~v.ok_inputs | ~ok_inputs] = NOTES[1]
+        note[ok_inputs & ~v.running] = NOTES[2]
+        note[ok_inputs & v.running & ~v.inside] = NOTES[3]
+        note[usable & ~determinate] = NOTES[4]
+    unexplained = inf["unexplained"] != 0
+    anomalous = (np.flatnonzero(unexplained.any(axis=1) & determinate) if unexplained.any()
+                 else ())
+    for i in anomalous:
+        note[i] = "unexplained: " + ", ".join(
+            f"{ctx.channels[c]} {'increase' if inf['unexplained'][i, c] > 0 else 'decrease'}"
+            for c in np.flatnonzero(inf["unexplained"][i]))
+    pf = inf["p_fault"]
+    top = np.full(n, "", dtype=object)
+    group = np.full(n, "", dtype=object)
+    is_fault = status == "fault"
+    if ctx.dx.faults and is_fault.any():
+        k = np.argmax(nan0(pf[is_fault]), axis=1)
+        top[is_fault] = ctx.fault_ids[k]
+        group[is_fault] = ctx.fault_groups[k]
+    return note, top, group
+
+
+def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate: np.ndarray,
+           inf: dict[str, np.ndarray]) -> CountState:
+    """The counts behind the warnings, with when each was first seen."""
+    v, usable, ok_inputs, codes = sen.v, sen.usable, sen.ok_inputs, sen.codes
+    c, first = dict(st.counts), dict(st.first_seen)
+
+    def add(key: str, mask: np.ndarray) -> None:
+        k = int(np.count_nonzero(mask))
+        if k:
+            c[key] = c.get(key, 0) + k
+            first.setdefault(key, float(time[np.argmax(mask)]))
+    add("no_inputs", ~ok_inputs)
+    add("outside", ok_inputs & ~v.inside)
+    add("warming", usable & ~determinate)
+    add("charge_air_fallback", v.prediction.charge_air_fallback & usable)
+    add("beyond_envelope", (v.prediction.distance > 0.05) & usable)
+    names = tuple(CHANNELS)
+    for j in np.flatnonzero(codes.any(axis=0)):           # channels with a code at all
+        col = codes[:, j]
+        for r in np.unique(col[col > 0]):
+            add(f"invalid:{names[j]}:{REASONS[r]}", col == r)
+    for kind, ids, p in (("sensor", ctx.dx.sensor_faults, inf["p_sensor"]),
+                         ("condition", ctx.dx.condition_faults, inf["p_condition"])):
+        if not ids:
+            continue
+        probable = p >= 0.5                              # False on NaN
+        for k in np.flatnonzero(probable.any(axis=0)):
+            add(f"{kind}:{ids[k]}", probable[:, k])
+    return CountState(c, first)
+
+
+def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
+    """What the monitor has seen that the engineer should know (counts so far)."""
+    c, first = st.counts, st.first_seen
+    dx = ctx.dx
+    out = []
+    if c.get("no_inputs"):
+        out.append(f"{c['no_inputs']} row(s) without a valid engine_speed and rack_position: "
+                   "indeterminate (each such stretch restarts the memories)")
+    if c.get("outside"):
+        out.append(f"{c['outside']} row(s) outside the model's identified range or below "
+                   "idle: indeterminate")
+    if c.get("warming"):
+        out.append(f"{c['warming']} row(s) warming up: after a start or a gap the monitor "
+                   f"waits {ctx.settings.hold_off_s:g} s of steady data before it decides "
+                   "(for single samples use 'fdi-expert diagnose')")
+    if c.get("charge_air_fallback"):
+        out.append(f"{c['charge_air_fallback']} row(s) without charge_air_pressure and "
+                   "charge_air_temp: the model, identified with them, used its boost map and "
+                   "mean charge-air temperature instead")
+    if c.get("beyond_envelope"):
+        out.append(f"{c['beyond_envelope']} row(s) outside the identified envelope: the "
+                   "correction fades and the uncertainty grows there")
+    for key in sorted(k for k in c if k.startswith("invalid:")):
+        _, ch, reason = key.split(":")
+        out.append(f"{ch}: {c[key]} row(s) {TEXT[reason]}: sensor problem, excluded")
+    for key in sorted(k for k in c if k.startswith(("sensor:", "condition:"))):
+        kind, f = key.split(":")
+        what = ("not an engine fault" if kind == "sensor" else
+                "operating conditions differ from identification; not an engine fault")
+        out.append(f"{dx.kb.fault(f).name} probable on {c[key]} row(s) from "
+                   f"{format_time(first[key])}: {what}")
+    return tuple(out)
