@@ -56,7 +56,9 @@ from .reasoning.fuzzy import memberships
 from .reasoning.rules import CompiledRules, activations, compile_rules
 from .residuals import CommonMode, common_mode_of
 from .resources import shipped
-from .validation import cross_check, describe, implausible, reason_matrix
+from .units import MISTAKES, channels_of, units_mistakes
+from .units import describe as describe_units
+from .validation import CODE, cross_check, describe, implausible, reason_matrix
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -97,6 +99,21 @@ class Unexplained:
         return {"channel": self.channel, "direction": self.direction, "z": _num(self.z)}
 
 
+@dataclass(frozen=True, slots=True)
+class UnitsMistake:
+    """Readings in another unit than their channel's (:mod:`fdi_expert.units`): ``mistake`` is
+    kelvin, fahrenheit, offset, kPa or psi; those ``channels`` are excluded from the diagnosis;
+    ``shift`` the temperatures' common shift from the model (K)."""
+
+    mistake: str
+    channels: tuple[str, ...]
+    shift: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"mistake": self.mistake, "channels": list(self.channels),
+                "shift": _num(round(self.shift, 2) if math.isfinite(self.shift) else None)}
+
+
 def _num(v: float | None) -> float | None:
     """A finite float, or None (strict JSON: never NaN or Infinity)."""
     return float(v) if v is not None and math.isfinite(v) else None
@@ -124,6 +141,7 @@ class Diagnosis:
     observed: dict[str, str] = field(default_factory=dict)
     next_checks: tuple[CheckAdvice, ...] = ()
     check_order: tuple[dict[str, Any], ...] = ()
+    units: tuple[UnitsMistake, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of the contract (docs/interfaces.md §4): strict JSON, a value that is
@@ -142,7 +160,8 @@ class Diagnosis:
                 "unexplained": [u.to_dict() for u in self.unexplained],
                 "observed": dict(self.observed),
                 "next_checks": [a.to_dict() for a in self.next_checks],
-                "check_order": [dict(r) for r in self.check_order]}
+                "check_order": [dict(r) for r in self.check_order],
+                "units": [u.to_dict() for u in self.units]}
 
 
 @dataclass(frozen=True, slots=True)
@@ -155,6 +174,8 @@ class Validated:
     ok_inputs: np.ndarray               # speed and rack valid
     running: np.ndarray                 # ... and the engine above idle
     inside: np.ndarray                  # ... and inside the identified range
+    units: np.ndarray                   # (n,) int8: a likely units mistake (units.MISTAKES)
+    units_shift: np.ndarray             # (n,) the temperatures' common shift from the model
 
     @property
     def n(self) -> int:
@@ -193,6 +214,8 @@ class Evaluation:
     codes: np.ndarray                   # (n, n_channels)
     distance: np.ndarray                # (n,) outside the identified envelope, fade scales
     charge_air_fallback: np.ndarray     # (n,) bool
+    units: np.ndarray                   # (n,) int8 a likely units mistake (units.MISTAKES)
+    units_shift: np.ndarray             # (n,) the temperatures' common shift from the model
 
     def take(self, rows: np.ndarray) -> Evaluation:
         """The same record for a subset of rows (a boolean mask or indices)."""
@@ -353,13 +376,23 @@ class Diagnoser:
         est = pred.values
         cross_check(data, est, codes)
         implausible(data, est, codes, running=running)
+        units, shift, temps = units_mistakes(data, {ch: np.where(inside, e, np.nan)
+                                                    for ch, e in est.items()})
+        if units.any():                     # a units mistake: those readings are excluded
+            for c in np.unique(units[units > 0]):
+                rows = units == c
+                for ch in channels_of(int(c), temps):
+                    if ch in codes:
+                        col = codes[ch]
+                        col[rows & (col != CODE["j1939_error"])
+                            & (col != CODE["j1939_not_available"])] = CODE["units"]
         kept = np.where(code == 0, V, np.nan)
         clean = {ch: kept[:, j] for j, ch in enumerate(chans)}
         clean["engine_speed"], clean["rack_position"] = speed, rack
         code_arr = np.zeros((n, len(CHANNELS)), dtype=np.int8)
         if chans:
             code_arr[:, [CHANNEL_INDEX[ch] for ch in chans]] = code
-        return Validated(clean, pred, code_arr, ok_in, running, inside)
+        return Validated(clean, pred, code_arr, ok_in, running, inside, units, shift)
 
     @property
     def bias(self) -> np.ndarray:
@@ -398,18 +431,23 @@ class Diagnoser:
         return self.common_mode.remove(z, extra=(slow / fast) ** 2)
 
     def infer(self, z_star: np.ndarray, determinate: np.ndarray,
-              extra_log: np.ndarray | None = None) -> dict[str, np.ndarray]:
+              extra_log: np.ndarray | None = None, units: np.ndarray | None = None
+              ) -> dict[str, np.ndarray]:
         """Evidence (decorrelated z*, NaN = unobserved; ``extra_log`` the log-likelihood of
-        checks' outcomes per joint state) -> memberships, posteriors, status."""
+        checks' outcomes per joint state; ``units`` (n,) a likely units mistake per row, whose
+        readings are already excluded: such a row is at least an anomaly) -> memberships,
+        posteriors, status."""
         mu = memberships(z_star, **self.kb.membership)
         post, cpost, scaled = posterior_marginals(self.net, mu, extra_log)
         p_healthy, pf, p_cond = post[:, 0], post @ self.net.to_fault, cpost @ self.net.to_condition
         p_sensor = pf[:, self._sensor_cols]
         p0 = p_healthy + p_sensor.sum(axis=1)
         unexplained = self.unexplained(z_star, scaled)
+        odd = unexplained.any(axis=1)
+        if units is not None:
+            odd = odd | (units > 0)
         status = np.where(~determinate, INDETERMINATE,
-                          np.where(p0 < self.threshold, FAULT,
-                                   np.where(unexplained.any(axis=1), ANOMALY, NORMAL)))
+                          np.where(p0 < self.threshold, FAULT, np.where(odd, ANOMALY, NORMAL)))
         nan = ~determinate
         for a in (post, cpost, p0, pf, p_sensor, p_cond):
             a[nan] = np.nan
@@ -508,11 +546,12 @@ class Diagnoser:
         R[~v.inside] = np.nan
         Z, f = self.normalise(R, v.prediction)
         determinate = v.inside & np.any(np.isfinite(Z), axis=1)
-        out = self.infer(Z, determinate, extra_log)
+        out = self.infer(Z, determinate, extra_log, units=v.units)
         return Evaluation(residuals=R, z=Z, common_mode=f, determinate=determinate,
                           ok_inputs=v.ok_inputs, running=v.running, inside=v.inside,
                           codes=v.codes, distance=v.prediction.distance,
-                          charge_air_fallback=v.prediction.charge_air_fallback & v.inside, **out)
+                          charge_air_fallback=v.prediction.charge_air_fallback & v.inside,
+                          units=v.units, units_shift=v.units_shift, **out)
 
     # -- one snapshot ------------------------------------------------------------------------
     def diagnose(self, measurements: Mapping[str, Any] | Snapshot | Any, *,
@@ -643,7 +682,16 @@ class Diagnoser:
         if invalid and out.running[i]:          # what the model expected of them
             est = self.model.predict({k: np.array([snap.measurements.get(k, np.nan)])
                                       for k in INPUTS + CHARGE_AIR}).values
+        units: tuple[UnitsMistake, ...] = ()
+        if out.units[i]:
+            u = int(out.units[i])
+            chans = tuple(ch for ch in invalid if out.codes[i, CHANNEL_INDEX[ch]] == CODE["units"])
+            shift = float(out.units_shift[i]) if MISTAKES[u] not in ("kPa", "psi") else math.nan
+            units = (UnitsMistake(MISTAKES[u], chans, shift),)
+            warnings.append(describe_units(u, float(out.units_shift[i]), chans))
         for ch in invalid:
+            if out.codes[i, CHANNEL_INDEX[ch]] == CODE["units"]:
+                continue                       # said once, above
             expected = float(est[ch][0]) if ch in est else None
             warnings.append(describe(ch, int(out.codes[i, CHANNEL_INDEX[ch]]),
                                      snap.measurements.get(ch), expected))
@@ -717,7 +765,7 @@ class Diagnoser:
                          check_first={f.id: f.check_first for f in kb.faults},
                          sensor_problems=tuple(sensors), conditions=tuple(conditions),
                          unexplained=unexplained, observed=dict(observed or {}),
-                         next_checks=advice, check_order=order)
+                         next_checks=advice, check_order=order, units=units)
 
     def _input_warnings(self, out: Evaluation, i: int, snap: Snapshot) -> list[str]:
         m = snap.measurements

@@ -13,6 +13,9 @@ Checks, each with a reason code that reports name:
 * ``implausible``: a power or fuel pressure reading that the operating point makes physically
   impossible, whatever the fault (zero power at 1500 rpm and 70 % rack, zero fuel pressure on a
   running engine): a dead or disconnected transmitter;
+* ``units``: readings in another unit (every temperature in kelvin or °F, or shifted further
+  than intake air can move them; fuel pressures in kPa or psi), decided by
+  :mod:`fdi_expert.units` on the readings together (the diagnoser marks them);
 * series only (:class:`fdi_expert.monitor`): ``frozen`` (the exact same value for ``frozen_s``
   seconds or more, on a channel whose noise never repeats a value) and ``spike`` (a jump from
   the previous sample faster than the channel's ``max_rate``), both decided causally, sample
@@ -37,7 +40,7 @@ from .arrays import columns
 from .channels import BANKS, CHANNELS, TEMPERATURES
 
 REASONS = ("ok", "range", "j1939_not_available", "j1939_error", "dead", "cross_check", "frozen",
-           "spike", "implausible")
+           "spike", "implausible", "units")
 TEXT = {          # each follows "<channel>: value ... is"
     "range": "outside the plausible range",
     "j1939_not_available": "the J1939 'not available' code",
@@ -47,6 +50,7 @@ TEXT = {          # each follows "<channel>: value ... is"
     "frozen": "frozen (the same value for too long)",
     "spike": "a jump faster than physically possible",
     "implausible": "impossible at this operating point (a dead or disconnected transmitter)",
+    "units": "in another unit than the channel's (a units mistake)",
 }
 CODE = {r: i for i, r in enumerate(REASONS)}
 

@@ -309,10 +309,10 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
                               time, clk.period, res.sigma, res.slow_d)
     evidence = M.evidence(ctx, mem, clk.period, usable, chg)
     determinate = usable & np.any(np.isfinite(evidence), axis=1)
-    inf = dx.infer(evidence, determinate)
+    inf = dx.infer(evidence, determinate, units=sen.v.units)
     status_st, status, modes, changes = St.hysteresis(ctx, st.status, time, clk.period,
                                                       determinate, transient, inf)
-    status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf)
+    status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units)
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
     counts = St.counts(ctx, st.counts, time, sen, determinate, inf)
     new = MonitorState(clock=clock, series=series, lag=lag, transient=transient_st,

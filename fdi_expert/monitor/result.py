@@ -37,12 +37,14 @@ class Episode:
     peak_group_probability: float = float("nan")
     detail: dict[str, Any] = field(default_factory=dict)
     channels: dict[str, str] = field(default_factory=dict)     # anomaly: channel -> direction
+    units: str = ""                    # anomaly: a likely units mistake (fdi_expert.units)
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "start": self.start, "end": self.end, "fault": self.fault or None,
                 "group": list(self.group), "peak_probability": _num(self.peak_probability),
                 "peak_group_probability": _num(self.peak_group_probability),
-                "detail": dict(self.detail), "channels": dict(self.channels)}
+                "detail": dict(self.detail), "channels": dict(self.channels),
+                "units": self.units or None}
 
     def describe(self, names: dict[str, str], time_text: Any = None) -> str:
         """One line for the engineer; ``time_text(t)`` formats a time (default
@@ -52,6 +54,9 @@ class Episode:
                 return "end of data"
             return str(time_text(t)) if time_text else format_time(t)
         span = f"{when(self.start)} - {when(self.end)}"
+        if self.kind == "anomaly" and self.units:
+            return f"  {span}: likely units mistake ({self.units}): those readings excluded " \
+                   "(check the logger's units and offsets)"
         if self.kind == "anomaly":
             chans = ", ".join(f"{c} {d}" for c, d in self.channels.items())
             return f"  {span}: unexplained anomaly ({chans}): no fault of the knowledge base " \

@@ -57,15 +57,16 @@ class Episode_:
     g_peak: list[float] = field(default_factory=list)      # per engine fault: its group's peak
     post_sum: list[float] = field(default_factory=list)    # per hypothesis
     channels: dict[str, str] = field(default_factory=dict)
+    units: str = ""                                        # a likely units mistake seen
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "start": self.start, "rows": self.rows, "p_sum": self.p_sum,
                 "p_peak": self.p_peak, "g_peak": self.g_peak, "post_sum": self.post_sum,
-                "channels": self.channels}
+                "channels": self.channels, "units": self.units}
 
     def copy(self) -> Episode_:
         return Episode_(self.kind, self.start, self.rows, list(self.p_sum), list(self.p_peak),
-                        list(self.g_peak), list(self.post_sum), dict(self.channels))
+                        list(self.g_peak), list(self.post_sum), dict(self.channels), self.units)
 
 
 @dataclass(frozen=True, slots=True)
@@ -188,7 +189,8 @@ class MonitorState:
                                    [float(x) for x in ep["p_peak"]],
                                    [float(x) for x in ep["g_peak"]],
                                    [float(x) for x in ep["post_sum"]],
-                                   {str(a): str(b) for a, b in ep["channels"].items()})
+                                   {str(a): str(b) for a, b in ep["channels"].items()},
+                                   str(ep.get("units", "")))
             return cls(
                 clock=ClockState(int(d["n_rows"]), _opt(d["last_time"]),
                                  tuple(float(x) for x in d["dts"]), bool(d["usable_prev"]),

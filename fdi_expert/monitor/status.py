@@ -16,6 +16,8 @@ import numpy as np
 from ..arrays import nan0, prepend
 from ..channels import CHANNELS
 from ..diagnosis import ANOMALY
+from ..units import MISTAKES
+from ..units import TEXT as UNITS_TEXT
 from ..validation import REASONS, TEXT
 from .context import Context
 from .result import Episode, StatusChange, format_time
@@ -78,10 +80,11 @@ def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, period: np.ndarr
 
 
 def episodes(ctx: Context, st: StatusState, time: np.ndarray, status: np.ndarray,
-             modes: np.ndarray, inf: dict[str, np.ndarray]
-             ) -> tuple[StatusState, list[Episode]]:
+             modes: np.ndarray, inf: dict[str, np.ndarray],
+             sen_units: np.ndarray | None = None) -> tuple[StatusState, list[Episode]]:
     """Close and open episodes along the chunk; aggregate each episode's rows. Returns the
-    state with the episode in progress and the episodes that ended in the chunk."""
+    state with the episode in progress and the episodes that ended in the chunk.
+    ``sen_units`` (n,) the likely units mistake of each row (:mod:`fdi_expert.units`)."""
     F = len(ctx.dx.faults)
     H = inf["posterior"].shape[1]
     out: list[Episode] = []
@@ -110,6 +113,9 @@ def episodes(ctx: Context, st: StatusState, time: np.ndarray, status: np.ndarray
         ep.g_peak = list(np.maximum(ep.g_peak, (pf @ ctx.groups.T).max(axis=0)))
         ep.post_sum = list(np.asarray(ep.post_sum) + nan0(inf["posterior"][rows]).sum(axis=0))
         if m == "anomaly":
+            units = sen_units[rows] if sen_units is not None else np.zeros(0)
+            if units.any():
+                ep.units = MISTAKES[int(units[units > 0][-1])]
             un = inf["unexplained"][rows]
             for c in np.flatnonzero((un != 0).any(axis=0)):
                 last = un[:, c][un[:, c] != 0][-1]
@@ -121,7 +127,7 @@ def episode_of(ctx: Context, ep: Episode_, end: float | None) -> Episode:
     """The episode as reported (its leading fault: the highest mean probability)."""
     dx = ctx.dx
     if ep.kind == "anomaly" or not dx.faults:
-        return Episode(ep.start, end, ep.kind, channels=dict(ep.channels))
+        return Episode(ep.start, end, ep.kind, channels=dict(ep.channels), units=ep.units)
     k = int(np.argmax(ep.p_sum))
     fid = dx.faults[k]
     return Episode(ep.start, end, "fault", fid, dx.groups[fid], float(ep.p_peak[k]),
@@ -178,7 +184,11 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
     for j in np.flatnonzero(codes.any(axis=0)):           # channels with a code at all
         col = codes[:, j]
         for r in np.unique(col[col > 0]):
-            add(f"invalid:{names[j]}:{REASONS[r]}", col == r)
+            if REASONS[r] != "units":                     # counted per mistake, below
+                add(f"invalid:{names[j]}:{REASONS[r]}", col == r)
+    if v.units.any():
+        for u in np.unique(v.units[v.units > 0]):
+            add(f"units:{MISTAKES[u]}", (v.units == u) & usable)
     for kind, ids, p in (("sensor", ctx.dx.sensor_faults, inf["p_sensor"]),
                          ("condition", ctx.dx.condition_faults, inf["p_condition"])):
         if not ids:
@@ -211,6 +221,12 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
     if c.get("beyond_envelope"):
         out.append(f"{c['beyond_envelope']} row(s) outside the identified envelope: the "
                    "correction fades and the uncertainty grows there")
+    for key in sorted(k for k in c if k.startswith("units:")):
+        what = key.split(":")[1]
+        kind = "fuel pressures" if what in ("kPa", "psi") else "temperatures"
+        out.append(f"{c[key]} row(s) from {format_time(first[key])} with a likely units "
+                   f"mistake ({what}): the {kind} {UNITS_TEXT[what]}; excluded, the rows "
+                   "anomalous (check the logger's units and offsets)")
     for key in sorted(k for k in c if k.startswith("invalid:")):
         _, ch, reason = key.split(":")
         out.append(f"{ch}: {c[key]} row(s) {TEXT[reason]}: sensor problem, excluded")

@@ -1,0 +1,139 @@
+"""Units mistakes: readings whose pattern says "wrong unit", never "a change of conditions".
+
+A logger set to kelvin or °F, a pressure transmitter scaled in kPa or psi, a probe channel with
+a wrong offset: the readings are plausible numbers, and every temperature moving together looks
+like warmer intake air (the knowledge base's condition C1) unless something bounds what the
+condition can do. Intake air moves the exhaust temperatures by tens of kelvin at most
+(:data:`CONDITION_BOUND_K`); a common shift beyond that, with the power where the model puts
+it, is not a condition, and the patterns below name the likely mistake. The channels involved
+are excluded from the diagnosis (their values are in another unit) and the row is an
+``anomaly`` that says which mistake and where.
+
+Per row, on the raw readings ``M`` and the model's estimates ``E`` (edge units), with at least
+:data:`MIN_TEMPERATURES` temperatures read:
+
+* ``kelvin``: the temperatures read ``E + 273.15`` (each within :data:`SPREAD_K` of it, for
+  three in four of them);
+* ``fahrenheit``: they read ``1.8 E + 32``;
+* ``offset``: they share a common shift beyond :data:`CONDITION_BOUND_K` (each within
+  ``max(25 K, 30 %)`` of the median shift), the power within 5 % of its estimate (a fuel-flow
+  fault large enough to move every temperature that far moves the power too);
+* ``kPa`` / ``psi``: both fuel pressures read 100 (14.5) times their estimate, within 20 %.
+
+>>> import numpy as np
+>>> E = {f"exhaust_temp_cyl{k}": np.array([480.0]) for k in range(1, 7)}
+>>> M = {ch: v + 273.15 for ch, v in E.items()}
+>>> units_mistakes(M, E)[0].tolist()
+[1]
+>>> MISTAKES[1]
+'kelvin'
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from .channels import TEMPERATURES
+
+MISTAKES: tuple[str, ...] = ("", "kelvin", "fahrenheit", "offset", "kPa", "psi")
+"""Code -> the likely mistake (0: none)."""
+CONDITION_BOUND_K = 40.0
+"""What a change of intake air can move every temperature by, at most (K)."""
+SPREAD_K = 60.0
+MIN_TEMPERATURES = 4
+PRESSURES: tuple[str, ...] = ("fuel_filter_inlet_pressure", "pump_inlet_pressure")
+_PRESSURE_FACTORS = ((4, 100.0), (5, 14.5038))
+
+TEXT = {
+    "kelvin": "read about 273 K above the model: they look like kelvin, not °C",
+    "fahrenheit": "read about 1.8 x the model + 32: they look like °F, not °C",
+    "offset": "share a common shift from the model beyond what a change of intake air can "
+              f"make (±{CONDITION_BOUND_K:g} K): a units, offset or logger mistake",
+    "kPa": "read about 100 x the model: they look like kPa, not bar",
+    "psi": "read about 14.5 x the model: they look like psi, not bar",
+}
+
+
+def _share_within(R: np.ndarray, centre: np.ndarray, tol: np.ndarray) -> np.ndarray:
+    """Per row, the share of finite columns of R within ``tol`` of ``centre``."""
+    ok = np.isfinite(R)
+    near = ok & (np.abs(R - centre[:, None]) <= tol[:, None])
+    return near.sum(axis=1) / np.maximum(ok.sum(axis=1), 1)
+
+
+def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, np.ndarray]
+                   ) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    """(code per row (n,) int8 into :data:`MISTAKES`, the common shift of the temperatures per
+    row (K; NaN where not formed), the channels each code concerns: the temperatures or the
+    pressures read)."""
+    temps = [ch for ch in TEMPERATURES if ch in measured and ch in estimates]
+    n = len(next(iter(estimates.values()))) if estimates else 0
+    code = np.zeros(n, dtype=np.int8)
+    shift = np.full(n, np.nan)
+    with np.errstate(invalid="ignore"):
+        if len(temps) >= MIN_TEMPERATURES:
+            M = np.stack([np.asarray(measured[ch], dtype=float) for ch in temps], axis=1)
+            E = np.stack([np.asarray(estimates[ch], dtype=float) for ch in temps], axis=1)
+            R = M - E
+            enough = np.isfinite(R).sum(axis=1) >= MIN_TEMPERATURES
+            if enough.any():
+                med = np.full(n, np.nan)
+                med[enough] = np.nanmedian(R[enough], axis=1)
+                shift = med
+                spread = np.full(n, SPREAD_K)
+                kelvin = enough & (np.abs(med - 273.15) <= CONDITION_BOUND_K) & \
+                    (_share_within(R, np.full(n, 273.15), spread) >= 0.75)
+                RF = M - (1.8 * E + 32.0)
+                medf = np.full(n, np.nan)
+                medf[enough] = np.nanmedian(RF[enough], axis=1)
+                fahr = enough & (np.abs(medf) <= 1.8 * CONDITION_BOUND_K) & \
+                    (_share_within(RF, np.zeros(n), 1.8 * spread) >= 0.75)
+                # where both fit (about 300 °C, where 1.8 E + 32 = E + 273), the closer wins
+                both = kelvin & fahr
+                kelvin &= ~both | (np.abs(med - 273.15) <= np.abs(medf) / 1.8)
+                fahr &= ~kelvin
+                power_ok = _power_as_expected(measured, estimates, n)
+                tol = np.maximum(25.0, 0.3 * np.abs(med))
+                offset = enough & ~kelvin & ~fahr & (np.abs(med) > CONDITION_BOUND_K) & \
+                    (_share_within(R, med, tol) >= 0.75) & power_ok
+                code[kelvin] = 1
+                code[fahr] = 2
+                code[offset] = 3
+        if all(ch in measured and ch in estimates for ch in PRESSURES):
+            ratio = np.stack([np.asarray(measured[ch], dtype=float)
+                              / np.asarray(estimates[ch], dtype=float) for ch in PRESSURES],
+                             axis=1)
+            est_ok = np.all(np.stack([np.asarray(estimates[ch], dtype=float) > 0.3
+                                      for ch in PRESSURES], axis=1), axis=1)
+            for c, factor in _PRESSURE_FACTORS:
+                hit = est_ok & np.all(np.abs(ratio / factor - 1.0) <= 0.2, axis=1) & (code == 0)
+                code[hit] = c
+    return code, shift, tuple(temps)
+
+
+def _power_as_expected(measured: Mapping[str, np.ndarray], estimates: Mapping[str, np.ndarray],
+                       n: int) -> np.ndarray:
+    if "engine_power" not in measured or "engine_power" not in estimates:
+        return np.ones(n, dtype=bool)
+    m = np.asarray(measured["engine_power"], dtype=float)
+    e = np.asarray(estimates["engine_power"], dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ok = np.abs(m - e) <= 0.05 * np.abs(e) + 2.0
+    return ok | ~np.isfinite(m)
+
+
+def channels_of(code: int, temps: tuple[str, ...]) -> tuple[str, ...]:
+    """The channels a mistake concerns."""
+    return PRESSURES if MISTAKES[code] in ("kPa", "psi") else temps
+
+
+def describe(code: int, shift: float, channels: tuple[str, ...]) -> str:
+    """One line for the engineer."""
+    what = MISTAKES[code]
+    kind = "fuel pressures" if what in ("kPa", "psi") else "temperatures"
+    size = f" ({shift:+.0f} K)" if what == "offset" else ""
+    return (f"likely units mistake ({what}): the {kind} ({', '.join(channels)}) "
+            f"{TEXT[what]}{size}; excluded from the diagnosis (check the logger's units and "
+            "offsets)")

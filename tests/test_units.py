@@ -1,0 +1,105 @@
+"""Units mistakes (fdi_expert/units.py): readings in kelvin, °F, shifted further than intake air
+can move them, or pressures in kPa or psi are never a normal engine and never a change of
+conditions; the diagnosis names the likely mistake and goes on without those readings."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fdi_expert import Monitor, load_diagnoser
+from fdi_expert.channels import ESTIMATED, TEMPERATURES
+from fdi_expert.faults import FaultSpec
+from fdi_expert.model.faults import faults_variation
+from fdi_expert.units import CONDITION_BOUND_K
+
+PRESSURES = ("fuel_filter_inlet_pressure", "pump_inlet_pressure")
+MISTAKES = {
+    "kelvin": (TEMPERATURES, lambda v: v + 273.15),
+    "fahrenheit": (TEMPERATURES, lambda v: 1.8 * v + 32.0),
+    "offset": (TEMPERATURES, lambda v: v - 150.0),
+    "kPa": (PRESSURES, lambda v: 100.0 * v),
+    "psi": (PRESSURES, lambda v: 14.5038 * v),
+}
+
+
+@pytest.fixture(scope="module")
+def dx():
+    return load_diagnoser()
+
+
+def _healthy(model, n, x, variation=None, rng=None):
+    e = model.estimate(engine_speed=[n], rack_position=[x], **(
+        {"variation": variation} if variation is not None else {}))
+    m = {"engine_speed": n, "rack_position": x, **{ch: float(e[ch][0]) for ch in ESTIMATED}}
+    if rng is not None:              # the sensors' own noise (not the model's whole spread)
+        for ch in ESTIMATED:
+            m[ch] += float(rng.normal(0, 1.0 if ch in TEMPERATURES else
+                                      0.5 if ch == "engine_power" else 0.005))
+    return m
+
+
+@pytest.mark.parametrize("mistake", list(MISTAKES))
+def test_a_units_mistake_is_never_normal_and_is_named(dx, model, mistake):
+    """Over the operating range (700-1800 rpm on the propeller law, noisy readings), every
+    snapshot with the mistake is an anomaly (or a fault) that names it, never normal."""
+    from fdi_expert.model.simulate import propeller_rack
+    chans, f = MISTAKES[mistake]
+    rng = np.random.default_rng(5)
+    speeds = np.linspace(700.0, 1800.0, 23)
+    for n, x in zip(speeds, propeller_rack(model, speeds)):
+        m = _healthy(model, float(n), float(x), rng=rng)
+        bad = {ch: (f(v) if ch in chans else v) for ch, v in m.items()}
+        d = dx.diagnose(bad)
+        assert d.status in ("anomaly", "fault"), (n, mistake, d.status, d.warnings)
+        named = [u.mistake for u in d.units]
+        t_mean = np.mean([m[ch] for ch in TEMPERATURES])
+        if mistake in ("kelvin", "fahrenheit") and abs(t_mean - 301.0) < 40.0:
+            # near 301 °C, 1.8 T + 32 = T + 273.15: both read alike, either is named
+            assert named in (["kelvin"], ["fahrenheit"]), (n, named)
+        else:
+            assert named == [mistake], (n, mistake, d.units)
+        assert set(d.units[0].channels) == set(chans) and set(chans) <= set(d.unobserved)
+        assert any(f"likely units mistake ({named[0]})" in w for w in d.warnings)
+        assert not any("operating conditions differ" in w for w in d.warnings), d.warnings
+
+
+def test_a_change_of_intake_air_within_its_bound_is_a_condition(dx, model):
+    m = _healthy(model, 1500.0, 70.0)
+    warm = {ch: (v + 0.6 * CONDITION_BOUND_K if ch in TEMPERATURES else v) for ch, v in m.items()}
+    d = dx.diagnose(warm)
+    assert d.units == () and d.status == "normal"
+    assert d.conditions and d.conditions[0].fault == "C1"
+
+
+def test_a_large_fuel_flow_fault_is_not_taken_for_an_offset(dx, model):
+    """A leak large enough to move every temperature by tens of kelvin moves the power too."""
+    v = faults_variation([(FaultSpec("F6"), 0.3)], speed_coupling=0.0)
+    d = dx.diagnose(_healthy(model, 1600.0, 76.0, variation=v))
+    assert d.units == () and d.status == "fault"
+
+
+def test_the_json_names_the_mistake(run_cli, model, tmp_path):
+    m = _healthy(model, 1500.0, 70.0)
+    p = tmp_path / "k.json"
+    p.write_text(json.dumps({"measurements": {ch: (v + 273.15 if ch in TEMPERATURES else v)
+                                              for ch, v in m.items()}}))
+    code, out, err = run_cli("diagnose", p, "--format", "json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["status"] == "anomaly" and d["units"][0]["mistake"] == "kelvin"
+    assert d["units"][0]["shift"] == pytest.approx(273.15, abs=1.0)
+
+
+def test_the_monitor_reports_a_units_mistake_as_an_anomaly_episode(dx, model):
+    from fdi_expert.model.simulate import bench_scenario, simulate
+    run = simulate(model, bench_scenario(model, n_points=3, hold_s=120.0, seed=2))
+    data = {ch: (run[ch] + 273.15 if ch in TEMPERATURES else run[ch])
+            for ch in ("engine_speed", "rack_position", *ESTIMATED)}
+    res = Monitor(dx).run(run["time"], data)
+    assert "normal" not in set(res.status[30:].tolist()) - {"indeterminate"} or \
+        np.mean(res.status == "normal") < 0.05
+    assert any(e.kind == "anomaly" and e.units == "kelvin" for e in res.episodes), res.episodes
+    assert any("likely units mistake (kelvin)" in w for w in res.warnings)
