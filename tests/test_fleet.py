@@ -158,8 +158,11 @@ def test_fleet_summary_names_the_seeded_faults_and_no_false_alarm(monitored):
     out, s = monitored
     by = {e["engine_id"]: e for e in s["engines"]}
     assert by["ME-001"]["episodes"] == 0 and by["ME-001"]["labels"]["false_alarm_rate"] == 0.0
+    # each day logs 30 min (the engine stopped between): ME-002's clog starts on the second
+    # day, ME-003's injector on the first and goes on the next, an episode each day (a gap
+    # of more than episode_gap_s splits an episode)
     assert by["ME-002"]["episodes_per_fault"] == {"F3": 1}
-    assert by["ME-003"]["episodes_per_fault"] == {"F1": 1}
+    assert by["ME-003"]["episodes_per_fault"] == {"F1": 2}
     assert s["total"]["false_alarm_rate"] == 0.0
     assert len(s["days"]) == 6 and all(d["rows"] == 1800 for d in s["days"])
     assert "not in the registry use the defaults" in s["notes"][0]
@@ -202,7 +205,7 @@ def test_cli_fleet_monitor_text_json_and_bad_paths(run_cli, history, tmp_path):
     code, out, err = run_cli("fleet", "monitor", history, "--out", tmp_path / "r",
                              "--workers", "2")
     assert code == 0, err
-    assert "fleet: 3 engine(s), 10,800 rows, 2 episode(s)" in out
+    assert "fleet: 3 engine(s), 10,800 rows, 3 episode(s)" in out
     assert "fleet: 3/3 engine(s) done" in err
     code, out, err = run_cli("fleet", "monitor", history, "--out", tmp_path / "r",
                              "--workers", "2", "--format", "json")

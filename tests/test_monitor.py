@@ -253,7 +253,7 @@ def test_state_is_versioned_plain_json_and_checked_on_restore(dx, model, tmp_pat
     mon.update(t, data)
     state = mon.state_dict()
     text = json.dumps(state, allow_nan=False)
-    assert state["kind"] == "fdi-expert-monitor-state" and state["version"] == 1
+    assert state["kind"] == "fdi-expert-monitor-state" and state["version"] == 2
     assert state["identity"]["model_sha256"] == dx.model.file.sha256
     other = Monitor(dx, MonitorSettings(on_s=20.0))
     with pytest.raises(InputError, match=r"state was saved with settings"):

@@ -297,22 +297,24 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
     clock, clk = S_.clock(ctx, st.clock, time, sen.usable)
     usable = sen.usable
     E = columns([sen.est[ch] for ch in ctx.channels], n)
-    lag, E = S_.lag(ctx, st.lag, E, clk.segments)
-    res = S_.residuals(ctx, sen, E, data)
+    X = S_.measured(ctx, sen, data)
+    lag, E = S_.lag(ctx, st.lag, E, clk.segments, X)
+    res = S_.residuals(ctx, sen, E, X)
     speed = np.where(usable, data.get("engine_speed", nan), np.nan)
     rack = np.where(usable, data.get("rack_position", nan), np.nan)
     transient_st, transient = S_.transients(ctx, st.transient, time, speed, rack, usable, clk)
     upd = usable & ~transient
     memory, mem = M.memories(ctx, st.memory, res.z, upd, clk.segments, time, res.sigma,
                              res.slow_d)
-    change_st, chg = M.change(ctx, st.change, mem, res.z, upd, speed, rack, usable, clk.restart,
-                              time, clk.period, res.sigma, res.slow_d)
+    change_st, chg = M.change(ctx, st.change, mem, res.z, upd, speed, rack, usable, clk, time,
+                              res.sigma, res.slow_d)
     evidence = M.evidence(ctx, mem, clk.period, usable, chg)
     determinate = usable & np.any(np.isfinite(evidence), axis=1)
     inf = dx.infer(evidence, determinate, units=sen.v.units)
-    status_st, status, modes, changes = St.hysteresis(ctx, st.status, time, clk.period,
-                                                      determinate, transient, inf)
-    status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units)
+    status_st, status, modes, changes, split_end = St.hysteresis(
+        ctx, st.status, time, clk, determinate, transient, inf)
+    status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,
+                                   split_end)
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
     counts = St.counts(ctx, st.counts, time, sen, determinate, inf)
     new = MonitorState(clock=clock, series=series, lag=lag, transient=transient_st,

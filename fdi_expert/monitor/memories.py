@@ -27,7 +27,7 @@ from ..model.correction import FADE_SCALE
 from .calibration import MemoryCalibration
 from .context import Context
 from .settings import MonitorSettings
-from .stages import Segments
+from .stages import Clock, Segments
 from .state import ChangeState, MemoryState
 
 
@@ -88,16 +88,20 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
 
 
 def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.ndarray,
-           speed: np.ndarray, rack: np.ndarray, usable: np.ndarray, restart: np.ndarray,
-           time: np.ndarray, period: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray
+           speed: np.ndarray, rack: np.ndarray, usable: np.ndarray, clk: Clock,
+           time: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray
            ) -> tuple[ChangeState, np.ndarray]:
     """The slow memory's departure from the reference of the current operating point,
     normalised by the noise of both (and a share of the model error), shape (n, C); NaN where
     there is no reference yet.
 
     The reference is the mean of the normalised residual over the first ``change_settle_s``
-    the engine spends within ``change_radius`` of a point (updated rows only); leaving that
-    neighbourhood, a restart or an unusable row starts a new one.
+    the engine spends within ``change_radius`` of a point (updated rows only), formed only
+    from quiet rows (every memory within ``change_quiet_sigma`` of its healthy spread), and
+    only once it has half its window of them, so that a fault present while it forms never
+    becomes the baseline. Leaving the neighbourhood starts a new one; a gap, a stop or an
+    unusable stretch keeps it when the engine comes back to the same point within
+    ``episode_gap_s`` (after a longer one, or at another point, a new one forms).
     """
     S = ctx.settings
     n, C = z.shape
@@ -109,25 +113,31 @@ def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.
     ref = np.array(st.reference, dtype=float) if len(st.reference) == C else np.full(C, np.nan)
     rsum = np.array(st.ref_sum, dtype=float) if len(st.ref_sum) == C else np.zeros(C)
     rn = np.array(st.ref_n, dtype=np.int64) if len(st.ref_n) == C else np.zeros(C, np.int64)
+    restart, period = clk.restart, clk.period
     ref_rows = np.full((n, C), np.nan)
     ref_n = np.zeros((n, C))
     r2 = S.change_radius ** 2
     zz = np.where(np.isfinite(z), z, 0.0)
+    # quiet rows: every memory inside its healthy spread (the whole of it, model error too)
+    whole = np.abs(mem.val) / np.sqrt(1.0 + mem.q2)
+    quiet = ~np.any(nan0(whole) >= S.change_quiet_sigma, axis=(0, 2))
     for i in range(n):
         if not usable[i]:
-            anchor, a_time = nan2, None
-            ref, rsum, rn = np.full(C, np.nan), np.zeros(C), np.zeros(C, np.int64)
             continue
         p0, p1 = P[i, 0], P[i, 1]
-        if a_time is None or restart[i] or (p0 - anchor[0]) ** 2 + (p1 - anchor[1]) ** 2 > r2:
+        away = a_time is None or (p0 - anchor[0]) ** 2 + (p1 - anchor[1]) ** 2 > r2
+        back = restart[i] and not away and clk.since_usable[i] <= S.episode_gap_s
+        if away or (restart[i] and not back):
             anchor, a_time = [float(p0), float(p1)], float(time[i])
             ref, rsum, rn = np.full(C, np.nan), np.zeros(C), np.zeros(C, np.int64)
         if np.isnan(ref[0]):
-            if time[i] - a_time < S.change_settle_s:
-                if upd[i]:
-                    ok = np.isfinite(z[i])
-                    rsum = rsum + zz[i] * ok
-                    rn = rn + ok
+            # quiet rows only make the baseline, and it needs half its window of them
+            if upd[i] and quiet[i]:
+                ok = np.isfinite(z[i])
+                rsum = rsum + zz[i] * ok
+                rn = rn + ok
+            if time[i] - a_time < S.change_settle_s or \
+                    rn.max() < 0.5 * S.change_settle_s / period[i]:
                 continue
             ref = np.where(rn > 0, rsum / np.maximum(rn, 1), np.nan)
         ref_rows[i] = ref

@@ -31,7 +31,12 @@ class MonitorSettings:
     as evidence too, against the noise only and ``change_allowance`` of the model error (the
     model's error at one point does not change: a soft fault that appears during steady
     running stands out of it long before it stands out of the model error; only the noise
-    spreads it, so ``change_alarm_sigma`` of its spread fall on the threshold); ``period_s``: the
+    spreads it, so ``change_alarm_sigma`` of its spread fall on the threshold); the reference
+    is formed only from rows where every memory is within ``change_quiet_sigma`` of its healthy
+    spread (a fault present while it forms never becomes the baseline), and it is kept across
+    a gap or a stop of at most ``episode_gap_s`` when the engine comes back to the same point;
+    an episode in progress continues across a stretch without usable rows of at most
+    ``episode_gap_s`` and ends at its last usable row beyond; ``period_s``: the
     sampling period (None: the median of the first steps of the series).
     """
 
@@ -52,6 +57,8 @@ class MonitorSettings:
     change_radius: float = 0.5
     change_allowance: float = 0.25
     change_alarm_sigma: float = 3.0
+    change_quiet_sigma: float = 3.5
+    episode_gap_s: float = 600.0
     period_s: float | None = None
 
     def __post_init__(self) -> None:

@@ -44,12 +44,14 @@ class Sensors(NamedTuple):
 
 class Clock(NamedTuple):
     """The clock stage's view of a chunk: the sampling period per row, restarts (the first
-    usable row after a stretch without, or after a gap), when the current stretch started, and
-    the usable segments."""
+    usable row after a stretch without, or after a gap), when the current stretch started, the
+    time since the last usable row before each row (NaN before the first), and the usable
+    segments."""
 
     period: np.ndarray
     restart: np.ndarray
     restart_time: np.ndarray
+    since_usable: np.ndarray
     segments: Segments
 
 
@@ -109,11 +111,17 @@ def clock(ctx: Context, st: ClockState, time: np.ndarray, usable: np.ndarray
     restart = usable & (~usable_prev | gap)
     rt0 = st.restart_time if st.restart_time is not None else -np.inf
     restart_time = np.maximum.accumulate(prepend(rt0, np.where(restart, time, -np.inf)))[1:]
+    lu0 = st.last_usable if st.last_usable is not None else -np.inf
+    last_usable = np.maximum.accumulate(prepend(lu0, np.where(usable, time, -np.inf)))
+    since_usable = time - last_usable[:-1]               # inf before any usable row
     new = ClockState(n_rows=st.n_rows + n, last_time=float(time[-1]), dts=tuple(dts),
                      usable_prev=bool(usable[-1]),
                      restart_time=(float(restart_time[-1]) if np.isfinite(restart_time[-1])
-                                   else None))
-    return new, Clock(period, restart, restart_time, _segments(usable, restart, period))
+                                   else None),
+                     last_usable=(float(last_usable[-1]) if np.isfinite(last_usable[-1])
+                                  else None))
+    return new, Clock(period, restart, restart_time, since_usable,
+                      _segments(usable, restart, period))
 
 
 def _segments(usable: np.ndarray, restart: np.ndarray, period: np.ndarray) -> Segments:
@@ -130,10 +138,23 @@ def _segments(usable: np.ndarray, restart: np.ndarray, period: np.ndarray) -> Se
     return out
 
 
-def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments
+def measured(ctx: Context, sen: Sensors, data: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The valid readings of the knowledge base's channels, (n, C), NaN where invalid or not
+    measured or the row is not usable."""
+    n = sen.usable.size
+    nan = np.full(n, np.nan)
+    X = columns([data.get(ch, nan) for ch in ctx.channels], n)
+    X = np.where(sen.codes[:, ctx.channel_codes] == 0, X, np.nan)
+    X[~sen.usable] = np.nan
+    return X
+
+
+def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.ndarray
         ) -> tuple[LagState, np.ndarray]:
     """The temperature estimates through each probe's thermocouple lag (a copy of ``E`` (n, C)
-    with its temperature columns lagged); a restart starts the lag from the current estimate."""
+    with its temperature columns lagged). A restart starts each probe's lag from its reading
+    ``X`` (n, C) when valid (after a stop or a gap the probe reads what it has cooled or
+    heated to, not what the model says now), else from the current estimate."""
     cols = ctx.temp
     if cols.size == 0:
         return st, E
@@ -147,10 +168,11 @@ def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments
                 out[:, j] = x[:, j]
                 continue
             a_ = 1.0 - math.exp(-p / tau)
-            if restarted:                  # start from the current estimate
-                out[0, j] = x[0, j]
+            if restarted:                  # start from the reading (or the estimate)
+                x0 = X[a, cols][j]
+                out[0, j] = np.where(np.isfinite(x0), x0, x[0, j])
                 if b - a > 1:
-                    out[1:, j] = recursion(x[0, j], x[1:, j], a_)
+                    out[1:, j] = recursion(out[0, j], x[1:, j], a_)
             else:
                 out[:, j] = recursion(lagged[j], x[:, j], a_)
         E[a:b, cols] = out
@@ -158,16 +180,12 @@ def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments
     return LagState(lagged.tolist()), E
 
 
-def residuals(ctx: Context, sen: Sensors, E: np.ndarray, data: Mapping[str, np.ndarray]
-              ) -> Residuals:
-    """Residuals against the (lagged) estimates, normalised by the single-sample healthy spread
-    (sensor noise plus model error, larger outside the envelope) and clipped to ``clip_z``."""
+def residuals(ctx: Context, sen: Sensors, E: np.ndarray, X: np.ndarray) -> Residuals:
+    """Residuals of the valid readings ``X`` against the (lagged) estimates, normalised by the
+    single-sample healthy spread (sensor noise plus model error, larger outside the envelope)
+    and clipped to ``clip_z``."""
     dx, S = ctx.dx, ctx.settings
-    n = E.shape[0]
-    nan = np.full(n, np.nan)
-    X = columns([data.get(ch, nan) for ch in ctx.channels], n)
-    R = np.where(sen.codes[:, ctx.channel_codes] == 0, X, np.nan) - E
-    R[~sen.usable] = np.nan
+    R = X - E
     pred = sen.v.prediction
     sigma, slow_d = dx.uncertainty_at(pred.distance, pred.extrapolation, pred.data_distance)
     z = np.minimum(np.maximum((R - dx.bias) / sigma, -S.clip_z), S.clip_z)   # clip

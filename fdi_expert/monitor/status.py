@@ -27,12 +27,17 @@ NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below 
          "outside the model's identified range", "warming up after a start or a gap")
 
 
-def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, period: np.ndarray,
+def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, clk: Any,
                determinate: np.ndarray, transient: np.ndarray, inf: dict[str, np.ndarray]
-               ) -> tuple[StatusState, np.ndarray, np.ndarray, list[StatusChange]]:
+               ) -> tuple[StatusState, np.ndarray, np.ndarray, list[StatusChange], np.ndarray]:
     """(state', status per row, mode per row (indeterminate rows keep the mode around them),
-    status changes)."""
+    status changes, and per row the end of an episode split there: after a stretch without
+    usable rows longer than ``episode_gap_s``, the status starts again from normal and the
+    episode in progress ends at its last usable row (NaN on other rows))."""
     S, thr = ctx.settings, ctx.dx.threshold
+    period = clk.period
+    split = clk.restart & (clk.since_usable > S.episode_gap_s)
+    split_end = np.full(time.size, np.nan)
     n = time.size
     p0 = inf["p_no_fault"]
     code = inf["status"]
@@ -47,6 +52,10 @@ def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, period: np.ndarr
     modes = np.empty(n, dtype=object)
     changes: list[StatusChange] = []
     for i in range(n):
+        if split[i] and mode != "normal":
+            split_end[i] = time[i] - clk.since_usable[i]
+            changes.append(StatusChange(float(split_end[i]), mode, "normal"))
+            mode, run_on, run_off, run_an = "normal", 0, 0, 0
         if not determinate[i]:
             status[i] = "indeterminate"
             modes[i] = mode
@@ -76,15 +85,17 @@ def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, period: np.ndarr
         status[i] = mode
         modes[i] = mode
     new = StatusState(mode, run_on, run_off, run_an, st.episode)
-    return new, status, modes, changes
+    return new, status, modes, changes, split_end
 
 
 def episodes(ctx: Context, st: StatusState, time: np.ndarray, status: np.ndarray,
              modes: np.ndarray, inf: dict[str, np.ndarray],
-             sen_units: np.ndarray | None = None) -> tuple[StatusState, list[Episode]]:
+             sen_units: np.ndarray | None = None, split_end: np.ndarray | None = None
+             ) -> tuple[StatusState, list[Episode]]:
     """Close and open episodes along the chunk; aggregate each episode's rows. Returns the
     state with the episode in progress and the episodes that ended in the chunk.
-    ``sen_units`` (n,) the likely units mistake of each row (:mod:`fdi_expert.units`)."""
+    ``sen_units`` (n,) the likely units mistake of each row (:mod:`fdi_expert.units`);
+    ``split_end`` (n,) where an episode is split after a long gap, its end (NaN elsewhere)."""
     F = len(ctx.dx.faults)
     H = inf["posterior"].shape[1]
     out: list[Episode] = []
@@ -92,12 +103,16 @@ def episodes(ctx: Context, st: StatusState, time: np.ndarray, status: np.ndarray
     ep = st.episode.copy() if st.episode is not None else None
     # stretches of one mode (indeterminate rows belong to the mode around them)
     cut = prepend(True, modes[1:] != modes[:-1]) if n else np.zeros(0, dtype=bool)
+    if split_end is not None:
+        cut |= np.isfinite(split_end)          # a split ends the episode even into a new one
     starts = np.flatnonzero(cut)
     ends = np.append(starts[1:], n)
     for a, b in zip(starts, ends):
         m = modes[a]
-        if ep is not None and ep.kind != m:          # the open episode ends here
-            out.append(episode_of(ctx, ep, float(time[a])))
+        split = split_end is not None and bool(np.isfinite(split_end[a]))
+        if ep is not None and (ep.kind != m or split):     # the open episode ends here
+            out.append(episode_of(ctx, ep, float(split_end[a]) if split  # type: ignore[index]
+                                  else float(time[a])))
             ep = None
         if m == "normal":
             continue

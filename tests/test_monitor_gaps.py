@@ -1,0 +1,110 @@
+"""Gaps and stops never make a fault the new normal (fdi_expert/monitor): after a gap, a stop or
+an invalid stretch the evidence starts again from the healthy baseline, so that after the
+hold-off the rows equal those of a run without it; an episode goes on across a short gap and
+is split beyond ``episode_gap_s``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fdi_expert import Monitor, load_diagnoser
+from fdi_expert.channels import ESTIMATED, TEMPERATURES
+from fdi_expert.model.simulate import load_scenario, simulate
+from fdi_expert.resources import shipped
+
+GAP_AT = 1700.0          # during the bench test's rough clog (1640-2200 s)
+
+
+@pytest.fixture(scope="module")
+def dx():
+    return load_diagnoser()
+
+
+@pytest.fixture(scope="module")
+def bench(model):
+    run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
+    return run["time"], {ch: run[ch] for ch in ("engine_speed", "rack_position", *ESTIMATED)}
+
+
+@pytest.fixture(scope="module")
+def whole(dx, bench):
+    return Monitor(dx).run(*bench)
+
+
+def _equal_from(a, b, t0=1800.0):
+    """The share of rows from t0 on (times both runs have) with the same status and top fault."""
+    ia = {t: i for i, t in enumerate(a.time)}
+    rows = [(ia[t], j) for j, t in enumerate(b.time) if t >= t0 and t in ia]
+    same = [a.status[i] == b.status[j] and a.top_fault[i] == b.top_fault[j] for i, j in rows]
+    return float(np.mean(same))
+
+
+def _stopped(model, t, d, start=GAP_AT, length=60.0, cool_tau=60.0):
+    """The bench data with the engine stopped for ``length`` s: speed and rack 0, no power, the
+    fuel pressures at the overflow valve's, the temperatures cooling towards 60 °C and heating
+    again through each probe's lag once the engine runs."""
+    d = {ch: v.copy() for ch, v in d.items()}
+    stop = (t >= start) & (t < start + length)
+    after = t >= start + length
+    d["engine_speed"][stop] = 0.0
+    d["rack_position"][stop] = 0.0
+    d["engine_power"][stop] = 0.0
+    for ch in ("fuel_filter_inlet_pressure", "pump_inlet_pressure"):
+        d[ch][stop] = 0.9
+    for ch in TEMPERATURES:
+        t0 = d[ch][np.flatnonzero(stop)[0] - 1]
+        cooled = 60.0 + (t0 - 60.0) * np.exp(-(t[stop] - start) / cool_tau)
+        d[ch][stop] = cooled
+        tau = model.file.sensors.tau_of(ch)
+        gap = cooled[-1] - d[ch][after][0]
+        d[ch][after] = d[ch][after] + gap * np.exp(-(t[after] - t[after][0]) / tau)
+    return d
+
+
+def test_a_short_gap_during_a_fault_leaves_the_rows_after_it_unchanged(dx, bench, whole):
+    t, d = bench
+    keep = (t < GAP_AT) | (t >= GAP_AT + 5.0)
+    res = Monitor(dx).run(t[keep], {ch: v[keep] for ch, v in d.items()})
+    assert _equal_from(whole, res) >= 0.99
+    assert [(e.fault, e.start, e.end) for e in res.episodes] == \
+        [(e.fault, e.start, e.end) for e in whole.episodes]
+
+
+def test_a_stop_during_a_fault_leaves_the_rows_after_it_unchanged(dx, model, bench, whole):
+    t, d = bench
+    res = Monitor(dx).run(t, _stopped(model, t, d))
+    assert _equal_from(whole, res) >= 0.99
+    # the clog's episode continues across the stop and ends when it is removed (2200 s)
+    clog = [e for e in res.episodes if e.fault == "F3"]
+    assert len(clog) == 1 and clog[0].end is not None and clog[0].end - 2200.0 <= 120.0
+    assert not any(e.fault == "F2" for e in res.episodes), res.episodes
+
+
+def test_a_long_gap_splits_the_episode(dx, bench):
+    t, d = bench
+    shifted = np.where(t >= GAP_AT, t + 1200.0, t)            # 20 min without rows
+    res = Monitor(dx).run(shifted, d)
+    clog = [e for e in res.episodes if e.fault == "F3"]
+    assert len(clog) == 2, res.episodes
+    assert clog[0].end == shifted[t < GAP_AT][-1]             # ends at its last usable row
+    assert clog[1].start > GAP_AT + 1200.0
+
+
+def test_a_gap_shorter_than_the_limit_keeps_one_episode(dx, bench):
+    t, d = bench
+    shifted = np.where(t >= GAP_AT, t + 300.0, t)             # 5 min without rows
+    res = Monitor(dx).run(shifted, d)
+    clog = [e for e in res.episodes if e.fault == "F3"]
+    assert len(clog) == 1 and clog[0].start < GAP_AT < clog[0].end - 300.0
+
+
+def test_a_fault_present_at_the_start_never_becomes_the_baseline(dx, bench, whole):
+    """The monitor started during the rough clog: the clog is found, and after its repair no
+    fault is reported from the reference the change detector would have formed on it."""
+    t, d = bench
+    keep = t >= GAP_AT
+    res = Monitor(dx).run(t[keep], {ch: v[keep] for ch, v in d.items()})
+    assert _equal_from(whole, res, t0=1800.0) >= 0.99
+    after = (res.time > 2400.0) & (res.time < 2595.0)         # repaired, before the leak
+    assert set(res.status[after].tolist()) <= {"normal"}
