@@ -39,7 +39,7 @@ from ..io.validate import Node
 from ..io.yamlio import dump_yaml, load_yaml, to_plain
 from .correction import FADE_SCALE, ChannelCorrection, Correction, Polynomial, Support
 from .equations import TEMP_ORDER, Constants, Pipe
-from .uncertainty import ChannelUncertainty, Uncertainty
+from .uncertainty import SHAPES, WANDER_TAU_S, ChannelUncertainty, Uncertainty, default_wander
 
 SCHEMA_VERSION = 2
 READS_VERSIONS = (1, 2)
@@ -266,9 +266,13 @@ def model_to_dict(m: ModelFile) -> dict[str, Any]:
     if m.uncertainty is not None:
         u = m.uncertainty
         out["uncertainty"] = {
-            "period_s": u.period_s,
+            "period_s": u.period_s, "shape": u.shape, "averaging_s": u.averaging_s,
+            "wander_tau_s": u.wander_tau_s,
             "channels": {ch: {"fast": cu.fast, "slow": cu.slow, "growth": cu.growth,
-                              "acf": list(cu.acf)} for ch, cu in u.channels.items()},
+                              "acf": list(cu.acf), "wander": cu.wander,
+                              "wander_measured": cu.wander_measured,
+                              "noise_measured": cu.noise_measured}
+                         for ch, cu in u.channels.items()},
             "correlation_fast": _matrix(u.order, u.corr_fast),
             "correlation_slow": _matrix(u.order, u.corr_slow)}
     if m.support is not None:
@@ -392,23 +396,33 @@ def _correction(node: Node) -> Correction:
 
 
 def _uncertainty(node: Node) -> Uncertainty:
-    node.mapping({"period_s", "channels", "correlation_fast", "correlation_slow"},
+    node.mapping({"period_s", "channels", "correlation_fast", "correlation_slow", "shape",
+                  "averaging_s", "wander_tau_s"},
                  required=("period_s", "channels", "correlation_fast", "correlation_slow"))
     chans: dict[str, ChannelUncertainty] = {}
     for ch, cn in node.child("channels").items():
         if ch not in ESTIMATED:
             raise cn.fail("unknown channel; expected an estimated channel id")
-        cn.mapping({"fast", "slow", "growth", "acf"}, required=("fast", "slow"))
-        chans[ch] = ChannelUncertainty(cn.number("fast", positive=True), cn.number("slow", lo=0.0),
-                                       cn.numbers("acf", lo=-1.0, hi=1.0, min_items=0,
-                                                  default=()),
-                                       cn.number("growth", lo=0.0, default=0.0))
+        cn.mapping({"fast", "slow", "growth", "acf", "wander", "wander_measured",
+                    "noise_measured"}, required=("fast", "slow"))
+        # a file written before the wander was measured: the conservative default
+        measured = cn.flag("wander_measured", default=False)
+        chans[ch] = ChannelUncertainty(
+            cn.number("fast", positive=True), cn.number("slow", lo=0.0),
+            cn.numbers("acf", lo=-1.0, hi=1.0, min_items=0, default=()),
+            cn.number("growth", lo=0.0, default=0.0),
+            cn.number("wander", lo=0.0, default=default_wander(ch)), measured,
+            cn.flag("noise_measured", default=True))
     order_f, Rf = _channel_matrix(node.child("correlation_fast"), ESTIMATED)
     order_s, Rs = _channel_matrix(node.child("correlation_slow"), ESTIMATED)
     if order_f != order_s or set(order_f) != set(chans):
         raise node.child("correlation_slow").fail("expected the channels of 'channels', in the "
                                                   "order of correlation_fast")
-    return Uncertainty(node.number("period_s", lo=1e-3, hi=3600), chans, order_f, Rf, Rs)
+    return Uncertainty(node.number("period_s", lo=1e-3, hi=3600), chans, order_f, Rf, Rs,
+                       node.choice("shape", SHAPES, default="samples"),
+                       node.number("averaging_s", lo=0.0, hi=86400.0, default=0.0),
+                       node.number("wander_tau_s", positive=True, hi=86400.0,
+                                   default=WANDER_TAU_S))
 
 
 _TOP = {"schema_version", "kind", "name", "description", "rated", "inputs", "charge_air",

@@ -17,6 +17,16 @@ part averaged by the memory's weights (with this autocorrelation) beside the slo
 no averaging removes (:mod:`fdi_expert.monitor.calibration`), so no memory can turn a model
 bias into a symptom by averaging the noise away.
 
+A third part wanders: real exhaust temperatures at sea drift over minutes with the load, the
+weather and the sea (a ship's main engine, seven months of 30-s samples under way: std 1.6-1.9
+K, autocorrelation 0.98 at 30 s, 0.83 at 2 min, 0.51 at 5 min, 0.16 at 10 min, about 0 at 20
+min). No memory that averages over seconds or minutes shrinks it, and a reference taken
+minutes ago does not hold it. Its autocorrelation is that of white noise through two
+first-order lags of ``wander_tau_s`` (181 s: (1 + t/tau) exp(-t/tau) gives 0.99, 0.86, 0.51,
+0.16, 0.01 at those lags); its std ``wander`` per channel is measured where the healthy data
+show it (long steady stretches), else :data:`WANDER_DEFAULT` for the temperatures (the upper
+end of the figures above: a conservative default) and none for the other channels.
+
 The slow part is not the same everywhere: it grows with the distance ``delta`` from the
 operating point to the nearest healthy data the model was identified on (in the correction's
 fade scales), at the rate cross-validation measured (each held-out region lies at some
@@ -34,6 +44,27 @@ import numpy as np
 MAX_LAG_S = 60.0
 PRIOR_SLOW = 0.3        # the prior model error, as a share of the fast part
 PRIOR_WEIGHT = 5.0      # ... worth this many operating regions of cross-validation
+SHAPES: tuple[str, ...] = ("samples", "logbook", "means")
+"""Shapes of healthy data: repeated samples at steady points (noise and model error told
+apart), single settled samples (a logbook: confounded), averaged samples (a historian)."""
+WANDER_TAU_S = 181.0
+WANDER_DEFAULT = 1.9    # K, the temperatures' wander when the data cannot show it
+
+
+def wander_acf(lag_s: np.ndarray | float, tau_s: float = WANDER_TAU_S) -> np.ndarray:
+    """Autocorrelation of the wander at a lag (s): (1 + t/tau) exp(-t/tau).
+
+    >>> [round(float(wander_acf(t)), 2) for t in (30, 120, 300, 600, 1200)]
+    [0.99, 0.86, 0.51, 0.16, 0.01]
+    """
+    t = np.abs(np.asarray(lag_s, dtype=float)) / tau_s
+    return (1.0 + t) * np.exp(-t)
+
+
+def default_wander(channel: str) -> float:
+    """The wander assumed for a channel when the healthy data cannot show it."""
+    from ..channels import TEMPERATURES
+    return WANDER_DEFAULT if channel in TEMPERATURES else 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,6 +75,9 @@ class ChannelUncertainty:
     slow: float                 # std of the model error left, next to the healthy data
     acf: tuple[float, ...]      # autocorrelation of the fast part at lags 1, 2, ... periods
     growth: float = 0.0         # growth of the model error per fade scale from the data
+    wander: float = 0.0         # std of the part that wanders over minutes
+    wander_measured: bool = False   # measured on the healthy data (else the default)
+    noise_measured: bool = True     # ``fast`` told apart from the model error by the data
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,6 +89,9 @@ class Uncertainty:
     order: tuple[str, ...]              # channel order of the matrices
     corr_fast: np.ndarray
     corr_slow: np.ndarray
+    shape: str = "samples"              # of the healthy data: samples | logbook | means
+    averaging_s: float = 0.0            # each row a mean over this (means)
+    wander_tau_s: float = WANDER_TAU_S
 
     def submatrices(self, channels: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
         """(corr_fast, corr_slow) on ``channels`` (identity where a channel is not known)."""
