@@ -323,8 +323,8 @@ def _fail_set(a: Any) -> set[str]:
 # -- commands ----------------------------------------------------------------------------------
 
 def _cmd_identify(a: Any) -> int:
-    from .io.files import atomic_write_text, check_output, sha256_file
-    from .io.jsonout import dumps
+    from .core.files import atomic_write_text, check_output, sha256_file
+    from .core.jsonout import dumps
     from .io.series import read_series
     from .model import load_engine
     from .model.identify import identify
@@ -359,7 +359,7 @@ def _cmd_simulate(a: Any) -> int:
     import numpy as np
 
     from .channels import PAPER_SENSORS
-    from .io.files import check_output
+    from .core.files import check_output
     from .io.parquet import write_series
     from .model import load_engine
     from .model.simulate import load_scenario, simulate
@@ -386,7 +386,7 @@ def _cmd_simulate(a: Any) -> int:
 
 
 def _cmd_signatures(a: Any) -> int:
-    from .io.jsonout import dumps
+    from .core.jsonout import dumps
     from .model import load_engine
     from .signatures import format_table, signature_table
 
@@ -408,7 +408,7 @@ def _matches(results: list[Any], fail: set[str]) -> bool:
 
 
 def _cmd_diagnose(a: Any) -> int:
-    from .io.jsonout import dumps
+    from .core.jsonout import dumps
     from .io.snapshot import read_snapshots
     from .report.text import format_diagnosis, format_summary
 
@@ -441,7 +441,7 @@ def _observations(items: list[str]) -> dict[str, str]:
 
 
 def _cmd_troubleshoot(a: Any) -> int:
-    from .io.jsonout import dumps
+    from .core.jsonout import dumps
     from .io.snapshot import read_snapshots
     from .report.text import format_checks, format_diagnosis
     from .troubleshoot import Session
@@ -553,8 +553,8 @@ def _progress(enabled: bool) -> Any:
 
 
 def _cmd_monitor(a: Any) -> int:
-    from .io.files import atomic_path, check_output
-    from .io.jsonout import dumps
+    from .core.files import atomic_path, check_output
+    from .core.jsonout import dumps
     from .io.parquet import ParquetAppender, open_series
     from .io.series import CsvAppender
     from .monitor import Monitor, MonitorResult
@@ -763,8 +763,8 @@ def _monitor_can(run: Any, a: Any) -> None:
 
 
 def _cmd_report(a: Any) -> int:
+    from .core.files import check_output
     from .diagnosis import load_diagnoser
-    from .io.files import check_output
     from .report.html import read_results, write_html
 
     src = resolve(a.results)
@@ -782,7 +782,7 @@ def _cmd_report(a: Any) -> int:
 
 def _cmd_j1939(a: Any) -> int:
     require("can", what=f"{PROG} j1939 decode")
-    from .io.files import check_output
+    from .core.files import check_output
     from .io.j1939 import decode_log
     from .io.parquet import write_series
 
@@ -801,8 +801,8 @@ def _cmd_j1939(a: Any) -> int:
 
 
 def _cmd_evaluate(a: Any) -> int:
+    from .core.jsonout import dumps
     from .evaluate import format_report, load_campaign, run_campaign
-    from .io.jsonout import dumps
     from .knowledge.base import load_kb
     from .model import load_engine
 
@@ -812,8 +812,8 @@ def _cmd_evaluate(a: Any) -> int:
     def knowledge(path: str | None, option: str) -> dict[str, Any]:
         """--kb / --compare: a knowledge base (used as it is) or an expert layer (built over
         each configuration's model)."""
+        from .core.yamlio import load_yaml
         from .errors import KnowledgeBaseError
-        from .io.yamlio import load_yaml
         from .knowledge.base import EXPERT_KIND
         if path is None:
             return {}
@@ -849,8 +849,8 @@ def _kb_path(a: Any) -> str:
 
 
 def _kb_check(a: Any) -> int:
+    from .core.yamlio import load_yaml
     from .errors import KnowledgeBaseError
-    from .io.yamlio import load_yaml
     from .knowledge.base import EXPERT_KIND, kb_from_data
     from .knowledge.isolability import isolability
 
@@ -864,7 +864,7 @@ def _kb_check(a: Any) -> int:
                                   out=f"<knowledge base built from {path}>", channels=ESTIMATED)
         what = "expert layer (checked on its own, then built over the model)"
     else:
-        from .io.files import sha256_file
+        from .core.files import sha256_file
         kb = kb_from_data(data, path=path, sha256=sha256_file(path))
         what = "knowledge base"
     for g in isolability(kb).groups:
@@ -883,14 +883,14 @@ def _kb_check(a: Any) -> int:
 
 
 def _kb_schema(a: Any) -> int:
-    from .io.jsonout import dumps
+    from .core.jsonout import dumps
     from .knowledge.schema import expert_json_schema, kb_json_schema
     _print(dumps(expert_json_schema() if a.expert else kb_json_schema(), indent=2))
     return 0
 
 
 def _kb_isolability(a: Any) -> int:
-    from .io.jsonout import dumps
+    from .core.jsonout import dumps
     from .knowledge.base import load_kb
     from .knowledge.isolability import format_isolability, isolability
 
@@ -900,7 +900,7 @@ def _kb_isolability(a: Any) -> int:
 
 
 def _kb_compile(a: Any) -> int:
-    from .io.files import check_output
+    from .core.files import check_output
     from .knowledge.base import load_kb
     from .reasoning.compiled import compile_network
     from .reasoning.network import to_pgmpy, write_network
@@ -926,7 +926,7 @@ def _kb_compile(a: Any) -> int:
 
 def _kb_build(a: Any) -> int:
     from .channels import ESTIMATED
-    from .io.files import atomic_write_text, check_output
+    from .core.files import atomic_write_text, check_output
     from .knowledge.build import build_checked
     from .model import load_engine
     from .resources import shipped
@@ -954,9 +954,9 @@ def _fleet_progress(p: dict[str, Any]) -> None:
 
 def _cmd_fleet(a: Any) -> int:
     require("fleet", what=f"{PROG} fleet {a.fleet_command}")
+    from .core.jsonout import dumps
     from .fleet import fleet_backtest, fleet_monitor
     from .fleet.report import format_backtest, format_fleet
-    from .io.jsonout import dumps
 
     if a.fleet_command == "monitor":
         r = fleet_monitor(a.history, out=a.out, registry=resolve(a.registry),

@@ -30,6 +30,7 @@ import numpy as np
 
 from .arrays import nan0
 from .channels import CHANNELS, CHARGE_AIR, INPUTS
+from .core.values import frame_columns
 from .errors import InputError
 from .io.snapshot import Snapshot, snapshot_from_mapping, snapshot_from_obj
 from .knowledge.base import KnowledgeBase, load_kb
@@ -569,7 +570,6 @@ class Diagnoser:
         ambiguity ``group`` (where the status is fault), then ``p_<id>`` of the sensor and
         condition hypotheses. Probabilities are NaN on indeterminate rows.
         """
-        from .io.series import frame_columns
         data, index = frame_columns(frame)
         if not data:                      # no channel at all: every row is indeterminate
             data = {"engine_speed": np.full(len(index), np.nan)}

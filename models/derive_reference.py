@@ -219,7 +219,7 @@ if __name__ == "__main__":
     worst = report(C)
     print(f"worst relative error on the nominal map: {worst:.1f} %")
     from fdi_expert.channels import ESTIMATED, RESIDUAL_CHANNELS
-    from fdi_expert.io.files import atomic_write_text
+    from fdi_expert.core.files import atomic_write_text
     from fdi_expert.model.engine import EngineModel
     from fdi_expert.model.modelfile import (
         ModelFile,

@@ -401,7 +401,7 @@ def yaml_files(draw, doc):
 
 
 def _plain(path: str):
-    from fdi_expert.io.yamlio import to_plain
+    from fdi_expert.core.yamlio import to_plain
     return to_plain(yaml.safe_load(shipped(path).read_text(encoding="utf-8")))
 
 

@@ -8,8 +8,8 @@ import json
 import numpy as np
 import pytest
 
+from fdi_expert.core.yamlio import dump_yaml, parse_yaml, to_plain
 from fdi_expert.errors import KnowledgeBaseError
-from fdi_expert.io.yamlio import dump_yaml, parse_yaml, to_plain
 from fdi_expert.knowledge.base import kb_from_data, load_kb
 from fdi_expert.knowledge.isolability import isolability
 from fdi_expert.reasoning.compiled import compile_network, posterior

@@ -54,9 +54,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..core.validate import Node, default_of, fields_of
+from ..core.yamlio import load_yaml
 from ..errors import ScenarioError
-from ..io.validate import Node, default_of, fields_of
-from ..io.yamlio import load_yaml
 
 KIND = "fdi-expert-campaign"
 SCHEMA_VERSION = 1

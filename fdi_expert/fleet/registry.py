@@ -23,9 +23,9 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..core.validate import Node
+from ..core.yamlio import load_yaml
 from ..errors import InputError
-from ..io.validate import Node
-from ..io.yamlio import load_yaml
 from ..resources import resolve, shipped
 
 KIND = "fdi-expert-fleet-registry"

@@ -20,10 +20,10 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+from ..core.files import atomic_write_text
+from ..core.jsonout import dumps
 from ..errors import InputError
 from ..extras import require
-from ..io.files import atomic_write_text
-from ..io.jsonout import dumps
 from .dataset import discover
 from .engine import EngineJob, run_engine
 from .registry import Registry, load_registry

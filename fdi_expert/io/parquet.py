@@ -29,9 +29,10 @@ from typing import Any
 import numpy as np
 
 from ..channels import CHANNELS
+from ..core.files import atomic_path
+from ..core.values import Series
 from ..errors import InputError
-from .files import atomic_path
-from .series import CHUNK_ROWS, Series, _Checked, _Converter, _Header, concat_series
+from .series import CHUNK_ROWS, CheckedReader, ChunkConverter, SeriesHeader, concat_series
 
 UNITS_KEY = b"fdi_expert.units"
 
@@ -119,9 +120,9 @@ def _check_units(schema: Any, src: str) -> None:
                              f"{CHANNELS[ch].unit!r} (convert it before)")
 
 
-class ParquetReader(_Checked):
+class ParquetReader(CheckedReader):
     """A Parquet series read in chunks of ``chunk_rows`` (bounded memory for any size);
-    iterating yields :class:`~fdi_expert.io.series.Series` chunks, with the checks of CSV."""
+    iterating yields :class:`~fdi_expert.core.values.Series` chunks, with the checks of CSV."""
 
     def __init__(self, path: str | os.PathLike[str], *, chunk_rows: int = CHUNK_ROWS,
                  require_monotonic: bool = False, time_origin: str | None = None):
@@ -144,7 +145,7 @@ class ParquetReader(_Checked):
         dup = sorted({c for c in names if names.count(c) > 1})
         if dup:
             raise InputError(f"{src}: duplicate column(s) {', '.join(dup)}")
-        self.header = _Header(src, names, "time" in names)
+        self.header = SeriesHeader(src, names, "time" in names)
         unknown = [c for c in names if c != "time" and c not in CHANNELS]
         if unknown:
             self.header.warnings.append(f"{src}: ignored column(s) not in the channel table: "
@@ -153,7 +154,7 @@ class ParquetReader(_Checked):
             self.header.warnings.append(f"{src}: no 'time' column; rows taken 1 s apart from 0")
         self.columns = [c for c in names if c == "time" or c in CHANNELS]
         self.chunk_rows = chunk_rows
-        self._conv = _Converter(self.header, require_monotonic=require_monotonic,
+        self.converter = ChunkConverter(self.header, require_monotonic=require_monotonic,
                                 time_origin=time_origin)
 
     @property
@@ -171,7 +172,7 @@ class ParquetReader(_Checked):
                 lines = line + np.arange(len(df))
                 line += len(df)
                 if len(df):
-                    yield self._conv.convert(df, lines)
+                    yield self.converter.convert(df, lines)
         except (pa.ArrowInvalid, OSError) as exc:
             raise InputError(f"{self.header.source}: cannot read the Parquet data "
                              f"({str(exc).splitlines()[0]})") from None

@@ -30,42 +30,23 @@ from typing import IO, TYPE_CHECKING, Any
 import numpy as np
 
 from ..channels import CHANNELS, MEASURED, describe_known
+from ..core.files import atomic_path
+from ..core.values import MAX_TIME_S, MIN_STEP_S, MISSING, Series
 from ..errors import InputError
-from .files import atomic_path
 
 if TYPE_CHECKING:
     import pandas as pd
 
 MAX_CSV_BYTES = 20_000_000_000
 MAX_HEADER_CHARS = 65_536
-MIN_STEP_S = 0.01           # the monitor's fastest sampling (100 Hz)
-MAX_TIME_S = 1e11           # |time| the monitor takes, in seconds (Unix times are about 1.8e9)
 CHUNK_ROWS = 8192          # rows per chunk: bounded memory (about 200 MB for a file of any size)
-_MISSING = ("", "NaN", "nan", "NAN", "NA", "null")
-
-
-@dataclass(frozen=True, slots=True)
-class Series:
-    """A time series: ``time`` (s, shape (n,)) and channel arrays (edge units, shape (n,)).
-
-    ``time_text`` holds the times as written when the file gave ISO 8601 times (seconds are
-    then counted from the first row); ``first_line`` is the file line of the first row.
-    """
-
-    time: np.ndarray
-    channels: dict[str, np.ndarray]
-    source: str
-    warnings: tuple[str, ...]
-    time_monotonic: bool
-    time_text: np.ndarray | None = None
-    first_line: int = 2
-
-    def __len__(self) -> int:
-        return int(self.time.size)
 
 
 @dataclass(slots=True)
-class _Header:
+class SeriesHeader:
+    """The checked header of a series: its source, its columns, whether one is ``time``, and
+    the warnings the first chunk carries (ignored columns, no time)."""
+
     source: str
     columns: list[str]
     has_time: bool
@@ -80,7 +61,7 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def _check_header(header: str, src: str) -> _Header:
+def _check_header(header: str, src: str) -> SeriesHeader:
     header = header.removeprefix("\ufeff")     # a byte order mark (spreadsheets write one)
     if len(header) > MAX_HEADER_CHARS or "\x00" in header:
         raise InputError(f"{src}:1: the header row is not a line of column names (longer than "
@@ -100,7 +81,7 @@ def _check_header(header: str, src: str) -> _Header:
     dup = sorted({c for c in cols if cols.count(c) > 1})
     if dup:
         raise InputError(f"{src}:1: duplicate column(s) {', '.join(dup)}")
-    h = _Header(src, cols, "time" in cols)
+    h = SeriesHeader(src, cols, "time" in cols)
     unknown = [c for c in cols if c != "time" and c not in CHANNELS]
     if unknown:
         h.warnings.append(f"{src}: ignored column(s) not in the channel table: "
@@ -110,11 +91,11 @@ def _check_header(header: str, src: str) -> _Header:
     return h
 
 
-class _Converter:
+class ChunkConverter:
     """Turns chunks of text columns into Series, carrying what spans chunks: the number of rows
     before (for line numbers), the first ISO time, the last time (monotonic check)."""
 
-    def __init__(self, header: _Header, *, require_monotonic: bool,
+    def __init__(self, header: SeriesHeader, *, require_monotonic: bool,
                  time_origin: str | None = None):
 
         self.h = header
@@ -258,11 +239,11 @@ def _open_checked(path: str | os.PathLike[str]) -> tuple[Path, str]:
     return p, header
 
 
-class _Checked:
+class CheckedReader:
     """What a reader of checked CSV rows tells: its source and its time origin."""
 
     header: Any
-    _conv: Any
+    converter: Any
 
     @property
     def source(self) -> str:
@@ -271,10 +252,10 @@ class _Checked:
     @property
     def time_origin(self) -> str | None:
         """The ISO time seconds are counted from (None for a file in seconds)."""
-        return None if self._conv.t0 is None else str(self._conv.t0.isoformat())
+        return None if self.converter.t0 is None else str(self.converter.t0.isoformat())
 
 
-class CsvReader(_Checked):
+class CsvReader(CheckedReader):
     """A CSV series read in chunks of ``chunk_rows`` rows: any size in bounded memory.
 
     The header is checked when the reader is made; iterating yields :class:`Series` chunks
@@ -286,7 +267,7 @@ class CsvReader(_Checked):
         self.path, header = _open_checked(path)
         self.header = _check_header(header, str(self.path))
         self.chunk_rows = chunk_rows
-        self._conv = _Converter(self.header, require_monotonic=require_monotonic,
+        self.converter = ChunkConverter(self.header, require_monotonic=require_monotonic,
                                 time_origin=time_origin)
 
     def __iter__(self) -> Iterator[Series]:
@@ -299,7 +280,7 @@ class CsvReader(_Checked):
             # blank lines are kept (as empty rows, then dropped) so that every message names
             # the line of the file
             with pd.read_csv(self.path, skipinitialspace=True, engine="c",
-                             keep_default_na=False, na_values=list(_MISSING),
+                             keep_default_na=False, na_values=list(MISSING),
                              skip_blank_lines=False, low_memory=False,
                              chunksize=self.chunk_rows) as reader:
                 rows = 0
@@ -313,7 +294,7 @@ class CsvReader(_Checked):
                     if len(df) == 0:
                         continue
                     rows += len(df)
-                    yield self._conv.convert(df.reset_index(drop=True), lines)
+                    yield self.converter.convert(df.reset_index(drop=True), lines)
             if rows == 0:
                 raise InputError(f"{src}: no data rows after the header")
         except (pd.errors.ParserError, UnicodeDecodeError) as exc:
@@ -332,7 +313,7 @@ class CsvReader(_Checked):
             raise InputError(f"{src}: malformed CSV: {str(exc).splitlines()[0]}") from exc
 
 
-class LineParser(_Checked):
+class LineParser(CheckedReader):
     """Rows of a CSV arriving line by line (a pipe from a live source): give it the header
     line, then lists of data lines; it returns :class:`Series` chunks with the same checks and
     line numbers as a file's."""
@@ -340,7 +321,7 @@ class LineParser(_Checked):
     def __init__(self, header: str, *, source: str = "<stdin>", require_monotonic: bool = True,
                  time_origin: str | None = None):
         self.header = _check_header(header, source)
-        self._conv = _Converter(self.header, require_monotonic=require_monotonic,
+        self.converter = ChunkConverter(self.header, require_monotonic=require_monotonic,
                                 time_origin=time_origin)
         self._line = 1                                     # the header's
 
@@ -359,7 +340,7 @@ class LineParser(_Checked):
             rows.append([v.strip() for v in line])
             where.append(self._line)
         df = pd.DataFrame(rows, columns=cols, dtype=object)
-        return self._conv.convert(df, np.array(where, dtype=np.int64))
+        return self.converter.convert(df, np.array(where, dtype=np.int64))
 
 
 def read_series(path: str | os.PathLike[str], *, require_monotonic: bool = False) -> Series:
@@ -393,7 +374,7 @@ def _numeric(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarr
         arr[~np.isfinite(arr)] = np.nan   # inf is not a measurement
         return arr
     s = col.astype(str).str.strip()
-    s = s.mask(s.isin(_MISSING))
+    s = s.mask(s.isin(MISSING))
     out = pd.to_numeric(s, errors="coerce")
     bad = out.isna() & s.notna()
     if bad.any():
@@ -558,74 +539,3 @@ def _check_resumed(p: Path, length: int, sha256: str | None, digest: Any, state:
     if sha256 is not None and digest.hexdigest() != sha256:
         raise InputError(f"{p}: its first {length:,} bytes are not the results {state} covers "
                          f"(another file?; {why})")
-
-
-def frame_columns(frame: Any, *, source: str = "frame") -> tuple[dict[str, np.ndarray], Any]:
-    """The channel columns of a pandas DataFrame or a mapping of column -> sequence, checked:
-    one length, no duplicated column, numbers only (a text cell is an error naming its row and
-    column); returns ({channel: float array}, the row index)."""
-    import pandas as pd
-
-    if isinstance(frame, Mapping):
-        cols = {str(k): v for k, v in frame.items()}
-        for k, v in cols.items():
-            if not hasattr(v, "__len__") or isinstance(v, (str, bytes)):
-                raise InputError(f"{source}: column {k}: expected a sequence of values")
-        lengths = {k: len(v) for k, v in cols.items()}
-        if len(set(lengths.values())) > 1:
-            raise InputError(f"{source}: columns of different lengths "
-                             f"({', '.join(f'{k} {n}' for k, n in lengths.items())})")
-        try:
-            frame = pd.DataFrame(cols)
-        except (ValueError, TypeError) as exc:
-            raise InputError(f"{source}: cannot make a table of the columns: {exc}") from None
-    if not isinstance(frame, pd.DataFrame):
-        raise InputError(f"{source}: expected a pandas DataFrame or a mapping of channel "
-                         f"columns, got {type(frame).__name__}")
-    names = [str(c) for c in frame.columns]
-    dup = sorted({c for c in names if names.count(c) > 1})
-    if dup:
-        raise InputError(f"{source}: duplicated column(s) {', '.join(dup)}")
-    data: dict[str, np.ndarray] = {}
-    for j, name in enumerate(names):
-        if name in CHANNELS:
-            data[name] = numeric_column(frame.iloc[:, j], source=source, name=name)
-    return data, frame.index
-
-
-def numeric_column(col: Any, *, source: str, name: str) -> np.ndarray:
-    """A column as float64 (NaN and None: not measured; +-inf: not measured); a value that is
-    not a number is an error naming its row."""
-    if isinstance(col, np.ndarray) and col.dtype.kind in "fiu":     # the fast path
-        arr = col.astype(float, copy=True).reshape(-1) if col.ndim <= 1 else col.astype(float)
-        if arr.ndim != 1:
-            raise InputError(f"{source}: column {name}: expected one value per row")
-        arr[~np.isfinite(arr)] = np.nan
-        return arr
-    import pandas as pd
-
-    s = col if isinstance(col, pd.Series) else pd.Series(np.asarray(col, dtype=object)
-                                                         if not isinstance(col, np.ndarray)
-                                                         else col)
-    if s.dtype.kind in "fiu":
-        arr = s.to_numpy(dtype=float, copy=True)
-    elif s.dtype.kind == "b":
-        raise InputError(f"{source}: column {name}: true/false values; expected numbers")
-    else:
-        is_bool = s.map(lambda v: isinstance(v, (bool, np.bool_)))
-        if is_bool.any():
-            i = int(np.argmax(is_bool.to_numpy()))
-            raise InputError(f"{source}: row {s.index[i]!r}: column {name}: {s.iloc[i]!r} is "
-                             "not a number")
-        num = pd.to_numeric(s, errors="coerce")
-        text = s.map(lambda v: str(v).strip() if v is not None else "")
-        bad = num.isna() & s.notna() & ~text.isin(_MISSING)
-        if bad.any():
-            i = int(np.argmax(bad.to_numpy()))
-            raise InputError(f"{source}: row {s.index[i]!r}: column {name}: {s.iloc[i]!r} is not "
-                             "a number")
-        arr = num.to_numpy(dtype=float, copy=True)
-    if arr.ndim != 1:
-        raise InputError(f"{source}: column {name}: expected one value per row")
-    arr[~np.isfinite(arr)] = np.nan
-    return arr

@@ -1,7 +1,7 @@
 """The knowledge base: faults, their variants and symptom signatures, priors, provenance.
 
 Two kinds of YAML document are read here, through the one validator
-(:class:`fdi_expert.io.validate.Node`), with the same rules for every entry:
+(:class:`fdi_expert.core.validate.Node`), with the same rules for every entry:
 
 * a **knowledge base** (``kind: fdi-expert-knowledge-base``), what the diagnoser reads, built by
   ``kb build`` from the model's signature table and the expert layer;
@@ -27,10 +27,10 @@ from pathlib import Path
 from typing import Any
 
 from ..channels import CHANNELS, ESTIMATED, MEASURED, N_CYL, describe_known
+from ..core.files import sha256_file
+from ..core.validate import Node
+from ..core.yamlio import load_yaml, to_plain
 from ..errors import KnowledgeBaseError
-from ..io.files import sha256_file
-from ..io.validate import Node
-from ..io.yamlio import load_yaml, to_plain
 from .checks import Check, read_checks
 
 SCHEMA_VERSION = 1

@@ -12,8 +12,8 @@ import copy
 import math
 from typing import Any
 
+from ..core.yamlio import LineDict, LineList, dump_yaml, load_yaml
 from ..errors import KnowledgeBaseError
-from ..io.yamlio import LineDict, LineList, dump_yaml, load_yaml
 from ..model.engine import EngineModel
 from ..model.faults import FAULT_NAMES, FaultSpec, all_variants
 from ..signatures import signature_table

@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..io.validate import Node
+from ..core.validate import Node
 
 NO_FAULT_KEY = "no_fault"
 DEFAULT_KEY = "default"

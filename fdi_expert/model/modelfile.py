@@ -33,10 +33,10 @@ import numpy as np
 
 from ..arrays import const_array, nan0
 from ..channels import CHARGE_AIR, ESTIMATED, INPUTS, RESIDUAL_CHANNELS, TEMPERATURES
+from ..core.files import sha256_file
+from ..core.validate import Node
+from ..core.yamlio import dump_yaml, load_yaml, to_plain
 from ..errors import ModelError
-from ..io.files import sha256_file
-from ..io.validate import Node
-from ..io.yamlio import dump_yaml, load_yaml, to_plain
 from .correction import FADE_SCALE, ChannelCorrection, Correction, Polynomial, Support
 from .equations import TEMP_ORDER, Constants, Pipe
 from .uncertainty import ChannelUncertainty, Uncertainty

@@ -33,9 +33,9 @@ from typing import Any
 import numpy as np
 
 from ..channels import ESTIMATED, PAPER_SENSORS, TEMPERATURES
+from ..core.validate import Node
+from ..core.yamlio import load_yaml
 from ..errors import ScenarioError
-from ..io.validate import Node
-from ..io.yamlio import load_yaml
 from .engine import EngineModel
 from .faults import F2_MODES, FAULT_NAMES, FaultSpec, check_spec, combine, fault_variation
 

@@ -46,10 +46,10 @@ import numpy as np
 
 from ..arrays import columns, nan0, prepend
 from ..channels import CHANNELS, ESTIMATED, INPUTS, TEMPERATURES
+from ..core.values import MAX_TIME_S, MIN_STEP_S, numeric_column
 from ..diagnosis import ANOMALY, Diagnoser
 from ..errors import InputError
 from ..filters import recursion
-from ..io.series import MAX_TIME_S, MIN_STEP_S, numeric_column
 from ..model.correction import FADE_SCALE
 from ..validation import REASONS, TEXT, series_codes
 from .calibration import MemoryCalibration, calibrate, white_uncertainty

@@ -21,10 +21,10 @@ from typing import Any
 
 import numpy as np
 
+from ..core.files import atomic_write_text
+from ..core.jsonout import dumps
+from ..core.values import Series
 from ..errors import InputError
-from ..io.files import atomic_write_text
-from ..io.jsonout import dumps
-from ..io.series import Series
 from .core import Monitor
 from .result import Episode, MonitorResult, StatusChange, format_time
 

@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from ..core.files import atomic_write_text
 from ..errors import KnowledgeBaseError
-from ..io.files import atomic_write_text
 from .compiled import STATES, CompiledNetwork
 
 HYPOTHESIS = "H"

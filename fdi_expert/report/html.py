@@ -365,5 +365,5 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
 
 def write_html(results: Results, path: str | Path, **kwargs: Any) -> None:
     """Write :func:`build_html` atomically."""
-    from ..io.files import atomic_write_text
+    from ..core.files import atomic_write_text
     atomic_write_text(Path(path), build_html(results, **kwargs))

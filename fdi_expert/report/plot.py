@@ -99,7 +99,7 @@ def plot(result: Any, path: str | Path, *, threshold_z: float, title: str = "") 
     """Write the monitor's figure to ``path`` (PNG, PDF, SVG or JPEG), atomically."""
     import matplotlib.pyplot as plt
 
-    from ..io.files import atomic_path
+    from ..core.files import atomic_path
     fig = monitor_figure(result, threshold_z=threshold_z, title=title)
     try:
         with atomic_path(path, suffix=Path(path).suffix or ".png") as tmp:

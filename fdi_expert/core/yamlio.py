@@ -11,7 +11,7 @@ Only the safe loader is used (``yaml.CSafeLoader`` when present). On top of it:
 * merge keys (``<<``) are refused, and so are documents nested more than :data:`MAX_DEPTH`
   levels deep;
 * every mapping and list remembers its source file and the line of each item, so errors can
-  say ``file:line: key.path`` (:mod:`fdi_expert.io.validate` formats them).
+  say ``file:line: key.path`` (:mod:`fdi_expert.core.validate` formats them).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ A key path names mapping keys with dots and list items by their ``id`` when they
 otherwise (``profile[2].hold``).
 
 >>> from fdi_expert.errors import ScenarioError
->>> from fdi_expert.io.yamlio import parse_yaml
+>>> from fdi_expert.core.yamlio import parse_yaml
 >>> root = Node.root(parse_yaml("seed: -1\\nname: x\\n", source="s.yaml", error=ScenarioError),
 ...                  source="s.yaml", error=ScenarioError)
 >>> root.mapping({"seed", "name"}).number("seed", lo=0, integer=True)
