@@ -70,6 +70,9 @@ _TABLE: tuple[Channel, ...] = (
 CHANNELS: dict[str, Channel] = {c.id: c for c in _TABLE}
 """Every channel by id, in table order."""
 
+CHANNEL_INDEX: dict[str, int] = {c.id: j for j, c in enumerate(_TABLE)}
+"""The column of each channel in per-channel arrays (reason codes), in table order."""
+
 INPUTS: tuple[str, ...] = ("engine_speed", "rack_position")
 """The model's inputs, always needed."""
 

@@ -5,7 +5,8 @@ Snapshot -> sensor validation (an implausible value makes the channel invalid, n
 normalised residuals z = (r - bias) / sigma, sigma the sensor noise plus the model's remaining
 error (larger outside the identified envelope) -> the healthy common mode removed ->
 memberships -> soft evidence -> posteriors (compiled network) -> ranking with detail,
-ambiguity group and explanation.
+ambiguity group and explanation. This module decides; the sentences of the explanation and of
+the warnings are written by :mod:`fdi_expert.explain` from what it decided.
 
 Statuses (``STATUSES``): ``fault`` when the probability of no engine fault is below the
 threshold; ``anomaly`` when it is not, but a residual is far outside its healthy spread and
@@ -29,9 +30,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .arrays import nan0
-from .channels import CHANNELS, CHARGE_AIR, INPUTS
+from .channels import CHANNEL_INDEX, CHANNELS, CHARGE_AIR, INPUTS
 from .core.values import frame_columns
 from .errors import InputError
+from .explain import explanation, hypothesis_warnings, input_warnings, why_fault
 from .io.snapshot import Snapshot, snapshot_from_mapping, snapshot_from_obj
 from .knowledge.base import KnowledgeBase, load_kb
 from .knowledge.isolability import Isolability, isolability
@@ -62,7 +64,6 @@ from .validation import cross_check, describe, implausible, reason_matrix
 if TYPE_CHECKING:
     import pandas as pd
 
-CHANNEL_INDEX = {ch: j for j, ch in enumerate(CHANNELS)}
 BLOCK_ROWS = 4096
 STATUSES = ("normal", "fault", "anomaly", "indeterminate")
 NORMAL, FAULT, ANOMALY, INDETERMINATE = range(4)
@@ -650,10 +651,7 @@ class Diagnoser:
         used = set(INPUTS) | set(kb.channels) | (set(CHARGE_AIR) if self.model.file.uses_charge_air
                                                  else set())
         unobserved = [ch for ch in snap.unobserved if ch in used] + invalid
-        warnings += self._input_warnings(out, i, snap)
-        if out.inside[i] and not out.determinate[i]:
-            warnings.append("no channel the model estimates was measured (or valid): nothing to "
-                            "compare the model with")
+        warnings += input_warnings(out, i, snap, self.model.file)
         determinate = bool(out.determinate[i])
         status = STATUSES[int(out.status[i])]
         post = out.posterior[i]
@@ -663,17 +661,6 @@ class Diagnoser:
         conditions = [r for r in self._ranked(self.condition_faults, out.p_condition[i],
                                               out.condition_posterior[i], determinate)
                       if determinate and r.probability >= 0.05]
-        for r in sensors:
-            if r.probability >= 0.5:
-                where = ", ".join(f"{k} {v}" for k, v in r.detail.items())
-                warnings.append(f"sensor problem probable ({r.probability:.2f}): {r.name} "
-                                f"({where}); not an engine fault")
-        for r in conditions:
-            if r.probability >= 0.5:
-                warnings.append(f"operating conditions differ from identification "
-                                f"({r.probability:.2f}): {r.name}"
-                                + (f" ({r.detail['direction']})" if "direction" in r.detail
-                                   else "") + "; not an engine fault")
         residuals, normalized, symptoms = {}, {}, {}
         for c, ch in enumerate(kb.channels):
             if np.isfinite(out.z[i, c]):
@@ -684,32 +671,24 @@ class Diagnoser:
             Unexplained(ch, "increase" if out.unexplained[i, c] > 0 else "decrease",
                         round(float(out.z[i, c]), 2))
             for c, ch in enumerate(kb.channels) if out.unexplained[i, c])
-        expl: list[str] = []
+        warnings += hypothesis_warnings(sensors, conditions, unexplained)
+        fault_lines: list[str] = []
         if status == "fault":
-            expl = self._explain(ranking[:2], symptoms, out.mu[i])
-        elif status == "normal":
-            expl = ["no symptom strong enough to outweigh the no-fault hypothesis"]
-        if unexplained:
-            what = ", ".join(f"{u.channel} {u.direction} (z = {u.z:+.1f})" for u in unexplained)
-            expl.append(f"unexplained: {what}; no fault, sensor problem or change of conditions "
-                        "of the knowledge base produces this")
-            warnings.append(f"unexplained anomaly: {what}")
+            act = activations(self.rules, out.mu[i][None])[0]
+            fault_lines = why_fault(ranking[:2], kb, dict(zip(self.rules.variants, act)),
+                                    symptoms)
         advice: tuple[CheckAdvice, ...] = ()
         order: tuple[dict[str, Any], ...] = ()
         concern = status in ("fault", "anomaly") or observed or any(
             r.probability >= 0.5 for r in (*sensors, *conditions))
         if joint is not None and self.kb.checks and concern:
             advice, order = self.advise(joint, done=tuple(observed or ()), settle_at=settle_at)
-        f = float(out.common_mode[i]) if determinate else 0.0
-        lim = self.common_mode.limit
-        if abs(f) >= 1.0:
-            expl.append(f"power and temperatures moved together by {f:+.1f} sigma: "
-                        + ("read as speed/rack sensor noise and removed" if abs(f) <= lim else
-                           f"more than speed/rack noise explains ({lim:g} sigma); the rest is "
-                           "kept as evidence"))
+        expl = explanation(status, fault_lines, unexplained,
+                           common_mode=float(out.common_mode[i]) if determinate else 0.0,
+                           limit=self.common_mode.limit)
         return Diagnosis(status=status, p_no_fault=float(out.p_no_fault[i]),
                          ranking=tuple(ranking), residuals=residuals, normalized=normalized,
-                         symptoms=symptoms, explanation=tuple(expl),
+                         symptoms=symptoms, explanation=expl,
                          unobserved=tuple(dict.fromkeys(unobserved)), warnings=tuple(warnings),
                          model={"path": self.model.file.path, "sha256": self.model.file.sha256},
                          kb={"path": kb.path, "sha256": kb.sha256}, time=snap.time,
@@ -718,66 +697,6 @@ class Diagnoser:
                          sensor_problems=tuple(sensors), conditions=tuple(conditions),
                          unexplained=unexplained, observed=dict(observed or {}),
                          next_checks=advice, check_order=order)
-
-    def _input_warnings(self, out: Evaluation, i: int, snap: Snapshot) -> list[str]:
-        m = snap.measurements
-        rng = self.model.file.operating_range
-        if not out.ok_inputs[i]:
-            bad = [ch for ch in INPUTS if ch not in m or out.codes[i, CHANNEL_INDEX[ch]]]
-            return [f"{' and '.join(bad)} missing or invalid: no residual can be formed "
-                    "(the model needs engine_speed and rack_position)"]
-        if not out.running[i]:
-            return [f"engine stopped or below idle ({m['engine_speed']:g} rpm; idle "
-                    f"{rng.idle_speed:g} rpm): no diagnosis"]
-        if not out.inside[i]:
-            ca = ", ".join(f"{ch} {m[ch]:g} {CHANNELS[ch].unit}" for ch in CHARGE_AIR if ch in m)
-            return [f"operating point {m['engine_speed']:g} rpm, rack {m['rack_position']:g} %"
-                    + (f", {ca}" if ca else "") + " is outside the model's identified range ("
-                    + rng.describe(m["engine_speed"])
-                    + "".join(f", {ch} {a:g}..{b:g} {CHANNELS[ch].unit}"
-                              for ch, (a, b) in rng.charge_air.items()) + "): no diagnosis"]
-        notes = []
-        if out.charge_air_fallback[i]:
-            fb = self.model.file.charge_air
-            temp = f"{fb.temp:.0f} °C" if fb is not None else "its mean"
-            notes.append("charge_air_pressure and charge_air_temp not both logged: the model, "
-                         f"identified with them, uses its boost map and {temp} instead")
-        elif not self.model.file.uses_charge_air and any(ch in m for ch in CHARGE_AIR):
-            notes.append("charge-air channels ignored: the model was identified without them "
-                         "(identify it on data with them to use them)")
-        if out.distance[i] > 0.05:
-            notes.append(f"operating point outside the identified envelope by "
-                         f"{out.distance[i]:.1f} scale(s): the correction fades and the "
-                         "uncertainty grows")
-        return notes
-
-    def _explain(self, top: list[RankedFault], symptoms: dict[str, dict[str, float]],
-                 mu: np.ndarray) -> list[str]:
-        lines = []
-        act = activations(self.rules, mu[None])[0]
-        for r in top:
-            v = next(v for v in self.kb.fault(r.fault).variants if v.detail == r.detail)
-            a = act[self.rules.variants.index(v.id)]
-            if np.isfinite(a):
-                what = ("its symptom shows" if len(v.symptoms) == 1 else
-                        f"all {len(v.symptoms)} of its symptoms show together")
-                lines.append(f"fuzzy rule {v.id}: {a:.2f} (how strongly {what})")
-            for s in v.symptoms:
-                m = symptoms.get(s.channel)
-                if m is None:
-                    lines.append(f"{s.channel} unobserved: cannot confirm {r.fault}")
-                    continue
-                seen = m[s.direction]
-                opposite = "decrease" if s.direction == "increase" else "increase"
-                if seen >= 0.5:
-                    lines.append(f"{s.channel} {s.direction} ({seen:.2f}) supports {r.fault}")
-                elif m[opposite] >= 0.5:
-                    lines.append(f"{s.channel} {opposite} ({m[opposite]:.2f}) contradicts "
-                                 f"{r.fault}")
-                elif s.strength >= 0.8:
-                    lines.append(f"{s.channel} normal ({m['normal']:.2f}) weighs against "
-                                 f"{r.fault} (expected {s.direction})")
-        return lines
 
 
 def default_kb_path() -> Path:

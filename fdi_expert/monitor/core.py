@@ -45,7 +45,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..arrays import columns, nan0, prepend
-from ..channels import CHANNELS, ESTIMATED, INPUTS, TEMPERATURES
+from ..channels import CHANNEL_INDEX, CHANNELS, ESTIMATED, INPUTS, TEMPERATURES
 from ..core.values import MAX_TIME_S, MIN_STEP_S, numeric_column
 from ..diagnosis import ANOMALY, Diagnoser
 from ..errors import InputError
@@ -57,7 +57,6 @@ from .result import Episode, MonitorResult, StatusChange, format_time
 from .settings import MonitorSettings
 from .state import Episode_, MonitorState, settings_identity
 
-CHANNEL_INDEX = {ch: j for j, ch in enumerate(CHANNELS)}
 PERIOD_SAMPLES = 31          # the sampling period is the median of the first steps
 CHUNK_ROWS = 65536
 NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below idle",

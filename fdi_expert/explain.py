@@ -1,0 +1,154 @@
+"""The words of a diagnosis: the explanation lines and the warnings of a
+:class:`~fdi_expert.diagnosis.Diagnosis`, from the numbers the reasoning
+(:mod:`fdi_expert.diagnosis`) has decided. Nothing here decides anything: each function is given
+what was found and says it.
+
+* :func:`input_warnings`: why a snapshot is not diagnosed (inputs missing, engine stopped,
+  outside the identified range), or how the diagnosis was degraded (charge air, envelope);
+* :func:`hypothesis_warnings`: a probable sensor problem, changed operating conditions, an
+  unexplained anomaly (none of them an engine fault);
+* :func:`why_fault`: how the symptoms support or contradict the most probable faults;
+* :func:`explanation`: the lines of the report's "Why", by status.
+
+The text report of a whole diagnosis (and its next checks) is :mod:`fdi_expert.report.text`.
+
+>>> explanation("normal", [], (), common_mode=0.0, limit=3.0)
+('no symptom strong enough to outweigh the no-fault hypothesis',)
+>>> explanation("fault", ["fuzzy rule F1: 0.80"], (), common_mode=-1.5, limit=3.0)[1]
+'power and temperatures moved together by -1.5 sigma: read as speed/rack sensor noise and removed'
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .channels import CHANNEL_INDEX, CHANNELS, CHARGE_AIR, INPUTS
+
+if TYPE_CHECKING:
+    from .diagnosis import Evaluation, RankedFault, Unexplained
+    from .io.snapshot import Snapshot
+    from .knowledge.base import KnowledgeBase
+    from .model.modelfile import ModelFile
+
+NORMAL_EXPLANATION = "no symptom strong enough to outweigh the no-fault hypothesis"
+NOTHING_TO_COMPARE = ("no channel the model estimates was measured (or valid): nothing to "
+                      "compare the model with")
+
+
+def input_warnings(out: Evaluation, i: int, snap: Snapshot, model: ModelFile) -> list[str]:
+    """The warnings of row ``i`` about its inputs and operating point: why no residual could be
+    formed, or the notes of a degraded diagnosis (charge-air fallback, outside the identified
+    envelope, no estimated channel measured)."""
+    m = snap.measurements
+    rng = model.operating_range
+    if not out.ok_inputs[i]:
+        bad = [ch for ch in INPUTS if ch not in m or out.codes[i, CHANNEL_INDEX[ch]]]
+        return [f"{' and '.join(bad)} missing or invalid: no residual can be formed "
+                "(the model needs engine_speed and rack_position)"]
+    if not out.running[i]:
+        return [f"engine stopped or below idle ({m['engine_speed']:g} rpm; idle "
+                f"{rng.idle_speed:g} rpm): no diagnosis"]
+    if not out.inside[i]:
+        ca = ", ".join(f"{ch} {m[ch]:g} {CHANNELS[ch].unit}" for ch in CHARGE_AIR if ch in m)
+        return [f"operating point {m['engine_speed']:g} rpm, rack {m['rack_position']:g} %"
+                + (f", {ca}" if ca else "") + " is outside the model's identified range ("
+                + rng.describe(m["engine_speed"])
+                + "".join(f", {ch} {a:g}..{b:g} {CHANNELS[ch].unit}"
+                          for ch, (a, b) in rng.charge_air.items()) + "): no diagnosis"]
+    notes = []
+    if out.charge_air_fallback[i]:
+        fb = model.charge_air
+        temp = f"{fb.temp:.0f} °C" if fb is not None else "its mean"
+        notes.append("charge_air_pressure and charge_air_temp not both logged: the model, "
+                     f"identified with them, uses its boost map and {temp} instead")
+    elif not model.uses_charge_air and any(ch in m for ch in CHARGE_AIR):
+        notes.append("charge-air channels ignored: the model was identified without them "
+                     "(identify it on data with them to use them)")
+    if out.distance[i] > 0.05:
+        notes.append(f"operating point outside the identified envelope by "
+                     f"{out.distance[i]:.1f} scale(s): the correction fades and the "
+                     "uncertainty grows")
+    if not out.determinate[i]:
+        notes.append(NOTHING_TO_COMPARE)
+    return notes
+
+
+def unexplained_text(unexplained: Sequence[Unexplained]) -> str:
+    """'engine_power decrease (z = -32.3), ...'."""
+    return ", ".join(f"{u.channel} {u.direction} (z = {u.z:+.1f})" for u in unexplained)
+
+
+def hypothesis_warnings(sensors: Sequence[RankedFault], conditions: Sequence[RankedFault],
+                        unexplained: Sequence[Unexplained]) -> list[str]:
+    """The warnings of what is not an engine fault: each sensor problem and change of operating
+    conditions at probability 0.5 or more, then an unexplained anomaly."""
+    warnings = []
+    for r in sensors:
+        if r.probability >= 0.5:
+            where = ", ".join(f"{k} {v}" for k, v in r.detail.items())
+            warnings.append(f"sensor problem probable ({r.probability:.2f}): {r.name} "
+                            f"({where}); not an engine fault")
+    for r in conditions:
+        if r.probability >= 0.5:
+            warnings.append(f"operating conditions differ from identification "
+                            f"({r.probability:.2f}): {r.name}"
+                            + (f" ({r.detail['direction']})" if "direction" in r.detail
+                               else "") + "; not an engine fault")
+    if unexplained:
+        warnings.append(f"unexplained anomaly: {unexplained_text(unexplained)}")
+    return warnings
+
+
+def why_fault(top: Sequence[RankedFault], kb: KnowledgeBase, activation: Mapping[str, float],
+              symptoms: Mapping[str, Mapping[str, float]]) -> list[str]:
+    """For each of the most probable faults ``top``: how strongly its fuzzy rule fired
+    (``activation``, by variant id) and which of its symptoms support or contradict it
+    (``symptoms``: channel -> membership of decrease, normal, increase)."""
+    lines = []
+    for r in top:
+        v = next(v for v in kb.fault(r.fault).variants if v.detail == r.detail)
+        a = activation[v.id]
+        if np.isfinite(a):
+            what = ("its symptom shows" if len(v.symptoms) == 1 else
+                    f"all {len(v.symptoms)} of its symptoms show together")
+            lines.append(f"fuzzy rule {v.id}: {a:.2f} (how strongly {what})")
+        for s in v.symptoms:
+            m = symptoms.get(s.channel)
+            if m is None:
+                lines.append(f"{s.channel} unobserved: cannot confirm {r.fault}")
+                continue
+            seen = m[s.direction]
+            opposite = "decrease" if s.direction == "increase" else "increase"
+            if seen >= 0.5:
+                lines.append(f"{s.channel} {s.direction} ({seen:.2f}) supports {r.fault}")
+            elif m[opposite] >= 0.5:
+                lines.append(f"{s.channel} {opposite} ({m[opposite]:.2f}) contradicts "
+                             f"{r.fault}")
+            elif s.strength >= 0.8:
+                lines.append(f"{s.channel} normal ({m['normal']:.2f}) weighs against "
+                             f"{r.fault} (expected {s.direction})")
+    return lines
+
+
+def explanation(status: str, fault_lines: Sequence[str], unexplained: Sequence[Unexplained], *,
+                common_mode: float, limit: float) -> tuple[str, ...]:
+    """The explanation of a diagnosis: ``fault_lines`` (:func:`why_fault`) for a fault, the
+    no-fault line for a normal status, then the unexplained channels and what the common mode
+    of ``common_mode`` sigma was read as (input noise up to ``limit`` sigma)."""
+    expl: list[str] = []
+    if status == "fault":
+        expl = list(fault_lines)
+    elif status == "normal":
+        expl = [NORMAL_EXPLANATION]
+    if unexplained:
+        expl.append(f"unexplained: {unexplained_text(unexplained)}; no fault, sensor problem or "
+                    "change of conditions of the knowledge base produces this")
+    if abs(common_mode) >= 1.0:
+        expl.append(f"power and temperatures moved together by {common_mode:+.1f} sigma: "
+                    + ("read as speed/rack sensor noise and removed" if abs(common_mode) <= limit
+                       else f"more than speed/rack noise explains ({limit:g} sigma); the rest "
+                       "is kept as evidence"))
+    return tuple(expl)
