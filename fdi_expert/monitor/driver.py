@@ -8,11 +8,23 @@ are flushed to disk. On a restart with the same state file the results file is c
 that length and rows the state has already covered are skipped (by time), so whether the input
 is fed again from its start or from where it stopped, the results equal an uninterrupted
 run's: no row lost, none duplicated.
+
+:func:`run_monitor` is the whole run the ``monitor`` command makes: it restores the state,
+opens the results (a whole file written through a rename; appended, and cut back on a restart,
+when the run is resumable or its source is live; standard output), feeds the source (a CSV or
+Parquet file in chunks, rows arriving on standard input, a J1939 bus) and, however the run ends
+(done, a bad row, Ctrl-C, SIGTERM turned into an exception by the caller), saves the state
+covering the rows decided and closes the results: a run that failed before deciding any row
+leaves no state and no results file. The adapters (:mod:`fdi_expert.io`) are imported in the
+functions that open them, so that importing the monitor imports none.
 """
 
 from __future__ import annotations
 
+import copy
 import json
+import os
+import sys
 import time as _time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
@@ -21,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.files import atomic_write_text
+from ..core.files import atomic_path, atomic_write_text
 from ..core.jsonout import dumps
 from ..core.values import Series
 from ..errors import InputError
@@ -162,5 +174,177 @@ def describe_change(c: StatusChange, names: Mapping[str, str] | None = None,
     return f"{format_time(c.time, origin)}: status {c.before} -> {c.after}"
 
 
-__all__ = ["MonitorRun", "RunSummary", "describe_change", "load_run_state", "save_run_state",
-           "Iterable"]
+def check_resumable(out: str | None, state: str | None) -> None:
+    """Refuse a Parquet results file for a resumable run (``state``): its results are appended
+    and cut back on a restart, which only a CSV file allows."""
+    if out and state and out.lower().endswith(".parquet"):
+        raise InputError(f"{out}: --out: a resumable run (--state) writes CSV results "
+                         "(they are appended and cut back on a restart); use a .csv file")
+
+
+def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = None,
+                out: str | None = None, state: str | None = None, state_every_s: float = 10.0,
+                period_s: float | None = None, idle_exit_s: float | None = None,
+                on_result: Callable[[MonitorRun, MonitorResult], None] | None = None,
+                progress: Callable[[int, bool], None] | None = None,
+                warn: Callable[[str], None] | None = None) -> MonitorRun:
+    """Run ``mon`` over ``source`` (a CSV or Parquet file, ``-`` for rows arriving on standard
+    input) or the J1939 bus ``can`` (``INTERFACE:CHANNEL``, listen-only; ``period_s`` the row
+    period, default 1 s; ``idle_exit_s`` the quiet time that ends it); returns the run (its
+    summary, episodes and time origin).
+
+    Results go to ``out`` (CSV or Parquet; None: CSV on standard output); with ``state`` the
+    run is resumable: the state is restored from that file when it exists, saved every
+    ``state_every_s`` seconds of wall clock and at the end, and the results appended.
+    ``on_result(run, result)`` is called for every decided chunk, then ``progress(rows,
+    final)``; ``warn`` gets the input's warnings (default: standard error): at once from a
+    live source, after the run from a file (an error is then the only line).
+    """
+    warn = warn or _to_stderr
+    streaming = source == "-" or can is not None
+    resume = load_run_state(state, mon) if state else None
+    out_bytes, origin, out_sha256 = resume if resume else (None, None, None)
+    if resume and out and out_bytes is None:
+        raise InputError(f"{state}: the state was saved by a run that wrote no results file "
+                         f"(its rows went to standard output); {out} would miss them (start "
+                         "without the state, or resume without --out)")
+    out_was_new = bool(out and not Path(out).exists())
+    # results: a whole file written through a rename; a resumable or live run appended
+    from ..io.series import CsvAppender
+    tmp_ctx = None
+    writer: Any
+    if out and not state and not streaming:
+        if out.lower().endswith(".parquet"):
+            from ..io.parquet import ParquetAppender
+            writer = ParquetAppender(out)
+        else:
+            tmp_ctx = atomic_path(out)
+            writer = CsvAppender(tmp_ctx.__enter__())
+    elif out:
+        writer = CsvAppender(out, resume_at=out_bytes if resume else None,
+                             resume_sha256=out_sha256, state=f"the monitor state {state}")
+    else:
+        writer = CsvAppender(sys.stdout.buffer)
+
+    def decided(res: MonitorResult, _text: Any) -> None:
+        if on_result is not None:
+            on_result(run, res)
+        if progress is not None:
+            progress(mon.rows_seen, False)
+
+    run = MonitorRun(mon, writer=writer, state_path=state, state_every_s=state_every_s,
+                     on_result=decided, time_origin=origin)
+    # a file's warnings are shown after the run (an error is then the only line); a live
+    # source's at once
+    pending: list[str] = []
+    say = warn if streaming else pending.append
+    ok = False
+    try:
+        if can:
+            feed_bus(run, can, period_s=period_s or 1.0, idle_exit_s=idle_exit_s)
+        elif source == "-":
+            feed_stdin(run, origin, warn=warn)
+        else:
+            assert source is not None
+            feed_file(run, source, origin, warn=say)
+        ok = True
+    finally:
+        if progress is not None:
+            progress(mon.rows_seen, True)
+        # a run that failed before deciding any row leaves no state and no results file
+        nothing = not ok and resume is None and run.summary.rows_out == 0
+        if state and not nothing:
+            run.save()
+        writer.close(ok)
+        if nothing and out and out_was_new and tmp_ctx is None:
+            Path(out).unlink(missing_ok=True)
+        if tmp_ctx is not None:
+            if ok:
+                tmp_ctx.__exit__(None, None, None)
+            else:
+                tmp_ctx.__exit__(Exception, Exception(), None)
+    for w in pending:
+        warn(w)
+    return run
+
+
+def _to_stderr(msg: str) -> None:
+    print(msg, file=sys.stderr)
+
+
+def feed_file(run: MonitorRun, source: str, origin: str | None, *,
+              warn: Callable[[str], None]) -> None:
+    """A CSV or Parquet file in chunks (times strictly increasing); its header's warnings
+    once, then each chunk's new ones."""
+    from ..io.parquet import open_series
+    reader = open_series(source, require_monotonic=True, time_origin=origin)
+    for w in reader.header.warnings:
+        warn(w)
+    for chunk in reader:
+        for w in chunk.warnings:
+            if w not in reader.header.warnings:
+                warn(w)
+        run.feed(chunk, time_origin=reader.time_origin)
+
+
+def feed_stdin(run: MonitorRun, origin: str | None, *, warn: Callable[[str], None]) -> None:
+    """Rows as they arrive on standard input: every complete line read is decided and written
+    at once."""
+    from ..io.series import LineParser
+    fd = sys.stdin.fileno()
+    buf = b""
+    parser = None
+    rows = 0
+    while True:
+        try:
+            data = os.read(fd, 1 << 16)
+        except InterruptedError:
+            continue
+        if not data:
+            break
+        buf += data
+        if b"\n" not in buf:
+            continue
+        *complete, buf = buf.split(b"\n")
+        lines = [ln.decode("utf-8", errors="replace").rstrip("\r") for ln in complete]
+        if parser is None:
+            parser = LineParser(lines[0], source="<stdin>", time_origin=origin)
+            for w in parser.header.warnings:
+                warn(w)
+            lines = lines[1:]
+        before = copy.deepcopy(parser)
+        try:
+            chunk = parser.parse(lines)         # blank lines counted, so errors name the line
+        except InputError:
+            # the rows before the bad one are decided and written first, then it is reported
+            for line in lines:
+                one = before.parse([line])      # raises again at the bad line
+                if one.time.size:
+                    run.feed(one, time_origin=before.time_origin)
+            raise
+        if chunk.time.size:
+            rows += chunk.time.size
+            run.feed(chunk, time_origin=parser.time_origin)
+    rest = buf.decode("utf-8", errors="replace").strip()
+    if rest:
+        if parser is None:
+            raise InputError("<stdin>:1: a header row and no data rows")
+        chunk = parser.parse([rest])
+        rows += chunk.time.size
+        run.feed(chunk, time_origin=parser.time_origin)
+    elif parser is None:
+        raise InputError("<stdin>: no input; expected a CSV header row and rows")
+    if rows == 0:
+        raise InputError("<stdin>: no data rows after the header")
+
+
+def feed_bus(run: MonitorRun, can: str, *, period_s: float = 1.0,
+             idle_exit_s: float | None = None) -> None:
+    """Rows decoded from a live J1939 bus (listen-only) until interrupted or the bus closes."""
+    from ..io.j1939 import CHANNEL_IDS, iter_bus
+    for t, row in iter_bus(can, period_s=period_s, idle_exit_s=idle_exit_s):
+        run.feed_rows(np.array([t]), {ch: np.array([row.get(ch, np.nan)]) for ch in CHANNEL_IDS})
+
+
+__all__ = ["MonitorRun", "RunSummary", "check_resumable", "describe_change", "feed_bus",
+           "feed_file", "feed_stdin", "load_run_state", "run_monitor", "save_run_state", "Iterable"]

@@ -1,0 +1,63 @@
+"""What the command modules share: the program's name, output suffixes, the ``shipped:``
+paths, printing to standard output and warnings to standard error, the diagnoser of the
+common options, ``--fail-on`` and ``--observe``."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any, overload
+
+from ..errors import InputError
+
+PROG = "fdi-expert"
+YAML_SUFFIXES = (".yaml", ".yml")
+SERIES_SUFFIXES = (".csv", ".parquet")
+FAIL_ON = ("fault", "anomaly", "indeterminate", "sensor")
+
+
+@overload
+def resolve(path: str) -> str: ...
+@overload
+def resolve(path: None) -> None: ...
+@overload
+def resolve(path: str | None) -> str | None: ...
+def resolve(path: str | None) -> str | None:
+    """A path as given; ``shipped:REL`` is the shipped file REL (an error when there is none)."""
+    if path is None:
+        return None
+    from ..resources import resolve as resolve_shipped
+    return resolve_shipped(path)
+
+
+def print_out(text: str) -> None:
+    """A command's output, on standard output."""
+    print(text)
+
+
+def warn(msg: str) -> None:
+    """One warning line on standard error."""
+    print(f"{PROG}: warning: {msg}", file=sys.stderr)
+
+
+def load_dx(a: Any) -> Any:
+    """The diagnoser of ``--model``, ``--kb`` and ``--threshold``."""
+    from ..diagnosis import load_diagnoser
+    return load_diagnoser(model=resolve(a.model), kb=resolve(a.kb), threshold=a.threshold)
+
+
+def fail_set(a: Any) -> set[str]:
+    """What ``--fail-on`` (comma-separated or repeated) names."""
+    return {x for group in (a.fail_on or []) for x in group}
+
+
+def observations(items: list[str]) -> dict[str, str]:
+    """``--observe CHECK=OUTCOME`` items as {check: outcome}; a check given twice with two
+    outcomes is an error."""
+    from ..reasoning.checks import parse_observation
+    obs: dict[str, str] = {}
+    for text in items:
+        cid, outcome = parse_observation(text)
+        if cid in obs and obs[cid] != outcome:
+            raise InputError(f"--observe: {cid} given twice ({obs[cid]}, {outcome})")
+        obs[cid] = outcome
+    return obs

@@ -1,0 +1,140 @@
+"""``diagnose`` and ``troubleshoot``: one snapshot (or an array of them) ranked, and the
+dialogue from a diagnosis to a confirmed fault, one check at a time."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+from ..errors import InputError
+from .common import fail_set, load_dx, observations, print_out, resolve
+
+
+def _matches(results: list[Any], fail: set[str]) -> bool:
+    for r in results:
+        if r.status in fail:
+            return True
+        if "sensor" in fail and any(s.probability >= 0.5 for s in r.sensor_problems):
+            return True
+        if "sensor" in fail and any("sensor problem" in w for w in r.warnings):
+            return True
+    return False
+
+
+def cmd_diagnose(a: Any) -> int:
+    from ..core.jsonout import dumps
+    from ..io.snapshot import read_snapshots
+    from ..report.text import format_diagnosis, format_summary
+
+    snaps, is_array = read_snapshots(resolve(a.snapshot) or "-")
+    dx = load_dx(a)
+    obs = observations(a.observe)
+    results = [dx.diagnose(s, observations=obs) for s in snaps]
+    if a.format == "json":
+        body = [r.to_dict() for r in results]
+        print_out(dumps(body if is_array else body[0], indent=2))
+    elif is_array:
+        parts = [format_summary(results)]
+        if a.verbose:
+            parts += [format_diagnosis(r, dx.kb, splits=dx.isolability.splits) for r in results]
+        print_out("\n\n".join(parts))
+    else:
+        print_out(format_diagnosis(results[0], dx.kb, splits=dx.isolability.splits))
+    return 1 if _matches(results, fail_set(a)) else 0
+
+
+def cmd_troubleshoot(a: Any) -> int:
+    from ..core.jsonout import dumps
+    from ..io.snapshot import read_snapshots
+    from ..report.text import format_checks, format_diagnosis
+    from ..troubleshoot import Session
+
+    path = resolve(a.snapshot) or "-"
+    snaps, is_array = read_snapshots(path)
+    if is_array and len(snaps) != 1:
+        raise InputError(f"{path}: troubleshoot takes one snapshot; this file has "
+                         f"{len(snaps)} (diagnose them with 'fdi-expert diagnose')")
+    dx = load_dx(a)
+    if not dx.kb.checks:
+        raise InputError(f"{dx.kb.path}: this knowledge base has no checks (checks: in the "
+                         "expert layer)")
+    session = Session(dx, snaps[0], stop_at=a.stop_at)
+    for cid, outcome in observations(a.observe).items():
+        session.observe(cid, outcome)
+    # the dialogue goes to stdout, or to stderr when stdout carries the JSON transcript
+    say = sys.stderr if a.format == "json" else sys.stdout
+
+    def emit(text: str = "") -> None:
+        print(text, file=say, flush=True)
+
+    d = session.diagnosis
+    assert d is not None
+    emit(format_diagnosis(d, dx.kb, splits=dx.isolability.splits, checks=False))
+    if d.status == "indeterminate":
+        emit("No diagnosis: nothing to troubleshoot from this snapshot.")
+        if a.format == "json":
+            doc = session.to_dict()
+            doc["ended"] = "indeterminate"
+            print_out(dumps(doc, indent=2))
+        return 1 if "indeterminate" in fail_set(a) else 0
+    ended = "answers ended"
+    while True:
+        c = session.conclusion
+        if c is not None:
+            who = ("no fault (a healthy engine and sensors)" if c[0] == "no_fault"
+                   else f"{c[0]} {dx.kb.fault(c[0]).name}")
+            emit(f"\nCONCLUSION: {who}, p = {c[1]:.2f}, after {len(session.steps)} check(s), "
+                 f"{session.minutes:g} min")
+            ended = ""
+            break
+        ranked = session.advice()             # what is left (entered and skipped ones out)
+        if not ranked:
+            emit("\nNo check left that would tell more; the most probable remain as ranked.")
+            ended = "no check left"
+            break
+        for line in format_checks(session.diagnosis, advice=ranked):
+            if not line.startswith(("  enter the result", "Checks entered")):
+                emit(line)
+        chk = ranked[0].check
+        answer = _ask(f"Outcome of {chk.id} ({' / '.join(chk.outcomes)} / skip / quit): ", say)
+        if answer is None or answer == "quit":
+            ended = "answers ended" if answer is None else "quit"
+            break
+        if answer == "skip":
+            session.skip(chk.id)
+            continue
+        match = {o.lower(): o for o in chk.outcomes}
+        answer = match.get(answer.lower(), answer)         # FOUND is found
+        if answer not in chk.outcomes:
+            emit(f"  '{answer}' is not an outcome of {chk.id}; expected one of "
+                 f"{', '.join(chk.outcomes)}, skip or quit")
+            continue
+        session.observe(chk.id, answer)
+        p = session.probabilities
+        top = sorted(p, key=lambda k: -p[k])[:3]
+        emit("  now: " + ", ".join(f"{'no fault' if k == 'no_fault' else k} {p[k]:.2f}"
+                                   for k in top))
+    if ended:
+        made = [f"{s.check}={s.outcome}" for s in session.steps if s.outcome != "skip"]
+        skipped = [s.check for s in session.steps if s.outcome == "skip"]
+        emit(f"Session ended ({ended}) without a conclusion at {a.stop_at:g}; checks made: "
+             + (", ".join(made) or "none") + (f"; skipped: {', '.join(skipped)}" if skipped
+                                              else ""))
+    if a.format == "json":
+        doc = session.to_dict()
+        doc["ended"] = ended or "conclusion"
+        print_out(dumps(doc, indent=2))
+    return 1 if ended and fail_set(a) & {"fault", "anomaly", "indeterminate", "sensor"} else 0
+
+
+def _ask(prompt: str, out: Any) -> str | None:
+    """One answer from standard input (None at its end)."""
+    print(prompt, end="", file=out, flush=True)
+    line = sys.stdin.readline()
+    if not line:
+        print(file=out, flush=True)
+        return None
+    text = line.strip()
+    if not sys.stdin.isatty():
+        print(text, file=out, flush=True)       # a scripted answer is echoed
+    return text

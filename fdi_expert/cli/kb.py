@@ -1,0 +1,112 @@
+"""``kb build``, ``check``, ``schema``, ``isolability`` and ``compile``: knowledge bases and
+their expert layers."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+from .common import PROG, YAML_SUFFIXES, print_out, resolve, warn
+
+
+def _kb_path(a: Any) -> str:
+    from ..diagnosis import default_kb_path
+    return resolve(a.kb) if a.kb is not None else str(default_kb_path())
+
+
+def _kb_check(a: Any) -> int:
+    from ..core.yamlio import load_yaml
+    from ..errors import KnowledgeBaseError
+    from ..knowledge.base import EXPERT_KIND, kb_from_data
+    from ..knowledge.isolability import isolability
+
+    path = _kb_path(a)
+    data = load_yaml(path, error=KnowledgeBaseError)
+    if isinstance(data, dict) and data.get("kind") == EXPERT_KIND:
+        from ..channels import ESTIMATED
+        from ..knowledge.build import build_checked
+        from ..model import load_engine
+        _text, kb = build_checked(load_engine(resolve(a.model)), path,
+                                  out=f"<knowledge base built from {path}>", channels=ESTIMATED)
+        what = "expert layer (checked on its own, then built over the model)"
+    else:
+        from ..core.files import sha256_file
+        kb = kb_from_data(data, path=path, sha256=sha256_file(path))
+        what = "knowledge base"
+    for g in isolability(kb).groups:
+        if len(g) > 1:
+            warn(f"{path}: faults {', '.join(g)} cannot be told apart (ambiguity group; see "
+                 "'fdi-expert kb isolability')")
+    for f in kb.faults:
+        if f.kind != "engine":          # a sensor problem shows on its own channel by nature
+            continue
+        for v in f.variants:
+            if len(v.symptoms) == 1:
+                warn(f"{path}: variant {v.id} rests on a single symptom ({v.symptoms[0].channel})")
+    print_out(f"{path}: ok, {what} ({len(kb.faults)} faults, {len(kb.variants)} variants, "
+              f"{len(kb.channels)} channels)")
+    return 0
+
+
+def _kb_schema(a: Any) -> int:
+    from ..core.jsonout import dumps
+    from ..knowledge.schema import expert_json_schema, kb_json_schema
+    print_out(dumps(expert_json_schema() if a.expert else kb_json_schema(), indent=2))
+    return 0
+
+
+def _kb_isolability(a: Any) -> int:
+    from ..core.jsonout import dumps
+    from ..knowledge.base import load_kb
+    from ..knowledge.isolability import format_isolability, isolability
+
+    iso = isolability(load_kb(_kb_path(a)))
+    print_out(dumps(iso.to_dict(), indent=2) if a.format == "json" else format_isolability(iso))
+    return 0
+
+
+def _kb_compile(a: Any) -> int:
+    from ..core.files import check_output
+    from ..knowledge.base import load_kb
+    from ..reasoning.compiled import compile_network
+    from ..reasoning.network import to_pgmpy, write_network
+
+    path = _kb_path(a)
+    for opt, out, suffixes in (("--bif", a.bif, (".bif",)),
+                               ("--xmlbif", a.xmlbif, (".xml", ".xmlbif"))):
+        if out:
+            check_output(out, option=opt, inputs=(path,), suffixes=suffixes)
+    kb = load_kb(path)
+    net = compile_network(kb)
+    bn = to_pgmpy(net, kb.checks)
+    for fmt, out in (("bif", a.bif), ("xmlbif", a.xmlbif)):
+        if out:
+            write_network(bn, out, fmt=fmt)
+            print(f"{PROG}: wrote {out} ({fmt}, read back by pgmpy)", file=sys.stderr)
+    cond = (f", a condition node with {len(net.conditions)} states"
+            if len(net.conditions) > 1 else "")
+    print_out(f"{path}: network checked by pgmpy: a hypothesis node with {len(net.hypotheses)} "
+              f"states{cond}, {len(net.channels)} symptom nodes, {len(kb.checks)} check nodes")
+    return 0
+
+
+def _kb_build(a: Any) -> int:
+    from ..channels import ESTIMATED
+    from ..core.files import atomic_write_text, check_output
+    from ..knowledge.build import build_checked
+    from ..model import load_engine
+    from ..resources import shipped
+
+    expert_path = resolve(a.expert) or str(shipped("knowledge/expert.yaml"))
+    check_output(a.out, option="--out", inputs=(expert_path, resolve(a.model)),
+                 suffixes=YAML_SUFFIXES)
+    text, _kb = build_checked(load_engine(resolve(a.model)), expert_path, out=a.out,
+                              channels=ESTIMATED)
+    atomic_write_text(a.out, text)
+    print(f"{PROG}: wrote {a.out}", file=sys.stderr)
+    return 0
+
+
+def cmd_kb(a: Any) -> int:
+    return {"check": _kb_check, "schema": _kb_schema, "isolability": _kb_isolability,
+            "compile": _kb_compile, "build": _kb_build}[a.kb_command](a)

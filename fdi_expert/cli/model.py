@@ -1,0 +1,83 @@
+"""``identify``, ``simulate`` and ``signatures``: the commands of the engine model."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+from .common import PROG, SERIES_SUFFIXES, YAML_SUFFIXES, print_out, resolve, warn
+
+
+def cmd_identify(a: Any) -> int:
+    from ..core.files import atomic_write_text, check_output, sha256_file
+    from ..core.jsonout import dumps
+    from ..io.series import read_series
+    from ..model import load_engine
+    from ..model.identify import identify
+    from ..model.modelfile import dump_model
+
+    src, prior_path = resolve(a.csv), resolve(a.prior)
+    assert src is not None
+    check_output(a.out, option="--out", inputs=(src, prior_path), suffixes=YAML_SUFFIXES)
+    prior = load_engine(prior_path).file
+    s = read_series(src)
+    data = {"time": s.time, **s.channels} if s.time_monotonic else dict(s.channels)
+    res = identify(data, prior=prior, source=src, sha256=sha256_file(src),
+                   name=a.name or Path(a.out).stem, correct=not a.no_correction)
+    for w in s.warnings:                # after the work: an error stays the only line
+        warn(w)
+    for w in res.warnings:
+        warn(f"{src}: {w}")
+    header = f"# Identified by fdi-expert identify from {a.csv}\n"
+    atomic_write_text(a.out, dump_model(res.model, header))
+    if a.format == "json":
+        print_out(dumps({"out": a.out, "rows_fit": res.n_fit, "rows_held_out": res.n_held_out,
+                         "regions": res.n_regions, "inputs": list(res.model.inputs),
+                         "channels": [{k: getattr(f, k) for k in f.__slots__} for f in res.fits]},
+                        indent=2))
+    else:
+        print_out(res.format())
+        print_out(f"wrote {a.out}")
+    return 0
+
+
+def cmd_simulate(a: Any) -> int:
+    import numpy as np
+
+    from ..channels import PAPER_SENSORS
+    from ..core.files import check_output
+    from ..io.parquet import write_series
+    from ..model import load_engine
+    from ..model.simulate import load_scenario, simulate
+
+    scenario = resolve(a.scenario)
+    assert scenario is not None
+    check_output(a.out, option="--out", inputs=(scenario, resolve(a.model)),
+                 suffixes=SERIES_SUFFIXES)
+    model = load_engine(resolve(a.model))
+    sc = load_scenario(scenario, model)
+    if sc.model_path and not a.model:
+        model = load_engine(resolve(sc.model_path))
+        sc = load_scenario(scenario, model)
+    if a.seed is not None:
+        from dataclasses import replace
+        sc = replace(sc, seed=a.seed)
+    run = simulate(model, sc)
+    cols = {"time": run["time"], **{ch: run[ch] for ch in PAPER_SENSORS}}
+    if a.truth:
+        cols["true_fault"] = np.asarray(run["true_fault"])
+    write_series(a.out, cols)
+    print(f"{PROG}: wrote {len(run['time'])} rows to {a.out}", file=sys.stderr)
+    return 0
+
+
+def cmd_signatures(a: Any) -> int:
+    from ..core.jsonout import dumps
+    from ..model import load_engine
+    from ..signatures import format_table, signature_table
+
+    rows = signature_table(load_engine(resolve(a.model)))
+    print_out(dumps([r.to_dict() for r in rows], indent=2) if a.format == "json"
+              else format_table(rows))
+    return 0

@@ -1,0 +1,122 @@
+"""``monitor``: a time series diagnosed with persistence, one result row per input row (a file
+of any size, a live pipe or a J1939 bus). The run itself (results file, state, resume, the
+source) is :func:`fdi_expert.monitor.driver.run_monitor`; here are the options' checks, what
+is printed while it runs (status changes and episodes of a live source, the progress of a
+file), and the summary."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+from ..extras import require
+from .common import PROG, SERIES_SUFFIXES, fail_set, load_dx, print_out, resolve, warn
+
+PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+
+
+def progress_bar(enabled: bool) -> Callable[[int, bool], None]:
+    """The rows decided so far on standard error, at most twice a second (nothing when not
+    ``enabled``); the final call ends the line."""
+    state = {"last": 0.0}
+
+    def show(rows: int, final: bool = False) -> None:
+        import time as _t
+        if not enabled:
+            return
+        now = _t.monotonic()
+        if final or now - state["last"] >= 0.5:
+            state["last"] = now
+            end = "\n" if final else ""
+            print(f"\r{PROG}: monitor: {rows:,} rows", end=end, file=sys.stderr, flush=True)
+    return show
+
+
+def cmd_monitor(a: Any) -> int:
+    from ..core.files import check_output
+    from ..core.jsonout import dumps
+    from ..monitor import Monitor, MonitorResult
+    from ..monitor.driver import MonitorRun, check_resumable, describe_change, run_monitor
+    from ..monitor.result import format_time
+
+    if a.idle_exit is not None and a.can is None:
+        raise InputError("monitor: --idle-exit applies to --can only")
+    if a.period is not None and a.can is None:
+        raise InputError("monitor: --period applies to --can only (a series has its own times)")
+    if (a.series is None) == (a.can is None):
+        raise InputError("monitor: give a series (a CSV file, or '-' for standard input) or "
+                         "--can INTERFACE:CHANNEL, not both")
+    if a.can is not None:
+        require("can", what=f"{PROG} monitor --can")
+    source = resolve(a.series) if a.series else None
+    inputs = (source, resolve(a.model), resolve(a.kb))
+    if a.out:
+        check_output(a.out, option="--out", inputs=inputs, suffixes=SERIES_SUFFIXES)
+        check_resumable(a.out, a.state)
+    if a.plot:
+        check_output(a.plot, option="--plot", inputs=inputs + (a.out,), suffixes=PLOT_SUFFIXES)
+    if a.state:
+        check_output(a.state, option="--state", inputs=inputs + (a.out, a.plot),
+                     suffixes=(".json",))
+    if a.format == "json" and not a.out:
+        raise InputError("monitor: --format json prints a summary on standard output; give "
+                         "--out for the results")
+    dx = load_dx(a)
+    mon = Monitor(dx)
+    names = {f.id: f.name for f in dx.kb.faults}
+    streaming = source == "-" or a.can is not None
+    keep: list[MonitorResult] = []
+
+    def on_result(run: MonitorRun, res: MonitorResult) -> None:
+        def when(t: float) -> str:
+            return format_time(t, run.time_origin)
+
+        if a.plot:
+            keep.append(res)
+        if streaming:
+            for c in res.changes:
+                print(f"{PROG}: {describe_change(c, origin=run.time_origin)}", file=sys.stderr,
+                      flush=True)
+            for e in res.episodes:
+                if e.end is not None:
+                    print(f"{PROG}: episode {e.describe(names, when).strip()}",
+                          file=sys.stderr, flush=True)
+
+    bar = progress_bar(not a.no_progress and not streaming and sys.stderr.isatty())
+    run = run_monitor(mon, source=source, can=a.can, out=a.out, state=a.state,
+                      state_every_s=a.state_every, period_s=a.period, idle_exit_s=a.idle_exit,
+                      on_result=on_result, progress=bar, warn=warn)
+
+    def when(t: float) -> str:
+        return format_time(t, run.time_origin)
+
+    where = "<stdin>" if source == "-" else (source or a.can)
+    for w in mon.warnings():
+        warn(f"{where}: {w}")
+    episodes = run.episodes()
+    if a.plot and keep:
+        from ..report.plot import plot
+        plot(MonitorResult.concat(keep), a.plot, threshold_z=dx.kb.membership["threshold_z"],
+             title=Path(source).name if source and source != "-" else str(a.can or "stdin"))
+    rows = run.summary.rows_out
+    if a.format == "json":
+        print_out(dumps({"rows": rows, "rows_skipped": run.summary.rows_skipped, "out": a.out,
+                         "episodes": [e.to_dict() for e in episodes],
+                         "warnings": list(mon.warnings())}, indent=2))
+    elif not streaming or a.out:
+        lines = [f"{rows} rows" + (f" ({run.summary.rows_skipped} already covered by the state, "
+                                    "skipped)" if run.summary.rows_skipped else "")
+                 + f", {len(episodes)} episode(s)" + (f"; results in {a.out}" if a.out else "")]
+        lines += [e.describe(names, when) for e in episodes]
+        # standard output carries the result rows when there is no --out
+        print("\n".join(lines), file=sys.stdout if a.out else sys.stderr)
+    fail = fail_set(a)
+    hit = (("fault" in fail and any(e.kind == "fault" for e in episodes))
+           or ("anomaly" in fail and any(e.kind == "anomaly" for e in episodes))
+           or ("indeterminate" in fail and run.summary.indeterminate_rows > 0)
+           or ("sensor" in fail and any("sensor problem" in w or "probable" in w
+                                        for w in mon.warnings())))
+    return 1 if hit else 0

@@ -1,0 +1,267 @@
+"""The argparse tree of every command: options, their checks (a bad value is a usage error,
+one line, exit 2), help pages and examples. Nothing here reads a file or imports the library
+beyond the version."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from .. import __version__
+from .common import FAIL_ON, PROG
+
+
+class Usage(Exception):
+    """A usage error: one line (the program and the message), exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> Any:  # usage errors: one line, exit 2
+        raise Usage(f"{self.prog}: {message}")
+
+
+def _fmt(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="output format (default: text)")
+
+
+def _sub(sp: Any, name: str, help_: str, example: str) -> argparse.ArgumentParser:
+    p: argparse.ArgumentParser = sp.add_parser(
+        name, help=help_.replace("%", "%%"), description=help_,   # help is %-formatted
+        epilog=f"example:\n  {example}",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    return p
+
+
+def _fleet_args(q: argparse.ArgumentParser) -> None:
+    q.add_argument("--registry", metavar="ENGINES.yaml",
+                   help="engine_id -> model and knowledge base (default: the shipped ones)")
+    q.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask scheduler (default: a local cluster, one worker per "
+                        "core)")
+    q.add_argument("--workers", type=_count, default=None, metavar="N",
+                   help="workers of the local cluster (default: the number of cores)")
+    _fmt(q)
+
+
+def _count(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, got {text!r}") \
+            from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, got {text}")
+    return v
+
+
+def _probability(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
+    if not 0.0 < v < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text}")
+    return v
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not v > 0 or v != v or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
+    return v
+
+
+def _fail_on(text: str) -> list[str]:
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    bad = [t for t in items if t not in FAIL_ON]
+    if bad or not items:
+        raise argparse.ArgumentTypeError(f"expected one or more of {', '.join(FAIL_ON)} "
+                                         f"(comma-separated), got {text!r}")
+    return items
+
+
+def _diagnoser_args(q: argparse.ArgumentParser, when: str) -> None:
+    q.add_argument("--model", metavar="MODEL.yaml", help="model file (default: shipped)")
+    q.add_argument("--kb", metavar="KB.yaml", help="knowledge base (default: shipped)")
+    q.add_argument("--threshold", type=_probability, default=0.5,
+                   help="status is 'fault' when p_no_fault is below this (default 0.5)")
+    q.add_argument("--fail-on", type=_fail_on, action="append", default=[], metavar="WHAT",
+                   help=f"exit 1 when {when}: {', '.join(FAIL_ON)} (comma-separated or "
+                        "repeated)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``fdi-expert`` and its subcommands."""
+    p = _Parser(prog=PROG, description="Diagnostic expert system for the fuel injection system "
+                "of marine Diesel engines.",
+                epilog="example:\n  fdi-expert diagnose shipped:examples/snapshot.json\n\n"
+                       "Shipped files (model, knowledge base, scenarios, campaigns, examples) "
+                       "are reached\nwith the 'shipped:' prefix from any directory.",
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    sp = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sp.required = True
+
+    q = _sub(sp, "identify", "fit the model constants, the grey-box correction and the residual "
+             "uncertainty to healthy data",
+             "fdi-expert identify bench.csv --out models/my-engine.yaml")
+    q.add_argument("csv", metavar="HEALTHY.csv")
+    q.add_argument("--out", required=True, metavar="MODEL.yaml")
+    q.add_argument("--prior", metavar="MODEL.yaml",
+                   help="model whose fixed constants and anchors are used (default: shipped)")
+    q.add_argument("--name", default=None, help="name recorded in the model file")
+    q.add_argument("--no-correction", action="store_true",
+                   help="the physical model alone, without the grey-box correction")
+    _fmt(q)
+
+    q = _sub(sp, "simulate", "simulate a scenario (profile, faults, noise, lag) to a CSV series",
+             "fdi-expert simulate shipped:scenarios/paper-bench.yaml --out bench.csv")
+    q.add_argument("scenario", metavar="SCENARIO.yaml")
+    q.add_argument("--out", required=True, metavar="SERIES.csv")
+    q.add_argument("--model", metavar="MODEL.yaml")
+    q.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    q.add_argument("--truth", action="store_true",
+                   help="add a 'true_fault' column (ignored by monitor, used by evaluations)")
+
+    q = _sub(sp, "signatures", "the fault -> symptom table of the paper's ±1 % variations",
+             "fdi-expert signatures --format json")
+    q.add_argument("--model", metavar="MODEL.yaml")
+    _fmt(q)
+
+    q = _sub(sp, "diagnose", "rank the faults F1-F6 for each snapshot",
+             "fdi-expert diagnose shipped:examples/snapshot.json")
+    q.add_argument("snapshot", metavar="SNAPSHOT.json", help="a JSON object or array ('-': stdin)")
+    _diagnoser_args(q, "a snapshot has that status (or a sensor problem)")
+    q.add_argument("--observe", action="append", default=[], metavar="CHECK=OUTCOME",
+                   help="the outcome of a check made on the engine (repeatable), e.g. "
+                        "leak_inspection=not_found; see 'fdi-expert kb checks'")
+    q.add_argument("--verbose", action="store_true",
+                   help="for an array, the full report of every snapshot after the summary")
+    _fmt(q)
+
+    q = _sub(sp, "troubleshoot", "from a diagnosis to a confirmed fault: the next best check, "
+             "its outcome, the updated ranking, until one fault passes --stop-at",
+             "fdi-expert troubleshoot shipped:examples/snapshot.json")
+    q.add_argument("snapshot", metavar="SNAPSHOT.json", help="one snapshot (a JSON object)")
+    _diagnoser_args(q, "the session ends without a conclusion")
+    q.add_argument("--observe", action="append", default=[], metavar="CHECK=OUTCOME",
+                   help="outcomes already known (repeatable)")
+    q.add_argument("--stop-at", type=_probability, default=0.95, metavar="P",
+                   help="stop when one hypothesis passes this probability (default 0.95)")
+    _fmt(q)
+
+    q = _sub(sp, "monitor", "diagnose a time series with persistence; one result row per input "
+             "row (a file of any size, a live pipe '-' or a CAN bus)",
+             "fdi-expert monitor bench.csv --out results.csv --plot results.png")
+    q.add_argument("series", metavar="SERIES.csv", nargs="?", default=None,
+                   help="a CSV file, '-' for rows arriving on standard input")
+    q.add_argument("--can", metavar="INTERFACE:CHANNEL",
+                   help="listen to a J1939 CAN bus instead (python-can, listen-only), e.g. "
+                        "socketcan:can0, or udp_multicast:239.74.163.2 to try it without hardware")
+    q.add_argument("--out", metavar="RESULTS.csv",
+                   help="results file (default: standard output, CSV)")
+    q.add_argument("--plot", metavar="FIG.png", help="evidence and posteriors over time")
+    q.add_argument("--state", metavar="STATE.json",
+                   help="save the monitor's state here (atomically) and resume from it")
+    q.add_argument("--state-every", type=_positive, default=10.0, metavar="S",
+                   help="seconds between state saves (default 10)")
+    q.add_argument("--period", type=_positive, default=None, metavar="S",
+                   help="with --can: the row period in seconds (default 1)")
+    q.add_argument("--idle-exit", type=_positive, default=None, metavar="S",
+                   help="with --can: end cleanly once the bus has been quiet for S seconds "
+                        "(default: listen until interrupted)")
+    _diagnoser_args(q, "an episode of that kind occurs (indeterminate: any such row)")
+    q.add_argument("--no-progress", action="store_true", help="no progress on stderr")
+    _fmt(q)
+
+    q = _sub(sp, "report", "a self-contained HTML report of a monitor's results (status "
+             "timeline, evidence and posteriors, episodes with their evidence and next checks)",
+             "fdi-expert report results.csv --html report.html")
+    q.add_argument("results", metavar="RESULTS.csv", help="results of 'fdi-expert monitor' "
+                   "(CSV or Parquet)")
+    q.add_argument("--html", required=True, metavar="REPORT.html", help="the report to write")
+    q.add_argument("--model", metavar="MODEL.yaml", help="model file (default: shipped)")
+    q.add_argument("--kb", metavar="KB.yaml", help="knowledge base the monitor used (default: "
+                   "shipped): fault names and checks")
+    q.add_argument("--title", help="the report's title (default: from the file name)")
+
+    q = _sub(sp, "j1939", "SAE J1939 CAN logs", "fdi-expert j1939 decode engine.log --out "
+             "series.csv")
+    jsp = q.add_subparsers(dest="j1939_command", metavar="J1939_COMMAND", parser_class=_Parser)
+    jsp.required = True
+    q = _sub(jsp, "decode", "decode a candump -l / ASC / BLF log into a CSV series (one column "
+             "per channel, edge units)", "fdi-expert j1939 decode engine.log --out series.csv")
+    q.add_argument("log", metavar="LOG")
+    q.add_argument("--out", required=True, metavar="SERIES.csv")
+    q.add_argument("--period", type=_positive, default=1.0, metavar="S",
+                   help="row period in seconds (default 1)")
+    q.add_argument("--source-address", type=lambda s: int(s, 0), default=None, metavar="SA",
+                   help="keep only frames from this source address (default: the first seen)")
+
+    q = _sub(sp, "evaluate", "Monte-Carlo campaign through the full pipeline: detection, false "
+             "alarms, isolation, confusion, delays, long healthy runs",
+             "fdi-expert evaluate shipped:campaigns/default.yaml --compare my-edited-kb.yaml")
+    q.add_argument("campaign", metavar="CAMPAIGN.yaml")
+    q.add_argument("--model", metavar="MODEL.yaml", help="reference model (default: shipped)")
+    q.add_argument("--kb", metavar="KB.yaml",
+                   help="a knowledge base, or an expert layer (built over each engine's "
+                        "model, as kb build --model does)")
+    q.add_argument("--compare", metavar="KB2.yaml",
+                   help="run the same campaign with this knowledge base or expert layer and "
+                        "show the changes")
+    _fmt(q)
+
+    fl = _sub(sp, "fleet", "many engines' history (Parquet, hive layout) on a Dask cluster",
+              "fdi-expert fleet monitor history/ --registry engines.yaml --out results/")
+    fsp = fl.add_subparsers(dest="fleet_command", metavar="FLEET_COMMAND", parser_class=_Parser)
+    fsp.required = True
+    q = _sub(fsp, "monitor", "monitor every engine of HISTORY/engine_id=<id>/day=<YYYY-MM-DD>/"
+             "*.parquet, each with its registry model and knowledge base; results in the same "
+             "layout", "fdi-expert fleet monitor history/ --registry engines.yaml --out results/")
+    q.add_argument("history", metavar="HISTORY/")
+    q.add_argument("--out", required=True, metavar="RESULTS/")
+    _fleet_args(q)
+    q = _sub(fsp, "backtest", "the history run with an edited knowledge base and with the "
+             "current one: the episodes gained, lost and changed, per engine",
+             "fdi-expert fleet backtest history/ --kb edited.yaml --against knowledge/injection.yaml")
+    q.add_argument("history", metavar="HISTORY/")
+    q.add_argument("--kb", required=True, metavar="NEW.yaml", help="the edited knowledge base")
+    q.add_argument("--against", metavar="OLD.yaml",
+                   help="the base to compare with (default: each engine's, from the registry)")
+    _fleet_args(q)
+
+    kb = _sub(sp, "kb", "build and check knowledge bases",
+              "fdi-expert kb check knowledge/injection.yaml")
+    ksp = kb.add_subparsers(dest="kb_command", metavar="KB_COMMAND", parser_class=_Parser)
+    ksp.required = True
+    q = _sub(ksp, "build", "signature table + expert layer -> knowledge base",
+             "fdi-expert kb build --out knowledge/injection.yaml")
+    q.add_argument("--model", metavar="MODEL.yaml")
+    q.add_argument("--expert", metavar="EXPERT.yaml",
+                   help="hand-written layer merged over the simulated one (default: shipped)")
+    q.add_argument("--out", required=True, metavar="KB.yaml")
+    q = _sub(ksp, "check", "validate a knowledge base or an expert layer; errors name file, line "
+             "and key path", "fdi-expert kb check knowledge/expert.yaml")
+    q.add_argument("kb", metavar="KB.yaml")
+    q.add_argument("--model", metavar="MODEL.yaml",
+                   help="for an expert layer: the model it is built over (default: shipped)")
+    q = _sub(ksp, "schema", "print the JSON Schema of knowledge base files (for editors)",
+             "fdi-expert kb schema --expert > expert.schema.json")
+    q.add_argument("--expert", action="store_true", help="the schema of an expert layer")
+    q = _sub(ksp, "isolability", "detectability and isolability matrices, ambiguity groups, "
+             "and which candidate sensor would split each group",
+             "fdi-expert kb isolability knowledge/injection.yaml")
+    q.add_argument("kb", metavar="KB.yaml", nargs="?", default=None,
+                   help="knowledge base (default: shipped)")
+    _fmt(q)
+    q = _sub(ksp, "compile", "build the Bayesian network with pgmpy, check it, export BIF/XMLBIF",
+             "fdi-expert kb compile knowledge/injection.yaml --bif injection.bif")
+    q.add_argument("kb", metavar="KB.yaml", nargs="?", default=None,
+                   help="knowledge base (default: shipped)")
+    q.add_argument("--bif", metavar="FILE.bif")
+    q.add_argument("--xmlbif", metavar="FILE.xml")
+    return p

@@ -1,0 +1,26 @@
+"""``report``: a self-contained HTML report of a monitor's results."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+from .common import PROG, resolve
+
+
+def cmd_report(a: Any) -> int:
+    from ..core.files import check_output
+    from ..diagnosis import load_diagnoser
+    from ..report.html import read_results, write_html
+
+    src = resolve(a.results)
+    assert src is not None
+    check_output(a.html, option="--html", inputs=(src,), suffixes=(".html", ".htm"))
+    results = read_results(src)
+    dx = load_diagnoser(model=resolve(a.model), kb=resolve(a.kb))
+    write_html(results, a.html, dx=dx, threshold_z=dx.kb.membership["threshold_z"],
+               title=a.title or "")
+    r = results.result
+    print(f"{PROG}: wrote {a.html} ({len(r):,} rows, {len(r.episodes)} episode(s))",
+          file=sys.stderr)
+    return 0
