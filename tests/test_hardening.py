@@ -342,6 +342,42 @@ def test_also_no_reference_outside_the_repository():
             "docs/interfaces.md", "") and "engine-facts.md" not in text, f
 
 
+# -- house issue #23: rooms with one job ------------------------------------------------------
+
+def _private_imports(path, package="fdi_expert"):
+    """(line, 'from MODULE import NAME') of every import of a private name (``_x``, not a dunder
+    such as ``__version__``) from a module of the package, relative or absolute."""
+    import ast
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+        if not isinstance(node, ast.ImportFrom) or node.module == "__future__":
+            continue
+        module = node.module or ""
+        if node.level == 0 and module != package and not module.startswith(package + "."):
+            continue
+        for alias in node.names:
+            name = alias.name
+            if name.startswith("_") and not (name.startswith("__") and name.endswith("__")):
+                found.append((node.lineno, f"from {'.' * node.level}{module} import {name}"))
+    return found
+
+
+def test_no_module_imports_a_private_name_of_another(tmp_path):
+    from pathlib import Path
+    package = Path(__file__).resolve().parents[1] / "fdi_expert"
+    bad = [f"{p.relative_to(package.parent)}:{line}: {what}"
+           for p in sorted(package.rglob("*.py")) for line, what in _private_imports(p)]
+    assert bad == [], "\n".join(bad)
+    # the check sees what it is for: relative and absolute imports, not dunders or other packages
+    probe = tmp_path / "probe.py"
+    probe.write_text("from __future__ import annotations\nfrom . import __version__\n"
+                     "from .series import _Header, Series\nfrom ..io.series import _numeric\n"
+                     "from fdi_expert.cli import _main\nfrom os import _exit\n")
+    assert [w for _, w in _private_imports(probe)] == [
+        "from .series import _Header", "from ..io.series import _numeric",
+        "from fdi_expert.cli import _main"]
+
+
 # -- done when: mypy is clean -----------------------------------------------------------------
 
 def test_mypy_is_clean_on_the_package():

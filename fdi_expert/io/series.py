@@ -115,7 +115,8 @@ class ChunkConverter:
         if lines is None:
             lines = 2 + self.rows_before + np.arange(len(df))
         df.columns = [str(c).strip() for c in df.columns]
-        channels = {ch: _numeric(df[ch], src, ch, lines) for ch in df.columns if ch in MEASURED}
+        channels = {ch: column_numbers(df[ch], src, ch, lines) for ch in df.columns
+                    if ch in MEASURED}
         n = len(df)
         time_text = None
         if self.h.has_time:
@@ -276,7 +277,7 @@ class CsvReader(CheckedReader):
         src = self.header.source
         try:
             # numbers parsed by pandas' C reader; a column it cannot parse as numbers stays text
-            # and goes through _numeric, which names the bad line
+            # and goes through column_numbers, which names the bad line
             # blank lines are kept (as empty rows, then dropped) so that every message names
             # the line of the file
             with pd.read_csv(self.path, skipinitialspace=True, engine="c",
@@ -366,7 +367,9 @@ def concat_series(parts: list[Series], source: str) -> Series:
                   else np.concatenate([t for t in text if t is not None]))
 
 
-def _numeric(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarray:
+def column_numbers(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarray:
+    """A column read from a file as float64 (an empty cell, NaN or infinity: not measured); a
+    cell that is not a number is an error naming its file line (``lines``, one per row)."""
     import pandas as pd
 
     if col.dtype.kind in "fiu":                         # parsed by the C reader already

@@ -204,7 +204,9 @@ def _variant_id(v: Node, seen: dict[str, Node]) -> str:
     return vid
 
 
-def _check_unique(items: list[Node], what: str) -> None:
+def check_unique(items: list[Node], what: str) -> None:
+    """Refuse two entries with one ``id`` (faults, checks, candidate sensors): the error names
+    the second and where the first is."""
     seen: dict[str, Node] = {}
     for it in items:
         i = it.text("id")
@@ -215,7 +217,7 @@ def _check_unique(items: list[Node], what: str) -> None:
 
 def read_candidates(root: Node, fault_ids: set[str]) -> tuple[CandidateSensor, ...]:
     items = root.list("candidate_sensors", default=[])
-    _check_unique(items, "candidate sensor")
+    check_unique(items, "candidate sensor")
     out = []
     for c in items:
         c.mapping(_CANDIDATE, required=("id",))
@@ -259,7 +261,7 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
     channels = tuple(chans)
     false_alarm, membership = _false_alarm(root, channels), _membership(root)
     faults_n = root.list("faults", min_items=1)
-    _check_unique(faults_n, "fault")
+    check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}
     faults = []
     for f in faults_n:
@@ -325,7 +327,7 @@ def check_expert(data: Any, *, path: str, known_faults: dict[str, set[str]] | No
     _false_alarm(root, channels)
     _membership(root)
     faults_n = root.list("faults", default=[])
-    _check_unique(faults_n, "fault")
+    check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}
     ids = set(known)
     kinds = {fid: "engine" for fid in known}

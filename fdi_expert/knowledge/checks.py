@@ -75,9 +75,9 @@ def read_checks(root: Node, *, fault_ids: dict[str, str], variant_ids: dict[str,
     to its fault. ``complete`` (a built knowledge base): every hypothesis must get a likelihood
     row (through its variant, its fault or ``default``).
     """
-    from .base import _check_unique, read_provenance
+    from .base import check_unique, read_provenance
     items = root.list("checks", default=[])
-    _check_unique(items, "check")
+    check_unique(items, "check")
     out = []
     for c in items:
         c.mapping(_CHECK, required=tuple(sorted(_CHECK)))

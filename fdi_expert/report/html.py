@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..monitor.result import Episode, MonitorResult, format_time
-from .text import _settled
+from .text import already_settled
 
 STATUS_COLOURS = {"normal": "#4daf4a", "fault": "#e41a1c", "anomaly": "#377eb8",
                   "indeterminate": "#bdbdbd"}
@@ -98,11 +98,11 @@ def read_results(path: str | Path) -> Results:
         i = int(np.flatnonzero(~np.isfinite(t))[0])
         raise InputError(f"{src}:{i + 2}: time is not a number")
 
-    from ..io.series import _numeric
+    from ..io.series import column_numbers
     lines = 2 + np.arange(len(df))
 
     def numbers(col: str) -> np.ndarray:
-        return _numeric(df[col], src, col, lines)
+        return column_numbers(df[col], src, col, lines)
 
     pcols = [c for c in df.columns if c.startswith("p_") and c != "p_no_fault"]
     faults = tuple(c[2:] for c in pcols if re.fullmatch(r"p_F\d+", c))
@@ -332,7 +332,7 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
                 f"<li><b>{esc(a.check.name)}</b> [{esc(a.id)}], {a.check.minutes:g} min"
                 f"{', engine stopped' if a.check.engine_stopped else ''}: "
                 + (f"settles it with probability {a.p_settles:.2f}; "
-                   if a.p_settles >= 0.005 and not _settled(a) else "")
+                   if a.p_settles >= 0.005 and not already_settled(a) else "")
                 + "; ".join(f"{esc(o.outcome)} (p {o.probability:.2f}) leaves "
                             f"{esc('no fault' if o.leading == 'no_fault' else o.leading)} "
                             f"{o.leading_probability:.2f}" for o in a.outcomes)

@@ -110,7 +110,7 @@ def _lead(o: Any) -> str:
     return f"{who} {o.leading_probability:.2f}"
 
 
-def _settled(a: Any, at: float = 0.95) -> bool:
+def already_settled(a: Any, at: float = 0.95) -> bool:
     """Every outcome leaves the same hypothesis in front, and it is already above ``at`` (its
     probability now is the outcomes' weighted mean): the check would not settle anything."""
     leads = {o.leading for o in a.outcomes}
@@ -131,7 +131,7 @@ def format_checks(d: Any, *, more: int = 2, advice: Sequence[Any] | None = None)
     c = a.check
     lines += ["", f"Next check: {c.name} [{c.id}], {_cost(c)}",
               (f"  either outcome leaves {_lead(a.outcomes[0]).rsplit(' ', 1)[0]} in front"
-               if _settled(a) else f"  settles it with probability {a.p_settles:.2f}")
+               if already_settled(a) else f"  settles it with probability {a.p_settles:.2f}")
               + f" (expected gain {a.expected_gain_bits:.2f} bits, "
                 f"{a.gain_per_minute:.3f} bits/min)",
               "  if " + "; if ".join(f"{o.outcome} (p {o.probability:.2f}): {_lead(o)}"
