@@ -41,7 +41,24 @@ NOTHING_TO_COMPARE = ("no channel the model estimates was measured (or valid): n
 def input_warnings(out: Evaluation, i: int, snap: Snapshot, model: ModelFile) -> list[str]:
     """The warnings of row ``i`` about its inputs and operating point: why no residual could be
     formed, or the notes of a degraded diagnosis (charge-air fallback, outside the identified
-    envelope, no estimated channel measured)."""
+    envelope, no estimated channel measured).
+
+    Parameters
+    ----------
+    out : Evaluation
+        The batch result the row belongs to (input masks, reason codes, distances).
+    i : int
+        The row.
+    snap : Snapshot
+        The row's measurements, as given.
+    model : ModelFile
+        The model's file: its operating range and charge-air fallback.
+
+    Returns
+    -------
+    list of str
+        One warning why there is no diagnosis, or the notes of a degraded one (maybe none).
+    """
     m = snap.measurements
     rng = model.operating_range
     if not out.ok_inputs[i]:
@@ -77,14 +94,27 @@ def input_warnings(out: Evaluation, i: int, snap: Snapshot, model: ModelFile) ->
 
 
 def unexplained_text(unexplained: Sequence[Unexplained]) -> str:
-    """'engine_power decrease (z = -32.3), ...'."""
+    """The unexplained channels in a phrase: ``'engine_power decrease (z = -32.3), ...'``."""
     return ", ".join(f"{u.channel} {u.direction} (z = {u.z:+.1f})" for u in unexplained)
 
 
 def hypothesis_warnings(sensors: Sequence[RankedFault], conditions: Sequence[RankedFault],
                         unexplained: Sequence[Unexplained]) -> list[str]:
-    """The warnings of what is not an engine fault: each sensor problem and change of operating
-    conditions at probability 0.5 or more, then an unexplained anomaly."""
+    """The warnings of what is not an engine fault.
+
+    Parameters
+    ----------
+    sensors, conditions : sequence of RankedFault
+        The sensor problems and changes of operating conditions that were ranked; those at
+        probability 0.5 or more are named.
+    unexplained : sequence of Unexplained
+        Strong residuals the leading hypothesis does not explain.
+
+    Returns
+    -------
+    list of str
+        The sensor problems, the changed conditions, then the unexplained anomaly.
+    """
     warnings = []
     for r in sensors:
         if r.probability >= 0.5:
@@ -104,9 +134,26 @@ def hypothesis_warnings(sensors: Sequence[RankedFault], conditions: Sequence[Ran
 
 def why_fault(top: Sequence[RankedFault], kb: KnowledgeBase, activation: Mapping[str, float],
               symptoms: Mapping[str, Mapping[str, float]]) -> list[str]:
-    """For each of the most probable faults ``top``: how strongly its fuzzy rule fired
-    (``activation``, by variant id) and which of its symptoms support or contradict it
-    (``symptoms``: channel -> membership of decrease, normal, increase)."""
+    """How the evidence bears on each of the most probable faults.
+
+    Parameters
+    ----------
+    top : sequence of RankedFault
+        The faults to explain (the diagnosis takes its first two).
+    kb : KnowledgeBase
+        Their variants and symptoms.
+    activation : mapping of str to float
+        The fuzzy rule activation of every variant, by variant id (NaN: not computable).
+    symptoms : mapping of str to mapping of str to float
+        Channel -> membership of ``decrease``, ``normal`` and ``increase``; a channel not in
+        it is unobserved.
+
+    Returns
+    -------
+    list of str
+        Per fault, its rule's activation, then each symptom that supports it, contradicts it,
+        or (a strong one) weighs against it by staying normal.
+    """
     lines = []
     for r in top:
         v = next(v for v in kb.fault(r.fault).variants if v.detail == r.detail)
@@ -135,9 +182,27 @@ def why_fault(top: Sequence[RankedFault], kb: KnowledgeBase, activation: Mapping
 
 def explanation(status: str, fault_lines: Sequence[str], unexplained: Sequence[Unexplained], *,
                 common_mode: float, limit: float) -> tuple[str, ...]:
-    """The explanation of a diagnosis: ``fault_lines`` (:func:`why_fault`) for a fault, the
-    no-fault line for a normal status, then the unexplained channels and what the common mode
-    of ``common_mode`` sigma was read as (input noise up to ``limit`` sigma)."""
+    """The explanation of a diagnosis, by status.
+
+    Parameters
+    ----------
+    status : str
+        One of :data:`fdi_expert.diagnosis.STATUSES`.
+    fault_lines : sequence of str
+        :func:`why_fault` of the leading faults, used when ``status`` is ``fault``.
+    unexplained : sequence of Unexplained
+        Strong residuals the leading hypothesis does not explain.
+    common_mode : float
+        How far power and temperatures moved together, in sigma (0 when indeterminate).
+    limit : float
+        The common mode that input noise explains, in sigma.
+
+    Returns
+    -------
+    tuple of str
+        The fault lines (or the no-fault line), the unexplained channels, then what the
+        common mode was read as (when it is 1 sigma or more).
+    """
     expl: list[str] = []
     if status == "fault":
         expl = list(fault_lines)

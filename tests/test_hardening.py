@@ -378,6 +378,15 @@ def test_no_module_imports_a_private_name_of_another(tmp_path):
         "from fdi_expert.cli import _main"]
 
 
+def test_the_library_and_the_monitor_load_no_series_adapter():
+    """The model, knowledge, diagnosis and monitor layers take what they share with the adapters
+    from fdi_expert.core; the monitor's driver opens an adapter only when it runs one."""
+    code = ("import sys, fdi_expert, fdi_expert.monitor.driver, fdi_expert.cli\n"
+            "print(sorted(m for m in sys.modules if m.startswith('fdi_expert.io.')))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert p.stdout.split() == ["['fdi_expert.io.snapshot']"], p.stdout
+
+
 # -- done when: mypy is clean -----------------------------------------------------------------
 
 def test_mypy_is_clean_on_the_package():

@@ -22,6 +22,7 @@ def _matches(results: list[Any], fail: set[str]) -> bool:
 
 
 def cmd_diagnose(a: Any) -> int:
+    """``fdi-expert diagnose``: rank the faults of each snapshot; 1 when ``--fail-on`` matches."""
     from ..core.jsonout import dumps
     from ..io.snapshot import read_snapshots
     from ..report.text import format_diagnosis, format_summary
@@ -44,6 +45,8 @@ def cmd_diagnose(a: Any) -> int:
 
 
 def cmd_troubleshoot(a: Any) -> int:
+    """``fdi-expert troubleshoot``: the check-by-check dialogue on standard input; 1 when
+    ``--fail-on`` is given and it ends without a conclusion."""
     from ..core.jsonout import dumps
     from ..io.snapshot import read_snapshots
     from ..report.text import format_checks, format_diagnosis

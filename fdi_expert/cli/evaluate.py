@@ -9,6 +9,7 @@ from .common import print_out, resolve, warn
 
 
 def cmd_evaluate(a: Any) -> int:
+    """``fdi-expert evaluate``: the campaign's report, or two knowledge bases compared on it."""
     from ..core.jsonout import dumps
     from ..evaluate import format_report, load_campaign, run_campaign
     from ..knowledge.base import load_kb

@@ -17,6 +17,7 @@ def _fleet_progress(p: dict[str, Any]) -> None:
 
 
 def cmd_fleet(a: Any) -> int:
+    """``fdi-expert fleet monitor|backtest``; 2 when an engine failed."""
     require("fleet", what=f"{PROG} fleet {a.fleet_command}")
     from ..core.jsonout import dumps
     from ..fleet import fleet_backtest, fleet_monitor

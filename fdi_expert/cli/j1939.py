@@ -11,6 +11,7 @@ from .common import PROG, SERIES_SUFFIXES, resolve, warn
 
 
 def cmd_j1939(a: Any) -> int:
+    """``fdi-expert j1939 decode``: a CAN log to a series; its warnings after the work."""
     require("can", what=f"{PROG} j1939 decode")
     from ..core.files import check_output
     from ..io.j1939 import decode_log

@@ -108,5 +108,6 @@ def _kb_build(a: Any) -> int:
 
 
 def cmd_kb(a: Any) -> int:
+    """``fdi-expert kb ...``: the knowledge-base command named by ``kb_command``."""
     return {"check": _kb_check, "schema": _kb_schema, "isolability": _kb_isolability,
             "compile": _kb_compile, "build": _kb_build}[a.kb_command](a)

@@ -10,6 +10,7 @@ from .common import PROG, SERIES_SUFFIXES, YAML_SUFFIXES, print_out, resolve, wa
 
 
 def cmd_identify(a: Any) -> int:
+    """``fdi-expert identify``: fit a model file to healthy data; 0 when written."""
     from ..core.files import atomic_write_text, check_output, sha256_file
     from ..core.jsonout import dumps
     from ..io.series import read_series
@@ -43,6 +44,7 @@ def cmd_identify(a: Any) -> int:
 
 
 def cmd_simulate(a: Any) -> int:
+    """``fdi-expert simulate``: a scenario to a CSV or Parquet series."""
     import numpy as np
 
     from ..channels import PAPER_SENSORS
@@ -73,6 +75,7 @@ def cmd_simulate(a: Any) -> int:
 
 
 def cmd_signatures(a: Any) -> int:
+    """``fdi-expert signatures``: the fault -> symptom table of the model."""
     from ..core.jsonout import dumps
     from ..model import load_engine
     from ..signatures import format_table, signature_table

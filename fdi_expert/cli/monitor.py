@@ -36,6 +36,8 @@ def progress_bar(enabled: bool) -> Callable[[int, bool], None]:
 
 
 def cmd_monitor(a: Any) -> int:
+    """``fdi-expert monitor``: the options checked, the run, its warnings, plot and summary;
+    1 when ``--fail-on`` matches an episode, an indeterminate row or a sensor warning."""
     from ..core.files import check_output
     from ..core.jsonout import dumps
     from ..monitor import Monitor, MonitorResult

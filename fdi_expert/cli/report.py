@@ -9,6 +9,7 @@ from .common import PROG, resolve
 
 
 def cmd_report(a: Any) -> int:
+    """``fdi-expert report``: the HTML report of a monitor's results."""
     from ..core.files import check_output
     from ..diagnosis import load_diagnoser
     from ..report.html import read_results, write_html

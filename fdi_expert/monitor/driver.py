@@ -188,17 +188,46 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
                 on_result: Callable[[MonitorRun, MonitorResult], None] | None = None,
                 progress: Callable[[int, bool], None] | None = None,
                 warn: Callable[[str], None] | None = None) -> MonitorRun:
-    """Run ``mon`` over ``source`` (a CSV or Parquet file, ``-`` for rows arriving on standard
-    input) or the J1939 bus ``can`` (``INTERFACE:CHANNEL``, listen-only; ``period_s`` the row
-    period, default 1 s; ``idle_exit_s`` the quiet time that ends it); returns the run (its
-    summary, episodes and time origin).
+    """Run a monitor over a file, standard input or a J1939 bus, its results written as they
+    are decided and its state saved, however the run ends.
 
-    Results go to ``out`` (CSV or Parquet; None: CSV on standard output); with ``state`` the
-    run is resumable: the state is restored from that file when it exists, saved every
-    ``state_every_s`` seconds of wall clock and at the end, and the results appended.
-    ``on_result(run, result)`` is called for every decided chunk, then ``progress(rows,
-    final)``; ``warn`` gets the input's warnings (default: standard error): at once from a
-    live source, after the run from a file (an error is then the only line).
+    Parameters
+    ----------
+    mon : Monitor
+        The monitor; restored from ``state`` when that file exists.
+    source : str, optional
+        A CSV or Parquet file, or ``-`` for CSV rows arriving on standard input.
+    can : str, optional
+        Instead of ``source``: a J1939 bus, ``INTERFACE:CHANNEL`` (python-can, listen-only).
+    out : str, optional
+        The results file (CSV or Parquet); None: CSV rows on standard output.
+    state : str, optional
+        The state file of a resumable run: the results are then appended (CSV), and cut back
+        to what the state covers on a restart.
+    state_every_s : float
+        Wall-clock seconds between state saves.
+    period_s : float, optional
+        With ``can``: the row period (default 1 s).
+    idle_exit_s : float, optional
+        With ``can``: end once the bus has been quiet this long (default: never).
+    on_result : callable, optional
+        ``on_result(run, result)`` for every decided chunk (status changes, episodes, plots).
+    progress : callable, optional
+        ``progress(rows, final)`` after every chunk, and once more (``final``) at the end.
+    warn : callable, optional
+        Gets the input's warnings (default: standard error): at once from a live source,
+        after the run from a file (an error is then the only line).
+
+    Returns
+    -------
+    MonitorRun
+        The run: its summary, its episodes and the time origin of ISO times.
+
+    Raises
+    ------
+    InputError
+        A damaged state, a state that does not cover ``out``, a bad row (the state saved then
+        covers the rows decided before it).
     """
     warn = warn or _to_stderr
     streaming = source == "-" or can is not None
@@ -274,8 +303,19 @@ def _to_stderr(msg: str) -> None:
 
 def feed_file(run: MonitorRun, source: str, origin: str | None, *,
               warn: Callable[[str], None]) -> None:
-    """A CSV or Parquet file in chunks (times strictly increasing); its header's warnings
-    once, then each chunk's new ones."""
+    """Feed ``run`` a CSV or Parquet file in chunks (times strictly increasing).
+
+    Parameters
+    ----------
+    run : MonitorRun
+        The run to feed.
+    source : str
+        The file.
+    origin : str, optional
+        The ISO time seconds are counted from (a resumed run's).
+    warn : callable
+        Gets the header's warnings once, then each chunk's new ones.
+    """
     from ..io.parquet import open_series
     reader = open_series(source, require_monotonic=True, time_origin=origin)
     for w in reader.header.warnings:
@@ -288,8 +328,23 @@ def feed_file(run: MonitorRun, source: str, origin: str | None, *,
 
 
 def feed_stdin(run: MonitorRun, origin: str | None, *, warn: Callable[[str], None]) -> None:
-    """Rows as they arrive on standard input: every complete line read is decided and written
-    at once."""
+    """Feed ``run`` rows as they arrive on standard input: every complete line read is decided
+    and written at once.
+
+    Parameters
+    ----------
+    run : MonitorRun
+        The run to feed.
+    origin : str, optional
+        The ISO time seconds are counted from (a resumed run's).
+    warn : callable
+        Gets the header's warnings, at once.
+
+    Raises
+    ------
+    InputError
+        No input, a header and no rows, or a bad row (the rows before it are fed first).
+    """
     from ..io.series import LineParser
     fd = sys.stdin.fileno()
     buf = b""
@@ -340,7 +395,20 @@ def feed_stdin(run: MonitorRun, origin: str | None, *, warn: Callable[[str], Non
 
 def feed_bus(run: MonitorRun, can: str, *, period_s: float = 1.0,
              idle_exit_s: float | None = None) -> None:
-    """Rows decoded from a live J1939 bus (listen-only) until interrupted or the bus closes."""
+    """Feed ``run`` rows decoded from a live J1939 bus (listen-only) until interrupted, the bus
+    closes or it has been quiet ``idle_exit_s`` seconds.
+
+    Parameters
+    ----------
+    run : MonitorRun
+        The run to feed.
+    can : str
+        ``INTERFACE:CHANNEL`` (python-can).
+    period_s : float
+        The row period.
+    idle_exit_s : float, optional
+        The quiet time that ends the run (default: never).
+    """
     from ..io.j1939 import CHANNEL_IDS, iter_bus
     for t, row in iter_bus(can, period_s=period_s, idle_exit_s=idle_exit_s):
         run.feed_rows(np.array([t]), {ch: np.array([row.get(ch, np.nan)]) for ch in CHANNEL_IDS})

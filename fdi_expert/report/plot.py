@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")   # also in cli.py (kept light)
+PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")   # also in cli/monitor.py (kept light)
 
 # 11 distinct colours (tab10 has 10: two channels would share one)
 CHANNEL_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
