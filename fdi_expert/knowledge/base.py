@@ -1,7 +1,7 @@
 """The knowledge base: faults, their variants and symptom signatures, priors, provenance.
 
 Two kinds of YAML document are read here, through the one validator
-(:class:`fdi_expert.io.validate.Node`), with the same rules for every entry:
+(:class:`fdi_expert.core.validate.Node`), with the same rules for every entry:
 
 * a **knowledge base** (``kind: fdi-expert-knowledge-base``), what the diagnoser reads, built by
   ``kb build`` from the model's signature table and the expert layer;
@@ -27,11 +27,11 @@ from pathlib import Path
 from typing import Any
 
 from ..channels import CHANNELS, ESTIMATED, MEASURED, N_CYL, describe_known
+from ..core.files import sha256_file
+from ..core.validate import Node
+from ..core.yamlio import load_yaml, to_plain
 from ..errors import KnowledgeBaseError
 from ..faults import CATALOGUE
-from ..io.files import sha256_file
-from ..io.validate import Node
-from ..io.yamlio import load_yaml, to_plain
 from .checks import Check, read_checks
 
 SCHEMA_VERSION = 1
@@ -207,7 +207,9 @@ def _variant_id(v: Node, seen: dict[str, Node]) -> str:
     return vid
 
 
-def _check_unique(items: list[Node], what: str) -> None:
+def check_unique(items: list[Node], what: str) -> None:
+    """Refuse two entries with one ``id`` (faults, checks, candidate sensors): the error names
+    the second and where the first is."""
     seen: dict[str, Node] = {}
     for it in items:
         i = it.text("id")
@@ -218,7 +220,7 @@ def _check_unique(items: list[Node], what: str) -> None:
 
 def read_candidates(root: Node, fault_ids: set[str]) -> tuple[CandidateSensor, ...]:
     items = root.list("candidate_sensors", default=[])
-    _check_unique(items, "candidate sensor")
+    check_unique(items, "candidate sensor")
     out = []
     for c in items:
         c.mapping(_CANDIDATE, required=("id",))
@@ -262,7 +264,7 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
     channels = tuple(chans)
     false_alarm, membership = _false_alarm(root, channels), _membership(root)
     faults_n = root.list("faults", min_items=1)
-    _check_unique(faults_n, "fault")
+    check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}
     faults = []
     for f in faults_n:
@@ -328,7 +330,7 @@ def check_expert(data: Any, *, path: str, known_faults: dict[str, set[str]] | No
     _false_alarm(root, channels)
     _membership(root)
     faults_n = root.list("faults", default=[])
-    _check_unique(faults_n, "fault")
+    check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}
     ids = set(known)
     kinds = {fid: "engine" for fid in known}

@@ -12,9 +12,9 @@ import copy
 import math
 from typing import Any
 
+from ..core.yamlio import LineDict, LineList, dump_yaml, load_yaml
 from ..errors import KnowledgeBaseError
 from ..faults import CATALOGUE, Catalogue, FaultSpec
-from ..io.yamlio import LineDict, LineList, dump_yaml, load_yaml
 from ..model.engine import EngineModel
 from ..signatures import signature_table
 from .base import KIND, SCHEMA_VERSION, KnowledgeBase, check_expert, kb_from_data

@@ -9,12 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from ..channels import CHANNELS, ESTIMATED, INPUTS, TEMPERATURES
+from ..channels import CHANNEL_INDEX, ESTIMATED, INPUTS, TEMPERATURES
 from ..diagnosis import Diagnoser
 from .calibration import MemoryCalibration, calibrate, white_uncertainty
 from .settings import MonitorSettings
-
-CHANNEL_INDEX = {ch: j for j, ch in enumerate(CHANNELS)}
 
 
 @dataclass(frozen=True, slots=True)

@@ -45,9 +45,9 @@ import numpy as np
 
 from ..arrays import columns
 from ..channels import CHANNELS
+from ..core.values import MAX_TIME_S, MIN_STEP_S, numeric_column
 from ..diagnosis import Diagnoser
 from ..errors import InputError
-from ..io.series import MAX_TIME_S, MIN_STEP_S, numeric_column
 from . import memories as M
 from . import stages as S_
 from . import status as St

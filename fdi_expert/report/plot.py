@@ -9,7 +9,7 @@ import numpy as np
 
 from ..faults import CATALOGUE
 
-PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")   # also in cli.py (kept light)
+PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")   # also in cli/monitor.py (kept light)
 
 # 11 distinct colours (tab10 has 10: two channels would share one)
 CHANNEL_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
@@ -100,7 +100,7 @@ def plot(result: Any, path: str | Path, *, threshold_z: float, title: str = "") 
     """Write the monitor's figure to ``path`` (PNG, PDF, SVG or JPEG), atomically."""
     import matplotlib.pyplot as plt
 
-    from ..io.files import atomic_path
+    from ..core.files import atomic_path
     fig = monitor_figure(result, threshold_z=threshold_z, title=title)
     try:
         with atomic_path(path, suffix=Path(path).suffix or ".png") as tmp:
