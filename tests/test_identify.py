@@ -96,7 +96,7 @@ def test_cli_identify_prints_fit_and_writes_model(model, tmp_path, run_cli):
     out = tmp_path / "m.yaml"
     code, stdout, err = run_cli("identify", csv, "--out", out)
     assert code == 0, err
-    assert "held-out rows" in stdout and "engine_power" in stdout
+    assert "held out" in stdout and "operating regions in" in stdout and "engine_power" in stdout
     assert out.exists()
     code, _, err = run_cli("signatures", "--model", out)
     assert code == 0, err

@@ -25,7 +25,8 @@ def cmd_identify(a: Any) -> int:
     s = read_series(src)
     data = {"time": s.time, **s.channels} if s.time_monotonic else dict(s.channels)
     res = identify(data, prior=prior, source=src, sha256=sha256_file(src),
-                   name=a.name or Path(a.out).stem, correct=not a.no_correction)
+                   name=a.name or Path(a.out).stem, correct=not a.no_correction,
+                   shape=a.shape, averaging_s=a.averaging)
     for w in s.warnings:                # after the work: an error stays the only line
         warn(w)
     for w in res.warnings:

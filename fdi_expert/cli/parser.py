@@ -116,6 +116,12 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--name", default=None, help="name recorded in the model file")
     q.add_argument("--no-correction", action="store_true",
                    help="the physical model alone, without the grey-box correction")
+    q.add_argument("--shape", choices=("samples", "logbook", "means"), default=None,
+                   help="what the rows are, when the data cannot tell: repeated samples at "
+                        "steady points, single settled samples (a logbook), or means (a "
+                        "historian); default: recognised from the rows")
+    q.add_argument("--averaging", type=_positive, default=None, metavar="S",
+                   help="each row is a mean over S seconds (a historian's)")
     _fmt(q)
 
     q = _sub(sp, "simulate", "simulate a scenario (profile, faults, noise, lag) to a CSV series",

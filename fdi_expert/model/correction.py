@@ -251,9 +251,8 @@ def fit_correction(inputs: Mapping[str, np.ndarray], residuals: Mapping[str, np.
 
     Returns
     -------
-    (Correction, {channel: (n_rows,) residual after the correction, each region predicted by a
-    fit without it (leave one region out: the residual at an operating point the fit has not
-    seen, for the uncertainty)})
+    (Correction, {channel: (n_rows,) residual after the chosen correction, each region
+    predicted by a fit without it (its cross-validation fold)})
     """
     from sklearn.linear_model import Ridge
     from sklearn.model_selection import GroupKFold
@@ -306,15 +305,6 @@ def fit_correction(inputs: Mapping[str, np.ndarray], residuals: Mapping[str, np.
             continue
         k = int(np.sum(all_powers.sum(axis=1) <= deg))
         coef = _ridge(base[:, :k], r, alpha, Ridge)
-        # leave one region out with the chosen design: the held-out residual of every region
-        loro = np.empty_like(r)
-        for g in np.unique(groups):
-            te = groups == g
-            if te.all():
-                loro[te] = r[te] - np.mean(r)
-                continue
-            loro[te] = r[te] - base[te, :k] @ _ridge(base[~te, :k], r[~te], alpha, Ridge)
-        res = loro
         poly = Polynomial(feats, tuple(map(float, center)), tuple(map(float, scale)),
                           tuple(tuple(int(v) for v in p) for p in all_powers[:k]),
                           tuple(float(c) for c in coef))
@@ -330,3 +320,44 @@ def _ridge(D: np.ndarray, r: np.ndarray, alpha: float, Ridge: Any) -> np.ndarray
         return np.array([float(np.mean(r))])
     m = Ridge(alpha=alpha, fit_intercept=True).fit(D[:, 1:], r)
     return np.r_[float(m.intercept_), m.coef_]
+
+
+def refit_correction(c: Correction, inputs: Mapping[str, np.ndarray],
+                     residuals: Mapping[str, np.ndarray], *, rows: np.ndarray,
+                     lag: Callable[[np.ndarray, str], np.ndarray] | None = None,
+                     lagged: frozenset[str] = frozenset()) -> Correction:
+    """The same designs (features, centre, scale, each channel's monomials and ridge penalty)
+    with their coefficients fitted on ``rows`` only: a cross-validation fold's correction."""
+    from sklearn.linear_model import Ridge
+
+    U = _normalised(c, inputs)
+    out: dict[str, ChannelCorrection] = {}
+    for ch, cc in c.channels.items():
+        D = _design(U, np.asarray(cc.poly.powers, dtype=int).reshape(len(cc.poly.coef), -1))
+        base = lag(D, ch) if lag is not None and ch in lagged else D
+        r = np.asarray(residuals[ch], dtype=float)
+        coef = _ridge(base[rows], r[rows], cc.alpha, Ridge)
+        out[ch] = ChannelCorrection(ch, Polynomial(cc.poly.features, cc.poly.center,
+                                                   cc.poly.scale, cc.poly.powers,
+                                                   tuple(float(v) for v in coef)),
+                                    cc.alpha, cc.rms_before, cc.rms_after)
+    return Correction(c.features, c.center, c.scale, out)
+
+
+def correction_values(c: Correction, inputs: Mapping[str, np.ndarray], *,
+                      lag: Callable[[np.ndarray, str], np.ndarray] | None = None,
+                      lagged: frozenset[str] = frozenset()) -> dict[str, np.ndarray]:
+    """{channel: the correction at every row (N,)}, seen through the thermocouple lag for the
+    ``lagged`` channels (inside the data: no fade)."""
+    U = _normalised(c, inputs)
+    out = {}
+    for ch, cc in c.channels.items():
+        D = _design(U, np.asarray(cc.poly.powers, dtype=int).reshape(len(cc.poly.coef), -1))
+        base = lag(D, ch) if lag is not None and ch in lagged else D
+        out[ch] = base @ np.asarray(cc.poly.coef)
+    return out
+
+
+def _normalised(c: Correction, inputs: Mapping[str, np.ndarray]) -> np.ndarray:
+    X = np.stack([np.asarray(inputs[f], dtype=float) for f in c.features], axis=1)
+    return (X - np.asarray(c.center)) / np.asarray(c.scale)

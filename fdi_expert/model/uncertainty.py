@@ -37,7 +37,8 @@ the identified envelope it grows further with the envelope distance ``d``, ``(1 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -49,6 +50,7 @@ SHAPES: tuple[str, ...] = ("samples", "logbook", "means")
 apart), single settled samples (a logbook: confounded), averaged samples (a historian)."""
 WANDER_TAU_S = 181.0
 WANDER_DEFAULT = 1.9    # K, the temperatures' wander when the data cannot show it
+WANDER_SHARED = 0.6     # ... of which this share of the variance all temperatures share
 
 
 def wander_acf(lag_s: np.ndarray | float, tau_s: float = WANDER_TAU_S) -> np.ndarray:
@@ -92,6 +94,15 @@ class Uncertainty:
     shape: str = "samples"              # of the healthy data: samples | logbook | means
     averaging_s: float = 0.0            # each row a mean over this (means)
     wander_tau_s: float = WANDER_TAU_S
+    wander_shared: float = WANDER_SHARED  # of the temperatures' wander, the share all move by
+
+    def own_wander(self, channel: str) -> float:
+        """The part of a channel's wander that is its own: all the temperatures move by the
+        shared part together, which the knowledge base's change of conditions (C1) explains,
+        so a channel's own healthy spread holds only the rest."""
+        from ..channels import TEMPERATURES
+        w = self.channels[channel].wander if channel in self.channels else 0.0
+        return w * float(np.sqrt(1.0 - self.wander_shared)) if channel in TEMPERATURES else w
 
     def submatrices(self, channels: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
         """(corr_fast, corr_slow) on ``channels`` (identity where a channel is not known)."""
@@ -215,7 +226,8 @@ def measure(residuals: Mapping[str, np.ndarray], *, groups: np.ndarray,
     slow_var = (1.0 - w) * slow_var + w * prior_var
     growth = np.sqrt((1.0 - w) * growth ** 2 + w * prior_var)
     chan_u = {c: ChannelUncertainty(float(np.sqrt(fast_var[j])), float(np.sqrt(slow_var[j])),
-                                    tuple(round(v, 4) for v in acf[j]), float(growth[j]))
+                                    tuple(round(v, 4) for v in acf[j]), float(growth[j]),
+                                    wander=default_wander(c))
               for j, c in enumerate(chans)}
     corr_fast = _corr(fast)
     corr_slow = _corr(means) if n_groups >= 3 else np.eye(len(chans))
@@ -240,3 +252,103 @@ def total_correlation(u: Uncertainty, channels: Sequence[str]) -> tuple[np.ndarr
     cov = Rf * np.outer(f, f) + Rs * np.outer(s, s)
     sd = np.sqrt(np.diag(cov))
     return sd, cov / np.outer(sd, sd)
+
+
+WANDER_MIN_STRETCH_S = 600.0       # a stretch this long at one point shows the wander
+WANDER_MIN_TOTAL_S = 3600.0        # ... and this much of them in all measures it
+WANDER_BLOCK_S = 30.0
+
+
+def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
+                   groups: np.ndarray, tau_s: float = WANDER_TAU_S
+                   ) -> tuple[dict[str, float], float] | None:
+    """The wander's std per channel, from the steady stretches of the held-out residuals (runs
+    of consecutive rows in one operating region, at least :data:`WANDER_MIN_STRETCH_S` long):
+    the variance of their 30-s means about each stretch's mean, divided by the share of the
+    wander's variance a stretch of that length keeps once its mean is removed (the wander's
+    autocorrelation :func:`wander_acf`); and the share of it the temperatures move by together
+    (the mean correlation of their 30-s means). None when the stretches add up to less than
+    :data:`WANDER_MIN_TOTAL_S`: the data cannot show it."""
+    from ..channels import TEMPERATURES
+    t = np.asarray(time, dtype=float)
+    n = t.size
+    if n < 3:
+        return None
+    period = float(np.median(np.diff(t)))
+    cut = np.r_[True, (np.diff(t) > 1.5 * period) | (groups[1:] != groups[:-1])]
+    ids = np.cumsum(cut) - 1
+    m = max(int(round(WANDER_BLOCK_S / period)), 1)
+    num = {ch: 0.0 for ch in residuals}
+    den = 0.0
+    total = 0.0
+    temps = [ch for ch in residuals if ch in TEMPERATURES]
+    devs: list[np.ndarray] = []
+    for s in np.unique(ids):
+        rows = np.flatnonzero(ids == s)
+        T = float(t[rows[-1]] - t[rows[0]] + period)
+        nb = rows.size // m
+        if T < WANDER_MIN_STRETCH_S or nb < 4:
+            continue
+        lags = np.abs(np.arange(nb)[:, None] - np.arange(nb)[None, :]) * m * period
+        keep = 1.0 - float(np.mean(wander_acf(lags, tau_s)))    # of the variance, mean removed
+        if keep <= 0.05:
+            continue
+        blocks = {}
+        for ch, r in residuals.items():
+            x = np.asarray(r, dtype=float)[rows[:nb * m]].reshape(nb, m)
+            b = np.nanmean(x, axis=1)
+            blocks[ch] = b - np.nanmean(b)
+            b = b[np.isfinite(b)]
+            if b.size >= 4:
+                num[ch] += float(np.var(b)) * T
+        if len(temps) >= 2:
+            devs.append(np.stack([blocks[ch] for ch in temps], axis=1))
+        den += keep * T
+        total += T
+    if total < WANDER_MIN_TOTAL_S or den <= 0:
+        return None
+    shared = WANDER_SHARED
+    if devs:
+        D = np.vstack(devs)
+        D = D[np.isfinite(D).all(axis=1)]
+        if D.shape[0] >= 10:
+            Cm = np.corrcoef(D, rowvar=False)
+            shared = float(np.clip(np.mean(Cm[~np.eye(len(temps), dtype=bool)]), 0.0, 0.95))
+    return {ch: float(np.sqrt(num[ch] / den)) for ch in residuals}, shared
+
+
+def shaped(u: Uncertainty, shape: Any, *, prior: Any, residuals: Mapping[str, np.ndarray],
+           time: np.ndarray | None, groups: np.ndarray) -> tuple[Uncertainty, dict[str, str]]:
+    """The measured uncertainty as the data's shape lets it be told (``shape`` a
+    :class:`~fdi_expert.model.healthy.DataShape`, ``prior`` the prior model's sensors): with a
+    logbook the noise and the model's error are one total, stored as model error beside the
+    sensors' own noise (``prior.noise_std``), not as noise; with means the noise is that of
+    the means (recorded, so the monitor measures the live noise); the wander measured where
+    long steady stretches show it, else the conservative default. Also returns, per channel,
+    what the data told apart (for ``identify``'s report)."""
+    got = measure_wander(residuals, time=time, groups=groups) if time is not None else None
+    wander, shared = got if got is not None else (None, WANDER_SHARED)
+    chans: dict[str, ChannelUncertainty] = {}
+    told: dict[str, str] = {}
+    for ch, cu in u.channels.items():
+        w_meas = wander is not None and ch in wander
+        w = wander[ch] if w_meas and wander is not None else default_wander(ch)
+        if shape.kind == "logbook":
+            total2 = cu.fast ** 2 + cu.slow ** 2
+            fast = min(float(prior.noise_std.get(ch, cu.fast)), 0.9 * np.sqrt(total2))
+            slow = float(np.sqrt(max(total2 - fast ** 2 - w ** 2, 0.25 * total2)))
+            chans[ch] = replace(cu, fast=fast, slow=slow, acf=(), wander=w,
+                                wander_measured=False, noise_measured=False)
+            told[ch] = "not told apart (one sample per point): all model error"
+            continue
+        chans[ch] = replace(cu, wander=w, wander_measured=w_meas)
+        if shape.kind == "means":
+            told[ch] = (f"model error; the noise of {shape.averaging_s:g}-s means only"
+                        + ("" if w_meas else "; wander: default"))
+        else:
+            told[ch] = "noise and model error" + (", wander" if w_meas else
+                                                  "; wander: default")
+    period = u.period_s if shape.kind != "logbook" else (
+        shape.period_s if np.isfinite(shape.period_s) else u.period_s)
+    return (Uncertainty(period, chans, u.order, u.corr_fast, u.corr_slow, shape.kind,
+                        shape.averaging_s, u.wander_tau_s, shared), told)
