@@ -39,6 +39,7 @@ from .knowledge.base import KnowledgeBase, load_kb
 from .knowledge.isolability import Isolability, isolability
 from .model import EngineModel, load_engine
 from .model.engine import Prediction
+from .model.uncertainty import WANDER_SHARED, default_wander
 from .reasoning.checks import (
     SETTLE_AT,
     CheckAdvice,
@@ -59,9 +60,10 @@ from .reasoning.fuzzy import memberships
 from .reasoning.rules import CompiledRules, activations, compile_rules
 from .residuals import CommonMode, common_mode_of
 from .resources import shipped
-from .units import MISTAKES, channels_of, units_mistakes
+from .units import MISTAKES
 from .units import describe as describe_units
-from .validation import CODE, cross_check, describe, implausible, reason_matrix
+from .units import mark as mark_units
+from .validation import CODE, J1939_CODES, cross_check, describe, implausible, reason_matrix
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -260,7 +262,8 @@ class Diagnoser:
 
     __slots__ = ("model", "kb", "net", "checks", "threshold", "isolability", "groups", "faults",
                  "sensor_faults", "condition_faults", "common_mode", "rules", "anomaly_z",
-                 "_bias", "_std", "_slow", "_uncertain", "_engine_cols", "_sensor_cols",
+                 "_bias", "_std", "_slow", "_wander", "_uncertain", "_engine_cols",
+                 "_sensor_cols",
                  "_hyps", "_conds", "_explains", "_frozen")
 
     model: EngineModel
@@ -279,6 +282,7 @@ class Diagnoser:
     _bias: np.ndarray                   # (C,) sensor bias
     _std: np.ndarray                    # (C,) identified std
     _slow: np.ndarray                   # (3, C): slow, fast part, growth of the model error
+    _wander: np.ndarray                 # (C,) each channel's own wander (its shared part: C1)
     _uncertain: bool
     _engine_cols: np.ndarray            # columns of the engine faults in the posteriors
     _sensor_cols: np.ndarray            # columns of the sensor faults
@@ -309,7 +313,12 @@ class Diagnoser:
         fast = np.sqrt(np.maximum(self._std ** 2 - slow ** 2, (0.2 * self._std) ** 2))
         growth = np.array([u.channels[ch].growth if u and ch in u.channels else 0.0
                            for ch in kb.channels])
+        # the wander (minutes) is in every single sample beside the model error
+        wander = np.array([u.own_wander(ch) if u and ch in u.channels else
+                           default_wander(ch) * np.sqrt(1.0 - WANDER_SHARED)
+                           for ch in kb.channels])
         s(self, "_slow", np.stack([slow, fast, growth]))
+        s(self, "_wander", wander)
         s(self, "_uncertain", u is not None)
         s(self, "common_mode", common_mode_of(model, kb.channels))
         s(self, "rules", compile_rules(kb))
@@ -349,11 +358,14 @@ class Diagnoser:
         return other
 
     # -- arrays ------------------------------------------------------------------------------
-    def validate(self, data: Mapping[str, np.ndarray]) -> Validated:
+    def validate(self, data: Mapping[str, np.ndarray], *, units: bool = True) -> Validated:
         """Per-row sensor validation (:mod:`fdi_expert.validation`) and input masks.
 
         ``data`` maps channel ids to float arrays of one length (checked by the callers that
-        take data from outside).
+        take data from outside). ``units``: look for units mistakes (:mod:`fdi_expert.units`)
+        against the estimates here; the monitor does it itself, against the estimates through
+        the thermocouple lag and on steady rows (during a change of load the probes lag the
+        model by tens of kelvin).
         """
         n = len(next(iter(data.values()))) if data else 0
         data = {ch: np.asarray(v, dtype=float) for ch, v in data.items() if ch in CHANNELS}
@@ -378,23 +390,18 @@ class Diagnoser:
         est = pred.values
         cross_check(data, est, codes)
         implausible(data, est, codes, running=running)
-        units, shift, temps = units_mistakes(data, {ch: np.where(inside, e, np.nan)
-                                                    for ch, e in est.items()})
-        if units.any():                     # a units mistake: those readings are excluded
-            for c in np.unique(units[units > 0]):
-                rows = units == c
-                for ch in channels_of(int(c), temps):
-                    if ch in codes:
-                        col = codes[ch]
-                        col[rows & (col != CODE["j1939_error"])
-                            & (col != CODE["j1939_not_available"])] = CODE["units"]
+        if units:                           # a units mistake: those readings are excluded
+            found, shift = mark_units(data, est, codes, rows=inside, unit_code=CODE["units"],
+                                      keep=J1939_CODES)
+        else:
+            found, shift = np.zeros(n, dtype=np.int8), np.full(n, np.nan)
         kept = np.where(code == 0, V, np.nan)
         clean = {ch: kept[:, j] for j, ch in enumerate(chans)}
         clean["engine_speed"], clean["rack_position"] = speed, rack
         code_arr = np.zeros((n, len(CHANNELS)), dtype=np.int8)
         if chans:
             code_arr[:, [CHANNEL_INDEX[ch] for ch in chans]] = code
-        return Validated(clean, pred, code_arr, ok_in, running, inside, units, shift)
+        return Validated(clean, pred, code_arr, ok_in, running, inside, found, shift)
 
     @property
     def bias(self) -> np.ndarray:
@@ -430,7 +437,9 @@ class Diagnoser:
         fast, slow = self.uncertainty_at(prediction.distance, prediction.extrapolation,
                                          prediction.data_distance)
         z = (R - self._bias) / fast
-        return self.common_mode.remove(z, extra=(slow / fast) ** 2)
+        # a single sample holds the wander too, beside the model's error (the monitor's
+        # memories add it through their own calibration)
+        return self.common_mode.remove(z, extra=(slow ** 2 + self._wander ** 2) / fast ** 2)
 
     def infer(self, z_star: np.ndarray, determinate: np.ndarray,
               extra_log: np.ndarray | None = None, units: np.ndarray | None = None

@@ -50,7 +50,8 @@ TEXT = {
     "kelvin": "read about 273 K above the model: they look like kelvin, not °C",
     "fahrenheit": "read about 1.8 x the model + 32: they look like °F, not °C",
     "offset": "share a common shift from the model beyond what a change of intake air can "
-              f"make (±{CONDITION_BOUND_K:g} K): a units, offset or logger mistake",
+              f"make (±{CONDITION_BOUND_K:g} K): a units, offset or logger mistake (or a "
+              "reading taken during a change of load, the thermocouples lagging)",
     "kPa": "read about 100 x the model: they look like kPa, not bar",
     "psi": "read about 14.5 x the model: they look like psi, not bar",
 }
@@ -137,3 +138,20 @@ def describe(code: int, shift: float, channels: tuple[str, ...]) -> str:
     return (f"likely units mistake ({what}): the {kind} ({', '.join(channels)}) "
             f"{TEXT[what]}{size}; excluded from the diagnosis (check the logger's units and "
             "offsets)")
+
+
+def mark(measured: Mapping[str, np.ndarray], estimates: Mapping[str, np.ndarray],
+         codes: Mapping[str, np.ndarray], *, rows: np.ndarray, unit_code: int,
+         keep: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray]:
+    """Find the units mistakes of ``rows`` (bool (n,)) and mark those readings ``unit_code`` in
+    ``codes`` (channel -> int8 column, in place), except where a code of ``keep`` already says
+    more; returns (code per row, the temperatures' common shift)."""
+    est = {ch: np.where(rows, np.asarray(e, dtype=float), np.nan) for ch, e in estimates.items()}
+    found, shift, temps = units_mistakes(measured, est)
+    for c in np.unique(found[found > 0]):
+        hit = found == c
+        for ch in channels_of(int(c), temps):
+            if ch in codes:
+                col = codes[ch]
+                col[hit & ~np.isin(col, keep)] = unit_code
+    return found, shift

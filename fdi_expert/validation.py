@@ -53,6 +53,7 @@ TEXT = {          # each follows "<channel>: value ... is"
     "units": "in another unit than the channel's (a units mistake)",
 }
 CODE = {r: i for i, r in enumerate(REASONS)}
+J1939_CODES = (CODE["j1939_error"], CODE["j1939_not_available"])
 
 # J1939-71 decoding, 2-byte parameters: (resolution, offset); raw 0xFE00.. is an error
 # indicator, 0xFF00.. "not available".

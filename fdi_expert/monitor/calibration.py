@@ -30,54 +30,64 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.modelfile import ModelFile
-from ..model.uncertainty import MAX_LAG_S, ChannelUncertainty, Uncertainty
+from ..model.uncertainty import (
+    MAX_LAG_S,
+    ChannelUncertainty,
+    Uncertainty,
+    default_wander,
+    wander_acf,
+)
 from ..residuals import CommonMode
 
 K_TAIL = 1e-4            # beyond the k where beta**k falls below this, V_k is its limit
+WANDER_LAGS = 12.0       # the wander's correlation is counted out to this many of its tau
 
 
 @dataclass(frozen=True, slots=True)
 class MemoryCalibration:
     """One memory at one sampling period. ``V`` has shape (k_max + 1, C): row k is V_k (row 0
-    unused); beyond ``k_max`` the last row holds."""
+    unused), the fast part's variance factor; ``W`` likewise the variance of the debiased memory
+    of the wander (edge units squared); beyond ``k_max`` the last row holds."""
 
     lam: float
     V: np.ndarray
+    W: np.ndarray
     fast: np.ndarray            # (C,) fast std, edge units
-    slow: np.ndarray            # (C,) slow std at the envelope, edge units
+    wander: np.ndarray          # (C,) wander std, edge units
     common_mode: CommonMode
 
     def scale(self, k: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray,
-              cols: list[int] | None = None) -> np.ndarray:
+              cols: list[int] | None = None, fast_scale: np.ndarray | float = 1.0
+              ) -> np.ndarray:
         """Healthy std of the debiased memory in z units, shape (n, C) (or (n, len(cols))).
 
         ``k`` (n, C) updates since the start per channel; ``sigma`` (n, C) the single-sample
         std used to normalise z; ``slow_d`` (n, C) the slow part at each row's distance from the
-        envelope; ``cols`` selects channels (all by default).
+        envelope; ``cols`` selects channels (all by default); ``fast_scale`` (n, C) the live
+        noise's factor on the fast part (:mod:`.noise`).
         """
-        sf, q2 = self.parts(k, sigma, slow_d, cols)
+        sf, q2 = self.parts(k, sigma, slow_d, cols, fast_scale)
         return sf * np.sqrt(1.0 + q2)
 
     def parts(self, k: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray,
-              cols: list[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(fast std of the debiased memory in z units, (slow / fast)^2): the part of its
-        spread that the common mode of input noise shapes, and the model error beside it."""
+              cols: list[int] | None = None, fast_scale: np.ndarray | float = 1.0
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """(fast std of the debiased memory in z units, (rest / fast)^2): the part of its
+        spread that the common mode of input noise shapes, and beside it the model error and
+        the wander, which no averaging over the memory's time removes."""
         idx = np.arange(self.V.shape[1]) if cols is None else np.asarray(cols)
         # np.minimum/np.maximum: np.clip's wrapper costs more than the work on one row
         kk = np.minimum(np.maximum(np.asarray(k, dtype=np.int64), 1), self.V.shape[0] - 1)
-        f = self.fast[idx] * np.sqrt(self.V[kk, idx])
-        return f / sigma, (slow_d / f) ** 2
+        f = self.fast[idx] * np.sqrt(self.V[kk, idx]) * fast_scale
+        return f / sigma, (slow_d ** 2 + self.W[kk, idx]) / f ** 2
 
 
-def _weights_variance(u: ChannelUncertainty, lam: float, period_s: float, acf_period_s: float,
-                      k_max: int) -> np.ndarray:
-    """V_k for k = 0..k_max (V_0 = 1 unused)."""
+def _weights_variance(rho: np.ndarray, lam: float, k_max: int) -> np.ndarray:
+    """V_k for k = 0..k_max (V_0 = 1 unused): the variance of the debiased EWMA of weight
+    ``lam`` after k samples of a unit-variance process with autocorrelation ``rho`` (rho[l] at
+    a lag of l samples, rho[0] = 1, zero beyond its end)."""
     beta = 1.0 - lam
-    L = int(MAX_LAG_S / period_s)
-    rho = np.zeros(L + 1)
-    if u.acf:
-        lags_s = acf_period_s * np.arange(1, len(u.acf) + 1)
-        rho[1:] = np.interp(np.arange(1, L + 1) * period_s, lags_s, np.asarray(u.acf), right=0.0)
+    L = rho.size - 1
     w = beta ** np.arange(k_max + 1)
     V = np.ones(k_max + 1)
     num = 0.0
@@ -91,9 +101,21 @@ def _weights_variance(u: ChannelUncertainty, lam: float, period_s: float, acf_pe
     return np.maximum(V, 1e-12)
 
 
+def _fast_acf(u: ChannelUncertainty, period_s: float, acf_period_s: float) -> np.ndarray:
+    """The fast part's autocorrelation at lags 0..MAX_LAG_S of the memory's period."""
+    L = int(MAX_LAG_S / period_s)
+    rho = np.zeros(L + 1)
+    rho[0] = 1.0
+    if u.acf:
+        lags_s = acf_period_s * np.arange(1, len(u.acf) + 1)
+        rho[1:] = np.interp(np.arange(1, L + 1) * period_s, lags_s, np.asarray(u.acf), right=0.0)
+    return rho
+
+
 def white_uncertainty(model_file: ModelFile, channels: tuple[str, ...]) -> Uncertainty:
     """An uncertainty of white noise at the ``noise`` std and no model error (old model files)."""
-    chans = {c: ChannelUncertainty(model_file.noise[c].std, 0.0, ()) for c in channels}
+    chans = {c: ChannelUncertainty(model_file.noise[c].std, 0.0, (), wander=default_wander(c))
+             for c in channels}
     idx = [model_file.correlation_channels.index(c) if c in model_file.correlation_channels
            else -1 for c in channels]
     R = np.eye(len(channels))
@@ -110,9 +132,13 @@ def calibrate(u: Uncertainty, channels: tuple[str, ...], *, memory_s: float,
     lam = 1.0 - math.exp(-period_s / memory_s)
     beta = 1.0 - lam
     k_max = int(min(max(math.log(K_TAIL) / math.log(beta), 1.0), 20000)) if beta > 0 else 1
-    V = np.stack([_weights_variance(u.channels[c], lam, period_s, u.period_s, k_max)
+    V = np.stack([_weights_variance(_fast_acf(u.channels[c], period_s, u.period_s), lam, k_max)
                   for c in channels], axis=1)
+    wander = np.array([u.own_wander(c) for c in channels])
+    # the wander's correlation over the memory's samples (the same for every channel)
+    lags = np.arange(min(k_max, int(WANDER_LAGS * u.wander_tau_s / period_s)) + 1) * period_s
+    Wk = _weights_variance(wander_acf(lags, u.wander_tau_s), lam, k_max)
     fast = np.array([u.channels[c].fast for c in channels])
-    slow = np.array([u.channels[c].slow for c in channels])
     corr_fast, _ = u.submatrices(channels)
-    return MemoryCalibration(lam, V, fast, slow, CommonMode.from_correlation(corr_fast))
+    return MemoryCalibration(lam, V, Wk[:, None] * wander[None, :] ** 2, fast, wander,
+                             CommonMode.from_correlation(corr_fast))

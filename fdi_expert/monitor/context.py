@@ -36,6 +36,10 @@ class Context:
     fault_groups: np.ndarray
     groups: np.ndarray
     uncertainty: Any
+    fast: np.ndarray            # (C,) the identified fast part (edge units)
+    hf_noise: np.ndarray        # (C,) what it implies of second differences (the noise's std)
+    prior_noise: np.ndarray     # (C,) the sensors' noise of the model file
+    own_wander: np.ndarray      # (C,) each channel's own wander (edge units)
     _cal: dict[float, tuple[MemoryCalibration, MemoryCalibration]] = field(
         default_factory=dict, repr=False, compare=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
@@ -52,6 +56,16 @@ class Context:
         lag_groups: list[tuple[float, Any]] = (
             [(tau_groups[0][0], slice(None))] if len(tau_groups) == 1 else tau_groups)
         F = len(dx.faults)
+        u = dx.model.file.uncertainty or white_uncertainty(dx.model.file, channels)
+        fast = np.array([u.channels[ch].fast for ch in channels])
+        acf = [tuple(u.channels[ch].acf) + (0.0, 0.0) for ch in channels]
+        rho1 = np.array([a[0] for a in acf])
+        rho2 = np.array([a[1] for a in acf])
+        sens = dx.model.file.sensors
+        rated = dx.model.file.rated.engine_power
+        prior = np.array([sens.noise_std.get(ch, 0.0) + (sens.power_noise_rel * 0.5 * rated
+                                                         if ch == "engine_power" else 0.0)
+                          for ch in channels])
         return cls(
             dx=dx, settings=settings, channels=channels, temp=temp,
             channel_codes=[CHANNEL_INDEX[ch] for ch in channels],
@@ -61,7 +75,10 @@ class Context:
             fault_groups=np.array([" ".join(dx.groups[f]) for f in dx.faults], dtype=object),
             groups=np.array([[g in dx.groups[f] for g in dx.faults] for f in dx.faults],
                             dtype=float).reshape(F, F),
-            uncertainty=dx.model.file.uncertainty or white_uncertainty(dx.model.file, channels))
+            uncertainty=u, fast=fast,
+            hf_noise=fast * np.sqrt(np.maximum((6.0 - 8.0 * rho1 + 2.0 * rho2) / 6.0, 0.1)),
+            prior_noise=np.where(prior > 0, prior, fast),
+            own_wander=np.array([u.own_wander(ch) for ch in channels]))
 
     def calibration(self, period_s: float) -> tuple[MemoryCalibration, MemoryCalibration]:
         """The (fast, slow) memory calibrations at a sampling period (computed once each)."""

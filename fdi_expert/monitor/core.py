@@ -49,6 +49,7 @@ from ..core.values import MAX_TIME_S, MIN_STEP_S, numeric_column
 from ..diagnosis import Diagnoser
 from ..errors import InputError
 from . import memories as M
+from . import noise as N
 from . import stages as S_
 from . import status as St
 from .calibration import MemoryCalibration
@@ -297,17 +298,19 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
     clock, clk = S_.clock(ctx, st.clock, time, sen.usable)
     usable = sen.usable
     E = columns([sen.est[ch] for ch in ctx.channels], n)
-    X = S_.measured(ctx, sen, data)
-    lag, E = S_.lag(ctx, st.lag, E, clk.segments, X)
-    res = S_.residuals(ctx, sen, E, X)
+    lag, E = S_.lag(ctx, st.lag, E, clk.segments, S_.measured(ctx, sen, data))
     speed = np.where(usable, data.get("engine_speed", nan), np.nan)
     rack = np.where(usable, data.get("rack_position", nan), np.nan)
     transient_st, transient = S_.transients(ctx, st.transient, time, speed, rack, usable, clk)
     upd = usable & ~transient
-    memory, mem = M.memories(ctx, st.memory, res.z, upd, clk.segments, time, res.sigma,
-                             res.slow_d)
-    change_st, chg = M.change(ctx, st.change, mem, res.z, upd, speed, rack, usable, clk, time,
-                              res.sigma, res.slow_d)
+    units_st, sen = S_.units(ctx, st.units, sen, data, E, upd)
+    res = S_.residuals(ctx, sen, E, S_.measured(ctx, sen, data))
+    noise_st, live = N.noise(ctx, st.noise, res.R, upd, time, clk.period)
+    z = S_.clip(ctx, res.z, live.scale, res.sigma)
+    memory, mem = M.memories(ctx, st.memory, z, upd, clk.segments, time, res.sigma,
+                             res.slow_d, live.scale)
+    change_st, chg = M.change(ctx, st.change, mem, z, upd, speed, rack, usable, clk, time,
+                              res.sigma, res.slow_d, live.scale)
     evidence = M.evidence(ctx, mem, clk.period, usable, chg)
     determinate = usable & np.any(np.isfinite(evidence), axis=1)
     inf = dx.infer(evidence, determinate, units=sen.v.units)
@@ -316,9 +319,10 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
     status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,
                                    split_end)
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
-    counts = St.counts(ctx, st.counts, time, sen, determinate, inf)
+    counts = St.counts(ctx, st.counts, time, sen, determinate, inf, live, clk.period)
     new = MonitorState(clock=clock, series=series, lag=lag, transient=transient_st,
-                       memory=memory, change=change_st, status=status_st, counts=counts)
+                       memory=memory, noise=noise_st, units=units_st, change=change_st,
+                       status=status_st, counts=counts)
     ep = status_st.episode
     open_ep = [St.episode_of(ctx, ep, None)] if ep else []
     return new, MonitorResult(

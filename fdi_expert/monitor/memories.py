@@ -44,11 +44,11 @@ class Readings(NamedTuple):
 
 
 def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segments: Segments,
-             time: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray
+             time: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray, fast_scale: np.ndarray
              ) -> tuple[MemoryState, Readings]:
     """The fast and slow memories at every row, debiased and normalised by their own
     calibration (what the evidence and the change detector read); ``upd`` (n,) the rows that
-    update them."""
+    update them; ``fast_scale`` (n, C) the live noise's factor on their fast part."""
     n, C = z.shape
     S = ctx.settings
     vals = np.full((2, n, C), np.nan)
@@ -67,16 +67,17 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
         lam_f, lam_s = fast_cal.lam, slow_cal.lam
         u = upd[a:b, None] & np.isfinite(z[a:b])
         zz = z[a:b]
+        fs = fast_scale[a:b]
         yf, kf = _ewma_frozen(y[0], k[0], zz, u, lam_f)
         # the fast memory's normalised reading, and how long it has been normal
-        xf, sf_f, q2_f, vf = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b])
+        xf, sf_f, q2_f, vf = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b], fs)
         nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over its whole healthy spread
         nf[kf == 0] = np.nan
         normal = np.abs(nf) < S.reset_band
         sn = _since(since, normal, time[a:b])
         ys_, ks_ = _slow_with_resets(y[1], k[1], zz, u, lam_s, xf, sn, time[a:b],
-                                     slow_cal, sigma[a:b], slow_d[a:b], S)
-        xs_, sf_s, q2_s, vs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b])
+                                     slow_cal, sigma[a:b], slow_d[a:b], S, fs)
+        xs_, sf_s, q2_s, vs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b], fs)
         vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
         x_slow[a:b], sf_slow[a:b] = xs_, sf_s
         y = [yf[-1].copy(), ys_[-1].copy()]
@@ -89,7 +90,7 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
 
 def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.ndarray,
            speed: np.ndarray, rack: np.ndarray, usable: np.ndarray, clk: Clock,
-           time: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray
+           time: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray, fast_scale: np.ndarray
            ) -> tuple[ChangeState, np.ndarray]:
     """The slow memory's departure from the reference of the current operating point,
     normalised by the noise of both (and a share of the model error), shape (n, C); NaN where
@@ -156,9 +157,12 @@ def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.
         # the reference's noise: the fast part's over its samples (white-noise bound
         # scaled by the memory's correlation, 1 + 2 sum rho, as V_k carries it)
         infl = cal.V[-1] * (2.0 - cal.lam) / cal.lam
-        ref_var = (cal.fast / sigma[rows]) ** 2 * infl / np.maximum(ref_n[rows], 1)
+        ref_var = (cal.fast * fast_scale[rows] / sigma[rows]) ** 2 * infl / np.maximum(
+            ref_n[rows], 1)
         allow = S.change_allowance * slow_d[rows] / sigma[rows]
-        out[rows] = (x - ref_rows[rows]) / np.sqrt(sf ** 2 + ref_var + allow ** 2)
+        # the wander now and while the reference formed: at most twice its variance apart
+        wander = 2.0 * (cal.wander / sigma[rows]) ** 2
+        out[rows] = (x - ref_rows[rows]) / np.sqrt(sf ** 2 + ref_var + allow ** 2 + wander)
     return new, out * (S.alarm_sigma / S.change_alarm_sigma)
 
 
@@ -211,11 +215,11 @@ def _ewma_frozen(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, l
 
 
 def _reading(y: np.ndarray, k: np.ndarray, cal: MemoryCalibration, sigma: np.ndarray,
-             slow_d: np.ndarray) -> tuple[np.ndarray, ...]:
+             slow_d: np.ndarray, fast_scale: np.ndarray) -> tuple[np.ndarray, ...]:
     """A memory as read: (debiased value x, its fast spread sf, (model error / sf)^2, x / sf
     with NaN before a first update)."""
     x = y / (1.0 - (1.0 - cal.lam) ** k)
-    sf, q2 = cal.parts(np.maximum(k, 1), sigma, slow_d)
+    sf, q2 = cal.parts(np.maximum(k, 1), sigma, slow_d, fast_scale=fast_scale)
     v = x / sf
     v[k == 0] = np.nan
     return x, sf, q2, v
@@ -241,7 +245,8 @@ def _since(since0: np.ndarray, normal: np.ndarray, t: np.ndarray) -> np.ndarray:
 def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, lam: float,
                       x_fast: np.ndarray, since: np.ndarray, t: np.ndarray,
                       cal: MemoryCalibration, sigma: np.ndarray, slow_d: np.ndarray,
-                      S: MonitorSettings) -> tuple[np.ndarray, np.ndarray]:
+                      S: MonitorSettings, fast_scale: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """The slow memory, restarted from the fast memory's reading where the fast memory has been
     normal for ``reset_s`` while the slow one still alarms (called under the pipeline's
     errstate: NaN readings are expected)."""
@@ -249,7 +254,8 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
     y, k = _ewma_frozen(y0, k0, z, u, lam)
     # which channels could restart at all in this stretch (one vectorised test first: most
     # stretches have none, and only those channels are walked row by row)
-    val = y / (1.0 - (1.0 - lam) ** k) / cal.scale(np.maximum(k, 1), sigma, slow_d)
+    val = y / (1.0 - (1.0 - lam) ** k) / cal.scale(np.maximum(k, 1), sigma, slow_d,
+                                                   fast_scale=fast_scale)
     possible = u & (k > 0) & (np.abs(val) > S.alarm_sigma) & \
         ((t[:, None] - since) >= S.reset_s) & np.isfinite(x_fast)
     for c in np.flatnonzero(possible.any(axis=0)):
@@ -258,7 +264,7 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
             yc, kc = y[start:, c], k[start:, c]
             val = yc / (1.0 - (1.0 - lam) ** kc) / cal.scale(
                 np.maximum(kc, 1)[:, None], sigma[start:, c:c + 1], slow_d[start:, c:c + 1],
-                cols=[int(c)])[:, 0]
+                cols=[int(c)], fast_scale=fast_scale[start:, c:c + 1])[:, 0]
             cand = u[start:, c] & (kc > 0) & (np.abs(nan0(val)) > S.alarm_sigma) & \
                 np.isfinite(since[start:, c]) & (t[start:] - since[start:, c] >= S.reset_s) & \
                 np.isfinite(x_fast[start:, c])

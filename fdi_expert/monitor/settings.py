@@ -36,7 +36,9 @@ class MonitorSettings:
     spread (a fault present while it forms never becomes the baseline), and it is kept across
     a gap or a stop of at most ``episode_gap_s`` when the engine comes back to the same point;
     an episode in progress continues across a stretch without usable rows of at most
-    ``episode_gap_s`` and ends at its last usable row beyond; ``period_s``: the
+    ``episode_gap_s`` and ends at its last usable row beyond; ``noise_memory_s`` /
+    ``noise_min_samples``: the live noise of each channel (:mod:`.noise`) is a mean over this
+    much steady time, used once it has this many differences; ``period_s``: the
     sampling period (None: the median of the first steps of the series).
     """
 
@@ -59,6 +61,8 @@ class MonitorSettings:
     change_alarm_sigma: float = 3.0
     change_quiet_sigma: float = 3.5
     episode_gap_s: float = 600.0
+    noise_memory_s: float = 3600.0
+    noise_min_samples: int = 120
     period_s: float | None = None
 
     def __post_init__(self) -> None:

@@ -13,16 +13,18 @@ from __future__ import annotations
 import math
 import statistics
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..arrays import columns, nan0, prepend
-from ..channels import CHANNELS, ESTIMATED
+from ..channels import CHANNEL_INDEX, CHANNELS, ESTIMATED, TEMPERATURES
 from ..filters import recursion
-from ..validation import SeriesMemory, series_codes
-from .context import CHANNEL_INDEX, Context
-from .state import ClockState, LagState, TransientState
+from ..units import channels_of, units_mistakes
+from ..validation import CODE, J1939_CODES, SeriesMemory, series_codes
+from .context import Context
+from .state import ClockState, LagState, TransientState, UnitsState
 
 PERIOD_SAMPLES = 31          # the sampling period is the median of the first steps
 
@@ -56,9 +58,11 @@ class Clock(NamedTuple):
 
 
 class Residuals(NamedTuple):
-    """Normalised, clipped residuals ``z`` (n, C), the single-sample spread ``sigma`` and the
-    model error ``slow_d`` at each row (n, C), edge units."""
+    """Residuals ``R`` (n, C, edge units), normalised ``z`` (not yet clipped), the
+    single-sample spread ``sigma`` and the model error ``slow_d`` at each row (n, C), edge
+    units."""
 
+    R: np.ndarray
     z: np.ndarray
     sigma: np.ndarray
     slow_d: np.ndarray
@@ -70,7 +74,7 @@ def sensors(ctx: Context, series: dict[str, SeriesMemory], time: np.ndarray,
     memory; a row is usable when speed and rack are valid and the point is inside the
     identified range."""
     dx = ctx.dx
-    v = dx.validate(data)
+    v = dx.validate(data, units=False)          # units: against the lagged estimates, below
     codes = v.codes.copy()
     est = dict(v.prediction.values)
     usable0 = v.inside
@@ -153,8 +157,8 @@ def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.nda
         ) -> tuple[LagState, np.ndarray]:
     """The temperature estimates through each probe's thermocouple lag (a copy of ``E`` (n, C)
     with its temperature columns lagged). A restart starts each probe's lag from its reading
-    ``X`` (n, C) when valid (after a stop or a gap the probe reads what it has cooled or
-    heated to, not what the model says now), else from the current estimate."""
+    ``X`` (n, C) where it reads below the estimate (after a stop the probe has cooled: it reads
+    what it has cooled to, not what the model says now), else from the current estimate."""
     cols = ctx.temp
     if cols.size == 0:
         return st, E
@@ -168,9 +172,9 @@ def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.nda
                 out[:, j] = x[:, j]
                 continue
             a_ = 1.0 - math.exp(-p / tau)
-            if restarted:                  # start from the reading (or the estimate)
+            if restarted:                  # start from a cooled probe's reading, or the estimate
                 x0 = X[a, cols][j]
-                out[0, j] = np.where(np.isfinite(x0), x0, x[0, j])
+                out[0, j] = np.where(np.isfinite(x0), np.minimum(x0, x[0, j]), x[0, j])
                 if b - a > 1:
                     out[1:, j] = recursion(out[0, j], x[1:, j], a_)
             else:
@@ -180,16 +184,57 @@ def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.nda
     return LagState(lagged.tolist()), E
 
 
+def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndarray],
+          E: np.ndarray, steady: np.ndarray) -> tuple[UnitsState, Sensors]:
+    """Units mistakes (:mod:`fdi_expert.units`) decided on steady rows, against the lagged
+    estimates ``E`` (n, C) (during a change of load the probes lag the model by tens of
+    kelvin), and carried over the rows between (a logger's units do not change with the
+    load): those readings marked invalid (reason ``units``) and each row's mistake kept in the
+    validation record (``v.units``)."""
+    views = {ch: sen.codes[:, CHANNEL_INDEX[ch]] for ch in data if ch in CHANNEL_INDEX}
+    est = {ch: E[:, c] for c, ch in enumerate(ctx.channels)}
+    found, shift = units_mistakes(data, {ch: np.where(steady, e, np.nan)
+                                          for ch, e in est.items()})[:2]
+    # the verdict of the last steady row holds on the rows that are not steady
+    usable = sen.usable
+    idx = np.where(steady, np.arange(found.size), -1)
+    last = np.maximum.accumulate(idx)
+    carried = np.where(last >= 0, found[np.maximum(last, 0)], st.code)
+    carried_shift = np.where(last >= 0, shift[np.maximum(last, 0)], st.shift)
+    found = np.where(usable, carried, 0).astype(np.int8)
+    shift = np.where(usable, carried_shift, np.nan)
+    temps = tuple(ch for ch in TEMPERATURES if ch in data)
+    for code in np.unique(found[found > 0]):
+        hit = found == code
+        for ch in channels_of(int(code), temps):
+            if ch in views:
+                col = views[ch]
+                col[hit & ~np.isin(col, J1939_CODES)] = CODE["units"]
+    new = UnitsState(int(carried[-1]), float(carried_shift[-1])) if found.size else st
+    if not found.any():
+        return new, sen
+    return new, sen._replace(v=replace(sen.v, units=found, units_shift=shift))
+
+
 def residuals(ctx: Context, sen: Sensors, E: np.ndarray, X: np.ndarray) -> Residuals:
     """Residuals of the valid readings ``X`` against the (lagged) estimates, normalised by the
-    single-sample healthy spread (sensor noise plus model error, larger outside the envelope)
-    and clipped to ``clip_z``."""
-    dx, S = ctx.dx, ctx.settings
+    single-sample healthy spread (sensor noise plus model error, larger outside the envelope);
+    :func:`clip` limits them once the live noise is known."""
+    dx = ctx.dx
     R = X - E
     pred = sen.v.prediction
     sigma, slow_d = dx.uncertainty_at(pred.distance, pred.extrapolation, pred.data_distance)
-    z = np.minimum(np.maximum((R - dx.bias) / sigma, -S.clip_z), S.clip_z)   # clip
-    return Residuals(z, sigma, slow_d)
+    return Residuals(R, (R - dx.bias) / sigma, sigma, slow_d)
+
+
+def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray
+         ) -> np.ndarray:
+    """z clipped to ``clip_z`` of a single sample's healthy spread: its fast part (the live
+    noise's, where it is wider) and its own wander (``sigma`` (n, C) the fast std z was
+    normalised by); one sample moves a memory by at most lambda times this."""
+    own = ctx.own_wander[None, :] / sigma
+    lim = ctx.settings.clip_z * np.sqrt(fast_scale ** 2 + own ** 2)
+    return np.minimum(np.maximum(z, -lim), lim)
 
 
 def transients(ctx: Context, st: TransientState, time: np.ndarray, speed: np.ndarray,

@@ -10,6 +10,7 @@ Everything the monitor remembers of the past lives here, each stage's own part a
 * :class:`TransientState`: the recent speed and rack, and the last fast change;
 * :class:`MemoryState`: the two memories of every channel, how many samples each has seen, how
   long each fast memory has been back to normal;
+* :class:`NoiseState`: the live noise of every channel (:mod:`.noise`);
 * :class:`ChangeState`: the change detector's operating point and its reference;
 * :class:`StatusState`: the status, its hysteresis timers and the episode in progress;
 * :class:`CountState`: the counts behind the warnings.
@@ -100,6 +101,24 @@ class MemoryState:
 
 
 @dataclass(frozen=True, slots=True)
+class UnitsState:
+    code: int = 0                       # the units mistake of the last steady row
+    shift: float = math.nan
+
+
+@dataclass(frozen=True, slots=True)
+class NoiseState:
+    y: list[float] = field(default_factory=list)            # EWMA of |first differences|
+    k: list[int] = field(default_factory=list)              # differences seen
+    prev: list[float] = field(default_factory=list)         # the last row's residuals
+    prev_time: float | None = None
+    prev_steady: bool = False
+    prev2: list[float] = field(default_factory=list)        # ... and the row before it
+    prev2_time: float | None = None
+    prev2_steady: bool = False
+
+
+@dataclass(frozen=True, slots=True)
 class ChangeState:
     anchor: list[float] = field(default_factory=list)       # operating point of the reference
     anchor_time: float | None = None                        # when the engine came there
@@ -121,6 +140,7 @@ class StatusState:
 class CountState:
     counts: dict[str, int] = field(default_factory=dict)
     first_seen: dict[str, float] = field(default_factory=dict)
+    peaks: dict[str, float] = field(default_factory=dict)     # the largest value of a figure
 
 
 @dataclass(frozen=True, slots=True)
@@ -132,6 +152,8 @@ class MonitorState:
     lag: LagState = LagState()
     transient: TransientState = TransientState()
     memory: MemoryState = MemoryState()
+    noise: NoiseState = NoiseState()
+    units: UnitsState = UnitsState()
     change: ChangeState = ChangeState()
     status: StatusState = StatusState()
     counts: CountState = CountState()
@@ -155,6 +177,14 @@ class MonitorState:
             "last_fast": _f(t.last_fast),
             "y": [[_f(v) for v in row] for row in m.y], "k": m.k,
             "normal_since": [_f(v) for v in m.normal_since],
+            "noise": {"y": [_f(v) for v in self.noise.y], "k": list(self.noise.k),
+                      "prev": [_f(v) for v in self.noise.prev],
+                      "prev_time": _f(self.noise.prev_time),
+                      "prev_steady": self.noise.prev_steady,
+                      "prev2": [_f(v) for v in self.noise.prev2],
+                      "prev2_time": _f(self.noise.prev2_time),
+                      "prev2_steady": self.noise.prev2_steady},
+            "units": [self.units.code, _f(self.units.shift)],
             "anchor": [_f(v) for v in ch.anchor], "anchor_time": _f(ch.anchor_time),
             "reference": [_f(v) for v in ch.reference],
             "ref_sum": [_f(v) for v in ch.ref_sum], "ref_n": list(ch.ref_n),
@@ -164,7 +194,8 @@ class MonitorState:
             "mode": s.mode, "run_on": s.run_on, "run_off": s.run_off,
             "run_anomaly": s.run_anomaly,
             "episode": s.episode.to_dict() if s.episode else None,
-            "counts": dict(n.counts), "first_seen": dict(n.first_seen)}
+            "counts": dict(n.counts), "first_seen": dict(n.first_seen),
+            "peaks": dict(n.peaks)}
 
     @classmethod
     def from_dict(cls, d: Any, *, identity: dict[str, Any], source: str = "state") -> MonitorState:
@@ -207,6 +238,14 @@ class MonitorState:
                 memory=MemoryState([[_back(v) for v in row] for row in d["y"]],
                                    [[int(v) for v in row] for row in d["k"]],
                                    [_back(v) for v in d["normal_since"]]),
+                noise=NoiseState([_back(v) for v in d["noise"]["y"]],
+                                 [int(v) for v in d["noise"]["k"]],
+                                 [_back(v) for v in d["noise"]["prev"]],
+                                 _opt(d["noise"]["prev_time"]), bool(d["noise"]["prev_steady"]),
+                                 [_back(v) for v in d["noise"]["prev2"]],
+                                 _opt(d["noise"]["prev2_time"]),
+                                 bool(d["noise"]["prev2_steady"])),
+                units=UnitsState(int(d["units"][0]), _back(d["units"][1])),
                 change=ChangeState([_back(v) for v in d["anchor"]], _opt(d["anchor_time"]),
                                    [_back(v) for v in d["reference"]],
                                    [_back(v) for v in d["ref_sum"]],
@@ -214,7 +253,8 @@ class MonitorState:
                 status=StatusState(str(d["mode"]), int(d["run_on"]), int(d["run_off"]),
                                    int(d["run_anomaly"]), episode),
                 counts=CountState({str(a): int(b) for a, b in d["counts"].items()},
-                                  {str(a): float(b) for a, b in d["first_seen"].items()}))
+                                  {str(a): float(b) for a, b in d["first_seen"].items()},
+                                  {str(a): float(b) for a, b in d["peaks"].items()}))
         except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as exc:
             raise InputError(f"{source}: damaged monitor state ({type(exc).__name__}: {exc})") \
                 from None

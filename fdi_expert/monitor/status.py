@@ -20,6 +20,7 @@ from ..units import MISTAKES
 from ..units import TEXT as UNITS_TEXT
 from ..validation import REASONS, TEXT
 from .context import Context
+from .noise import WIDER, comparable
 from .result import Episode, StatusChange, format_time
 from .state import CountState, Episode_, StatusState
 
@@ -180,10 +181,11 @@ def labels(ctx: Context, sen: Any, determinate: np.ndarray, status: np.ndarray,
 
 
 def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate: np.ndarray,
-           inf: dict[str, np.ndarray]) -> CountState:
-    """The counts behind the warnings, with when each was first seen."""
+           inf: dict[str, np.ndarray], live: Any, period: np.ndarray) -> CountState:
+    """The counts behind the warnings, with when each was first seen (and the peaks of the
+    live noise's figures)."""
     v, usable, ok_inputs, codes = sen.v, sen.usable, sen.ok_inputs, sen.codes
-    c, first = dict(st.counts), dict(st.first_seen)
+    c, first, peaks = dict(st.counts), dict(st.first_seen), dict(st.peaks)
 
     def add(key: str, mask: np.ndarray) -> None:
         k = int(np.count_nonzero(mask))
@@ -211,7 +213,21 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
         probable = p >= 0.5                              # False on NaN
         for k in np.flatnonzero(probable.any(axis=0)):
             add(f"{kind}:{ids[k]}", probable[:, k])
-    return CountState(c, first)
+    # the live noise: wider than identified (same sampling), or measured because
+    # identification could not (means, a logbook, another period)
+    comp = comparable(ctx, float(period[0])) if period.size else np.ones(len(ctx.channels), bool)
+    ready = np.isfinite(live.live) & usable[:, None]
+    for q, ch in enumerate(ctx.channels):
+        if comp[q]:
+            wide = ready[:, q] & (live.scale[:, q] >= WIDER)
+            if wide.any():
+                add(f"noise:{ch}:wider", wide)
+                peaks[f"noise:{ch}"] = max(peaks.get(f"noise:{ch}", 0.0),
+                                           float(live.scale[wide, q].max()))
+        elif ready[:, q].any():
+            add(f"noise:{ch}:live", ready[:, q])
+            peaks[f"noise:{ch}"] = float(live.live[ready[:, q], q][-1])
+    return CountState(c, first, peaks)
 
 
 def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
@@ -242,6 +258,21 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
         out.append(f"{c[key]} row(s) from {format_time(first[key])} with a likely units "
                    f"mistake ({what}): the {kind} {UNITS_TEXT[what]}; excluded, the rows "
                    "anomalous (check the logger's units and offsets)")
+    wider = [k.split(":")[1] for k in sorted(c) if k.startswith("noise:") and
+             k.endswith(":wider")]
+    if wider:
+        what = ", ".join(f"{ch} {st.peaks.get(f'noise:{ch}', 0.0):.1f}x" for ch in wider)
+        out.append(f"the live noise is wider than identification measured ({what}): the live "
+                   "figure is used for the healthy spread (never as a symptom)")
+    live = [k.split(":")[1] for k in sorted(c) if k.startswith("noise:") and k.endswith(":live")]
+    if live:
+        u = ctx.uncertainty
+        why = {"means": f"on {u.averaging_s:g}-s means", "logbook": "on a logbook (single "
+               "settled samples)"}.get(u.shape, f"at another sampling period ({u.period_s:g} s)")
+        what = ", ".join(f"{ch} {st.peaks.get(f'noise:{ch}', float('nan')):.3g} "
+                         f"{CHANNELS[ch].unit}" for ch in live)
+        out.append(f"the model was identified {why}: the fast noise of each channel is "
+                   f"measured live ({what}) and used, before that the sensors' figures")
     for key in sorted(k for k in c if k.startswith("invalid:")):
         _, ch, reason = key.split(":")
         out.append(f"{ch}: {c[key]} row(s) {TEXT[reason]}: sensor problem, excluded")

@@ -1,0 +1,111 @@
+"""The live noise of each channel, checked against identification (a stage, as in
+:mod:`.stages`).
+
+Identification measured each channel's fast noise on its own healthy data; the data the monitor
+reads may be noisier than that, or sampled otherwise: a model identified on a historian's 1-min
+means knows the noise of means, √60 smaller than that of the 1 Hz samples it then monitors; a
+logbook's single samples cannot tell the noise from the model error at all. So the monitor
+measures the high-frequency noise of every channel itself, from the first differences of its
+residual over consecutive steady rows (speed and rack settled): a second difference
+``r_t - 2 r_(t-1) + r_(t-2)`` removes the model's error, the slow wander and the onset of a
+fault seen through the thermocouple lag, leaving the noise; for white noise of std s its mean
+absolute value is s sqrt(12 / pi). It is an exponentially weighted mean over ``noise_memory_s`` of
+steady time, debiased, each difference clipped (a spike or a step of load must not count as
+noise), ready after ``noise_min_samples`` differences.
+
+How it is used, per channel:
+
+* the identified noise was measured at this sampling period on samples (not means, not a
+  logbook): the fast part of every memory's healthy spread is scaled by the ratio of the live
+  figure to the identified one when it is above 1 (a quieter engine keeps the identified, more
+  conservative figure);
+* otherwise (means, a logbook, another period) the identified figure does not describe these
+  samples: the live figure is the fast part, and until it is ready the sensors' noise of the
+  model file (``sensors.noise_std``, the engine data's figures).
+
+The live figure only ever widens or sets the healthy spread; it is never evidence.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..arrays import nan0
+from .context import Context
+from .memories import _ewma_frozen
+from .state import NoiseState
+
+SQRT_PI_12 = math.sqrt(math.pi / 12.0)     # s = E|second difference| sqrt(pi / 12), white
+CLIP = 4.0                                 # a difference beyond this many sigmas is not noise
+COMPARABLE = (0.5, 2.0)                    # sampling period / identification period
+WIDER = 1.5                                # a live figure this much wider is reported
+
+
+class Noise(NamedTuple):
+    """The stage's output: ``scale`` (n, C) the factor on the identified fast part, and
+    ``live`` (n, C) the live figure (edge units; NaN until ready)."""
+
+    scale: np.ndarray
+    live: np.ndarray
+
+
+def comparable(ctx: Context, period_s: float) -> np.ndarray:
+    """Per channel, whether identification measured the noise of these samples (bool (C,))."""
+    u = ctx.uncertainty
+    same_period = COMPARABLE[0] <= period_s / u.period_s <= COMPARABLE[1]
+    ok = u.shape == "samples" and u.averaging_s <= 0.0 and same_period
+    return np.array([ok and u.channels[ch].noise_measured if ch in u.channels else False
+                     for ch in ctx.channels])
+
+
+def noise(ctx: Context, st: NoiseState, R: np.ndarray, upd: np.ndarray, time: np.ndarray,
+          period: np.ndarray) -> tuple[NoiseState, Noise]:
+    """The live noise of residuals ``R`` (n, C, edge units) over steady rows ``upd`` (n,), and
+    the scale of each row's fast part."""
+    S = ctx.settings
+    n, C = R.shape
+    nan = np.full(C, np.nan)
+    # the two rows before each row (from the last chunk for the first ones); a step longer than
+    # 1.5 periods breaks the chain, and so does a restart (its hold-off rows are not steady)
+    prev = [np.array(p, dtype=float) if len(p) == C else nan for p in (st.prev2, st.prev)]
+    Rx = np.vstack([prev[0][None, :], prev[1][None, :], R])
+    tx = np.r_[st.prev2_time if st.prev2_time is not None else -np.inf,
+               st.prev_time if st.prev_time is not None else -np.inf, time]
+    ux = np.r_[st.prev2_steady, st.prev_steady, upd]
+    step_ok = (tx[1:] - tx[:-1]) <= 1.5 * np.r_[period[:1], period] if n else np.zeros(0, bool)
+    i = np.arange(2, n + 2)
+    chained = ux[i] & ux[i - 1] & ux[i - 2] & step_ok[i - 1] & step_ok[i - 2]
+    # second differences: the noise, without the slow part, the wander, or a step of a
+    # residual through the thermocouple lag (a fault's onset is not noise)
+    d = np.abs(Rx[i] - 2.0 * Rx[i - 1] + Rx[i - 2])
+    ok = chained[:, None] & np.isfinite(d)
+    lim = CLIP * np.sqrt(6.0) * np.maximum(ctx.prior_noise, ctx.hf_noise)
+    d = np.minimum(np.where(ok, d, 0.0), lim[None, :])
+    lam = 1.0 - math.exp(-float(period[0] if period.size else 1.0) / S.noise_memory_s)
+    y, k = _ewma_frozen(np.array(st.y, dtype=float) if len(st.y) == C else np.zeros(C),
+                        np.array(st.k, dtype=np.int64) if len(st.k) == C
+                        else np.zeros(C, np.int64), d, ok, lam)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_abs = y / (1.0 - (1.0 - lam) ** k)
+    live = np.where(k >= S.noise_min_samples, mean_abs * SQRT_PI_12, np.nan)
+    scale = np.ones((n, C))
+    for p in (period[:1] if n and (period == period[0]).all() else np.unique(period)):
+        rows = period == p
+        comp = comparable(ctx, float(p))
+        # comparable: the ratio to what identification's figure implies of these differences,
+        # widening only; else the live figure itself, or the sensors' noise until it is ready
+        ratio = live[rows] / ctx.hf_noise[None, :]
+        wide = np.where(np.isfinite(ratio), np.maximum(ratio, 1.0), 1.0)
+        own = np.where(np.isfinite(live[rows]), live[rows], ctx.prior_noise[None, :]) / \
+            ctx.fast[None, :]
+        scale[rows] = np.where(comp[None, :], wide, own)
+    last = Rx[-2:]
+    new = NoiseState(y=y[-1].tolist(), k=k[-1].tolist(), prev=last[1].tolist(),
+                     prev_time=float(tx[-1]), prev_steady=bool(ux[-1]),
+                     prev2=last[0].tolist(),
+                     prev2_time=float(tx[-2]) if np.isfinite(tx[-2]) else None,
+                     prev2_steady=bool(ux[-2]))
+    return new, Noise(nan0(scale, 1.0), live)
