@@ -61,7 +61,7 @@ from .residuals import CommonMode, common_mode_of
 from .resources import shipped
 from .units import MISTAKES, channels_of, units_mistakes
 from .units import describe as describe_units
-from .validation import CODE, cross_check, describe, implausible, reason_matrix
+from .validation import CODE, REASONS, cross_check, describe, implausible, reason_matrix
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -144,6 +144,7 @@ class Diagnosis:
     next_checks: tuple[CheckAdvice, ...] = ()
     check_order: tuple[dict[str, Any], ...] = ()
     units: tuple[UnitsMistake, ...] = ()
+    invalid: dict[str, str] = field(default_factory=dict)     # channel -> validation reason
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of the contract (docs/interfaces.md §4): strict JSON, a value that is
@@ -163,7 +164,7 @@ class Diagnosis:
                 "observed": dict(self.observed),
                 "next_checks": [a.to_dict() for a in self.next_checks],
                 "check_order": [dict(r) for r in self.check_order],
-                "units": [u.to_dict() for u in self.units]}
+                "units": [u.to_dict() for u in self.units], "invalid": dict(self.invalid)}
 
 
 @dataclass(frozen=True, slots=True)
@@ -744,7 +745,8 @@ class Diagnoser:
                          check_first={f.id: f.check_first for f in kb.faults},
                          sensor_problems=tuple(sensors), conditions=tuple(conditions),
                          unexplained=unexplained, observed=dict(observed or {}),
-                         next_checks=advice, check_order=order, units=units)
+                         next_checks=advice, check_order=order, units=units,
+                         invalid={ch: REASONS[out.codes[i, CHANNEL_INDEX[ch]]] for ch in invalid})
 
 
 def default_kb_path() -> Path:

@@ -304,11 +304,37 @@ def test_troubleshoot_ends_cleanly_when_the_answers_end(run_cli):
     assert t["conclusion"] is None and [s["outcome"] for s in t["steps"]] == ["not_found"]
     assert t["ended"] == "answers ended"
     assert t["minutes"] == 20 and "answers ended" in err
-    code, out, err = run_cli("troubleshoot", LEAK, "--fail-on", "fault", input="skip\nquit\n")
+    code, out, err = run_cli("troubleshoot", LEAK, "--fail-on", "inconclusive",
+                             input="skip\nquit\n")
     assert code == 1 and "Session ended (quit)" in out
     assert "checks made: none; skipped: leak_inspection" in out
     code, out, err = run_cli("troubleshoot", LEAK, input="FOUND\n")    # any case
     assert code == 0 and "CONCLUSION: F6" in out
+
+
+@pytest.mark.parametrize(("snapshot", "answers", "fail_on", "code"), [
+    (LEAK, "skip\nquit\n", "anomaly", 0),          # was 1: any --fail-on tripped on a quit
+    (LEAK, "skip\nquit\n", "sensor,condition", 0),
+    (LEAK, "skip\nquit\n", "fault", 1),            # the last diagnosis is a fault
+    (LEAK, "skip\nquit\n", "inconclusive", 1),
+    (CLOG, "high\n", "inconclusive", 0),            # concluded
+    (CLOG, "high\n", "fault", 1),
+], ids=["quit-anomaly", "quit-sensor-condition", "quit-fault", "quit-inconclusive",
+        "concluded-inconclusive", "concluded-fault"])
+def test_troubleshoot_fail_on_names_the_last_diagnosis_or_an_inconclusive_session(
+        run_cli, snapshot, answers, fail_on, code):
+    got, out, err = run_cli("troubleshoot", snapshot, "--fail-on", fail_on, input=answers)
+    assert got == code, (out, err)
+
+
+def test_troubleshoot_fail_on_refuses_what_it_does_not_know(run_cli):
+    code, out, err = run_cli("troubleshoot", LEAK, "--fail-on", "broken", input="")
+    assert code == 2 and out == "" and "Traceback" not in err
+    assert ("expected one or more of fault, anomaly, indeterminate, sensor, condition, "
+            "inconclusive" in err), err
+    code, _, err = run_cli("diagnose", LEAK, "--fail-on", "inconclusive")
+    assert code == 2 and "expected one or more of fault, anomaly, indeterminate, sensor, " \
+        "condition (comma-separated), got 'inconclusive'" in err, err
 
 
 def test_troubleshoot_json_transcript_with_a_conclusion(run_cli):

@@ -121,7 +121,45 @@ def test_fail_on_gives_exit_1_for_the_statuses_named_only(run_cli, snaps, status
 def test_fail_on_refuses_an_unknown_status(run_cli, snaps):
     code, out, err = run_cli("diagnose", snaps["normal"], "--fail-on", "broken")
     assert code == 2 and out == "" and "Traceback" not in err
-    assert "fault, anomaly, indeterminate, sensor" in err
+    assert "--fail-on: expected one or more of fault, anomaly, indeterminate, sensor, " \
+        "condition (comma-separated), got 'broken'" in err, err
+
+
+@pytest.fixture(scope="module")
+def hypothesis_snaps(model, tmp_path_factory):
+    """Snapshots whose status is normal but that show a sensor problem or a condition."""
+    from fdi_expert.channels import TEMPERATURES
+    from fdi_expert.units import CONDITION_BOUND_K
+    d = tmp_path_factory.mktemp("hypotheses")
+    invalid = _snap(model)
+    invalid["measurements"]["exhaust_temp_cyl3"] = 950.0          # outside the plausible range
+    warm = _snap(model)
+    warm["measurements"] = {ch: v + 0.6 * CONDITION_BOUND_K if ch in TEMPERATURES else v
+                            for ch, v in warm["measurements"].items()}
+    paths = {"drift": "shipped:examples/thermocouple-drift.json"}
+    for name, s in (("invalid", invalid), ("warm", warm)):
+        paths[name] = d / f"{name}.json"
+        paths[name].write_text(json.dumps(s), encoding="utf-8")
+    return paths
+
+
+@pytest.mark.parametrize(("name", "fail_on", "code"), [
+    ("drift", "sensor", 1), ("drift", "condition", 0),
+    ("invalid", "sensor", 1), ("invalid", "condition", 0),
+    ("warm", "condition", 1), ("warm", "sensor", 0), ("warm", "fault,anomaly", 0),
+], ids=["drift-sensor", "drift-condition", "invalid-sensor", "invalid-condition",
+        "warm-condition", "warm-sensor", "warm-fault-anomaly"])
+def test_fail_on_sensor_and_condition_decide_on_the_probabilities_and_invalid_channels(
+        run_cli, hypothesis_snaps, name, fail_on, code):
+    got, out, err = run_cli("diagnose", hypothesis_snaps[name], "--format", "json",
+                            "--fail-on", fail_on)
+    assert got == code, err
+    d = strict_json(out)
+    assert d["status"] == "normal"
+    if name == "invalid":
+        assert d["invalid"] == {"exhaust_temp_cyl3": "range"}
+    if name == "warm":
+        assert d["conditions"][0]["fault"] == "C1" and d["conditions"][0]["probability"] >= 0.5
 
 
 def test_an_array_gives_a_summary_and_verbose_gives_every_report(run_cli, snaps, tmp_path):
@@ -216,6 +254,33 @@ def test_monitor_text_json_and_csv_outputs_and_fail_on(run_cli, tmp_path):
     code, out, err = run_cli("monitor", tmp_path / "bench.csv")
     assert code == 0 and out.splitlines()[0].startswith("time,status,p_no_fault")
     assert len(out.splitlines()) == d["rows"] + 1
+
+
+def test_monitor_fail_on_decides_on_episodes_counts_and_rows(run_cli, tmp_path):
+    """The shipped bench has two fault episodes, C1 probable on a few rows at the onset of the
+    leak and no sensor problem; its warm-up rows are not indeterminate for --fail-on."""
+    bench = tmp_path / "bench.csv"
+    code, _, err = run_cli("simulate", "shipped:scenarios/paper-bench.yaml", "--out", bench)
+    assert code == 0, err
+    expect = {"sensor": 0, "indeterminate": 0, "anomaly": 0, "condition": 1, "fault": 1}
+    for what, want in expect.items():
+        code, _, err = run_cli("monitor", bench, "--out", tmp_path / "r.csv", "--fail-on", what)
+        assert code == want, (what, err)
+        assert "warming up" in err                      # the warm-up is there all the same
+    # rows without a rack reading are indeterminate; a thermocouple at 950 °C is invalid
+    lines = bench.read_text().splitlines()[:301]
+    head = lines[0].split(",")
+    rack, cyl3 = head.index("rack_position"), head.index("exhaust_temp_cyl3")
+    rows = [ln.split(",") for ln in lines[1:]]
+    for r in rows[200:210]:
+        r[rack] = ""
+    for r in rows[100:105]:
+        r[cyl3] = "950"
+    short = tmp_path / "short.csv"
+    short.write_text("\n".join([lines[0], *(",".join(r) for r in rows)]) + "\n")
+    for what, want in {"indeterminate": 1, "sensor": 1, "condition": 0}.items():
+        code, _, err = run_cli("monitor", short, "--out", tmp_path / "r.csv", "--fail-on", what)
+        assert code == want, (what, err)
 
 
 @pytest.mark.parametrize("args", [

@@ -12,7 +12,11 @@ from ..errors import InputError
 PROG = "fdi-expert"
 YAML_SUFFIXES = (".yaml", ".yml")
 SERIES_SUFFIXES = (".csv", ".parquet")
-FAIL_ON = ("fault", "anomaly", "indeterminate", "sensor")
+FAIL_ON = ("fault", "anomaly", "indeterminate", "sensor", "condition")
+"""What ``--fail-on`` of ``diagnose`` and ``monitor`` names (docs/interfaces.md §3, §7)."""
+TROUBLESHOOT_FAIL_ON = FAIL_ON + ("inconclusive",)
+"""``troubleshoot``'s: the statuses of its last diagnosis, or a session ended without a
+conclusion."""
 
 
 @overload
@@ -48,6 +52,20 @@ def load_dx(a: Any) -> Any:
 def fail_set(a: Any) -> set[str]:
     """What ``--fail-on`` (comma-separated or repeated) names."""
     return {x for group in (a.fail_on or []) for x in group}
+
+
+def diagnosis_kinds(d: Any) -> set[str]:
+    """What a diagnosis shows, in the words of ``--fail-on``, decided on its data: its status;
+    ``sensor`` when a sensor problem is probable (0.5 or more) or a channel is invalid (any
+    validation reason but a units mistake, which is the logger's); ``condition`` when a
+    changed operating condition is probable (0.5 or more)."""
+    kinds = {str(d.status)}
+    if any(s.probability >= 0.5 for s in d.sensor_problems) or any(
+            reason != "units" for reason in d.invalid.values()):
+        kinds.add("sensor")
+    if any(c.probability >= 0.5 for c in d.conditions):
+        kinds.add("condition")
+    return kinds
 
 
 def observations(items: list[str]) -> dict[str, str]:

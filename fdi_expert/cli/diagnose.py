@@ -7,18 +7,7 @@ import sys
 from typing import Any
 
 from ..errors import InputError
-from .common import fail_set, load_dx, observations, print_out, resolve
-
-
-def _matches(results: list[Any], fail: set[str]) -> bool:
-    for r in results:
-        if r.status in fail:
-            return True
-        if "sensor" in fail and any(s.probability >= 0.5 for s in r.sensor_problems):
-            return True
-        if "sensor" in fail and any("sensor problem" in w for w in r.warnings):
-            return True
-    return False
+from .common import diagnosis_kinds, fail_set, load_dx, observations, print_out, resolve
 
 
 def cmd_diagnose(a: Any) -> int:
@@ -41,12 +30,14 @@ def cmd_diagnose(a: Any) -> int:
         print_out("\n\n".join(parts))
     else:
         print_out(format_diagnosis(results[0], dx.kb, splits=dx.isolability.splits))
-    return 1 if _matches(results, fail_set(a)) else 0
+    fail = fail_set(a)
+    return 1 if any(diagnosis_kinds(r) & fail for r in results) else 0
 
 
 def cmd_troubleshoot(a: Any) -> int:
     """``fdi-expert troubleshoot``: the check-by-check dialogue on standard input; 1 when
-    ``--fail-on`` is given and it ends without a conclusion."""
+    ``--fail-on`` names what the session's last diagnosis shows (its status, ``sensor``,
+    ``condition``) or, with ``inconclusive``, when the session ends without a conclusion."""
     from ..core.jsonout import dumps
     from ..io.snapshot import read_snapshots
     from ..report.text import format_checks, format_diagnosis
@@ -79,7 +70,7 @@ def cmd_troubleshoot(a: Any) -> int:
             doc = session.to_dict()
             doc["ended"] = "indeterminate"
             print_out(dumps(doc, indent=2))
-        return 1 if "indeterminate" in fail_set(a) else 0
+        return 1 if fail_set(a) & (diagnosis_kinds(d) | {"inconclusive"}) else 0
     ended = "answers ended"
     while True:
         c = session.conclusion
@@ -127,7 +118,10 @@ def cmd_troubleshoot(a: Any) -> int:
         doc = session.to_dict()
         doc["ended"] = ended or "conclusion"
         print_out(dumps(doc, indent=2))
-    return 1 if ended and fail_set(a) & {"fault", "anomaly", "indeterminate", "sensor"} else 0
+    last = session.diagnosis
+    assert last is not None
+    shown = diagnosis_kinds(last) | ({"inconclusive"} if ended else set())
+    return 1 if fail_set(a) & shown else 0
 
 
 def _ask(prompt: str, out: Any) -> str | None:

@@ -37,7 +37,7 @@ def progress_bar(enabled: bool) -> Callable[[int, bool], None]:
 
 def cmd_monitor(a: Any) -> int:
     """``fdi-expert monitor``: the options checked, the run, its warnings, plot and summary;
-    1 when ``--fail-on`` matches an episode, an indeterminate row or a sensor warning."""
+    1 when ``--fail-on`` names what the run's rows showed (:meth:`MonitorRun.kinds`)."""
     from ..core.files import check_output
     from ..core.jsonout import dumps
     from ..monitor import Monitor, MonitorResult
@@ -115,10 +115,4 @@ def cmd_monitor(a: Any) -> int:
         lines += [e.describe(names, when) for e in episodes]
         # standard output carries the result rows when there is no --out
         print("\n".join(lines), file=sys.stdout if a.out else sys.stderr)
-    fail = fail_set(a)
-    hit = (("fault" in fail and any(e.kind == "fault" for e in episodes))
-           or ("anomaly" in fail and any(e.kind == "anomaly" for e in episodes))
-           or ("indeterminate" in fail and run.summary.indeterminate_rows > 0)
-           or ("sensor" in fail and any("sensor problem" in w or "probable" in w
-                                        for w in mon.warnings())))
-    return 1 if hit else 0
+    return 1 if run.kinds() & fail_set(a) else 0

@@ -8,7 +8,7 @@ import argparse
 from typing import Any
 
 from .. import __version__
-from .common import FAIL_ON, PROG
+from .common import FAIL_ON, PROG, TROUBLESHOOT_FAIL_ON
 
 
 class Usage(Exception):
@@ -75,23 +75,27 @@ def _positive(text: str) -> float:
     return v
 
 
-def _fail_on(text: str) -> list[str]:
-    items = [t.strip() for t in text.split(",") if t.strip()]
-    bad = [t for t in items if t not in FAIL_ON]
-    if bad or not items:
-        raise argparse.ArgumentTypeError(f"expected one or more of {', '.join(FAIL_ON)} "
-                                         f"(comma-separated), got {text!r}")
-    return items
+def _fail_on(choices: tuple[str, ...]) -> Any:
+    def parse(text: str) -> list[str]:
+        items = [t.strip() for t in text.split(",") if t.strip()]
+        bad = [t for t in items if t not in choices]
+        if bad or not items:
+            raise argparse.ArgumentTypeError(f"expected one or more of {', '.join(choices)} "
+                                             f"(comma-separated), got {text!r}")
+        return items
+    parse.__name__ = "--fail-on"          # argparse names the type in its messages
+    return parse
 
 
-def _diagnoser_args(q: argparse.ArgumentParser, when: str) -> None:
+def _diagnoser_args(q: argparse.ArgumentParser, when: str,
+                    fail_on: tuple[str, ...] = FAIL_ON) -> None:
     q.add_argument("--model", metavar="MODEL.yaml", help="model file (default: shipped)")
     q.add_argument("--kb", metavar="KB.yaml", help="knowledge base (default: shipped)")
     q.add_argument("--threshold", type=_probability, default=0.5,
                    help="status is 'fault' when p_no_fault is below this (default 0.5)")
-    q.add_argument("--fail-on", type=_fail_on, action="append", default=[], metavar="WHAT",
-                   help=f"exit 1 when {when}: {', '.join(FAIL_ON)} (comma-separated or "
-                        "repeated)")
+    q.add_argument("--fail-on", type=_fail_on(fail_on), action="append", default=[],
+                   metavar="WHAT", help=f"exit 1 when {when}: {', '.join(fail_on)} "
+                                        "(comma-separated or repeated)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -135,7 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
     q = _sub(sp, "diagnose", "rank the faults F1-F6 for each snapshot",
              "fdi-expert diagnose shipped:examples/snapshot.json")
     q.add_argument("snapshot", metavar="SNAPSHOT.json", help="a JSON object or array ('-': stdin)")
-    _diagnoser_args(q, "a snapshot has that status (or a sensor problem)")
+    _diagnoser_args(q, "a snapshot has that status, a probable sensor problem or invalid "
+                    "channel (sensor), or probable changed conditions (condition)")
     q.add_argument("--observe", action="append", default=[], metavar="CHECK=OUTCOME",
                    help="the outcome of a check made on the engine (repeatable), e.g. "
                         "leak_inspection=not_found; see 'fdi-expert kb checks'")
@@ -147,7 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
              "its outcome, the updated ranking, until one fault passes --stop-at",
              "fdi-expert troubleshoot shipped:examples/snapshot.json")
     q.add_argument("snapshot", metavar="SNAPSHOT.json", help="one snapshot (a JSON object)")
-    _diagnoser_args(q, "the session ends without a conclusion")
+    _diagnoser_args(q, "the session's last diagnosis shows it (as for diagnose), or the "
+                    "session ends without a conclusion (inconclusive)", TROUBLESHOOT_FAIL_ON)
     q.add_argument("--observe", action="append", default=[], metavar="CHECK=OUTCOME",
                    help="outcomes already known (repeatable)")
     q.add_argument("--stop-at", type=_probability, default=0.95, metavar="P",
@@ -174,7 +180,10 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--idle-exit", type=_positive, default=None, metavar="S",
                    help="with --can: end cleanly once the bus has been quiet for S seconds "
                         "(default: listen until interrupted)")
-    _diagnoser_args(q, "an episode of that kind occurs (indeterminate: any such row)")
+    _diagnoser_args(q, "a fault or anomaly episode occurs, a row is indeterminate (warming "
+                    "up after a start or a gap is not), a sensor problem is probable or a "
+                    "channel invalid on a row (sensor), or changed conditions are probable on "
+                    "a row (condition)")
     q.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     _fmt(q)
 

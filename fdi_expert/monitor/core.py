@@ -181,6 +181,13 @@ class Monitor:
                 progress(min(a + chunk_rows, n), n)
         return MonitorResult.concat(parts)
 
+    @property
+    def counts(self) -> dict[str, int]:
+        """The counts behind the warnings, a copy: rows ``no_inputs``, ``outside``, ``warming``,
+        ``invalid:<channel>:<reason>``, ``units:<mistake>``, ``sensor:<id>`` and
+        ``condition:<id>`` (probable, 0.5 or more), and the like."""
+        return dict(self._state.counts.counts)
+
     def warnings(self, state: MonitorState | None = None) -> tuple[str, ...]:
         """What the monitor has seen that the engineer should know (counts so far)."""
         return St.warnings(self.ctx, (state or self._state).counts)

@@ -46,11 +46,16 @@ RUN_VERSION = 1
 
 @dataclass(slots=True)
 class RunSummary:
+    """What a run decided: rows read, written and skipped (covered by the state), the episodes
+    that ended, the indeterminate rows (warming up after a start or a gap apart: those are
+    ``warming_rows``)."""
+
     rows_in: int = 0
     rows_out: int = 0
     rows_skipped: int = 0
     episodes: list[Episode] = field(default_factory=list)
     indeterminate_rows: int = 0
+    warming_rows: int = 0
 
 
 def load_run_state(path: str | Path, mon: Monitor
@@ -145,7 +150,10 @@ class MonitorRun:
         if self.writer is not None:
             self.writer.write(cols)
         self.summary.rows_out += len(res)
-        self.summary.indeterminate_rows += int(np.sum(res.status == "indeterminate"))
+        # a row warming up (the hold-off after a start or a gap) is a transient row
+        undecided = res.status == "indeterminate"
+        self.summary.indeterminate_rows += int(np.sum(undecided & ~res.transient))
+        self.summary.warming_rows += int(np.sum(undecided & res.transient))
         self.summary.episodes += [e for e in res.episodes if e.end is not None]
         if self.on_result:
             self.on_result(res, text)
@@ -167,6 +175,22 @@ class MonitorRun:
         """Episodes that ended, then the one still open."""
         open_ep = self.mon.open_episode()
         return self.summary.episodes + ([open_ep] if open_ep else [])
+
+    def kinds(self) -> set[str]:
+        """What the rows of this run showed, in the words of ``--fail-on``, decided on the
+        episodes and the monitor's counts: ``fault`` and ``anomaly`` episodes;
+        ``indeterminate`` rows (warming up after a start or a gap is not); ``sensor``: a
+        sensor problem probable (0.5 or more) or a channel invalid on a row; ``condition``:
+        changed operating conditions probable on a row."""
+        out = {e.kind for e in self.episodes()}
+        if self.summary.indeterminate_rows:
+            out.add("indeterminate")
+        for key, n in self.mon.counts.items():
+            if n and key.startswith(("sensor:", "invalid:")):
+                out.add("sensor")
+            if n and key.startswith("condition:"):
+                out.add("condition")
+        return out
 
 
 def describe_change(c: StatusChange, names: Mapping[str, str] | None = None,
