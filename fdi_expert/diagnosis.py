@@ -387,8 +387,7 @@ class Diagnoser:
                 for ch in channels_of(int(c), temps):
                     if ch in codes:
                         col = codes[ch]
-                        col[rows & (col != CODE["j1939_error"])
-                            & (col != CODE["j1939_not_available"])] = CODE["units"]
+                        col[rows & (col != CODE["j1939_error"])] = CODE["units"]
         kept = np.where(code == 0, V, np.nan)
         clean = {ch: kept[:, j] for j, ch in enumerate(chans)}
         clean["engine_speed"], clean["rack_position"] = speed, rack

@@ -2,9 +2,14 @@
 
 Checks, each with a reason code that reports name:
 
-* ``range``: outside the channel's physically plausible range (channels.py);
-* ``j1939_not_available`` / ``j1939_error``: the decoded value of a J1939 "not available"
-  (raw 0xFF.., e.g. 1774.97 °C, 8191.875 rpm) or "error" (raw 0xFE..) code;
+* ``range``: outside the channel's physically plausible range (channels.py); a decoded J1939
+  "not available" or "error" code read as a number from a file (1774.97 °C, 8191.875 rpm) is
+  far outside it;
+* ``j1939_error``: the source said the value is an error, not a measurement: the J1939
+  decoder (:mod:`fdi_expert.io.j1939`) knows each value's status from its raw bits and passes
+  the rows of an "error" indicator on as a mask (:func:`mark_source_errors`); a "not
+  available" value comes as NaN (unobserved). Nothing here knows J1939 codes: the DBC is their
+  single source;
 * ``dead``: an exhaust or turbine-inlet thermocouple reading below 120 °C on a running engine
   (an open or shorted thermocouple reads ambient);
 * ``cross_check``: a turbine inlet that disagrees with the median of its bank's cylinders by
@@ -24,27 +29,27 @@ Checks, each with a reason code that reports name:
 Each check works on whole arrays, shape (n,) per channel.
 
 >>> import numpy as np
->>> reason_codes({"exhaust_temp_cyl1": np.array([480.0, 1774.97, 1760.5, 950.0])},
+>>> reason_codes({"exhaust_temp_cyl1": np.array([480.0, 1774.97, 22.0, 950.0])},
 ...              running=np.ones(4, bool))["exhaust_temp_cyl1"].tolist()
-[0, 2, 3, 1]
+[0, 1, 3, 1]
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
 from .arrays import columns
-from .channels import BANKS, CHANNELS, TEMPERATURES
+from .channels import BANKS, CHANNEL_INDEX, CHANNELS, TEMPERATURES
 
-REASONS = ("ok", "range", "j1939_not_available", "j1939_error", "dead", "cross_check", "frozen",
-           "spike", "implausible", "units")
+REASONS = ("ok", "range", "j1939_error", "dead", "cross_check", "frozen", "spike",
+           "implausible", "units")
 TEXT = {          # each follows "<channel>: value ... is"
     "range": "outside the plausible range",
-    "j1939_not_available": "the J1939 'not available' code",
-    "j1939_error": "the J1939 'error' code",
+    "j1939_error": "the J1939 'error' indicator (the sensor or its ECU reports a fault)",
     "dead": "an ambient reading on a running engine (open or shorted thermocouple)",
     "cross_check": "in disagreement with its bank's cylinders",
     "frozen": "frozen (the same value for too long)",
@@ -53,21 +58,6 @@ TEXT = {          # each follows "<channel>: value ... is"
     "units": "in another unit than the channel's (a units mistake)",
 }
 CODE = {r: i for i, r in enumerate(REASONS)}
-
-# J1939-71 decoding, 2-byte parameters: (resolution, offset); raw 0xFE00.. is an error
-# indicator, 0xFF00.. "not available".
-_J1939_2BYTE = {
-    "engine_speed": (0.125, 0.0),
-    "engine_power": (0.5, 0.0),
-    **{ch: (0.03125, -273.0) for ch in TEMPERATURES},
-}
-# 1-byte parameters decode to single values: (error value, not-available value)
-_J1939_1BYTE = {"pump_inlet_pressure": (10.16, 10.2),      # SPN 94, 4 kPa/bit, gauge
-                "fuel_filter_inlet_pressure": (10.16, 10.2),   # SPN 94 + SPN 95 (j1939.py)
-                "rack_position": (101.6, 102.0),          # SPN 1210, 0.4 %/bit
-                "charge_air_pressure": (5.08, 5.1),       # SPN 102, 2 kPa/bit, gauge
-                "charge_air_temp": (214.0, 215.0)}        # SPN 105, 1 °C/bit, offset -40
-
 
 @dataclass(frozen=True, slots=True)
 class ValidationSettings:
@@ -89,35 +79,19 @@ class ValidationSettings:
 
 def _code_table(chans: tuple[str, ...]) -> dict[str, np.ndarray]:
     """Per-channel parameters of the per-row checks, as arrays over ``chans``."""
-    inf = np.inf
-    t: dict[str, list[float]] = {k: [] for k in ("lo", "hi", "err_lo", "na_lo", "err1", "na1",
-                                                 "temp")}
-    for ch in chans:
-        lo, hi = CHANNELS[ch].valid_range
-        t["lo"].append(lo)
-        t["hi"].append(hi)
-        if ch in _J1939_2BYTE:
-            res, off = _J1939_2BYTE[ch]
-            t["err_lo"].append(0xFE00 * res + off)
-            t["na_lo"].append(0xFF00 * res + off)
-        else:
-            t["err_lo"].append(inf)
-            t["na_lo"].append(inf)
-        err, na = _J1939_1BYTE.get(ch, (np.nan, np.nan))
-        t["err1"].append(err)
-        t["na1"].append(na)
-        t["temp"].append(1.0 if ch in TEMPERATURES else 0.0)
-    return {k: np.array(v) for k, v in t.items()}
+    lo, hi = zip(*(CHANNELS[ch].valid_range for ch in chans))
+    return {"lo": np.array(lo), "hi": np.array(hi),
+            "temp": np.array([1.0 if ch in TEMPERATURES else 0.0 for ch in chans])}
 
 
-_TABLES: dict[tuple[Any, ...], dict[str, np.ndarray]] = {}
+_TABLES: dict[tuple[str, ...], dict[str, np.ndarray]] = {}
 
 
 def reason_codes(data: dict[str, np.ndarray], *, running: np.ndarray,
                  settings: ValidationSettings | None = None) -> dict[str, np.ndarray]:
-    """Per channel an int8 array of reason codes (0: valid) for the per-row checks: J1939
-    "error" and "not available" values, the valid range, a dead thermocouple. All channels
-    are checked together, as the columns of one array."""
+    """Per channel an int8 array of reason codes (0: valid) for the per-row checks: the valid
+    range, a dead thermocouple. All channels are checked together, as the columns of one
+    array."""
     chans, _, code = reason_matrix(data, running=running, settings=settings)
     return {ch: code[..., j] for j, ch in enumerate(chans)}
 
@@ -131,25 +105,33 @@ def reason_matrix(data: dict[str, np.ndarray], *, running: np.ndarray,
     chans = tuple(ch for ch in data if ch in CHANNELS)
     if not chans:
         return chans, np.zeros((0, 0)), np.zeros((0, 0), dtype=np.int8)
-    key = (chans, tuple(_J1939_1BYTE.items()), tuple(_J1939_2BYTE.items()))
-    tab = _TABLES.get(key)
+    tab = _TABLES.get(chans)
     if tab is None:
-        tab = _TABLES[key] = _code_table(chans)
+        tab = _TABLES[chans] = _code_table(chans)
     V = columns([data[ch] for ch in chans], np.shape(data[chans[0]])[0]) \
         if np.ndim(data[chans[0]]) == 1 else \
         np.stack([np.asarray(data[ch], dtype=float) for ch in chans], axis=-1)
     code = np.zeros(V.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):        # comparisons with NaN are False: no code
-        code[np.abs(V - tab["err1"]) <= 1e-6] = CODE["j1939_error"]
-        code[np.abs(V - tab["na1"]) <= 1e-6] = CODE["j1939_not_available"]
-        code[(V >= tab["err_lo"]) & (V < tab["na_lo"])] = CODE["j1939_error"]
-        code[V >= tab["na_lo"]] = CODE["j1939_not_available"]
-        free = code == 0
-        code[free & ((V < tab["lo"]) | (V > tab["hi"]))] = CODE["range"]
+        code[(V < tab["lo"]) | (V > tab["hi"])] = CODE["range"]
         dead = (code == 0) & (tab["temp"] > 0) & (V < s.dead_below_C) \
             & np.asarray(running, dtype=bool)[..., None]
         code[dead] = CODE["dead"]
     return chans, V, code
+
+
+def mark_source_errors(codes: np.ndarray, errors: Mapping[str, np.ndarray]) -> None:
+    """Mark, in place on ``codes`` (n, every channel of the table in table order), the rows
+    where the source reported an error for a channel (``errors``: channel -> bool (n,), the
+    J1939 decoder's "error" indicator): reason ``j1939_error``, whatever else the row had.
+
+    >>> codes = np.zeros((2, len(CHANNELS)), dtype=np.int8)
+    >>> mark_source_errors(codes, {"rack_position": np.array([False, True])})
+    >>> [REASONS[c] for c in codes[:, CHANNEL_INDEX["rack_position"]]]
+    ['ok', 'j1939_error']
+    """
+    for ch, rows in errors.items():
+        codes[np.asarray(rows, dtype=bool), CHANNEL_INDEX[ch]] = CODE["j1939_error"]
 
 
 def cross_check(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],

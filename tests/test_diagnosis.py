@@ -71,12 +71,12 @@ def test_missing_input_is_indeterminate_never_normal(dx, model):
 
 def test_implausible_value_is_a_sensor_problem_not_a_fault(dx, model):
     s = snapshot(model)
-    s["exhaust_temp_cyl3"] = 1774.97        # J1939 "not available"
+    s["exhaust_temp_cyl3"] = 1774.97        # what J1939 "not available" decodes to
     d = dx.diagnose(s)
     assert d.status == "normal"
-    assert "exhaust_temp_cyl3" in d.unobserved
-    assert any("exhaust_temp_cyl3: value 1774.97 °C is the J1939 'not available' code: sensor "
-               "problem" in w for w in d.warnings), d.warnings
+    assert "exhaust_temp_cyl3" in d.unobserved and d.invalid == {"exhaust_temp_cyl3": "range"}
+    assert any("exhaust_temp_cyl3: value 1774.97 °C is outside the plausible range (valid "
+               "-40..900 °C): sensor problem" in w for w in d.warnings), d.warnings
 
 
 def test_memberships_match_skfuzzy_sigmf():

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 import threading
 import time
 import uuid
@@ -106,8 +107,8 @@ def messages(frames) -> list[can.Message]:
 def rows_equal(a, b) -> bool:
     if len(a) != len(b):
         return False
-    for (ta, ra), (tb, rb) in zip(a, b):
-        if ta != tb or ra.keys() != rb.keys():
+    for (ta, ra, sa), (tb, rb, sb) in zip(a, b):
+        if ta != tb or ra.keys() != rb.keys() or sa != sb:
             return False
         if any(not (ra[k] == rb[k] or (math.isnan(ra[k]) and math.isnan(rb[k]))) for k in ra):
             return False
@@ -175,8 +176,10 @@ def test_vector_asc_and_blf_logs_decode_to_the_encoded_values(tmp_path, suffix):
         writer.on_message_received(msg)
     writer.stop()
     out = J.decode_log(path)
-    # ASC times are relative to the first frame (python-can's ASCReader default)
-    assert_rows_match_values(out["time"], out, t0=0.0 if suffix == ".asc" else T0)
+    # ASC times are absolute too, from the date of the file's header (they used to start
+    # from 0, and the rows then straddled the seconds: the last one held half a period)
+    assert_rows_match_values(out["time"], out)
+    assert set(out) == {"time", *J.CHANNEL_IDS}
 
 
 def test_decoded_values_pass_validation_and_go_through_the_series_csv(tmp_path):
@@ -203,7 +206,7 @@ def _one_row(frames):
     return rows[0][1]
 
 
-def test_not_available_bytes_are_unobserved_and_error_bytes_are_flagged_by_validation():
+def test_not_available_bytes_are_unobserved_and_error_bytes_carry_the_error_status():
     frames = [
         _frame(61444, bytes.fromhex("ffffffffffffffff")),              # speed: not available
         _frame(65187, bytes.fromhex("00fe" "fffe" "ffff" "fbfd")),     # error, error, NA, reserved
@@ -212,30 +215,28 @@ def test_not_available_bytes_are_unobserved_and_error_bytes_are_flagged_by_valid
         _frame(65170, bytes.fromhex("ffffffffffff" "00fe")),           # power: error
         _frame(65176, bytes.fromhex("80fe" "ffff" "ffffffff")),        # error 0xFE80, NA
     ]
-    row = _one_row(frames)
-    assert math.isnan(row["engine_speed"])
-    assert row["exhaust_temp_cyl1"] == 0xFE00 * 0.03125 - 273 == 1759.0
-    assert row["exhaust_temp_cyl2"] == 0xFEFF * 0.03125 - 273 == 1766.96875
-    assert math.isnan(row["exhaust_temp_cyl3"]) and math.isnan(row["exhaust_temp_cyl4"])
-    assert math.isnan(row["exhaust_temp_cyl5"])
+    (t, row, status), = list(J.decode_frames(frames))
+    errors = {ch for ch, st in status.items() if st == "error"}
+    assert errors == {"exhaust_temp_cyl1", "exhaust_temp_cyl2", "pump_inlet_pressure",
+                      "engine_power", "turbine_inlet_temp_flywheel"}
+    assert all(math.isnan(row[ch]) for ch in errors)        # an error is never a value
+    assert status["engine_speed"] == "na" and math.isnan(row["engine_speed"])
+    assert status["exhaust_temp_cyl3"] == "na" and status["exhaust_temp_cyl4"] == "reserved"
+    assert status["exhaust_temp_cyl5"] == "na" and math.isnan(row["exhaust_temp_cyl5"])
+    assert status["exhaust_temp_cyl6"] == "ok"
     assert row["exhaust_temp_cyl6"] == 0xC820 * 0.03125 - 273          # 1328.0 °C: a value
-    assert row["pump_inlet_pressure"] == pytest.approx(10.16, abs=1e-12)   # 0xFE * 4 kPa
-    assert row["engine_power"] == 0xFE00 * 0.5 == 32512.0
-    assert row["turbine_inlet_temp_flywheel"] == 0xFE80 * 0.03125 - 273
-    assert math.isnan(row["turbine_inlet_temp_gear"])
-    assert math.isnan(row["fuel_filter_inlet_pressure"])                # SPN 95 never sent
+    assert status["turbine_inlet_temp_gear"] == "na"
+    assert status["fuel_filter_inlet_pressure"] == "missing"           # SPN 95 never sent
+    assert status["charge_air_temp"] == "missing"
+    # validation gets the values only: no J1939 code of its own; 1328 °C is out of range
     codes = reason_codes({ch: np.array([v]) for ch, v in row.items()}, running=np.ones(1, bool))
-    flagged = {ch for ch, c in codes.items() if c[0] == CODE["j1939_error"]}
-    assert flagged == {"exhaust_temp_cyl1", "exhaust_temp_cyl2", "pump_inlet_pressure",
-                       "engine_power", "turbine_inlet_temp_flywheel"}
-    assert codes["exhaust_temp_cyl6"][0] == CODE["range"]               # 1328 °C > 900 °C
-    # not available is unobserved (NaN), not a sensor problem
-    assert codes["engine_speed"][0] == 0 and codes["turbine_inlet_temp_gear"][0] == 0
+    assert codes["exhaust_temp_cyl6"][0] == CODE["range"]
+    assert {ch for ch, c in codes.items() if c[0]} == {"exhaust_temp_cyl6"}
 
 
 @pytest.mark.parametrize("channel", [c for c in J.CHANNEL_IDS
                                      if c != "fuel_filter_inlet_pressure"])
-def test_every_channel_not_available_is_nan_and_its_error_is_flagged_or_unobserved(channel):
+def test_every_channel_has_its_status_from_the_raw_bits(channel):
     msg, p = J._codec().by_key[channel]
 
     def frame(code: int) -> tuple[float, int, bytes]:
@@ -244,59 +245,39 @@ def test_every_channel_not_available_is_nan_and_its_error_is_flagged_or_unobserv
         return _frame(msg.pgn, bytes(msg.message.encode(raw, scaling=False, padding=True,
                                                          strict=False)))
 
-    for code in (0xFF, 0xFB):                            # not available, reserved
-        assert math.isnan(_one_row([frame(code)])[channel])
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        value = _one_row([frame(0xFE)])[channel]
-    ours = [w for w in caught if issubclass(w.category, J.J1939Warning)]
-    if math.isnan(value):            # validation does not know this code: never a plausible value
-        assert len(ours) == 1 and str(ours[0].message).startswith(f"{channel}: the J1939 error")
-    else:
-        codes = reason_codes({channel: np.array([value])}, running=np.ones(1, bool))
-        assert codes[channel][0] == CODE["j1939_error"] and not ours
+    for code, status in ((0xFF, "na"), (0xFB, "reserved"), (0xFE, "error")):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")                   # no warning: the DBC decides
+            (_, row, st), = list(J.decode_frames([frame(code)]))
+        assert math.isnan(row[channel]) and st[channel] == status, (code, row[channel])
+    (_, row, st), = list(J.decode_frames([frame(0x10)]))
+    assert st[channel] == "ok" and math.isfinite(row[channel])
 
 
-def test_the_filter_inlet_pressure_needs_both_spns_and_an_error_is_never_a_plausible_value():
+def test_the_filter_inlet_pressure_needs_both_spns_and_an_error_of_either_is_its_error():
     pip_ok, pip_na, pip_err = (bytes([v]) + b"\xff" * 7 for v in (105, 0xFF, 0xFE))
     dp_ok, dp_na, dp_err = (b"\xff\xff" + bytes([v]) + b"\xff" * 5 for v in (20, 0xFF, 0xFE))
     ok = _one_row([_frame(65263, pip_ok), _frame(65276, dp_ok)])
     assert ok["fuel_filter_inlet_pressure"] == pytest.approx(4.2 + 0.4)
-    for pip, dp in ((pip_na, dp_ok), (pip_ok, dp_na)):
-        assert math.isnan(_one_row([_frame(65263, pip), _frame(65276, dp)])
-                          ["fuel_filter_inlet_pressure"])
-    # an error on either SPN is sent as SPN 94's error value, which validation flags for the
-    # filter inlet too: a sensor problem, never a plausible pressure
-    for pip, dp in ((pip_err, dp_ok), (pip_ok, dp_err)):
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", J.J1939Warning)
-            row = _one_row([_frame(65263, pip), _frame(65276, dp)])
-        assert row["fuel_filter_inlet_pressure"] == pytest.approx(10.16)
-        codes = reason_codes({"fuel_filter_inlet_pressure": np.array([10.16])},
-                             running=np.ones(1, bool))
-        assert codes["fuel_filter_inlet_pressure"][0] == CODE["j1939_error"]
+    for pip, dp, want in ((pip_na, dp_ok, "na"), (pip_ok, dp_na, "na"), (pip_err, dp_na, "na"),
+                          (pip_err, dp_ok, "error"), (pip_ok, dp_err, "error")):
+        (_, row, st), = list(J.decode_frames([_frame(65263, pip), _frame(65276, dp)]))
+        assert math.isnan(row["fuel_filter_inlet_pressure"])
+        assert st["fuel_filter_inlet_pressure"] == want
 
 
-def test_an_error_code_validation_does_not_know_is_nan_and_is_kept_once_validation_knows_it(
-        monkeypatch):
-    ei = _frame(65170, bytes.fromhex("fffffffeffffffff"))               # rack: 0xFE = 101.6 %
-    monkeypatch.delitem(validation._J1939_1BYTE, "rack_position")      # validation without it
-    J._validation_flags_error.cache_clear()
-    try:
-        with pytest.warns(J.J1939Warning, match=r"rack_position: .* 101\.6 % .* NaN"):
-            assert math.isnan(_one_row([ei])["rack_position"])
-    finally:
-        monkeypatch.undo()                                             # validation knows it
-    J._validation_flags_error.cache_clear()
-    try:
-        row = _one_row([ei])
-        assert row["rack_position"] == pytest.approx(101.6)
-        codes = reason_codes({"rack_position": np.array([row["rack_position"]])},
-                             running=np.ones(1, bool))
-        assert codes["rack_position"][0] == CODE["j1939_error"]
-    finally:
-        monkeypatch.undo()
-        J._validation_flags_error.cache_clear()
+def test_validation_knows_no_j1939_code_a_number_read_from_a_file_is_checked_physically():
+    """What a J1939 code decodes to, given as a plain number (a snapshot, a CSV): 1774.97 °C
+    and 8191.875 rpm are out of range; 101.6 % (SPN 1210's 0xFE) is a plausible rack reading,
+    which only the decoder's status can call an error."""
+    codes = reason_codes({"exhaust_temp_cyl1": np.array([1774.97, 1759.0]),
+                          "engine_speed": np.array([8191.875, 8128.0]),
+                          "rack_position": np.array([101.6, 102.0])}, running=np.ones(2, bool))
+    assert codes["exhaust_temp_cyl1"].tolist() == [CODE["range"]] * 2
+    assert codes["engine_speed"].tolist() == [CODE["range"]] * 2
+    assert codes["rack_position"].tolist() == [0, 0]
+    assert "j1939_not_available" not in validation.REASONS
+    assert not [n for n in vars(validation) if "J1939" in n]
 
 
 def test_encoding_a_nan_sends_not_available():
@@ -315,8 +296,8 @@ def test_rows_stream_from_an_infinite_generator():
         for n in itertools.count():
             yield from J.encode_frames([(T0 + 0.01 * n, {"engine_speed": 1000.0 + n})])
     rows = list(itertools.islice(J.decode_frames(forever()), 3))
-    assert [t for t, _ in rows] == [T0, T0 + 1.0, T0 + 2.0]
-    assert [r["engine_speed"] for _, r in rows] == [1000.0, 1100.0, 1200.0]
+    assert [r.time for r in rows] == [T0, T0 + 1.0, T0 + 2.0]
+    assert [r.values["engine_speed"] for r in rows] == [1000.0, 1100.0, 1200.0]
 
 
 def test_values_are_held_for_max_age_and_a_silent_period_is_a_gap():
@@ -325,24 +306,70 @@ def test_values_are_held_for_max_age_and_a_silent_period_is_a_gap():
     frames += J.encode_frames([(T0 + 20.1, {"engine_speed": 1600.0})])
     frames.sort(key=lambda f: f[0])
     rows = list(J.decode_frames(frames))
-    assert [t - T0 for t, _ in rows] == [1, 2, 3, 4, 5, 6, 21]
-    temps = [r["exhaust_temp_cyl1"] for _, r in rows]
+    assert [r.time - T0 for r in rows] == [1, 2, 3, 4, 5, 6, 21]
+    temps = [r.values["exhaust_temp_cyl1"] for r in rows]
     assert temps[:3] == [450.0] * 3                     # ages 0.5, 1.5, 2.5 s <= 3 s
     assert all(math.isnan(v) for v in temps[3:])        # 3.5 s and older
-    assert all(math.isnan(r["charge_air_temp"]) for _, r in rows)   # never sent
-    assert rows[-1][1]["engine_speed"] == 1600.0
+    assert [r.status["exhaust_temp_cyl1"] for r in rows] == ["ok"] * 3 + ["missing"] * 4
+    assert all(math.isnan(r.values["charge_air_temp"]) for r in rows)   # never sent
+    assert rows[-1].values["engine_speed"] == 1600.0
 
 
-def test_a_second_source_address_is_dropped_with_a_warning_unless_chosen():
-    a = J.encode_frames([(T0 + 0.1 * n + 0.01, {"engine_speed": 1500.0}) for n in range(5)])
-    b = J.encode_frames([(T0 + 0.1 * n + 0.06, {"engine_speed": 900.0}) for n in range(5)],
-                        source_address=0x01)
-    frames = sorted(a + b, key=lambda f: f[0])
-    with pytest.warns(J.J1939Warning, match=r"PGN 61444 \(EEC1\) is sent by source addresses "
-                      r"0x00 and 0x01; keeping 0x00"):
-        assert _one_row(frames)["engine_speed"] == 1500.0
+def test_a_last_row_whose_period_the_log_does_not_cover_is_dropped():
+    """A log cut 0.3 s into a second: the 1 Hz PGNs of that second never came, so its row
+    would hold their older values as if they were of that period."""
+    frames = engine_frames(seconds=SECONDS + 1)
+    cut = [f for f in frames if f[0] < T0 + SECONDS + 0.3]
+    rows = list(J.decode_frames(cut))
+    assert [r.time - T0 for r in rows] == list(range(1, SECONDS + 1))
+    whole = list(J.decode_frames(frames))
+    assert rows_equal(rows, whole[:SECONDS]) and len(whole) == SECONDS + 1
+
+
+def two_engines(seconds: int = 3) -> list[tuple[float, int, bytes]]:
+    """Engine A (source address 0x00) sends speed only; engine B (0x01) everything: a source
+    address chosen per PGN took A's speed and B's boost and temperatures."""
+    a = [f for f in engine_frames(seconds, seed=1) if J.pgn_of(f[1]) == 61444]
+    b = engine_frames(seconds, seed=2, source_address=0x01)
+    first = J.encode_frames([(T0, {"engine_speed": 1500.0})])        # A is heard first
+    return first + sorted(a + b, key=lambda f: f[0])
+
+
+def test_one_source_address_for_every_pgn_a_second_one_dropped_with_one_warning():
+    frames = two_engines()
+    with pytest.warns(J.J1939Warning) as caught:
+        rows = list(J.decode_frames(frames))
+    ours = [str(w.message) for w in caught if issubclass(w.category, J.J1939Warning)]
+    assert len(ours) == 1, ours                          # one warning per address, one line
+    assert re.fullmatch(r"source addresses 0x00 and 0x01 both send J1939 parameters of the "
+                        r"channel table \(PGN \d+ \w+ from 0x01\): two ECUs on one bus; "
+                        r"keeping 0x00, the first seen, for every PGN \(choose with "
+                        r"--source-address, or source_address=\)", ours[0]), ours[0]
+    assert all(r.status["charge_air_temp"] == "missing" for r in rows)   # none of B's
+    assert all(r.status["engine_speed"] == "ok" for r in rows)
     rows = list(J.decode_frames(frames, source_address=0x01))
-    assert rows[0][1]["engine_speed"] == 900.0
+    assert all(r.status[ch] == "ok" for r in rows for ch in J.CHANNEL_IDS)
+
+
+def test_a_log_of_two_engines_is_refused_unless_the_source_address_is_given(tmp_path, run_cli):
+    path = tmp_path / "two.log"
+    write_candump(path, two_engines())
+    with pytest.raises(InputError, match=r"two\.log: source addresses 0x00 and 0x01 both send "
+                                         r".* two ECUs on one bus, whose signals would mix; "
+                                         r"give the source address of the engine to decode "
+                                         r"\(--source-address"):
+        J.decode_log(path)
+    code, out, err = run_cli("j1939", "decode", path, "--out", tmp_path / "s.csv")
+    assert code == 2 and err.count("\n") == 1 and "--source-address" in err, err
+    assert not (tmp_path / "s.csv").exists()
+    code, out, err = run_cli("j1939", "decode", path, "--out", tmp_path / "s.csv",
+                             "--source-address", "0x01")
+    assert code == 0 and "warning" not in err, err
+    assert read_series(tmp_path / "s.csv").channels["charge_air_temp"].size == 3
+    code, out, err = run_cli("j1939", "decode", path, "--out", tmp_path / "s.csv",
+                             "--source-address", "0xZZ")
+    assert code == 2 and "--source-address: expected a J1939 source address, 0..255 or " \
+        "0x00..0xFF, got '0xZZ'" in err, err
 
 
 # -- the live bus -----------------------------------------------------------------------------
@@ -488,10 +515,24 @@ def _wait_for_listener(channel: str, timeout_s: float = 10.0) -> None:
     raise AssertionError(f"monitor --can never opened virtual:{channel}")
 
 
-def test_monitor_on_a_virtual_bus_gives_the_rows_of_monitor_on_the_decoded_log(model, tmp_path):
+def with_error(frames, pgn: int, byte: int, seconds: range) -> list[tuple[float, int, bytes]]:
+    """The frames with the 2-byte parameter at ``byte`` of PGN ``pgn`` sent as the J1939 error
+    indicator (0xFE00) during ``seconds`` (from T0)."""
+    out = []
+    for t, i, d in frames:
+        if J.pgn_of(i) == pgn and int(t - T0) in seconds:
+            d = d[:byte] + b"\x00\xfe" + d[byte + 2:]
+        out.append((t, i, d))
+    return out
+
+
+def test_monitor_on_a_virtual_bus_gives_the_rows_of_monitor_on_the_decoded_log(model, tmp_path,
+                                                                               capsys):
     """The paper's bench test (clogged filter, then a leak) sent on python-can's virtual
-    bus as J1939 frames: `monitor --can` writes exactly the rows of `j1939 decode` then
-    `monitor` on the same frames written to a candump log."""
+    bus as J1939 frames, cylinder 3's thermocouple sending the error indicator for 10 s:
+    `monitor --can` writes exactly the rows of `j1939 decode` then `monitor` on the same
+    frames written to a candump log, the error a sensor problem on both paths (the decoded
+    series carries it in an exhaust_temp_cyl3_status column)."""
     from fdi_expert import cli
     from fdi_expert.channels import PAPER_SENSORS
     from fdi_expert.model.simulate import load_scenario, simulate
@@ -504,11 +545,21 @@ def test_monitor_on_a_virtual_bus_gives_the_rows_of_monitor_on_the_decoded_log(m
         row = {ch: float(run[ch][k]) for ch in PAPER_SENSORS}
         frames += J.encode_frames([(T0 + k + 0.25, row)])
     frames.sort(key=lambda f: f[0])
+    frames = with_error(frames, 65187, 4, range(600, 610))        # EPT1 bytes 5-6: cylinder 3
     log, decoded = tmp_path / "bench.log", tmp_path / "decoded.csv"
     write_candump(log, frames)
     assert cli.main(["j1939", "decode", str(log), "--out", str(decoded)]) == 0
+    series = read_series(decoded)
+    assert series.errors["exhaust_temp_cyl3"].sum() == 10 and list(series.errors) == [
+        "exhaust_temp_cyl3"]
+    assert np.isnan(series.channels["exhaust_temp_cyl3"][series.errors["exhaust_temp_cyl3"]]).all()
     from_log = tmp_path / "from-log.csv"
+    capsys.readouterr()
     assert cli.main(["monitor", str(decoded), "--out", str(from_log), "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "exhaust_temp_cyl3: 10 row(s) the J1939 'error' indicator" in err, err
+    assert cli.main(["monitor", str(decoded), "--out", str(from_log), "--no-progress",
+                     "--fail-on", "sensor"]) == 1
 
     channel = f"fdi-monitor-{uuid.uuid4().hex}"
     from_bus = tmp_path / "from-bus.csv"
@@ -531,10 +582,54 @@ def test_monitor_on_a_virtual_bus_gives_the_rows_of_monitor_on_the_decoded_log(m
     listener.join(120.0)
     assert not listener.is_alive() and not errors, errors
     assert codes == [0]
+    assert "exhaust_temp_cyl3: 10 row(s) the J1939 'error' indicator" in capsys.readouterr().err
     bus_text, log_text = from_bus.read_text(), from_log.read_text()
     assert bus_text.count("\n") == n + 1            # a header and one row per second
     assert ",fault," in log_text                    # the faults are seen
     assert bus_text == log_text
+
+
+def _monitor_bus(frames, args, capsys) -> tuple[int, str]:
+    """`monitor --can virtual:...` in a thread, fed ``frames``: (exit status, stderr)."""
+    from fdi_expert import cli
+    channel = f"fdi-monitor-{uuid.uuid4().hex}"
+    codes: list[int] = []
+
+    def listen():
+        codes.append(cli.main(["monitor", "--can", f"virtual:{channel}", *map(str, args)]))
+
+    listener = threading.Thread(target=listen, daemon=True)
+    capsys.readouterr()
+    listener.start()
+    _wait_for_listener(channel)
+    with can.Bus(interface="virtual", channel=channel, preserve_timestamps=True) as sender:
+        for msg in messages(frames):
+            sender.send(msg)
+    listener.join(60.0)
+    assert not listener.is_alive()
+    return codes[0], capsys.readouterr().err
+
+
+def test_monitor_can_keeps_one_source_address_and_says_so_in_one_line(tmp_path, capsys):
+    out = tmp_path / "r.csv"
+    code, err = _monitor_bus(two_engines(), ["--out", out, "--idle-exit", "1"], capsys)
+    assert code == 0, err
+    lines = [ln for ln in err.splitlines() if "source addresses" in ln]
+    assert len(lines) == 1, err
+    assert re.fullmatch(r"fdi-expert: warning: virtual:\S+: source addresses 0x00 and 0x01 both "
+                        r"send .* keeping 0x00, the first seen, for every PGN \(choose with "
+                        r"--source-address, or source_address=\)", lines[0]), lines[0]
+    code, err = _monitor_bus(two_engines(), ["--out", out, "--idle-exit", "1",
+                                             "--source-address", "1"], capsys)
+    assert code == 0 and "source addresses" not in err, err
+    header, *rows = out.read_text().splitlines()
+    assert len(rows) == 3
+
+
+def test_source_address_is_refused_without_can(tmp_path, capsys):
+    from fdi_expert import cli
+    assert cli.main(["monitor", "-", "--source-address", "0x00"]) == 2
+    assert "--source-address applies to --can only" in capsys.readouterr().err
 
 
 def test_idle_exit_is_refused_without_can(tmp_path, capsys):

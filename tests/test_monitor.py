@@ -282,6 +282,39 @@ def test_bad_input_to_the_library_is_an_input_error(dx, time, samples, match):
         Monitor(dx).run(time, samples)
 
 
+def test_a_source_error_mask_is_a_sensor_problem_never_a_value(dx, model):
+    """The J1939 decoder's "error" status reaches the monitor as a mask: those rows of the
+    channel are a sensor problem (reason j1939_error) whatever value is beside them, chunked
+    or streamed alike."""
+    t, data = hold(model, seconds=200)
+    mask = np.zeros(t.size, dtype=bool)
+    mask[100:110] = True
+    data["exhaust_temp_cyl3"] = np.where(mask, 480.0, data["exhaust_temp_cyl3"])  # plausible
+    whole = Monitor(dx).run(t, data, errors={"exhaust_temp_cyl3": mask})
+    assert "exhaust_temp_cyl3: 10 row(s) the J1939 'error' indicator (the sensor or its ECU " \
+        "reports a fault): sensor problem, excluded" in whole.warnings, whole.warnings
+    assert not np.any(whole.status == "fault")
+    mon = Monitor(dx)
+    rows = [mon.update(t[i], {ch: v[i] for ch, v in data.items()},
+                       errors={"exhaust_temp_cyl3": bool(mask[i])}) for i in range(t.size)]
+    streamed = MonitorResult.concat(rows)
+    assert list(streamed.status) == list(whole.status)
+    assert streamed.warnings == whole.warnings
+    assert not any("J1939" in w for w in Monitor(dx).run(t, data).warnings)
+
+
+@pytest.mark.parametrize(("errors", "match"), [
+    ({"oil_pressure": [True, False]}, r"errors\['oil_pressure'\]: unknown channel"),
+    ({"engine_speed": [1, 0]}, r"errors\['engine_speed'\]: expected one true/false per time"),
+    ({"engine_speed": [True]}, r"errors\['engine_speed'\]: expected one true/false per time "
+                               r"\(2\), got bool of shape \(1,\)"),
+    ([True, False], r"errors: expected a mapping of channel -> bools, got list"),
+], ids=["unknown-channel", "not-bools", "length", "not-mapping"])
+def test_a_bad_error_mask_is_an_input_error(dx, errors, match):
+    with pytest.raises(InputError, match=match):
+        Monitor(dx).update([0.0, 1.0], {"engine_speed": [1500.0] * 2}, errors=errors)
+
+
 def test_list_times_and_scalars_are_accepted(dx):
     mon = Monitor(dx)
     res = mon.run([0.0, 1.0, 2.0], {"engine_speed": [1500.0] * 3, "rack_position": [70.0] * 3})

@@ -61,3 +61,27 @@ def test_infinity_and_nan_cells_are_unmeasured(tmp_path):
     s = read_series(csv(tmp_path, "time,engine_speed\n0,inf\n1,NaN\n2,1e308\n"))
     assert np.isnan(s.channels["engine_speed"][:2]).all()
     assert s.channels["engine_speed"][2] == 1e308
+
+
+def test_a_status_column_is_the_sources_error_mask(tmp_path):
+    """What 'fdi-expert j1939 decode' writes for a J1939 error indicator: a <channel>_status
+    column, 'error' on those rows (the value is then not a measurement, whatever the cell)."""
+    s = read_series(csv(tmp_path, "time,rack_position,rack_position_status\n0,70,\n"
+                                  "1,,error\n2,101.6,error\n3,71,\n"))
+    assert s.errors["rack_position"].tolist() == [False, True, True, False]
+    assert np.isnan(s.channels["rack_position"][1:3]).all()
+    assert not s.warnings                                # a status column is not unknown
+    with pytest.raises(InputError, match=r"s\.csv:3: column rack_position_status: 'broken' is "
+                                         r"not a status; expected 'error' \(the source reported "
+                                         r"an error\) or an empty cell"):
+        read_series(csv(tmp_path, "time,rack_position,rack_position_status\n0,70,\n"
+                                  "1,70,broken\n"))
+
+
+def test_a_status_column_survives_parquet(tmp_path):
+    from fdi_expert.io.parquet import read_parquet_series, write_series
+    p = tmp_path / "s.parquet"
+    write_series(p, {"time": np.arange(3.0), "rack_position": np.array([70.0, np.nan, 71.0]),
+                     "rack_position_status": np.array(["", "error", ""], dtype=object)})
+    s = read_parquet_series(p)
+    assert s.errors["rack_position"].tolist() == [False, True, False] and not s.warnings

@@ -19,12 +19,14 @@ def dx():
 
 
 @pytest.mark.parametrize(("channel", "value", "expect"), [
-    ("exhaust_temp_cyl3", 1774.97, "J1939 'not available' code"),
-    ("exhaust_temp_cyl3", 1760.0, "J1939 'error' code"),
+    # what J1939 "not available" and "error" codes decode to, read as plain numbers: invalid
+    # by the physical checks (validation knows no J1939 code; the decoder's mask does)
+    ("exhaust_temp_cyl3", 1774.97, "outside the plausible range (valid -40..900 °C)"),
+    ("exhaust_temp_cyl3", 1760.0, "outside the plausible range (valid -40..900 °C)"),
     ("exhaust_temp_cyl3", 950.0, "outside the plausible range (valid -40..900 °C)"),
     ("exhaust_temp_cyl3", 22.0, "is an ambient reading on a running engine"),
-    ("turbine_inlet_temp_gear", 1774.97, "J1939 'not available' code"),
-    ("pump_inlet_pressure", 10.2, "J1939 'not available' code"),
+    ("turbine_inlet_temp_gear", 1774.97, "outside the plausible range"),
+    ("pump_inlet_pressure", 10.2, "impossible at this operating point"),
     ("engine_power", -400.0, "outside the plausible range"),
 ], ids=["temp-na", "temp-error", "temp-range", "temp-dead", "turbine-na", "pressure-na",
         "power-range"])

@@ -13,8 +13,10 @@ from .common import PROG, SERIES_SUFFIXES, resolve, warn
 def cmd_j1939(a: Any) -> int:
     """``fdi-expert j1939 decode``: a CAN log to a series; its warnings after the work."""
     require("can", what=f"{PROG} j1939 decode")
+    import numpy as np
+
     from ..core.files import check_output
-    from ..io.j1939 import decode_log
+    from ..io.j1939 import ERROR_STATUS, decode_log
     from ..io.parquet import write_series
 
     log = resolve(a.log)
@@ -27,5 +29,9 @@ def cmd_j1939(a: Any) -> int:
     write_series(a.out, cols)
     for w in dict.fromkeys(str(c.message) for c in caught):     # one line each, after the work
         warn(w if w.startswith(str(log)) else f"{log}: {w}")
-    print(f"{PROG}: wrote {len(cols['time'])} rows to {a.out}", file=sys.stderr)
+    flagged = [f"{name} ({int(np.sum(v == ERROR_STATUS))} row(s))" for name, v in cols.items()
+               if name.endswith("_status")]
+    print(f"{PROG}: wrote {len(cols['time'])} rows to {a.out}"
+          + (f"; the J1939 error indicator in {', '.join(flagged)}" if flagged else ""),
+          file=sys.stderr)
     return 0

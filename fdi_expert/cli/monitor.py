@@ -46,6 +46,9 @@ def cmd_monitor(a: Any) -> int:
 
     if a.idle_exit is not None and a.can is None:
         raise InputError("monitor: --idle-exit applies to --can only")
+    if a.source_address is not None and a.can is None:
+        raise InputError("monitor: --source-address applies to --can only (decode a log with "
+                         "'fdi-expert j1939 decode --source-address')")
     if a.period is not None and a.can is None:
         raise InputError("monitor: --period applies to --can only (a series has its own times)")
     if (a.series is None) == (a.can is None):
@@ -90,6 +93,7 @@ def cmd_monitor(a: Any) -> int:
     bar = progress_bar(not a.no_progress and not streaming and sys.stderr.isatty())
     run = run_monitor(mon, source=source, can=a.can, out=a.out, state=a.state,
                       state_every_s=a.state_every, period_s=a.period, idle_exit_s=a.idle_exit,
+                      source_address=a.source_address,
                       on_result=on_result, progress=bar, warn=warn)
 
     def when(t: float) -> str:

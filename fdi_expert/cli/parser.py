@@ -75,6 +75,20 @@ def _positive(text: str) -> float:
     return v
 
 
+def _source_address(text: str) -> int:
+    try:
+        v = int(text, 0)
+    except ValueError:
+        v = -1
+    if not 0 <= v <= 0xFF:
+        raise argparse.ArgumentTypeError(f"expected a J1939 source address, 0..255 or "
+                                         f"0x00..0xFF, got {text!r}")
+    return v
+
+
+_source_address.__name__ = "--source-address"
+
+
 def _fail_on(choices: tuple[str, ...]) -> Any:
     def parse(text: str) -> list[str]:
         items = [t.strip() for t in text.split(",") if t.strip()]
@@ -177,6 +191,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seconds between state saves (default 10)")
     q.add_argument("--period", type=_positive, default=None, metavar="S",
                    help="with --can: the row period in seconds (default 1)")
+    q.add_argument("--source-address", type=_source_address, default=None, metavar="SA",
+                   help="with --can: the source address of the engine's ECU, e.g. 0x00 "
+                        "(default: the first seen, kept for every parameter)")
     q.add_argument("--idle-exit", type=_positive, default=None, metavar="S",
                    help="with --can: end cleanly once the bus has been quiet for S seconds "
                         "(default: listen until interrupted)")
@@ -208,8 +225,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--out", required=True, metavar="SERIES.csv")
     q.add_argument("--period", type=_positive, default=1.0, metavar="S",
                    help="row period in seconds (default 1)")
-    q.add_argument("--source-address", type=lambda s: int(s, 0), default=None, metavar="SA",
-                   help="keep only frames from this source address (default: the first seen)")
+    q.add_argument("--source-address", type=_source_address, default=None, metavar="SA",
+                   help="the source address of the engine's ECU, e.g. 0x00 (default: the only "
+                        "one sending the parameters; a log where two do is refused)")
 
     q = _sub(sp, "evaluate", "Monte-Carlo campaign through the full pipeline: detection, false "
              "alarms, isolation, confusion, delays, long healthy runs",

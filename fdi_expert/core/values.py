@@ -15,7 +15,7 @@ fdi_expert.errors.InputError: frame: row 2: column engine_speed: 'fast' is not a
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -28,12 +28,29 @@ MAX_TIME_S = 1e11           # |time| the monitor takes, in seconds (Unix times a
 MISSING = ("", "NaN", "nan", "NAN", "NA", "null")     # cells that mean "not measured"
 
 
+STATUS_SUFFIX = "_status"    # column <channel>_status: the source's status of each value
+ERROR_STATUS = "error"       # ... "error": the source reported an error, not a value
+
+
+def status_channel(column: str) -> str | None:
+    """The channel a ``<channel>_status`` column speaks of, or None.
+
+    >>> status_channel("rack_position_status"), status_channel("rack_position")
+    ('rack_position', None)
+    """
+    ch = column.removesuffix(STATUS_SUFFIX)
+    return ch if ch != column and ch in CHANNELS else None
+
+
 @dataclass(frozen=True, slots=True)
 class Series:
     """A time series: ``time`` (s, shape (n,)) and channel arrays (edge units, shape (n,)).
 
     ``time_text`` holds the times as written when the file gave ISO 8601 times (seconds are
-    then counted from the first row); ``first_line`` is the file line of the first row.
+    then counted from the first row); ``first_line`` is the file line of the first row;
+    ``errors`` maps a channel to a bool array (n,), True where the source reported an error
+    instead of a value (a ``<channel>_status`` column saying ``error``, as ``fdi-expert j1939
+    decode`` writes; the value is then NaN).
     """
 
     time: np.ndarray
@@ -43,6 +60,7 @@ class Series:
     time_monotonic: bool
     time_text: np.ndarray | None = None
     first_line: int = 2
+    errors: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.time.size)
@@ -117,3 +135,22 @@ def numeric_column(col: Any, *, source: str, name: str) -> np.ndarray:
         raise InputError(f"{source}: column {name}: expected one value per row")
     arr[~np.isfinite(arr)] = np.nan
     return arr
+
+
+def error_mask(errors: Mapping[str, Any], n: int) -> dict[str, np.ndarray]:
+    """A source's error mask checked (channel -> bool, or one bool per row): channel -> bool
+    array (n,), True where the source reported an error instead of a value."""
+    if not isinstance(errors, Mapping):
+        raise InputError(f"errors: expected a mapping of channel -> bools, got "
+                         f"{type(errors).__name__}")
+    out: dict[str, np.ndarray] = {}
+    for ch, v in errors.items():
+        if ch not in CHANNELS:
+            raise InputError(f"errors[{ch!r}]: unknown channel; expected a channel id of the "
+                             "channel table")
+        a = np.broadcast_to(np.asarray(v), (n,)) if np.ndim(v) == 0 else np.asarray(v)
+        if a.dtype.kind != "b" or a.shape != (n,):
+            raise InputError(f"errors[{ch!r}]: expected one true/false per time ({n}), got "
+                             f"{a.dtype} of shape {a.shape}")
+        out[str(ch)] = a
+    return out

@@ -41,28 +41,35 @@ Sources (also in the DBC's comment header):
 J1939-71 ranges, per parameter (the most significant byte decides):
 
 * ``0x00-0xFA`` (1 byte), ``0x0000-0xFAFF`` (2 bytes): a measurement;
-* ``0xFE``, ``0xFE00-0xFEFF``: *error indicator*. The decoded physical value of the code is kept
-  as is (``0xFE00`` of a temperature decodes to 1759.0 °C, ``0xFE`` of SPN 94 to 10.16 bar) when
-  :func:`fdi_expert.validation.reason_codes` recognises it as ``j1939_error``, so that validation
-  names the sensor problem. Where validation does not recognise the decoded error value of a
-  channel (checked at run time against ``reason_codes`` itself, e.g. rack_position, whose 0xFE
-  decodes to 101.6 %), the value is NaN instead, because it would otherwise pass as a plausible
-  measurement, and a :class:`J1939Warning` names the channel once per decoder;
-* ``0xFF``, ``0xFF00-0xFFFF``: *not available*: NaN (unobserved);
-* ``0xFB-0xFD``, ``0xFB00-0xFDFF`` (parameter specific or reserved): not a measurement: NaN.
+* ``0xFE``, ``0xFE00-0xFEFF``: *error indicator*: the value is NaN and its status
+  ``"error"``; the monitor takes the status as a mask (the channel is then a sensor problem,
+  reason ``j1939_error``), and ``j1939 decode`` writes it as a ``<channel>_status`` column
+  (``error``) that the series reader turns back into the mask. Validation
+  (:mod:`fdi_expert.validation`) knows no J1939 code: the DBC and these bits are the single
+  source;
+* ``0xFF``, ``0xFF00-0xFFFF``: *not available*: NaN (unobserved), status ``"na"``;
+* ``0xFB-0xFD``, ``0xFB00-0xFDFF`` (parameter specific or reserved): not a measurement: NaN,
+  status ``"reserved"``.
 
-fuel_filter_inlet_pressure is NaN when either SPN is not available (or unheld); when either is an
-error, it is the error value of SPN 94 (10.16 bar) under the same rule as above.
+fuel_filter_inlet_pressure is NaN when either SPN is not available, reserved or unheld (its
+status then ``"na"``, ``"reserved"`` or ``"missing"``); when either is an error (and both are
+held), its status is ``"error"``.
 
 Rows: a stream of frames becomes rows at a fixed period; row ``k`` stands at ``t_k = k *
 period_s`` (multiples of the period in the frames' time base) and holds, for each channel, the
 latest value received at or before ``t_k``, no older than ``max_age_s`` (default three periods),
-else NaN. A period without any accepted frame is a gap: no row. Every row has every channel of
-:data:`CHANNEL_IDS`, NaN where unobserved.
+else NaN. A period without any accepted frame is a gap: no row. Every row (a :class:`Row`:
+time, values, status) has every channel of :data:`CHANNEL_IDS`, NaN where unobserved, and the
+status of each (``"ok"``, ``"error"``, ``"na"``, ``"reserved"``, or ``"missing"``: nothing
+held). At the end of a log, a last row whose period is partial (a PGN that came in each of the
+two rows before it did not come in it: the log was cut within its period) is dropped.
 
-Frames are matched on the 18-bit PGN (priority and source address ignored). With
-``source_address=None`` the first source address seen for a PGN is kept and any other one for
-the same PGN is dropped with a :class:`J1939Warning`.
+Frames are matched on the 18-bit PGN (priority ignored). One source address is kept for every
+PGN of a run, so that two engines' ECUs on one bus never mix their signals: the one given
+(``source_address``), or the first source address seen sending a known PGN; frames of known PGNs
+from another source address are dropped, with one :class:`J1939Warning` per address from a
+stream or a bus, and a log that has them is refused (:func:`decode_log`: give its source
+address).
 
 >>> pgn_of(0x18FEEF00), source_address_of(0x18FEEF00)
 (65263, 0)
@@ -85,7 +92,7 @@ import warnings
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any, Literal
+from typing import IO, TYPE_CHECKING, Any, Literal, NamedTuple
 
 import numpy as np
 
@@ -98,6 +105,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CHANNEL_IDS",
+    "ERROR_STATUS",
     "CHANNEL_SPN",
     "CHANNEL_UNITS",
     "FILTER_DP",
@@ -106,6 +114,7 @@ __all__ = [
     "SIGNAL_CHANNEL",
     "UNIT_CONVERSION",
     "J1939Warning",
+    "Row",
     "decode_frames",
     "decode_log",
     "encode_frames",
@@ -114,6 +123,7 @@ __all__ = [
     "pgn_of",
     "read_log",
     "source_address_of",
+    "status_column",
 ]
 
 DBC_PATH = Path(__file__).with_name("j1939.dbc")
@@ -171,13 +181,35 @@ LOG_FORMATS: dict[str, str] = {".log": "candump -l", ".asc": "Vector ASC", ".blf
 """Log file suffixes read by :func:`read_log`."""
 
 Frame = tuple[float, int, bytes]
-Row = tuple[float, dict[str, float]]
 Status = Literal["ok", "error", "na", "reserved"]
+RowStatus = Literal["ok", "error", "na", "reserved", "missing"]
 StopSignal = threading.Event | Callable[[], bool]
+ERROR_STATUS = "error"
+
+
+class Row(NamedTuple):
+    """One decoded row: its time (s), every channel's value in edge units (NaN where not a
+    measurement) and every channel's status (``"ok"``; ``"error"``: the J1939 error
+    indicator, the value NaN; ``"na"``: not available; ``"reserved"``; ``"missing"``: nothing
+    received recently enough)."""
+
+    time: float
+    values: dict[str, float]
+    status: dict[str, RowStatus]
+
+
+def status_column(channel: str) -> str:
+    """The column of a channel's status in a decoded series (``j1939 decode``): ``error`` where
+    the J1939 error indicator came, empty elsewhere.
+
+    >>> status_column("rack_position")
+    'rack_position_status'
+    """
+    return f"{channel}_status"
 
 
 class J1939Warning(UserWarning):
-    """A degraded but usable J1939 input: a second source address, an unrecognised error code."""
+    """A degraded but usable J1939 input: a second source address on a stream or a bus."""
 
 
 def pgn_of(arbitration_id: int) -> int:
@@ -316,15 +348,6 @@ def _status(raw: int, bits: int) -> Status:
     return "reserved"
 
 
-@functools.lru_cache(maxsize=4096)
-def _validation_flags_error(channel: str, value: float) -> bool:
-    """Whether fdi_expert.validation reports ``value`` of ``channel`` as the J1939 error code."""
-    from .. import validation
-
-    codes = validation.reason_codes({channel: np.array([value])}, running=np.array([True]))
-    return channel in codes and int(codes[channel][0]) == validation.CODE["j1939_error"]
-
-
 # --------------------------------------------------------------------------------------------
 # frames -> rows
 
@@ -333,27 +356,30 @@ def _validation_flags_error(channel: str, value: float) -> bool:
 class _Held:
     t: float
     status: Status
-    value: float          # edge units; NaN unless ok or error
+    value: float          # edge units; NaN unless ok
 
 
 class _RowBuilder:
     """Sample-and-hold state turning time-ordered frames into rows (bounded memory)."""
 
     def __init__(self, *, period_s: float, max_age_s: float | None,
-                 source_address: int | None) -> None:
+                 source_address: int | None, mixed: Literal["warn", "refuse"] = "warn") -> None:
         self.codec = _codec()
         self.period = _check_period(period_s)
         self.max_age = 3.0 * self.period if max_age_s is None else _check_age(max_age_s)
         self.source_address = _check_sa(source_address, "source_address", allow_none=True)
+        self.mixed = mixed
         self.held: dict[str, _Held] = {}
         self.k: int | None = None              # index of the pending row
         self.last_emitted: int | None = None
-        self.locked: dict[int, int] = {}       # PGN -> the source address kept
+        self.locked: int | None = self.source_address   # the source address of every PGN
         self.warned: set[object] = set()
         self.n_frames = 0
         self.n_known = 0
         self.n_accepted = 0
         self.sources: set[int] = set()
+        self.pgns: set[int] = set()            # PGNs accepted in the pending row
+        self.recent: list[set[int]] = []       # ... in the last two rows emitted
 
     @property
     def pending(self) -> bool:
@@ -367,19 +393,12 @@ class _RowBuilder:
         self.n_known += 1
         sa = source_address_of(arbitration_id)
         self.sources.add(sa)
-        if self.source_address is not None:
-            if sa != self.source_address:
-                return None
-        else:
-            kept = self.locked.setdefault(msg.pgn, sa)
-            if kept != sa:
-                if ("sa", msg.pgn, sa) not in self.warned:
-                    self.warned.add(("sa", msg.pgn, sa))
-                    warnings.warn(
-                        f"PGN {msg.pgn} ({msg.name}) is sent by source addresses 0x{kept:02X} "
-                        f"and 0x{sa:02X}; keeping 0x{kept:02X}, the first seen (pass "
-                        "source_address= to choose)", J1939Warning, stacklevel=3)
-                return None
+        if self.locked is None:
+            self.locked = sa                   # the first source address of a known PGN
+        if sa != self.locked:
+            if self.source_address is None:
+                self._second_source(sa, msg)
+            return None
         q = t / self.period
         if not math.isfinite(q):
             raise InputError(f"time {t!r} s is not a finite number of periods of "
@@ -394,8 +413,24 @@ class _RowBuilder:
             k = floor                           # a late frame counts in the open row
         self.k = k
         self.n_accepted += 1
+        self.pgns.add(msg.pgn)
         self._apply(t, msg, data)
         return out
+
+    def _second_source(self, sa: int, msg: _Msg) -> None:
+        """A known PGN from another source address than the one kept: refused (a log) or
+        dropped with one warning per address (a stream, a bus)."""
+        text = (f"source addresses 0x{self.locked:02X} and 0x{sa:02X} both send J1939 "
+                f"parameters of the channel table (PGN {msg.pgn} {msg.name} from 0x{sa:02X}): "
+                "two ECUs on one bus")
+        if self.mixed == "refuse":
+            raise InputError(f"{text}, whose signals would mix; give the source address "
+                             "of the engine to decode (--source-address, or source_address=)")
+        if sa not in self.warned:
+            self.warned.add(sa)
+            warnings.warn(f"{text}; keeping 0x{self.locked:02X}, the first seen, for "
+                          "every PGN (choose with --source-address, or source_address=)",
+                          J1939Warning, stacklevel=4)
 
     def _apply(self, t: float, msg: _Msg, data: bytes) -> None:
         decoded = msg.message.decode(data, decode_choices=False, scaling=False,
@@ -410,19 +445,29 @@ class _RowBuilder:
                 self.held[p.key] = _Held(t, "na", math.nan)
                 continue
             st = _status(raw, p.bits)
-            value = p.to_edge(raw) if st in ("ok", "error") else math.nan
-            self.held[p.key] = _Held(t, st, value)
+            self.held[p.key] = _Held(t, st, p.to_edge(raw) if st == "ok" else math.nan)
 
-    def flush(self) -> Row | None:
-        return self._emit() if self.k is not None else None
+    def flush(self, *, end: bool = False) -> Row | None:
+        """The pending row; at the ``end`` of a log, None when its period is partial (a PGN
+        that came in each of the two rows before it has not come in it)."""
+        if self.k is None:
+            return None
+        regular = set.intersection(*self.recent) if len(self.recent) == 2 else set()
+        if end and not regular <= self.pgns:
+            self.k, self.pgns = None, set()
+            return None
+        return self._emit()
 
     def _emit(self) -> Row:
         assert self.k is not None
         t_k = self.k * self.period
-        row = {ch: self._value(ch, t_k) for ch in CHANNEL_IDS}
+        cells = [self._value(ch, t_k) for ch in CHANNEL_IDS]
         self.last_emitted = self.k
         self.k = None
-        return t_k, row
+        self.recent = [*self.recent[-1:], self.pgns]
+        self.pgns = set()
+        return Row(t_k, {ch: v for ch, (v, _) in zip(CHANNEL_IDS, cells)},
+                   {ch: st for ch, (_, st) in zip(CHANNEL_IDS, cells)})
 
     def _fresh(self, key: str, t_k: float) -> _Held | None:
         h = self.held.get(key)
@@ -430,33 +475,19 @@ class _RowBuilder:
             return None
         return h
 
-    def _value(self, ch: str, t_k: float) -> float:
+    def _value(self, ch: str, t_k: float) -> tuple[float, RowStatus]:
         if ch == "fuel_filter_inlet_pressure":
             pip, dp = self._fresh("pump_inlet_pressure", t_k), self._fresh(FILTER_DP, t_k)
-            if pip is None or dp is None or "na" in (pip.status, dp.status) \
-                    or "reserved" in (pip.status, dp.status):
-                return math.nan
-            if "error" in (pip.status, dp.status):
-                _, p94 = self.codec.by_key["pump_inlet_pressure"]
-                return self._error_value(ch, p94.to_edge(0xFE))
-            return pip.value + dp.value
+            if pip is None or dp is None:
+                return math.nan, "missing"
+            for st in ("na", "reserved", "error"):      # unobserved first, then an error
+                if st in (pip.status, dp.status):
+                    return math.nan, st                 # type: ignore[return-value]
+            return pip.value + dp.value, "ok"
         h = self._fresh(ch, t_k)
-        if h is None or h.status in ("na", "reserved"):
-            return math.nan
-        if h.status == "error":
-            return self._error_value(ch, h.value)
-        return h.value
-
-    def _error_value(self, ch: str, value: float) -> float:
-        if _validation_flags_error(ch, value):
-            return value
-        if ("error", ch) not in self.warned:
-            self.warned.add(("error", ch))
-            warnings.warn(
-                f"{ch}: the J1939 error indicator was received; fdi_expert.validation does not "
-                f"recognise its decoded value {value:g} {CHANNEL_UNITS[ch]} as j1939_error, so "
-                "the channel is output as NaN (unobserved) instead", J1939Warning, stacklevel=3)
-        return math.nan
+        if h is None:
+            return math.nan, "missing"
+        return h.value, h.status
 
 
 def _check_period(period_s: float) -> float:
@@ -513,16 +544,18 @@ def decode_frames(frames: Iterable[tuple[float, int, bytes]], *, period_s: float
         How long a value is held when no newer one arrives (default ``3 * period_s``); older
         values are NaN.
     source_address
-        Accept only frames from this source address; ``None``: per PGN, the first seen.
+        Accept only frames from this source address; ``None``: the first source address seen
+        sending a known PGN, for every PGN.
 
     Yields
     ------
-    tuple of (float, dict of str to float)
-        ``(t_k, row)``: every channel of :data:`CHANNEL_IDS`, in edge units, NaN where
-        unobserved. A row is yielded as soon as a frame beyond its period arrives (and the last
-        one when the stream ends); a period without any accepted frame yields no row (a gap).
-        A frame earlier than the open row (out of order) counts in the open row, and never
-        replaces a newer value.
+    Row
+        ``(t_k, values, status)``: every channel of :data:`CHANNEL_IDS`, in edge units, NaN
+        where unobserved, and its status (``"error"``: the J1939 error indicator). A row is
+        yielded as soon as a frame beyond its period arrives (and the last one when the stream
+        ends, unless its period is partial); a period without any accepted frame yields no row
+        (a gap). A frame earlier than the open row (out of order) counts in the open row, and
+        never replaces a newer value.
 
     Raises
     ------
@@ -532,7 +565,7 @@ def decode_frames(frames: Iterable[tuple[float, int, bytes]], *, period_s: float
     Warns
     -----
     J1939Warning
-        A second source address for a PGN; an error code that validation does not recognise.
+        Known PGNs from a second source address (dropped), once per address.
     """
     builder = _RowBuilder(period_s=period_s, max_age_s=max_age_s, source_address=source_address)
     for i, frame in enumerate(frames):
@@ -540,7 +573,7 @@ def decode_frames(frames: Iterable[tuple[float, int, bytes]], *, period_s: float
         row = builder.push(t, arbitration_id, data)
         if row is not None:
             yield row
-    row = builder.flush()
+    row = builder.flush(end=True)
     if row is not None:
         yield row
 
@@ -594,8 +627,10 @@ def read_log(path: str | Path, *, source_address: int | None = None) -> Iterator
     path
         A ``.log`` file of ``candump -l`` (lines like ``(1670000000.123456) can0
         18FEEF00#0102030405060708``), a Vector ``.asc`` or a Vector ``.blf`` file, read with
-        python-can's ``CanutilsLogReader``, ``ASCReader`` or ``BLFReader``. ASC times are
-        relative to the file start (python-can's default), the others as logged.
+        python-can's ``CanutilsLogReader``, ``ASCReader`` or ``BLFReader``. Times are absolute,
+        as logged: an ASC file's are counted from the date of its header (``Begin
+        Triggerblock``, or ``date``; Vector writes it in the logging computer's local time, and
+        it is read in this computer's), not from 0.
     source_address
         Only frames from this source address (``None``: all).
 
@@ -643,7 +678,7 @@ def read_log(path: str | Path, *, source_address: int | None = None) -> Iterator
             reader = can.CanutilsLogReader(lines)  # type: ignore[arg-type]
         else:
             lines = _Lines(fh, src, None, "a Vector ASC log")
-            reader = can.ASCReader(lines)  # type: ignore[arg-type]
+            reader = can.ASCReader(lines, relative_timestamp=False)  # type: ignore[arg-type]
     except (can.io.blf.BLFParseError, struct.error, ValueError, OSError) as exc:
         fh.close()
         raise InputError(f"{src}: not a readable {LOG_FORMATS[suffix]} file: {exc}") from exc
@@ -704,31 +739,39 @@ def decode_log(path: str | Path, *, period_s: float = 1.0, max_age_s: float | No
     -------
     dict of str to numpy.ndarray
         ``"time"`` (s, float64, shape (n,)) and one float64 array per channel of
-        :data:`CHANNEL_IDS` in edge units, NaN where unobserved.
+        :data:`CHANNEL_IDS` in edge units, NaN where unobserved; then, for each channel that
+        had the J1939 error indicator on a row, its :func:`status_column` (text, ``error`` on
+        those rows, empty elsewhere), which the series reader turns back into the monitor's
+        mask: ``write_series(path, decode_log(log))`` is what ``j1939 decode`` writes.
 
     Raises
     ------
     InputError
-        As :func:`read_log`; and when the log has no frame, or no frame of a known PGN (from the
-        requested source address).
+        As :func:`read_log`; when the log has no frame, or no frame of a known PGN (from the
+        requested source address); when two source addresses send known PGNs and
+        ``source_address`` is None (their signals would mix).
     """
     src = str(path)
-    builder = _RowBuilder(period_s=period_s, max_age_s=max_age_s, source_address=source_address)
+    builder = _RowBuilder(period_s=period_s, max_age_s=max_age_s, source_address=source_address,
+                          mixed="refuse")
     times: list[float] = []
     cols: dict[str, list[float]] = {ch: [] for ch in CHANNEL_IDS}
+    errors: dict[str, list[int]] = {}
 
     def add(row: Row | None) -> None:
         if row is not None:
-            times.append(row[0])
             for ch in CHANNEL_IDS:
-                cols[ch].append(row[1][ch])
+                cols[ch].append(row.values[ch])
+                if row.status[ch] == ERROR_STATUS:
+                    errors.setdefault(ch, []).append(len(times))
+            times.append(row.time)
 
     for t, arbitration_id, data in read_log(path):
         try:
             add(builder.push(t, arbitration_id, data))
         except InputError as exc:
             raise InputError(f"{src}: {exc}") from None
-    add(builder.flush())
+    add(builder.flush(end=True))
     if builder.n_frames == 0:
         raise InputError(f"{src}: empty log, no extended CAN frame; expected J1939 frames")
     if builder.n_known == 0:
@@ -741,6 +784,11 @@ def decode_log(path: str | Path, *, period_s: float = 1.0, max_age_s: float | No
                          f"0x{source_address:02X}; the log has source address(es) {seen}")
     out = {"time": np.asarray(times, dtype=np.float64)}
     out.update({ch: np.asarray(v, dtype=np.float64) for ch, v in cols.items()})
+    for ch in CHANNEL_IDS:
+        if ch in errors:
+            status = np.full(len(times), "", dtype=object)
+            status[errors[ch]] = ERROR_STATUS
+            out[status_column(ch)] = status
     return out
 
 
@@ -878,8 +926,13 @@ def iter_bus(channel_spec: str, *, period_s: float = 1.0, max_age_s: float | Non
 
     Yields
     ------
-    tuple of (float, dict of str to float)
-        ``(t_k, row)`` as :func:`decode_frames`; times are the bus timestamps.
+    Row
+        ``(t_k, values, status)`` as :func:`decode_frames`; times are the bus timestamps.
+
+    Warns
+    -----
+    J1939Warning
+        Known PGNs from a second source address (dropped), once per address.
 
     Raises
     ------

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..channels import CHANNELS
 from ..core.files import atomic_path
-from ..core.values import Series
+from ..core.values import Series, status_channel
 from ..errors import InputError
 from .series import CHUNK_ROWS, CheckedReader, ChunkConverter, SeriesHeader, concat_series
 
@@ -146,13 +146,14 @@ class ParquetReader(CheckedReader):
         if dup:
             raise InputError(f"{src}: duplicate column(s) {', '.join(dup)}")
         self.header = SeriesHeader(src, names, "time" in names)
-        unknown = [c for c in names if c != "time" and c not in CHANNELS]
+        unknown = [c for c in names if c != "time" and c not in CHANNELS
+                   and not status_channel(c)]
         if unknown:
             self.header.warnings.append(f"{src}: ignored column(s) not in the channel table: "
                                         f"{', '.join(unknown)}")
         if not self.header.has_time:
             self.header.warnings.append(f"{src}: no 'time' column; rows taken 1 s apart from 0")
-        self.columns = [c for c in names if c == "time" or c in CHANNELS]
+        self.columns = [c for c in names if c == "time" or c in CHANNELS or status_channel(c)]
         self.chunk_rows = chunk_rows
         self.converter = ChunkConverter(self.header, require_monotonic=require_monotonic,
                                 time_origin=time_origin)

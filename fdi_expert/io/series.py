@@ -31,7 +31,14 @@ import numpy as np
 
 from ..channels import CHANNELS, MEASURED, describe_known
 from ..core.files import atomic_path
-from ..core.values import MAX_TIME_S, MIN_STEP_S, MISSING, Series
+from ..core.values import (
+    ERROR_STATUS,
+    MAX_TIME_S,
+    MIN_STEP_S,
+    MISSING,
+    Series,
+    status_channel,
+)
 from ..errors import InputError
 
 if TYPE_CHECKING:
@@ -82,7 +89,7 @@ def _check_header(header: str, src: str) -> SeriesHeader:
     if dup:
         raise InputError(f"{src}:1: duplicate column(s) {', '.join(dup)}")
     h = SeriesHeader(src, cols, "time" in cols)
-    unknown = [c for c in cols if c != "time" and c not in CHANNELS]
+    unknown = [c for c in cols if c != "time" and c not in CHANNELS and not status_channel(c)]
     if unknown:
         h.warnings.append(f"{src}: ignored column(s) not in the channel table: "
                           f"{', '.join(unknown)} (known: {describe_known()})")
@@ -117,6 +124,13 @@ class ChunkConverter:
         df.columns = [str(c).strip() for c in df.columns]
         channels = {ch: column_numbers(df[ch], src, ch, lines) for ch in df.columns
                     if ch in MEASURED}
+        errors = {}
+        for col in df.columns:
+            ch = status_channel(col)
+            if ch is not None:
+                errors[ch] = status_mask(df[col], src, col, lines)
+                if ch in channels:
+                    channels[ch][errors[ch]] = np.nan      # an error is not a value
         n = len(df)
         time_text = None
         if self.h.has_time:
@@ -155,7 +169,7 @@ class ChunkConverter:
         self.warned = []
         return Series(time=time, channels=channels, source=src, warnings=warnings,
                       time_monotonic=self.monotonic, time_text=time_text,
-                      first_line=int(lines[0]) if n else 2)
+                      first_line=int(lines[0]) if n else 2, errors=errors)
 
     def _time(self, col: pd.Series, lines: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         import pandas as pd
@@ -358,13 +372,15 @@ def concat_series(parts: list[Series], source: str) -> Series:
     if len(parts) == 1:
         return parts[0]
     text = [p.time_text for p in parts]
+    errors = {ch: np.concatenate([p.errors.get(ch, np.zeros(len(p), dtype=bool)) for p in parts])
+              for ch in dict.fromkeys(ch for p in parts for ch in p.errors)}
     return Series(time=np.concatenate([p.time for p in parts]),
                   channels={ch: np.concatenate([p.channels[ch] for p in parts])
                             for ch in parts[0].channels},
                   source=source, warnings=tuple(w for p in parts for w in p.warnings),
                   time_monotonic=parts[-1].time_monotonic,
                   time_text=None if text[0] is None
-                  else np.concatenate([t for t in text if t is not None]))
+                  else np.concatenate([t for t in text if t is not None]), errors=errors)
 
 
 def column_numbers(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarray:
@@ -387,6 +403,20 @@ def column_numbers(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np
     arr = np.array(out.to_numpy(dtype=float), dtype=float, copy=True)
     arr[~np.isfinite(arr)] = np.nan   # inf is not a measurement
     return arr
+
+
+def status_mask(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarray:
+    """A ``<channel>_status`` column as a bool mask, True where it says ``error`` (an empty
+    cell: the value's own); anything else is an error naming its file line."""
+    s = col.astype(str).str.strip().mask(col.isna(), "")
+    s = s.mask(s.isin(MISSING), "")
+    bad = ~s.isin(("", ERROR_STATUS))
+    if bad.any():
+        i = int(np.argmax(bad.to_numpy()))
+        raise InputError(f"{src}:{lines[i]}: column {name}: {s.iloc[i]!r} is not a status; "
+                         f"expected '{ERROR_STATUS}' (the source reported an error) or an empty "
+                         "cell")
+    return (s == ERROR_STATUS).to_numpy()
 
 
 # -- writing ----------------------------------------------------------------------------------

@@ -45,7 +45,7 @@ import numpy as np
 
 from ..arrays import columns
 from ..channels import CHANNELS
-from ..core.values import MAX_TIME_S, MIN_STEP_S, numeric_column
+from ..core.values import MAX_TIME_S, MIN_STEP_S, error_mask, numeric_column
 from ..diagnosis import Diagnoser
 from ..errors import InputError
 from . import memories as M
@@ -155,27 +155,35 @@ class Monitor:
         return self.ctx.calibration(period_s)
 
     # -- feeding -----------------------------------------------------------------------------
-    def update(self, time: Any, samples: Mapping[str, Any]) -> MonitorResult:
+    def update(self, time: Any, samples: Mapping[str, Any], *,
+               errors: Mapping[str, Any] | None = None) -> MonitorResult:
         """Feed the next sample(s): ``time`` a number or a sequence (seconds, increasing, after
-        the last time fed), ``samples`` channel -> value or sequence of the same length.
-        Returns the rows of these samples, decided. Threads feeding one monitor take turns."""
+        the last time fed), ``samples`` channel -> value or sequence of the same length;
+        ``errors`` channel -> bool (or bools, one per time) where the source reported an error
+        instead of a value (the J1939 decoder's mask): a sensor problem, reason
+        ``j1939_error``. Returns the rows of these samples, decided. Threads feeding one
+        monitor take turns."""
         with self._feed:
             t, data = self._check(time, samples)
-            self._state, res = self._process(self._state, t, data)
+            err = error_mask(errors, t.size) if errors else None
+            self._state, res = self._process(self._state, t, data, err)
             return res
 
     def run(self, time: Any, data: Mapping[str, Any], *,
+            errors: Mapping[str, Any] | None = None,
             progress: Callable[[int, int], None] | None = None,
             chunk_rows: int = CHUNK_ROWS) -> MonitorResult:
         """Diagnose a whole series from a fresh start (this monitor's own stream state is left
         as it was): the same rows as :meth:`update` fed the series in any chunks."""
         t, d = self._check(time, data, fresh=True)
+        err = error_mask(errors, t.size) if errors else {}
         st = self.new_state()
         n = t.size
         parts = []
         for a in range(0, max(n, 1), chunk_rows):
             st, part = self._process(st, t[a:a + chunk_rows],
-                                     {ch: v[a:a + chunk_rows] for ch, v in d.items()})
+                                     {ch: v[a:a + chunk_rows] for ch, v in d.items()},
+                                     {ch: v[a:a + chunk_rows] for ch, v in err.items()})
             parts.append(part)
             if progress:
                 progress(min(a + chunk_rows, n), n)
@@ -272,13 +280,14 @@ class Monitor:
         return np.array([t]), data
 
     # -- the pipeline ------------------------------------------------------------------------
-    def _process(self, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray]
+    def _process(self, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray],
+                 errors: dict[str, np.ndarray] | None = None
                  ) -> tuple[MonitorState, MonitorResult]:
         if time.size == 0:
             return st, self._empty(st)
         # NaN is "unobserved" throughout: the stages run under this errstate
         with np.errstate(invalid="ignore", divide="ignore"):
-            return pipeline(self.ctx, st, time, data)
+            return pipeline(self.ctx, st, time, data, errors)
 
     def _empty(self, st: MonitorState) -> MonitorResult:
         dx = self.dx
@@ -292,15 +301,15 @@ class Monitor:
                              self.channels, (), (), St.warnings(self.ctx, st.counts))
 
 
-def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray]
-             ) -> tuple[MonitorState, MonitorResult]:
+def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray],
+             errors: dict[str, np.ndarray] | None = None) -> tuple[MonitorState, MonitorResult]:
     """Every stage over one chunk of rows, in order: the next state and the rows decided."""
     dx = ctx.dx
     n = time.size
     nan = np.full(n, np.nan)
     if not data:
         data = {"engine_speed": nan}
-    series, sen = S_.sensors(ctx, st.series, time, data)
+    series, sen = S_.sensors(ctx, st.series, time, data, errors)
     clock, clk = S_.clock(ctx, st.clock, time, sen.usable)
     usable = sen.usable
     E = columns([sen.est[ch] for ch in ctx.channels], n)

@@ -26,6 +26,7 @@ import json
 import os
 import sys
 import time as _time
+import warnings
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -131,15 +132,17 @@ class MonitorRun:
             if not keep.any():
                 return None
         data = {ch: v[keep] for ch, v in series.channels.items()}
-        res = self.mon.update(t[keep], data)
+        errors = {ch: m[keep] for ch, m in series.errors.items()}
+        res = self.mon.update(t[keep], data, errors=errors or None)
         text = series.time_text[keep] if series.time_text is not None else None
         self.emit(res, text)
         return res
 
-    def feed_rows(self, time: np.ndarray, data: Mapping[str, np.ndarray]) -> MonitorResult:
-        """Diagnose rows given as arrays (a CAN bus)."""
+    def feed_rows(self, time: np.ndarray, data: Mapping[str, np.ndarray],
+                  errors: Mapping[str, np.ndarray] | None = None) -> MonitorResult:
+        """Diagnose rows given as arrays (a CAN bus), with the source's error mask."""
         self.summary.rows_in += time.size
-        res = self.mon.update(time, data)
+        res = self.mon.update(time, data, errors=errors or None)
         self.emit(res, None)
         return res
 
@@ -209,6 +212,7 @@ def check_resumable(out: str | None, state: str | None) -> None:
 def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = None,
                 out: str | None = None, state: str | None = None, state_every_s: float = 10.0,
                 period_s: float | None = None, idle_exit_s: float | None = None,
+                source_address: int | None = None,
                 on_result: Callable[[MonitorRun, MonitorResult], None] | None = None,
                 progress: Callable[[int, bool], None] | None = None,
                 warn: Callable[[str], None] | None = None) -> MonitorRun:
@@ -234,6 +238,9 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
         With ``can``: the row period (default 1 s).
     idle_exit_s : float, optional
         With ``can``: end once the bus has been quiet this long (default: never).
+    source_address : int, optional
+        With ``can``: the source address of the engine's ECU (default: the first seen sending
+        a known PGN, kept for every PGN).
     on_result : callable, optional
         ``on_result(run, result)`` for every decided chunk (status changes, episodes, plots).
     progress : callable, optional
@@ -294,7 +301,8 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
     ok = False
     try:
         if can:
-            feed_bus(run, can, period_s=period_s or 1.0, idle_exit_s=idle_exit_s)
+            feed_bus(run, can, period_s=period_s or 1.0, idle_exit_s=idle_exit_s,
+                     source_address=source_address, warn=warn)
         elif source == "-":
             feed_stdin(run, origin, warn=warn)
         else:
@@ -418,7 +426,8 @@ def feed_stdin(run: MonitorRun, origin: str | None, *, warn: Callable[[str], Non
 
 
 def feed_bus(run: MonitorRun, can: str, *, period_s: float = 1.0,
-             idle_exit_s: float | None = None) -> None:
+             idle_exit_s: float | None = None, source_address: int | None = None,
+             warn: Callable[[str], None] | None = None) -> None:
     """Feed ``run`` rows decoded from a live J1939 bus (listen-only) until interrupted, the bus
     closes or it has been quiet ``idle_exit_s`` seconds.
 
@@ -432,10 +441,26 @@ def feed_bus(run: MonitorRun, can: str, *, period_s: float = 1.0,
         The row period.
     idle_exit_s : float, optional
         The quiet time that ends the run (default: never).
+    source_address : int, optional
+        The source address of the engine's ECU (default: the first seen, for every PGN).
+    warn : callable, optional
+        Gets the decoder's warnings (another source address), one line each, at once.
     """
-    from ..io.j1939 import CHANNEL_IDS, iter_bus
-    for t, row in iter_bus(can, period_s=period_s, idle_exit_s=idle_exit_s):
-        run.feed_rows(np.array([t]), {ch: np.array([row.get(ch, np.nan)]) for ch in CHANNEL_IDS})
+    warn = warn or _to_stderr
+    from ..io.j1939 import CHANNEL_IDS, ERROR_STATUS, iter_bus
+    with warnings.catch_warnings(record=True) as caught:    # the decoder's, one line each
+        warnings.simplefilter("always")
+        told = 0
+        for t, values, status in iter_bus(can, period_s=period_s, idle_exit_s=idle_exit_s,
+                                          source_address=source_address):
+            for w in caught[told:]:
+                warn(f"{can}: {w.message}")
+            told = len(caught)
+            run.feed_rows(np.array([t]), {ch: np.array([values[ch]]) for ch in CHANNEL_IDS},
+                          {ch: np.array([True]) for ch, st in status.items()
+                           if st == ERROR_STATUS})
+        for w in caught[told:]:
+            warn(f"{can}: {w.message}")
 
 
 __all__ = ["MonitorRun", "RunSummary", "check_resumable", "describe_change", "feed_bus",

@@ -20,7 +20,7 @@ import numpy as np
 from ..arrays import columns, nan0, prepend
 from ..channels import CHANNELS, ESTIMATED
 from ..filters import recursion
-from ..validation import SeriesMemory, series_codes
+from ..validation import SeriesMemory, mark_source_errors, series_codes
 from .context import CHANNEL_INDEX, Context
 from .state import ClockState, LagState, TransientState
 
@@ -65,13 +65,19 @@ class Residuals(NamedTuple):
 
 
 def sensors(ctx: Context, series: dict[str, SeriesMemory], time: np.ndarray,
-            data: dict[str, np.ndarray]) -> tuple[dict[str, SeriesMemory], Sensors]:
+            data: dict[str, np.ndarray], errors: dict[str, np.ndarray] | None = None
+            ) -> tuple[dict[str, SeriesMemory], Sensors]:
     """Sensor validation as for snapshots, plus the series checks (frozen, spike) with their
-    memory; a row is usable when speed and rack are valid and the point is inside the
-    identified range."""
+    memory, and the source's errors (``errors``: channel -> bool (n,), no value there); a row
+    is usable when speed and rack are valid and the point is inside the identified range."""
     dx = ctx.dx
+    if errors:
+        data = {**data, **{ch: np.where(m, np.nan, data.get(ch, np.nan))
+                           for ch, m in errors.items()}}
     v = dx.validate(data)
     codes = v.codes.copy()
+    if errors:
+        mark_source_errors(codes, errors)
     est = dict(v.prediction.values)
     usable0 = v.inside
     raw = {ch: a for ch, a in data.items() if ch in CHANNELS}
