@@ -252,3 +252,37 @@ def test_an_engine_without_usable_channels_is_shown_undecided_with_its_warnings(
     row = next(line for line in out.splitlines() if line.strip().startswith("ME-X "))
     assert "100.00%" in row                                  # undecided, not "0 % in fault"
     assert "ME-X: warning:" in out and "ENGINE_SPEED" in out
+
+
+def test_false_alarms_are_counted_as_evaluate_counts_them_on_the_bench(model, tmp_path):
+    """The bench with its labels (simulate --truth) as one engine's day: the fleet's false
+    alarms are evaluate's alarm rows in the healthy stretches (fault or anomaly, the 120 s
+    after a repair apart): 0, where the rows between the repair and the end of its episode
+    used to count (7.06 %); and the label column it reads is not called ignored."""
+    import os
+
+    from fdi_expert import Monitor, load_diagnoser
+    from fdi_expert.evaluate.scoring import score_bench
+    from fdi_expert.fleet.dataset import discover
+    from fdi_expert.fleet.engine import EngineJob, run_engine
+    from fdi_expert.model.simulate import load_scenario, simulate
+
+    sc = load_scenario(shipped("scenarios/paper-bench.yaml"), model)
+    run = simulate(model, sc)
+    day = tmp_path / "history" / "engine_id=BENCH" / "day=2026-12-01"
+    os.makedirs(day)
+    write_parquet(day / "a.parquet", dict(run))
+    job = EngineJob("BENCH", discover(tmp_path / "history")["BENCH"],
+                    str(shipped("models/reference-engine.yaml")),
+                    (str(shipped("knowledge/injection.yaml")),))
+    got = run_engine(job)
+    labels = got["results"][0]["labels"]
+    res = Monitor(load_diagnoser()).run(run["time"], {k: v for k, v in run.items()
+                                                      if k not in ("time", "true_fault")})
+    bench = score_bench(res, faults=tuple((f.spec, f.onset, f.end, f.severity)
+                                          for f in sc.faults))
+    assert labels["healthy_rows_in_alarm"] == bench["alarm_rows_healthy"] == 0, labels
+    assert labels["false_alarm_rate"] == 0.0 and labels["rows_after_repair"] == 120
+    assert labels["healthy_rows"] + labels["rows_after_repair"] + labels["faulty_rows"] == 3800
+    assert not any("true_fault" in w for w in got["warnings"]), got["warnings"]
+

@@ -34,27 +34,51 @@ class EngineJob:
     registered: bool = True
 
 
+TRUTH = "true_fault"        # the label column (what 'fdi-expert simulate --truth' writes)
+REPAIR_GRACE_S = 120.0
+"""After a labelled fault ends, the rows of this many seconds are neither healthy nor faulty:
+the monitor is allowed that long to end the episode (evaluate's bench replay, docs/evaluation.md:
+"alarm rows in the healthy stretches")."""
+
+
 @dataclass(slots=True)
 class _Labels:
-    """Row counts against a ``true_fault`` column, where the history has one."""
+    """Row counts against a ``true_fault`` column, where the history has one, with the
+    definitions of ``evaluate``'s bench replay: a false-alarm row is a row the labels say healthy
+    (empty or ``none``), not within :data:`REPAIR_GRACE_S` after a labelled fault ended, whose
+    status is ``fault`` or ``anomaly``; a detected row is a faulty row whose status is
+    ``fault``. The end of a fault is carried from one file (and day) to the next."""
 
     healthy_rows: int = 0
-    healthy_in_fault: int = 0
+    healthy_in_alarm: int = 0
+    grace_rows: int = 0
     faulty_rows: int = 0
     faulty_in_fault: int = 0
+    last_faulty: bool = False
+    fault_end: float = -np.inf             # the first healthy row's time after a fault
 
-    def add(self, truth: np.ndarray, status: np.ndarray) -> None:
+    def add(self, truth: np.ndarray, status: np.ndarray, time: np.ndarray) -> None:
         healthy = (truth == "") | (truth == "none")
-        fault = status == "fault"
-        self.healthy_rows += int(healthy.sum())
-        self.healthy_in_fault += int((healthy & fault).sum())
+        before = np.concatenate(([self.last_faulty], ~healthy[:-1])) if healthy.size else healthy
+        ends = np.where(healthy & before, time, -np.inf)
+        end = np.maximum.accumulate(np.concatenate(([self.fault_end], ends)))[1:]
+        grace = healthy & (time - end < REPAIR_GRACE_S)
+        counted = healthy & ~grace
+        alarm = (status == "fault") | (status == "anomaly")
+        self.healthy_rows += int(counted.sum())
+        self.healthy_in_alarm += int((counted & alarm).sum())
+        self.grace_rows += int(grace.sum())
         self.faulty_rows += int((~healthy).sum())
-        self.faulty_in_fault += int((~healthy & fault).sum())
+        self.faulty_in_fault += int((~healthy & (status == "fault")).sum())
+        if healthy.size:
+            self.last_faulty = bool(~healthy[-1])
+            self.fault_end = float(end[-1])
 
     def to_dict(self) -> dict[str, Any]:
-        return {"healthy_rows": self.healthy_rows, "healthy_rows_in_fault": self.healthy_in_fault,
-                "false_alarm_rate": (self.healthy_in_fault / self.healthy_rows
+        return {"healthy_rows": self.healthy_rows, "healthy_rows_in_alarm": self.healthy_in_alarm,
+                "false_alarm_rate": (self.healthy_in_alarm / self.healthy_rows
                                      if self.healthy_rows else None),
+                "rows_after_repair": self.grace_rows,
                 "faulty_rows": self.faulty_rows, "faulty_rows_in_fault": self.faulty_in_fault,
                 "detection_rate": (self.faulty_in_fault / self.faulty_rows
                                    if self.faulty_rows else None)}
@@ -82,9 +106,9 @@ def _truth(path: str, n_expected: int) -> np.ndarray | None:
     import pyarrow.parquet as pq
 
     schema = pq.read_schema(path)
-    if "true_fault" not in schema.names:
+    if TRUTH not in schema.names:
         return None
-    col = pq.read_table(path, columns=["true_fault"]).column(0).to_pylist()
+    col = pq.read_table(path, columns=[TRUTH]).column(0).to_pylist()
     out = np.array(["" if v is None else str(v) for v in col], dtype=object)
     if out.size != n_expected:
         raise InputError(f"{path}: true_fault has {out.size} rows; expected {n_expected}")
@@ -132,10 +156,13 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
         ok = False
         try:
             for path in part.files:
-                reader = ParquetReader(path, require_monotonic=True, time_origin=origin)
+                reader = ParquetReader(path, require_monotonic=True, time_origin=origin,
+                                       used=(TRUTH,))
                 warnings += [w for w in reader.header.warnings if w not in warnings]
                 statuses: list[list[np.ndarray]] = [[] for _ in tracks]
+                times: list[np.ndarray] = []
                 for chunk in reader:
+                    times.append(chunk.time)
                     if origin is None and reader.time_origin is not None:
                         origin = reader.time_origin
                     for i, tr in enumerate(tracks):
@@ -156,9 +183,10 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
                 truth = _truth(path, sum(len(x) for x in statuses[0]))
                 if truth is not None:
                     has_labels = True
+                    t_all = np.concatenate(times) if times else np.zeros(0)
                     for tr, st_list in zip(tracks, statuses):
                         tr.labels.add(truth, np.concatenate(st_list) if st_list
-                                      else np.zeros(0))
+                                      else np.zeros(0), t_all)
             ok = True
         finally:
             if writer is not None:

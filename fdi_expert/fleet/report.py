@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from .engine import REPAIR_GRACE_S
+
 
 def _pct(x: float | None) -> str:
     return "-" if x is None else f"{100 * x:.2f}%"
@@ -35,7 +37,8 @@ def format_fleet(s: dict[str, Any]) -> str:
         lines.append("  episodes per fault: " + ", ".join(f"{f} {n}" for f, n in
                                                          t["episodes_per_fault"].items()))
     if t["false_alarm_rate"] is not None:
-        lines.append(f"  false alarms (rows in fault where the labels say healthy): "
+        lines.append(f"  false alarms (rows in fault or anomaly where the labels say healthy, "
+                     f"the {REPAIR_GRACE_S:g} s after a repair apart): "
                      f"{_pct(t['false_alarm_rate'])}")
     lines.append(f"  {'engine':<14} {'rows':>12} {'days':>5} {'in fault':>9} "
                  f"{'undecided':>9} {'episodes':>9}  model")

@@ -188,7 +188,7 @@ def fleet_monitor(history: str | Path, *, out: str | Path, registry: str | Path 
                          "rows": sum(e["rows"] for e in ok),
                          "episodes": sum(e["episodes"] for e in ok),
                          "episodes_per_fault": dict(sorted(per_fault.items())),
-                         "false_alarm_rate": (sum(x["healthy_rows_in_fault"] for x in lab)
+                         "false_alarm_rate": (sum(x["healthy_rows_in_alarm"] for x in lab)
                                               / healthy if healthy else None)},
                "days": daily, "notes": notes,
                "episodes": {r["engine_id"]: r["results"][0]["episodes"] for r in results

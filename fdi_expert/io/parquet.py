@@ -125,7 +125,10 @@ class ParquetReader(CheckedReader):
     iterating yields :class:`~fdi_expert.core.values.Series` chunks, with the checks of CSV."""
 
     def __init__(self, path: str | os.PathLike[str], *, chunk_rows: int = CHUNK_ROWS,
-                 require_monotonic: bool = False, time_origin: str | None = None):
+                 require_monotonic: bool = False, time_origin: str | None = None,
+                 used: tuple[str, ...] = ()):
+        """``used``: columns the caller reads itself (a fleet's ``true_fault``): not named as
+        ignored."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
@@ -147,7 +150,7 @@ class ParquetReader(CheckedReader):
             raise InputError(f"{src}: duplicate column(s) {', '.join(dup)}")
         self.header = SeriesHeader(src, names, "time" in names)
         unknown = [c for c in names if c != "time" and c not in CHANNELS
-                   and not status_channel(c)]
+                   and not status_channel(c) and c not in used]
         if unknown:
             self.header.warnings.append(f"{src}: ignored column(s) not in the channel table: "
                                         f"{', '.join(unknown)}")
