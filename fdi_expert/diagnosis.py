@@ -262,7 +262,7 @@ class Diagnoser:
     __slots__ = ("model", "kb", "net", "checks", "threshold", "isolability", "groups", "faults",
                  "sensor_faults", "condition_faults", "common_mode", "rules", "anomaly_z",
                  "_bias", "_std", "_slow", "_uncertain", "_engine_cols", "_sensor_cols",
-                 "_hyps", "_conds", "_explains", "_frozen")
+                 "_hyps", "_conds", "_explains", "_frozen", "warnings")
 
     model: EngineModel
     kb: KnowledgeBase
@@ -287,6 +287,7 @@ class Diagnoser:
     _conds: dict[str, list[int]]        # condition fault -> its conditions
     _explains: np.ndarray               # (H * K, C, 3) bool
     _frozen: bool
+    warnings: tuple[str, ...]           # about the pair: a base built on another model
 
     def __init__(self, model: EngineModel, kb: KnowledgeBase, *, threshold: float = 0.5,
                  anomaly_margin_z: float = ANOMALY_MARGIN_Z):
@@ -331,6 +332,7 @@ class Diagnoser:
         expl = net.joint_cpt.reshape(-1, len(kb.channels), 3) >= 0.5
         expl[:, :, 1] = True
         s(self, "_explains", expl)
+        s(self, "warnings", model_mismatch(model, kb))
         s(self, "_frozen", True)
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -677,7 +679,7 @@ class Diagnoser:
                 observed: Mapping[str, str] | None = None, joint: np.ndarray | None = None,
                 settle_at: float = SETTLE_AT) -> Diagnosis:
         kb = self.kb
-        warnings = list(snap.warnings)
+        warnings = [*self.warnings, *snap.warnings]
         invalid = [ch for j, ch in enumerate(CHANNELS) if out.codes[i, j]]
         est: dict[str, np.ndarray] = {}
         if invalid and out.running[i]:          # what the model expected of them
@@ -746,6 +748,17 @@ class Diagnoser:
                          unexplained=unexplained, observed=dict(observed or {}),
                          next_checks=advice, check_order=order, units=units,
                          invalid={ch: REASONS[out.codes[i, CHANNEL_INDEX[ch]]] for ch in invalid})
+
+
+def model_mismatch(model: EngineModel, kb: KnowledgeBase) -> tuple[str, ...]:
+    """A warning when the knowledge base says it was built from another model than ``model``
+    (its provenance's hash): its symptom strengths come from another engine's signatures."""
+    if not kb.model_sha256 or kb.model_sha256 == model.file.sha256:
+        return ()
+    return (f"{kb.path or kb.name}: built from the model {kb.model or '?'} (sha256 "
+            f"{kb.model_sha256[:12]}...), not from {model.file.path or model.file.name} (sha256 "
+            f"{model.file.sha256[:12]}...): its symptom strengths are another model's; rebuild "
+            "it (fdi-expert kb build --model ...) or give the model it was built from",)
 
 
 def default_kb_path() -> Path:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -185,3 +186,20 @@ def test_unknown_null_nan_and_huge_values_degrade_as_documented(run_cli, model, 
     assert {"engine_power", "fuel_filter_inlet_pressure", "pump_inlet_pressure"} <= set(d["unobserved"])
     assert any("exhaust_temp_cyl7" in w and "ignored" in w for w in d["warnings"])
     assert any(w.startswith("pump_inlet_pressure: value 1e+308") for w in d["warnings"])
+
+
+def test_a_knowledge_base_built_from_another_model_is_warned_of(run_cli, tmp_path):
+    from fdi_expert.resources import shipped
+    assert load_diagnoser().warnings == ()              # the shipped pair
+    other = tmp_path / "other-engine.yaml"
+    other.write_text(shipped("models/reference-engine.yaml").read_text(encoding="utf-8")
+                     + "\n# another engine's file\n", encoding="utf-8")
+    code, out, err = run_cli("diagnose", "shipped:examples/snapshot.json", "--model", other,
+                             "--format", "json")
+    assert code == 0, err
+    want = (r"injection\.yaml: built from the model reference-engine \(sha256 [0-9a-f]{12}"
+            r"\.\.\.\), not from \S*other-engine\.yaml \(sha256 [0-9a-f]{12}\.\.\.\): its "
+            r"symptom strengths are another model's")
+    assert any(re.search(want, w) for w in json.loads(out)["warnings"]), out
+    assert re.search("fdi-expert: warning: .*" + want, err), err
+

@@ -4,6 +4,7 @@ compiled twin, the fuzzy rules and skfuzzy's ControlSystem, the knowledge editor
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -311,3 +312,42 @@ def test_editor_workflow(run_cli, model, tmp_path):
                for w in d["warnings"])
     code, out, _ = run_cli("diagnose", snap, "--kb", kb)
     assert "test gauge" in out                                    # its check_first is shown
+
+
+def _expert_copy(tmp_path, old: str, new: str):
+    text = shipped("knowledge/expert.yaml").read_text(encoding="utf-8")
+    assert old in text
+    (tmp_path / "knowledge").mkdir(exist_ok=True)
+    p = tmp_path / "knowledge" / "expert.yaml"
+    p.write_text(text.replace(old, new, 1), encoding="utf-8")
+    return p, text.replace(old, new, 1).splitlines().index(new.splitlines()[0]) + 1
+
+
+def test_kb_build_takes_the_expert_layer_of_the_current_directory_and_says_which(run_cli,
+                                                                                 tmp_path):
+    """In a checkout whose knowledge/expert.yaml was edited, 'kb build' builds from it (it
+    used to build from the installed copy, silently), and names the layer and the model."""
+    _expert_copy(tmp_path, "  - id: F1\n    prior: 0.02\n", "  - id: F1\n    prior: 0.03\n")
+    code, _, err = run_cli("kb", "build", "--out", "knowledge/injection.yaml", cwd=tmp_path)
+    assert code == 0, err
+    built = load_kb(tmp_path / "knowledge" / "injection.yaml")
+    assert built.fault("F1").prior == 0.03
+    assert re.search(r"wrote knowledge/injection\.yaml from the expert layer "
+                     r"knowledge/expert\.yaml \(this directory's\) and the model \S+"
+                     r"reference-engine\.yaml \(the shipped one\)", err), err
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    code, _, err = run_cli("kb", "build", "--out", "kb.yaml", cwd=elsewhere)
+    assert code == 0 and re.search(r"from the expert layer \S+expert\.yaml \(the shipped "
+                                   r"one\)", err), err
+    assert load_kb(elsewhere / "kb.yaml").fault("F1").prior == 0.02
+
+
+def test_priors_summing_to_one_are_named_in_the_expert_layer(run_cli, tmp_path):
+    p, line = _expert_copy(tmp_path, "    prior: 0.02\n", "    prior: 0.95\n")
+    code, out, err = run_cli("kb", "build", "--expert", p, "--out", tmp_path / "kb.yaml")
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"{p}:{line}: faults[F1].prior: the fault priors sum to 1.07 with this one (0.95, " \
+        "the largest); expected a sum below 1" in err, err
+    assert not (tmp_path / "kb.yaml").exists()
+

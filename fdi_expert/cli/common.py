@@ -44,9 +44,13 @@ def warn(msg: str) -> None:
 
 
 def load_dx(a: Any) -> Any:
-    """The diagnoser of ``--model``, ``--kb`` and ``--threshold``."""
+    """The diagnoser of ``--model``, ``--kb`` and ``--threshold``; its warnings on standard
+    error."""
     from ..diagnosis import load_diagnoser
-    return load_diagnoser(model=resolve(a.model), kb=resolve(a.kb), threshold=a.threshold)
+    dx = load_diagnoser(model=resolve(a.model), kb=resolve(a.kb), threshold=a.threshold)
+    for w in dx.warnings:               # a knowledge base built on another model
+        warn(w)
+    return dx
 
 
 def fail_set(a: Any) -> set[str]:

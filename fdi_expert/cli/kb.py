@@ -90,20 +90,35 @@ def _kb_compile(a: Any) -> int:
     return 0
 
 
+LOCAL_EXPERT = "knowledge/expert.yaml"
+
+
 def _kb_build(a: Any) -> int:
+    """Without ``--expert``, the expert layer of the current directory
+    (``./knowledge/expert.yaml``, a checkout being edited) when there is one, else the shipped
+    one; the expert layer and the model used are always named."""
+    from pathlib import Path
+
     from ..channels import ESTIMATED
     from ..core.files import atomic_write_text, check_output
     from ..knowledge.build import build_checked
     from ..model import load_engine
     from ..resources import shipped
 
-    expert_path = resolve(a.expert) or str(shipped("knowledge/expert.yaml"))
+    if a.expert is not None:
+        expert_path, whose = resolve(a.expert), "given"
+    elif Path(LOCAL_EXPERT).is_file():
+        expert_path, whose = LOCAL_EXPERT, "this directory's"
+    else:
+        expert_path, whose = str(shipped(LOCAL_EXPERT)), "the shipped one"
     check_output(a.out, option="--out", inputs=(expert_path, resolve(a.model)),
                  suffixes=YAML_SUFFIXES)
-    text, _kb = build_checked(load_engine(resolve(a.model)), expert_path, out=a.out,
-                              channels=ESTIMATED)
+    model = load_engine(resolve(a.model))
+    text, _kb = build_checked(model, expert_path, out=a.out, channels=ESTIMATED)
     atomic_write_text(a.out, text)
-    print(f"{PROG}: wrote {a.out}", file=sys.stderr)
+    print(f"{PROG}: wrote {a.out} from the expert layer {expert_path} ({whose}) and the model "
+          f"{model.file.path or model.file.name}" + ("" if a.model else " (the shipped one)"),
+          file=sys.stderr)
     return 0
 
 

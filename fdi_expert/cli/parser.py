@@ -269,7 +269,9 @@ def build_parser() -> argparse.ArgumentParser:
              "fdi-expert kb build --out knowledge/injection.yaml")
     q.add_argument("--model", metavar="MODEL.yaml")
     q.add_argument("--expert", metavar="EXPERT.yaml",
-                   help="hand-written layer merged over the simulated one (default: shipped)")
+                   help="hand-written layer merged over the simulated one (default: "
+                        "./knowledge/expert.yaml when the current directory has one, else the "
+                        "shipped one)")
     q.add_argument("--out", required=True, metavar="KB.yaml")
     q = _sub(ksp, "check", "validate a knowledge base or an expert layer; errors name file, line "
              "and key path", "fdi-expert kb check knowledge/expert.yaml")

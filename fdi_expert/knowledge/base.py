@@ -92,6 +92,8 @@ class KnowledgeBase:
     path: str = ""
     sha256: str = ""
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    model: str = ""                    # the model it was built from (provenance), if it says
+    model_sha256: str = ""
 
     @property
     def variants(self) -> tuple[Variant, ...]:
@@ -267,7 +269,9 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
     check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}
     faults = []
+    nodes = []
     for f in faults_n:
+        nodes.append(f)
         f.mapping(_FAULT, required=("id", "name", "prior", "variants"))
         fid = f.text("id")
         kind = f.choice("kind", FAULT_KINDS, default="engine")
@@ -286,16 +290,22 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
                             f.number("prior", lo=0.0, hi=1.0),
                             f.text("check_first", default=""), tuple(variants), kind,
                             read_provenance(f, required=False)))
-    if sum(f.prior for f in faults) >= 1.0:
-        raise root.fail("fault priors sum to 1 or more; the no-fault hypothesis needs the rest",
-                        "faults")
+    total = sum(f.prior for f in faults)
+    if total >= 1.0:           # named where the largest was written (an expert layer's line)
+        k = max(range(len(faults)), key=lambda i: faults[i].prior)
+        raise nodes[k].fail(f"the fault priors sum to {total:g} with this one ({faults[k].prior:g}, "
+                            "the largest); expected a sum below 1: the no-fault hypothesis "
+                            "needs the rest", "prior")
     cands = read_candidates(root, {f.id for f in faults})
     checks = read_checks(root, fault_ids={f.id: f.kind for f in faults},
                          variant_ids={v.id: f.id for f in faults for v in f.variants},
                          complete=True)
+    built = root.child("provenance", default={}).mapping()
     return KnowledgeBase(name=root.text("name", default=Path(path).stem), channels=channels,
                          false_alarm=false_alarm, membership=membership, faults=tuple(faults),
-                         candidate_sensors=cands, checks=checks, path=path, sha256=sha256)
+                         candidate_sensors=cands, checks=checks, path=path, sha256=sha256,
+                         model=str(built.get("model") or ""),
+                         model_sha256=str(built.get("model_sha256") or ""))
 
 
 def _false_alarm(root: Node, channels: tuple[str, ...]) -> dict[str, float]:
