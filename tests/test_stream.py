@@ -201,6 +201,25 @@ def test_a_state_with_results_on_a_pipe_resumes_there(bench, tmp_path):
     assert not (tmp_path / "r.csv").exists()
 
 
+def test_a_state_with_a_results_file_is_refused_without_out(bench, tmp_path):
+    """The reverse of the case above: a run with --out, then the same state without it used to
+    be accepted and to rewrite the state as covering no file, so that the results file could
+    never be completed."""
+    state, out = tmp_path / "state.json", tmp_path / "r.csv"
+    p = _monitor_stdin(["--state", str(state), "--out", str(out)],
+                       bench["header"] + "".join(bench["rows"][:300]))
+    assert p.returncode == 0, p.stderr
+    before = state.read_bytes()
+    p = _monitor_stdin(["--state", str(state)], bench["header"] + "".join(bench["rows"][300:]))
+    assert p.returncode == 2 and p.stdout == "" and p.stderr.count("\n") == 1, p.stderr
+    assert "the state covers the first" in p.stderr and "without --out" in p.stderr, p.stderr
+    assert state.read_bytes() == before                     # untouched: R can be completed
+    p = _monitor_stdin(["--state", str(state), "--out", str(out)],
+                       bench["header"] + "".join(bench["rows"][300:]))
+    assert p.returncode == 0, p.stderr
+    assert out.read_text(encoding="utf-8") == bench["ref"]
+
+
 def test_the_rows_before_a_bad_row_are_decided_and_written(bench, tmp_path):
     out = tmp_path / "r.csv"
     rows = list(bench["rows"])

@@ -268,6 +268,11 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
         raise InputError(f"{state}: the state was saved by a run that wrote no results file "
                          f"(its rows went to standard output); {out} would miss them (start "
                          "without the state, or resume without --out)")
+    if resume and not out and out_bytes is not None:
+        raise InputError(f"{state}: the state covers the first {out_bytes:,} bytes of a results "
+                         "file (its run had --out); without --out the rows would go to standard "
+                         "output and that file could never be completed (resume with --out and "
+                         "that file, or start without the state)")
     out_was_new = bool(out and not Path(out).exists())
     # results: a whole file written through a rename; a resumable or live run appended
     from ..io.series import CsvAppender
