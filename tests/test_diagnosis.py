@@ -110,12 +110,15 @@ def test_cli_diagnose_json_and_fail_on(run_cli, tmp_path):
     ('{"measurements": {"engine_speed": [1500]}}', r"engine_speed: expected a number or null, got list"),
     ('{"measurements": {"engine_speed": {"v": 1}}}', r"engine_speed: expected a number or null, got dict"),
     ('{"measurements": 5}', r"measurements: expected an object of channel values, got int"),
-    ('{"measurements": {"engine_speed": Infinity}}', r"Infinity is not a measurement"),
+    ('{"measurements": {"engine_speed": Infinity}}', r"s\.json:1:35: Infinity is not a "
+                                                     r"measurement \(an infinite value"),
+    ('{"measurments": {"engine_speed": 1500}}', r"measurements: missing \(unknown key\(s\) "
+                                               r"measurments: a typo\?\)"),
     ('{"measurements": {"engine_speed": 1, "engine_speed": 2}}', r"duplicate key 'engine_speed'"),
     ("[" * 100000 + "]" * 100000, r"nested too deeply|not JSON"),
     ('{"measurements": {"engine_speed": ' + "9" * 5000 + "}}", r"bad JSON number"),
 ], ids=["empty", "not-json", "scalar", "no-measurements", "string", "bool", "list", "object",
-        "measurements-not-object", "infinity", "duplicate", "deep", "huge-int"])
+        "measurements-not-object", "infinity", "typo", "duplicate", "deep", "huge-int"])
 def test_bad_snapshots_one_line_exit_2(run_cli, tmp_path, text, match):
     p = tmp_path / "s.json"
     p.write_text(text, encoding="utf-8")
@@ -124,6 +127,43 @@ def test_bad_snapshots_one_line_exit_2(run_cli, tmp_path, text, match):
     assert err.count("\n") == 1 and "Traceback" not in err
     import re
     assert re.search(match, err), err
+
+
+def test_a_snapshot_with_a_byte_order_mark_is_read_as_csv_files_are(run_cli, tmp_path):
+    p = tmp_path / "bom.json"
+    p.write_bytes(b"\xef\xbb\xbf" + shipped_bytes("examples/snapshot.json"))
+    code, out, err = run_cli("diagnose", p)
+    assert code == 0 and "STATUS: NORMAL" in out, err
+    code, out, err = run_cli("diagnose", "-", input=(b"\xef\xbb\xbf" + shipped_bytes(
+        "examples/snapshot.json")).decode("utf-8"))
+    assert code == 0 and "STATUS: NORMAL" in out, err
+
+
+def shipped_bytes(rel):
+    from fdi_expert.resources import shipped
+    return shipped(rel).read_bytes()
+
+
+INFINITE = r"inf is not a measurement \(an infinite value: inf, or a number beyond 1\.8e308\)"
+
+
+def test_infinity_is_never_a_measurement_wherever_it_enters(dx, model, tmp_path):
+    """One rule: diagnose() refused it while diagnose_frame, the monitor and CSV took it as
+    not measured; now it is an error naming the place everywhere (NaN stays unobserved)."""
+    from fdi_expert.errors import InputError
+    from fdi_expert.monitor import Monitor
+    s = snapshot(model)
+    with pytest.raises(InputError, match=r"<input>:measurements\.engine_power: " + INFINITE):
+        dx.diagnose({**s, "engine_power": float("inf")})
+    with pytest.raises(InputError, match=r"frame: row 1: column engine_power: -" + INFINITE):
+        dx.diagnose_frame({k: [v, v] for k, v in s.items()}
+                          | {"engine_power": [s["engine_power"], float("-inf")]})
+    with pytest.raises(InputError, match=r"samples: row 0: column engine_power: " + INFINITE):
+        Monitor(dx).update(0.0, {**s, "engine_power": float("inf")})
+    with pytest.raises(InputError, match=r"samples: row 1: column engine_power: " + INFINITE):
+        Monitor(dx).update([0.0, 1.0], {k: [v, v] for k, v in s.items()}
+                           | {"engine_power": [1.0, np.inf]})
+    assert dx.diagnose({**s, "engine_power": float("nan")}).status == "normal"
 
 
 def test_diagnose_frame_one_row_per_row_and_blocks_agree(dx, model):

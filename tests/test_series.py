@@ -57,10 +57,21 @@ def test_non_monotonic_time(tmp_path):
         read_series(p, require_monotonic=True)
 
 
-def test_infinity_and_nan_cells_are_unmeasured(tmp_path):
-    s = read_series(csv(tmp_path, "time,engine_speed\n0,inf\n1,NaN\n2,1e308\n"))
+def test_nan_cells_are_unmeasured_and_infinity_is_an_error_naming_the_line(tmp_path):
+    s = read_series(csv(tmp_path, "time,engine_speed\n0,NaN\n1,\n2,1e308\n"))
     assert np.isnan(s.channels["engine_speed"][:2]).all()
     assert s.channels["engine_speed"][2] == 1e308
+    for cell, shown in (("inf", "inf"), ("-inf", "-inf"), ("1e309", "inf"), ("-Infinity", "-inf")):
+        p = csv(tmp_path, f"time,engine_speed\n0,1500\n1,1500\n2,{cell}\n")
+        with pytest.raises(InputError, match=rf"s\.csv:4: column engine_speed: {shown} is not a "
+                                             r"measurement \(an infinite value"):
+            read_series(p)
+    from fdi_expert.io.parquet import read_parquet_series, write_parquet
+    write_parquet(tmp_path / "s.parquet", {"time": np.arange(3.0),
+                                           "engine_speed": np.array([1500.0, np.nan, -np.inf])})
+    with pytest.raises(InputError, match=r"s\.parquet:3: column engine_speed: -inf is not a "
+                                         r"measurement"):
+        read_parquet_series(tmp_path / "s.parquet")
 
 
 def test_a_status_column_is_the_sources_error_mask(tmp_path):

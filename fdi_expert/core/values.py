@@ -99,15 +99,30 @@ def frame_columns(frame: Any, *, source: str = "frame") -> tuple[dict[str, np.nd
     return data, frame.index
 
 
+INFINITE = ("is not a measurement (an infinite value: inf, or a number beyond 1.8e308); "
+            "expected a finite number, or NaN or an empty cell for not measured")
+"""The one rule for infinity, wherever a value enters (CSV, Parquet, JSON, a DataFrame, a
+program's arrays): never a measurement, an error naming the place."""
+
+
+def finite_or_nan(arr: np.ndarray, where: Any) -> np.ndarray:
+    """``arr`` (float) when it holds no infinity; else the error of :data:`INFINITE` for its
+    first one, ``where(i)`` naming row ``i`` (``"file:line: column x"``)."""
+    inf = np.isinf(arr)
+    if inf.any():
+        i = int(np.argmax(inf))
+        raise InputError(f"{where(i)}: {arr[i]:g} {INFINITE}")
+    return arr
+
+
 def numeric_column(col: Any, *, source: str, name: str) -> np.ndarray:
-    """A column as float64 (NaN and None: not measured; +-inf: not measured); a value that is
-    not a number is an error naming its row."""
+    """A column as float64 (NaN and None: not measured); a value that is not a number, or is
+    infinite, is an error naming its row."""
     if isinstance(col, np.ndarray) and col.dtype.kind in "fiu":     # the fast path
         arr = col.astype(float, copy=True).reshape(-1) if col.ndim <= 1 else col.astype(float)
         if arr.ndim != 1:
             raise InputError(f"{source}: column {name}: expected one value per row")
-        arr[~np.isfinite(arr)] = np.nan
-        return arr
+        return finite_or_nan(arr, lambda i: f"{source}: row {i}: column {name}")
     import pandas as pd
 
     s = col if isinstance(col, pd.Series) else pd.Series(np.asarray(col, dtype=object)
@@ -133,8 +148,7 @@ def numeric_column(col: Any, *, source: str, name: str) -> np.ndarray:
         arr = num.to_numpy(dtype=float, copy=True)
     if arr.ndim != 1:
         raise InputError(f"{source}: column {name}: expected one value per row")
-    arr[~np.isfinite(arr)] = np.nan
-    return arr
+    return finite_or_nan(arr, lambda i: f"{source}: row {s.index[i]!r}: column {name}")
 
 
 def error_mask(errors: Mapping[str, Any], n: int) -> dict[str, np.ndarray]:

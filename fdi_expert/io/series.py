@@ -37,6 +37,7 @@ from ..core.values import (
     MIN_STEP_S,
     MISSING,
     Series,
+    finite_or_nan,
     status_channel,
 )
 from ..errors import InputError
@@ -384,14 +385,13 @@ def concat_series(parts: list[Series], source: str) -> Series:
 
 
 def column_numbers(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarray:
-    """A column read from a file as float64 (an empty cell, NaN or infinity: not measured); a
-    cell that is not a number is an error naming its file line (``lines``, one per row)."""
+    """A column read from a file as float64 (an empty cell or NaN: not measured); a cell that is
+    not a number, or infinite, is an error naming its file line (``lines``, one per row)."""
     import pandas as pd
 
     if col.dtype.kind in "fiu":                         # parsed by the C reader already
         arr = col.to_numpy(dtype=float, copy=True)
-        arr[~np.isfinite(arr)] = np.nan   # inf is not a measurement
-        return arr
+        return finite_or_nan(arr, lambda i: f"{src}:{lines[i]}: column {name}")
     s = col.astype(str).str.strip()
     s = s.mask(s.isin(MISSING))
     out = pd.to_numeric(s, errors="coerce")
@@ -401,8 +401,7 @@ def column_numbers(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np
         raise InputError(f"{src}:{lines[i]}: column {name}: {s.iloc[i]!r} is not a number; "
                          "expected a number or an empty cell")
     arr = np.array(out.to_numpy(dtype=float), dtype=float, copy=True)
-    arr[~np.isfinite(arr)] = np.nan   # inf is not a measurement
-    return arr
+    return finite_or_nan(arr, lambda i: f"{src}:{lines[i]}: column {name}")
 
 
 def status_mask(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarray:

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from ..channels import CHANNELS, MEASURED
+from ..core.values import INFINITE
 from ..errors import InputError
 
 MAX_JSON_BYTES = 50_000_000
@@ -51,9 +52,13 @@ def _no_dupes(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 def _constant(name: str) -> float:
     if name == "NaN":
         return float("nan")
-    raise InputError(f"{name} is not a measurement; expected a finite number or null")
+    raise InputError(f"{name} {INFINITE_JSON}")
 
 
+INFINITE_JSON = INFINITE.replace("NaN or an empty cell", "null or NaN")
+
+
+_INFINITY = re.compile(r"-?\bInfinity\b")
 _SURROGATE_ESCAPE = re.compile(r"\\u[dD][89a-fA-F][0-9a-fA-F]{2}")
 
 
@@ -88,6 +93,11 @@ def parse_json(text: str, source: str) -> Any:
     try:
         data = json.loads(text, object_pairs_hook=_no_dupes, parse_constant=_constant)
     except InputError as exc:
+        m = _INFINITY.search(text) if INFINITE_JSON in str(exc) else None
+        if m is not None:                  # where it is: the line and column of the first
+            line = text.count("\n", 0, m.start()) + 1
+            col = m.start() - (text.rfind("\n", 0, m.start()) + 1) + 1
+            raise InputError(f"{source}:{line}:{col}: {exc}") from None
         raise InputError(f"{source}: {exc}") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{source}:{exc.lineno}:{exc.colno}: not JSON: {exc.msg}") from None
@@ -125,6 +135,7 @@ def read_snapshots(path: str) -> tuple[list[Snapshot], bool]:
             raise InputError(f"{src}: not UTF-8 text") from None
         except OSError as exc:
             raise InputError(f"{src}: cannot read: {exc.strerror}") from None
+    text = text.removeprefix("\ufeff")     # a byte order mark (Windows editors write one)
     if len(text) > MAX_JSON_BYTES:
         raise InputError(f"{src}: more than {MAX_JSON_BYTES} bytes")
     if not text.strip():
@@ -147,10 +158,11 @@ def snapshot_from_obj(obj: Any, src: str, where: str) -> Snapshot:
     if not isinstance(obj, dict):
         raise InputError(f"{src}:{place}: expected an object with 'measurements', "
                          f"got {type(obj).__name__}")
-    if "measurements" not in obj:
-        raise InputError(f"{src}:{where + '.' if where else ''}measurements: missing; expected "
-                         "an object of channel values")
     extra = sorted(str(k) for k in obj if k not in _OBJECT_KEYS)
+    if "measurements" not in obj:
+        raise InputError(f"{src}:{where + '.' if where else ''}measurements: missing"
+                         + (f" (unknown key(s) {', '.join(map(_shown, extra))}: a typo?)"
+                            if extra else "") + "; expected an object of channel values")
     warnings = [f"{place}: key(s) {', '.join(extra)} ignored (a snapshot has time, engine_id "
                 "and measurements)"] if extra else []
     return snapshot_from_mapping(obj["measurements"], src=src,
@@ -223,7 +235,7 @@ def snapshot_from_mapping(m: Any, *, src: str = "<input>", where: str = "measure
             missing.append(k)
             continue
         if not math.isfinite(fv):
-            raise InputError(f"{src}:{where}.{k}: expected a finite number, got {fv}")
+            raise InputError(f"{src}:{where}.{k}: {fv:g} {INFINITE_JSON}")
         values[k] = fv
     for ch in MEASURED:
         if ch not in values and ch not in missing:

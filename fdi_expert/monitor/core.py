@@ -276,7 +276,9 @@ class Monitor:
             if type(v) is not float and type(v) is not int and not isinstance(v, np.floating):
                 return None
             x = float(v)
-            data[str(ch)] = np.array([x if math.isfinite(x) else math.nan])
+            if math.isinf(x):
+                return None                    # the general path says where
+            data[str(ch)] = np.array([x])
         return np.array([t]), data
 
     # -- the pipeline ------------------------------------------------------------------------
