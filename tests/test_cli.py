@@ -206,6 +206,10 @@ def test_an_output_that_cannot_be_written_is_refused_before_the_work(run_cli, tm
     code, _, err = run_cli("simulate", "shipped:scenarios/paper-bench.yaml", "--out",
                            tmp_path / "x.txt")
     assert code == 2 and "unsupported file type '.txt'; expected one of .csv" in err
+    code, _, err = run_cli("monitor", "shipped:examples/snapshot.json", "--out",
+                           tmp_path / "r.csv", "--plot", tmp_path / "r.csv")
+    assert code == 2 and f"{tmp_path / 'r.csv'}: --plot is the file --out writes too; give " \
+        "each output its own path" in err, err               # it said "an input file"
     for args in (["identify", "shipped:examples/snapshot.json", "--out", tmp_path / "m.json"],
                  ["kb", "compile", "--bif", tmp_path / "net.txt"],
                  ["monitor", "shipped:examples/snapshot.json", "--state", tmp_path / "s.yaml"]):

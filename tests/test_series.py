@@ -96,3 +96,16 @@ def test_a_status_column_survives_parquet(tmp_path):
                      "rack_position_status": np.array(["", "error", ""], dtype=object)})
     s = read_parquet_series(p)
     assert s.errors["rack_position"].tolist() == [False, True, False] and not s.warnings
+
+
+def test_a_pandas_index_column_is_named_in_the_warning(tmp_path):
+    """A CSV written by DataFrame.to_csv() starts with a blank-named index column: the warning
+    used to name it with nothing."""
+    s = read_series(csv(tmp_path, ",time,engine_speed\n0,0,1500\n1,1,1500\n"))
+    assert s.warnings == (f"{tmp_path / 's.csv'}: ignored column(s) not in the channel table: "
+                          "column 1 (no name: a pandas index?) (known: engine_speed, "
+                          "rack_position, engine_power, fuel_filter_inlet_pressure, "
+                          "pump_inlet_pressure, exhaust_temp_cyl1..6, "
+                          "turbine_inlet_temp_flywheel, turbine_inlet_temp_gear, "
+                          "charge_air_pressure, charge_air_temp)",)
+

@@ -62,10 +62,11 @@ def cmd_monitor(a: Any) -> int:
         check_output(a.out, option="--out", inputs=inputs, suffixes=SERIES_SUFFIXES)
         check_resumable(a.out, a.state)
     if a.plot:
-        check_output(a.plot, option="--plot", inputs=inputs + (a.out,), suffixes=PLOT_SUFFIXES)
+        check_output(a.plot, option="--plot", inputs=inputs, outputs={"--out": a.out},
+                     suffixes=PLOT_SUFFIXES)
     if a.state:
-        check_output(a.state, option="--state", inputs=inputs + (a.out, a.plot),
-                     suffixes=(".json",))
+        check_output(a.state, option="--state", inputs=inputs,
+                     outputs={"--out": a.out, "--plot": a.plot}, suffixes=(".json",))
     if a.format == "json" and not a.out:
         raise InputError("monitor: --format json prints a summary on standard output; give "
                          "--out for the results")

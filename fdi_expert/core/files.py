@@ -74,16 +74,26 @@ def _same_file(a: Path, b: Path) -> bool:
 
 def check_output(path: str | os.PathLike[str], *, option: str,
                  inputs: tuple[str | os.PathLike[str] | None, ...] = (),
+                 outputs: dict[str, str | os.PathLike[str] | None] | None = None,
                  suffixes: tuple[str, ...] | None = None, directory: bool = False) -> None:
-    """Refuse an output path before any work: one of the inputs, an unwritable place, a
-    directory where a file is expected (or the reverse), or a suffix not in ``suffixes``.
+    """Refuse an output path before any work: one of the inputs, another output of the command
+    (``outputs``: option -> path), an unwritable place, a directory where a file is expected
+    (or the reverse), or a suffix not in ``suffixes``.
 
     >>> check_output("results.csv", option="--out", inputs=("results.csv",))
     Traceback (most recent call last):
     ...
     fdi_expert.errors.InputError: results.csv: --out would overwrite an input file; choose another path
+    >>> check_output("r.csv", option="--plot", outputs={"--out": "r.csv"})
+    Traceback (most recent call last):
+    ...
+    fdi_expert.errors.InputError: r.csv: --plot is the file --out writes too; give each output its own path
     """
     p = Path(path)
+    for other, q in (outputs or {}).items():
+        if q is not None and str(q) != "-" and _same_file(p, Path(q)):
+            raise InputError(f"{p}: {option} is the file {other} writes too; give each output "
+                             "its own path")
     for q in inputs:
         if q is not None and str(q) != "-" and _same_file(p, Path(q)):
             raise InputError(f"{p}: {option} would overwrite an input file; choose another path")

@@ -32,7 +32,14 @@ from ..channels import CHANNELS
 from ..core.files import atomic_path
 from ..core.values import Series, status_channel
 from ..errors import InputError
-from .series import CHUNK_ROWS, CheckedReader, ChunkConverter, SeriesHeader, concat_series
+from .series import (
+    CHUNK_ROWS,
+    CheckedReader,
+    ChunkConverter,
+    SeriesHeader,
+    column_name,
+    concat_series,
+)
 
 UNITS_KEY = b"fdi_expert.units"
 
@@ -149,8 +156,8 @@ class ParquetReader(CheckedReader):
         if dup:
             raise InputError(f"{src}: duplicate column(s) {', '.join(dup)}")
         self.header = SeriesHeader(src, names, "time" in names)
-        unknown = [c for c in names if c != "time" and c not in CHANNELS
-                   and not status_channel(c) and c not in used]
+        unknown = [column_name(c, j) for j, c in enumerate(names) if c != "time"
+                   and c not in CHANNELS and not status_channel(c) and c not in used]
         if unknown:
             self.header.warnings.append(f"{src}: ignored column(s) not in the channel table: "
                                         f"{', '.join(unknown)}")

@@ -69,6 +69,15 @@ def _is_number(text: str) -> bool:
     return True
 
 
+def column_name(name: str, j: int) -> str:
+    """A column as a message names it: a blank header is 'column 1 (no name: a pandas index?)'.
+
+    >>> column_name("", 0), column_name("oil", 3)
+    ('column 1 (no name: a pandas index?)', 'oil')
+    """
+    return name if name.strip() else f"column {j + 1} (no name: a pandas index?)"
+
+
 def _check_header(header: str, src: str) -> SeriesHeader:
     header = header.removeprefix("\ufeff")     # a byte order mark (spreadsheets write one)
     if len(header) > MAX_HEADER_CHARS or "\x00" in header:
@@ -88,9 +97,11 @@ def _check_header(header: str, src: str) -> SeriesHeader:
                          "of the file being followed")
     dup = sorted({c for c in cols if cols.count(c) > 1})
     if dup:
-        raise InputError(f"{src}:1: duplicate column(s) {', '.join(dup)}")
+        raise InputError(f"{src}:1: duplicate column(s) "
+                         f"{', '.join(c or 'without a name' for c in dup)}")
     h = SeriesHeader(src, cols, "time" in cols)
-    unknown = [c for c in cols if c != "time" and c not in CHANNELS and not status_channel(c)]
+    unknown = [column_name(c, j) for j, c in enumerate(cols)
+               if c != "time" and c not in CHANNELS and not status_channel(c)]
     if unknown:
         h.warnings.append(f"{src}: ignored column(s) not in the channel table: "
                           f"{', '.join(unknown)} (known: {describe_known()})")
