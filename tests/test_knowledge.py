@@ -48,7 +48,15 @@ _BAD = [
     ("prior-range", lambda t: t.replace("prior: 0.02", "prior: 1.5", 1),
      r"kb\.yaml:\d+: faults\[F1\]\.prior: 1\.5 is not allowed; expected a number within \[0, 1\]"),
     ("yes-for-number", lambda t: t.replace("prior: 0.02", "prior: yes", 1),
-     r"faults\[F1\]\.prior: expected a number, got bool True"),
+     r"faults\[F1\]\.prior: expected a number, got bool True \(YAML reads yes, no, on, off as "
+     r"true/false: write the number\)"),
+    ("exponent-without-dot", lambda t: t.replace("prior: 0.02", "prior: 5e-3", 1),
+     r"faults\[F1\]\.prior: expected a number, got str '5e-3' \(YAML 1\.1 reads 5e-3, without "
+     r"a dot, as text: write 5\.0e-3 or 0\.005\)"),
+    ("yes-for-text", lambda t: t.replace("  outcomes:\n  - high\n  - normal\n",
+                                         "  outcomes: [yes, no]\n", 1),
+     r"checks\[filter_dp_reading\]\.outcomes\[0\]: expected text, got bool True \(YAML reads "
+     r"yes, no, on, off, true and false as true/false: quote the word, 'yes', to mean text\)"),
     ("strength-range", lambda t: t.replace("strength: 0.95", "strength: -0.2", 1),
      r"faults\[F1\]\.variants\[F1\.cyl1\.increase\]\.symptoms\.exhaust_temp_cyl1\.strength: "
      r"-0\.2 is not allowed; expected a number within \[0, 1\]"),

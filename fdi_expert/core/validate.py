@@ -27,7 +27,7 @@ from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from ..errors import FdiError
-from .yamlio import LineDict, LineList, line_of, require_number
+from .yamlio import LineDict, LineList, line_of, require_number, yaml11_hint
 
 MISSING: Any = object()
 """Sentinel: no default, the key is required."""
@@ -214,7 +214,8 @@ class Node:
         if node is None:
             return v
         if not isinstance(v, str):
-            raise node.fail(f"expected text, got {type(v).__name__} {_describe(v)}")
+            raise node.fail(f"expected text, got {type(v).__name__} {_describe(v)}"
+                            + yaml11_hint(v, expected="text"))
         if nonempty and not v.strip():
             raise node.fail("expected text, got an empty string")
         return v

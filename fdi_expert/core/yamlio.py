@@ -226,6 +226,40 @@ def _bounds(lo: float | None, hi: float | None) -> str:
     return f"at most {hi:g}"
 
 
+def yaml11_hint(value: Any, *, expected: str) -> str:
+    """How YAML 1.1 (PyYAML's) misread a value the editor meant as ``expected`` (``"number"``
+    or ``"text"``), as the end of a message; empty when it did not.
+
+    >>> yaml11_hint("5e-3", expected="number")
+    ' (YAML 1.1 reads 5e-3, without a dot, as text: write 5.0e-3 or 0.005)'
+    >>> yaml11_hint(True, expected="text")
+    " (YAML reads yes, no, on, off, true and false as true/false: quote the word, 'yes', to mean text)"
+    """
+    if expected == "number":
+        if isinstance(value, bool):
+            return " (YAML reads yes, no, on, off as true/false: write the number)"
+        if isinstance(value, str):
+            try:
+                float(value)
+            except ValueError:
+                return ""
+            return (f" (YAML 1.1 reads {value.strip()}, without a dot, as text: write "
+                    f"{_with_dot(value.strip())} or {float(value):g})")
+        return ""
+    if isinstance(value, bool):
+        return (" (YAML reads yes, no, on, off, true and false as true/false: quote the word, "
+                "'yes', to mean text)")
+    if isinstance(value, (int, float, datetime.date)):
+        return " (YAML read it as a number or a date: quote it to mean text)"
+    return ""
+
+
+def _with_dot(text: str) -> str:
+    mantissa, _, exponent = text.lower().partition("e")
+    return (mantissa if "." in mantissa else mantissa + ".0") + (f"e{exponent}" if exponent
+                                                                 else "")
+
+
 def require_number(value: Any, *, where: str, error: type[FdiError], lo: float | None = None,
                    hi: float | None = None, integer: bool = False,
                    positive: bool = False) -> float:
@@ -241,7 +275,8 @@ def require_number(value: Any, *, where: str, error: type[FdiError], lo: float |
     what = "a whole number" if integer else "a number"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         shown = repr(value) if len(repr(value)) <= 40 else repr(value)[:37] + "..."
-        raise error(f"{where}: expected {what}, got {type(value).__name__} {shown}")
+        raise error(f"{where}: expected {what}, got {type(value).__name__} {shown}"
+                    + yaml11_hint(value, expected="number"))
     try:
         v = float(value)
     except OverflowError:

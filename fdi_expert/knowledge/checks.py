@@ -135,7 +135,8 @@ def read_checks(root: Node, *, fault_ids: dict[str, str], variant_ids: dict[str,
                 states.append((DEFAULT_KEY, DEFAULT_KEY))
             for v, f in states:
                 if check.likelihood(v, f) is None:
-                    raise lik.fail(f"no likelihood for hypothesis '{v}' (nor for '{f}'); add "
+                    which = f"'{v}'" if v == f else f"'{v}' (nor for its fault '{f}')"
+                    raise lik.fail(f"no likelihood for hypothesis {which}; add "
                                    f"'{DEFAULT_KEY}' for every hypothesis not named")
         out.append(check)
     return tuple(out)
