@@ -97,6 +97,10 @@ def test_cli_identify_prints_fit_and_writes_model(model, tmp_path, run_cli):
     code, stdout, err = run_cli("identify", csv, "--out", out)
     assert code == 0, err
     assert "held-out rows" in stdout and "engine_power" in stdout
+    assert "nan" not in stdout                     # fuel_filter_dp's figures it has none of
+    dp = next(ln for ln in stdout.splitlines() if ln.startswith("fuel_filter_dp "))
+    assert dp.split()[-2:] == ["-", "-"], dp
+    assert "fuel_filter_dp: derived (inlet minus pump inlet pressure)" in stdout
     assert out.exists()
     code, _, err = run_cli("signatures", "--model", out)
     assert code == 0, err

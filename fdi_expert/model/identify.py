@@ -35,6 +35,7 @@ Identifiability traps (engine-facts.md) and how they are handled:
 from __future__ import annotations
 
 import datetime as _dt
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
@@ -43,6 +44,7 @@ from scipy.optimize import least_squares, minimize
 
 from ..channels import (
     CHARGE_AIR,
+    DERIVED,
     ESTIMATED,
     INPUTS,
     P_AMBIENT_BAR,
@@ -117,10 +119,19 @@ class IdentifyResult:
                  f"{'channel':28} {'RMS fit':>9} {'held-out':>9} {'regions:':>9} "
                  f"{'corrected':>9} {'degree':>6} {'noise':>8} {'model err':>9}",
                  f"{'':28} {'':>9} {'':>9} {'physical':>9} {'':>9}"]
+        def cell(v: float, width: int) -> str:       # a figure not computed: "-", never nan
+            return f"{v:{width}.4g}" if math.isfinite(v) else f"{'-':>{width}}"
+
         for f in self.fits:
-            lines.append(f"{f.channel:28} {f.rms_fit:9.4g} {f.rms_held_out:9.4g} "
-                         f"{f.rms_before:9.4g} {f.rms_after:9.4g} "
-                         f"{f.degree if f.degree >= 0 else '-':>6} {f.fast:8.4g} {f.slow:9.4g}")
+            lines.append(f"{f.channel:28} {cell(f.rms_fit, 9)} {cell(f.rms_held_out, 9)} "
+                         f"{cell(f.rms_before, 9)} {cell(f.rms_after, 9)} "
+                         f"{f.degree if f.degree >= 0 else '-':>6} {cell(f.fast, 8)} "
+                         f"{cell(f.slow, 9)}")
+        derived = [f.channel for f in self.fits if f.channel in DERIVED]
+        if derived:
+            lines.append(f"{', '.join(derived)}: derived (inlet minus pump inlet pressure), "
+                         "shown for the physical model; no correction or uncertainty of its own "
+                         "('-')")
         lines.append(self.model.provenance.get("temperature_tau", ""))
         return "\n".join(lines)
 
