@@ -315,6 +315,27 @@ def test_a_bad_error_mask_is_an_input_error(dx, errors, match):
         Monitor(dx).update([0.0, 1.0], {"engine_speed": [1500.0] * 2}, errors=errors)
 
 
+def test_a_stream_is_told_each_new_thing_once_and_of_unknown_channels(dx, model):
+    """MonitorResult.warnings repeats every count on every update; new_warnings gives what first
+    appeared in those rows, once. A name the channel table does not have is warned of (it was
+    dropped silently)."""
+    t, data = hold(model, seconds=120)
+    mon = Monitor(dx)
+    seen: list[str] = []
+    for i in range(t.size):
+        res = mon.update(t[i], {**{ch: v[i] for ch, v in data.items()}, "oil_pressure": 4.2})
+        seen += res.new_warnings
+        assert set(res.new_warnings) <= set(res.warnings)
+    unknown = [w for w in seen if w.startswith("unknown channel(s) 'oil_pressure' ignored (not "
+                                               "in the channel table; known: engine_speed")]
+    assert len(unknown) == 1 and len(seen) == len(set(seen))
+    assert sum("warming up" in w for w in seen) == 1
+    assert any("warming up" in w for w in res.warnings) and unknown[0] in res.warnings
+    assert res.new_warnings == ()                        # nothing new in the last row
+    whole = Monitor(dx).run(t, {**data, "oil_pressure": np.full(t.size, 4.2)})
+    assert whole.new_warnings == whole.warnings            # a whole run: all of it is new
+
+
 def test_list_times_and_scalars_are_accepted(dx):
     mon = Monitor(dx)
     res = mon.run([0.0, 1.0, 2.0], {"engine_speed": [1500.0] * 3, "rack_position": [70.0] * 3})

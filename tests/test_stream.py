@@ -220,6 +220,26 @@ def test_a_state_with_a_results_file_is_refused_without_out(bench, tmp_path):
     assert out.read_text(encoding="utf-8") == bench["ref"]
 
 
+def test_a_resumed_run_warns_of_its_own_rows_only(bench, tmp_path):
+    """Two days of one engine, each a file, the second after the engine stood 2 h: each run
+    warms up once and says so with its own count (the second said 62 rows: the counts lived in
+    the state and added up across resumed runs)."""
+    header, rows = bench["header"], bench["rows"][:400]
+    day1, day2 = tmp_path / "day1.csv", tmp_path / "day2.csv"
+    day1.write_text(header + "".join(rows[:200]), encoding="utf-8")
+    later = [f"{float(r.split(',', 1)[0]) + 7200:g},{r.split(',', 1)[1]}" for r in rows[200:]]
+    day2.write_text(header + "".join(later), encoding="utf-8")
+    state, out = tmp_path / "state.json", tmp_path / "r.csv"
+    errs = []
+    for day in (day1, day2):
+        p = subprocess.run([*CLI, "monitor", str(day), "--state", str(state), "--out", str(out),
+                            "--fail-on", "indeterminate"], capture_output=True, text=True,
+                           timeout=300)
+        assert p.returncode == 0, p.stderr               # warming up is not indeterminate
+        errs.append(p.stderr)
+    assert all("31 row(s) warming up" in e for e in errs), errs
+
+
 def test_the_rows_before_a_bad_row_are_decided_and_written(bench, tmp_path):
     out = tmp_path / "r.csv"
     rows = list(bench["rows"])

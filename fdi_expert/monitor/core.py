@@ -56,7 +56,7 @@ from .context import Context
 from .result import Episode, MonitorResult
 from .settings import MonitorSettings
 from .stages import PERIOD_SAMPLES
-from .state import MonitorState, settings_identity
+from .state import CountState, MonitorState, settings_identity
 
 CHUNK_ROWS = 65536
 NOTES = St.NOTES
@@ -166,7 +166,7 @@ class Monitor:
         with self._feed:
             t, data = self._check(time, samples)
             err = error_mask(errors, t.size) if errors else None
-            self._state, res = self._process(self._state, t, data, err)
+            self._state, res = self._process(self._state, t, data, err, _unknown(samples))
             return res
 
     def run(self, time: Any, data: Mapping[str, Any], *,
@@ -183,7 +183,8 @@ class Monitor:
         for a in range(0, max(n, 1), chunk_rows):
             st, part = self._process(st, t[a:a + chunk_rows],
                                      {ch: v[a:a + chunk_rows] for ch, v in d.items()},
-                                     {ch: v[a:a + chunk_rows] for ch, v in err.items()})
+                                     {ch: v[a:a + chunk_rows] for ch, v in err.items()},
+                                     _unknown(data))
             parts.append(part)
             if progress:
                 progress(min(a + chunk_rows, n), n)
@@ -283,13 +284,13 @@ class Monitor:
 
     # -- the pipeline ------------------------------------------------------------------------
     def _process(self, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray],
-                 errors: dict[str, np.ndarray] | None = None
+                 errors: dict[str, np.ndarray] | None = None, unknown: tuple[str, ...] = ()
                  ) -> tuple[MonitorState, MonitorResult]:
         if time.size == 0:
             return st, self._empty(st)
         # NaN is "unobserved" throughout: the stages run under this errstate
         with np.errstate(invalid="ignore", divide="ignore"):
-            return pipeline(self.ctx, st, time, data, errors)
+            return pipeline(self.ctx, st, time, data, errors, unknown)
 
     def _empty(self, st: MonitorState) -> MonitorResult:
         dx = self.dx
@@ -303,8 +304,15 @@ class Monitor:
                              self.channels, (), (), St.warnings(self.ctx, st.counts))
 
 
+def _unknown(samples: Any) -> tuple[str, ...]:
+    """The names given that are not channels (warned of, then ignored)."""
+    return tuple(str(k) for k in samples if k not in CHANNELS) if isinstance(samples, Mapping) \
+        else ()
+
+
 def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray],
-             errors: dict[str, np.ndarray] | None = None) -> tuple[MonitorState, MonitorResult]:
+             errors: dict[str, np.ndarray] | None = None, unknown: tuple[str, ...] = ()
+             ) -> tuple[MonitorState, MonitorResult]:
     """Every stage over one chunk of rows, in order: the next state and the rows decided."""
     dx = ctx.dx
     n = time.size
@@ -334,7 +342,7 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
     status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,
                                    split_end)
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
-    counts = St.counts(ctx, st.counts, time, sen, determinate, inf)
+    counts = St.counts(ctx, st.counts, time, sen, determinate, inf, unknown)
     new = MonitorState(clock=clock, series=series, lag=lag, transient=transient_st,
                        memory=memory, change=change_st, status=status_st, counts=counts)
     ep = status_st.episode
@@ -345,4 +353,6 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
         faults=dx.faults, sensor_faults=dx.sensor_faults, condition_faults=dx.condition_faults,
         top_fault=top, group=group, note=note, transient=transient, evidence=evidence,
         channels=ctx.channels, episodes=tuple(ended + open_ep), changes=tuple(changes),
-        warnings=St.warnings(ctx, counts))
+        warnings=St.warnings(ctx, counts), new_warnings=St.warnings(ctx, CountState(
+            {k: n for k, n in counts.counts.items() if k not in st.counts.counts},
+            counts.first_seen)) if counts.counts.keys() - st.counts.counts.keys() else ())

@@ -87,7 +87,9 @@ def load_run_state(path: str | Path, mon: Monitor
     if not isinstance(d.get("monitor"), dict):
         raise InputError(f"{p}: monitor: expected the monitor's state (an object), got "
                          f"{type(d.get('monitor')).__name__}")
-    mon.load_state(d["monitor"], source=str(p))
+    # the counts behind the warnings start again: a run's warnings (and --fail-on) are about
+    # the rows it decides, not those of the runs before it
+    mon.load_state({**d["monitor"], "counts": {}, "first_seen": {}}, source=str(p))
     return out, origin, digest
 
 

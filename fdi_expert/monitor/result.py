@@ -103,7 +103,10 @@ class StatusChange:
 @dataclass(frozen=True, slots=True)
 class MonitorResult:
     """Rows decided by a run or an update: arrays of shape (n,) or (n, k), one row per input
-    row. Probabilities are NaN on indeterminate rows (``note`` says why)."""
+    row. Probabilities are NaN on indeterminate rows (``note`` says why). ``warnings`` says
+    everything the monitor has seen so far (its counts, repeated on every update);
+    ``new_warnings`` only what first appeared in these rows, so that a stream is told each
+    thing once."""
 
     time: np.ndarray
     status: np.ndarray                 # "normal" | "fault" | "anomaly" | "indeterminate"
@@ -122,7 +125,8 @@ class MonitorResult:
     channels: tuple[str, ...]
     episodes: tuple[Episode, ...]      # episodes that ended in these rows, then an open one
     changes: tuple[StatusChange, ...]
-    warnings: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()     # everything seen so far (the counts of the whole stream)
+    new_warnings: tuple[str, ...] = ()  # ... those first seen in these rows (each once)
 
     def __len__(self) -> int:
         return int(self.time.size)
@@ -166,4 +170,5 @@ class MonitorResult:
                    condition_faults=first.condition_faults, channels=first.channels,
                    episodes=tuple(episodes),
                    changes=tuple(c for p in parts for c in p.changes),
-                   warnings=last.warnings)
+                   warnings=last.warnings,
+                   new_warnings=tuple(w for p in parts for w in p.new_warnings))

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..arrays import nan0, prepend
-from ..channels import CHANNELS
+from ..channels import CHANNELS, describe_known
 from ..diagnosis import ANOMALY
 from ..units import MISTAKES
 from ..units import TEXT as UNITS_TEXT
@@ -180,10 +180,14 @@ def labels(ctx: Context, sen: Any, determinate: np.ndarray, status: np.ndarray,
 
 
 def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate: np.ndarray,
-           inf: dict[str, np.ndarray]) -> CountState:
-    """The counts behind the warnings, with when each was first seen."""
+           inf: dict[str, np.ndarray], unknown: tuple[str, ...] = ()) -> CountState:
+    """The counts behind the warnings, with when each was first seen (``unknown``: channel
+    names given that the channel table does not have, ignored on these rows)."""
     v, usable, ok_inputs, codes = sen.v, sen.usable, sen.ok_inputs, sen.codes
     c, first = dict(st.counts), dict(st.first_seen)
+    for name in unknown:
+        c[f"unknown:{name}"] = c.get(f"unknown:{name}", 0) + int(time.size)
+        first.setdefault(f"unknown:{name}", float(time[0]))
 
     def add(key: str, mask: np.ndarray) -> None:
         k = int(np.count_nonzero(mask))
@@ -236,6 +240,10 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
     if c.get("beyond_envelope"):
         out.append(f"{c['beyond_envelope']} row(s) outside the identified envelope: the "
                    "correction fades and the uncertainty grows there")
+    unknown = sorted(k.split(":", 1)[1] for k in c if k.startswith("unknown:"))
+    if unknown:
+        out.append(f"unknown channel(s) {', '.join(map(repr, unknown))} ignored (not in the "
+                   f"channel table; known: {describe_known()})")
     for key in sorted(k for k in c if k.startswith("units:")):
         what = key.split(":")[1]
         kind = "fuel pressures" if what in ("kPa", "psi") else "temperatures"
