@@ -239,7 +239,12 @@ class Evaluation:
 
 
 EVALUATION_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Evaluation))
-FRAME_FIELDS = ("status", "p_no_fault", "p_fault", "p_sensor", "p_condition")
+FRAME_FIELDS = ("status", "p_no_fault", "p_fault", "p_sensor", "p_condition", "ok_inputs",
+                "running", "inside")
+FRAME_NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below idle",
+               "outside the model's identified range",
+               "nothing to compare: no channel the model estimates was measured (or valid)")
+"""Why a row of :meth:`Diagnoser.diagnose_frame` is indeterminate (its ``note``)."""
 
 
 def _check_threshold(threshold: Any) -> float:
@@ -610,7 +615,8 @@ class Diagnoser:
         ``frame`` is a pandas DataFrame or a mapping of column name -> sequence. Columns:
         ``status``, ``p_no_fault``, ``p_<fault>`` for every engine fault, ``top_fault`` and its
         ambiguity ``group`` (where the status is fault), then ``p_<id>`` of the sensor and
-        condition hypotheses. Probabilities are NaN on indeterminate rows.
+        condition hypotheses, and ``note``: why a row is indeterminate (:data:`FRAME_NOTES`;
+        ``""`` on the other rows). Probabilities are NaN on indeterminate rows.
         """
         data, index = frame_columns(frame)
         if not data:                      # no channel at all: every row is indeterminate
@@ -640,6 +646,10 @@ class Diagnoser:
             cols[f"p_{f}"] = out["p_sensor"][:, k]
         for k, f in enumerate(self.condition_faults):
             cols[f"p_{f}"] = out["p_condition"][:, k]
+        # why a row is indeterminate: the first input mask it fails (as the monitor's notes)
+        why = np.where(~out["ok_inputs"], 1, np.where(~out["running"], 2, np.where(
+            ~out["inside"], 3, 4))).astype(np.int8) * (st == INDETERMINATE)
+        cols["note"] = pd.Categorical.from_codes(why, categories=pd.Index(list(FRAME_NOTES)))
         # the columns are this call's own arrays: no copy (pandas copies on write)
         return pd.DataFrame(cols, index=index, copy=False)
 

@@ -185,6 +185,20 @@ def test_diagnose_frame_one_row_per_row_and_blocks_agree(dx, model):
     assert list(empty["status"]) == ["indeterminate"] * 2
 
 
+def test_diagnose_frame_says_why_a_row_is_indeterminate(dx, model):
+    s = snapshot(model)
+    rows = [s, {**s, "rack_position": np.nan}, {**s, "engine_speed": 300.0},
+            {**s, "rack_position": 5.0}, {"engine_speed": 1500.0, "rack_position": 70.0}]
+    import pandas as pd
+    frame = dx.diagnose_frame(pd.DataFrame(rows))
+    assert list(frame["status"]) == ["normal"] + ["indeterminate"] * 4
+    assert list(frame["note"]) == [
+        "", "no valid engine_speed or rack_position", "engine stopped or below idle",
+        "outside the model's identified range",
+        "nothing to compare: no channel the model estimates was measured (or valid)"]
+    assert [dx.diagnose(r).status for r in rows] == list(frame["status"])
+
+
 def test_explanation_names_the_rule_and_the_common_mode(dx, model):
     from fdi_expert.model.faults import fault_variation
     d = dx.diagnose(snapshot(model, fault_variation("F3", severity=0.1, speed_coupling=0.0)))
