@@ -315,6 +315,19 @@ def test_values_are_held_for_max_age_and_a_silent_period_is_a_gap():
     assert rows[-1].values["engine_speed"] == 1600.0
 
 
+def test_row_times_at_a_decimal_period_are_written_as_decimals(tmp_path, run_cli):
+    """--period 0.1 wrote 1670000000.1000001 (k * 0.1 in binary)."""
+    frames = J.encode_frames([(T0 + 0.02 * n + 0.01, {"engine_speed": 1500.0})
+                              for n in range(100)])
+    path = tmp_path / "fast.log"
+    write_candump(path, frames)
+    code, _, err = run_cli("j1939", "decode", path, "--out", tmp_path / "s.csv", "--period", "0.1")
+    assert code == 0, err
+    times = [ln.split(",", 1)[0] for ln in (tmp_path / "s.csv").read_text().splitlines()[1:]]
+    assert times[:3] == ["1670000000.1", "1670000000.2", "1670000000.3"], times[:3]
+    assert all(len(t.partition(".")[2]) <= 1 for t in times), times
+
+
 def test_a_last_row_whose_period_the_log_does_not_cover_is_dropped():
     """A log cut 0.3 s into a second: the 1 Hz PGNs of that second never came, so its row
     would hold their older values as if they were of that period."""

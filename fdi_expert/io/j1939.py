@@ -366,6 +366,9 @@ class _RowBuilder:
                  source_address: int | None, mixed: Literal["warn", "refuse"] = "warn") -> None:
         self.codec = _codec()
         self.period = _check_period(period_s)
+        # row times k * period rounded to the period's decimals: 0.1 s rows at 1800000900.1,
+        # not 1800000900.1000001
+        self.decimals = len(f"{self.period:.9f}".rstrip("0").partition(".")[2])
         self.max_age = 3.0 * self.period if max_age_s is None else _check_age(max_age_s)
         self.source_address = _check_sa(source_address, "source_address", allow_none=True)
         self.mixed = mixed
@@ -460,7 +463,7 @@ class _RowBuilder:
 
     def _emit(self) -> Row:
         assert self.k is not None
-        t_k = self.k * self.period
+        t_k = round(self.k * self.period, self.decimals)
         cells = [self._value(ch, t_k) for ch in CHANNEL_IDS]
         self.last_emitted = self.k
         self.k = None
