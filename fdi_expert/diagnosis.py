@@ -608,6 +608,31 @@ class Diagnoser:
         return (self._record(out, 0, snap, observed=obs, joint=joint, settle_at=settle_at),
                 joint)
 
+    def assess_evidence(self, evidence: Mapping[str, float], *, time: float | str | None = None,
+                        engine_id: str | None = None,
+                        observations: Mapping[str, str] | None = None,
+                        settle_at: float = SETTLE_AT) -> tuple[Diagnosis, np.ndarray | None]:
+        """:meth:`assess` from evidence instead of measurements: ``evidence`` maps channels to
+        the evidence z* (a monitor's ``z_<channel>`` at a row of its results; NaN or absent:
+        unobserved), which goes through the memberships and the network as a snapshot's does.
+        The diagnosis has no residuals of its own (the evidence is shown as ``normalized``)."""
+        obs = {str(k): str(v) for k, v in (observations or {}).items()}
+        extra = log_evidence(self.checks, obs)
+        z = np.array([[float(evidence.get(ch, np.nan)) for ch in self.kb.channels]])
+        determinate = np.isfinite(z).any(axis=1)
+        one, zero, no = np.ones(1, dtype=bool), np.zeros(1), np.zeros(1, dtype=np.int8)
+        out = Evaluation(residuals=np.full(z.shape, np.nan), z=z, common_mode=zero,
+                         determinate=determinate, ok_inputs=one, running=one, inside=one,
+                         codes=np.zeros((1, len(CHANNELS)), dtype=np.int8), distance=zero,
+                         charge_air_fallback=~one, units=no, units_shift=zero,
+                         **self.infer(z, determinate, extra))
+        snap = snapshot_from_mapping({}, time=time, engine_id=engine_id)
+        snap = dataclasses.replace(snap, unobserved=tuple(
+            ch for ch, v in zip(self.kb.channels, z[0]) if not np.isfinite(v)))
+        joint = self.joint_posterior(out, 0, extra) if determinate[0] else None
+        return (self._record(out, 0, snap, observed=obs, joint=joint, settle_at=settle_at),
+                joint)
+
     def diagnose_frame(self, frame: pd.DataFrame | Mapping[str, Any], *,
                        threads: int | None = None) -> pd.DataFrame:
         """A table of channel columns -> a DataFrame of results, one row per row (same index).

@@ -43,13 +43,15 @@ class Session:
     """One troubleshooting session on one snapshot."""
 
     dx: Diagnoser
-    snapshot: Any
+    snapshot: Any                       # measurements; or None with ``evidence``
     stop_at: float = STOP_AT
     observations: dict[str, str] = field(default_factory=dict)
     skipped: list[str] = field(default_factory=list)
     steps: list[Step] = field(default_factory=list)
     diagnosis: Diagnosis | None = None
     joint: np.ndarray | None = None
+    evidence: dict[str, float] | None = None      # a monitor's z* at a row, instead
+    time: float | str | None = None               # ... and that row's time
 
     def __post_init__(self) -> None:
         if not 0.5 <= self.stop_at < 1.0:
@@ -60,6 +62,11 @@ class Session:
         self._refresh()
 
     def _refresh(self) -> None:
+        if self.evidence is not None:
+            self.diagnosis, self.joint = self.dx.assess_evidence(
+                self.evidence, time=self.time, observations=self.observations,
+                settle_at=self.stop_at)
+            return
         self.diagnosis, self.joint = self.dx.assess(self.snapshot,
                                                     observations=self.observations,
                                                     settle_at=self.stop_at)

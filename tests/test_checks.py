@@ -339,6 +339,55 @@ def test_troubleshoot_fail_on_refuses_what_it_does_not_know(run_cli):
         "condition (comma-separated), got 'inconclusive'" in err, err
 
 
+@pytest.fixture(scope="module")
+def bench_results(tmp_path_factory):
+    import subprocess
+    import sys
+    d = tmp_path_factory.mktemp("results")
+    cli = [sys.executable, "-m", "fdi_expert.cli"]
+    for args in (["simulate", "shipped:scenarios/paper-bench.yaml", "--out", d / "bench.csv"],
+                 ["monitor", d / "bench.csv", "--out", d / "r.csv"]):
+        p = subprocess.run([*cli, *map(str, args)], capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr
+    return d / "r.csv"
+
+
+def test_troubleshoot_opens_on_the_strongest_row_of_an_episode_of_a_results_file(
+        run_cli, bench_results):
+    """The monitor printed '1054 s - 2295 s: F3 clogged fuel filter': the engineer opens the
+    dialogue there, from the monitor's evidence at the episode's strongest row."""
+    code, out, err = run_cli("troubleshoot", "--results", bench_results, "--at", "1054",
+                             input="high\n")
+    assert code == 0, err
+    assert re.search(r"r\.csv: the monitor's evidence at \d+ s, the strongest row of the "
+                     r"episode 1054 s - 2295 s: F3 clogged fuel filter, peak p = 0\.9\d", out), out
+    assert "STATUS: FAULT" in out and "CONCLUSION: F3 clogged fuel filter" in out
+    code, out, err = run_cli("troubleshoot", "--results", bench_results, "--format", "json",
+                             input="")
+    assert code == 0, err
+    t = strict(out)                                  # without --at: the last episode (the leak)
+    assert t["diagnosis"]["status"] == "fault" and 2635 <= t["diagnosis"]["time"]
+    assert t["diagnosis"]["ranking"][0]["group"] == ["F4", "F5", "F6"]
+    assert t["diagnosis"]["next_checks"][0]["id"] == "leak_inspection"
+    code, out, err = run_cli("troubleshoot", "--results", bench_results, "--at", "500 s",
+                             input="")
+    assert code == 0 and "evidence at 500 s (status normal)" in out, err
+
+
+@pytest.mark.parametrize(("args", "match"), [
+    (["--at", "-5"], r"--at: -5 is before the first row of \S+r\.csv \(0 s\)"),
+    (["--at", "soon"], r"--at: 'soon' is neither seconds nor an ISO 8601 time"),
+    (["shipped:examples/snapshot.json"], r"troubleshoot: give a snapshot .* or --results "
+                                         r"RESULTS\.csv, not both"),
+], ids=["before", "not-a-time", "both"])
+def test_troubleshoot_on_results_refuses_what_it_cannot_open(run_cli, bench_results, args,
+                                                              match):
+    code, out, err = run_cli("troubleshoot", "--results", bench_results, *args, input="")
+    assert code == 2 and out == "" and err.count("\n") == 1 and re.search(match, err), err
+    code, _, err = run_cli("troubleshoot", LEAK, "--at", "5", input="")
+    assert code == 2 and "--at applies to --results only" in err, err
+
+
 def test_troubleshoot_json_transcript_with_a_conclusion(run_cli):
     code, out, err = run_cli("troubleshoot", CLOG, "--format", "json", input="high\n")
     assert code == 0, err

@@ -3,6 +3,7 @@ dialogue from a diagnosis to a confirmed fault, one check at a time."""
 
 from __future__ import annotations
 
+import functools
 import sys
 from typing import Any
 
@@ -40,19 +41,46 @@ def cmd_troubleshoot(a: Any) -> int:
     ``condition``) or, with ``inconclusive``, when the session ends without a conclusion."""
     from ..core.jsonout import dumps
     from ..io.snapshot import read_snapshots
+    from ..monitor.result import format_time
     from ..report.text import format_checks, format_diagnosis
     from ..troubleshoot import Session
 
-    path = resolve(a.snapshot) or "-"
-    snaps, is_array = read_snapshots(path)
-    if is_array and len(snaps) != 1:
-        raise InputError(f"{path}: troubleshoot takes one snapshot; this file has "
-                         f"{len(snaps)} (diagnose them with 'fdi-expert diagnose')")
+    if (a.snapshot is None) == (a.results is None):
+        raise InputError("troubleshoot: give a snapshot (SNAPSHOT.json, or '-') or --results "
+                         "RESULTS.csv, not both")
+    if a.at is not None and a.results is None:
+        raise InputError("troubleshoot: --at applies to --results only")
+    start = ""
+    if a.results is not None:
+        from ..report.html import read_results, row_at
+        results = read_results(resolve(a.results))
+        i, episode = row_at(results, a.at)
+        r = results.result
+        evidence = {ch: float(r.evidence[i, c]) for c, ch in enumerate(r.channels)}
+        at: float | str = (float(r.time[i]) if results.origin is None
+                           else format_time(float(r.time[i]), results.origin))
+        start = (f"{results.source}: the monitor's evidence at "
+                 f"{format_time(float(r.time[i]), results.origin)}")
+        if episode is None:
+            start += f" (status {r.status[i]})"
+    else:
+        path = resolve(a.snapshot) or "-"
+        snaps, is_array = read_snapshots(path)
+        if is_array and len(snaps) != 1:
+            raise InputError(f"{path}: troubleshoot takes one snapshot; this file has "
+                             f"{len(snaps)} (diagnose them with 'fdi-expert diagnose')")
     dx = load_dx(a)
     if not dx.kb.checks:
         raise InputError(f"{dx.kb.path}: this knowledge base has no checks (checks: in the "
                          "expert layer)")
-    session = Session(dx, snaps[0], stop_at=a.stop_at)
+    if a.results is not None:
+        if episode is not None:
+            start += (", the strongest row of the episode " + episode.describe(
+                {f.id: f.name for f in dx.kb.faults},
+                functools.partial(format_time, origin=results.origin)).strip())
+        session = Session(dx, None, stop_at=a.stop_at, evidence=evidence, time=at)
+    else:
+        session = Session(dx, snaps[0], stop_at=a.stop_at)
     for cid, outcome in observations(a.observe).items():
         session.observe(cid, outcome)
     # the dialogue goes to stdout, or to stderr when stdout carries the JSON transcript
@@ -63,6 +91,8 @@ def cmd_troubleshoot(a: Any) -> int:
 
     d = session.diagnosis
     assert d is not None
+    if start:
+        emit(start)
     emit(format_diagnosis(d, dx.kb, splits=dx.isolability.splits, checks=False))
     if d.status == "indeterminate":
         emit("No diagnosis: nothing to troubleshoot from this snapshot.")

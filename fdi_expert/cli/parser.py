@@ -164,8 +164,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     q = _sub(sp, "troubleshoot", "from a diagnosis to a confirmed fault: the next best check, "
              "its outcome, the updated ranking, until one fault passes --stop-at",
-             "fdi-expert troubleshoot shipped:examples/snapshot.json")
-    q.add_argument("snapshot", metavar="SNAPSHOT.json", help="one snapshot (a JSON object)")
+             "fdi-expert troubleshoot shipped:examples/snapshot.json\n"
+             "  fdi-expert troubleshoot --results results.csv --at 1054")
+    q.add_argument("snapshot", metavar="SNAPSHOT.json", nargs="?", default=None,
+                   help="one snapshot (a JSON object)")
+    q.add_argument("--results", metavar="RESULTS.csv",
+                   help="instead of a snapshot: a monitor's results, from the evidence at the "
+                        "strongest row of an episode")
+    q.add_argument("--at", metavar="TIME",
+                   help="with --results: a time of the episode (as monitor prints it, seconds or "
+                        "ISO 8601), or of a row outside any (default: the last episode)")
     _diagnoser_args(q, "the session's last diagnosis shows it (as for diagnose), or the "
                     "session ends without a conclusion (inconclusive)", TROUBLESHOOT_FAIL_ON)
     q.add_argument("--observe", action="append", default=[], metavar="CHECK=OUTCOME",

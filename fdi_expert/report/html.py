@@ -215,7 +215,8 @@ def _timeline(r: MonitorResult, origin: str | None) -> str:
     return "".join(parts)
 
 
-def _evidence(r: MonitorResult, e: Episode, threshold_z: float) -> tuple[int, list[str]]:
+def episode_evidence(r: MonitorResult, e: Episode, threshold_z: float
+                     ) -> tuple[int, list[str]]:
     """(the episode's strongest row, the channels beyond the threshold there)."""
     t = r.time
     end = e.end if e.end is not None else float(t[-1]) + 1.0
@@ -233,6 +234,42 @@ def _evidence(r: MonitorResult, e: Episode, threshold_z: float) -> tuple[int, li
         if math.isfinite(z) and abs(z) >= threshold_z:
             out.append(f"{ch} {'increase' if z > 0 else 'decrease'} (z* = {z:+.1f})")
     return i, out
+
+
+def row_at(results: Results, at: str | None) -> tuple[int, Episode | None]:
+    """The row of a results table to troubleshoot from: with ``at`` (seconds as in the file,
+    ``1054`` or ``1054 s``, or an ISO 8601 time) the strongest row of the episode that holds
+    that time, or the row at (or just before) it when no episode does; without, the strongest
+    row of the last episode. Returns (row, its episode or None)."""
+    import pandas as pd
+    r = results.result
+    t = r.time
+    if at is None:
+        if not r.episodes:
+            raise InputError(f"{results.source}: no fault or anomaly episode; give --at TIME for "
+                             "the row to troubleshoot from")
+        e = r.episodes[-1]
+        return episode_evidence(r, e, 0.0)[0], e
+    text = at.strip().removesuffix("s").strip()
+    try:
+        x = float(text)
+    except ValueError:
+        try:
+            stamp = pd.Timestamp(text)
+            if stamp.tzinfo is None:
+                stamp = stamp.tz_localize("UTC")
+            x = (stamp - pd.Timestamp(results.origin)).total_seconds() if results.origin \
+                else stamp.timestamp()
+        except (ValueError, TypeError):
+            raise InputError(f"--at: {at!r} is neither seconds nor an ISO 8601 time") from None
+    for e in r.episodes:
+        if e.start <= x and (e.end is None or x < e.end):
+            return episode_evidence(r, e, 0.0)[0], e
+    before = np.flatnonzero(t <= x)
+    if before.size == 0:
+        raise InputError(f"--at: {at} is before the first row of {results.source} "
+                         f"({format_time(float(t[0]), results.origin)})")
+    return int(before[-1]), None
 
 
 def _checks_at(dx: Any, r: MonitorResult, i: int) -> tuple[Any, ...]:
@@ -313,7 +350,7 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
                    "<th>what</th><th>evidence at its strongest</th><th>next checks</th></tr>")
         for k, e in enumerate(eps, 1):
             end = e.end if e.end is not None else float(r.time[-1])
-            i, ev = _evidence(r, e, threshold_z)
+            i, ev = episode_evidence(r, e, threshold_z)
             if e.kind == "fault":
                 if len(e.group) > 1:
                     what = (f'<span class="fault">{esc(", ".join(e.group))}</span> (cannot be '
