@@ -109,3 +109,18 @@ def test_a_pandas_index_column_is_named_in_the_warning(tmp_path):
                           "turbine_inlet_temp_flywheel, turbine_inlet_temp_gear, "
                           "charge_air_pressure, charge_air_temp)",)
 
+
+def test_a_row_with_too_few_fields_is_refused_as_on_a_pipe(tmp_path):
+    """pandas fills a short row as not measured: a file took it while a pipe refused it."""
+    from fdi_expert.io.series import LineParser
+    text = "time,engine_speed,rack_position\n0,1500,70\n\n1,1500\n2,1500,70\n"
+    with pytest.raises(InputError) as from_file:
+        read_series(csv(tmp_path, text))
+    parser = LineParser(text.splitlines()[0], source=str(tmp_path / "s.csv"))
+    with pytest.raises(InputError) as from_pipe:
+        parser.parse(text.splitlines()[1:])
+    assert str(from_file.value) == str(from_pipe.value) == (
+        f"{tmp_path / 's.csv'}:4: 2 field(s); expected 3 (time,engine_speed,rack_position)")
+    ok = read_series(csv(tmp_path, 'time,engine_speed,rack_position\n0,1500,\n"1",1500,70\n'))
+    assert ok.time.tolist() == [0.0, 1.0] and np.isnan(ok.channels["rack_position"][0])
+

@@ -309,11 +309,13 @@ class CsvReader(CheckedReader):
             with pd.read_csv(self.path, skipinitialspace=True, engine="c",
                              keep_default_na=False, na_values=list(MISSING),
                              skip_blank_lines=False, low_memory=False,
-                             chunksize=self.chunk_rows) as reader:
+                             chunksize=self.chunk_rows) as reader, \
+                    _FieldCounts(self.path, self.header) as counts:
                 rows = 0
                 line = 2                                   # the file line of the next row
                 for df in reader:
                     lines = line + np.arange(len(df))
+                    counts.check(len(df))                  # a short row: pandas fills it
                     line += len(df)
                     blank = df.isna().all(axis=1).to_numpy()
                     if blank.any():
@@ -338,6 +340,38 @@ class CsvReader(CheckedReader):
             if isinstance(exc, InputError):
                 raise
             raise InputError(f"{src}: malformed CSV: {str(exc).splitlines()[0]}") from exc
+
+
+class _FieldCounts:
+    """The rows of a CSV file read beside pandas' reader, to refuse a row with too few fields
+    (pandas fills the missing cells as not measured; a pipe's rows are refused, and so are a
+    file's, with the same words). A line with a quote is split as CSV, the others by commas."""
+
+    def __init__(self, path: Path, header: SeriesHeader):
+        self.fh = open(path, "rb")  # noqa: SIM115 - closed by __exit__
+        self.fh.readline()                                 # the header
+        self.header = header
+        self.line = 1
+
+    def __enter__(self) -> _FieldCounts:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.fh.close()
+
+    def check(self, n: int) -> None:
+        """The next ``n`` lines: an error at the first with fewer fields than the header."""
+        want = len(self.header.columns)
+        for _ in range(n):
+            raw = self.fh.readline()
+            self.line += 1
+            if not raw.strip():
+                continue                                   # a blank line
+            got = (len(next(csv.reader([raw.decode("utf-8", errors="replace")])))
+                   if b'"' in raw else raw.count(b",") + 1)
+            if got < want:
+                raise InputError(f"{self.header.source}:{self.line}: {got} field(s); expected "
+                                 f"{want} ({','.join(self.header.columns)})")
 
 
 class LineParser(CheckedReader):
