@@ -639,6 +639,20 @@ def test_monitor_can_keeps_one_source_address_and_says_so_in_one_line(tmp_path, 
     assert len(rows) == 3
 
 
+def test_a_silent_bus_is_an_error_and_leaves_no_file(tmp_path, capsys):
+    """--idle-exit on a bus where nothing known was heard left a 0-byte --out and exit 0."""
+    from fdi_expert import cli
+    out, state = tmp_path / "r.csv", tmp_path / "s.json"
+    channel = f"fdi-silent-{uuid.uuid4().hex}"
+    code = cli.main(["monitor", "--can", f"virtual:{channel}", "--out", str(out), "--state",
+                     str(state), "--idle-exit", "0.3"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"virtual:{channel}: no row: no frame of a J1939 parameter of the channel table was " \
+        "heard in 0.3 s (--idle-exit)" in err, err
+    assert not out.exists() and not state.exists()
+
+
 def test_source_address_is_refused_without_can(tmp_path, capsys):
     from fdi_expert import cli
     assert cli.main(["monitor", "-", "--source-address", "0x00"]) == 2

@@ -310,6 +310,11 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
         if can:
             feed_bus(run, can, period_s=period_s or 1.0, idle_exit_s=idle_exit_s,
                      source_address=source_address, warn=warn)
+            if run.summary.rows_in == 0:       # a silent bus: nothing to write, not a file
+                raise InputError(f"{can}: no row: no frame of a J1939 parameter of the channel "
+                                 "table was heard" + (f" in {idle_exit_s:g} s (--idle-exit)"
+                                                      if idle_exit_s is not None else "")
+                                 + "; check the interface, the bitrate and the wiring")
         elif source == "-":
             feed_stdin(run, origin, warn=warn)
         else:
