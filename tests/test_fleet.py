@@ -286,3 +286,40 @@ def test_false_alarms_are_counted_as_evaluate_counts_them_on_the_bench(model, tm
     assert labels["healthy_rows"] + labels["rows_after_repair"] + labels["faulty_rows"] == 3800
     assert not any("true_fault" in w for w in got["warnings"]), got["warnings"]
 
+
+@pytest.mark.parametrize(("kind", "expect"), [
+    ("zone", "timestamp[us, tz=Europe/Oslo]"), ("utc", "timestamp[us, tz=UTC]"),
+    ("naive", "timestamp[us]"), ("int", "int64")], ids=["zone", "utc", "naive", "int"])
+def test_results_keep_the_type_of_the_input_time(model, tmp_path, kind, expect):
+    """Parquet timestamps came back without their zone, and whole Unix seconds as float64, in
+    the results of monitor and of a fleet."""
+    import pyarrow.parquet as pq
+
+    from fdi_expert import Monitor, load_diagnoser
+    from fdi_expert.fleet.dataset import discover
+    from fdi_expert.fleet.engine import EngineJob, run_engine
+    from fdi_expert.monitor.driver import run_monitor
+    from fdi_expert.model.simulate import load_scenario, simulate
+
+    run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
+    df = pd.DataFrame({k: v[:120] for k, v in run.items() if k != "true_fault"})
+    df["time"] = {"zone": pd.date_range("2026-12-01", periods=120, freq="s", tz="Europe/Oslo"),
+                  "utc": pd.date_range("2026-12-01", periods=120, freq="s", tz="UTC"),
+                  "naive": pd.date_range("2026-12-01", periods=120, freq="s"),
+                  "int": (1_800_000_000 + np.arange(120)).astype(np.int64)}[kind]
+    day = tmp_path / "history" / "engine_id=ME" / "day=2026-12-01"
+    day.mkdir(parents=True)
+    df.to_parquet(day / "a.parquet")
+    assert str(pq.read_schema(day / "a.parquet").field("time").type) == expect
+    run_monitor(Monitor(load_diagnoser()), source=str(day / "a.parquet"),
+                out=str(tmp_path / "r.parquet"), warn=lambda w: None)
+    assert str(pq.read_schema(tmp_path / "r.parquet").field("time").type) == expect
+    job = EngineJob("ME", discover(tmp_path / "history")["ME"],
+                    str(shipped("models/reference-engine.yaml")),
+                    (str(shipped("knowledge/injection.yaml")),), out=str(tmp_path / "out"))
+    assert "error" not in run_engine(job)
+    got = pq.read_table(next((tmp_path / "out").rglob("*.parquet")))
+    assert str(got.schema.field("time").type) == expect
+    assert got.column("time").to_pylist() == pq.read_table(day / "a.parquet").column(
+        "time").to_pylist()
+

@@ -61,6 +61,23 @@ class Series:
     time_text: np.ndarray | None = None
     first_line: int = 2
     errors: dict[str, np.ndarray] = field(default_factory=dict)
+    time_zone: str | None = None        # timestamps with a zone (Parquet): that zone
+    time_integer: bool = False          # the time column was whole numbers (int64)
+
+    def results_time(self, rows: np.ndarray | None = None) -> Any:
+        """The time column of the results of these rows (all, or a mask), as the input gave
+        it: ISO text as written, timestamps in their zone (or without one), whole seconds as
+        int64; None for seconds as floats (the monitor's own times)."""
+        sel = slice(None) if rows is None else rows
+        if self.time_text is not None:
+            if self.time_zone is None:
+                return self.time_text[sel]
+            import pandas as pd
+            return pd.DatetimeIndex(self.time_text[sel]).tz_localize("UTC").tz_convert(
+                self.time_zone)
+        if self.time_integer:
+            return self.time[sel].astype(np.int64)
+        return None
 
     def __len__(self) -> int:
         return int(self.time.size)

@@ -177,8 +177,9 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
                         tr.episodes += [e.to_dict() for e in res.episodes if e.end is not None]
                         if i == 0 and writer is not None and len(res):
                             cols = res.columns()
-                            if chunk.time_text is not None:
-                                cols["time"] = chunk.time_text
+                            given = chunk.results_time()    # as the history gave it
+                            if given is not None:
+                                cols["time"] = given
                             writer.write(cols)
                 truth = _truth(path, sum(len(x) for x in statuses[0]))
                 if truth is not None:

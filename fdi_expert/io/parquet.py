@@ -55,6 +55,9 @@ def _table(columns: Mapping[str, Any]) -> Any:
 
     arrays = []
     for col in columns.values():
+        if getattr(getattr(col, "dtype", None), "tz", None) is not None:
+            arrays.append(pa.array(col))               # timestamps with their zone
+            continue
         a = np.asarray(col)
         if a.dtype.kind == "f":
             arrays.append(pa.array(a, from_pandas=True))

@@ -125,6 +125,8 @@ class ChunkConverter:
         self.last_time: float | None = None
         self.monotonic = True
         self.warned: list[str] = []
+        self.zone: str | None = None              # the zone of timestamps that had one
+        self.integer = False                      # whole seconds (int64)
 
     def convert(self, df: pd.DataFrame, lines: np.ndarray | None = None) -> Series:
         """Check and convert rows; ``lines`` holds the file line of each (by default the rows
@@ -181,13 +183,16 @@ class ChunkConverter:
         self.warned = []
         return Series(time=time, channels=channels, source=src, warnings=warnings,
                       time_monotonic=self.monotonic, time_text=time_text,
-                      first_line=int(lines[0]) if n else 2, errors=errors)
+                      first_line=int(lines[0]) if n else 2, errors=errors,
+                      time_zone=self.zone, time_integer=self.integer)
 
     def _time(self, col: pd.Series, lines: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         import pandas as pd
 
         src = self.h.source
         if col.dtype.kind == "M" or isinstance(col.dtype, pd.DatetimeTZDtype):
+            if isinstance(col.dtype, pd.DatetimeTZDtype):  # the results keep the zone
+                self.zone = str(col.dtype.tz)
             ts_col = pd.to_datetime(col, utc=True)         # timestamps (Parquet): as ISO times
             if ts_col.isna().any():
                 i = int(np.argmax(ts_col.isna().to_numpy()))
@@ -198,6 +203,7 @@ class ChunkConverter:
             return ((ts_col - self.t0).dt.total_seconds().to_numpy(dtype=float),
                     ts_col.dt.tz_convert(None).to_numpy())
         if col.dtype.kind in "fiu":
+            self.integer = col.dtype.kind in "iu"
             t = col.to_numpy(dtype=float)
             if not np.isfinite(t).all():
                 i = int(np.argmax(~np.isfinite(t)))
@@ -426,7 +432,8 @@ def concat_series(parts: list[Series], source: str) -> Series:
                   source=source, warnings=tuple(w for p in parts for w in p.warnings),
                   time_monotonic=parts[-1].time_monotonic,
                   time_text=None if text[0] is None
-                  else np.concatenate([t for t in text if t is not None]), errors=errors)
+                  else np.concatenate([t for t in text if t is not None]), errors=errors,
+                  time_zone=parts[-1].time_zone, time_integer=parts[-1].time_integer)
 
 
 def column_numbers(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarray:
@@ -472,6 +479,9 @@ def _arrays(columns: Mapping[str, Any]) -> tuple[Any, bool]:
 
     arrays = []
     for name, col in columns.items():
+        if getattr(getattr(col, "dtype", None), "tz", None) is not None:
+            arrays.append(pa.array(col))               # timestamps with their zone
+            continue
         a = np.asarray(col)
         if a.dtype.kind == "f":
             a = a if name == "time" else a.astype(np.float32)

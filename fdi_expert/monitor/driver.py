@@ -110,7 +110,7 @@ class MonitorRun:
 
     def __init__(self, mon: Monitor, *, writer: Any, state_path: str | None,
                  state_every_s: float = 10.0,
-                 on_result: Callable[[MonitorResult, np.ndarray | None], None] | None = None,
+                 on_result: Callable[[MonitorResult, Any], None] | None = None,
                  time_origin: str | None = None):
         self.mon = mon
         self.writer = writer
@@ -136,8 +136,7 @@ class MonitorRun:
         data = {ch: v[keep] for ch, v in series.channels.items()}
         errors = {ch: m[keep] for ch, m in series.errors.items()}
         res = self.mon.update(t[keep], data, errors=errors or None)
-        text = series.time_text[keep] if series.time_text is not None else None
-        self.emit(res, text)
+        self.emit(res, series.results_time(keep))
         return res
 
     def feed_rows(self, time: np.ndarray, data: Mapping[str, np.ndarray],
@@ -148,7 +147,9 @@ class MonitorRun:
         self.emit(res, None)
         return res
 
-    def emit(self, res: MonitorResult, text: np.ndarray | None) -> None:
+    def emit(self, res: MonitorResult, text: Any) -> None:
+        """Write and count decided rows; ``text`` is their time column as the input gave it
+        (:meth:`Series.results_time`; None: the monitor's seconds)."""
         cols = res.columns()
         if text is not None:
             cols["time"] = text
