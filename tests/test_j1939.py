@@ -528,6 +528,32 @@ def _wait_for_listener(channel: str, timeout_s: float = 10.0) -> None:
     raise AssertionError(f"monitor --can never opened virtual:{channel}")
 
 
+def _monitor_bus(frames, args, capsys) -> tuple[int, str]:
+    """`monitor --can virtual:...` in a thread, fed ``frames``: (exit status, stderr)."""
+    from fdi_expert import cli
+    channel = f"fdi-monitor-{uuid.uuid4().hex}"
+    codes: list[int] = []
+    errors: list[BaseException] = []
+
+    def listen():
+        try:
+            codes.append(cli.main(["monitor", "--can", f"virtual:{channel}",
+                                   *map(str, args)]))
+        except BaseException as exc:    # surfaced in the main thread
+            errors.append(exc)
+
+    listener = threading.Thread(target=listen, daemon=True)
+    capsys.readouterr()
+    listener.start()
+    _wait_for_listener(channel)
+    with can.Bus(interface="virtual", channel=channel, preserve_timestamps=True) as sender:
+        for msg in messages(frames):
+            sender.send(msg)
+    listener.join(120.0)
+    assert not listener.is_alive() and not errors, errors
+    return codes[0], capsys.readouterr().err
+
+
 def with_error(frames, pgn: int, byte: int, seconds: range) -> list[tuple[float, int, bytes]]:
     """The frames with the 2-byte parameter at ``byte`` of PGN ``pgn`` sent as the J1939 error
     indicator (0xFE00) during ``seconds`` (from T0)."""
@@ -574,53 +600,16 @@ def test_monitor_on_a_virtual_bus_gives_the_rows_of_monitor_on_the_decoded_log(m
     assert cli.main(["monitor", str(decoded), "--out", str(from_log), "--no-progress",
                      "--fail-on", "sensor"]) == 1
 
-    channel = f"fdi-monitor-{uuid.uuid4().hex}"
     from_bus = tmp_path / "from-bus.csv"
-    codes: list[int] = []
-    errors: list[BaseException] = []
-
-    def listen():
-        try:
-            codes.append(cli.main(["monitor", "--can", f"virtual:{channel}", "--out",
-                                   str(from_bus), "--idle-exit", "1.5"]))
-        except BaseException as exc:    # surfaced in the main thread
-            errors.append(exc)
-
-    listener = threading.Thread(target=listen, daemon=True)
-    listener.start()
-    _wait_for_listener(channel)
-    with can.Bus(interface="virtual", channel=channel, preserve_timestamps=True) as sender:
-        for msg in messages(frames):
-            sender.send(msg)
-    listener.join(120.0)
-    assert not listener.is_alive() and not errors, errors
-    assert codes == [0]
-    assert "exhaust_temp_cyl3: 10 row(s) the J1939 'error' indicator" in capsys.readouterr().err
+    code, err = _monitor_bus(frames, ["--out", from_bus, "--idle-exit", "1.5"], capsys)
+    assert code == 0, err
+    assert "exhaust_temp_cyl3: 10 row(s) the J1939 'error' indicator" in err
     bus_text, log_text = from_bus.read_text(), from_log.read_text()
     assert bus_text.count("\n") == n + 1            # a header and one row per second
     assert ",fault," in log_text                    # the faults are seen
     assert bus_text == log_text
 
 
-def _monitor_bus(frames, args, capsys) -> tuple[int, str]:
-    """`monitor --can virtual:...` in a thread, fed ``frames``: (exit status, stderr)."""
-    from fdi_expert import cli
-    channel = f"fdi-monitor-{uuid.uuid4().hex}"
-    codes: list[int] = []
-
-    def listen():
-        codes.append(cli.main(["monitor", "--can", f"virtual:{channel}", *map(str, args)]))
-
-    listener = threading.Thread(target=listen, daemon=True)
-    capsys.readouterr()
-    listener.start()
-    _wait_for_listener(channel)
-    with can.Bus(interface="virtual", channel=channel, preserve_timestamps=True) as sender:
-        for msg in messages(frames):
-            sender.send(msg)
-    listener.join(60.0)
-    assert not listener.is_alive()
-    return codes[0], capsys.readouterr().err
 
 
 def test_monitor_can_keeps_one_source_address_and_says_so_in_one_line(tmp_path, capsys):
