@@ -298,8 +298,8 @@ def test_results_keep_the_type_of_the_input_time(model, tmp_path, kind, expect):
     from fdi_expert import Monitor, load_diagnoser
     from fdi_expert.fleet.dataset import discover
     from fdi_expert.fleet.engine import EngineJob, run_engine
-    from fdi_expert.monitor.driver import run_monitor
     from fdi_expert.model.simulate import load_scenario, simulate
+    from fdi_expert.monitor.driver import run_monitor
 
     run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
     df = pd.DataFrame({k: v[:120] for k, v in run.items() if k != "true_fault"})
