@@ -63,7 +63,15 @@ from .resources import shipped
 from .units import MISTAKES
 from .units import describe as describe_units
 from .units import mark as mark_units
-from .validation import CODE, J1939_CODES, cross_check, describe, implausible, reason_matrix
+from .validation import (
+    CODE,
+    REASONS,
+    SOURCE_CODES,
+    cross_check,
+    describe,
+    implausible,
+    reason_matrix,
+)
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -146,6 +154,7 @@ class Diagnosis:
     next_checks: tuple[CheckAdvice, ...] = ()
     check_order: tuple[dict[str, Any], ...] = ()
     units: tuple[UnitsMistake, ...] = ()
+    invalid: dict[str, str] = field(default_factory=dict)     # channel -> validation reason
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of the contract (docs/interfaces.md §4): strict JSON, a value that is
@@ -165,7 +174,7 @@ class Diagnosis:
                 "observed": dict(self.observed),
                 "next_checks": [a.to_dict() for a in self.next_checks],
                 "check_order": [dict(r) for r in self.check_order],
-                "units": [u.to_dict() for u in self.units]}
+                "units": [u.to_dict() for u in self.units], "invalid": dict(self.invalid)}
 
 
 @dataclass(frozen=True, slots=True)
@@ -240,7 +249,12 @@ class Evaluation:
 
 
 EVALUATION_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Evaluation))
-FRAME_FIELDS = ("status", "p_no_fault", "p_fault", "p_sensor", "p_condition")
+FRAME_FIELDS = ("status", "p_no_fault", "p_fault", "p_sensor", "p_condition", "ok_inputs",
+                "running", "inside")
+FRAME_NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below idle",
+               "outside the model's identified range",
+               "nothing to compare: no channel the model estimates was measured (or valid)")
+"""Why a row of :meth:`Diagnoser.diagnose_frame` is indeterminate (its ``note``)."""
 
 
 def _check_threshold(threshold: Any) -> float:
@@ -263,8 +277,7 @@ class Diagnoser:
     __slots__ = ("model", "kb", "net", "checks", "threshold", "isolability", "groups", "faults",
                  "sensor_faults", "condition_faults", "common_mode", "rules", "anomaly_z",
                  "_bias", "_std", "_slow", "_wander", "_uncertain", "_engine_cols",
-                 "_sensor_cols",
-                 "_hyps", "_conds", "_explains", "_frozen")
+                 "_sensor_cols", "_hyps", "_conds", "_explains", "_frozen", "warnings")
 
     model: EngineModel
     kb: KnowledgeBase
@@ -290,6 +303,7 @@ class Diagnoser:
     _conds: dict[str, list[int]]        # condition fault -> its conditions
     _explains: np.ndarray               # (H * K, C, 3) bool
     _frozen: bool
+    warnings: tuple[str, ...]           # about the pair: a base built on another model
 
     def __init__(self, model: EngineModel, kb: KnowledgeBase, *, threshold: float = 0.5,
                  anomaly_margin_z: float = ANOMALY_MARGIN_Z):
@@ -339,6 +353,7 @@ class Diagnoser:
         expl = net.joint_cpt.reshape(-1, len(kb.channels), 3) >= 0.5
         expl[:, :, 1] = True
         s(self, "_explains", expl)
+        s(self, "warnings", model_mismatch(model, kb))
         s(self, "_frozen", True)
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -392,7 +407,7 @@ class Diagnoser:
         implausible(data, est, codes, running=running)
         if units:                           # a units mistake: those readings are excluded
             found, shift = mark_units(data, est, codes, rows=inside, unit_code=CODE["units"],
-                                      keep=J1939_CODES)
+                                      keep=SOURCE_CODES)
         else:
             found, shift = np.zeros(n, dtype=np.int8), np.full(n, np.nan)
         kept = np.where(code == 0, V, np.nan)
@@ -610,6 +625,31 @@ class Diagnoser:
         return (self._record(out, 0, snap, observed=obs, joint=joint, settle_at=settle_at),
                 joint)
 
+    def assess_evidence(self, evidence: Mapping[str, float], *, time: float | str | None = None,
+                        engine_id: str | None = None,
+                        observations: Mapping[str, str] | None = None,
+                        settle_at: float = SETTLE_AT) -> tuple[Diagnosis, np.ndarray | None]:
+        """:meth:`assess` from evidence instead of measurements: ``evidence`` maps channels to
+        the evidence z* (a monitor's ``z_<channel>`` at a row of its results; NaN or absent:
+        unobserved), which goes through the memberships and the network as a snapshot's does.
+        The diagnosis has no residuals of its own (the evidence is shown as ``normalized``)."""
+        obs = {str(k): str(v) for k, v in (observations or {}).items()}
+        extra = log_evidence(self.checks, obs)
+        z = np.array([[float(evidence.get(ch, np.nan)) for ch in self.kb.channels]])
+        determinate = np.isfinite(z).any(axis=1)
+        one, zero, no = np.ones(1, dtype=bool), np.zeros(1), np.zeros(1, dtype=np.int8)
+        out = Evaluation(residuals=np.full(z.shape, np.nan), z=z, common_mode=zero,
+                         determinate=determinate, ok_inputs=one, running=one, inside=one,
+                         codes=np.zeros((1, len(CHANNELS)), dtype=np.int8), distance=zero,
+                         charge_air_fallback=~one, units=no, units_shift=zero,
+                         **self.infer(z, determinate, extra))
+        snap = snapshot_from_mapping({}, time=time, engine_id=engine_id)
+        snap = dataclasses.replace(snap, unobserved=tuple(
+            ch for ch, v in zip(self.kb.channels, z[0]) if not np.isfinite(v)))
+        joint = self.joint_posterior(out, 0, extra) if determinate[0] else None
+        return (self._record(out, 0, snap, observed=obs, joint=joint, settle_at=settle_at),
+                joint)
+
     def diagnose_frame(self, frame: pd.DataFrame | Mapping[str, Any], *,
                        threads: int | None = None) -> pd.DataFrame:
         """A table of channel columns -> a DataFrame of results, one row per row (same index).
@@ -617,7 +657,8 @@ class Diagnoser:
         ``frame`` is a pandas DataFrame or a mapping of column name -> sequence. Columns:
         ``status``, ``p_no_fault``, ``p_<fault>`` for every engine fault, ``top_fault`` and its
         ambiguity ``group`` (where the status is fault), then ``p_<id>`` of the sensor and
-        condition hypotheses. Probabilities are NaN on indeterminate rows.
+        condition hypotheses, and ``note``: why a row is indeterminate (:data:`FRAME_NOTES`;
+        ``""`` on the other rows). Probabilities are NaN on indeterminate rows.
         """
         data, index = frame_columns(frame)
         if not data:                      # no channel at all: every row is indeterminate
@@ -647,6 +688,10 @@ class Diagnoser:
             cols[f"p_{f}"] = out["p_sensor"][:, k]
         for k, f in enumerate(self.condition_faults):
             cols[f"p_{f}"] = out["p_condition"][:, k]
+        # why a row is indeterminate: the first input mask it fails (as the monitor's notes)
+        why = np.where(~out["ok_inputs"], 1, np.where(~out["running"], 2, np.where(
+            ~out["inside"], 3, 4))).astype(np.int8) * (st == INDETERMINATE)
+        cols["note"] = pd.Categorical.from_codes(why, categories=pd.Index(list(FRAME_NOTES)))
         # the columns are this call's own arrays: no copy (pandas copies on write)
         return pd.DataFrame(cols, index=index, copy=False)
 
@@ -686,7 +731,7 @@ class Diagnoser:
                 observed: Mapping[str, str] | None = None, joint: np.ndarray | None = None,
                 settle_at: float = SETTLE_AT) -> Diagnosis:
         kb = self.kb
-        warnings = list(snap.warnings)
+        warnings = [*self.warnings, *snap.warnings]
         invalid = [ch for j, ch in enumerate(CHANNELS) if out.codes[i, j]]
         est: dict[str, np.ndarray] = {}
         if invalid and out.running[i]:          # what the model expected of them
@@ -753,7 +798,19 @@ class Diagnoser:
                          check_first={f.id: f.check_first for f in kb.faults},
                          sensor_problems=tuple(sensors), conditions=tuple(conditions),
                          unexplained=unexplained, observed=dict(observed or {}),
-                         next_checks=advice, check_order=order, units=units)
+                         next_checks=advice, check_order=order, units=units,
+                         invalid={ch: REASONS[out.codes[i, CHANNEL_INDEX[ch]]] for ch in invalid})
+
+
+def model_mismatch(model: EngineModel, kb: KnowledgeBase) -> tuple[str, ...]:
+    """A warning when the knowledge base says it was built from another model than ``model``
+    (its provenance's hash): its symptom strengths come from another engine's signatures."""
+    if not kb.model_sha256 or kb.model_sha256 == model.file.sha256:
+        return ()
+    return (f"{kb.path or kb.name}: built from the model {kb.model or '?'} (sha256 "
+            f"{kb.model_sha256[:12]}...), not from {model.file.path or model.file.name} (sha256 "
+            f"{model.file.sha256[:12]}...): its symptom strengths are another model's; rebuild "
+            "it (fdi-expert kb build --model ...) or give the model it was built from",)
 
 
 def default_kb_path() -> Path:

@@ -80,7 +80,9 @@ GOOD = {"id": "x", "name": "x", "procedure": "do it",
     ({"likelihoods": {"default": {"yes": 0.5, "no": 0.4}}}, r"sum to 0\.9; expected 1"),
     ({"likelihoods": {"default": {"yes": 1.0}}}, r"no"),
     ({"likelihoods": {"F6": {"yes": 0.9, "no": 0.1}}}, r"no likelihood for hypothesis "
-                                                       r"'no_fault'.*add 'default'"),
+                                                       r"'no_fault'; add 'default' for every"),
+    ({"likelihoods": {"F6": {"yes": 0.9, "no": 0.1}, "no_fault": {"yes": 0.1, "no": 0.9}}},
+     r"no likelihood for hypothesis 'F1\.cyl1\.increase' \(nor for its fault 'F1'\); add"),
     ({"likelihoods": {"F6": {"yes": 0.9, "no": 0.1}, "C1": {"yes": 0.9, "no": 0.1},
                       "default": {"yes": 0.1, "no": 0.9}}}, r"not both"),
     ({"outcomes": ["yes", "yes"]}, r"outcome 'yes' is listed twice"),
@@ -304,11 +306,86 @@ def test_troubleshoot_ends_cleanly_when_the_answers_end(run_cli):
     assert t["conclusion"] is None and [s["outcome"] for s in t["steps"]] == ["not_found"]
     assert t["ended"] == "answers ended"
     assert t["minutes"] == 20 and "answers ended" in err
-    code, out, err = run_cli("troubleshoot", LEAK, "--fail-on", "fault", input="skip\nquit\n")
+    code, out, err = run_cli("troubleshoot", LEAK, "--fail-on", "inconclusive",
+                             input="skip\nquit\n")
     assert code == 1 and "Session ended (quit)" in out
     assert "checks made: none; skipped: leak_inspection" in out
     code, out, err = run_cli("troubleshoot", LEAK, input="FOUND\n")    # any case
     assert code == 0 and "CONCLUSION: F6" in out
+
+
+@pytest.mark.parametrize(("snapshot", "answers", "fail_on", "code"), [
+    (LEAK, "skip\nquit\n", "anomaly", 0),          # was 1: any --fail-on tripped on a quit
+    (LEAK, "skip\nquit\n", "sensor,condition", 0),
+    (LEAK, "skip\nquit\n", "fault", 1),            # the last diagnosis is a fault
+    (LEAK, "skip\nquit\n", "inconclusive", 1),
+    (CLOG, "high\n", "inconclusive", 0),            # concluded
+    (CLOG, "high\n", "fault", 1),
+], ids=["quit-anomaly", "quit-sensor-condition", "quit-fault", "quit-inconclusive",
+        "concluded-inconclusive", "concluded-fault"])
+def test_troubleshoot_fail_on_names_the_last_diagnosis_or_an_inconclusive_session(
+        run_cli, snapshot, answers, fail_on, code):
+    got, out, err = run_cli("troubleshoot", snapshot, "--fail-on", fail_on, input=answers)
+    assert got == code, (out, err)
+
+
+def test_troubleshoot_fail_on_refuses_what_it_does_not_know(run_cli):
+    code, out, err = run_cli("troubleshoot", LEAK, "--fail-on", "broken", input="")
+    assert code == 2 and out == "" and "Traceback" not in err
+    assert ("expected one or more of fault, anomaly, indeterminate, sensor, condition, "
+            "inconclusive" in err), err
+    code, _, err = run_cli("diagnose", LEAK, "--fail-on", "inconclusive")
+    assert code == 2 and "expected one or more of fault, anomaly, indeterminate, sensor, " \
+        "condition (comma-separated), got 'inconclusive'" in err, err
+
+
+@pytest.fixture(scope="module")
+def bench_results(tmp_path_factory):
+    import subprocess
+    import sys
+    d = tmp_path_factory.mktemp("results")
+    cli = [sys.executable, "-m", "fdi_expert.cli"]
+    for args in (["simulate", "shipped:scenarios/paper-bench.yaml", "--out", d / "bench.csv"],
+                 ["monitor", d / "bench.csv", "--out", d / "r.csv"]):
+        p = subprocess.run([*cli, *map(str, args)], capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr
+    return d / "r.csv"
+
+
+def test_troubleshoot_opens_on_the_strongest_row_of_an_episode_of_a_results_file(
+        run_cli, bench_results):
+    """The monitor printed '1054 s - 2295 s: F3 clogged fuel filter': the engineer opens the
+    dialogue there, from the monitor's evidence at the episode's strongest row."""
+    code, out, err = run_cli("troubleshoot", "--results", bench_results, "--at", "1054",
+                             input="high\n")
+    assert code == 0, err
+    assert re.search(r"r\.csv: the monitor's evidence at \d+ s, the strongest row of the "
+                     r"episode 1054 s - 2295 s: F3 clogged fuel filter, peak p = 0\.9\d", out), out
+    assert "STATUS: FAULT" in out and "CONCLUSION: F3 clogged fuel filter" in out
+    code, out, err = run_cli("troubleshoot", "--results", bench_results, "--format", "json",
+                             input="")
+    assert code == 0, err
+    t = strict(out)                                  # without --at: the last episode (the leak)
+    assert t["diagnosis"]["status"] == "fault" and 2635 <= t["diagnosis"]["time"]
+    assert t["diagnosis"]["ranking"][0]["group"] == ["F4", "F5", "F6"]
+    assert t["diagnosis"]["next_checks"][0]["id"] == "leak_inspection"
+    code, out, err = run_cli("troubleshoot", "--results", bench_results, "--at", "500 s",
+                             input="")
+    assert code == 0 and "evidence at 500 s (status normal)" in out, err
+
+
+@pytest.mark.parametrize(("args", "match"), [
+    (["--at", "-5"], r"--at: -5 is before the first row of \S+r\.csv \(0 s\)"),
+    (["--at", "soon"], r"--at: 'soon' is neither seconds nor an ISO 8601 time"),
+    (["shipped:examples/snapshot.json"], r"troubleshoot: give a snapshot .* or --results "
+                                         r"RESULTS\.csv, not both"),
+], ids=["before", "not-a-time", "both"])
+def test_troubleshoot_on_results_refuses_what_it_cannot_open(run_cli, bench_results, args,
+                                                              match):
+    code, out, err = run_cli("troubleshoot", "--results", bench_results, *args, input="")
+    assert code == 2 and out == "" and err.count("\n") == 1 and re.search(match, err), err
+    code, _, err = run_cli("troubleshoot", LEAK, "--at", "5", input="")
+    assert code == 2 and "--at applies to --results only" in err, err
 
 
 def test_troubleshoot_json_transcript_with_a_conclusion(run_cli):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -71,12 +72,12 @@ def test_missing_input_is_indeterminate_never_normal(dx, model):
 
 def test_implausible_value_is_a_sensor_problem_not_a_fault(dx, model):
     s = snapshot(model)
-    s["exhaust_temp_cyl3"] = 1774.97        # J1939 "not available"
+    s["exhaust_temp_cyl3"] = 1774.97        # what J1939 "not available" decodes to
     d = dx.diagnose(s)
     assert d.status == "normal"
-    assert "exhaust_temp_cyl3" in d.unobserved
-    assert any("exhaust_temp_cyl3: value 1774.97 °C is the J1939 'not available' code: sensor "
-               "problem" in w for w in d.warnings), d.warnings
+    assert "exhaust_temp_cyl3" in d.unobserved and d.invalid == {"exhaust_temp_cyl3": "range"}
+    assert any("exhaust_temp_cyl3: value 1774.97 °C is outside the plausible range (valid "
+               "-40..900 °C): sensor problem" in w for w in d.warnings), d.warnings
 
 
 def test_memberships_match_skfuzzy_sigmf():
@@ -109,12 +110,15 @@ def test_cli_diagnose_json_and_fail_on(run_cli, tmp_path):
     ('{"measurements": {"engine_speed": [1500]}}', r"engine_speed: expected a number or null, got list"),
     ('{"measurements": {"engine_speed": {"v": 1}}}', r"engine_speed: expected a number or null, got dict"),
     ('{"measurements": 5}', r"measurements: expected an object of channel values, got int"),
-    ('{"measurements": {"engine_speed": Infinity}}', r"Infinity is not a measurement"),
+    ('{"measurements": {"engine_speed": Infinity}}', r"s\.json:1:35: Infinity is not a "
+                                                     r"measurement \(an infinite value"),
+    ('{"measurments": {"engine_speed": 1500}}', r"measurements: missing \(unknown key\(s\) "
+                                               r"measurments: a typo\?\)"),
     ('{"measurements": {"engine_speed": 1, "engine_speed": 2}}', r"duplicate key 'engine_speed'"),
     ("[" * 100000 + "]" * 100000, r"nested too deeply|not JSON"),
     ('{"measurements": {"engine_speed": ' + "9" * 5000 + "}}", r"bad JSON number"),
 ], ids=["empty", "not-json", "scalar", "no-measurements", "string", "bool", "list", "object",
-        "measurements-not-object", "infinity", "duplicate", "deep", "huge-int"])
+        "measurements-not-object", "infinity", "typo", "duplicate", "deep", "huge-int"])
 def test_bad_snapshots_one_line_exit_2(run_cli, tmp_path, text, match):
     p = tmp_path / "s.json"
     p.write_text(text, encoding="utf-8")
@@ -123,6 +127,43 @@ def test_bad_snapshots_one_line_exit_2(run_cli, tmp_path, text, match):
     assert err.count("\n") == 1 and "Traceback" not in err
     import re
     assert re.search(match, err), err
+
+
+def test_a_snapshot_with_a_byte_order_mark_is_read_as_csv_files_are(run_cli, tmp_path):
+    p = tmp_path / "bom.json"
+    p.write_bytes(b"\xef\xbb\xbf" + shipped_bytes("examples/snapshot.json"))
+    code, out, err = run_cli("diagnose", p)
+    assert code == 0 and "STATUS: NORMAL" in out, err
+    code, out, err = run_cli("diagnose", "-", input=(b"\xef\xbb\xbf" + shipped_bytes(
+        "examples/snapshot.json")).decode("utf-8"))
+    assert code == 0 and "STATUS: NORMAL" in out, err
+
+
+def shipped_bytes(rel):
+    from fdi_expert.resources import shipped
+    return shipped(rel).read_bytes()
+
+
+INFINITE = r"inf is not a measurement \(an infinite value: inf, or a number beyond 1\.8e308\)"
+
+
+def test_infinity_is_never_a_measurement_wherever_it_enters(dx, model, tmp_path):
+    """One rule: diagnose() refused it while diagnose_frame, the monitor and CSV took it as
+    not measured; now it is an error naming the place everywhere (NaN stays unobserved)."""
+    from fdi_expert.errors import InputError
+    from fdi_expert.monitor import Monitor
+    s = snapshot(model)
+    with pytest.raises(InputError, match=r"<input>:measurements\.engine_power: " + INFINITE):
+        dx.diagnose({**s, "engine_power": float("inf")})
+    with pytest.raises(InputError, match=r"frame: row 1: column engine_power: -" + INFINITE):
+        dx.diagnose_frame({k: [v, v] for k, v in s.items()}
+                          | {"engine_power": [s["engine_power"], float("-inf")]})
+    with pytest.raises(InputError, match=r"samples: row 0: column engine_power: " + INFINITE):
+        Monitor(dx).update(0.0, {**s, "engine_power": float("inf")})
+    with pytest.raises(InputError, match=r"samples: row 1: column engine_power: " + INFINITE):
+        Monitor(dx).update([0.0, 1.0], {k: [v, v] for k, v in s.items()}
+                           | {"engine_power": [1.0, np.inf]})
+    assert dx.diagnose({**s, "engine_power": float("nan")}).status == "normal"
 
 
 def test_diagnose_frame_one_row_per_row_and_blocks_agree(dx, model):
@@ -142,6 +183,20 @@ def test_diagnose_frame_one_row_per_row_and_blocks_agree(dx, model):
     assert np.allclose(frame["p_no_fault"].to_numpy()[-30:], one.p_no_fault, rtol=0, atol=1e-12)
     empty = dx.diagnose_frame(pd.DataFrame({"bogus": [1.0, 2.0]}))
     assert list(empty["status"]) == ["indeterminate"] * 2
+
+
+def test_diagnose_frame_says_why_a_row_is_indeterminate(dx, model):
+    s = snapshot(model)
+    rows = [s, {**s, "rack_position": np.nan}, {**s, "engine_speed": 300.0},
+            {**s, "rack_position": 5.0}, {"engine_speed": 1500.0, "rack_position": 70.0}]
+    import pandas as pd
+    frame = dx.diagnose_frame(pd.DataFrame(rows))
+    assert list(frame["status"]) == ["normal"] + ["indeterminate"] * 4
+    assert list(frame["note"]) == [
+        "", "no valid engine_speed or rack_position", "engine stopped or below idle",
+        "outside the model's identified range",
+        "nothing to compare: no channel the model estimates was measured (or valid)"]
+    assert [dx.diagnose(r).status for r in rows] == list(frame["status"])
 
 
 def test_explanation_names_the_rule_and_the_common_mode(dx, model):
@@ -185,3 +240,20 @@ def test_unknown_null_nan_and_huge_values_degrade_as_documented(run_cli, model, 
     assert {"engine_power", "fuel_filter_inlet_pressure", "pump_inlet_pressure"} <= set(d["unobserved"])
     assert any("exhaust_temp_cyl7" in w and "ignored" in w for w in d["warnings"])
     assert any(w.startswith("pump_inlet_pressure: value 1e+308") for w in d["warnings"])
+
+
+def test_a_knowledge_base_built_from_another_model_is_warned_of(run_cli, tmp_path):
+    from fdi_expert.resources import shipped
+    assert load_diagnoser().warnings == ()              # the shipped pair
+    other = tmp_path / "other-engine.yaml"
+    other.write_text(shipped("models/reference-engine.yaml").read_text(encoding="utf-8")
+                     + "\n# another engine's file\n", encoding="utf-8")
+    code, out, err = run_cli("diagnose", "shipped:examples/snapshot.json", "--model", other,
+                             "--format", "json")
+    assert code == 0, err
+    want = (r"injection\.yaml: built from the model reference-engine \(sha256 [0-9a-f]{12}"
+            r"\.\.\.\), not from \S*other-engine\.yaml \(sha256 [0-9a-f]{12}\.\.\.\): its "
+            r"symptom strengths are another model's")
+    assert any(re.search(want, w) for w in json.loads(out)["warnings"]), out
+    assert re.search("fdi-expert: warning: .*" + want, err), err
+

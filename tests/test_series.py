@@ -57,7 +57,70 @@ def test_non_monotonic_time(tmp_path):
         read_series(p, require_monotonic=True)
 
 
-def test_infinity_and_nan_cells_are_unmeasured(tmp_path):
-    s = read_series(csv(tmp_path, "time,engine_speed\n0,inf\n1,NaN\n2,1e308\n"))
+def test_nan_cells_are_unmeasured_and_infinity_is_an_error_naming_the_line(tmp_path):
+    s = read_series(csv(tmp_path, "time,engine_speed\n0,NaN\n1,\n2,1e308\n"))
     assert np.isnan(s.channels["engine_speed"][:2]).all()
     assert s.channels["engine_speed"][2] == 1e308
+    for cell, shown in (("inf", "inf"), ("-inf", "-inf"), ("1e309", "inf"), ("-Infinity", "-inf")):
+        p = csv(tmp_path, f"time,engine_speed\n0,1500\n1,1500\n2,{cell}\n")
+        with pytest.raises(InputError, match=rf"s\.csv:4: column engine_speed: {shown} is not a "
+                                             r"measurement \(an infinite value"):
+            read_series(p)
+    from fdi_expert.io.parquet import read_parquet_series, write_parquet
+    write_parquet(tmp_path / "s.parquet", {"time": np.arange(3.0),
+                                           "engine_speed": np.array([1500.0, np.nan, -np.inf])})
+    with pytest.raises(InputError, match=r"s\.parquet:3: column engine_speed: -inf is not a "
+                                         r"measurement"):
+        read_parquet_series(tmp_path / "s.parquet")
+
+
+def test_a_status_column_is_the_sources_error_mask(tmp_path):
+    """What 'fdi-expert j1939 decode' writes for a J1939 error indicator: a <channel>_status
+    column, 'error' on those rows (the value is then not a measurement, whatever the cell)."""
+    s = read_series(csv(tmp_path, "time,rack_position,rack_position_status\n0,70,\n"
+                                  "1,,error\n2,101.6,error\n3,71,\n"))
+    assert s.errors["rack_position"].tolist() == [False, True, True, False]
+    assert np.isnan(s.channels["rack_position"][1:3]).all()
+    assert not s.warnings                                # a status column is not unknown
+    with pytest.raises(InputError, match=r"s\.csv:3: column rack_position_status: 'broken' is "
+                                         r"not a status; expected 'error' \(the source reported "
+                                         r"an error\) or an empty cell"):
+        read_series(csv(tmp_path, "time,rack_position,rack_position_status\n0,70,\n"
+                                  "1,70,broken\n"))
+
+
+def test_a_status_column_survives_parquet(tmp_path):
+    from fdi_expert.io.parquet import read_parquet_series, write_series
+    p = tmp_path / "s.parquet"
+    write_series(p, {"time": np.arange(3.0), "rack_position": np.array([70.0, np.nan, 71.0]),
+                     "rack_position_status": np.array(["", "error", ""], dtype=object)})
+    s = read_parquet_series(p)
+    assert s.errors["rack_position"].tolist() == [False, True, False] and not s.warnings
+
+
+def test_a_pandas_index_column_is_named_in_the_warning(tmp_path):
+    """A CSV written by DataFrame.to_csv() starts with a blank-named index column: the warning
+    used to name it with nothing."""
+    s = read_series(csv(tmp_path, ",time,engine_speed\n0,0,1500\n1,1,1500\n"))
+    assert s.warnings == (f"{tmp_path / 's.csv'}: ignored column(s) not in the channel table: "
+                          "column 1 (no name: a pandas index?) (known: engine_speed, "
+                          "rack_position, engine_power, fuel_filter_inlet_pressure, "
+                          "pump_inlet_pressure, exhaust_temp_cyl1..6, "
+                          "turbine_inlet_temp_flywheel, turbine_inlet_temp_gear, "
+                          "charge_air_pressure, charge_air_temp)",)
+
+
+def test_a_row_with_too_few_fields_is_refused_as_on_a_pipe(tmp_path):
+    """pandas fills a short row as not measured: a file took it while a pipe refused it."""
+    from fdi_expert.io.series import LineParser
+    text = "time,engine_speed,rack_position\n0,1500,70\n\n1,1500\n2,1500,70\n"
+    with pytest.raises(InputError) as from_file:
+        read_series(csv(tmp_path, text))
+    parser = LineParser(text.splitlines()[0], source=str(tmp_path / "s.csv"))
+    with pytest.raises(InputError) as from_pipe:
+        parser.parse(text.splitlines()[1:])
+    assert str(from_file.value) == str(from_pipe.value) == (
+        f"{tmp_path / 's.csv'}:4: 2 field(s); expected 3 (time,engine_speed,rack_position)")
+    ok = read_series(csv(tmp_path, 'time,engine_speed,rack_position\n0,1500,\n"1",1500,70\n'))
+    assert ok.time.tolist() == [0.0, 1.0] and np.isnan(ok.channels["rack_position"][0])
+

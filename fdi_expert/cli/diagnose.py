@@ -3,22 +3,12 @@ dialogue from a diagnosis to a confirmed fault, one check at a time."""
 
 from __future__ import annotations
 
+import functools
 import sys
 from typing import Any
 
 from ..errors import InputError
-from .common import fail_set, load_dx, observations, print_out, resolve
-
-
-def _matches(results: list[Any], fail: set[str]) -> bool:
-    for r in results:
-        if r.status in fail:
-            return True
-        if "sensor" in fail and any(s.probability >= 0.5 for s in r.sensor_problems):
-            return True
-        if "sensor" in fail and any("sensor problem" in w for w in r.warnings):
-            return True
-    return False
+from .common import diagnosis_kinds, fail_set, load_dx, observations, print_out, resolve
 
 
 def cmd_diagnose(a: Any) -> int:
@@ -41,27 +31,56 @@ def cmd_diagnose(a: Any) -> int:
         print_out("\n\n".join(parts))
     else:
         print_out(format_diagnosis(results[0], dx.kb, splits=dx.isolability.splits))
-    return 1 if _matches(results, fail_set(a)) else 0
+    fail = fail_set(a)
+    return 1 if any(diagnosis_kinds(r) & fail for r in results) else 0
 
 
 def cmd_troubleshoot(a: Any) -> int:
     """``fdi-expert troubleshoot``: the check-by-check dialogue on standard input; 1 when
-    ``--fail-on`` is given and it ends without a conclusion."""
+    ``--fail-on`` names what the session's last diagnosis shows (its status, ``sensor``,
+    ``condition``) or, with ``inconclusive``, when the session ends without a conclusion."""
     from ..core.jsonout import dumps
     from ..io.snapshot import read_snapshots
+    from ..monitor.result import format_time
     from ..report.text import format_checks, format_diagnosis
     from ..troubleshoot import Session
 
-    path = resolve(a.snapshot) or "-"
-    snaps, is_array = read_snapshots(path)
-    if is_array and len(snaps) != 1:
-        raise InputError(f"{path}: troubleshoot takes one snapshot; this file has "
-                         f"{len(snaps)} (diagnose them with 'fdi-expert diagnose')")
+    if (a.snapshot is None) == (a.results is None):
+        raise InputError("troubleshoot: give a snapshot (SNAPSHOT.json, or '-') or --results "
+                         "RESULTS.csv, not both")
+    if a.at is not None and a.results is None:
+        raise InputError("troubleshoot: --at applies to --results only")
+    start = ""
+    if a.results is not None:
+        from ..report.html import read_results, row_at
+        results = read_results(resolve(a.results))
+        i, episode = row_at(results, a.at)
+        r = results.result
+        evidence = {ch: float(r.evidence[i, c]) for c, ch in enumerate(r.channels)}
+        at: float | str = (float(r.time[i]) if results.origin is None
+                           else format_time(float(r.time[i]), results.origin))
+        start = (f"{results.source}: the monitor's evidence at "
+                 f"{format_time(float(r.time[i]), results.origin)}")
+        if episode is None:
+            start += f" (status {r.status[i]})"
+    else:
+        path = resolve(a.snapshot) or "-"
+        snaps, is_array = read_snapshots(path)
+        if is_array and len(snaps) != 1:
+            raise InputError(f"{path}: troubleshoot takes one snapshot; this file has "
+                             f"{len(snaps)} (diagnose them with 'fdi-expert diagnose')")
     dx = load_dx(a)
     if not dx.kb.checks:
         raise InputError(f"{dx.kb.path}: this knowledge base has no checks (checks: in the "
                          "expert layer)")
-    session = Session(dx, snaps[0], stop_at=a.stop_at)
+    if a.results is not None:
+        if episode is not None:
+            start += (", the strongest row of the episode " + episode.describe(
+                {f.id: f.name for f in dx.kb.faults},
+                functools.partial(format_time, origin=results.origin)).strip())
+        session = Session(dx, None, stop_at=a.stop_at, evidence=evidence, time=at)
+    else:
+        session = Session(dx, snaps[0], stop_at=a.stop_at)
     for cid, outcome in observations(a.observe).items():
         session.observe(cid, outcome)
     # the dialogue goes to stdout, or to stderr when stdout carries the JSON transcript
@@ -72,6 +91,8 @@ def cmd_troubleshoot(a: Any) -> int:
 
     d = session.diagnosis
     assert d is not None
+    if start:
+        emit(start)
     emit(format_diagnosis(d, dx.kb, splits=dx.isolability.splits, checks=False))
     if d.status == "indeterminate":
         emit("No diagnosis: nothing to troubleshoot from this snapshot.")
@@ -79,7 +100,7 @@ def cmd_troubleshoot(a: Any) -> int:
             doc = session.to_dict()
             doc["ended"] = "indeterminate"
             print_out(dumps(doc, indent=2))
-        return 1 if "indeterminate" in fail_set(a) else 0
+        return 1 if fail_set(a) & (diagnosis_kinds(d) | {"inconclusive"}) else 0
     ended = "answers ended"
     while True:
         c = session.conclusion
@@ -127,7 +148,10 @@ def cmd_troubleshoot(a: Any) -> int:
         doc = session.to_dict()
         doc["ended"] = ended or "conclusion"
         print_out(dumps(doc, indent=2))
-    return 1 if ended and fail_set(a) & {"fault", "anomaly", "indeterminate", "sensor"} else 0
+    last = session.diagnosis
+    assert last is not None
+    shown = diagnosis_kinds(last) | ({"inconclusive"} if ended else set())
+    return 1 if fail_set(a) & shown else 0
 
 
 def _ask(prompt: str, out: Any) -> str | None:

@@ -37,7 +37,7 @@ def progress_bar(enabled: bool) -> Callable[[int, bool], None]:
 
 def cmd_monitor(a: Any) -> int:
     """``fdi-expert monitor``: the options checked, the run, its warnings, plot and summary;
-    1 when ``--fail-on`` matches an episode, an indeterminate row or a sensor warning."""
+    1 when ``--fail-on`` names what the run's rows showed (:meth:`MonitorRun.kinds`)."""
     from ..core.files import check_output
     from ..core.jsonout import dumps
     from ..monitor import Monitor, MonitorResult
@@ -46,6 +46,9 @@ def cmd_monitor(a: Any) -> int:
 
     if a.idle_exit is not None and a.can is None:
         raise InputError("monitor: --idle-exit applies to --can only")
+    if a.source_address is not None and a.can is None:
+        raise InputError("monitor: --source-address applies to --can only (decode a log with "
+                         "'fdi-expert j1939 decode --source-address')")
     if a.period is not None and a.can is None:
         raise InputError("monitor: --period applies to --can only (a series has its own times)")
     if (a.series is None) == (a.can is None):
@@ -59,10 +62,11 @@ def cmd_monitor(a: Any) -> int:
         check_output(a.out, option="--out", inputs=inputs, suffixes=SERIES_SUFFIXES)
         check_resumable(a.out, a.state)
     if a.plot:
-        check_output(a.plot, option="--plot", inputs=inputs + (a.out,), suffixes=PLOT_SUFFIXES)
+        check_output(a.plot, option="--plot", inputs=inputs, outputs={"--out": a.out},
+                     suffixes=PLOT_SUFFIXES)
     if a.state:
-        check_output(a.state, option="--state", inputs=inputs + (a.out, a.plot),
-                     suffixes=(".json",))
+        check_output(a.state, option="--state", inputs=inputs,
+                     outputs={"--out": a.out, "--plot": a.plot}, suffixes=(".json",))
     if a.format == "json" and not a.out:
         raise InputError("monitor: --format json prints a summary on standard output; give "
                          "--out for the results")
@@ -90,6 +94,7 @@ def cmd_monitor(a: Any) -> int:
     bar = progress_bar(not a.no_progress and not streaming and sys.stderr.isatty())
     run = run_monitor(mon, source=source, can=a.can, out=a.out, state=a.state,
                       state_every_s=a.state_every, period_s=a.period, idle_exit_s=a.idle_exit,
+                      source_address=a.source_address,
                       on_result=on_result, progress=bar, warn=warn)
 
     def when(t: float) -> str:
@@ -115,10 +120,4 @@ def cmd_monitor(a: Any) -> int:
         lines += [e.describe(names, when) for e in episodes]
         # standard output carries the result rows when there is no --out
         print("\n".join(lines), file=sys.stdout if a.out else sys.stderr)
-    fail = fail_set(a)
-    hit = (("fault" in fail and any(e.kind == "fault" for e in episodes))
-           or ("anomaly" in fail and any(e.kind == "anomaly" for e in episodes))
-           or ("indeterminate" in fail and run.summary.indeterminate_rows > 0)
-           or ("sensor" in fail and any("sensor problem" in w or "probable" in w
-                                        for w in mon.warnings())))
-    return 1 if hit else 0
+    return 1 if run.kinds() & fail_set(a) else 0

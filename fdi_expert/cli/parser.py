@@ -8,7 +8,7 @@ import argparse
 from typing import Any
 
 from .. import __version__
-from .common import FAIL_ON, PROG
+from .common import FAIL_ON, PROG, TROUBLESHOOT_FAIL_ON
 
 
 class Usage(Exception):
@@ -75,23 +75,41 @@ def _positive(text: str) -> float:
     return v
 
 
-def _fail_on(text: str) -> list[str]:
-    items = [t.strip() for t in text.split(",") if t.strip()]
-    bad = [t for t in items if t not in FAIL_ON]
-    if bad or not items:
-        raise argparse.ArgumentTypeError(f"expected one or more of {', '.join(FAIL_ON)} "
-                                         f"(comma-separated), got {text!r}")
-    return items
+def _source_address(text: str) -> int:
+    try:
+        v = int(text, 0)
+    except ValueError:
+        v = -1
+    if not 0 <= v <= 0xFF:
+        raise argparse.ArgumentTypeError(f"expected a J1939 source address, 0..255 or "
+                                         f"0x00..0xFF, got {text!r}")
+    return v
 
 
-def _diagnoser_args(q: argparse.ArgumentParser, when: str) -> None:
+_source_address.__name__ = "--source-address"
+
+
+def _fail_on(choices: tuple[str, ...]) -> Any:
+    def parse(text: str) -> list[str]:
+        items = [t.strip() for t in text.split(",") if t.strip()]
+        bad = [t for t in items if t not in choices]
+        if bad or not items:
+            raise argparse.ArgumentTypeError(f"expected one or more of {', '.join(choices)} "
+                                             f"(comma-separated), got {text!r}")
+        return items
+    parse.__name__ = "--fail-on"          # argparse names the type in its messages
+    return parse
+
+
+def _diagnoser_args(q: argparse.ArgumentParser, when: str,
+                    fail_on: tuple[str, ...] = FAIL_ON) -> None:
     q.add_argument("--model", metavar="MODEL.yaml", help="model file (default: shipped)")
     q.add_argument("--kb", metavar="KB.yaml", help="knowledge base (default: shipped)")
     q.add_argument("--threshold", type=_probability, default=0.5,
                    help="status is 'fault' when p_no_fault is below this (default 0.5)")
-    q.add_argument("--fail-on", type=_fail_on, action="append", default=[], metavar="WHAT",
-                   help=f"exit 1 when {when}: {', '.join(FAIL_ON)} (comma-separated or "
-                        "repeated)")
+    q.add_argument("--fail-on", type=_fail_on(fail_on), action="append", default=[],
+                   metavar="WHAT", help=f"exit 1 when {when}: {', '.join(fail_on)} "
+                                        "(comma-separated or repeated)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -141,7 +159,8 @@ def build_parser() -> argparse.ArgumentParser:
     q = _sub(sp, "diagnose", "rank the faults F1-F6 for each snapshot",
              "fdi-expert diagnose shipped:examples/snapshot.json")
     q.add_argument("snapshot", metavar="SNAPSHOT.json", help="a JSON object or array ('-': stdin)")
-    _diagnoser_args(q, "a snapshot has that status (or a sensor problem)")
+    _diagnoser_args(q, "a snapshot has that status, a probable sensor problem or invalid "
+                    "channel (sensor), or probable changed conditions (condition)")
     q.add_argument("--observe", action="append", default=[], metavar="CHECK=OUTCOME",
                    help="the outcome of a check made on the engine (repeatable), e.g. "
                         "leak_inspection=not_found; see 'fdi-expert kb checks'")
@@ -151,9 +170,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     q = _sub(sp, "troubleshoot", "from a diagnosis to a confirmed fault: the next best check, "
              "its outcome, the updated ranking, until one fault passes --stop-at",
-             "fdi-expert troubleshoot shipped:examples/snapshot.json")
-    q.add_argument("snapshot", metavar="SNAPSHOT.json", help="one snapshot (a JSON object)")
-    _diagnoser_args(q, "the session ends without a conclusion")
+             "fdi-expert troubleshoot shipped:examples/snapshot.json\n"
+             "  fdi-expert troubleshoot --results results.csv --at 1054")
+    q.add_argument("snapshot", metavar="SNAPSHOT.json", nargs="?", default=None,
+                   help="one snapshot (a JSON object)")
+    q.add_argument("--results", metavar="RESULTS.csv",
+                   help="instead of a snapshot: a monitor's results, from the evidence at the "
+                        "strongest row of an episode")
+    q.add_argument("--at", metavar="TIME",
+                   help="with --results: a time of the episode (as monitor prints it, seconds or "
+                        "ISO 8601), or of a row outside any (default: the last episode)")
+    _diagnoser_args(q, "the session's last diagnosis shows it (as for diagnose), or the "
+                    "session ends without a conclusion (inconclusive)", TROUBLESHOOT_FAIL_ON)
     q.add_argument("--observe", action="append", default=[], metavar="CHECK=OUTCOME",
                    help="outcomes already known (repeatable)")
     q.add_argument("--stop-at", type=_probability, default=0.95, metavar="P",
@@ -177,10 +205,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seconds between state saves (default 10)")
     q.add_argument("--period", type=_positive, default=None, metavar="S",
                    help="with --can: the row period in seconds (default 1)")
+    q.add_argument("--source-address", type=_source_address, default=None, metavar="SA",
+                   help="with --can: the source address of the engine's ECU, e.g. 0x00 "
+                        "(default: the first seen, kept for every parameter)")
     q.add_argument("--idle-exit", type=_positive, default=None, metavar="S",
                    help="with --can: end cleanly once the bus has been quiet for S seconds "
                         "(default: listen until interrupted)")
-    _diagnoser_args(q, "an episode of that kind occurs (indeterminate: any such row)")
+    _diagnoser_args(q, "a fault or anomaly episode occurs, a row is indeterminate (warming "
+                    "up after a start or a gap is not), a sensor problem is probable or a "
+                    "channel invalid on a row (sensor), or changed conditions are probable on "
+                    "a row (condition)")
     q.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     _fmt(q)
 
@@ -205,8 +239,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--out", required=True, metavar="SERIES.csv")
     q.add_argument("--period", type=_positive, default=1.0, metavar="S",
                    help="row period in seconds (default 1)")
-    q.add_argument("--source-address", type=lambda s: int(s, 0), default=None, metavar="SA",
-                   help="keep only frames from this source address (default: the first seen)")
+    q.add_argument("--source-address", type=_source_address, default=None, metavar="SA",
+                   help="the source address of the engine's ECU, e.g. 0x00 (default: the only "
+                        "one sending the parameters; a log where two do is refused)")
 
     q = _sub(sp, "evaluate", "Monte-Carlo campaign through the full pipeline: detection, false "
              "alarms, isolation, confusion, delays, long healthy runs",
@@ -248,7 +283,9 @@ def build_parser() -> argparse.ArgumentParser:
              "fdi-expert kb build --out knowledge/injection.yaml")
     q.add_argument("--model", metavar="MODEL.yaml")
     q.add_argument("--expert", metavar="EXPERT.yaml",
-                   help="hand-written layer merged over the simulated one (default: shipped)")
+                   help="hand-written layer merged over the simulated one (default: "
+                        "./knowledge/expert.yaml when the current directory has one, else the "
+                        "shipped one)")
     q.add_argument("--out", required=True, metavar="KB.yaml")
     q = _sub(ksp, "check", "validate a knowledge base or an expert layer; errors name file, line "
              "and key path", "fdi-expert kb check knowledge/expert.yaml")

@@ -15,7 +15,7 @@ fdi_expert.errors.InputError: frame: row 2: column engine_speed: 'fast' is not a
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -28,12 +28,29 @@ MAX_TIME_S = 1e11           # |time| the monitor takes, in seconds (Unix times a
 MISSING = ("", "NaN", "nan", "NAN", "NA", "null")     # cells that mean "not measured"
 
 
+STATUS_SUFFIX = "_status"    # column <channel>_status: the source's status of each value
+ERROR_STATUS = "error"       # ... "error": the source reported an error, not a value
+
+
+def status_channel(column: str) -> str | None:
+    """The channel a ``<channel>_status`` column speaks of, or None.
+
+    >>> status_channel("rack_position_status"), status_channel("rack_position")
+    ('rack_position', None)
+    """
+    ch = column.removesuffix(STATUS_SUFFIX)
+    return ch if ch != column and ch in CHANNELS else None
+
+
 @dataclass(frozen=True, slots=True)
 class Series:
     """A time series: ``time`` (s, shape (n,)) and channel arrays (edge units, shape (n,)).
 
     ``time_text`` holds the times as written when the file gave ISO 8601 times (seconds are
-    then counted from the first row); ``first_line`` is the file line of the first row.
+    then counted from the first row); ``first_line`` is the file line of the first row;
+    ``errors`` maps a channel to a bool array (n,), True where the source reported an error
+    instead of a value (a ``<channel>_status`` column saying ``error``, as ``fdi-expert j1939
+    decode`` writes; the value is then NaN).
     """
 
     time: np.ndarray
@@ -43,6 +60,24 @@ class Series:
     time_monotonic: bool
     time_text: np.ndarray | None = None
     first_line: int = 2
+    errors: dict[str, np.ndarray] = field(default_factory=dict)
+    time_zone: str | None = None        # timestamps with a zone (Parquet): that zone
+    time_integer: bool = False          # the time column was whole numbers (int64)
+
+    def results_time(self, rows: np.ndarray | None = None) -> Any:
+        """The time column of the results of these rows (all, or a mask), as the input gave
+        it: ISO text as written, timestamps in their zone (or without one), whole seconds as
+        int64; None for seconds as floats (the monitor's own times)."""
+        sel = slice(None) if rows is None else rows
+        if self.time_text is not None:
+            if self.time_zone is None:
+                return self.time_text[sel]
+            import pandas as pd
+            return pd.DatetimeIndex(self.time_text[sel]).tz_localize("UTC").tz_convert(
+                self.time_zone)
+        if self.time_integer:
+            return self.time[sel].astype(np.int64)
+        return None
 
     def __len__(self) -> int:
         return int(self.time.size)
@@ -81,15 +116,30 @@ def frame_columns(frame: Any, *, source: str = "frame") -> tuple[dict[str, np.nd
     return data, frame.index
 
 
+INFINITE = ("is not a measurement (an infinite value: inf, or a number beyond 1.8e308); "
+            "expected a finite number, or NaN or an empty cell for not measured")
+"""The one rule for infinity, wherever a value enters (CSV, Parquet, JSON, a DataFrame, a
+program's arrays): never a measurement, an error naming the place."""
+
+
+def finite_or_nan(arr: np.ndarray, where: Any) -> np.ndarray:
+    """``arr`` (float) when it holds no infinity; else the error of :data:`INFINITE` for its
+    first one, ``where(i)`` naming row ``i`` (``"file:line: column x"``)."""
+    inf = np.isinf(arr)
+    if inf.any():
+        i = int(np.argmax(inf))
+        raise InputError(f"{where(i)}: {arr[i]:g} {INFINITE}")
+    return arr
+
+
 def numeric_column(col: Any, *, source: str, name: str) -> np.ndarray:
-    """A column as float64 (NaN and None: not measured; +-inf: not measured); a value that is
-    not a number is an error naming its row."""
+    """A column as float64 (NaN and None: not measured); a value that is not a number, or is
+    infinite, is an error naming its row."""
     if isinstance(col, np.ndarray) and col.dtype.kind in "fiu":     # the fast path
         arr = col.astype(float, copy=True).reshape(-1) if col.ndim <= 1 else col.astype(float)
         if arr.ndim != 1:
             raise InputError(f"{source}: column {name}: expected one value per row")
-        arr[~np.isfinite(arr)] = np.nan
-        return arr
+        return finite_or_nan(arr, lambda i: f"{source}: row {i}: column {name}")
     import pandas as pd
 
     s = col if isinstance(col, pd.Series) else pd.Series(np.asarray(col, dtype=object)
@@ -115,5 +165,23 @@ def numeric_column(col: Any, *, source: str, name: str) -> np.ndarray:
         arr = num.to_numpy(dtype=float, copy=True)
     if arr.ndim != 1:
         raise InputError(f"{source}: column {name}: expected one value per row")
-    arr[~np.isfinite(arr)] = np.nan
-    return arr
+    return finite_or_nan(arr, lambda i: f"{source}: row {s.index[i]!r}: column {name}")
+
+
+def error_mask(errors: Mapping[str, Any], n: int) -> dict[str, np.ndarray]:
+    """A source's error mask checked (channel -> bool, or one bool per row): channel -> bool
+    array (n,), True where the source reported an error instead of a value."""
+    if not isinstance(errors, Mapping):
+        raise InputError(f"errors: expected a mapping of channel -> bools, got "
+                         f"{type(errors).__name__}")
+    out: dict[str, np.ndarray] = {}
+    for ch, v in errors.items():
+        if ch not in CHANNELS:
+            raise InputError(f"errors[{ch!r}]: unknown channel; expected a channel id of the "
+                             "channel table")
+        a = np.broadcast_to(np.asarray(v), (n,)) if np.ndim(v) == 0 else np.asarray(v)
+        if a.dtype.kind != "b" or a.shape != (n,):
+            raise InputError(f"errors[{ch!r}]: expected one true/false per time ({n}), got "
+                             f"{a.dtype} of shape {a.shape}")
+        out[str(ch)] = a
+    return out

@@ -30,9 +30,16 @@ import numpy as np
 
 from ..channels import CHANNELS
 from ..core.files import atomic_path
-from ..core.values import Series
+from ..core.values import Series, status_channel
 from ..errors import InputError
-from .series import CHUNK_ROWS, CheckedReader, ChunkConverter, SeriesHeader, concat_series
+from .series import (
+    CHUNK_ROWS,
+    CheckedReader,
+    ChunkConverter,
+    SeriesHeader,
+    column_name,
+    concat_series,
+)
 
 UNITS_KEY = b"fdi_expert.units"
 
@@ -48,6 +55,9 @@ def _table(columns: Mapping[str, Any]) -> Any:
 
     arrays = []
     for col in columns.values():
+        if getattr(getattr(col, "dtype", None), "tz", None) is not None:
+            arrays.append(pa.array(col))               # timestamps with their zone
+            continue
         a = np.asarray(col)
         if a.dtype.kind == "f":
             arrays.append(pa.array(a, from_pandas=True))
@@ -125,7 +135,10 @@ class ParquetReader(CheckedReader):
     iterating yields :class:`~fdi_expert.core.values.Series` chunks, with the checks of CSV."""
 
     def __init__(self, path: str | os.PathLike[str], *, chunk_rows: int = CHUNK_ROWS,
-                 require_monotonic: bool = False, time_origin: str | None = None):
+                 require_monotonic: bool = False, time_origin: str | None = None,
+                 used: tuple[str, ...] = ()):
+        """``used``: columns the caller reads itself (a fleet's ``true_fault``): not named as
+        ignored."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
@@ -146,13 +159,14 @@ class ParquetReader(CheckedReader):
         if dup:
             raise InputError(f"{src}: duplicate column(s) {', '.join(dup)}")
         self.header = SeriesHeader(src, names, "time" in names)
-        unknown = [c for c in names if c != "time" and c not in CHANNELS]
+        unknown = [column_name(c, j) for j, c in enumerate(names) if c != "time"
+                   and c not in CHANNELS and not status_channel(c) and c not in used]
         if unknown:
             self.header.warnings.append(f"{src}: ignored column(s) not in the channel table: "
                                         f"{', '.join(unknown)}")
         if not self.header.has_time:
             self.header.warnings.append(f"{src}: no 'time' column; rows taken 1 s apart from 0")
-        self.columns = [c for c in names if c == "time" or c in CHANNELS]
+        self.columns = [c for c in names if c == "time" or c in CHANNELS or status_channel(c)]
         self.chunk_rows = chunk_rows
         self.converter = ChunkConverter(self.header, require_monotonic=require_monotonic,
                                 time_origin=time_origin)

@@ -31,7 +31,15 @@ import numpy as np
 
 from ..channels import CHANNELS, MEASURED, describe_known
 from ..core.files import atomic_path
-from ..core.values import MAX_TIME_S, MIN_STEP_S, MISSING, Series
+from ..core.values import (
+    ERROR_STATUS,
+    MAX_TIME_S,
+    MIN_STEP_S,
+    MISSING,
+    Series,
+    finite_or_nan,
+    status_channel,
+)
 from ..errors import InputError
 
 if TYPE_CHECKING:
@@ -61,6 +69,15 @@ def _is_number(text: str) -> bool:
     return True
 
 
+def column_name(name: str, j: int) -> str:
+    """A column as a message names it: a blank header is 'column 1 (no name: a pandas index?)'.
+
+    >>> column_name("", 0), column_name("oil", 3)
+    ('column 1 (no name: a pandas index?)', 'oil')
+    """
+    return name if name.strip() else f"column {j + 1} (no name: a pandas index?)"
+
+
 def _check_header(header: str, src: str) -> SeriesHeader:
     header = header.removeprefix("\ufeff")     # a byte order mark (spreadsheets write one)
     if len(header) > MAX_HEADER_CHARS or "\x00" in header:
@@ -80,9 +97,11 @@ def _check_header(header: str, src: str) -> SeriesHeader:
                          "of the file being followed")
     dup = sorted({c for c in cols if cols.count(c) > 1})
     if dup:
-        raise InputError(f"{src}:1: duplicate column(s) {', '.join(dup)}")
+        raise InputError(f"{src}:1: duplicate column(s) "
+                         f"{', '.join(c or 'without a name' for c in dup)}")
     h = SeriesHeader(src, cols, "time" in cols)
-    unknown = [c for c in cols if c != "time" and c not in CHANNELS]
+    unknown = [column_name(c, j) for j, c in enumerate(cols)
+               if c != "time" and c not in CHANNELS and not status_channel(c)]
     if unknown:
         h.warnings.append(f"{src}: ignored column(s) not in the channel table: "
                           f"{', '.join(unknown)} (known: {describe_known()})")
@@ -106,6 +125,8 @@ class ChunkConverter:
         self.last_time: float | None = None
         self.monotonic = True
         self.warned: list[str] = []
+        self.zone: str | None = None              # the zone of timestamps that had one
+        self.integer = False                      # whole seconds (int64)
 
     def convert(self, df: pd.DataFrame, lines: np.ndarray | None = None) -> Series:
         """Check and convert rows; ``lines`` holds the file line of each (by default the rows
@@ -117,6 +138,13 @@ class ChunkConverter:
         df.columns = [str(c).strip() for c in df.columns]
         channels = {ch: column_numbers(df[ch], src, ch, lines) for ch in df.columns
                     if ch in MEASURED}
+        errors = {}
+        for col in df.columns:
+            ch = status_channel(col)
+            if ch is not None:
+                errors[ch] = status_mask(df[col], src, col, lines)
+                if ch in channels:
+                    channels[ch][errors[ch]] = np.nan      # an error is not a value
         n = len(df)
         time_text = None
         if self.h.has_time:
@@ -155,13 +183,16 @@ class ChunkConverter:
         self.warned = []
         return Series(time=time, channels=channels, source=src, warnings=warnings,
                       time_monotonic=self.monotonic, time_text=time_text,
-                      first_line=int(lines[0]) if n else 2)
+                      first_line=int(lines[0]) if n else 2, errors=errors,
+                      time_zone=self.zone, time_integer=self.integer)
 
     def _time(self, col: pd.Series, lines: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         import pandas as pd
 
         src = self.h.source
         if col.dtype.kind == "M" or isinstance(col.dtype, pd.DatetimeTZDtype):
+            if isinstance(col.dtype, pd.DatetimeTZDtype):  # the results keep the zone
+                self.zone = str(col.dtype.tz)
             ts_col = pd.to_datetime(col, utc=True)         # timestamps (Parquet): as ISO times
             if ts_col.isna().any():
                 i = int(np.argmax(ts_col.isna().to_numpy()))
@@ -172,6 +203,7 @@ class ChunkConverter:
             return ((ts_col - self.t0).dt.total_seconds().to_numpy(dtype=float),
                     ts_col.dt.tz_convert(None).to_numpy())
         if col.dtype.kind in "fiu":
+            self.integer = col.dtype.kind in "iu"
             t = col.to_numpy(dtype=float)
             if not np.isfinite(t).all():
                 i = int(np.argmax(~np.isfinite(t)))
@@ -283,11 +315,13 @@ class CsvReader(CheckedReader):
             with pd.read_csv(self.path, skipinitialspace=True, engine="c",
                              keep_default_na=False, na_values=list(MISSING),
                              skip_blank_lines=False, low_memory=False,
-                             chunksize=self.chunk_rows) as reader:
+                             chunksize=self.chunk_rows) as reader, \
+                    _FieldCounts(self.path, self.header) as counts:
                 rows = 0
                 line = 2                                   # the file line of the next row
                 for df in reader:
                     lines = line + np.arange(len(df))
+                    counts.check(len(df))                  # a short row: pandas fills it
                     line += len(df)
                     blank = df.isna().all(axis=1).to_numpy()
                     if blank.any():
@@ -312,6 +346,38 @@ class CsvReader(CheckedReader):
             if isinstance(exc, InputError):
                 raise
             raise InputError(f"{src}: malformed CSV: {str(exc).splitlines()[0]}") from exc
+
+
+class _FieldCounts:
+    """The rows of a CSV file read beside pandas' reader, to refuse a row with too few fields
+    (pandas fills the missing cells as not measured; a pipe's rows are refused, and so are a
+    file's, with the same words). A line with a quote is split as CSV, the others by commas."""
+
+    def __init__(self, path: Path, header: SeriesHeader):
+        self.fh = open(path, "rb")  # noqa: SIM115 - closed by __exit__
+        self.fh.readline()                                 # the header
+        self.header = header
+        self.line = 1
+
+    def __enter__(self) -> _FieldCounts:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.fh.close()
+
+    def check(self, n: int) -> None:
+        """The next ``n`` lines: an error at the first with fewer fields than the header."""
+        want = len(self.header.columns)
+        for _ in range(n):
+            raw = self.fh.readline()
+            self.line += 1
+            if not raw.strip():
+                continue                                   # a blank line
+            got = (len(next(csv.reader([raw.decode("utf-8", errors="replace")])))
+                   if b'"' in raw else raw.count(b",") + 1)
+            if got < want:
+                raise InputError(f"{self.header.source}:{self.line}: {got} field(s); expected "
+                                 f"{want} ({','.join(self.header.columns)})")
 
 
 class LineParser(CheckedReader):
@@ -358,24 +424,26 @@ def concat_series(parts: list[Series], source: str) -> Series:
     if len(parts) == 1:
         return parts[0]
     text = [p.time_text for p in parts]
+    errors = {ch: np.concatenate([p.errors.get(ch, np.zeros(len(p), dtype=bool)) for p in parts])
+              for ch in dict.fromkeys(ch for p in parts for ch in p.errors)}
     return Series(time=np.concatenate([p.time for p in parts]),
                   channels={ch: np.concatenate([p.channels[ch] for p in parts])
                             for ch in parts[0].channels},
                   source=source, warnings=tuple(w for p in parts for w in p.warnings),
                   time_monotonic=parts[-1].time_monotonic,
                   time_text=None if text[0] is None
-                  else np.concatenate([t for t in text if t is not None]))
+                  else np.concatenate([t for t in text if t is not None]), errors=errors,
+                  time_zone=parts[-1].time_zone, time_integer=parts[-1].time_integer)
 
 
 def column_numbers(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarray:
-    """A column read from a file as float64 (an empty cell, NaN or infinity: not measured); a
-    cell that is not a number is an error naming its file line (``lines``, one per row)."""
+    """A column read from a file as float64 (an empty cell or NaN: not measured); a cell that is
+    not a number, or infinite, is an error naming its file line (``lines``, one per row)."""
     import pandas as pd
 
     if col.dtype.kind in "fiu":                         # parsed by the C reader already
         arr = col.to_numpy(dtype=float, copy=True)
-        arr[~np.isfinite(arr)] = np.nan   # inf is not a measurement
-        return arr
+        return finite_or_nan(arr, lambda i: f"{src}:{lines[i]}: column {name}")
     s = col.astype(str).str.strip()
     s = s.mask(s.isin(MISSING))
     out = pd.to_numeric(s, errors="coerce")
@@ -385,8 +453,21 @@ def column_numbers(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np
         raise InputError(f"{src}:{lines[i]}: column {name}: {s.iloc[i]!r} is not a number; "
                          "expected a number or an empty cell")
     arr = np.array(out.to_numpy(dtype=float), dtype=float, copy=True)
-    arr[~np.isfinite(arr)] = np.nan   # inf is not a measurement
-    return arr
+    return finite_or_nan(arr, lambda i: f"{src}:{lines[i]}: column {name}")
+
+
+def status_mask(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarray:
+    """A ``<channel>_status`` column as a bool mask, True where it says ``error`` (an empty
+    cell: the value's own); anything else is an error naming its file line."""
+    s = col.astype(str).str.strip().mask(col.isna(), "")
+    s = s.mask(s.isin(MISSING), "")
+    bad = ~s.isin(("", ERROR_STATUS))
+    if bad.any():
+        i = int(np.argmax(bad.to_numpy()))
+        raise InputError(f"{src}:{lines[i]}: column {name}: {s.iloc[i]!r} is not a status; "
+                         f"expected '{ERROR_STATUS}' (the source reported an error) or an empty "
+                         "cell")
+    return (s == ERROR_STATUS).to_numpy()
 
 
 # -- writing ----------------------------------------------------------------------------------
@@ -398,6 +479,9 @@ def _arrays(columns: Mapping[str, Any]) -> tuple[Any, bool]:
 
     arrays = []
     for name, col in columns.items():
+        if getattr(getattr(col, "dtype", None), "tz", None) is not None:
+            arrays.append(pa.array(col))               # timestamps with their zone
+            continue
         a = np.asarray(col)
         if a.dtype.kind == "f":
             a = a if name == "time" else a.astype(np.float32)

@@ -294,7 +294,7 @@ def _combustion_fit(prior: Constants, w: np.ndarray, x: np.ndarray, Po: np.ndarr
     return cost, replace(c, d_c=tuple(d), a_T=a_T)
 
 
-def _boost_map(speed: np.ndarray, rack: np.ndarray, pressure: np.ndarray) -> Polynomial:
+def boost_map(speed: np.ndarray, rack: np.ndarray, pressure: np.ndarray) -> Polynomial:
     """The charge-air pressure (bar gauge) as a quadratic in speed and rack."""
     feats = ("engine_speed", "rack_position")
     X = np.stack([speed, rack], axis=1)

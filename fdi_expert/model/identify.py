@@ -39,7 +39,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..channels import CHARGE_AIR, ESTIMATED, INPUTS, RESIDUAL_CHANNELS, TEMPERATURES
+from ..channels import CHARGE_AIR, DERIVED, ESTIMATED, INPUTS, RESIDUAL_CHANNELS, TEMPERATURES
 from .correction import (
     Correction,
     correction_values,
@@ -51,7 +51,7 @@ from .correction import (
     support_of,
 )
 from .engine import EngineModel
-from .fit import Physics, _boost_map, fit_physics, lag_of
+from .fit import Physics, boost_map, fit_physics, lag_of
 from .healthy import DataShape, HealthyData, healthy_data, operating_range
 from .modelfile import ChargeAirFallback, ModelFile, NoiseStats
 from .uncertainty import Uncertainty, measure, shaped, total_correlation
@@ -101,12 +101,20 @@ class IdentifyResult:
                  f"inputs: {', '.join(self.model.inputs)}",
                  f"{'channel':28} {'RMS fit':>9} {'held-out':>9} {'physical':>9} "
                  f"{'degree':>6} {'noise':>8} {'model err':>9} {'wander':>7}  told apart"]
+
+        def cell(v: float, width: int) -> str:       # a figure not computed: "-", never nan
+            return f"{v:{width}.4g}" if np.isfinite(v) else f"{'-':>{width}}"
+
         for f in self.fits:
-            def num(v: float, w: int) -> str:
-                return f"{v:{w}.4g}" if np.isfinite(v) else f"{'-':>{w}}"
-            lines.append(f"{f.channel:28} {num(f.rms_fit, 9)} {num(f.rms_held_out, 9)} "
-                         f"{num(f.rms_before, 9)} {f.degree if f.degree >= 0 else '-':>6} "
-                         f"{num(f.fast, 8)} {num(f.slow, 9)} {num(f.wander, 7)}  {f.told_apart}")
+            lines.append(f"{f.channel:28} {cell(f.rms_fit, 9)} {cell(f.rms_held_out, 9)} "
+                         f"{cell(f.rms_before, 9)} {f.degree if f.degree >= 0 else '-':>6} "
+                         f"{cell(f.fast, 8)} {cell(f.slow, 9)} {cell(f.wander, 7)}  "
+                         + ("-" if f.channel in DERIVED else f.told_apart))
+        derived = [f.channel for f in self.fits if f.channel in DERIVED]
+        if derived:
+            lines.append(f"{', '.join(derived)}: derived (inlet minus pump inlet pressure), "
+                         "shown for the physical model; no correction or uncertainty of its own "
+                         "('-')")
         lines.append(self.model.provenance.get("temperature_tau", ""))
         return "\n".join(x for x in lines if x)
 
@@ -133,7 +141,7 @@ def _physical_file(h: HealthyData, prior: ModelFile, ph: Physics, name: str) -> 
     fallback = None
     if h.with_ca:
         u = h.usable
-        fallback = ChargeAirFallback(_boost_map(h.d["engine_speed"][u], h.d["rack_position"][u],
+        fallback = ChargeAirFallback(boost_map(h.d["engine_speed"][u], h.d["rack_position"][u],
                                                 h.d["charge_air_pressure"][u]),
                                      float(np.mean(h.d["charge_air_temp"])))
     ca = {ch: h.d[ch] for ch in CHARGE_AIR} if h.with_ca else None
@@ -334,8 +342,8 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
             ch, float(np.sqrt(np.nanmean(r_fit ** 2))), _r2(ref, r_fit),
             float(np.sqrt(np.nanmean(r_cv ** 2))), _r2(ref, r_cv), float(np.nanmean(r_cv)),
             float(np.sqrt(np.nanmean(r_ph ** 2))), float(np.sqrt(np.nanmean(r_cv ** 2))),
-            degree, cu.fast if cu else float(noise[ch].std), cu.slow if cu else float("nan"),
-            cu.wander if cu else 0.0, told.get(ch, "noise and model error")))
+            degree, cu.fast if cu else float("nan"), cu.slow if cu else float("nan"),
+            cu.wander if cu else float("nan"), told.get(ch, "-")))
     physical = model.physical
     sources = {kk: f"identified from {source}" for kk in ("b_c", "a_c", "d_c", "a_T", "filter",
                                                            "feed", "P_ref")}

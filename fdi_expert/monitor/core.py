@@ -45,7 +45,7 @@ import numpy as np
 
 from ..arrays import columns
 from ..channels import CHANNELS
-from ..core.values import MAX_TIME_S, MIN_STEP_S, numeric_column
+from ..core.values import MAX_TIME_S, MIN_STEP_S, error_mask, numeric_column
 from ..diagnosis import Diagnoser
 from ..errors import InputError
 from . import memories as M
@@ -57,7 +57,7 @@ from .context import Context
 from .result import Episode, MonitorResult
 from .settings import MonitorSettings
 from .stages import PERIOD_SAMPLES
-from .state import MonitorState, settings_identity
+from .state import CountState, MonitorState, settings_identity
 
 CHUNK_ROWS = 65536
 NOTES = St.NOTES
@@ -156,31 +156,47 @@ class Monitor:
         return self.ctx.calibration(period_s)
 
     # -- feeding -----------------------------------------------------------------------------
-    def update(self, time: Any, samples: Mapping[str, Any]) -> MonitorResult:
+    def update(self, time: Any, samples: Mapping[str, Any], *,
+               errors: Mapping[str, Any] | None = None) -> MonitorResult:
         """Feed the next sample(s): ``time`` a number or a sequence (seconds, increasing, after
-        the last time fed), ``samples`` channel -> value or sequence of the same length.
-        Returns the rows of these samples, decided. Threads feeding one monitor take turns."""
+        the last time fed), ``samples`` channel -> value or sequence of the same length;
+        ``errors`` channel -> bool (or bools, one per time) where the source reported an error
+        instead of a value (the J1939 decoder's mask): a sensor problem, reason
+        ``j1939_error``. Returns the rows of these samples, decided. Threads feeding one
+        monitor take turns."""
         with self._feed:
             t, data = self._check(time, samples)
-            self._state, res = self._process(self._state, t, data)
+            err = error_mask(errors, t.size) if errors else None
+            self._state, res = self._process(self._state, t, data, err, _unknown(samples))
             return res
 
     def run(self, time: Any, data: Mapping[str, Any], *,
+            errors: Mapping[str, Any] | None = None,
             progress: Callable[[int, int], None] | None = None,
             chunk_rows: int = CHUNK_ROWS) -> MonitorResult:
         """Diagnose a whole series from a fresh start (this monitor's own stream state is left
         as it was): the same rows as :meth:`update` fed the series in any chunks."""
         t, d = self._check(time, data, fresh=True)
+        err = error_mask(errors, t.size) if errors else {}
         st = self.new_state()
         n = t.size
         parts = []
         for a in range(0, max(n, 1), chunk_rows):
             st, part = self._process(st, t[a:a + chunk_rows],
-                                     {ch: v[a:a + chunk_rows] for ch, v in d.items()})
+                                     {ch: v[a:a + chunk_rows] for ch, v in d.items()},
+                                     {ch: v[a:a + chunk_rows] for ch, v in err.items()},
+                                     _unknown(data))
             parts.append(part)
             if progress:
                 progress(min(a + chunk_rows, n), n)
         return MonitorResult.concat(parts)
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """The counts behind the warnings, a copy: rows ``no_inputs``, ``outside``, ``warming``,
+        ``invalid:<channel>:<reason>``, ``units:<mistake>``, ``sensor:<id>`` and
+        ``condition:<id>`` (probable, 0.5 or more), and the like."""
+        return dict(self._state.counts.counts)
 
     def warnings(self, state: MonitorState | None = None) -> tuple[str, ...]:
         """What the monitor has seen that the engineer should know (counts so far)."""
@@ -262,17 +278,20 @@ class Monitor:
             if type(v) is not float and type(v) is not int and not isinstance(v, np.floating):
                 return None
             x = float(v)
-            data[str(ch)] = np.array([x if math.isfinite(x) else math.nan])
+            if math.isinf(x):
+                return None                    # the general path says where
+            data[str(ch)] = np.array([x])
         return np.array([t]), data
 
     # -- the pipeline ------------------------------------------------------------------------
-    def _process(self, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray]
+    def _process(self, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray],
+                 errors: dict[str, np.ndarray] | None = None, unknown: tuple[str, ...] = ()
                  ) -> tuple[MonitorState, MonitorResult]:
         if time.size == 0:
             return st, self._empty(st)
         # NaN is "unobserved" throughout: the stages run under this errstate
         with np.errstate(invalid="ignore", divide="ignore"):
-            return pipeline(self.ctx, st, time, data)
+            return pipeline(self.ctx, st, time, data, errors, unknown)
 
     def _empty(self, st: MonitorState) -> MonitorResult:
         dx = self.dx
@@ -286,7 +305,14 @@ class Monitor:
                              self.channels, (), (), St.warnings(self.ctx, st.counts))
 
 
-def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray]
+def _unknown(samples: Any) -> tuple[str, ...]:
+    """The names given that are not channels (warned of, then ignored)."""
+    return tuple(str(k) for k in samples if k not in CHANNELS) if isinstance(samples, Mapping) \
+        else ()
+
+
+def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray],
+             errors: dict[str, np.ndarray] | None = None, unknown: tuple[str, ...] = ()
              ) -> tuple[MonitorState, MonitorResult]:
     """Every stage over one chunk of rows, in order: the next state and the rows decided."""
     dx = ctx.dx
@@ -294,7 +320,7 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
     nan = np.full(n, np.nan)
     if not data:
         data = {"engine_speed": nan}
-    series, sen = S_.sensors(ctx, st.series, time, data)
+    series, sen = S_.sensors(ctx, st.series, time, data, errors)
     clock, clk = S_.clock(ctx, st.clock, time, sen.usable)
     usable = sen.usable
     E = columns([sen.est[ch] for ch in ctx.channels], n)
@@ -319,7 +345,7 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
     status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,
                                    split_end)
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
-    counts = St.counts(ctx, st.counts, time, sen, determinate, inf, live, clk.period)
+    counts = St.counts(ctx, st.counts, time, sen, determinate, inf, live, clk.period, unknown)
     new = MonitorState(clock=clock, series=series, lag=lag, transient=transient_st,
                        memory=memory, noise=noise_st, units=units_st, change=change_st,
                        status=status_st, counts=counts)
@@ -331,4 +357,6 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
         faults=dx.faults, sensor_faults=dx.sensor_faults, condition_faults=dx.condition_faults,
         top_fault=top, group=group, note=note, transient=transient, evidence=evidence,
         channels=ctx.channels, episodes=tuple(ended + open_ep), changes=tuple(changes),
-        warnings=St.warnings(ctx, counts))
+        warnings=St.warnings(ctx, counts), new_warnings=St.warnings(ctx, CountState(
+            {k: n for k, n in counts.counts.items() if k not in st.counts.counts},
+            counts.first_seen)) if counts.counts.keys() - st.counts.counts.keys() else ())

@@ -26,6 +26,7 @@ import json
 import os
 import sys
 import time as _time
+import warnings
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,11 +47,16 @@ RUN_VERSION = 1
 
 @dataclass(slots=True)
 class RunSummary:
+    """What a run decided: rows read, written and skipped (covered by the state), the episodes
+    that ended, the indeterminate rows (warming up after a start or a gap apart: those are
+    ``warming_rows``)."""
+
     rows_in: int = 0
     rows_out: int = 0
     rows_skipped: int = 0
     episodes: list[Episode] = field(default_factory=list)
     indeterminate_rows: int = 0
+    warming_rows: int = 0
 
 
 def load_run_state(path: str | Path, mon: Monitor
@@ -81,7 +87,9 @@ def load_run_state(path: str | Path, mon: Monitor
     if not isinstance(d.get("monitor"), dict):
         raise InputError(f"{p}: monitor: expected the monitor's state (an object), got "
                          f"{type(d.get('monitor')).__name__}")
-    mon.load_state(d["monitor"], source=str(p))
+    # the counts behind the warnings start again: a run's warnings (and --fail-on) are about
+    # the rows it decides, not those of the runs before it
+    mon.load_state({**d["monitor"], "counts": {}, "first_seen": {}}, source=str(p))
     return out, origin, digest
 
 
@@ -102,7 +110,7 @@ class MonitorRun:
 
     def __init__(self, mon: Monitor, *, writer: Any, state_path: str | None,
                  state_every_s: float = 10.0,
-                 on_result: Callable[[MonitorResult, np.ndarray | None], None] | None = None,
+                 on_result: Callable[[MonitorResult, Any], None] | None = None,
                  time_origin: str | None = None):
         self.mon = mon
         self.writer = writer
@@ -126,26 +134,32 @@ class MonitorRun:
             if not keep.any():
                 return None
         data = {ch: v[keep] for ch, v in series.channels.items()}
-        res = self.mon.update(t[keep], data)
-        text = series.time_text[keep] if series.time_text is not None else None
-        self.emit(res, text)
+        errors = {ch: m[keep] for ch, m in series.errors.items()}
+        res = self.mon.update(t[keep], data, errors=errors or None)
+        self.emit(res, series.results_time(keep))
         return res
 
-    def feed_rows(self, time: np.ndarray, data: Mapping[str, np.ndarray]) -> MonitorResult:
-        """Diagnose rows given as arrays (a CAN bus)."""
+    def feed_rows(self, time: np.ndarray, data: Mapping[str, np.ndarray],
+                  errors: Mapping[str, np.ndarray] | None = None) -> MonitorResult:
+        """Diagnose rows given as arrays (a CAN bus), with the source's error mask."""
         self.summary.rows_in += time.size
-        res = self.mon.update(time, data)
+        res = self.mon.update(time, data, errors=errors or None)
         self.emit(res, None)
         return res
 
-    def emit(self, res: MonitorResult, text: np.ndarray | None) -> None:
+    def emit(self, res: MonitorResult, text: Any) -> None:
+        """Write and count decided rows; ``text`` is their time column as the input gave it
+        (:meth:`Series.results_time`; None: the monitor's seconds)."""
         cols = res.columns()
         if text is not None:
             cols["time"] = text
         if self.writer is not None:
             self.writer.write(cols)
         self.summary.rows_out += len(res)
-        self.summary.indeterminate_rows += int(np.sum(res.status == "indeterminate"))
+        # a row warming up (the hold-off after a start or a gap) is a transient row
+        undecided = res.status == "indeterminate"
+        self.summary.indeterminate_rows += int(np.sum(undecided & ~res.transient))
+        self.summary.warming_rows += int(np.sum(undecided & res.transient))
         self.summary.episodes += [e for e in res.episodes if e.end is not None]
         if self.on_result:
             self.on_result(res, text)
@@ -168,6 +182,22 @@ class MonitorRun:
         open_ep = self.mon.open_episode()
         return self.summary.episodes + ([open_ep] if open_ep else [])
 
+    def kinds(self) -> set[str]:
+        """What the rows of this run showed, in the words of ``--fail-on``, decided on the
+        episodes and the monitor's counts: ``fault`` and ``anomaly`` episodes;
+        ``indeterminate`` rows (warming up after a start or a gap is not); ``sensor``: a
+        sensor problem probable (0.5 or more) or a channel invalid on a row; ``condition``:
+        changed operating conditions probable on a row."""
+        out = {e.kind for e in self.episodes()}
+        if self.summary.indeterminate_rows:
+            out.add("indeterminate")
+        for key, n in self.mon.counts.items():
+            if n and key.startswith(("sensor:", "invalid:")):
+                out.add("sensor")
+            if n and key.startswith("condition:"):
+                out.add("condition")
+        return out
+
 
 def describe_change(c: StatusChange, names: Mapping[str, str] | None = None,
                     origin: str | None = None) -> str:
@@ -185,6 +215,7 @@ def check_resumable(out: str | None, state: str | None) -> None:
 def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = None,
                 out: str | None = None, state: str | None = None, state_every_s: float = 10.0,
                 period_s: float | None = None, idle_exit_s: float | None = None,
+                source_address: int | None = None,
                 on_result: Callable[[MonitorRun, MonitorResult], None] | None = None,
                 progress: Callable[[int, bool], None] | None = None,
                 warn: Callable[[str], None] | None = None) -> MonitorRun:
@@ -210,6 +241,9 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
         With ``can``: the row period (default 1 s).
     idle_exit_s : float, optional
         With ``can``: end once the bus has been quiet this long (default: never).
+    source_address : int, optional
+        With ``can``: the source address of the engine's ECU (default: the first seen sending
+        a known PGN, kept for every PGN).
     on_result : callable, optional
         ``on_result(run, result)`` for every decided chunk (status changes, episodes, plots).
     progress : callable, optional
@@ -237,6 +271,11 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
         raise InputError(f"{state}: the state was saved by a run that wrote no results file "
                          f"(its rows went to standard output); {out} would miss them (start "
                          "without the state, or resume without --out)")
+    if resume and not out and out_bytes is not None:
+        raise InputError(f"{state}: the state covers the first {out_bytes:,} bytes of a results "
+                         "file (its run had --out); without --out the rows would go to standard "
+                         "output and that file could never be completed (resume with --out and "
+                         "that file, or start without the state)")
     out_was_new = bool(out and not Path(out).exists())
     # results: a whole file written through a rename; a resumable or live run appended
     from ..io.series import CsvAppender
@@ -270,7 +309,13 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
     ok = False
     try:
         if can:
-            feed_bus(run, can, period_s=period_s or 1.0, idle_exit_s=idle_exit_s)
+            feed_bus(run, can, period_s=period_s or 1.0, idle_exit_s=idle_exit_s,
+                     source_address=source_address, warn=warn)
+            if run.summary.rows_in == 0:       # a silent bus: nothing to write, not a file
+                raise InputError(f"{can}: no row: no frame of a J1939 parameter of the channel "
+                                 "table was heard" + (f" in {idle_exit_s:g} s (--idle-exit)"
+                                                      if idle_exit_s is not None else "")
+                                 + "; check the interface, the bitrate and the wiring")
         elif source == "-":
             feed_stdin(run, origin, warn=warn)
         else:
@@ -394,7 +439,8 @@ def feed_stdin(run: MonitorRun, origin: str | None, *, warn: Callable[[str], Non
 
 
 def feed_bus(run: MonitorRun, can: str, *, period_s: float = 1.0,
-             idle_exit_s: float | None = None) -> None:
+             idle_exit_s: float | None = None, source_address: int | None = None,
+             warn: Callable[[str], None] | None = None) -> None:
     """Feed ``run`` rows decoded from a live J1939 bus (listen-only) until interrupted, the bus
     closes or it has been quiet ``idle_exit_s`` seconds.
 
@@ -408,10 +454,26 @@ def feed_bus(run: MonitorRun, can: str, *, period_s: float = 1.0,
         The row period.
     idle_exit_s : float, optional
         The quiet time that ends the run (default: never).
+    source_address : int, optional
+        The source address of the engine's ECU (default: the first seen, for every PGN).
+    warn : callable, optional
+        Gets the decoder's warnings (another source address), one line each, at once.
     """
-    from ..io.j1939 import CHANNEL_IDS, iter_bus
-    for t, row in iter_bus(can, period_s=period_s, idle_exit_s=idle_exit_s):
-        run.feed_rows(np.array([t]), {ch: np.array([row.get(ch, np.nan)]) for ch in CHANNEL_IDS})
+    warn = warn or _to_stderr
+    from ..io.j1939 import CHANNEL_IDS, ERROR_STATUS, iter_bus
+    with warnings.catch_warnings(record=True) as caught:    # the decoder's, one line each
+        warnings.simplefilter("always")
+        told = 0
+        for t, values, status in iter_bus(can, period_s=period_s, idle_exit_s=idle_exit_s,
+                                          source_address=source_address):
+            for w in caught[told:]:
+                warn(f"{can}: {w.message}")
+            told = len(caught)
+            run.feed_rows(np.array([t]), {ch: np.array([values[ch]]) for ch in CHANNEL_IDS},
+                          {ch: np.array([True]) for ch, st in status.items()
+                           if st == ERROR_STATUS})
+        for w in caught[told:]:
+            warn(f"{can}: {w.message}")
 
 
 __all__ = ["MonitorRun", "RunSummary", "check_resumable", "describe_change", "feed_bus",

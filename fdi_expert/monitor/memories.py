@@ -68,7 +68,7 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
         u = upd[a:b, None] & np.isfinite(z[a:b])
         zz = z[a:b]
         fs = fast_scale[a:b]
-        yf, kf = _ewma_frozen(y[0], k[0], zz, u, lam_f)
+        yf, kf = ewma_frozen(y[0], k[0], zz, u, lam_f)
         # the fast memory's normalised reading, and how long it has been normal
         xf, sf_f, q2_f, vf = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b], fs)
         nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over its whole healthy spread
@@ -189,7 +189,7 @@ def evidence(ctx: Context, mem: Readings, period: np.ndarray, usable: np.ndarray
     return best * (ctx.dx.kb.membership["threshold_z"] / ctx.settings.alarm_sigma)
 
 
-def _ewma_frozen(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, lam: float
+def ewma_frozen(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, lam: float
                  ) -> tuple[np.ndarray, np.ndarray]:
     """EWMA down the rows of z (m, C) from y0 (C,), updated only where ``u`` (m, C); frozen
     rows carry the last value. Returns (y, k) at every row, k the updates since the start."""
@@ -251,7 +251,7 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
     normal for ``reset_s`` while the slow one still alarms (called under the pipeline's
     errstate: NaN readings are expected)."""
     m, C = z.shape
-    y, k = _ewma_frozen(y0, k0, z, u, lam)
+    y, k = ewma_frozen(y0, k0, z, u, lam)
     # which channels could restart at all in this stretch (one vectorised test first: most
     # stretches have none, and only those channels are walked row by row)
     val = y / (1.0 - (1.0 - lam) ** k) / cal.scale(np.maximum(k, 1), sigma, slow_d,
@@ -276,7 +276,7 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
             y_new = lam * x_fast[j, c]
             y[j, c], k[j, c] = y_new, 1
             if j + 1 < m:
-                yy, kk = _ewma_frozen(np.array([y_new]), np.array([1]), z[j + 1:, c:c + 1],
+                yy, kk = ewma_frozen(np.array([y_new]), np.array([1]), z[j + 1:, c:c + 1],
                                       u[j + 1:, c:c + 1], lam)
                 y[j + 1:, c], k[j + 1:, c] = yy[:, 0], kk[:, 0]
             start = j + 1

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..arrays import nan0
 from .context import Context
-from .memories import _ewma_frozen
+from .memories import ewma_frozen
 from .state import NoiseState
 
 SQRT_PI_12 = math.sqrt(math.pi / 12.0)     # s = E|second difference| sqrt(pi / 12), white
@@ -85,7 +85,7 @@ def noise(ctx: Context, st: NoiseState, R: np.ndarray, upd: np.ndarray, time: np
     lim = CLIP * np.sqrt(6.0) * np.maximum(ctx.prior_noise, ctx.hf_noise)
     d = np.minimum(np.where(ok, d, 0.0), lim[None, :])
     lam = 1.0 - math.exp(-float(period[0] if period.size else 1.0) / S.noise_memory_s)
-    y, k = _ewma_frozen(np.array(st.y, dtype=float) if len(st.y) == C else np.zeros(C),
+    y, k = ewma_frozen(np.array(st.y, dtype=float) if len(st.y) == C else np.zeros(C),
                         np.array(st.k, dtype=np.int64) if len(st.k) == C
                         else np.zeros(C, np.int64), d, ok, lam)
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -22,7 +22,7 @@ from ..arrays import columns, nan0, prepend
 from ..channels import CHANNEL_INDEX, CHANNELS, ESTIMATED, TEMPERATURES
 from ..filters import recursion
 from ..units import channels_of, units_mistakes
-from ..validation import CODE, J1939_CODES, SeriesMemory, series_codes
+from ..validation import CODE, SOURCE_CODES, SeriesMemory, mark_source_errors, series_codes
 from .context import Context
 from .state import ClockState, LagState, TransientState, UnitsState
 
@@ -69,13 +69,19 @@ class Residuals(NamedTuple):
 
 
 def sensors(ctx: Context, series: dict[str, SeriesMemory], time: np.ndarray,
-            data: dict[str, np.ndarray]) -> tuple[dict[str, SeriesMemory], Sensors]:
+            data: dict[str, np.ndarray], errors: dict[str, np.ndarray] | None = None
+            ) -> tuple[dict[str, SeriesMemory], Sensors]:
     """Sensor validation as for snapshots, plus the series checks (frozen, spike) with their
-    memory; a row is usable when speed and rack are valid and the point is inside the
-    identified range."""
+    memory, and the source's errors (``errors``: channel -> bool (n,), no value there); a row
+    is usable when speed and rack are valid and the point is inside the identified range."""
     dx = ctx.dx
+    if errors:
+        data = {**data, **{ch: np.where(m, np.nan, data.get(ch, np.nan))
+                           for ch, m in errors.items()}}
     v = dx.validate(data, units=False)          # units: against the lagged estimates, below
     codes = v.codes.copy()
+    if errors:
+        mark_source_errors(codes, errors)
     est = dict(v.prediction.values)
     usable0 = v.inside
     raw = {ch: a for ch, a in data.items() if ch in CHANNELS}
@@ -209,7 +215,7 @@ def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndar
         for ch in channels_of(int(code), temps):
             if ch in views:
                 col = views[ch]
-                col[hit & ~np.isin(col, J1939_CODES)] = CODE["units"]
+                col[hit & ~np.isin(col, SOURCE_CODES)] = CODE["units"]
     new = UnitsState(int(carried[-1]), float(carried_shift[-1])) if found.size else st
     if not found.any():
         return new, sen
