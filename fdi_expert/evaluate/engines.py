@@ -2,9 +2,11 @@
 
 A *truth* is an engine that makes data: ``reference`` (the shipped model's own equations),
 ``unseen`` (the same equations with seeded changes of its constants), ``physics-a`` and
-``physics-b`` (engines of other physics, :mod:`.physics`), or a model file. Each gives
-measurements for a profile of speed and rack, with faults (the paper's variations), operating
-conditions (engine-room air, sea water: the intake air) and sensor noise and lag.
+``physics-b`` (engines of other physics, :mod:`.physics`), ``unseen-physics`` (an engine of
+other physics drawn per seed), or a model file. Each gives measurements for a profile of speed
+and rack, with faults (the paper's variations), operating conditions (engine-room air, sea
+water: the intake air) and sensor noise and lag; the engines of other physics also with the
+wander of their temperatures (:mod:`.fluctuation`) unless the campaign turns it off.
 """
 
 from __future__ import annotations
@@ -21,7 +23,17 @@ from ..model import EngineModel, load_engine
 from ..model.equations import paper_from_reduced, reduced_from_paper
 from ..model.faults import faults_variation
 from ..model.simulate import add_sensor_noise, first_order_lag, propeller_rack
-from .physics import ENGINES, Conditions, PhysicsEngine, faults_of
+from .physics import (
+    ENGINES,
+    Conditions,
+    PhysicsEngine,
+    at_standstill,
+    faults_of,
+    still_reads_zero,
+    unseen_physics,
+    with_wander,
+    without_wander,
+)
 
 FaultLoad = Sequence[tuple[FaultSpec, Any]]
 """(fault, severity) pairs; a severity is a fraction, a scalar or an array over time. Any kind of
@@ -37,8 +49,10 @@ class Truth(Protocol):
 
     def measure(self, *, time: np.ndarray, speed: np.ndarray, rack: np.ndarray,
                 faults: FaultLoad, conditions: Conditions, rng: np.random.Generator,
-                noise: bool = True, lag: bool = True, fleet: bool = False
-                ) -> dict[str, np.ndarray]: ...
+                noise: bool = True, lag: bool = True, fleet: bool = False,
+                independent: bool = False) -> dict[str, np.ndarray]:
+        """Readings for a profile; ``independent``: the rows are snapshots far apart in time
+        (stationary draws of anything that wanders), not a series."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,7 +61,9 @@ class ModelTruth:
 
     Its charge air follows the conditions as the physics engines' does, roughly: the
     intercooler passes 88 % of a sea-water change and 17 % of an engine-room one to the
-    intake air; its boost is the constant of the model.
+    intake air; its boost is the constant of the model. Its temperatures do not wander (white
+    sensor noise only): the figures on these engines are the optimistic ones. At 0 rpm it has
+    the values of :func:`~.physics.at_standstill`.
     """
 
     model: EngineModel
@@ -58,8 +74,8 @@ class ModelTruth:
 
     def measure(self, *, time: np.ndarray, speed: np.ndarray, rack: np.ndarray,
                 faults: FaultLoad, conditions: Conditions, rng: np.random.Generator,
-                noise: bool = True, lag: bool = True, fleet: bool = False
-                ) -> dict[str, np.ndarray]:
+                noise: bool = True, lag: bool = True, fleet: bool = False,
+                independent: bool = False) -> dict[str, np.ndarray]:
         c = self.model.constants
         load = list(faults)
         v = faults_variation([f for f in load if CATALOGUE[f[0].fault].variation is not None],
@@ -70,12 +86,15 @@ class ModelTruth:
         T_a = np.broadcast_to(T_a, speed.shape)
         ca = {"charge_air_pressure": np.full(speed.shape, c.p_a / 1e5 - P_AMBIENT_BAR),
               "charge_air_temp": T_a}
-        est = self.model.estimate(engine_speed=speed, rack_position=rack, variation=v,
-                                  charge_air=ca)
+        stopped = np.asarray(speed, dtype=float) <= 0.0
+        idle = self.model.file.operating_range.idle_speed
+        est = self.model.estimate(engine_speed=np.where(stopped, idle, speed),
+                                  rack_position=rack, variation=v, charge_air=ca)
         out = {"engine_speed": speed.copy(), "rack_position": rack.copy(),
                **{ch: np.asarray(est[ch], dtype=float).copy() for ch in ESTIMATED}}
         for ch, m in readings.items():
             out[ch] = out[ch] * np.asarray(m, dtype=float)
+        out = at_standstill(out, stopped, room_C=conditions.room_C)
         dt = float(np.median(np.diff(time))) if time.size > 1 else 1.0
         if lag:
             for ch in TEMPERATURES:
@@ -83,11 +102,14 @@ class ModelTruth:
                                           dt_s=dt)
         if noise:
             add_sensor_noise(self.model, out, rng, probe_bias=not fleet)
-        out["charge_air_pressure"] = ca["charge_air_pressure"] + (
+        stop = at_standstill({"charge_air_pressure": ca["charge_air_pressure"],
+                              "charge_air_temp": np.asarray(T_a, dtype=float)}, stopped,
+                             room_C=conditions.room_C)
+        out["charge_air_pressure"] = stop["charge_air_pressure"] + (
             rng.normal(0.0, 0.01, speed.size) if noise else 0.0)
-        out["charge_air_temp"] = np.asarray(T_a, dtype=float) + (
+        out["charge_air_temp"] = stop["charge_air_temp"] + (
             rng.normal(0.0, 0.5, speed.size) if noise else 0.0)
-        return out
+        return still_reads_zero(out, np.asarray(speed, dtype=float))
 
 
 @dataclass(frozen=True, slots=True)
@@ -105,10 +127,11 @@ class PhysicsTruth:
 
     def measure(self, *, time: np.ndarray, speed: np.ndarray, rack: np.ndarray,
                 faults: FaultLoad, conditions: Conditions, rng: np.random.Generator,
-                noise: bool = True, lag: bool = True, fleet: bool = False
-                ) -> dict[str, np.ndarray]:
+                noise: bool = True, lag: bool = True, fleet: bool = False,
+                independent: bool = False) -> dict[str, np.ndarray]:
         return self.engine.measure(time=time, speed=speed, rack=rack, conditions=conditions,
-                                   faults=faults_of(faults), rng=rng, noise=noise, lag=lag)
+                                   faults=faults_of(faults), rng=rng, noise=noise, lag=lag,
+                                   independent=independent)
 
 
 def unseen_engine(model: EngineModel, *, seed: int) -> EngineModel:
@@ -130,15 +153,21 @@ def unseen_engine(model: EngineModel, *, seed: int) -> EngineModel:
     return EngineModel(replace(model.file, constants=c2, name=f"unseen-{seed}"))
 
 
-def truth_engine(name: str, reference: EngineModel, *, seed: int) -> Truth:
-    """The truth of a campaign by name (or a model file path)."""
+def truth_engine(name: str, reference: EngineModel, *, seed: int,
+                 fluctuation: bool = True) -> Truth:
+    """The truth of a campaign by name (or a model file path) at ``seed``: ``unseen`` and
+    ``unseen-physics`` are another engine at each seed; the engines of other physics get the
+    wander of their temperatures (its std drawn with the seed) unless ``fluctuation`` is
+    False."""
     if name == "reference":
         return ModelTruth(reference, "reference")
     if name == "unseen":
         m = unseen_engine(reference, seed=seed + 1000)
         return ModelTruth(m, m.file.name)
-    if name in ENGINES:
-        return PhysicsTruth(ENGINES[name])
+    if name in ENGINES or name == "unseen-physics":
+        eng = unseen_physics(seed) if name == "unseen-physics" else ENGINES[name]
+        eng = with_wander(eng, seed) if fluctuation else without_wander(eng)
+        return PhysicsTruth(eng)
     m = load_engine(name)
     return ModelTruth(m, m.file.name)
 

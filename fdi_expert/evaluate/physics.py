@@ -26,7 +26,15 @@ engines have laws of their own (docs/engines.md gives them with their reasons):
   pressure), a filter with a laminar and a quadratic (Darcy-Forchheimer) term, an overflow
   valve with a spring and an orifice term (the paper's eq. 11-13 are Fanning pipes);
 * **sensors**: thermocouples with a time constant each (not one), a power sensor, charge-air
-  sensors with their own noise and lag.
+  sensors with their own noise and lag;
+* **the temperatures wander** as real ones do at sea (:mod:`.fluctuation`: coloured, part shared
+  by all eight, part each cylinder's own), on every series and snapshot the engine measures;
+* **standstill**: at 0 rpm there is no fuel, no air, no power and no fuel pressure, and the gas
+  at the probes is at the engine-room temperature (the thermocouples cool through their lags).
+
+``unseen-physics`` is a family of such engines: :func:`unseen_physics` draws every constant
+from :data:`UNSEEN_RANGES` (spanning and exceeding physics-a and physics-b) per seed, so each
+seed is an engine nobody tuned on.
 
 Faults are the paper's parameter variations (eq. 15-22) applied to these engines' own
 quantities, as the fault catalogue (:mod:`fdi_expert.faults`) says for each kind: F1 one
@@ -38,7 +46,7 @@ A power-sensor drop (``P``, a symptom no fault explains) can be added too.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -46,6 +54,7 @@ import numpy as np
 from ..channels import CHARGE_AIR, ESTIMATED, EXHAUST, P_AMBIENT_BAR, PAPER_SENSORS, TEMPERATURES
 from ..faults import CATALOGUE, Catalogue, FaultSpec, apply
 from ..model.simulate import first_order_lag
+from .fluctuation import Wander, wander_draws, wander_series
 
 R_AIR = 287.05
 CP_GAS = 1180.0
@@ -98,6 +107,7 @@ class PhysicsParams:
         "charge_air_pressure": 0.01, "charge_air_temp": 0.5})
     power_noise_rel: float = 0.005
     charge_air_tau: float = 3.0
+    wander: Wander | None = None          # the temperatures' wander (None: white noise only)
 
 
 PHYSICS_A = PhysicsParams(name="physics-a")
@@ -167,9 +177,10 @@ class PhysicsEngine:
                     faults: Faults = Faults()) -> dict[str, np.ndarray]:
         """Noise-free, lag-free values of every channel (edge units), shape (n,)."""
         p = self.p
-        n = np.asarray(speed, dtype=float)
+        n_in = np.asarray(speed, dtype=float)
         x = np.asarray(rack, dtype=float)
-        n, x = np.broadcast_arrays(n, x)
+        n_in, x = np.broadcast_arrays(n_in, x)
+        n = np.maximum(n_in, 100.0)                # standstill rows are overwritten below
         f = faults
         LHV = p.LHV * np.asarray(f.LHV, dtype=float)
         rho = p.rho * np.asarray(f.rho, dtype=float)
@@ -237,11 +248,12 @@ class PhysicsEngine:
         out["fuel_filter_inlet_pressure"] = P_efc / 1e5
         out["charge_air_pressure"] = boost
         out["charge_air_temp"] = T_a - 273.15
-        out["engine_speed"] = n.astype(float)
+        out["engine_speed"] = n_in.astype(float)
         out["rack_position"] = x.astype(float)
         for ch, m in (f.readings or {}).items():
             out[ch] = out[ch] * np.asarray(m, dtype=float)
-        return {k: np.asarray(v, dtype=float) for k, v in out.items()}
+        out = {k: np.asarray(v, dtype=float) for k, v in out.items()}
+        return at_standstill(out, n_in <= 0.0, room_C=conditions.room_C)
 
     def _rated_fuel(self) -> float:
         p = self.p
@@ -266,12 +278,20 @@ class PhysicsEngine:
     def measure(self, *, time: np.ndarray, speed: np.ndarray, rack: np.ndarray,
                 conditions: Conditions = Conditions(), faults: Faults = Faults(),
                 rng: np.random.Generator, noise: bool = True, lag: bool = True,
-                ) -> dict[str, np.ndarray]:
-        """What the sensors read (edge units): the true values through the probes' lags and the
-        sensors' noise. The thermocouples' offsets are the engine's own (fixed, in the true
-        values), the same in every run, as on a real engine."""
+                independent: bool = False) -> dict[str, np.ndarray]:
+        """What the sensors read (edge units): the true values, the temperatures' wander (when
+        the engine has one; a series, or with ``independent`` one stationary draw per row),
+        the probes' lags and the sensors' noise. ``noise=False`` leaves out the wander and the
+        noise. The thermocouples' offsets are the engine's own (fixed, in the true values), the
+        same in every run, as on a real engine."""
         true = self.true_values(speed, rack, conditions=conditions, faults=faults)
         out = {ch: true[ch].copy() for ch in PAPER_SENSORS + CHARGE_AIR}
+        if noise and self.p.wander is not None:
+            w = (wander_draws(time.size, self.p.wander, rng) if independent
+                 else wander_series(time, self.p.wander, rng))
+            running = np.asarray(true["engine_speed"]) > 0.0
+            for k, ch in enumerate(TEMPERATURES):
+                out[ch] = out[ch] + np.where(running, w[:, k], 0.0)
         dt = float(np.median(np.diff(time))) if time.size > 1 else 1.0
         if lag:
             for k, ch in enumerate(TEMPERATURES):
@@ -285,10 +305,144 @@ class PhysicsEngine:
                 if ch == "engine_power":
                     sd = sd + self.p.power_noise_rel * np.abs(out[ch])
                 out[ch] = out[ch] + sd * rng.normal(0.0, 1.0, N)
-        return out
+        return still_reads_zero(out, true["engine_speed"])
+
+
+def still_reads_zero(out: dict[str, np.ndarray], speed: np.ndarray) -> dict[str, np.ndarray]:
+    """At standstill the speed pickup and the rack read 0 (no noise: the same draws are taken,
+    so the rows around a stop see the noise they would without it)."""
+    stop = np.asarray(speed) <= 0.0
+    if stop.any():
+        for ch in ("engine_speed", "rack_position"):
+            out[ch] = np.where(stop, 0.0, out[ch])
+    return out
+
+
+def at_standstill(values: dict[str, np.ndarray], stopped: Any, *, room_C: Any
+                  ) -> dict[str, np.ndarray]:
+    """The values of an engine at 0 rpm where ``stopped``: no power, no fuel pressure (the lift
+    pump is engine-driven), no boost, the gas at the probes and the charge air at the
+    engine-room temperature; speed and rack as given."""
+    stop = np.asarray(stopped, dtype=bool)
+    if not stop.any():
+        return values
+    room = np.broadcast_to(np.asarray(room_C, dtype=float), stop.shape)
+    out = dict(values)
+    for ch in ("engine_power", "fuel_filter_inlet_pressure", "pump_inlet_pressure",
+               "charge_air_pressure"):
+        if ch in out:
+            out[ch] = np.where(stop, 0.0, out[ch])
+    for ch in (*TEMPERATURES, "charge_air_temp"):
+        if ch in out:
+            out[ch] = np.where(stop, room, out[ch])
+    return out
 
 
 ENGINES = {"physics-a": PhysicsEngine(PHYSICS_A), "physics-b": PhysicsEngine(PHYSICS_B)}
 
+UNSEEN_RANGES: dict[str, tuple[float, float]] = {
+    "LHV": (42.3e6, 43.2e6), "rho": (815.0, 860.0), "mu": (2.2e-3, 3.6e-3),
+    "q_max": (0.245e-3, 0.30e-3), "x0": (3.0, 10.0), "x_s": (32.0, 52.0),
+    "pump_loss": (0.02, 0.09), "spread": (-0.03, 0.03),
+    "boost_rated": (1.25, 1.6), "boost_k": (0.75, 1.1), "boost_j": (0.1, 0.45),
+    "boost_cap": (1.45, 1.75), "compressor_eff": (0.68, 0.78), "cooler_eff": (0.78, 0.92),
+    "coolant_approach": (6.0, 13.0),
+    "eta_v0": (0.87, 0.95), "eta_va": (0.04, 0.11), "eta_vn": (1200.0, 1600.0),
+    "eta_0": (0.44, 0.48), "lambda_c": (4.0, 7.0), "eta_speed": (0.01, 0.04),
+    "fmep_a": (0.45e5, 0.7e5), "fmep_b": (0.3e5, 0.6e5), "fmep_c": (0.03e5, 0.1e5),
+    "aux_kW": (3.0, 8.0), "heat_loss_a": (0.10, 0.15), "heat_loss_b": (0.04, 0.24),
+    "probe_offset_cyl": (-10.0, 10.0), "probe_offset_turbine": (-4.0, 4.0),
+    "turbine_loss_a": (6.0, 14.0), "turbine_loss_b": (8.0, 17.0), "tau": (7.0, 22.0),
+    "pump_disp": (5.8e-6, 7.6e-6), "slip": (5e-14, 1.8e-13), "filter_lam": (1.0e10, 5.5e10),
+    "filter_quad": (6e8, 3.2e9), "valve_open": (0.8e5, 1.15e5), "valve_k": (3e8, 8e8),
+    "valve_orifice": (5e9, 1.1e10), "charge_air_tau": (2.0, 5.0), "wander_K": (1.6, 1.9)}
+"""The ranges (uniform) of the constants of an ``unseen-physics`` engine, each spanning and
+exceeding physics-a's and physics-b's (SI, or as named in :class:`PhysicsParams`; ``spread``
+and the probe offsets per cylinder, ``tau`` per probe; ``wander_K`` the temperatures' wander,
+:class:`~.fluctuation.Wander`). docs/engines.md gives them as a table."""
+
+UNSEEN_LIMITS = {"rated_rack": (70.0, 97.0), "rated_lambda": (22.0, 40.0),
+                 "rated_exhaust_C": (420.0, 680.0), "filter_dp_bar": (0.05, 0.35),
+                 "pump_inlet_bar": (0.9, 2.2)}
+"""What a drawn engine must be to be kept (else the next draw of the same seed): its
+propeller-law rack at rated speed (%), its air/fuel ratio and mean exhaust temperature there,
+its clean filter differential pressure and pump inlet pressure (bar) at rated: an engine that
+could be on a ship."""
+
+
+def _draw_unseen(rng: np.random.Generator, name: str) -> PhysicsParams:
+    R = UNSEEN_RANGES
+
+    def u(key: str, size: int | None = None) -> Any:
+        lo, hi = R[key]
+        return rng.uniform(lo, hi) if size is None else tuple(rng.uniform(lo, hi, size))
+
+    cap = max(u("boost_cap"), 0.0)
+    rated = u("boost_rated")
+    return PhysicsParams(
+        name=name, LHV=u("LHV"), rho=u("rho"), mu=u("mu"), q_max=u("q_max"), x0=u("x0"),
+        x_s=u("x_s"), pump_loss=u("pump_loss"), spread=u("spread", 6), boost_rated=rated,
+        boost_k=u("boost_k"), boost_j=u("boost_j"), boost_cap=max(cap, rated + 0.05),
+        compressor_eff=u("compressor_eff"), cooler_eff=u("cooler_eff"),
+        coolant_approach=u("coolant_approach"),
+        eta_v=(u("eta_v0"), u("eta_va"), u("eta_vn")), eta_0=u("eta_0"),
+        lambda_c=u("lambda_c"), eta_speed=u("eta_speed"),
+        fmep=(u("fmep_a"), u("fmep_b"), u("fmep_c")), aux_kW=u("aux_kW"),
+        heat_loss=(u("heat_loss_a"), u("heat_loss_b")),
+        probe_offset=u("probe_offset_cyl", 6) + u("probe_offset_turbine", 2),
+        turbine_loss=(u("turbine_loss_a"), u("turbine_loss_b")), tau=u("tau", 8),
+        pump_disp=u("pump_disp"), slip=u("slip"), filter_lam=u("filter_lam"),
+        filter_quad=u("filter_quad"), valve_open=u("valve_open"), valve_k=u("valve_k"),
+        valve_orifice=u("valve_orifice"), charge_air_tau=u("charge_air_tau"),
+        wander=Wander(u("wander_K")))
+
+
+def plausible(engine: PhysicsEngine) -> dict[str, float]:
+    """The figures :data:`UNSEEN_LIMITS` bounds, at rated speed on the propeller law."""
+    p = engine.p
+    x = float(engine.propeller_rack([p.rated_speed])[0])
+    v = engine.true_values(np.array([p.rated_speed]), np.array([x]))
+    m_f = engine._rated_fuel()
+    exhaust = float(np.mean([v[ch][0] for ch in EXHAUST]))
+    filt = float(v["fuel_filter_inlet_pressure"][0] - v["pump_inlet_pressure"][0])
+    e0, ea, n0 = p.eta_v
+    p_abs = (float(v["charge_air_pressure"][0]) + P_AMBIENT_BAR) * 1e5
+    T_a = float(v["charge_air_temp"][0]) + 273.15
+    m_air = (e0 - ea * ((p.rated_speed - n0) / 600.0) ** 2) * p.V_total * p_abs \
+        / (R_AIR * T_a) * p.rated_speed / 120.0
+    return {"rated_rack": x, "rated_lambda": m_air / m_f, "rated_exhaust_C": exhaust,
+            "filter_dp_bar": filt, "pump_inlet_bar": float(v["pump_inlet_pressure"][0])}
+
+
+def unseen_physics(seed: int, *, name: str = "unseen-physics") -> PhysicsEngine:
+    """An engine of other physics nobody tuned on: every constant drawn from
+    :data:`UNSEEN_RANGES` with ``seed``, redrawn (same seed, next draw) until it is plausible
+    (:data:`UNSEEN_LIMITS`)."""
+    rng = np.random.default_rng([seed, 0x5EED])
+    for _ in range(1000):
+        eng = PhysicsEngine(_draw_unseen(rng, f"{name}-{seed}"))
+        fig = plausible(eng)
+        if all(lo <= fig[k] <= hi for k, (lo, hi) in UNSEEN_LIMITS.items()):
+            return eng
+    raise RuntimeError(f"no plausible unseen-physics engine for seed {seed}")   # pragma: no cover
+
+
+def with_wander(engine: PhysicsEngine, seed: int) -> PhysicsEngine:
+    """physics-a or physics-b with a wander of its temperatures, its std drawn in
+    ``UNSEEN_RANGES["wander_K"]`` with ``seed`` (each seed an engine of its own std)."""
+    if engine.p.wander is not None:
+        return engine
+    lo, hi = UNSEEN_RANGES["wander_K"]
+    std = float(np.random.default_rng([seed, 0x3A7D]).uniform(lo, hi))
+    return PhysicsEngine(replace(engine.p, wander=Wander(std)))
+
+
+def without_wander(engine: PhysicsEngine) -> PhysicsEngine:
+    """The same engine with white sensor noise only."""
+    return engine if engine.p.wander is None else PhysicsEngine(replace(engine.p, wander=None))
+
+
 __all__ = ["ENGINES", "Conditions", "Faults", "PHYSICS_A", "PHYSICS_B", "PhysicsEngine",
-           "PhysicsParams", "faults_of", "ESTIMATED"]
+           "PhysicsParams", "UNSEEN_LIMITS", "UNSEEN_RANGES", "at_standstill", "faults_of",
+           "plausible", "still_reads_zero", "unseen_physics", "with_wander", "without_wander",
+           "ESTIMATED"]

@@ -1,0 +1,90 @@
+"""The wander of the exhaust temperatures on the campaign's engines of other physics, measured
+as the facts of a ship's main engine were (docs/engines.md, "The temperatures wander"): seven
+months of 30-s samples, a centred 2 h mean removed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fdi_expert.channels import TEMPERATURES
+from fdi_expert.evaluate.fluctuation import (
+    Wander,
+    acf,
+    detrended_statistics,
+    wander_draws,
+    wander_series,
+)
+from fdi_expert.evaluate.physics import ENGINES, Conditions, unseen_physics, with_wander
+
+# the facts, with the tolerance each is checked to (seven months of one simulated engine: the
+# sampling error of a 10-min acf is about 0.01, of a 1-h means' std about 3 %)
+FACTS = {"acf_30s": (0.98, 0.02), "acf_120s": (0.83, 0.04), "acf_300s": (0.51, 0.05),
+         "acf_600s": (0.16, 0.05), "acf_1200s": (0.0, 0.06)}
+
+
+@pytest.fixture(scope="module")
+def seven_months():
+    t = np.arange(0.0, 210 * 86400.0, 30.0)
+    return wander_series(t, Wander(1.75), np.random.default_rng(19))
+
+
+def test_the_wander_has_the_statistics_of_a_ships_main_engine(seven_months):
+    for k in range(6):                                   # every cylinder
+        s = detrended_statistics(seven_months[:, k], dt_s=30.0)
+        assert 1.6 <= s["std"] <= 1.9, (k, s)            # the facts' 1.6-1.9 K
+        for key, (want, tol) in FACTS.items():
+            assert abs(s[key] - want) <= tol, (k, key, s[key])
+        assert abs(s["means_600s"] - 1.5) <= 0.15, (k, s)   # 10-min means vary by 1.5 K
+        assert abs(s["means_3600s"] - 0.6) <= 0.1, (k, s)   # 1-h means by 0.6 K
+
+
+def test_sixty_percent_of_the_variance_is_shared_and_each_turbine_follows_its_bank(seven_months):
+    c = np.corrcoef(seven_months.T)
+    cyl = c[:6, :6][~np.eye(6, dtype=bool)]
+    assert np.all(np.abs(cyl - 0.6) <= 0.03), cyl        # cylinders share 60 %
+    # a turbine inlet: the shared part and the mean of its bank's own parts
+    own = np.sqrt(0.4 / 3 / (0.6 + 0.4 / 3))
+    assert abs(c[6, 0] - (0.6 + 0.4 / 3) / np.sqrt(0.6 + 0.4 / 3)) <= 0.03
+    assert abs(c[6, 3] - 0.6 / np.sqrt(0.6 + 0.4 / 3)) <= 0.03
+    assert own > 0
+
+
+def test_stationary_from_the_first_sample_at_any_sampling_period():
+    w = Wander(1.75)
+    for dt in (1.0, 60.0, 600.0):
+        first = np.array([wander_series(np.arange(3) * dt, w, np.random.default_rng(i))[0, 0]
+                          for i in range(3000)])
+        assert abs(first.std() / w.raw_std_K - 1.0) <= 0.05, dt
+    # one series sampled at 1 Hz and at 600 s: the same correlation at 600 s (exact
+    # discretisation, not a finite-difference step)
+    x = wander_series(np.arange(0.0, 3e6, 600.0), w, np.random.default_rng(3))[:, 0]
+    r = np.corrcoef(x[:-1], x[1:])[0, 1]
+    assert abs(r - float(acf(600.0))) <= 0.02
+    # snapshots: independent stationary draws
+    d = wander_draws(20000, w, np.random.default_rng(4))
+    assert abs(d[:, 0].std() / w.raw_std_K - 1.0) <= 0.03
+    assert abs(np.corrcoef(d[:-1, 0], d[1:, 0])[0, 1]) <= 0.03
+
+
+def test_the_engines_of_other_physics_wander_in_every_run():
+    eng = with_wander(ENGINES["physics-a"], 3)
+    assert eng.p.wander is not None and 1.6 <= eng.p.wander.std_K <= 1.9
+    assert with_wander(ENGINES["physics-a"], 11).p.wander.std_K != eng.p.wander.std_K
+    u = unseen_physics(27)
+    assert u.p.wander is not None and 1.6 <= u.p.wander.std_K <= 1.9
+    t = np.arange(20000.0)
+    speed, rack = np.full(t.size, 1500.0), np.full(t.size, 60.0)
+    kw = {"time": t, "speed": speed, "rack": rack, "conditions": Conditions()}
+    calm = ENGINES["physics-a"].measure(rng=np.random.default_rng(1), **kw)
+    wild = eng.measure(rng=np.random.default_rng(1), **kw)
+    ch = TEMPERATURES[0]
+    assert np.std(calm[ch][1000:]) < 1.8 < np.std(wild[ch][1000:])
+    # slow: one-minute means keep most of it, white noise averages away
+    m = wild[ch][:19980].reshape(-1, 60).mean(axis=1)
+    assert np.std(m) > 1.5
+    # independent snapshots draw it once per row; noise=False leaves it out
+    snap = eng.measure(rng=np.random.default_rng(2), independent=True, lag=False, **kw)
+    assert abs(np.corrcoef(snap[ch][:-1], snap[ch][1:])[0, 1]) < 0.05
+    clean = eng.measure(rng=np.random.default_rng(2), noise=False, **kw)
+    assert np.ptp(clean[ch][100:]) < 1e-9
