@@ -801,13 +801,16 @@ def _cmd_j1939(a: Any) -> int:
 
 
 def _cmd_evaluate(a: Any) -> int:
-    from .evaluate import format_report, load_campaign, run_campaign
+    from .evaluate import calibration_note, format_report, load_campaign, run_campaign
     from .io.jsonout import dumps
     from .knowledge.base import load_kb
     from .model import load_engine
 
     camp = load_campaign(resolve(a.campaign) or "")
     model = load_engine(resolve(a.model))
+    note = calibration_note(camp)
+    if note:
+        print(f"{PROG}: {note}", file=sys.stderr)
 
     def knowledge(path: str | None, option: str) -> dict[str, Any]:
         """--kb / --compare: a knowledge base (used as it is) or an expert layer (built over

@@ -10,7 +10,7 @@ likelihoods, to compare orders of checks.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -178,12 +178,13 @@ POLICIES: dict[str, Policy] = {"recommended": recommended, "fixed": fixed_order,
 
 
 def simulate_session(dx: Diagnoser, joint: np.ndarray, truth: tuple[int, int],
-                     policy: Policy, rng: np.random.Generator, *, stop_at: float = STOP_AT
-                     ) -> dict[str, Any]:
+                     policy: Policy, rng: np.random.Generator, *, stop_at: float = STOP_AT,
+                     decided: Mapping[str, str] | None = None) -> dict[str, Any]:
     """One session: checks chosen by ``policy``, outcomes drawn from the likelihoods under the
     true joint state ``truth`` (hypothesis index, condition index), until the true fault
-    passes ``stop_at`` or no check is left. Returns minutes, checks and whether (and after
-    which wrong conclusions) the true fault was confirmed."""
+    passes ``stop_at`` or no check is left; a check in ``decided`` (check id -> outcome: what
+    the engine itself would show) has that outcome instead. Returns minutes, checks and
+    whether (and after which wrong conclusions) the true fault was confirmed."""
     cc = dx.checks
     K = len(dx.net.conditions)
     s_true = truth[0] * K + truth[1]
@@ -209,26 +210,32 @@ def simulate_session(dx: Diagnoser, joint: np.ndarray, truth: tuple[int, int],
         check = cc.checks[j]
         cdf = np.cumsum(cc.lik[j][s_true])
         o = min(int(np.searchsorted(cdf, u[j] * cdf[-1], side="right")), len(cdf) - 1)
+        if decided and cid in decided and decided[cid] in check.outcomes:
+            o = list(check.outcomes).index(decided[cid])
         p = update(cc, p, cid, check.outcomes[o])
         done.append(cid)
         minutes += check.minutes
 
 
 def simulate_sessions(dx: Diagnoser, joints: np.ndarray, truths: Sequence[tuple[int, int]], *,
-                      seed: int, stop_at: float = STOP_AT, sessions: int = 1
+                      seed: int, stop_at: float = STOP_AT, sessions: int = 1,
+                      decided: Callable[[int, int], Mapping[str, str]] | None = None
                       ) -> dict[str, dict[str, Any]]:
     """Every policy of :data:`POLICIES` on the same cases and the same outcome draws: per
     policy the mean minutes and checks of a session (until the true fault is confirmed, or
     until no check is left: a check that misses the fault is not repeated), the mean minutes of
     the confirmed sessions, the share confirmed and the share misled on the way (a wrong fault
-    passed ``stop_at`` first)."""
+    passed ``stop_at`` first). ``decided(case, session)`` gives the outcomes the engine itself
+    decides in that session (the same for every policy), the others are drawn from the
+    likelihoods."""
     out: dict[str, dict[str, Any]] = {}
     for name, policy in POLICIES.items():
         rows = []
         for i, (joint, truth) in enumerate(zip(joints, truths)):
             for r in range(sessions):
                 rng = np.random.default_rng([seed, i, r])
-                rows.append(simulate_session(dx, joint, truth, policy, rng, stop_at=stop_at))
+                rows.append(simulate_session(dx, joint, truth, policy, rng, stop_at=stop_at,
+                                             decided=decided(i, r) if decided else None))
         n = len(rows)
         ok = [x["minutes"] for x in rows if x["confirmed"]]
         out[name] = {"sessions": n,

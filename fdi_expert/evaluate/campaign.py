@@ -6,7 +6,9 @@ A campaign::
     kind: fdi-expert-campaign
     name: default             # default: the file name
     description: ...          # free text, not used
-    seed: 1                   # default 0
+    seeds: [3, 11, 19, 27, 35] # every configuration runs once per seed; the report gives
+                              #   each figure as mean and range over them (seed: N is one
+                              #   seed; not both; default seed 0)
     truth: unseen             # the engine that makes the data: reference | unseen | MODEL.yaml
                               #   (relative to this file, or shipped:...) | physics-a |
                               #   physics-b (engines of other physics, docs/engines.md), or a
@@ -15,10 +17,18 @@ A campaign::
     kb_from_model: false      # build the knowledge base from the identified model and the
                               #   shipped expert layer (kb build --model), as on board
     charge_air: [true, false] # identify and diagnose with / without the charge-air channels
+    fluctuation: true         # the exhaust temperatures of the engines of other physics wander
+                              #   (coloured, part shared by all eight; default true)
     identification:           # the healthy data the model is identified on
-      rows: 600               # 1 Hz rows (holds at random points around the propeller law)
-      hold_s: 60
+      shape: holds            # holds | logbook | historian, or a list (one configuration each)
+      rows: 600               # rows of the data (holds: 1 Hz rows at points around the
+                              #   propeller law; logbook: one settled row per point;
+                              #   historian: means of 1 Hz holds)
+      hold_s: 60              # holds: length of a hold
       intake_spread_K: 0      # intake-air variation while the healthy data were logged
+      logbook_every_s: 600    # logbook: time between rows
+      historian_mean_s: 60    # historian: the averaging period of a row
+      historian_hold_s: 900   # historian: length of a hold of the 1 Hz data averaged
     snapshots:
       healthy: 3000           # healthy snapshots
       per_variant: 20         # snapshots per fault variant and severity
@@ -29,29 +39,38 @@ A campaign::
       sensor_drift_K: [20, 40]  # thermocouple drifts (sensor faults), each thermocouple and sign
       per_sensor: 10
       power_drop: 0.05        # a symptom no fault explains: power alone low by this fraction
+      faulty_offsets: true    # faulty snapshots at every intake_offset_K too (not only 0 K)
     series:                   # optional: monitor runs (persistence)
       runs_per_fault: 2
       duration_s: 900
       onset_s: 300
       severities: [0.03]
+      profiles: [hold, manoeuvre]   # hold: one operating point; manoeuvre: a slow speed change
+      intake_offset_K: [0, 4]  # the intake air moved from identification (each a set of runs)
     long_runs:                # optional: long healthy monitor runs (false episodes per hour)
       holds: {points: 18, hold_s: 900}
       voyage: {duration_s: 28800, intake_drift_K: 4}
-      bench: true             # the paper's bench test replayed on the truth engine
+      bench: true             # the paper's bench test replayed on the truth engine (also with
+                              #   a 5 s gap and a 60 s stop during the rough clog)
+    units:                    # optional: healthy snapshots logged in the wrong units
+      snapshots: 30           #   per mistake
+      mistakes: [kelvin, fahrenheit, offset, kPa]   # (psi too)
     troubleshooting:          # optional: simulated troubleshooting sessions on the snapshots
       cases: 300              #   flagged faulty snapshots (engine faults and drifts), evenly
       sessions: 1             #   sessions per case (outcomes drawn from the likelihoods)
       stop_at: 0.95           #   the true fault is confirmed at this probability
+      outcomes: physics       #   physics: a check the truth's state decides is drawn from it;
+                              #   likelihoods: every outcome from the knowledge base's
 
 The values shown are examples; every key of a section is optional and has a default (see the
 loader below and docs/evaluation.md); unknown keys are errors. ``charge_air`` and
 ``kb_from_model`` need ``identify: true``; a campaign needs at least one of ``snapshots``,
-``series``, ``long_runs``.
+``series``, ``long_runs``, ``units``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import ScenarioError
@@ -60,7 +79,21 @@ from ..io.yamlio import load_yaml
 
 KIND = "fdi-expert-campaign"
 SCHEMA_VERSION = 1
-TRUTHS = ("reference", "unseen", "physics-a", "physics-b")
+TRUTHS = ("reference", "unseen", "physics-a", "physics-b", "unseen-physics")
+SHAPES = ("holds", "logbook", "historian")
+"""The shapes of healthy identification data (docs/evaluation.md §5): 1 Hz holds, a logbook
+of settled single rows at new points, historian means of 1 Hz holds."""
+PROFILES = ("hold", "manoeuvre")
+MISTAKES = ("kelvin", "fahrenheit", "offset", "kPa", "psi")
+"""Units mistakes the units snapshots can carry (the names of ``Diagnosis.units[].mistake``)."""
+OUTCOMES = ("physics", "likelihoods")
+
+CALIBRATION_CAMPAIGN = "campaigns/calibration.yaml"
+CALIBRATION_SEEDS: tuple[int, ...] = (1,)
+"""The campaign and seeds ``knowledge/expert.yaml``'s membership threshold and false-alarm
+leak were calibrated on (``campaigns/default.yaml`` at its seed then, 1; kept as
+``campaigns/calibration.yaml``). A campaign run at these seeds scores the data the thresholds
+were fitted to: ``fdi-expert evaluate`` prints a note."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,6 +101,10 @@ class IdentificationPlan:
     rows: int = 600
     hold_s: float = 60.0
     intake_spread_K: float = 0.0
+    shape: str = "holds"
+    logbook_every_s: float = 600.0
+    historian_mean_s: float = 60.0
+    historian_hold_s: float = 900.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,6 +118,7 @@ class SnapshotPlan:
     sensor_drift_K: tuple[float, ...] = (20.0, 40.0)   # thermocouple drifts (sensor faults)
     per_sensor: int = 10                              # snapshots per thermocouple, sign, drift
     power_drop: float = 0.0                           # 0: no unexplained-symptom cases
+    faulty_offsets: bool = False                      # faulty snapshots at every offset too
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,6 +127,8 @@ class SeriesPlan:
     duration_s: float = 900.0
     onset_s: float = 300.0
     severities: tuple[float, ...] = (0.03,)
+    profiles: tuple[str, ...] = ("hold",)
+    intake_offset_K: tuple[float, ...] = (0.0,)
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,12 +155,19 @@ class TroubleshootingPlan:
     cases: int = 300
     sessions: int = 1
     stop_at: float = 0.95
+    outcomes: str = "physics"
+
+
+@dataclass(frozen=True, slots=True)
+class UnitsPlan:
+    snapshots: int = 30
+    mistakes: tuple[str, ...] = ("kelvin", "fahrenheit", "offset", "kPa")
 
 
 @dataclass(frozen=True, slots=True)
 class Campaign:
     name: str
-    seed: int
+    seeds: tuple[int, ...]
     truths: tuple[str, ...]
     identify: bool
     snapshots: SnapshotPlan | None
@@ -131,6 +178,22 @@ class Campaign:
     kb_from_model: bool = False
     troubleshooting: TroubleshootingPlan | None = None
     path: str = ""
+    shapes: tuple[str, ...] = ("holds",)
+    fluctuation: bool = True
+    units: UnitsPlan | None = None
+
+    @property
+    def seed(self) -> int:
+        """The first seed (the only one of a one-seed campaign)."""
+        return self.seeds[0]
+
+    def calibration_overlap(self) -> tuple[int, ...]:
+        """The seeds of this campaign that :data:`CALIBRATION_SEEDS` also holds."""
+        return tuple(s for s in self.seeds if s in CALIBRATION_SEEDS)
+
+    def with_seed(self, seed: int) -> Campaign:
+        """The same campaign at one seed."""
+        return replace(self, seeds=(seed,))
 
 
 def _numbers(node: Node, cls: type, key: str, *, lo: float | None = None,
@@ -153,7 +216,8 @@ def _snapshots(node: Node) -> SnapshotPlan:
         sensor_drift_K=_numbers(node, d, "sensor_drift_K", lo=0.0, hi=500.0),
         per_sensor=node.integer("per_sensor", lo=0, hi=1_000_000,
                                 default=default_of(d, "per_sensor")),
-        power_drop=node.number("power_drop", lo=0.0, hi=0.5, default=default_of(d, "power_drop")))
+        power_drop=node.number("power_drop", lo=0.0, hi=0.5, default=default_of(d, "power_drop")),
+        faulty_offsets=node.flag("faulty_offsets", default=False))
 
 
 def _series(node: Node) -> SeriesPlan:
@@ -164,7 +228,9 @@ def _series(node: Node) -> SeriesPlan:
                                     default=default_of(d, "runs_per_fault")),
         duration_s=node.number("duration_s", lo=60, hi=1e6, default=default_of(d, "duration_s")),
         onset_s=node.number("onset_s", lo=0, hi=1e6, default=default_of(d, "onset_s")),
-        severities=_numbers(node, d, "severities", lo=0.0, hi=0.9))
+        severities=_numbers(node, d, "severities", lo=0.0, hi=0.9),
+        profiles=_names(node, "profiles", PROFILES, default=default_of(d, "profiles")),
+        intake_offset_K=_numbers(node, d, "intake_offset_K", lo=-30.0, hi=30.0))
     if plan.onset_s >= plan.duration_s:
         raise node.fail("must be below duration_s", "onset_s")
     return plan
@@ -193,16 +259,67 @@ def _troubleshooting(root: Node) -> TroubleshootingPlan | None:
     t = root.child("troubleshooting").mapping(fields_of(TroubleshootingPlan))
     return TroubleshootingPlan(t.integer("cases", lo=1, hi=1_000_000, default=300),
                                t.integer("sessions", lo=1, hi=1000, default=1),
-                               t.number("stop_at", lo=0.5, hi=0.999, default=0.95))
+                               t.number("stop_at", lo=0.5, hi=0.999, default=0.95),
+                               t.choice("outcomes", OUTCOMES, default="physics"))
+
+
+def _names(node: Node, key: str, options: tuple[str, ...], *, default: tuple[str, ...]
+           ) -> tuple[str, ...]:
+    """One name of ``options`` or a list of them (no repeats)."""
+    if not node.has(key):
+        return default
+    child = node.child(key)
+    items = child.list(min_items=1) if isinstance(child.value, list) else [child]
+    names = tuple(it.choice(None, options) for it in items)
+    if len(set(names)) != len(names):
+        raise child.fail("a name is repeated")
+    return names
+
+
+def _seeds(root: Node) -> tuple[int, ...]:
+    if root.has("seed") and root.has("seeds"):
+        raise root.fail("give seed (one) or seeds (a list), not both", "seeds")
+    if not root.has("seeds"):
+        return (root.integer("seed", lo=0, hi=2**32 - 1, default=0),)
+    seeds = tuple(it.integer(lo=0, hi=2**32 - 1) for it in root.list("seeds", min_items=1))
+    if len(set(seeds)) != len(seeds):
+        raise root.fail("a seed is repeated", "seeds")
+    return seeds
+
+
+def _identification(root: Node) -> tuple[IdentificationPlan, tuple[str, ...]]:
+    if not root.has("identification"):
+        return IdentificationPlan(), ("holds",)
+    i = root.child("identification").mapping(fields_of(IdentificationPlan))
+    shapes = _names(i, "shape", SHAPES, default=("holds",))
+    plan = IdentificationPlan(
+        i.integer("rows", lo=50, hi=10_000_000, default=600),
+        i.number("hold_s", lo=10, hi=1e5, default=60.0),
+        i.number("intake_spread_K", lo=0.0, hi=30.0, default=0.0), shapes[0],
+        i.number("logbook_every_s", lo=1.0, hi=1e6, default=600.0),
+        i.number("historian_mean_s", lo=2.0, hi=3600.0, default=60.0),
+        i.number("historian_hold_s", lo=10.0, hi=1e5, default=900.0))
+    if plan.historian_hold_s < plan.historian_mean_s:
+        raise i.fail("must be at least historian_mean_s", "historian_hold_s")
+    return plan, shapes
+
+
+def _units(root: Node) -> UnitsPlan | None:
+    if not root.has("units"):
+        return None
+    u = root.child("units").mapping(fields_of(UnitsPlan))
+    return UnitsPlan(u.integer("snapshots", lo=1, hi=1_000_000, default=30),
+                     _names(u, "mistakes", MISTAKES, default=default_of(UnitsPlan, "mistakes")))
 
 
 def load_campaign(path: str | Path) -> Campaign:
     """Read and validate a campaign file."""
     path = str(path)
     root = Node.root(load_yaml(path, error=ScenarioError), source=path, error=ScenarioError)
-    root.mapping({"schema_version", "kind", "name", "description", "seed", "truth", "identify",
-                  "kb_from_model", "charge_air", "identification", "snapshots", "series",
-                  "long_runs", "troubleshooting"}, required=("kind",))
+    root.mapping({"schema_version", "kind", "name", "description", "seed", "seeds", "truth",
+                  "identify", "kb_from_model", "charge_air", "fluctuation", "identification",
+                  "snapshots", "series", "long_runs", "troubleshooting", "units"},
+                 required=("kind",))
     root.kind(KIND, what="a campaign")
     if root.has("schema_version"):
         root.version(SCHEMA_VERSION)
@@ -238,27 +355,26 @@ def load_campaign(path: str | Path) -> Campaign:
             ca = tuple(it.value for it in items)
             if any(not isinstance(v, bool) for v in ca):
                 raise node.fail("expected true, false or a list of them")
-    ident = IdentificationPlan()
-    if root.has("identification"):
-        i = root.child("identification").mapping(fields_of(IdentificationPlan))
-        ident = IdentificationPlan(i.integer("rows", lo=50, hi=10_000_000, default=600),
-                                   i.number("hold_s", lo=10, hi=1e5, default=60.0),
-                                   i.number("intake_spread_K", lo=0.0, hi=30.0, default=0.0))
+    ident, shapes = _identification(root)
     camp = Campaign(
-        name=root.text("name", default=Path(path).stem),
-        seed=root.integer("seed", lo=0, hi=2**32 - 1, default=0),
+        name=root.text("name", default=Path(path).stem), seeds=_seeds(root),
         truths=truths, identify=root.flag("identify", default=False),
         kb_from_model=root.flag("kb_from_model", default=False),
         snapshots=_snapshots(root.child("snapshots")) if root.has("snapshots") else None,
         series=_series(root.child("series")) if root.has("series") else None,
         identification=ident, charge_air=ca,
         long_runs=_long_runs(root.child("long_runs")) if root.has("long_runs") else None,
-        troubleshooting=_troubleshooting(root), path=path)
+        troubleshooting=_troubleshooting(root), path=path, shapes=shapes,
+        fluctuation=root.flag("fluctuation", default=True), units=_units(root))
     if not root.flag("identify", default=False):
         for key in ("charge_air", "kb_from_model"):
             if root.has(key):
                 raise root.fail(f"'{key}' needs identify: true (it applies to the model "
                                 "identified on the engine's own data)", key)
-    if not any(root.has(k) for k in ("snapshots", "series", "long_runs")):
-        raise root.fail("nothing to run: give at least one of snapshots, series, long_runs")
+    if not root.flag("identify", default=False) and root.has("identification") \
+            and root.child("identification").has("shape"):
+        raise root.child("identification").fail("'shape' needs identify: true", "shape")
+    if not any(root.has(k) for k in ("snapshots", "series", "long_runs", "units")):
+        raise root.fail("nothing to run: give at least one of snapshots, series, long_runs, "
+                        "units")
     return camp

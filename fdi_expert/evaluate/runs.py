@@ -1,6 +1,8 @@
-"""The data a campaign diagnoses: healthy data to identify on, labelled snapshots, monitor runs
-with faults, long healthy runs (holds, a voyage with intake-air drift) and the paper's bench
-test, each on a truth engine (:mod:`.engines`), seeded."""
+"""The data a campaign diagnoses: healthy data to identify on (in three shapes: 1 Hz holds, a
+logbook, historian means), labelled snapshots, snapshots logged in wrong units, monitor runs
+with faults (on a hold or a slow manoeuvre, the intake air as at identification or moved), long
+healthy runs (holds, a voyage with intake-air drift) and the paper's bench test (also with a
+gap and a stop), each on a truth engine (:mod:`.engines`), seeded."""
 
 from __future__ import annotations
 
@@ -12,7 +14,14 @@ import numpy as np
 
 from ..channels import TEMPERATURES
 from ..model.faults import FaultSpec, all_variants
-from .campaign import HoldsPlan, IdentificationPlan, SeriesPlan, SnapshotPlan, VoyagePlan
+from .campaign import (
+    HoldsPlan,
+    IdentificationPlan,
+    SeriesPlan,
+    SnapshotPlan,
+    UnitsPlan,
+    VoyagePlan,
+)
 from .engines import Truth
 from .physics import Conditions
 
@@ -65,25 +74,68 @@ def holds_profile(truth: Truth, rng: np.random.Generator, *, points: int, hold_s
     return np.arange(s.size, dtype=float), s, k
 
 
-def identification_data(truth: Truth, plan: IdentificationPlan, rng: np.random.Generator
-                        ) -> dict[str, np.ndarray]:
-    """Healthy data to identify on, as a bench protocol would take them: holds that cover the
-    speed range evenly (850-1850 rpm, in a shuffled order) at loads of 88, 100 and 112 % of
-    the propeller law in turn, with lagging thermocouples, ``plan.rows`` rows at 1 Hz; the
-    intake air held (or spread by ``intake_spread_K``)."""
-    points = max(int(round(plan.rows / plan.hold_s)), 5)
+def _identification_points(truth: Truth, points: int, rng: np.random.Generator
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """A bench protocol's points: the speed range covered evenly (850-1850 rpm, in a shuffled
+    order), at loads of 88, 100 and 112 % of the propeller law in turn."""
     speeds = np.linspace(850.0, 1850.0, points) + rng.uniform(-20.0, 20.0, points)
     order = rng.permutation(points)
     loads = np.array([0.88, 1.0, 1.12])[np.arange(points) % 3]
     n = speeds[order]
     x = np.clip(truth.propeller_rack(n) * loads[rng.permutation(points)], 5.0, 100.0)
+    return n, x
+
+
+def _logged_conditions(t: np.ndarray, spread_K: float) -> Conditions:
+    """The intake air while healthy data are logged: one sine of ``spread_K`` over the data."""
+    offset = spread_K * np.sin(2 * np.pi * (t - t[0]) / max(float(t[-1] - t[0]), 1.0))
+    return Conditions(room_C=BASE_ROOM_C, sea_C=_sea_for_intake(offset))
+
+
+def identification_data(truth: Truth, plan: IdentificationPlan, rng: np.random.Generator, *,
+                        shape: str | None = None) -> dict[str, np.ndarray]:
+    """Healthy data to identify on, ``plan.rows`` rows in one of three shapes (``shape``, else
+    ``plan.shape``), the intake air spread by ``intake_spread_K`` over the data:
+
+    * ``holds``: a bench protocol, 1 Hz holds of ``hold_s`` at points covering the speed range
+      (:func:`_identification_points`), with lagging thermocouples;
+    * ``logbook``: one settled row (no lag transient) every ``logbook_every_s``, each at a new
+      random point (speed uniform in 850-1850 rpm, load uniform in 88-112 % of the propeller
+      law): a logbook or noon report;
+    * ``historian``: 1 Hz holds of ``historian_hold_s`` at the protocol's points, lagging
+      thermocouples, each row the mean of ``historian_mean_s`` seconds of them (time: the
+      middle of its period).
+    """
+    shape = shape or plan.shape
+    if shape == "logbook":
+        n = rng.uniform(850.0, 1850.0, plan.rows)
+        x = np.clip(truth.propeller_rack(n) * rng.uniform(0.88, 1.12, plan.rows), 5.0, 100.0)
+        t = np.arange(plan.rows, dtype=float) * plan.logbook_every_s
+        out = truth.measure(time=t, speed=n, rack=x, faults=(), rng=rng, lag=False,
+                            conditions=_logged_conditions(t, plan.intake_spread_K))
+        return {"time": t, **out}
+    if shape == "historian":
+        mean_s = max(int(round(plan.historian_mean_s)), 1)
+        per_hold = max(int(round(plan.historian_hold_s)) // mean_s, 1)
+        points = max(-(-plan.rows // per_hold), 5)
+        n, x = _identification_points(truth, points, rng)
+        s_, k_ = np.repeat(n, per_hold * mean_s), np.repeat(x, per_hold * mean_s)
+        t1 = np.arange(s_.size, dtype=float)
+        out = truth.measure(time=t1, speed=s_, rack=k_, faults=(), rng=rng,
+                            conditions=_logged_conditions(t1, plan.intake_spread_K))
+        rows = min(plan.rows, s_.size // mean_s)
+        means = {ch: v[:rows * mean_s].reshape(rows, mean_s).mean(axis=1)
+                 for ch, v in out.items()}
+        t = (np.arange(rows, dtype=float) + 0.5) * mean_s
+        return {"time": t, **means}
+    points = max(int(round(plan.rows / plan.hold_s)), 5)
+    n, x = _identification_points(truth, points, rng)
     m = max(int(round(plan.hold_s)), 2)
-    s, k = np.repeat(n, m), np.repeat(x, m)
-    t = np.arange(s.size, dtype=float)
-    t, s, k = t[:plan.rows], s[:plan.rows], k[:plan.rows]
-    offset = plan.intake_spread_K * np.sin(2 * np.pi * t / max(t[-1], 1.0))
-    cond = Conditions(room_C=BASE_ROOM_C, sea_C=_sea_for_intake(offset))
-    out = truth.measure(time=t, speed=s, rack=k, faults=(), conditions=cond, rng=rng)
+    s_, k_ = np.repeat(n, m), np.repeat(x, m)
+    t = np.arange(s_.size, dtype=float)
+    t, s_, k_ = t[:plan.rows], s_[:plan.rows], k_[:plan.rows]
+    out = truth.measure(time=t, speed=s_, rack=k_, faults=(), rng=rng,
+                        conditions=_logged_conditions(t, plan.intake_spread_K))
     return {"time": t, **out}
 
 
@@ -92,8 +144,10 @@ def snapshot_data(truth: Truth, plan: SnapshotPlan, rng: np.random.Generator, *,
                   ) -> tuple[dict[str, np.ndarray], list[Any], np.ndarray, np.ndarray]:
     """Independent snapshots (dict of arrays, edge units) and their labels: None (healthy), a
     FaultSpec, a SensorDrift or a PowerDrop; their severities (fraction, or kelvin for
-    drifts) and intake-air offsets (K). ``noise=False`` gives the true values, ``faults=False``
-    the same operating points healthy (the same generator gives the same points)."""
+    drifts) and intake-air offsets (K). Faulty snapshots are at the intake air of
+    identification, and with ``plan.faulty_offsets`` at every other offset too. ``noise=False``
+    gives the true values, ``faults=False`` the same operating points healthy (the same
+    generator gives the same points)."""
     specs: list[Any] = []
     sev: list[float] = []
     off: list[float] = []
@@ -102,11 +156,14 @@ def snapshot_data(truth: Truth, plan: SnapshotPlan, rng: np.random.Generator, *,
         sev += [0.0] * plan.healthy
         off += [o] * plan.healthy
     variants = all_variants()
-    for spec in variants:
-        for s in plan.severities:
-            specs += [spec] * plan.per_variant
-            sev += [s] * plan.per_variant
-            off += [0.0] * plan.per_variant
+    fault_offsets = [0.0] + ([o for o in plan.intake_offset_K if o != 0.0]
+                             if plan.faulty_offsets else [])
+    for o in fault_offsets:
+        for spec in variants:
+            for s in plan.severities:
+                specs += [spec] * plan.per_variant
+                sev += [s] * plan.per_variant
+                off += [o] * plan.per_variant
     drifts = [SensorDrift(ch, d) for ch in TEMPERATURES for d in ("increase", "decrease")]
     for dr in drifts:
         for k in plan.sensor_drift_K:
@@ -137,18 +194,36 @@ def snapshot_data(truth: Truth, plan: SnapshotPlan, rng: np.random.Generator, *,
     cond = Conditions(room_C=BASE_ROOM_C, sea_C=_sea_for_intake(np.array(off)))
     out = truth.measure(time=np.arange(n, dtype=float), speed=speed, rack=rack,
                         faults=load if faults else [], conditions=cond, rng=rng, noise=noise,
-                        lag=False, fleet=fleet)
+                        lag=False, fleet=fleet, independent=True)
     for dr in drifts if faults else ():
         mask = np.array([sp is dr for sp in specs])
         out[dr.channel][mask] += (1 if dr.direction == "increase" else -1) * sev_arr[mask]
     return out, specs, sev_arr, np.array(off)
 
 
+MANOEUVRE_RPM = 250.0
+MANOEUVRE_PERIOD_S = 900.0
+
+
+def series_profile(truth: Truth, n_op: float, load: float, t: np.ndarray, profile: str
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """(speed, rack) of a monitor run: ``hold`` one operating point; ``manoeuvre`` the speed
+    eased down by 250 rpm and back over every 900 s (at most 0.9 rpm/s, slower than the
+    monitor's transient freeze), the rack on the propeller law times the run's load."""
+    if profile == "manoeuvre":
+        speed = n_op - MANOEUVRE_RPM * 0.5 * (1.0 - np.cos(2 * np.pi * t / MANOEUVRE_PERIOD_S))
+        return speed, np.clip(truth.propeller_rack(speed) * load, 5.0, 100.0)
+    x = float(np.clip(truth.propeller_rack([n_op])[0] * load, 5.0, 100.0))
+    return np.full(t.size, n_op), np.full(t.size, x)
+
+
 def series_runs(truth: Truth, plan: SeriesPlan, rng: np.random.Generator,
-                speed: tuple[float, float] = (1000.0, 1800.0)
+                speed: tuple[float, float] = (1000.0, 1800.0), *, profile: str = "hold",
+                intake_offset_K: float = 0.0
                 ) -> Iterator[tuple[FaultSpec | None, float, dict[str, np.ndarray], np.ndarray]]:
     """Monitor runs: (label spec or None, severity, data dict, time) for healthy and faulty
-    runs at random points."""
+    runs at random points, on a ``profile`` (:func:`series_profile`), the intake air
+    ``intake_offset_K`` from identification (the sea water moved)."""
     variants = all_variants()
     by_fault: dict[str, list[FaultSpec]] = {}
     for v in variants:
@@ -161,12 +236,15 @@ def series_runs(truth: Truth, plan: SeriesPlan, rng: np.random.Generator,
                 jobs.append((vs[int(rng.integers(len(vs)))], s))
     n = int(round(plan.duration_s))
     t = np.arange(n, dtype=float)
+    cond = Conditions(room_C=BASE_ROOM_C, sea_C=float(_sea_for_intake(intake_offset_K)))
+    lo, hi = speed
+    if profile == "manoeuvre":          # room for the dip below the point
+        lo = min(lo + MANOEUVRE_RPM, hi)
     for spec, sev in jobs:
-        n_op = float(rng.uniform(*speed))
-        x_op = float(truth.propeller_rack([n_op])[0] * rng.uniform(0.9, 1.1))
+        n_op = float(rng.uniform(lo, hi))
+        sp, rk = series_profile(truth, n_op, float(rng.uniform(0.9, 1.1)), t, profile)
         faults = () if spec is None else ((spec, np.where(t >= plan.onset_s, sev, 0.0)),)
-        data = truth.measure(time=t, speed=np.full(n, n_op), rack=np.full(n, x_op),
-                             faults=faults, conditions=Conditions(), rng=rng)
+        data = truth.measure(time=t, speed=sp, rack=rk, faults=faults, conditions=cond, rng=rng)
         yield spec, sev, data, t
 
 
@@ -223,10 +301,21 @@ BENCH_FAULTS = ((FaultSpec("F3"), 950.0, 1640.0, 0.02), (FaultSpec("F3"), 1640.0
 rough leak."""
 
 
+GAP = (1700.0, 5.0)
+"""The bench run's gap: the rows of 1700-1704 s are missing (a logger dropping 5 s)."""
+STOP = (1700.0, 60.0)
+"""The bench run's stop: speed and rack 0 from 1700 s for 60 s, during the rough clog."""
+
+
 def bench_run(truth: Truth, rng: np.random.Generator, *, duration_s: float = 3800.0,
-              faults: tuple[tuple[FaultSpec, float, float | None, float], ...] = BENCH_FAULTS
+              faults: tuple[tuple[FaultSpec, float, float | None, float], ...] = BENCH_FAULTS,
+              stop: tuple[float, float] | None = None
               ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """A run at 1500 rpm on the propeller law with the given faults (onset, end, severity)."""
+    """A run at 1500 rpm on the propeller law with the given faults (onset, end, severity);
+    with ``stop`` (start, duration) the engine stands still (speed 0, rack 0) for that time,
+    with the values the physics gives at 0 rpm and the thermocouples cooling and reheating
+    through their lags. The same generator state gives the same noise draws with and without
+    the stop."""
     n = int(round(duration_s))
     t = np.arange(n, dtype=float)
     x = float(truth.propeller_rack([1500.0])[0])
@@ -234,6 +323,55 @@ def bench_run(truth: Truth, rng: np.random.Generator, *, duration_s: float = 380
     for spec, a, b, sev in faults:
         on = (t >= a) & (t < (b if b is not None else np.inf))
         load.append((spec, np.where(on, sev, 0.0)))
-    data = truth.measure(time=t, speed=np.full(n, 1500.0), rack=np.full(n, x), faults=load,
+    speed, rack = np.full(n, 1500.0), np.full(n, x)
+    if stop is not None:
+        still = (t >= stop[0]) & (t < stop[0] + stop[1])
+        speed[still] = 0.0
+        rack[still] = 0.0
+    data = truth.measure(time=t, speed=speed, rack=rack, faults=load,
                          conditions=Conditions(), rng=rng)
     return t, data
+
+
+def without_rows(t: np.ndarray, data: dict[str, np.ndarray], gap: tuple[float, float]
+                 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The same series without the rows of ``gap`` (start, seconds): a logger's gap."""
+    keep = ~((t >= gap[0]) & (t < gap[0] + gap[1]))
+    return t[keep], {ch: v[keep] for ch, v in data.items()}
+
+
+PRESSURES = ("fuel_filter_inlet_pressure", "pump_inlet_pressure", "charge_air_pressure")
+
+
+def wrong_units(data: dict[str, np.ndarray], mistake: str) -> dict[str, np.ndarray]:
+    """The readings as logged with a units mistake: every temperature in kelvin (+273.15), in
+    degrees Fahrenheit (1.8 T + 32) or 150 K low (``offset``), or every pressure in kPa (x 100)
+    or psi (x 14.5038)."""
+    out = dict(data)
+    temps = (*TEMPERATURES, "charge_air_temp")
+    change = {"kelvin": (temps, lambda v: v + 273.15),
+              "fahrenheit": (temps, lambda v: 1.8 * v + 32.0),
+              "offset": (temps, lambda v: v - 150.0),
+              "kPa": (PRESSURES, lambda v: v * 100.0),
+              "psi": (PRESSURES, lambda v: v * 14.5038)}[mistake]
+    for ch in change[0]:
+        if ch in out:
+            out[ch] = change[1](np.asarray(out[ch], dtype=float))
+    return out
+
+
+def units_data(truth: Truth, plan: UnitsPlan, rng: np.random.Generator, *,
+               speed: tuple[float, float] = (900.0, 1800.0),
+               load_band: tuple[float, float] = (0.9, 1.1)
+               ) -> list[tuple[str, dict[str, np.ndarray]]]:
+    """Healthy snapshots logged with each units mistake: (mistake, data), ``plan.snapshots``
+    each, at independent points (the intake air of identification)."""
+    out = []
+    for mistake in plan.mistakes:
+        n = plan.snapshots
+        sp = rng.uniform(*speed, n)
+        rk = np.clip(truth.propeller_rack(sp) * rng.uniform(*load_band, n), 5.0, 100.0)
+        data = truth.measure(time=np.arange(n, dtype=float), speed=sp, rack=rk, faults=(),
+                             conditions=Conditions(), rng=rng, lag=False, independent=True)
+        out.append((mistake, wrong_units(data, mistake)))
+    return out

@@ -10,7 +10,10 @@
 * long healthy monitor runs: the share of time in ``fault`` (and ``anomaly``), false episodes
   and false episodes per hour;
 * the paper's bench test: when each fault is found and when the clogging episode ends after
-  the clog is removed; rough faults started alone.
+  the clog is removed; rough faults started alone; the same run with a gap or a stop: the
+  share of rows after it that the run without decides alike;
+* snapshots in wrong units: how often they are not ``normal``, and how often the diagnosis
+  names the mistake (``Diagnosis.units``).
 """
 
 from __future__ import annotations
@@ -36,9 +39,21 @@ def score_snapshots(dx: Diagnoser, data: dict[str, np.ndarray], specs: list[Any]
     out_all = dx.evaluate(data)
     kind = np.array([0 if s is None or isinstance(s, FaultSpec) else
                      1 if isinstance(s, SensorDrift) else 2 for s in specs])
-    eng = kind == 0
-    res = _score_engine(dx, out_all.take(eng), [s for s, k in zip(specs, kind) if k == 0],
+    healthy = np.array([s is None for s in specs])
+    # the main figures: healthy snapshots at every offset, faulty ones at the intake air of
+    # identification; faulty ones at other offsets are scored per offset below
+    eng = (kind == 0) & (healthy | (offsets == 0))
+    res = _score_engine(dx, out_all.take(eng), [s for s, k in zip(specs, eng) if k],
                         sev[eng], offsets[eng])
+    for o in sorted(set(offsets[(kind == 0) & ~healthy].tolist())):
+        m = (kind == 0) & ~healthy & (offsets == o)
+        part = _score_engine(dx, out_all.take(m), [s for s, k in zip(specs, m) if k], sev[m],
+                             offsets[m])
+        row = res["per_intake_offset"].setdefault(f"{o:+g}", {})
+        row.update({"faulty": part["faulty"], "detection_rate": part["detection_rate"],
+                    "isolation_accuracy": part["isolation_accuracy"],
+                    "per_fault_detection": {f: r["detection_rate"]
+                                            for f, r in part["per_fault"].items()}})
     if (kind == 1).any():
         res["sensor_faults"] = _score_drifts(dx, out_all.take(kind == 1),
                                              [s for s, k in zip(specs, kind) if k == 1])
@@ -292,11 +307,18 @@ def _true_state(dx: Diagnoser, spec: Any) -> int | None:
 
 
 def score_troubleshooting(dx: Diagnoser, data: dict[str, np.ndarray], specs: list[Any],
-                          plan: Any, *, seed: int) -> dict[str, Any]:
+                          plan: Any, *, seed: int, sev: np.ndarray | None = None,
+                          clean: dict[str, np.ndarray] | None = None,
+                          clean_healthy: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
     """Simulated troubleshooting sessions (:func:`fdi_expert.troubleshoot.simulate_sessions`)
     from the snapshots a diagnosis flags (status fault, or a sensor problem above 0.5) whose
     label is a fault the knowledge base knows: the mean minutes until the true fault is
-    confirmed with the recommended order, the fixed "check first" order and a random one."""
+    confirmed with the recommended order, the fixed "check first" order and a random one.
+
+    With ``plan.outcomes == "physics"`` and the snapshots' true values (``clean``: noise-free
+    with the faults, ``clean_healthy``: the same points healthy) and severities, the checks the
+    truth decides (:mod:`.checks`) have the outcome the engine shows; the others are drawn from
+    the likelihoods."""
     from ..reasoning.compiled import posterior
     from ..troubleshoot import simulate_sessions
     if not dx.kb.checks:
@@ -309,10 +331,70 @@ def score_troubleshooting(dx: Diagnoser, data: dict[str, np.ndarray], specs: lis
     if rows.size > plan.cases:
         rows = rows[np.linspace(0, rows.size - 1, plan.cases).round().astype(int)]
     joints = posterior(dx.net, out.mu[rows]).reshape(rows.size, -1)
+    physics = (getattr(plan, "outcomes", "likelihoods") == "physics" and clean is not None
+               and clean_healthy is not None and sev is not None)
+    decided = None
+    if physics:
+        assert clean is not None and clean_healthy is not None and sev is not None
+        from .checks import decided_outcomes
+        dp = clean["fuel_filter_inlet_pressure"] - clean["pump_inlet_pressure"]
+        dp0 = clean_healthy["fuel_filter_inlet_pressure"] - clean_healthy["pump_inlet_pressure"]
+        ids = {c.id for c in dx.kb.checks}
+        severities = sev
+
+        def decided(i: int, r: int) -> dict[str, str]:
+            j = int(rows[i])
+            return decided_outcomes(specs[j], float(severities[j]), filter_dp_bar=float(dp[j]),
+                                    clean_filter_dp_bar=float(dp0[j]), checks=ids,
+                                    rng=np.random.default_rng([seed, 0xC4EC, i, r]))
     res = simulate_sessions(dx, joints, [(int(truth[i]), 0) for i in rows], seed=seed,
-                            stop_at=plan.stop_at, sessions=plan.sessions)
+                            stop_at=plan.stop_at, sessions=plan.sessions, decided=decided)
     kinds = {"engine": 0, "sensor": 0}
     for i in rows:
         kinds["sensor" if isinstance(specs[i], SensorDrift) else "engine"] += 1
     return {"cases": int(rows.size), "by_kind": kinds, "stop_at": plan.stop_at,
-            "sessions_per_case": plan.sessions, "policies": res}
+            "sessions_per_case": plan.sessions,
+            "outcomes": "physics" if physics else "likelihoods", "policies": res}
+
+
+def score_gap(reference: MonitorResult, other: MonitorResult, *, after_s: float,
+              faults: tuple[tuple[FaultSpec, float, float | None, float], ...]
+              ) -> dict[str, Any]:
+    """The bench run with a gap or a stop against the run without: the share of rows from
+    ``after_s`` on (at times both have) whose status and top fault are the same, and the
+    run's own bench figures (:func:`score_bench`)."""
+    t_ref, t = reference.time, other.time
+    common, i_ref, i = np.intersect1d(t_ref, t, return_indices=True)
+    m = common >= after_s
+    a, b = i_ref[m], i[m]
+    same = (reference.status[a] == other.status[b]) & \
+        (np.asarray(reference.top_fault[a], dtype=str) == np.asarray(other.top_fault[b],
+                                                                      dtype=str))
+    out = score_bench(other, faults=faults)
+    out["rows_compared"] = int(m.sum())
+    out["rows_equal_after"] = _rate(int(same.sum()), int(m.sum()))
+    out["compared_from_s"] = after_s
+    return out
+
+
+def score_units(dx: Diagnoser, cases: list[tuple[str, dict[str, np.ndarray]]]
+                ) -> dict[str, Any]:
+    """Healthy snapshots logged in wrong units, per mistake: the share not ``normal`` (the
+    diagnosis should never call them normal) and the share whose diagnosis names the mistake
+    (``Diagnosis.units``: items with ``.mistake`` and ``.channels``; 0 while the diagnosis has
+    no such field)."""
+    out: dict[str, Any] = {}
+    for mistake, data in cases:
+        n = len(next(iter(data.values()))) if data else 0
+        statuses, named = [], 0
+        for i in range(n):
+            d = dx.diagnose({ch: float(v[i]) for ch, v in data.items()})
+            statuses.append(d.status)
+            named += any(getattr(u, "mistake", None) == mistake
+                         for u in getattr(d, "units", ()) or ())
+        st = np.array(statuses, dtype=object)
+        out[mistake] = {"n": n, "not_normal": _rate(int(np.sum(st != "normal")), n),
+                        "as_fault": _rate(int(np.sum(st == "fault")), n),
+                        "named": _rate(int(named), n),
+                        "statuses": {s: int(np.sum(st == s)) for s in sorted(set(statuses))}}
+    return out
