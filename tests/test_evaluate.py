@@ -12,10 +12,24 @@ from fdi_expert.resources import shipped
 
 
 @pytest.fixture(scope="module")
-def report():
+def campaign_report():
     r = run_campaign(load_campaign(shipped("campaigns/default.yaml")))
     assert r["campaign"] == "default" and len(r["configurations"]) == 1
+    assert r["seeds"] == [3, 11, 19, 27, 35] and not r["calibration"]["overlap"]
     return r["configurations"][0]
+
+
+@pytest.fixture(scope="module", params=[3, 11, 19, 27, 35])
+def report(request, campaign_report):
+    """Each seed's record: every bound holds at every seed."""
+    return campaign_report["per_seed"][str(request.param)]
+
+
+def test_every_seed_is_another_unseen_engine(campaign_report):
+    engines = campaign_report["engines"]
+    assert len(set(engines)) == 5 and all(e.startswith("unseen-") for e in engines)
+    s = campaign_report["summary"]["snapshots"]["false_alarm_rate"]
+    assert s["seeds"] == [3, 11, 19, 27, 35] and s["min"] <= s["mean"] <= s["max"] <= 0.01
 
 
 def test_default_campaign_on_an_unseen_identified_engine(report):
@@ -62,7 +76,7 @@ def test_cli_evaluate_text_json_and_compare(run_cli, tmp_path):
     assert "false alarms" in out and "confusion" in out
     code, out, err = run_cli("evaluate", camp, "--format", "json")
     assert code == 0, err
-    assert json.loads(out)["configurations"][0]["snapshots"]["healthy"] == 300
+    assert json.loads(out)["configurations"][0]["per_seed"]["3"]["snapshots"]["healthy"] == 300
     # an edit that makes every channel alarm-prone: the comparison shows the figures move
     kb = shipped("knowledge/injection.yaml").read_text(encoding="utf-8")
     edited = tmp_path / "edited.yaml"
@@ -104,7 +118,8 @@ def test_compare_with_an_expert_layer_builds_it_over_each_engines_model(run_cli,
     code, out, err = run_cli("evaluate", camp, "--compare", exp, "--format", "json")
     assert code == 0, err
     r = json.loads(out)
-    base, new = (r[k]["configurations"][0]["snapshots"] for k in ("base", "compare"))
+    base, new = (r[k]["configurations"][0]["per_seed"]["3"]["snapshots"]
+                 for k in ("base", "compare"))
     assert new["false_alarm_rate"] > base["false_alarm_rate"]
     assert new["detection_rate"] > base["detection_rate"]
     assert "built on" in r["compare"]["configurations"][0]["kb"]["path"]
