@@ -1,11 +1,13 @@
 # The default evaluation campaign: `fdi-expert evaluate campaigns/default.yaml`.
 # Data come from an engine the knowledge base was not built on ("unseen": the reference with
-# seeded changes to its fuel map, breathing, efficiency, temperatures and pipes); the model
-# used for diagnosis is first identified on that engine's healthy bench data, as on board.
+# seeded changes to its fuel map, breathing, efficiency, temperatures and pipes; another engine
+# at each seed); the model used for diagnosis is first identified on that engine's healthy bench
+# data, as on board. Five seeds, none of them the calibration seed of knowledge/expert.yaml
+# (campaigns/calibration.yaml, seed 1).
 schema_version: 1
 kind: fdi-expert-campaign
 name: default
-seed: 1
+seeds: [3, 11, 19, 27, 35]
 truth: unseen
 identify: true
 identification: {rows: 9600, hold_s: 120}

@@ -1,9 +1,9 @@
-# The snapshots of real-engines.yaml alone (20 s): for measuring knowledge-base edits quickly.
+# The snapshots of real-engines.yaml alone, at its five seeds: for measuring knowledge-base edits.
 #   fdi-expert evaluate shipped:campaigns/real-engines-snapshots.yaml --compare my-expert.yaml
 schema_version: 1
 kind: fdi-expert-campaign
 name: real-engines-snapshots
-seed: 3
+seeds: [3, 11, 19, 27, 35]
 truth: [physics-a, physics-b]
 identify: true
 kb_from_model: true
@@ -18,4 +18,5 @@ snapshots:
   intake_offset_K: [-4, 0, 4]
   sensor_drift_K: [20, 40]
   per_sensor: 5
+  faulty_offsets: true
   power_drop: 0.05
