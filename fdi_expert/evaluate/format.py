@@ -243,6 +243,10 @@ def _bench_fault(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], f: dict[str
     if "episode_end_after_s" in f:
         end = (f", episode ends {F.num(r, p + ('episode_end_after_s',))} s after "
                "its removal")
+        share = val(f.get("open_at_removal"))
+        if share is not None and share < 1:
+            end += (" (no episode open at the removal)" if share == 0 else
+                    f" (an episode open at the removal at {100 * share:.0f}% of the seeds)")
     return (f"  {val(f['fault'])} {100 * val(f['severity']):g} % from {val(f['onset_s']):g} s:"
             f" found after {F.num(r, p + ('found_after_s',))} s{end}")
 

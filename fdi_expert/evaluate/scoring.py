@@ -285,6 +285,9 @@ def score_bench(res: MonitorResult, *, faults: tuple[tuple[FaultSpec, float, flo
                                 if first is not None else None}
         if b is not None and not any(a2 == b for _s2, a2, _b2, _v2 in faults):
             ep = [e for e in episodes if e.start < b and (e.end is None or e.end >= b)]
+            # null either when no episode is open at the removal (the fault was no longer
+            # reported) or when the open one never ends: open_at_removal tells which
+            item["open_at_removal"] = bool(ep)
             item["episode_end_after_s"] = (None if not ep or ep[-1].end is None
                                            else float(ep[-1].end - b))
         out["faults"].append(item)
