@@ -4,7 +4,8 @@
 # of each of the three shapes ships keep (1 Hz holds, a logbook of settled rows 10 min apart,
 # historian 1-min means), with and without the charge-air channels. Measures the targets of
 # issue #19: healthy monitor time in fault on holds and a voyage, the bench replay with a gap
-# and a stop, units mistakes, snapshot false alarms.
+# and a stop, units mistakes, snapshot false alarms (monitor runs with faults in other
+# conditions and troubleshooting are measured by real-engines.yaml).
 #   fdi-expert evaluate shipped:campaigns/unseen-engines.yaml
 schema_version: 1
 kind: fdi-expert-campaign
@@ -35,15 +36,8 @@ snapshots:
   per_sensor: 3
   power_drop: 0.05
 units: {snapshots: 30, mistakes: [kelvin, fahrenheit, offset, kPa]}
-series:
-  runs_per_fault: 1
-  duration_s: 900
-  onset_s: 300
-  severities: [0.04, 0.08]
-  profiles: [hold, manoeuvre]
-  intake_offset_K: [0, 4]
+series: {runs_per_fault: 1, duration_s: 900, onset_s: 300, severities: [0.04, 0.08]}
 long_runs:
   holds: {points: 18, hold_s: 900}
   voyage: {duration_s: 28800, intake_drift_K: 4}
   bench: true
-troubleshooting: {cases: 150, sessions: 1, stop_at: 0.95, outcomes: physics}
