@@ -77,12 +77,16 @@ class _Figures:
             spread: bool = True) -> str:
         leaf = _get(rep, path) if spread else val(_get(rep, path))
         v = val(leaf)
-        s = "-" if v is None else fmt.format(v)
+        mfmt = fmt
+        if fmt == "{:.0f}" and _is_leaf(leaf) and len(leaf["seeds"]) > 1 and v is not None \
+                and abs(v - round(v)) > 1e-9:
+            mfmt = "{:.1f}"             # a mean of whole numbers over seeds: one decimal
+        s = "-" if v is None else mfmt.format(v)
         if self.against is not None and v is not None:
             w = val(_get(self.against, path))
-            if w is not None and fmt.format(v) != fmt.format(w):
-                d = float(fmt.format(v)) - float(fmt.format(w))
-                s += f" ({d:+g})"
+            if w is not None and mfmt.format(v) != mfmt.format(w):
+                d = float(mfmt.format(v)) - float(mfmt.format(w))
+                s += f" ({d:+.10g})"
         return s + _range(leaf, fmt.format)
 
     def text(self, rep: dict[str, Any], path: tuple[Any, ...]) -> str:
