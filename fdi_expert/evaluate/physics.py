@@ -377,7 +377,7 @@ def _draw_unseen(rng: np.random.Generator, name: str) -> PhysicsParams:
         lo, hi = R[key]
         return rng.uniform(lo, hi) if size is None else tuple(rng.uniform(lo, hi, size))
 
-    cap = max(u("boost_cap"), 0.0)
+    cap = u("boost_cap")
     rated = u("boost_rated")
     return PhysicsParams(
         name=name, LHV=u("LHV"), rho=u("rho"), mu=u("mu"), q_max=u("q_max"), x0=u("x0"),
