@@ -174,8 +174,11 @@ class PhysicsEngine:
         return self.p.name
 
     def true_values(self, speed: Any, rack: Any, *, conditions: Conditions = Conditions(),
-                    faults: Faults = Faults()) -> dict[str, np.ndarray]:
-        """Noise-free, lag-free values of every channel (edge units), shape (n,)."""
+                    faults: Faults = Faults(), power_only: bool = False
+                    ) -> dict[str, np.ndarray]:
+        """Noise-free, lag-free values of every channel (edge units), shape (n,);
+        ``power_only``: the engine power alone (the same arithmetic, without the temperatures
+        and the fuel circuit: what the propeller-law search needs)."""
         p = self.p
         n_in = np.asarray(speed, dtype=float)
         x = np.asarray(rack, dtype=float)
@@ -216,6 +219,8 @@ class PhysicsEngine:
         a, b, c = p.fmep
         fmep = a + b * n / 1000.0 + c * (n / 1000.0) ** 2
         P_brake = P_ind - fmep * p.V_total * n / 120.0 - p.aux_kW * 1e3
+        if power_only:
+            return {"engine_power": np.where(n_in <= 0.0, 0.0, P_brake / 1e3)}
         # exhaust temperatures
         loss = p.heat_loss[0] + p.heat_loss[1] * (1.0 - n / p.rated_speed)
         heat = (1.0 - eta_i - loss[..., None]) * m_fi * LHV[..., None] if np.ndim(LHV) \
@@ -271,7 +276,7 @@ class PhysicsEngine:
         lo, hi = np.full_like(n, 5.0), np.full_like(n, 105.0)
         for _ in range(50):
             mid = 0.5 * (lo + hi)
-            below = self.true_values(n, mid)["engine_power"] < target
+            below = self.true_values(n, mid, power_only=True)["engine_power"] < target
             lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
         return 0.5 * (lo + hi)
 
