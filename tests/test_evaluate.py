@@ -12,14 +12,51 @@ from fdi_expert.resources import shipped
 
 
 @pytest.fixture(scope="module")
-def report():
+def campaign_report():
     r = run_campaign(load_campaign(shipped("campaigns/default.yaml")))
     assert r["campaign"] == "default" and len(r["configurations"]) == 1
+    assert r["seeds"] == [3, 11, 19, 27, 35] and not r["calibration"]["overlap"]
     return r["configurations"][0]
 
 
-def test_default_campaign_on_an_unseen_identified_engine(report):
-    snaps, series = report["snapshots"], report["series"]
+SEEDS = (3, 11, 19, 27, 35)
+
+
+def _seeds(xfail: dict[int, str]):
+    """The seeds as parameters, and "mean" (the summary's means), those of ``xfail`` marked
+    strictly with the figure measured (issue #19: bounds that some seed breaks)."""
+    return [pytest.param(s, marks=[pytest.mark.xfail(strict=True, reason=f"#19: {xfail[s]}")]
+                         if s in xfail else [], id=str(s)) for s in (*SEEDS, "mean")]
+
+
+def _means(node):
+    if isinstance(node, dict) and "seeds" in node and "mean" in node:
+        return node["mean"]
+    if isinstance(node, dict):
+        return {k: _means(v) for k, v in node.items()}
+    return node
+
+
+def _record(campaign_report, seed):
+    if seed == "mean":
+        return {**_means(campaign_report["summary"]), "truth": campaign_report["truth"],
+                "identified": campaign_report["identified"]}
+    return campaign_report["per_seed"][str(seed)]
+
+
+def test_every_seed_is_another_unseen_engine(campaign_report):
+    engines = campaign_report["engines"]
+    assert len(set(engines)) == 5 and all(e.startswith("unseen-") for e in engines)
+    s = campaign_report["summary"]["snapshots"]["false_alarm_rate"]
+    assert s["seeds"] == [3, 11, 19, 27, 35] and s["min"] <= s["mean"] <= s["max"] <= 0.01
+
+
+@pytest.mark.parametrize("seed", _seeds({
+    11: "default campaign, seed 11: F5 snapshot detection 75.0 % (bound 80 %; mean over the "
+        "seeds 82.7 %)"}))
+def test_default_campaign_snapshots_on_an_unseen_identified_engine(campaign_report, seed):
+    report = _record(campaign_report, seed)
+    snaps = report["snapshots"]
     assert report["truth"].startswith("unseen") and report["identified"]
     assert report["identification"]["rows"] == 9600
     # snapshots: false alarms well under 1 %, nothing healthy reported as an anomaly; F1 and
@@ -32,6 +69,15 @@ def test_default_campaign_on_an_unseen_identified_engine(report):
     assert snaps["isolation_accuracy"] >= 0.95
     # a single snapshot of a 3 % viscosity change is below the noise: honest, not hidden
     assert snaps["per_fault"]["F2"]["detection_rate"] < 0.5
+
+
+@pytest.mark.parametrize("seed", _seeds({
+    19: "default campaign, seed 19: monitor runs with F3 detected in 8 of 10 (bound: all), "
+        "isolated in 87.5 % of the detected",
+    "mean": "default campaign, mean over the seeds: monitor runs with F3 detected in 96 % "
+            "(seed 19: 8 of 10; bound: all)"}))
+def test_default_campaign_monitor_runs_on_an_unseen_identified_engine(campaign_report, seed):
+    series = _record(campaign_report, seed)["series"]
     # monitor runs at 3 and 5 %: no false alarm; F1 and F3-F6 always found and isolated
     assert series["false_alarm_rate"] == 0.0 and series["alarms_before_onset"] == 0
     for f in ("F1", "F3", "F4", "F5", "F6"):
@@ -40,15 +86,17 @@ def test_default_campaign_on_an_unseen_identified_engine(report):
         assert row["max_delay_s"] <= (400 if f == "F3" else 60), (f, row)
 
 
-def test_drifting_thermocouples_are_sensor_problems_not_engine_faults(report):
-    sf = report["snapshots"]["sensor_faults"]
+@pytest.mark.parametrize("seed", _seeds({}))
+def test_drifting_thermocouples_are_sensor_problems_not_engine_faults(campaign_report, seed):
+    sf = _record(campaign_report, seed)["snapshots"]["sensor_faults"]
     assert sf["n"] == 320
     assert sf["identified"] >= 0.85                 # right thermocouple and direction named
     assert sf["flagged_as_engine_fault"] <= 0.08    # the rest mostly read as a faulty injector
 
 
-def test_confusion_rows_add_up(report):
-    s = report["snapshots"]
+@pytest.mark.parametrize("seed", SEEDS)
+def test_confusion_rows_add_up(campaign_report, seed):
+    s = campaign_report["per_seed"][str(seed)]["snapshots"]
     assert sum(s["confusion"]["no_fault"].values()) == s["healthy"]
     assert sum(sum(r.values()) for f, r in s["confusion"].items() if f != "no_fault") == s["faulty"]
 
@@ -62,7 +110,7 @@ def test_cli_evaluate_text_json_and_compare(run_cli, tmp_path):
     assert "false alarms" in out and "confusion" in out
     code, out, err = run_cli("evaluate", camp, "--format", "json")
     assert code == 0, err
-    assert json.loads(out)["configurations"][0]["snapshots"]["healthy"] == 300
+    assert json.loads(out)["configurations"][0]["per_seed"]["3"]["snapshots"]["healthy"] == 300
     # an edit that makes every channel alarm-prone: the comparison shows the figures move
     kb = shipped("knowledge/injection.yaml").read_text(encoding="utf-8")
     edited = tmp_path / "edited.yaml"
@@ -104,7 +152,8 @@ def test_compare_with_an_expert_layer_builds_it_over_each_engines_model(run_cli,
     code, out, err = run_cli("evaluate", camp, "--compare", exp, "--format", "json")
     assert code == 0, err
     r = json.loads(out)
-    base, new = (r[k]["configurations"][0]["snapshots"] for k in ("base", "compare"))
+    base, new = (r[k]["configurations"][0]["per_seed"]["3"]["snapshots"]
+                 for k in ("base", "compare"))
     assert new["false_alarm_rate"] > base["false_alarm_rate"]
     assert new["detection_rate"] > base["detection_rate"]
     assert "built on" in r["compare"]["configurations"][0]["kb"]["path"]

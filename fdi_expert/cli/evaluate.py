@@ -11,12 +11,15 @@ from .common import print_out, resolve, warn
 def cmd_evaluate(a: Any) -> int:
     """``fdi-expert evaluate``: the campaign's report, or two knowledge bases compared on it."""
     from ..core.jsonout import dumps
-    from ..evaluate import format_report, load_campaign, run_campaign
+    from ..evaluate import calibration_note, format_report, load_campaign, run_campaign
     from ..knowledge.base import load_kb
     from ..model import load_engine
 
     camp = load_campaign(resolve(a.campaign) or "")
     model = load_engine(resolve(a.model))
+    note = calibration_note(camp)
+    if note:
+        warn(note)
 
     def knowledge(path: str | None, option: str) -> dict[str, Any]:
         """--kb / --compare: a knowledge base (used as it is) or an expert layer (built over
