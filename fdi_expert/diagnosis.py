@@ -39,7 +39,7 @@ from .knowledge.base import KnowledgeBase, load_kb
 from .knowledge.isolability import Isolability, isolability
 from .model import EngineModel, load_engine
 from .model.engine import Prediction
-from .model.uncertainty import WANDER_SHARED, default_wander
+from .model.uncertainty import default_wander, own_share
 from .reasoning.checks import (
     SETTLE_AT,
     CheckAdvice,
@@ -329,8 +329,7 @@ class Diagnoser:
                            for ch in kb.channels])
         # the wander (minutes) is in every single sample beside the model error
         wander = np.array([u.own_wander(ch) if u and ch in u.channels else
-                           default_wander(ch) * np.sqrt(1.0 - WANDER_SHARED)
-                           for ch in kb.channels])
+                           default_wander(ch) * np.sqrt(own_share(ch)) for ch in kb.channels])
         s(self, "_slow", np.stack([slow, fast, growth]))
         s(self, "_wander", wander)
         s(self, "_uncertain", u is not None)

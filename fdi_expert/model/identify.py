@@ -328,7 +328,7 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
                         "of each channel and uses it")
     if not any(uncertainty.channels[ch].wander_measured for ch in TEMPERATURES):
         warnings.append("no steady stretch of 10 min or more: the temperatures' slow wander "
-                        "is the conservative default (1.9 K; identify a longer healthy run "
+                        "is the conservative default (2.4 K; identify a longer healthy run "
                         "to measure it)")
 
     fits = []

@@ -42,7 +42,6 @@ from .equations import TEMP_ORDER, Constants, Pipe
 from .uncertainty import (
     SHAPES,
     WANDER_SHARED,
-    WANDER_TAU_S,
     ChannelUncertainty,
     Uncertainty,
     default_wander,
@@ -274,7 +273,7 @@ def model_to_dict(m: ModelFile) -> dict[str, Any]:
         u = m.uncertainty
         out["uncertainty"] = {
             "period_s": u.period_s, "shape": u.shape, "averaging_s": u.averaging_s,
-            "wander_tau_s": u.wander_tau_s, "wander_shared": u.wander_shared,
+            "wander_shared": u.wander_shared,
             "channels": {ch: {"fast": cu.fast, "slow": cu.slow, "growth": cu.growth,
                               "acf": list(cu.acf), "wander": cu.wander,
                               "wander_measured": cu.wander_measured,
@@ -404,7 +403,7 @@ def _correction(node: Node) -> Correction:
 
 def _uncertainty(node: Node) -> Uncertainty:
     node.mapping({"period_s", "channels", "correlation_fast", "correlation_slow", "shape",
-                  "averaging_s", "wander_tau_s", "wander_shared"},
+                  "averaging_s", "wander_shared"},
                  required=("period_s", "channels", "correlation_fast", "correlation_slow"))
     chans: dict[str, ChannelUncertainty] = {}
     for ch, cn in node.child("channels").items():
@@ -428,8 +427,6 @@ def _uncertainty(node: Node) -> Uncertainty:
     return Uncertainty(node.number("period_s", lo=1e-3, hi=3600), chans, order_f, Rf, Rs,
                        node.choice("shape", SHAPES, default="samples"),
                        node.number("averaging_s", lo=0.0, hi=86400.0, default=0.0),
-                       node.number("wander_tau_s", positive=True, hi=86400.0,
-                                   default=WANDER_TAU_S),
                        node.number("wander_shared", lo=0.0, hi=0.95, default=WANDER_SHARED))
 
 

@@ -18,14 +18,19 @@ no averaging removes (:mod:`fdi_expert.monitor.calibration`), so no memory can t
 bias into a symptom by averaging the noise away.
 
 A third part wanders: real exhaust temperatures at sea drift over minutes with the load, the
-weather and the sea (a ship's main engine, seven months of 30-s samples under way: std 1.6-1.9
-K, autocorrelation 0.98 at 30 s, 0.83 at 2 min, 0.51 at 5 min, 0.16 at 10 min, about 0 at 20
-min). No memory that averages over seconds or minutes shrinks it, and a reference taken
-minutes ago does not hold it. Its autocorrelation is that of white noise through two
-first-order lags of ``wander_tau_s`` (181 s: (1 + t/tau) exp(-t/tau) gives 0.99, 0.86, 0.51,
-0.16, 0.01 at those lags); its std ``wander`` per channel is measured where the healthy data
-show it (long steady stretches), else :data:`WANDER_DEFAULT` for the temperatures (the upper
-end of the figures above: a conservative default) and none for the other channels.
+weather and the sea (a ship's main engine, seven months of 30-s samples under way, a centred 2 h
+mean removed: std 1.6-1.9 K, autocorrelation 0.98 at 30 s, 0.83 at 2 min, 0.51 at 5 min, 0.16
+at 10 min, about 0 at 20 min; 10-min means still vary by 1.5 K, 1-h means by 0.6 K). No memory
+that averages over seconds or minutes shrinks it, and a reference taken minutes ago does not
+hold it. Its autocorrelation (:func:`wander_acf`) is that of two critically damped processes
+(white noise through two equal first-order lags, each ``(1 + t/tau) exp(-t/tau)``), 55 % of the
+variance at tau = 160 s and 45 % at 1370 s: measured as the figures above were, that gives
+them (one component alone has too little of it beyond 10 min). Its std ``wander`` per channel
+is measured where the healthy data show it (long steady stretches), else
+:data:`WANDER_DEFAULT` for the temperatures (the upper end of the figures above, 1.9 K once a
+2 h mean is removed, 2.4 K in all: a conservative default) and none for the other channels;
+:data:`WANDER_SHARED` of its variance all temperatures share (load, weather), which the
+knowledge base's change of conditions explains, the rest is each channel's own.
 
 The slow part is not the same everywhere: it grows with the distance ``delta`` from the
 operating point to the nearest healthy data the model was identified on (in the correction's
@@ -48,19 +53,34 @@ PRIOR_WEIGHT = 5.0      # ... worth this many operating regions of cross-validat
 SHAPES: tuple[str, ...] = ("samples", "logbook", "means")
 """Shapes of healthy data: repeated samples at steady points (noise and model error told
 apart), single settled samples (a logbook: confounded), averaged samples (a historian)."""
-WANDER_TAU_S = 181.0
-WANDER_DEFAULT = 1.9    # K, the temperatures' wander when the data cannot show it
+WANDER_TAUS_S = (160.0, 1370.0)
+WANDER_WEIGHTS = (0.55, 0.45)
+WANDER_DEFAULT = 2.4    # K, the temperatures' wander when the data cannot show it
 WANDER_SHARED = 0.6     # ... of which this share of the variance all temperatures share
 
 
-def wander_acf(lag_s: np.ndarray | float, tau_s: float = WANDER_TAU_S) -> np.ndarray:
-    """Autocorrelation of the wander at a lag (s): (1 + t/tau) exp(-t/tau).
+def wander_acf(lag_s: np.ndarray | float) -> np.ndarray:
+    """Autocorrelation of the wander at a lag (s), the sum of its two components.
 
     >>> [round(float(wander_acf(t)), 2) for t in (30, 120, 300, 600, 1200)]
-    [0.99, 0.86, 0.51, 0.16, 0.01]
+    [0.99, 0.9, 0.68, 0.48, 0.35]
     """
-    t = np.abs(np.asarray(lag_s, dtype=float)) / tau_s
-    return (1.0 + t) * np.exp(-t)
+    t = np.abs(np.asarray(lag_s, dtype=float))
+    out = np.zeros_like(t)
+    for tau, w in zip(WANDER_TAUS_S, WANDER_WEIGHTS):
+        out = out + w * (1.0 + t / tau) * np.exp(-t / tau)
+    return out
+
+
+def own_share(channel: str, shared: float = WANDER_SHARED) -> float:
+    """The share of a channel's wander variance that is its own (see
+    :meth:`Uncertainty.own_wander`)."""
+    from ..channels import EXHAUST, TURBINES
+    if channel in EXHAUST:
+        return 1.0 - shared
+    if channel in TURBINES:
+        return (1.0 - shared) / 3.0
+    return 1.0
 
 
 def default_wander(channel: str) -> float:
@@ -93,16 +113,16 @@ class Uncertainty:
     corr_slow: np.ndarray
     shape: str = "samples"              # of the healthy data: samples | logbook | means
     averaging_s: float = 0.0            # each row a mean over this (means)
-    wander_tau_s: float = WANDER_TAU_S
     wander_shared: float = WANDER_SHARED  # of the temperatures' wander, the share all move by
 
     def own_wander(self, channel: str) -> float:
         """The part of a channel's wander that is its own: all the temperatures move by the
         shared part together, which the knowledge base's change of conditions (C1) explains,
-        so a channel's own healthy spread holds only the rest."""
-        from ..channels import TEMPERATURES
+        so a channel's own healthy spread holds only the rest; a turbine inlet mixes the gas of
+        its bank's three cylinders, and with it the mean of their own parts (a third of the
+        variance)."""
         w = self.channels[channel].wander if channel in self.channels else 0.0
-        return w * float(np.sqrt(1.0 - self.wander_shared)) if channel in TEMPERATURES else w
+        return w * float(np.sqrt(own_share(channel, self.wander_shared)))
 
     def submatrices(self, channels: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
         """(corr_fast, corr_slow) on ``channels`` (identity where a channel is not known)."""
@@ -260,8 +280,7 @@ WANDER_BLOCK_S = 30.0
 
 
 def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
-                   groups: np.ndarray, tau_s: float = WANDER_TAU_S
-                   ) -> tuple[dict[str, float], float] | None:
+                   groups: np.ndarray) -> tuple[dict[str, float], float] | None:
     """The wander's std per channel, from the steady stretches of the held-out residuals (runs
     of consecutive rows in one operating region, at least :data:`WANDER_MIN_STRETCH_S` long):
     the variance of their 30-s means about each stretch's mean, divided by the share of the
@@ -290,7 +309,7 @@ def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
         if T < WANDER_MIN_STRETCH_S or nb < 4:
             continue
         lags = np.abs(np.arange(nb)[:, None] - np.arange(nb)[None, :]) * m * period
-        keep = 1.0 - float(np.mean(wander_acf(lags, tau_s)))    # of the variance, mean removed
+        keep = 1.0 - float(np.mean(wander_acf(lags)))    # of the variance, mean removed
         if keep <= 0.05:
             continue
         blocks = {}
@@ -351,4 +370,4 @@ def shaped(u: Uncertainty, shape: Any, *, prior: Any, residuals: Mapping[str, np
     period = u.period_s if shape.kind != "logbook" else (
         shape.period_s if np.isfinite(shape.period_s) else u.period_s)
     return (Uncertainty(period, chans, u.order, u.corr_fast, u.corr_slow, shape.kind,
-                        shape.averaging_s, u.wander_tau_s, shared), told)
+                        shape.averaging_s, shared), told)

@@ -32,6 +32,7 @@ import numpy as np
 from ..model.modelfile import ModelFile
 from ..model.uncertainty import (
     MAX_LAG_S,
+    WANDER_TAUS_S,
     ChannelUncertainty,
     Uncertainty,
     default_wander,
@@ -136,8 +137,9 @@ def calibrate(u: Uncertainty, channels: tuple[str, ...], *, memory_s: float,
                   for c in channels], axis=1)
     wander = np.array([u.own_wander(c) for c in channels])
     # the wander's correlation over the memory's samples (the same for every channel)
-    lags = np.arange(min(k_max, int(WANDER_LAGS * u.wander_tau_s / period_s)) + 1) * period_s
-    Wk = _weights_variance(wander_acf(lags, u.wander_tau_s), lam, k_max)
+    lags = np.arange(min(k_max, int(WANDER_LAGS * max(WANDER_TAUS_S) / period_s)) + 1) \
+        * period_s
+    Wk = _weights_variance(wander_acf(lags), lam, k_max)
     fast = np.array([u.channels[c].fast for c in channels])
     corr_fast, _ = u.submatrices(channels)
     return MemoryCalibration(lam, V, Wk[:, None] * wander[None, :] ** 2, fast, wander,
