@@ -18,19 +18,31 @@ def cmd_identify(a: Any) -> int:
     from ..model.identify import identify
     from ..model.modelfile import dump_model
 
-    src, prior_path = resolve(a.csv), resolve(a.prior)
+    src, prior_path, cal_path = resolve(a.csv), resolve(a.prior), resolve(a.calibration)
     assert src is not None
-    check_output(a.out, option="--out", inputs=(src, prior_path), suffixes=YAML_SUFFIXES)
+    check_output(a.out, option="--out", inputs=(src, prior_path, cal_path),
+                 suffixes=YAML_SUFFIXES)
     prior = load_engine(prior_path).file
     s = read_series(src)
+    cal = read_series(cal_path, require_monotonic=True) if cal_path else None
     data = {"time": s.time, **s.channels} if s.time_monotonic else dict(s.channels)
     res = identify(data, prior=prior, source=src, sha256=sha256_file(src),
                    name=a.name or Path(a.out).stem, correct=not a.no_correction,
                    shape=a.shape, averaging_s=a.averaging)
-    for w in s.warnings:                # after the work: an error stays the only line
-        warn(w)
+    notes: list[str] = []
+    if cal is not None:
+        from dataclasses import replace
+
+        from ..model.calibrate import calibrate
+        model, notes = calibrate(res.model, {"time": cal.time, **cal.channels},
+                                 source=str(cal_path))
+        res = replace(res, model=model)
+    for w in [*s.warnings, *(cal.warnings if cal else ())]:   # after the work: an error
+        warn(w)                                               # stays the only line
     for w in res.warnings:
         warn(f"{src}: {w}")
+    for n in notes:                     # after identification's: what the run changed
+        warn(f"calibration: {n}")
     header = f"# Identified by fdi-expert identify from {a.csv}\n"
     atomic_write_text(a.out, dump_model(res.model, header))
     if a.format == "json":

@@ -140,6 +140,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "historian); default: recognised from the rows")
     q.add_argument("--averaging", type=_positive, default=None, metavar="S",
                    help="each row is a mean over S seconds (a historian's)")
+    q.add_argument("--calibration", default=None, metavar="RUN.csv",
+                   help="a longer healthy run, logged as the monitor will read it (e.g. a day "
+                        "at 1 Hz): measures the noise and the temperatures' wander the "
+                        "identification data cannot show (nothing is fitted on it)")
     _fmt(q)
 
     q = _sub(sp, "simulate", "simulate a scenario (profile, faults, noise, lag) to a CSV series",

@@ -132,10 +132,11 @@ class HealthyData:
 
 
 def healthy_data(data: Mapping[str, np.ndarray], *, idle_speed: float, source: str,
-                 shape: str | None = None, averaging_s: float | None = None) -> HealthyData:
+                 shape: str | None = None, averaging_s: float | None = None,
+                 coverage: bool = True) -> HealthyData:
     """The rows identification can use, their shape, and warnings; or a ModelError saying why
-    the data cannot identify a model."""
-    ok, warnings, with_ca = check_identifiable(data, source, idle_speed)
+    the data cannot identify a model (``coverage``: see :func:`check_identifiable`)."""
+    ok, warnings, with_ca = check_identifiable(data, source, idle_speed, coverage=coverage)
     chans = PAPER_SENSORS + (CHARGE_AIR if with_ca else ())
     d = {ch: np.asarray(data[ch], dtype=float)[ok] for ch in chans}
     n = len(d["engine_speed"])
@@ -166,10 +167,11 @@ def healthy_data(data: Mapping[str, np.ndarray], *, idle_speed: float, source: s
     return HealthyData(d, t, lag_t, usable, with_ca, sh, tuple(warnings))
 
 
-def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: float
-                       ) -> tuple[np.ndarray, list[str], bool]:
+def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: float, *,
+                       coverage: bool = True) -> tuple[np.ndarray, list[str], bool]:
     """Rows usable for identification, warnings, and whether the charge air is used; or a
-    ModelError saying why the data cannot identify the model."""
+    ModelError saying why the data cannot identify the model (``coverage``: the rows must
+    span several operating points, as fitting the constants needs)."""
     missing = [ch for ch in PAPER_SENSORS if ch not in data]
     if missing:
         raise ModelError(f"{source}: missing column(s) {', '.join(missing)}; identification needs "
@@ -205,7 +207,7 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
            for s, x in zip(data["engine_speed"][ok], data["rack_position"][ok])}
     spd = np.ptp(data["engine_speed"][ok])
     rk = np.ptp(data["rack_position"][ok])
-    if len(pts) < MIN_POINTS or spd < 100.0 or rk < 5.0:
+    if coverage and (len(pts) < MIN_POINTS or spd < 100.0 or rk < 5.0):
         raise ModelError(f"{source}: the data cover {len(pts)} operating point(s) "
                          f"(speed range {spd:.0f} rpm, rack range {rk:.1f} %); identification "
                          f"needs at least {MIN_POINTS} points spanning >= 100 rpm and >= 5 % rack")
