@@ -36,6 +36,7 @@ from __future__ import annotations
 import datetime as _dt
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -186,6 +187,30 @@ def _run(h: HealthyData, prior: ModelFile, *, rows: np.ndarray, name: str, sourc
     return _Stage(ph, physical, est, res, corr)
 
 
+def _one_sample(physical: ModelFile, d: Mapping[str, np.ndarray], rows: np.ndarray,
+                sensors: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(std (C,), correlation (C, C)) over ESTIMATED of one sample's fast part: each channel's
+    sensor noise (``sensors.noise_std``, the power's relative part at each row's power) and the
+    noise of the speed and rack sensors carried through the model (its sensitivity to each at
+    every row, by finite differences), averaged over ``rows``."""
+    em = EngineModel(physical)
+    base = {k: v[rows] for k, v in d.items()}
+    e0 = em.predict(base).values
+    J = []
+    for inp in INPUTS:
+        s = sensors.noise_std.get(inp, 0.0)
+        step = {**base, inp: base[inp] + s}
+        e1 = em.predict(step).values
+        J.append(np.stack([e1[ch] - e0[ch] for ch in ESTIMATED], axis=1))     # (n, C)
+    own = np.stack([np.full(int(rows.sum()), sensors.noise_std.get(ch, 0.0))
+                    + (sensors.power_noise_rel * np.abs(base["engine_power"])
+                       if ch == "engine_power" else 0.0) for ch in ESTIMATED], axis=1)
+    cov = sum(np.einsum("na,nb->ab", j, j) for j in J) / own.shape[0] \
+        + np.diag(np.mean(own ** 2, axis=0))
+    sd = np.sqrt(np.diag(cov))
+    return sd, cov / np.outer(sd, sd)
+
+
 def _measured(h: HealthyData) -> dict[str, np.ndarray]:
     d = h.d
     return {**{ch: d[ch] for ch in ESTIMATED},
@@ -307,10 +332,17 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
     uncertainty, told = shaped(Uncertainty(u.period_s, chan_u, u.order, u.corr_fast,
                                            u.corr_slow), h.shape, prior=prior.sensors,
                                residuals=cv_u, time=t_u, groups=groups_i)
+    if h.shape.kind == "means":
+        # a snapshot is one sample, not a mean: its fast part is the sensors' own noise and the
+        # speed and rack sensors' noise carried through the model, which the means averaged away
+        fast, corr_one = _one_sample(model.physical, h.d, usable, prior.sensors)
+        snap = replace(snap, channels={ch: replace(c, fast=float(np.hypot(c.fast, fast[j])))
+                                       for j, (ch, c) in enumerate(snap.channels.items())},
+                       corr_fast=corr_one)
     sd, _total = total_correlation(replace(snap, channels={
         ch: replace(snap.channels[ch], slow=uncertainty.channels[ch].slow,
                     fast=min(snap.channels[ch].fast, uncertainty.channels[ch].fast)
-                    if not uncertainty.channels[ch].noise_measured else snap.channels[ch].fast)
+                    if h.shape.kind == "logbook" else snap.channels[ch].fast)
         for ch in ESTIMATED}), ESTIMATED)
     corr = snap.corr_fast            # the common mode is the fast part's (the input noise)
     noise = {ch: NoiseStats(std=float(max(sd[ESTIMATED.index(ch)], 1e-9)),
