@@ -14,6 +14,16 @@ from ..diagnosis import Diagnoser
 from .calibration import MemoryCalibration, calibrate, white_uncertainty
 from .settings import MonitorSettings
 
+SHARED_BAND = 3.0
+"""The temperatures' shared part removed from their memories up to this many of the shared
+wander's std (:func:`fdi_expert.monitor.memories.shared_removed`)."""
+
+
+def _shared_wander(u: Any, channels: tuple[str, ...]) -> float:
+    """The std (K) of the wander all the temperatures share."""
+    w = [u.channels[ch].wander for ch in channels if ch in TEMPERATURES and ch in u.channels]
+    return float(np.median(w)) * float(np.sqrt(u.wander_shared)) if w else 0.0
+
 
 @dataclass(frozen=True, slots=True)
 class Context:
@@ -40,6 +50,7 @@ class Context:
     hf_noise: np.ndarray        # (C,) what it implies of second differences (the noise's std)
     prior_noise: np.ndarray     # (C,) the sensors' noise of the model file
     own_wander: np.ndarray      # (C,) each channel's own wander (edge units)
+    shared_band: float          # how far the temperatures' shared wander moves them (K)
     _cal: dict[float, tuple[MemoryCalibration, MemoryCalibration]] = field(
         default_factory=dict, repr=False, compare=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
@@ -78,7 +89,8 @@ class Context:
             uncertainty=u, fast=fast,
             hf_noise=fast * np.sqrt(np.maximum((6.0 - 8.0 * rho1 + 2.0 * rho2) / 6.0, 0.1)),
             prior_noise=np.where(prior > 0, prior, fast),
-            own_wander=np.array([u.own_wander(ch) for ch in channels]))
+            own_wander=np.array([u.own_wander(ch) for ch in channels]),
+            shared_band=SHARED_BAND * _shared_wander(u, channels))
 
     def calibration(self, period_s: float) -> tuple[MemoryCalibration, MemoryCalibration]:
         """The (fast, slow) memory calibrations at a sampling period (computed once each)."""

@@ -70,14 +70,14 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
         fs = fast_scale[a:b]
         yf, kf = ewma_frozen(y[0], k[0], zz, u, lam_f)
         # the fast memory's normalised reading, and how long it has been normal
-        xf, sf_f, q2_f, vf = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b], fs)
+        xf, sf_f, q2_f, vf = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b], fs, ctx)
         nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over its whole healthy spread
         nf[kf == 0] = np.nan
         normal = np.abs(nf) < S.reset_band
         sn = _since(since, normal, time[a:b])
         ys_, ks_ = _slow_with_resets(y[1], k[1], zz, u, lam_s, xf, sn, time[a:b],
                                      slow_cal, sigma[a:b], slow_d[a:b], S, fs)
-        xs_, sf_s, q2_s, vs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b], fs)
+        xs_, sf_s, q2_s, vs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b], fs, ctx)
         vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
         x_slow[a:b], sf_slow[a:b] = xs_, sf_s
         y = [yf[-1].copy(), ys_[-1].copy()]
@@ -214,11 +214,41 @@ def ewma_frozen(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, la
     return y, k
 
 
+def shared_removed(ctx: Context, x: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """Memory values ``x`` (m, C, z units) without the part all temperatures share, as far as
+    the shared wander explains it: the median of the temperatures' values (K) clipped to
+    ``shared_band`` of the shared wander's std, taken off each (a copy). All the temperatures
+    move together with the load, the weather and the intake air; what the shared wander cannot
+    explain stays, for the change of conditions (C1) and the faults that move them all."""
+    cols = ctx.temp
+    band = ctx.shared_band
+    if cols.size < 4 or band <= 0:
+        return x
+    xk = x[:, cols] * sigma[:, cols]
+    fin = np.isfinite(xk)
+    enough = fin.sum(axis=1) >= 4
+    if not enough.any():
+        return x
+    m = np.zeros(x.shape[0])
+    if enough.all() and fin.all():
+        m = np.median(xk, axis=1)
+    else:
+        m[enough] = np.nanmedian(xk[enough], axis=1)
+    m = np.minimum(np.maximum(m, -band), band)
+    out = x.copy()
+    out[:, cols] = x[:, cols] - m[:, None] / sigma[:, cols]
+    return out
+
+
 def _reading(y: np.ndarray, k: np.ndarray, cal: MemoryCalibration, sigma: np.ndarray,
-             slow_d: np.ndarray, fast_scale: np.ndarray) -> tuple[np.ndarray, ...]:
+             slow_d: np.ndarray, fast_scale: np.ndarray, ctx: Context | None = None
+             ) -> tuple[np.ndarray, ...]:
     """A memory as read: (debiased value x, its fast spread sf, (model error / sf)^2, x / sf
-    with NaN before a first update)."""
+    with NaN before a first update); with ``ctx``, the temperatures' shared part removed as
+    far as the shared wander explains it (:func:`shared_removed`)."""
     x = y / (1.0 - (1.0 - cal.lam) ** k)
+    if ctx is not None:
+        x = shared_removed(ctx, x, sigma)
     sf, q2 = cal.parts(np.maximum(k, 1), sigma, slow_d, fast_scale=fast_scale)
     v = x / sf
     v[k == 0] = np.nan
