@@ -122,7 +122,9 @@ class Uncertainty:
         its bank's three cylinders, and with it the mean of their own parts (a third of the
         variance)."""
         w = self.channels[channel].wander if channel in self.channels else 0.0
-        return w * float(np.sqrt(own_share(channel, self.wander_shared)))
+        # a measured share above the default is not trusted for a channel's own spread (the
+        # model's own error moves all temperatures together too): the conservative side
+        return w * float(np.sqrt(own_share(channel, min(self.wander_shared, WANDER_SHARED))))
 
     def submatrices(self, channels: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
         """(corr_fast, corr_slow) on ``channels`` (identity where a channel is not known)."""

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..channels import CHANNEL_INDEX, ESTIMATED, INPUTS, TEMPERATURES
 from ..diagnosis import Diagnoser
+from ..model.uncertainty import WANDER_SHARED
 from .calibration import MemoryCalibration, calibrate, white_uncertainty
 from .settings import MonitorSettings
 
@@ -22,7 +23,7 @@ wander's std (:func:`fdi_expert.monitor.memories.shared_removed`)."""
 def _shared_wander(u: Any, channels: tuple[str, ...]) -> float:
     """The std (K) of the wander all the temperatures share."""
     w = [u.channels[ch].wander for ch in channels if ch in TEMPERATURES and ch in u.channels]
-    return float(np.median(w)) * float(np.sqrt(u.wander_shared)) if w else 0.0
+    return float(np.median(w)) * float(np.sqrt(max(u.wander_shared, WANDER_SHARED))) if w else 0.0
 
 
 @dataclass(frozen=True, slots=True)

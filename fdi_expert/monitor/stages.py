@@ -235,11 +235,12 @@ def residuals(ctx: Context, sen: Sensors, E: np.ndarray, X: np.ndarray) -> Resid
 
 def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray
          ) -> np.ndarray:
-    """z clipped to ``clip_z`` of a single sample's healthy spread: its fast part (the live
-    noise's, where it is wider) and its own wander (``sigma`` (n, C) the fast std z was
-    normalised by); one sample moves a memory by at most lambda times this."""
-    own = ctx.own_wander[None, :] / sigma
-    lim = ctx.settings.clip_z * np.sqrt(fast_scale ** 2 + own ** 2)
+    """z clipped to ``clip_z`` of a single sample's healthy spread: its fast part (``sigma``
+    (n, C), the std z was normalised by, or the identified one times ``fast_scale``, the live
+    noise's factor, where that is wider) and its own wander; one sample moves a memory by at
+    most lambda times this."""
+    fast = np.maximum(ctx.fast[None, :] * fast_scale / sigma, 1.0)
+    lim = ctx.settings.clip_z * np.sqrt(fast ** 2 + (ctx.own_wander[None, :] / sigma) ** 2)
     return np.minimum(np.maximum(z, -lim), lim)
 
 
