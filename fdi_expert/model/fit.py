@@ -44,6 +44,9 @@ from .modelfile import ModelFile
 from .simulate import propeller_rack
 
 FULL_ITERATIONS = 600
+POWER_TERMS = (2, 3, 4, 5, 7)
+"""Candidate counts of eq. (8)'s terms (1, lambda, lambda^2, lambda omega, ...): a few operating
+points cannot fix all seven."""
 FOLD_ITERATIONS = 150         # a fold starts from the whole data's solution
 
 
@@ -57,6 +60,7 @@ class Physics:
     taus: np.ndarray
     taus_fitted: bool
     tau_note: str
+    terms: int = POWER_TERMS[-1]
 
 
 class _Inputs:
@@ -79,10 +83,11 @@ class _Inputs:
 
 
 def fit_physics(h: HealthyData, prior: ModelFile, *, rows: np.ndarray, source: str,
-                start: Physics | None = None) -> Physics:
+                start: Physics | None = None, groups: np.ndarray | None = None) -> Physics:
     """The constants fitted on ``rows`` (bool (n,)); from ``start`` (a fold: the whole data's
-    solution, its time constants kept, fewer iterations), else from the prior (the time
-    constants fitted too)."""
+    solution, its time constants and its count of eq. 8's terms kept, fewer iterations), else
+    from the prior (the time constants fitted too, and the count of eq. 8's terms the rows can
+    fix chosen by leaving each operating region of ``groups`` (n,) out in turn)."""
     si = _Inputs(h, prior)
     c0 = si.c0
     w, x = si.w, si.x
@@ -104,8 +109,8 @@ def fit_physics(h: HealthyData, prior: ModelFile, *, rows: np.ndarray, source: s
     ref_out = evaluate(prior.constants, np.array([w_ref]), np.array([x_ref]))
     bsfc_ref = float(ref_out.m_f[0] / ref_out.Po_eng[0])
 
-    def shapes(theta0: np.ndarray, taus: np.ndarray, passes: int, maxiter: int
-               ) -> tuple[np.ndarray, Constants]:
+    def shapes(theta0: np.ndarray, taus: np.ndarray, passes: int, maxiter: int,
+               terms: int) -> tuple[np.ndarray, Constants]:
         weights = {ch: max(float(np.var(si.Po[rows] if ch == "engine_power"
                                         else si.T[rows, TEMPERATURES.index(ch)])), 1e-12)
                    for ch in ("engine_power",) + TEMPERATURES}
@@ -113,13 +118,13 @@ def fit_physics(h: HealthyData, prior: ModelFile, *, rows: np.ndarray, source: s
         for _pass in range(passes):
             def obj(th: np.ndarray, weights: dict[str, float] = weights) -> float:
                 r = _combustion_fit(c0, w, x, si.Po, si.T, weights, th, bsfc_ref, w_ref, si.pa,
-                                    si.Ta, rows, lag, taus)
+                                    si.Ta, rows, lag, taus, terms)
                 return 1e30 if r is None or not np.isfinite(r[0]) else r[0]
             sol = minimize(obj, theta0, method="Nelder-Mead",
                            options={"maxiter": maxiter, "xatol": 1e-5, "fatol": 1e-9})
             theta0 = sol.x
             r = _combustion_fit(c0, w, x, si.Po, si.T, weights, sol.x, bsfc_ref, w_ref, si.pa,
-                                si.Ta, rows, lag, taus)
+                                si.Ta, rows, lag, taus, terms)
             if r is None or not np.isfinite(r[0]):
                 raise ModelError(f"{source}: the combustion fit did not converge (the data may "
                                  "not be from a running, healthy engine)")
@@ -134,15 +139,20 @@ def fit_physics(h: HealthyData, prior: ModelFile, *, rows: np.ndarray, source: s
         return theta0, best
 
     if start is not None:
-        theta, best = shapes(start.theta, start.taus, 1, FOLD_ITERATIONS)
+        theta, best = shapes(start.theta, start.taus, 1, FOLD_ITERATIONS, start.terms)
         return Physics(replace(best, filter=filt, feed=feed, P_ref=P_ref), theta, start.taus,
-                       start.taus_fitted, start.tau_note)
+                       start.taus_fitted, start.tau_note, start.terms)
     eta_ref = c0.a_c[0] + c0.a_c[1] * w_ref + c0.a_c[2] * w_ref**2
     theta = np.array([c0.b_c[0] / c0.b_c[1], c0.b_c[2] / c0.b_c[1],
                       (c0.a_c[1] * w_ref + 2 * c0.a_c[2] * w_ref**2) / eta_ref,
                       c0.a_c[2] * w_ref**2 / eta_ref])
     taus = np.array([prior.sensors.tau_of(ch) for ch in TEMPERATURES])
-    theta, best = shapes(theta, taus, 2, FULL_ITERATIONS)
+    terms = POWER_TERMS[-1]
+    theta, best = shapes(theta, taus, 2, FULL_ITERATIONS, terms)
+    if groups is not None:
+        terms = _power_terms(best, w, x, si.Po, si.pa, si.Ta, rows, groups)
+        if terms != POWER_TERMS[-1]:
+            theta, best = shapes(theta, taus, 2, FULL_ITERATIONS, terms)
     # thermocouple time constants: for each probe, the one that makes its lagged estimate
     # follow best (probes differ); the combustion shapes refitted with them
     tau0 = prior.sensors.temperature_tau_s
@@ -154,14 +164,14 @@ def fit_physics(h: HealthyData, prior: ModelFile, *, rows: np.ndarray, source: s
             note += " (the data do not show it: no changes of speed or rack)"
         else:
             taus = np.array([fitted.get(ch, taus[j]) for j, ch in enumerate(TEMPERATURES)])
-            theta, best = shapes(theta, taus, 2, FULL_ITERATIONS)
+            theta, best = shapes(theta, taus, 2, FULL_ITERATIONS, terms)
             fitted_any = True
             note = (f"thermocouple time constants {np.min(taus):.1f}-{np.max(taus):.1f} s "
                     f"fitted per probe on {int(rows.sum())} rows")
     elif h.t is not None:
         note += " (rows minutes apart: each row has settled, the lag does not show)"
     return Physics(replace(best, filter=filt, feed=feed, P_ref=P_ref), theta, taus, fitted_any,
-                   note)
+                   note, terms)
 
 
 def lag_of(h: HealthyData, taus: np.ndarray) -> _Lag:
@@ -245,12 +255,13 @@ class _Lag:
 def _combustion_fit(prior: Constants, w: np.ndarray, x: np.ndarray, Po: np.ndarray,
                     T: np.ndarray, weights: Mapping[str, float], theta: np.ndarray,
                     bsfc_ref: float, w_ref: float, p_a: np.ndarray | None,
-                    T_a: np.ndarray | None, fit: np.ndarray, lag: _Lag, taus: np.ndarray
-                    ) -> tuple[float, Constants] | None:
+                    T_a: np.ndarray | None, fit: np.ndarray, lag: _Lag, taus: np.ndarray,
+                    terms: int = POWER_TERMS[-1]) -> tuple[float, Constants] | None:
     """Inner linear least squares for a given nonlinear shape theta = (t1, t3, s1, s2).
 
     Arrays cover every row in time order; ``fit`` selects the rows fitted. Temperatures are
-    fitted through the thermocouple lag (the lagged basis of the reduced eq. 10).
+    fitted through the thermocouple lag (the lagged basis of the reduced eq. 10). ``terms``:
+    the first so many of eq. (8)'s seven d_c (the others 0).
     """
     t1, t3, s1, s2 = theta
     q = t1 + x + t3 * x**2
@@ -273,11 +284,11 @@ def _combustion_fit(prior: Constants, w: np.ndarray, x: np.ndarray, Po: np.ndarr
         return None
     lam = m_ei / m_f
     scale = m_ei * c.LHV / c.eta_m
-    cols = np.stack([np.ones_like(lam), lam, lam**2, lam * w, lam**2 * w, lam * w**2,
-                     lam**2 * w**2], axis=1)[fit] * scale[fit, None]
+    cols = _power_columns(lam, w, scale)[fit, :terms]
     cs = np.abs(cols).max(axis=0)
     d, *_ = np.linalg.lstsq(cols / cs, Pf, rcond=None)
-    d = d / cs
+    d = np.r_[d / cs, np.zeros(7 - terms)]
+    cols = np.pad(cols, ((0, 0), (0, 7 - terms)))
     sse = {"engine_power": float(np.sum((cols @ d - Pf) ** 2))}
     B0 = np.column_stack([temperature_basis(lam, w), np.full(w.shape, c.T_a) if T_a is None
                           else T_a])
@@ -292,6 +303,41 @@ def _combustion_fit(prior: Constants, w: np.ndarray, x: np.ndarray, Po: np.ndarr
     cost = sum(sse[ch] / weights[ch] for ch in sse)
     a_T = tuple(tuple(r) for r in paper_from_reduced(np.array(red)))
     return cost, replace(c, d_c=tuple(d), a_T=a_T)
+
+
+def _power_columns(lam: np.ndarray, w: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Eq. (8)'s seven terms at every row, times m_ei LHV / eta_m: shape (n, 7)."""
+    return np.stack([np.ones_like(lam), lam, lam**2, lam * w, lam**2 * w, lam * w**2,
+                     lam**2 * w**2], axis=1) * scale[:, None]
+
+
+def _power_terms(c: Constants, w: np.ndarray, x: np.ndarray, Po: np.ndarray,
+                 p_a: np.ndarray | None, T_a: np.ndarray | None, rows: np.ndarray,
+                 groups: np.ndarray) -> int:
+    """How many of eq. (8)'s terms the rows can fix: the count whose fit, each operating
+    region predicted by the others (leave one region out, at the combustion shapes found),
+    has the smallest held-out error, the fewest within 2 % of it."""
+    lam = air_flow(c, w, p_a, T_a) / fuel_flow(c, w, x)
+    cols = _power_columns(lam, w, air_flow(c, w, p_a, T_a) * c.LHV / c.eta_m)
+    ids = np.unique(groups[rows])
+    if ids.size < 4:
+        return POWER_TERMS[-1]
+    score = {}
+    for k in POWER_TERMS:
+        if k >= ids.size:
+            continue
+        err = []
+        for g in ids:
+            tr, te = rows & (groups != g), rows & (groups == g)
+            A = cols[tr, :k]
+            cs = np.abs(A).max(axis=0)
+            d, *_ = np.linalg.lstsq(A / cs, Po[tr], rcond=None)
+            err.append(Po[te] - cols[te, :k] @ (d / cs))
+        score[k] = float(np.sqrt(np.mean(np.concatenate(err) ** 2)))
+    if not score:
+        return POWER_TERMS[0]
+    best = min(score.values())
+    return min(k for k, s in score.items() if s <= 1.02 * best)
 
 
 def boost_map(speed: np.ndarray, rack: np.ndarray, pressure: np.ndarray) -> Polynomial:

@@ -161,10 +161,13 @@ def _physical_file(h: HealthyData, prior: ModelFile, ph: Physics, name: str) -> 
 
 def _run(h: HealthyData, prior: ModelFile, *, rows: np.ndarray, name: str, source: str,
          start: Physics | None = None, correction: Correction | None = None,
-         groups: np.ndarray | None = None, correct: bool = True) -> _Stage:
+         groups: np.ndarray | None = None, all_groups: np.ndarray | None = None,
+         correct: bool = True) -> _Stage:
     """Stages 2 and 3 on ``rows``: from the prior (the model), or from ``start`` with the
-    design of ``correction`` refitted (a fold)."""
-    ph = fit_physics(h, prior, rows=rows, source=source, start=start)
+    design of ``correction`` refitted (a fold). ``groups`` the operating region of each
+    usable row (the correction's cross-validation), ``all_groups`` of every row (-1: not
+    usable; the count of eq. 8's terms)."""
+    ph = fit_physics(h, prior, rows=rows, source=source, start=start, groups=all_groups)
     physical = _physical_file(h, prior, ph, name)
     est = dict(EngineModel(physical).predict(h.d).values)
     lag = lag_of(h, ph.taus)
@@ -255,7 +258,7 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
     groups[usable] = groups_u
     n_regions = int(np.unique(groups_u).size)
     model = _run(h, prior, rows=usable, name=name, source=source, groups=groups_u,
-                 correct=correct)
+                 all_groups=groups, correct=correct)
 
     # the whole pipeline again inside each fold: each region's residual held out
     cv_phys = {ch: np.full(h.n, np.nan) for ch in RESIDUAL_CHANNELS}
