@@ -16,8 +16,9 @@ Per row, on the raw readings ``M`` and the model's estimates ``E`` (edge units),
   three in four of them);
 * ``fahrenheit``: they read ``1.8 E + 32``;
 * ``offset``: they share a common shift beyond :data:`CONDITION_BOUND_K` (each within
-  ``max(25 K, 30 %)`` of the median shift), the power within 5 % of its estimate (a fuel-flow
-  fault large enough to move every temperature that far moves the power too);
+  ``max(25 K, 30 %)`` of the median shift), the power not following them (a fuel-flow fault
+  large enough to move every temperature's rise above the intake air by some share moves the
+  power by about as much, the same way);
 * ``kPa`` / ``psi``: both fuel pressures read 100 (14.5) times their estimate, within 20 %.
 
 >>> import numpy as np
@@ -44,6 +45,8 @@ CONDITION_BOUND_K = 40.0
 SPREAD_K = 60.0
 MIN_TEMPERATURES = 4
 PRESSURES: tuple[str, ...] = ("fuel_filter_inlet_pressure", "pump_inlet_pressure")
+INTAKE_C = 40.0          # about where the exhaust temperatures rise from
+POWER_SHARE = 0.3        # a power moving by this share of the temperatures' move follows them
 _PRESSURE_FACTORS = ((4, 100.0), (5, 14.5038))
 
 TEXT = {
@@ -95,7 +98,9 @@ def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, n
                 both = kelvin & fahr
                 kelvin &= ~both | (np.abs(med - 273.15) <= np.abs(medf) / 1.8)
                 fahr &= ~kelvin
-                power_ok = _power_as_expected(measured, estimates, n)
+                rise = np.full(n, np.nan)
+                rise[enough] = np.nanmedian(E[enough], axis=1) - INTAKE_C
+                power_ok = _power_not_following(measured, estimates, med / np.maximum(rise, 1.0))
                 tol = np.maximum(25.0, 0.3 * np.abs(med))
                 offset = enough & ~kelvin & ~fahr & (np.abs(med) > CONDITION_BOUND_K) & \
                     (_share_within(R, med, tol) >= 0.75) & power_ok
@@ -114,15 +119,20 @@ def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, n
     return code, shift, tuple(temps)
 
 
-def _power_as_expected(measured: Mapping[str, np.ndarray], estimates: Mapping[str, np.ndarray],
-                       n: int) -> np.ndarray:
+def _power_not_following(measured: Mapping[str, np.ndarray],
+                         estimates: Mapping[str, np.ndarray], rel_t: np.ndarray) -> np.ndarray:
+    """Rows whose power did not move with the temperatures: a fuel-flow fault large enough to
+    shift every temperature's rise above the intake air by a share ``rel_t`` shifts the power
+    by about as much, the same way; a units or offset mistake leaves it where it was."""
+    n = rel_t.size
     if "engine_power" not in measured or "engine_power" not in estimates:
         return np.ones(n, dtype=bool)
     m = np.asarray(measured["engine_power"], dtype=float)
     e = np.asarray(estimates["engine_power"], dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):
-        ok = np.abs(m - e) <= 0.05 * np.abs(e) + 2.0
-    return ok | ~np.isfinite(m)
+        rel_p = (m - e) / np.maximum(np.abs(e), 5.0)
+        follows = (np.sign(rel_p) == np.sign(rel_t)) & (np.abs(rel_p) > POWER_SHARE * np.abs(rel_t))
+    return ~follows | ~np.isfinite(m)
 
 
 def channels_of(code: int, temps: tuple[str, ...]) -> tuple[str, ...]:
