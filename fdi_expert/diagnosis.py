@@ -38,7 +38,9 @@ from .io.snapshot import Snapshot, snapshot_from_mapping, snapshot_from_obj
 from .knowledge.base import KnowledgeBase, load_kb
 from .knowledge.isolability import Isolability, isolability
 from .model import EngineModel, load_engine
+from .model.correction import FADE_SCALE
 from .model.engine import Prediction
+from .model.modelfile import INSIDE_MARGIN_CHARGE_AIR
 from .model.uncertainty import default_wander, own_share
 from .reasoning.checks import (
     SETTLE_AT,
@@ -60,7 +62,7 @@ from .reasoning.fuzzy import memberships
 from .reasoning.rules import CompiledRules, activations, compile_rules
 from .residuals import CommonMode, common_mode_of
 from .resources import shipped
-from .units import MISTAKES
+from .units import MISTAKES, charge_air_candidates, units_mistakes
 from .units import describe as describe_units
 from .units import mark as mark_units
 from .validation import (
@@ -395,6 +397,7 @@ class Diagnoser:
         rack = np.where(ok_in, data.get("rack_position", nan), np.nan)
         running = ok_in & (nan0(speed) >= rng.idle_speed * 0.95)
         ca = {ch: np.where(codes[ch] == 0, data[ch], np.nan) for ch in CHARGE_AIR if ch in data}
+        self._charge_air_units(data, codes, ca, speed, rack, running)
         inside = running & rng.inside(nan0(speed), nan0(rack), charge_air=ca)
         # the model is evaluated only inside its range; other rows get a placeholder point
         # (their residuals are masked: those rows are indeterminate)
@@ -416,6 +419,37 @@ class Diagnoser:
         if chans:
             code_arr[:, [CHANNEL_INDEX[ch] for ch in chans]] = code
         return Validated(clean, pred, code_arr, ok_in, running, inside, found, shift)
+
+    def _charge_air_units(self, data: Mapping[str, np.ndarray], codes: dict[str, np.ndarray],
+                          ca: dict[str, np.ndarray], speed: np.ndarray, rack: np.ndarray,
+                          running: np.ndarray) -> None:
+        """A charge-air temperature outside the identified range that kelvin or °F would
+        explain, on rows whose estimated temperatures (the model run without it) read in that
+        same unit: marked a units mistake (``codes``, in place) and left out of ``ca`` (the
+        model then runs without the charge air), rather than the whole row indeterminate."""
+        rng = self.model.file.operating_range
+        ch = "charge_air_temp"
+        if ch not in ca or ch not in rng.charge_air:
+            return
+        a, b = rng.charge_air[ch]
+        m = INSIDE_MARGIN_CHARGE_AIR * FADE_SCALE[ch]
+        # kelvin reads beyond the channel's plausible range: judged on the raw reading
+        cand = charge_air_candidates(np.where(np.isin(codes[ch], SOURCE_CODES), np.nan, data[ch]),
+                                     a - m, b + m) * running
+        if not cand.any():
+            return
+        trial = {**ca, ch: np.where(cand > 0, np.nan, ca[ch])}
+        rows = (cand > 0) & rng.inside(nan0(speed), nan0(rack), charge_air=trial)
+        pred = self.model.predict({"engine_speed": np.where(rows, speed, 1000.0),
+                                   "rack_position": np.where(rows, rack, 50.0),
+                                   **{c: np.where(rows, v, np.nan) for c, v in trial.items()}})
+        found = units_mistakes(data, {c: np.where(rows, e, np.nan)
+                                      for c, e in pred.values.items()})[0]
+        same = rows & (found == cand)
+        if same.any():
+            col = codes[ch]
+            col[same & ~np.isin(col, SOURCE_CODES)] = CODE["units"]
+            ca[ch] = np.where(same, np.nan, ca[ch])
 
     @property
     def bias(self) -> np.ndarray:

@@ -135,6 +135,22 @@ def _power_not_following(measured: Mapping[str, np.ndarray],
     return ~follows | ~np.isfinite(m)
 
 
+def charge_air_candidates(temp: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Per row, the mistake (code into :data:`MISTAKES`: kelvin or fahrenheit) that would bring a
+    charge-air temperature outside ``[lo, hi]`` (°C, the identified range with its margin) back
+    inside it; 0 where none does or the reading is inside. A candidate only: the temperatures
+    estimated from the model decide (:func:`units_mistakes`): a logger that writes one
+    temperature in kelvin or °F writes the others so too."""
+    t = np.asarray(temp, dtype=float)
+    code = np.zeros(t.size, dtype=np.int8)
+    with np.errstate(invalid="ignore"):
+        out = (t < lo) | (t > hi)
+        for c, conv in ((1, t - 273.15), (2, (t - 32.0) / 1.8)):
+            hit = out & (conv >= lo) & (conv <= hi) & (code == 0)
+            code[hit] = c
+    return code
+
+
 def channels_of(code: int, temps: tuple[str, ...]) -> tuple[str, ...]:
     """The channels a mistake concerns."""
     return PRESSURES if MISTAKES[code] in ("kPa", "psi") else temps

@@ -103,3 +103,52 @@ def test_the_monitor_reports_a_units_mistake_as_an_anomaly_episode(dx, model):
         np.mean(res.status == "normal") < 0.05
     assert any(e.kind == "anomaly" and e.units == "kelvin" for e in res.episodes), res.episodes
     assert any("likely units mistake (kelvin)" in w for w in res.warnings)
+
+
+@pytest.fixture(scope="module")
+def charge_air_engine():
+    """A model identified with the charge air logged (its identified range holds the intake
+    air's temperature), and the engine it was identified on."""
+    from dataclasses import replace
+
+    from fdi_expert.diagnosis import Diagnoser
+    from fdi_expert.evaluate import diagnosis_model, knowledge_for, load_campaign
+    from fdi_expert.evaluate.engines import truth_engine
+    from fdi_expert.model import load_default_model
+    from fdi_expert.resources import shipped
+    c = load_campaign(shipped("campaigns/real-engines.yaml"))
+    c = replace(c, seeds=(3,))
+    ref = load_default_model()
+    truth = truth_engine(c.truths[0], ref, seed=3)
+    model, _ = diagnosis_model(c, truth, ref, charge_air=True, rng=np.random.default_rng(4))
+    assert "charge_air_temp" in model.file.operating_range.charge_air
+    return Diagnoser(model, knowledge_for(c, model, None)), truth
+
+
+@pytest.mark.parametrize("mistake", ["kelvin", "fahrenheit"])
+def test_a_charge_air_temperature_in_the_same_wrong_unit_is_named_too(charge_air_engine, mistake):
+    """A logger that writes the exhaust temperatures in kelvin or °F writes the intake air's so
+    too: that reading is outside the identified range, but the diagnosis names the mistake on
+    it as well and goes on without the charge air, rather than calling the row indeterminate."""
+    from fdi_expert.evaluate.campaign import UnitsPlan
+    from fdi_expert.evaluate.runs import units_data
+    dx, truth = charge_air_engine
+    (_, data), = units_data(truth, UnitsPlan(snapshots=20, mistakes=(mistake,)),
+                            np.random.default_rng([3, 3]))
+    assert np.all(data["charge_air_temp"] > 80.0)          # outside any intake air's range
+    named = 0
+    for i in range(20):
+        d = dx.diagnose({ch: float(v[i]) for ch, v in data.items()})
+        assert d.status != "normal", (i, d.warnings)
+        if d.units and "charge_air_temp" in d.units[0].channels:
+            assert set(TEMPERATURES) <= set(d.units[0].channels)
+            named += 1
+    assert named >= 16, named
+    # a charge-air reading no unit explains (a broken probe) is not named a units mistake:
+    # the range check gives its reason
+    row = {ch: float(v[0]) for ch, v in data.items()}
+    row["charge_air_temp"] = 200.0
+    d = dx.diagnose(row)
+    assert d.status != "normal"
+    assert not any("charge_air_temp" in u.channels for u in d.units), d.units
+    assert "charge_air_temp" in d.invalid and d.invalid["charge_air_temp"] != "units"
