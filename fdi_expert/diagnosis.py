@@ -490,13 +490,21 @@ class Diagnoser:
         return self.common_mode.remove(z, extra=(slow ** 2 + self._wander ** 2) / fast ** 2)
 
     def infer(self, z_star: np.ndarray, determinate: np.ndarray,
-              extra_log: np.ndarray | None = None, units: np.ndarray | None = None
+              extra_log: np.ndarray | None = None, units: np.ndarray | None = None,
+              alternative: tuple[np.ndarray, np.ndarray] | None = None
               ) -> dict[str, np.ndarray]:
         """Evidence (decorrelated z*, NaN = unobserved; ``extra_log`` the log-likelihood of
         checks' outcomes per joint state; ``units`` (n,) a likely units mistake per row, whose
-        readings are already excluded: such a row is at least an anomaly) -> memberships,
-        posteriors, status."""
+        readings are already excluded: such a row is at least an anomaly; ``alternative``
+        (z_alt, w), both (n, C): another reading of the evidence, its memberships mixed in
+        with weight w, as the monitor reads the temperatures with and without their shared
+        part) -> memberships, posteriors, status."""
         mu = memberships(z_star, **self.kb.membership)
+        if alternative is not None:
+            z_alt, w = alternative
+            mu_alt = memberships(z_alt, **self.kb.membership)
+            w = np.where(np.isfinite(z_alt) & np.isfinite(z_star), w, 0.0)[..., None]
+            mu = np.where(w > 0, (1.0 - w) * mu + w * mu_alt, mu)
         post, cpost, scaled = posterior_marginals(self.net, mu, extra_log)
         p_healthy, pf, p_cond = post[:, 0], post @ self.net.to_fault, cpost @ self.net.to_condition
         p_sensor = pf[:, self._sensor_cols]

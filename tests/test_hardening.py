@@ -338,8 +338,11 @@ def test_also_no_reference_outside_the_repository():
     for f in [root / "README.md", *sorted((root / "docs").glob("*.md")),
               *sorted((root / "knowledge").glob("*.md"))]:
         text = f.read_text(encoding="utf-8")
-        assert "../shared" not in text and "interfaces.md" not in text.replace(
-            "docs/interfaces.md", "") and "engine-facts.md" not in text, f
+        # links to the repository's own docs/interfaces.md are fine, the shared one is not
+        own = (text.replace("docs/interfaces.md", "").replace("](interfaces.md", "](")
+               .replace("[interfaces.md]", "[]"))
+        assert "../shared" not in text and "interfaces.md" not in own \
+            and "engine-facts.md" not in text, f
 
 
 # -- house issue #23: rooms with one job ------------------------------------------------------

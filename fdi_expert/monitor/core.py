@@ -337,9 +337,10 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
                              res.slow_d, live.scale)
     change_st, chg = M.change(ctx, st.change, mem, z, upd, speed, rack, usable, clk, time,
                               res.sigma, res.slow_d, live.scale)
-    evidence = M.evidence(ctx, mem, clk.period, usable, chg)
+    evidence, whole = M.evidence(ctx, mem, clk.period, usable, chg)
     determinate = usable & np.any(np.isfinite(evidence), axis=1)
-    inf = dx.infer(evidence, determinate, units=sen.v.units)
+    inf = dx.infer(evidence, determinate, units=sen.v.units,
+                   alternative=None if whole is None else (whole, M.shared_weights(ctx, mem)))
     status_st, status, modes, changes, split_end = St.hysteresis(
         ctx, st.status, time, clk, determinate, transient, inf)
     status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,

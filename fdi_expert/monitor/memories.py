@@ -12,7 +12,8 @@
   it stands out of the model error).
 * :func:`evidence`: per channel the memory with the larger deviation, its healthy common mode
   removed, scaled so that ``alarm_sigma`` of its spread falls on the knowledge base's
-  ``threshold_z``.
+  ``threshold_z``; with the temperatures' shared part kept beside it, where some was taken
+  off (:func:`shared_weights`).
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ from .settings import MonitorSettings
 from .stages import Clock, Segments
 from .state import ChangeState, MemoryState
 
+SHARED_MIX = 0.5     # within the shared band: as likely the wander as a move of them all
+
 
 class Readings(NamedTuple):
     """The memories of a chunk as the evidence reads them: ``val`` (2, n, C) the fast and the
@@ -41,6 +44,8 @@ class Readings(NamedTuple):
     q2: np.ndarray
     x_slow: np.ndarray
     sf_slow: np.ndarray
+    val_whole: np.ndarray           # (2, n, C) as ``val``, the temperatures' shared part kept
+    removed: np.ndarray             # (n,) bool: a shared part was taken off the temperatures
 
 
 def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segments: Segments,
@@ -52,6 +57,8 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
     n, C = z.shape
     S = ctx.settings
     vals = np.full((2, n, C), np.nan)
+    whole = np.full((2, n, C), np.nan)
+    removed = np.zeros(n, dtype=bool)
     q2s = np.zeros((2, n, C))
     x_slow = np.full((n, C), np.nan)
     sf_slow = np.full((n, C), np.nan)
@@ -70,22 +77,25 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
         fs = fast_scale[a:b]
         yf, kf = ewma_frozen(y[0], k[0], zz, u, lam_f)
         # the fast memory's normalised reading, and how long it has been normal
-        xf, sf_f, q2_f, vf = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b], fs, ctx)
+        xf, sf_f, q2_f, vf, wf, rf = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b], fs,
+                                              ctx)
         nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over its whole healthy spread
         nf[kf == 0] = np.nan
         normal = np.abs(nf) < S.reset_band
         sn = _since(since, normal, time[a:b])
         ys_, ks_ = _slow_with_resets(y[1], k[1], zz, u, lam_s, xf, sn, time[a:b],
                                      slow_cal, sigma[a:b], slow_d[a:b], S, fs)
-        xs_, sf_s, q2_s, vs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b], fs, ctx)
+        xs_, sf_s, q2_s, vs, ws, rs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b], fs,
+                                               ctx)
         vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
+        whole[0, a:b], whole[1, a:b], removed[a:b] = wf, ws, rf | rs
         x_slow[a:b], sf_slow[a:b] = xs_, sf_s
         y = [yf[-1].copy(), ys_[-1].copy()]
         k = [kf[-1].copy(), ks_[-1].copy()]
         since = sn[-1].copy()
     new = MemoryState([y[0].tolist(), y[1].tolist()],          # plain floats and ints (JSON)
                       [k[0].tolist(), k[1].tolist()], since.tolist())
-    return new, Readings(vals, q2s, x_slow, sf_slow)
+    return new, Readings(vals, q2s, x_slow, sf_slow, whole, removed)
 
 
 def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.ndarray,
@@ -167,11 +177,32 @@ def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.
 
 
 def evidence(ctx: Context, mem: Readings, period: np.ndarray, usable: np.ndarray,
-             change: np.ndarray | None = None) -> np.ndarray:
+             change: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """Normalised, decorrelated accumulated evidence z*, shape (n, C): per channel, the
     fast memory, the slow memory or the slow memory's change since its reference, which
-    ever departs most."""
-    vals, q2s = mem.val, mem.q2
+    ever departs most; and the same with the temperatures' shared part kept, where some was
+    taken off (None where none was: :func:`shared_weights`)."""
+    z = _evidence(ctx, mem.val, mem.q2, period, usable, change)
+    if not mem.removed.any():
+        return z, None
+    return z, _evidence(ctx, mem.val_whole, mem.q2, period, usable, change)
+
+
+def shared_weights(ctx: Context, mem: Readings) -> np.ndarray:
+    """(n, C): the weight of the evidence with the shared part kept, beside the evidence
+    without it. Within the band the shared wander explains, a shared move of the
+    temperatures is as likely the wander as a fault or a change of conditions that moves
+    them all: the temperatures' memberships are the even mixture of both readings, so that
+    they neither confirm nor deny a shared move (a leak whose temperature drop the wander
+    could hide is not read as a leak with the intake air warmer), while a cylinder that
+    stands out of the others shows in both."""
+    w = np.zeros((mem.removed.size, len(ctx.channels)))
+    w[np.ix_(mem.removed, ctx.temp)] = SHARED_MIX
+    return w
+
+
+def _evidence(ctx: Context, vals: np.ndarray, q2s: np.ndarray, period: np.ndarray,
+              usable: np.ndarray, change: np.ndarray | None) -> np.ndarray:
     n, C = vals.shape[1:]
     # the fast and the slow memory normalised (their own calibration, in memories),
     # decorrelated together (one common mode: the fast correlation of the noise)
@@ -214,21 +245,24 @@ def ewma_frozen(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, la
     return y, k
 
 
-def shared_removed(ctx: Context, x: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+def shared_removed(ctx: Context, x: np.ndarray, sigma: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """Memory values ``x`` (m, C, z units) without the part all temperatures share, as far as
     the shared wander explains it: the median of the temperatures' values (K) clipped to
     ``shared_band`` of the shared wander's std, taken off each (a copy). All the temperatures
     move together with the load, the weather and the intake air; what the shared wander cannot
-    explain stays, for the change of conditions (C1) and the faults that move them all."""
+    explain stays, for the change of conditions (C1) and the faults that move them all.
+    Returns (the values, per row whether a shared part was taken off)."""
     cols = ctx.temp
     band = ctx.shared_band
+    none = np.zeros(x.shape[0], dtype=bool)
     if cols.size < 4 or band <= 0:
-        return x
+        return x, none
     xk = x[:, cols] * sigma[:, cols]
     fin = np.isfinite(xk)
     enough = fin.sum(axis=1) >= 4
     if not enough.any():
-        return x
+        return x, none
     m = np.zeros(x.shape[0])
     if enough.all() and fin.all():
         m = np.median(xk, axis=1)
@@ -237,22 +271,26 @@ def shared_removed(ctx: Context, x: np.ndarray, sigma: np.ndarray) -> np.ndarray
     m = np.minimum(np.maximum(m, -band), band)
     out = x.copy()
     out[:, cols] = x[:, cols] - m[:, None] / sigma[:, cols]
-    return out
+    return out, m != 0.0
 
 
 def _reading(y: np.ndarray, k: np.ndarray, cal: MemoryCalibration, sigma: np.ndarray,
              slow_d: np.ndarray, fast_scale: np.ndarray, ctx: Context | None = None
              ) -> tuple[np.ndarray, ...]:
     """A memory as read: (debiased value x, its fast spread sf, (model error / sf)^2, x / sf
-    with NaN before a first update); with ``ctx``, the temperatures' shared part removed as
-    far as the shared wander explains it (:func:`shared_removed`)."""
-    x = y / (1.0 - (1.0 - cal.lam) ** k)
-    if ctx is not None:
-        x = shared_removed(ctx, x, sigma)
+    with NaN before a first update, x / sf with the shared part kept, per row whether a
+    shared part was taken off); with ``ctx``, the temperatures' shared part removed as far as
+    the shared wander explains it (:func:`shared_removed`)."""
+    x0 = y / (1.0 - (1.0 - cal.lam) ** k)
+    x, removed = shared_removed(ctx, x0, sigma) if ctx is not None else \
+        (x0, np.zeros(x0.shape[0], dtype=bool))
     sf, q2 = cal.parts(np.maximum(k, 1), sigma, slow_d, fast_scale=fast_scale)
     v = x / sf
     v[k == 0] = np.nan
-    return x, sf, q2, v
+    w = v if x is x0 else x0 / sf
+    if w is not v:
+        w[k == 0] = np.nan
+    return x, sf, q2, v, w, removed
 
 
 def _since(since0: np.ndarray, normal: np.ndarray, t: np.ndarray) -> np.ndarray:

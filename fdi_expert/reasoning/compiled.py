@@ -18,10 +18,14 @@ A condition that moves c with strength s_c combines with the hypothesis' own sym
 independent causes: in the same direction, P(c = d) = 1 - (1 - s)(1 - s_c)(1 - a) and
 P(c = not d) = a (1 - s)(1 - s_c); in opposite directions each shows when the other does not,
 P(c = d_h) = s (1 - s_c) + a (1 - s)(1 - s_c), P(c = d_c) = s_c (1 - s) + a (1 - s)(1 - s_c),
-and both together cancel (normal). Fuzzy memberships enter as virtual (soft) evidence: the
-likelihood of channel c given (H, C) is sum_s P(c = s | H, C) mu_c(s). An unobserved channel
-contributes a likelihood of 1. The engine enumerates the joint states (H, C) and sums them
-out: :func:`posterior` gives the joint, (n, n_H, n_C).
+and when both show they cancel (normal) in :data:`CANCEL_SHARE` (a third) of the cases, the
+larger one showing otherwise, either as often (s s_c (1 - 1/3) / 2 added to each): two effects
+of their own sizes rarely sum to nothing, and a fault whose effect on a channel the noise hides
+is not "explained" by a condition that would have cancelled it, once per channel it moves.
+Fuzzy memberships enter as virtual (soft) evidence: the likelihood of channel c given (H, C) is
+sum_s P(c = s | H, C) mu_c(s). An unobserved channel contributes a likelihood of 1. The engine
+enumerates the joint states (H, C) and sums them out: :func:`posterior` gives the joint, (n,
+n_H, n_C).
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ import numpy as np
 from ..knowledge.base import KnowledgeBase, Variant
 
 STATES = ("decrease", "normal", "increase")
+CANCEL_SHARE = 1.0 / 3.0      # two opposite effects that both show cancel this often
 CHUNK = 8192                  # rows per block: bounded temporaries, cache-friendly
 NO_FAULT = "no_fault"
 NO_CONDITION = "none"
@@ -154,8 +159,9 @@ def _cpd_row(h: tuple[int, float] | None, k: tuple[int, float] | None, a: float)
     elif len(causes) == 2:                       # opposite directions
         (dh, sh), (dk, sk) = causes
         none = (1.0 - sh) * (1.0 - sk)
-        row[dh] = sh * (1.0 - sk) + a * none
-        row[dk] = sk * (1.0 - sh) + a * none
+        both = sh * sk * (1.0 - CANCEL_SHARE) / 2.0     # both show, and the larger one wins
+        row[dh] = sh * (1.0 - sk) + both + a * none
+        row[dk] = sk * (1.0 - sh) + both + a * none
     row[1] = 1.0 - row[0] - row[2]
     return row
 
