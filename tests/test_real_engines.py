@@ -51,71 +51,46 @@ troubleshooting: {cases: 100, outcomes: physics}
 
 
 XFAIL: dict[str, str] = {
-    'ideal detector: F1 and F4-F6 at least 98 %':
-        '#19: ideal detector: F1 and F4-F6 at least 98 %: measured 95.7 %-99.6 % over the '
-        'seeds (means 97.7 %-99.1 %); 4 of 19 seed runs out of bound',
-    'snapshots: no fault detected more than 5 points above the ideal detector':
-        '#19: snapshots: no fault detected more than 5 points above the ideal detector: F3 '
-        '5.1 points above it on physics-a at seed 27 (30 F3 snapshots a seed); 2 of 19 seed '
-        'runs out of bound, the means 8.6-12.0 points below it',
-    'holds: time in fault <= 0.5 %':
-        '#19: holds: time in fault <= 0.5 %: measured 0.0 %-12.0 % over the seeds (means 2.9 %-8.4 %); 17 of 19 seed runs out of bound',
-    'holds: time in fault or anomaly <= 0.5 %':
-        '#19: holds: time in fault or anomaly <= 0.5 %: measured 0.0 %-15.3 % over the seeds (means 3.1 %-10.5 %); 17 of 19 seed runs out of bound',
-    'holds: no false episode':
-        '#19: holds: no false episode: measured 0-21 over the seeds (means 4.4-13.5); 18 of 19 seed runs out of bound',
-    'voyage: time in fault <= 0.5 %':
-        '#19: voyage: time in fault <= 0.5 %: measured 0.0 %-13.9 % over the seeds (means 1.1 %-4.1 %); 14 of 19 seed runs out of bound',
-    'voyage: time in fault or anomaly <= 0.5 %':
-        '#19: voyage: time in fault or anomaly <= 0.5 %: measured 0.0 %-14.3 % over the seeds (means 1.5 %-5.3 %); 15 of 19 seed runs out of bound',
-    'voyage: no false episode':
-        '#19: voyage: no false episode: measured 0-13 over the seeds (means 2.6-7.6); 17 of 19 seed runs out of bound',
     'snapshots: false alarms <= 1 % with charge air, 2 % without, at every intake offset':
-        '#19: snapshots: false alarms <= 1 % with charge air, 2 % without, at every intake offset: measured 0.3 %-11.2 % over the seeds (means 0.9 %-3.7 %); 7 of 19 seed runs out of bound',
-    'snapshots: healthy reported as anomaly <= 0.5 % with charge air, 3 % without':
-        '#19: snapshots: healthy reported as anomaly <= 0.5 % with charge air, 3 % without: measured 0.0 %-6.1 % over the seeds (means 0.1 %-1.4 %); 3 of 19 seed runs out of bound',
+        '#19: snapshots: false alarms <= 1 % with charge air, 2 % without, at every intake offset: measured 0.1 %-3.8 % over the seeds (means 0.3 %-1.2 %); 2 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 19 0.022; physics-b without charge air, seed 35 0.038)',
     'snapshots: detection >= 65 %':
-        '#19: snapshots: detection >= 65 %: measured 62.1 %-71.0 % over the seeds (means 65.7 %-66.0 %); 7 of 19 seed runs out of bound',
+        '#19: snapshots: detection >= 65 %: measured 58.6 %-67.6 % over the seeds (means 62.7 %-64.9 %); 14 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.64; physics-a with charge air, seed 19 0.617; physics-a with charge air, seed 35 0.597)',
     'snapshots: isolation >= 93 %':
-        '#19: snapshots: isolation >= 93 %: measured 92.2 %-98.4 % over the seeds (means 95.7 %-96.1 %); 5 of 19 seed runs out of bound',
+        '#19: snapshots: isolation >= 93 %: measured 91.9 %-98.0 % over the seeds (means 95.9 %-97.5 %); 2 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 11 0.92; physics-b without charge air, seed 11 0.919)',
+    'snapshots: detection at 12 % >= 80 %':
+        '#19: snapshots: detection at 12 % >= 80 %: measured 79.0 %-87.1 % over the seeds (means 82.9 %-84.0 %); 1 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 19 0.79)',
     'snapshots: F1 detection >= 80 %':
-        '#19: snapshots: F1 detection >= 80 %: measured 72.2 %-82.5 % over the seeds (means 76.3 %-77.8 %); 16 of 19 seed runs out of bound',
+        '#19: snapshots: F1 detection >= 80 %: measured 70.6 %-79.2 % over the seeds (means 74.2 %-76.5 %); 20 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.756; physics-a with charge air, seed 11 0.756; physics-a with charge air, seed 19 0.706)',
+    'snapshots: F5 detection >= 80 %':
+        '#19: snapshots: F5 detection >= 80 %: measured 73.3 %-96.7 % over the seeds (means 83.3 %-88.0 %); 3 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 35 0.767; physics-b with charge air, seed 35 0.733; physics-b without charge air, seed 35 0.767)',
     'snapshots: F6 detection >= 80 %':
-        '#19: snapshots: F6 detection >= 80 %: measured 76.7 %-93.3 % over the seeds (means 84.0 %-88.0 %); 1 of 19 seed runs out of bound',
-    'snapshots: thermocouple drifts flagged as an engine fault <= 10 %':
-        '#19: snapshots: thermocouple drifts flagged as an engine fault <= 10 %: measured 2.5 %-16.9 % over the seeds (means 6.1 %-10.9 %); 3 of 19 seed runs out of bound',
+        '#19: snapshots: F6 detection >= 80 %: measured 76.7 %-90.0 % over the seeds (means 82.7 %-85.3 %); 1 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 35 0.767)',
     'snapshots: power 5 % low alone reported >= 90 %':
-        '#19: snapshots: power 5 % low alone reported >= 90 %: measured 46.7 %-100.0 % over the seeds (means 84.0 %-95.3 %); 6 of 19 seed runs out of bound',
-    'bench: no alarm row in the healthy stretches':
-        '#19: bench: no alarm row in the healthy stretches: measured 0-280 over the seeds (means 0-104); 6 of 19 seed runs out of bound',
+        '#19: snapshots: power 5 % low alone reported >= 90 %: measured 0.0 %-96.7 % over the seeds (means 42.7 %-86.7 %); 14 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 19 0.767; physics-a with charge air, seed 35 0.7; physics-a without charge air, seed 11 0.0)',
+    'ideal detector: F1 and F4-F6 at least 98 %':
+        '#19: ideal detector: F1 and F4-F6 at least 98 %: measured 97.7 %-99.6 % over the seeds (means 98.6 %-99.2 %); 1 of 20 seed runs out of bound (e.g. physics-b with charge air, seed 35 0.977)',
+    'snapshots: no fault detected more than 5 points above the ideal detector':
+        '#19: snapshots: no fault detected more than 5 points above the ideal detector: measured -0.162-0.051 over the seeds (means -0.117--0.0798); 2 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 27 0.051; physics-a without charge air, seed 27 0.051)',
     'bench: soft clog found within 300 s':
-        '#19: bench: soft clog found within 300 s: measured 86-624 over the seeds (means 152-342), none in 1; 4 of 19 seed runs out of bound',
-    "bench: rough clog's episode ends within 120 s of its removal":
-        "#19: bench: rough clog's episode ends within 120 s of its removal: measured 65-222 over the seeds (means 81.6-114); 1 of 19 seed runs out of bound",
+        '#19: bench: soft clog found within 300 s: measured 93-443 over the seeds (means 187-209), none in 4; 6 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 35 None; physics-a without charge air, seed 3 None)',
     'bench: 1 % leak found within 300 s':
-        '#19: bench: 1 % leak found within 300 s: measured 29-476 over the seeds (means 46-172), none in 6; 7 of 19 seed runs out of bound',
+        '#19: bench: 1 % leak found within 300 s: measured 133-474 over the seeds (means 235-304, 2 mean(s) none), none in 17; 18 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 11 None; physics-a with charge air, seed 19 None)',
+    'bench: rough leak found within 60 s':
+        '#19: bench: rough leak found within 60 s: measured 0-61 over the seeds (means 13.4-28.6); 1 of 20 seed runs out of bound (e.g. physics-b without charge air, seed 27 61)',
+    'bench: F6 alone found within 60 s':
+        '#19: bench: F6 alone found within 60 s: measured 21-70 over the seeds (means 31-47.8); 1 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 70)',
     'bench: F1 alone found within 60 s':
-        '#19: bench: F1 alone found within 60 s: measured 0-205 over the seeds (means 24.8-95.8); 7 of 19 seed runs out of bound',
+        '#19: bench: F1 alone found within 60 s: measured 60-263 over the seeds (means 85.8-167), none in 3; 19 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 122; physics-a with charge air, seed 11 80; physics-a with charge air, seed 19 256)',
+    'bench: power 5 % low alone reported, not normal at the end':
+        '#19: bench: power 5 % low alone reported, not normal at the end: measured 3 false of 20; 3 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 false; physics-a without charge air, seed 35 false; physics-b without charge air, seed 27 false)',
     '5 s gap: rows from 1800 s decided as without it >= 99 %':
-        '#19: 5 s gap: rows from 1800 s decided as without it >= 99 %: measured 50.2 %-80.5 % over the seeds (means 69.5 %-73.2 %); 19 of 19 seed runs out of bound',
+        '#19: 5 s gap: rows from 1800 s decided as without it >= 99 %: measured 98.6 %-100.0 % over the seeds (means 99.7 %-100.0 %); 1 of 20 seed runs out of bound (e.g. physics-b without charge air, seed 19 0.986)',
     '60 s stop: rows from 1800 s decided as without it >= 99 %':
-        '#19: 60 s stop: rows from 1800 s decided as without it >= 99 %: measured 50.2 %-80.5 % over the seeds (means 69.9 %-73.1 %); 19 of 19 seed runs out of bound',
-    "5 s gap: rough clog's episode ends within 120 s of its removal":
-        "#19: 5 s gap: rough clog's episode ends within 120 s of its removal: measured, none in 19; 19 of 19 seed runs out of bound",
-    "60 s stop: rough clog's episode ends within 120 s of its removal":
-        "#19: 60 s stop: rough clog's episode ends within 120 s of its removal: measured, none in 19; 19 of 19 seed runs out of bound",
-    'units: kelvin never normal':
-        '#19: units: kelvin never normal: measured 0.0 %-10.0 % over the seeds (means 0.0 %-4.0 %); 19 of 19 seed runs out of bound',
-    'units: fahrenheit never normal':
-        '#19: units: fahrenheit never normal: measured 0.0 %-100.0 % over the seeds (means 0.0 %-100.0 %); 10 of 19 seed runs out of bound',
-    'units: offset never normal':
-        '#19: units: offset never normal: measured 0.0 %-20.0 % over the seeds (means 2.0 %-4.0 %); 19 of 19 seed runs out of bound',
-    'units: kPa never normal':
-        '#19: units: kPa never normal: measured 0.0 %-20.0 % over the seeds (means 0.0 %-4.0 %); 19 of 19 seed runs out of bound',
-    'monitor runs: no healthy run with a fault row':
-        '#19: monitor runs: no healthy run with a fault row: measured 0.0 %-100.0 % over the seeds (means 0.0 %-40.0 %); 2 of 19 seed runs out of bound',
+        '#19: 60 s stop: rows from 1800 s decided as without it >= 99 %: measured 98.5 %-100.0 % over the seeds (means 99.7 %-100.0 %); 1 of 20 seed runs out of bound (e.g. physics-b without charge air, seed 19 0.985)',
+    'monitor runs: F1, F3-F6 always detected':
+        '#19: monitor runs: F1, F3-F6 always detected: measured 0-1 over the seeds (means 0.3-0.8); 13 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 11 0.5; physics-a with charge air, seed 19 0.5; physics-a with charge air, seed 27 0.5)',
     'troubleshooting: recommended order confirms >= 80 %':
-        '#19: troubleshooting: recommended order confirms >= 80 %: measured 71.0 %-90.0 % over the seeds (means 79.0 %-82.6 %); 4 of 19 seed runs out of bound',
+        '#19: troubleshooting: recommended order confirms >= 80 %: measured 67.0 %-87.0 % over the seeds (means 78.6 %-83.2 %); 6 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.79; physics-a with charge air, seed 11 0.77; physics-a with charge air, seed 19 0.74)',
 }
 """Bounds today's data break (issue #19): bound id -> the figure measured on this campaign
 ("seed runs": the 5 seeds of the 4 configurations that were identified)."""
@@ -324,9 +299,6 @@ def test_bound_at_every_seed_and_on_the_mean(report, bound):
     assert not bad, (name, bad)
 
 
-@pytest.mark.xfail(strict=True, reason="#19: identification at every seed: physics-b without "
-                   "charge air, seed 11: the identified model is implausible (F1 moves no "
-                   "channel of its signature table), kb build refuses it")
 def test_identification_at_every_seed(report):
     failed = [(_name(c), c["failed"]) for c in report["configurations"] if c["failed"]]
     for c, s, rec in _records(report):

@@ -46,108 +46,56 @@ long_runs:
 
 
 XFAIL: dict[str, str] = {
-    'holds: holds: time in fault or anomaly <= 0.5 %':
-        '#19: holds: holds: time in fault or anomaly <= 0.5 %: measured 0.0 %-11.1 % over the seeds (mean 3.2 %); 3 of 5 seeds out of bound',
-    'holds: voyage: time in fault or anomaly <= 0.5 %':
-        '#19: holds: voyage: time in fault or anomaly <= 0.5 %: measured 0.0 %-2.1 % over the seeds (mean 1.3 %); 4 of 5 seeds out of bound',
-    'holds: holds: no false episode':
-        '#19: holds: holds: no false episode: measured 0-12 over the seeds (mean 3.6); 3 of 5 seeds out of bound',
-    'holds: voyage: no false episode':
-        '#19: holds: voyage: no false episode: measured 0-4 over the seeds (mean 2.6); 4 of 5 seeds out of bound',
-    'holds: snapshots: false alarms <= 1 % (with charge air) at every intake offset':
-        '#19: holds: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 0.5 %-1.2 % over the seeds (mean 0.8 %); 2 of 5 seeds out of bound',
     'holds: snapshots: power 5 % low alone reported >= 90 %':
-        '#19: holds: snapshots: power 5 % low alone reported >= 90 %: measured 70.0 %-100.0 % over the seeds (mean 91.0 %); 2 of 5 seeds out of bound',
+        '#19: holds: snapshots: power 5 % low alone reported >= 90 %: measured 0.0 %-95.0 % over the seeds (mean 54.0 %); 3 of 5 seeds out of bound',
     'holds: bench: soft clog found within 300 s':
-        '#19: holds: bench: soft clog found within 300 s: measured 88-218 over the seeds (mean 150), none in 1; 1 of 5 seeds out of bound',
+        '#19: holds: bench: soft clog found within 300 s: measured 123-413 over the seeds (mean 226), none in 1; 2 of 5 seeds out of bound',
     'holds: bench: 1 % leak found within 300 s':
-        '#19: holds: bench: 1 % leak found within 300 s: measured 41-571 over the seeds (mean 189), none in 1; 2 of 5 seeds out of bound',
+        '#19: holds: bench: 1 % leak found within 300 s: measured 167-190 over the seeds (mean 178), none in 3; 3 of 5 seeds out of bound',
     'holds: bench: F1 alone found within 60 s':
-        '#19: holds: bench: F1 alone found within 60 s: measured 28-125 over the seeds (mean 59.4); 1 of 5 seeds out of bound',
-    'holds: 5 s gap: rows from 1800 s decided as without it >= 99 %':
-        '#19: holds: 5 s gap: rows from 1800 s decided as without it >= 99 %: measured 52.0 %-80.0 % over the seeds (mean 69.5 %); 5 of 5 seeds out of bound',
-    'holds: 60 s stop: rows from 1800 s decided as without it >= 99 %':
-        '#19: holds: 60 s stop: rows from 1800 s decided as without it >= 99 %: measured 57.6 %-79.8 % over the seeds (mean 72.0 %); 5 of 5 seeds out of bound',
-    "holds: 5 s gap: rough clog's episode ends within 120 s of its removal":
-        "#19: holds: 5 s gap: rough clog's episode ends within 120 s of its removal: measured, none in 5; 5 of 5 seeds out of bound",
-    "holds: 60 s stop: rough clog's episode ends within 120 s of its removal":
-        "#19: holds: 60 s stop: rough clog's episode ends within 120 s of its removal: measured, none in 5; 5 of 5 seeds out of bound",
-    'holds: units: kelvin never normal':
-        '#19: holds: units: kelvin never normal: measured 0.0 %-10.0 % over the seeds (mean 2.0 %); 5 of 5 seeds out of bound',
-    'holds: units: fahrenheit never normal':
-        '#19: holds: units: fahrenheit never normal: measured 80.0 %-100.0 % over the seeds (mean 96.0 %); 1 of 5 seeds out of bound',
-    'holds: units: offset never normal':
-        '#19: holds: units: offset never normal: measured 0.0 %-20.0 % over the seeds (mean 4.0 %); 5 of 5 seeds out of bound',
-    'holds: units: kPa never normal':
-        '#19: holds: units: kPa never normal: measured 0.0 %-10.0 % over the seeds (mean 2.0 %); 5 of 5 seeds out of bound',
-    'logbook: holds: time in fault or anomaly <= 0.5 %':
-        '#19: logbook: holds: time in fault or anomaly <= 0.5 %: measured 4.2 %-21.2 % over the seeds (mean 16.0 %); 5 of 5 seeds out of bound',
-    'logbook: voyage: time in fault or anomaly <= 0.5 %':
-        '#19: logbook: voyage: time in fault or anomaly <= 0.5 %: measured 2.2 %-17.2 % over the seeds (mean 7.3 %); 5 of 5 seeds out of bound',
-    'logbook: holds: no false episode':
-        '#19: logbook: holds: no false episode: measured 8-19 over the seeds (mean 14.8); 5 of 5 seeds out of bound',
-    'logbook: voyage: no false episode':
-        '#19: logbook: voyage: no false episode: measured 6-23 over the seeds (mean 11); 5 of 5 seeds out of bound',
+        '#19: holds: bench: F1 alone found within 60 s: measured 76-149 over the seeds (mean 96.2), none in 1; 5 of 5 seeds out of bound',
+    'holds: bench: power 5 % low alone reported':
+        '#19: holds: bench: power 5 % low alone reported: measured 39-168 over the seeds (mean 96.8), none in 1; 1 of 5 seeds out of bound',
+    'logbook: snapshots: false alarms <= 1 % (with charge air) at every intake offset':
+        '#19: logbook: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 0.2 %-2.7 % over the seeds (mean 0.8 %); 1 of 5 seeds out of bound',
+    'logbook: snapshots: power 5 % low alone reported >= 90 %':
+        '#19: logbook: snapshots: power 5 % low alone reported >= 90 %: measured 85.0 %-100.0 % over the seeds (mean 95.0 %); 1 of 5 seeds out of bound',
     'logbook: bench: no alarm row in the healthy stretches':
-        '#19: logbook: bench: no alarm row in the healthy stretches: measured 0-224 over the seeds (mean 124); 4 of 5 seeds out of bound',
+        '#19: logbook: bench: no alarm row in the healthy stretches: measured 0-45 over the seeds (mean 9); 1 of 5 seeds out of bound',
     'logbook: bench: soft clog found within 300 s':
-        '#19: logbook: bench: soft clog found within 300 s: measured 88-117 over the seeds (mean 101), none in 1; 1 of 5 seeds out of bound',
+        '#19: logbook: bench: soft clog found within 300 s: measured 222-380 over the seeds (mean 284), none in 2; 3 of 5 seeds out of bound',
     "logbook: bench: rough clog's episode ends within 120 s of its removal":
-        "#19: logbook: bench: rough clog's episode ends within 120 s of its removal: measured 80-126 over the seeds (mean 97.6); 1 of 5 seeds out of bound",
+        "#19: logbook: bench: rough clog's episode ends within 120 s of its removal: measured 71-165 over the seeds (mean 96); 1 of 5 seeds out of bound",
     'logbook: bench: 1 % leak found within 300 s':
-        '#19: logbook: bench: 1 % leak found within 300 s: measured 25-64 over the seeds (mean 45.7), none in 2; 2 of 5 seeds out of bound',
+        '#19: logbook: bench: 1 % leak found within 300 s: measured none in 5; 5 of 5 seeds out of bound',
+    'logbook: bench: rough leak found within 60 s':
+        '#19: logbook: bench: rough leak found within 60 s: measured 111-484 over the seeds (mean 298), none in 2; 5 of 5 seeds out of bound',
+    'logbook: bench: F6 alone found within 60 s':
+        '#19: logbook: bench: F6 alone found within 60 s: measured 353-353 over the seeds (mean 353), none in 4; 5 of 5 seeds out of bound',
     'logbook: bench: F1 alone found within 60 s':
-        '#19: logbook: bench: F1 alone found within 60 s: measured 0-63 over the seeds (mean 27.2); 1 of 5 seeds out of bound',
-    'logbook: 5 s gap: rows from 1800 s decided as without it >= 99 %':
-        '#19: logbook: 5 s gap: rows from 1800 s decided as without it >= 99 %: measured 51.6 %-79.4 % over the seeds (mean 70.8 %); 5 of 5 seeds out of bound',
-    'logbook: 60 s stop: rows from 1800 s decided as without it >= 99 %':
-        '#19: logbook: 60 s stop: rows from 1800 s decided as without it >= 99 %: measured 51.4 %-79.6 % over the seeds (mean 70.9 %); 5 of 5 seeds out of bound',
+        '#19: logbook: bench: F1 alone found within 60 s: measured 105-179 over the seeds (mean 143); 5 of 5 seeds out of bound',
     "logbook: 5 s gap: rough clog's episode ends within 120 s of its removal":
-        "#19: logbook: 5 s gap: rough clog's episode ends within 120 s of its removal: measured, none in 5; 5 of 5 seeds out of bound",
+        "#19: logbook: 5 s gap: rough clog's episode ends within 120 s of its removal: measured 71-164 over the seeds (mean 95.8); 1 of 5 seeds out of bound",
     "logbook: 60 s stop: rough clog's episode ends within 120 s of its removal":
-        "#19: logbook: 60 s stop: rough clog's episode ends within 120 s of its removal: measured, none in 5; 5 of 5 seeds out of bound",
-    'logbook: units: kelvin never normal':
-        '#19: logbook: units: kelvin never normal: measured 0.0 %-10.0 % over the seeds (mean 2.0 %); 5 of 5 seeds out of bound',
-    'logbook: units: fahrenheit never normal':
-        '#19: logbook: units: fahrenheit never normal: measured 90.0 %-100.0 % over the seeds (mean 98.0 %); 1 of 5 seeds out of bound',
-    'logbook: units: offset never normal':
-        '#19: logbook: units: offset never normal: measured 0.0 %-10.0 % over the seeds (mean 4.0 %); 5 of 5 seeds out of bound',
-    'logbook: units: kPa never normal':
-        '#19: logbook: units: kPa never normal: measured 0.0 %-10.0 % over the seeds (mean 4.0 %); 5 of 5 seeds out of bound',
+        "#19: logbook: 60 s stop: rough clog's episode ends within 120 s of its removal: measured 71-164 over the seeds (mean 95.8); 1 of 5 seeds out of bound",
     'historian: holds: time in fault or anomaly <= 0.5 %':
-        '#19: historian: holds: time in fault or anomaly <= 0.5 %: measured 17.2 %-34.3 % over the seeds (mean 24.3 %); 5 of 5 seeds out of bound',
+        '#19: historian: holds: time in fault or anomaly <= 0.5 %: measured 0.0 %-1.3 % over the seeds (mean 0.4 %); 2 of 5 seeds out of bound',
     'historian: voyage: time in fault or anomaly <= 0.5 %':
-        '#19: historian: voyage: time in fault or anomaly <= 0.5 %: measured 3.9 %-17.2 % over the seeds (mean 9.7 %); 5 of 5 seeds out of bound',
+        '#19: historian: voyage: time in fault or anomaly <= 0.5 %: measured 0.0 %-1.9 % over the seeds (mean 0.5 %); 2 of 5 seeds out of bound',
     'historian: holds: no false episode':
-        '#19: historian: holds: no false episode: measured 15-36 over the seeds (mean 25.2); 5 of 5 seeds out of bound',
+        '#19: historian: holds: no false episode: measured 0-1 over the seeds (mean 0.4); 2 of 5 seeds out of bound',
     'historian: voyage: no false episode':
-        '#19: historian: voyage: no false episode: measured 7-33 over the seeds (mean 20.8); 5 of 5 seeds out of bound',
+        '#19: historian: voyage: no false episode: measured 0-1 over the seeds (mean 0.4); 2 of 5 seeds out of bound',
     'historian: snapshots: false alarms <= 1 % (with charge air) at every intake offset':
-        '#19: historian: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 82.2 %-88.1 % over the seeds (mean 85.0 %); 5 of 5 seeds out of bound',
-    'historian: bench: no alarm row in the healthy stretches':
-        '#19: historian: bench: no alarm row in the healthy stretches: measured 35-438 over the seeds (mean 284); 5 of 5 seeds out of bound',
-    "historian: bench: rough clog's episode ends within 120 s of its removal":
-        "#19: historian: bench: rough clog's episode ends within 120 s of its removal: measured 78-231 over the seeds (mean 167); 3 of 5 seeds out of bound",
+        '#19: historian: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 0.2 %-1.3 % over the seeds (mean 0.4 %); 1 of 5 seeds out of bound',
+    'historian: bench: soft clog found within 300 s':
+        '#19: historian: bench: soft clog found within 300 s: measured none in 5; 5 of 5 seeds out of bound',
     'historian: bench: 1 % leak found within 300 s':
-        '#19: historian: bench: 1 % leak found within 300 s: measured 21-22 over the seeds (mean 21.7), none in 2; 2 of 5 seeds out of bound',
+        '#19: historian: bench: 1 % leak found within 300 s: measured none in 5; 5 of 5 seeds out of bound',
     'historian: bench: F1 alone found within 60 s':
-        '#19: historian: bench: F1 alone found within 60 s: measured 0-131 over the seeds (mean 42.2), none in 1; 2 of 5 seeds out of bound',
-    'historian: 5 s gap: rows from 1800 s decided as without it >= 99 %':
-        '#19: historian: 5 s gap: rows from 1800 s decided as without it >= 99 %: measured 45.8 %-79.3 % over the seeds (mean 63.4 %); 5 of 5 seeds out of bound',
+        '#19: historian: bench: F1 alone found within 60 s: measured 48-102 over the seeds (mean 72.8); 4 of 5 seeds out of bound',
     'historian: 60 s stop: rows from 1800 s decided as without it >= 99 %':
-        '#19: historian: 60 s stop: rows from 1800 s decided as without it >= 99 %: measured 50.2 %-79.3 % over the seeds (mean 64.8 %); 5 of 5 seeds out of bound',
-    "historian: 5 s gap: rough clog's episode ends within 120 s of its removal":
-        "#19: historian: 5 s gap: rough clog's episode ends within 120 s of its removal: measured 45-45 over the seeds (mean 45), none in 4; 4 of 5 seeds out of bound",
-    "historian: 60 s stop: rough clog's episode ends within 120 s of its removal":
-        "#19: historian: 60 s stop: rough clog's episode ends within 120 s of its removal: measured 366-366 over the seeds (mean 366), none in 4; 5 of 5 seeds out of bound",
-    'historian: units: kelvin never normal':
-        '#19: historian: units: kelvin never normal: measured 90.0 %-100.0 % over the seeds (mean 92.0 %); 4 of 5 seeds out of bound',
-    'historian: units: fahrenheit never normal':
-        '#19: historian: units: fahrenheit never normal: measured 90.0 %-100.0 % over the seeds (mean 98.0 %); 1 of 5 seeds out of bound',
-    'historian: units: offset never normal':
-        '#19: historian: units: offset never normal: measured 70.0 %-100.0 % over the seeds (mean 88.0 %); 3 of 5 seeds out of bound',
-    'historian: units: kPa never normal':
-        '#19: historian: units: kPa never normal: measured 20.0 %-90.0 % over the seeds (mean 52.0 %); 5 of 5 seeds out of bound',
+        '#19: historian: 60 s stop: rows from 1800 s decided as without it >= 99 %: measured 94.3 %-100.0 % over the seeds (mean 98.0 %); 2 of 5 seeds out of bound',
 }
 """Targets missed today (issue #19): "<shape>: <bound>" -> the figure measured here."""
 
