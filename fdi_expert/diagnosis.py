@@ -669,21 +669,32 @@ class Diagnoser:
     def assess_evidence(self, evidence: Mapping[str, float], *, time: float | str | None = None,
                         engine_id: str | None = None,
                         observations: Mapping[str, str] | None = None,
-                        settle_at: float = SETTLE_AT) -> tuple[Diagnosis, np.ndarray | None]:
+                        settle_at: float = SETTLE_AT,
+                        whole: Mapping[str, float] | None = None, whole_weight: float = 0.0
+                        ) -> tuple[Diagnosis, np.ndarray | None]:
         """:meth:`assess` from evidence instead of measurements: ``evidence`` maps channels to
         the evidence z* (a monitor's ``z_<channel>`` at a row of its results; NaN or absent:
         unobserved), which goes through the memberships and the network as a snapshot's does.
-        The diagnosis has no residuals of its own (the evidence is shown as ``normalized``)."""
+        ``whole`` (the row's ``zw_<channel>``: the temperatures read with their shared part
+        kept, NaN where the monitor did not) is mixed in at ``whole_weight`` as the monitor
+        mixed it (``fdi_expert.monitor.memories.SHARED_MIX``), so that the row is diagnosed as
+        the monitor diagnosed it. The diagnosis has no residuals of its own (the evidence is
+        shown as ``normalized``)."""
         obs = {str(k): str(v) for k, v in (observations or {}).items()}
         extra = log_evidence(self.checks, obs)
         z = np.array([[float(evidence.get(ch, np.nan)) for ch in self.kb.channels]])
         determinate = np.isfinite(z).any(axis=1)
+        alternative = None
+        if whole is not None and whole_weight > 0:
+            zw = np.array([[float(whole.get(ch, np.nan)) for ch in self.kb.channels]])
+            if np.isfinite(zw).any():
+                alternative = (zw, np.where(np.isfinite(zw), whole_weight, 0.0))
         one, zero, no = np.ones(1, dtype=bool), np.zeros(1), np.zeros(1, dtype=np.int8)
         out = Evaluation(residuals=np.full(z.shape, np.nan), z=z, common_mode=zero,
                          determinate=determinate, ok_inputs=one, running=one, inside=one,
                          codes=np.zeros((1, len(CHANNELS)), dtype=np.int8), distance=zero,
                          charge_air_fallback=~one, units=no, units_shift=zero,
-                         **self.infer(z, determinate, extra))
+                         **self.infer(z, determinate, extra, alternative=alternative))
         snap = snapshot_from_mapping({}, time=time, engine_id=engine_id)
         snap = dataclasses.replace(snap, unobserved=tuple(
             ch for ch, v in zip(self.kb.channels, z[0]) if not np.isfinite(v)))

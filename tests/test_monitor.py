@@ -38,6 +38,47 @@ def run_scenario(mon, model, name, **changes):
     return run, mon.run(run["time"], data)
 
 
+def test_a_results_row_diagnosed_again_gives_the_monitors_posterior(mon, model, dx, tmp_path):
+    """troubleshoot --results and the report diagnose a row again from its z_ and zw_ columns:
+    the temperatures read with and without their shared part, mixed as the monitor mixed them
+    (with z_ alone the bench's 1 % leak came back as F2 on the rows the monitor gives F6)."""
+    from fdi_expert.monitor.memories import SHARED_MIX
+    from fdi_expert.report.html import read_results
+    run, res = run_scenario(mon, model, "paper-bench")
+    p = tmp_path / "r.csv"
+    res.to_frame().to_csv(p, index=False)
+    back = read_results(p).result
+    assert back.evidence_whole is not None
+    assert np.isfinite(back.evidence_whole).any()
+    t = back.time
+    rows = np.flatnonzero((t >= 2700) & (t < 3300) & (back.status != "indeterminate"))[::7]
+    for i in rows:
+        z = {ch: float(back.evidence[i, c]) for c, ch in enumerate(back.channels)}
+        zw = {ch: float(back.evidence_whole[i, c]) for c, ch in enumerate(back.channels)}
+        d, _ = dx.assess_evidence(z, whole=zw, whole_weight=SHARED_MIX)
+        assert d.p_no_fault == pytest.approx(res.p_no_fault[i], abs=1e-6), t[i]
+        got = {r.fault: r.probability for r in d.ranking}
+        for k, f in enumerate(res.faults):
+            assert got[f] == pytest.approx(res.p_fault[i, k], abs=1e-6), (t[i], f)
+
+
+def test_an_episode_is_named_after_its_leading_group_not_a_lone_fault(mon, model):
+    """Without the power, the bench's leak moves the pressures alone at first (F2 ranks first
+    there) and then every channel (the F4-F6 group): the group's three faults share what F2
+    holds alone, and the episode is the group's when the group is the more probable."""
+    sc = load_scenario(shipped("scenarios/paper-bench.yaml"), model)
+    run = simulate(model, sc)
+    data = {k: v for k, v in run.items() if k not in ("time", "true_fault", "engine_power")}
+    res = mon.run(run["time"], data)
+    last = res.episodes[-1]
+    t = res.time
+    rows = (t >= last.start) & (res.status == "fault")
+    group = np.isin(res.faults, ["F4", "F5", "F6"])
+    p = res.p_fault[rows]
+    assert p[:, group].sum(axis=1).mean() > p[:, res.faults.index("F2")].mean()
+    assert set(last.group) == {"F4", "F5", "F6"}, last
+
+
 def first_fault(res, start, stop=None):
     t = res.time
     m = (t >= start) & (t < (stop if stop is not None else np.inf)) & (res.status == "fault")

@@ -93,16 +93,23 @@ def test_the_json_names_the_mistake(run_cli, model, tmp_path):
     assert d["units"][0]["shift"] == pytest.approx(273.15, abs=1.0)
 
 
-def test_the_monitor_reports_a_units_mistake_as_an_anomaly_episode(dx, model):
+@pytest.mark.parametrize("mistake", ["kelvin", "kPa"])
+def test_the_monitor_reports_a_units_mistake_as_an_anomaly_episode(dx, model, mistake):
     from fdi_expert.model.simulate import bench_scenario, simulate
     run = simulate(model, bench_scenario(model, n_points=3, hold_s=120.0, seed=2))
-    data = {ch: (run[ch] + 273.15 if ch in TEMPERATURES else run[ch])
-            for ch in ("engine_speed", "rack_position", *ESTIMATED)}
+    pressures = ("fuel_filter_inlet_pressure", "pump_inlet_pressure")
+
+    def wrong(ch, v):
+        if mistake == "kelvin":
+            return v + 273.15 if ch in TEMPERATURES else v
+        return v * 100.0 if ch in pressures else v
+    data = {ch: wrong(ch, run[ch]) for ch in ("engine_speed", "rack_position", *ESTIMATED)}
     res = Monitor(dx).run(run["time"], data)
-    assert "normal" not in set(res.status[30:].tolist()) - {"indeterminate"} or \
-        np.mean(res.status == "normal") < 0.05
-    assert any(e.kind == "anomaly" and e.units == "kelvin" for e in res.episodes), res.episodes
-    assert any("likely units mistake (kelvin)" in w for w in res.warnings)
+    # every decided row is an anomaly from the first: a units mistake waits no on_s to show
+    decided = res.status[res.status != "indeterminate"]
+    assert decided.size > 0 and set(decided.tolist()) == {"anomaly"}, set(decided.tolist())
+    assert any(e.kind == "anomaly" and e.units == mistake for e in res.episodes), res.episodes
+    assert any(f"likely units mistake ({mistake})" in w for w in res.warnings)
 
 
 @pytest.fixture(scope="module")

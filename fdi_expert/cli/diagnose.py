@@ -57,6 +57,8 @@ def cmd_troubleshoot(a: Any) -> int:
         i, episode = row_at(results, a.at)
         r = results.result
         evidence = {ch: float(r.evidence[i, c]) for c, ch in enumerate(r.channels)}
+        whole = (None if r.evidence_whole is None else
+                 {ch: float(r.evidence_whole[i, c]) for c, ch in enumerate(r.channels)})
         at: float | str = (float(r.time[i]) if results.origin is None
                            else format_time(float(r.time[i]), results.origin))
         start = (f"{results.source}: the monitor's evidence at "
@@ -78,7 +80,9 @@ def cmd_troubleshoot(a: Any) -> int:
             start += (", the strongest row of the episode " + episode.describe(
                 {f.id: f.name for f in dx.kb.faults},
                 functools.partial(format_time, origin=results.origin)).strip())
-        session = Session(dx, None, stop_at=a.stop_at, evidence=evidence, time=at)
+        from ..monitor.memories import SHARED_MIX
+        session = Session(dx, None, stop_at=a.stop_at, evidence=evidence, time=at,
+                          whole=whole, whole_weight=SHARED_MIX)
     else:
         session = Session(dx, snaps[0], stop_at=a.stop_at)
     for cid, outcome in observations(a.observe).items():

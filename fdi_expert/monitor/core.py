@@ -302,7 +302,8 @@ class Monitor:
                              dx.condition_faults, np.zeros(0, dtype=object),
                              np.zeros(0, dtype=object), np.zeros(0, dtype=object),
                              np.zeros(0, dtype=bool), np.zeros((0, len(self.channels))),
-                             self.channels, (), (), St.warnings(self.ctx, st.counts))
+                             self.channels, (), (), St.warnings(self.ctx, st.counts),
+                             evidence_whole=np.zeros((0, len(self.channels))))
 
 
 def _unknown(samples: Any) -> tuple[str, ...]:
@@ -339,10 +340,15 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
                               res.sigma, res.slow_d, live.scale)
     evidence, whole = M.evidence(ctx, mem, clk.period, usable, chg)
     determinate = usable & np.any(np.isfinite(evidence), axis=1)
-    inf = dx.infer(evidence, determinate, units=sen.v.units,
-                   alternative=None if whole is None else (whole, M.shared_weights(ctx, mem)))
+    if whole is None:
+        alternative, read_whole = None, np.full(evidence.shape, np.nan)
+    else:
+        w = M.shared_weights(ctx, mem)
+        alternative = (whole, w)
+        read_whole = np.where((w > 0) & np.isfinite(whole) & np.isfinite(evidence), whole, np.nan)
+    inf = dx.infer(evidence, determinate, units=sen.v.units, alternative=alternative)
     status_st, status, modes, changes, split_end = St.hysteresis(
-        ctx, st.status, time, clk, determinate, transient, inf)
+        ctx, st.status, time, clk, determinate, transient, inf, sen.v.units)
     status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,
                                    split_end)
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
@@ -357,6 +363,7 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
         p_fault=inf["p_fault"], p_sensor=inf["p_sensor"], p_condition=inf["p_condition"],
         faults=dx.faults, sensor_faults=dx.sensor_faults, condition_faults=dx.condition_faults,
         top_fault=top, group=group, note=note, transient=transient, evidence=evidence,
+        evidence_whole=read_whole,
         channels=ctx.channels, episodes=tuple(ended + open_ep), changes=tuple(changes),
         warnings=St.warnings(ctx, counts), new_warnings=St.warnings(ctx, CountState(
             {k: n for k, n in counts.counts.items() if k not in st.counts.counts},

@@ -8,8 +8,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..channels import EXHAUST, TURBINES
+
 if TYPE_CHECKING:
     import pandas as pd
+
+TEMPERATURES = frozenset((*EXHAUST, *TURBINES))
 
 
 def _num(v: float | None) -> float | None:
@@ -127,14 +131,21 @@ class MonitorResult:
     changes: tuple[StatusChange, ...]
     warnings: tuple[str, ...] = ()     # everything seen so far (the counts of the whole stream)
     new_warnings: tuple[str, ...] = ()  # ... those first seen in these rows (each once)
+    # (n, n_channels) the temperatures' evidence with their shared part kept, where the monitor
+    # read it beside ``evidence`` (its memberships mixed in at SHARED_MIX), NaN elsewhere;
+    # None: not known (results read back from a file without those columns)
+    evidence_whole: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.time.size)
 
     def columns(self) -> dict[str, np.ndarray]:
         """The results table: the contract's columns first (time, status, p_no_fault, p_<fault>,
-        top_fault), then group, the sensor and condition hypotheses, note, transient and the
-        evidence z_<channel>."""
+        top_fault), then group, the sensor and condition hypotheses, note, transient, the
+        evidence z_<channel>, and zw_<channel> for each temperature: its evidence with the
+        temperatures' shared part kept, where the monitor read it too (NaN elsewhere), so that a
+        row's evidence can be diagnosed again as the monitor did
+        (:meth:`~fdi_expert.diagnosis.Diagnoser.assess_evidence`)."""
         cols: dict[str, np.ndarray] = {"time": self.time, "status": self.status,
                                        "p_no_fault": self.p_no_fault}
         for k, f in enumerate(self.faults):
@@ -149,6 +160,11 @@ class MonitorResult:
         cols["transient"] = self.transient.astype(np.int8)
         for c, ch in enumerate(self.channels):
             cols[f"z_{ch}"] = self.evidence[:, c]
+        whole = self.evidence_whole
+        for c, ch in enumerate(self.channels):
+            if ch in TEMPERATURES:
+                cols[f"zw_{ch}"] = (whole[:, c] if whole is not None
+                                    else np.full(self.time.size, np.nan))
         return cols
 
     def to_frame(self) -> pd.DataFrame:
@@ -164,6 +180,9 @@ class MonitorResult:
         for name in ("time", "status", "p_no_fault", "p_fault", "p_sensor", "p_condition",
                      "top_fault", "group", "note", "transient", "evidence"):
             arrays[name] = np.concatenate([getattr(p, name) for p in parts])
+        arrays["evidence_whole"] = np.concatenate([
+            p.evidence_whole if p.evidence_whole is not None else np.full(p.evidence.shape, np.nan)
+            for p in parts])
         episodes = [e for p in parts[:-1] for e in p.episodes if e.end is not None]
         episodes += list(last.episodes)
         return cls(**arrays, faults=first.faults, sensor_faults=first.sensor_faults,

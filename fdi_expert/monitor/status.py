@@ -29,12 +29,16 @@ NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below 
 
 
 def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, clk: Any,
-               determinate: np.ndarray, transient: np.ndarray, inf: dict[str, np.ndarray]
+               determinate: np.ndarray, transient: np.ndarray, inf: dict[str, np.ndarray],
+               units: np.ndarray | None = None
                ) -> tuple[StatusState, np.ndarray, np.ndarray, list[StatusChange], np.ndarray]:
     """(state', status per row, mode per row (indeterminate rows keep the mode around them),
     status changes, and per row the end of an episode split there: after a stretch without
     usable rows longer than ``episode_gap_s``, the status starts again from normal and the
-    episode in progress ends at its last usable row (NaN on other rows))."""
+    episode in progress ends at its last usable row (NaN on other rows)). A row with a likely
+    units mistake (``units`` > 0) that the reasoning calls anomalous is an anomaly at once, with
+    no ``on_s`` to wait: a units mistake is decided on its own rows, and a row read in the wrong
+    units is never ``normal``."""
     S, thr = ctx.settings, ctx.dx.threshold
     period = clk.period
     split = clk.restart & (clk.since_usable > S.episode_gap_s)
@@ -45,6 +49,7 @@ def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, clk: Any,
     below = (p0 < thr) & determinate
     above = (p0 > S.off_threshold) & determinate
     unexpl = (code == ANOMALY) & determinate
+    at_once = unexpl & (units > 0) if units is not None else np.zeros(time.size, dtype=bool)
     on_rows = np.maximum(np.rint(S.on_s / period), 1)
     off_rows = np.maximum(np.rint(S.off_s / period), 1)
     mode = st.mode
@@ -68,12 +73,14 @@ def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, clk: Any,
             run_an = run_an + 1 if (unexpl[i] and not quiet_t) else 0
             if run_on >= on_rows[i]:
                 mode, run_off = "fault", 0
-            elif run_an >= on_rows[i]:
+            elif run_an >= on_rows[i] or at_once[i]:
                 mode, run_off = "anomaly", 0
         elif mode == "fault":
             run_off = run_off + 1 if above[i] else 0
             if run_off >= off_rows[i]:
                 mode, run_on, run_an = "normal", 0, 0
+                if at_once[i]:
+                    mode, run_off = "anomaly", 0
         else:                                      # anomaly
             run_on = run_on + 1 if (below[i] and not quiet_t) else 0
             run_off = run_off + 1 if (not unexpl[i] and not below[i]) else 0
@@ -140,11 +147,16 @@ def episodes(ctx: Context, st: StatusState, time: np.ndarray, status: np.ndarray
 
 
 def episode_of(ctx: Context, ep: Episode_, end: float | None) -> Episode:
-    """The episode as reported (its leading fault: the highest mean probability)."""
+    """The episode as reported: its leading ambiguity group (the highest mean probability of a
+    group: three faults the sensors cannot tell apart share the probability a lone fault holds
+    alone), and in it the fault of the highest mean probability."""
     dx = ctx.dx
     if ep.kind == "anomaly" or not dx.faults:
         return Episode(ep.start, end, ep.kind, channels=dict(ep.channels), units=ep.units)
-    k = int(np.argmax(ep.p_sum))
+    p_sum = np.asarray(ep.p_sum)
+    g_sum = ctx.groups @ p_sum                   # per fault: the mean of its group, times rows
+    members = np.flatnonzero(ctx.groups[int(np.argmax(g_sum))] > 0)
+    k = int(members[np.argmax(p_sum[members])])
     fid = dx.faults[k]
     return Episode(ep.start, end, "fault", fid, dx.groups[fid], float(ep.p_peak[k]),
                    float(ep.g_peak[k]), dx.best_detail(fid, np.asarray(ep.post_sum)))

@@ -121,6 +121,11 @@ def read_results(path: str | Path) -> Results:
     def text(col: str) -> np.ndarray:
         return (df[col].fillna("").astype(str).to_numpy(dtype=object) if col in df.columns
                 else np.full(len(df), "", dtype=object))
+    whole = None
+    if any(f"zw_{c}" in df.columns for c in chans):    # results written before them: none
+        whole = np.column_stack([numbers(f"zw_{c}") if f"zw_{c}" in df.columns
+                                 else np.full(len(df), np.nan) for c in chans]) \
+            if chans else np.empty((len(df), 0))
     res = MonitorResult(
         time=t, status=status.astype(object), p_no_fault=numbers("p_no_fault"),
         p_fault=stack(faults, "p_"), p_sensor=stack(sensors, "p_"),
@@ -128,7 +133,7 @@ def read_results(path: str | Path) -> Results:
         condition_faults=conds, top_fault=text("top_fault"), group=text("group"),
         note=text("note"), transient=numbers("transient") if "transient" in df.columns
         else np.zeros(len(df)), evidence=stack(chans, "z_"), channels=chans,
-        episodes=(), changes=())
+        episodes=(), changes=(), evidence_whole=whole)
     return Results(_with_episodes(res), origin, src)
 
 
@@ -285,6 +290,14 @@ def _checks_at(dx: Any, r: MonitorResult, i: int) -> tuple[Any, ...]:
     if not np.isfinite(z).any():
         return ()
     mu = memberships(z, **dx.kb.membership)
+    if r.evidence_whole is not None:       # the temperatures read as the monitor read them
+        from ..monitor.memories import SHARED_MIX
+        zw = np.full_like(z, np.nan)
+        for c, ch in enumerate(dx.kb.channels):
+            if ch in r.channels:
+                zw[0, c] = r.evidence_whole[i, r.channels.index(ch)]
+        w = np.where(np.isfinite(zw) & np.isfinite(z), SHARED_MIX, 0.0)[..., None]
+        mu = np.where(w > 0, (1.0 - w) * mu + w * memberships(zw, **dx.kb.membership), mu)
     ranked, _order = dx.advise(posterior(dx.net, mu).reshape(-1))
     return ranked[:3]
 
