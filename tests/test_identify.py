@@ -70,6 +70,18 @@ def test_identified_model_file_round_trips(model, tmp_path):
     assert back.noise == res.model.noise
 
 
+def test_rack_on_one_load_line_is_warned_of_and_a_varied_load_is_not(model):
+    """Holds on the propeller law only (a fixed-pitch ship's data) cannot tell the fuel map
+    from the combustion: identify warns (it does not refuse), and says what data would."""
+    one = simulate(model, bench_scenario(model, n_points=12, hold_s=30, seed=4,
+                                         load_band=(1.0, 1.0)))
+    res = identify(one, prior=model.file, source="a.csv", sha256="")
+    assert any("one load line" in w and "another load for the same speed" in w
+               for w in res.warnings), res.warnings
+    varied = identify(_bench(model), prior=model.file, source="a.csv", sha256="")
+    assert not any("one load line" in w for w in varied.warnings), varied.warnings
+
+
 def _bench(model, n_points=30):
     return simulate(model, bench_scenario(model, n_points=n_points, hold_s=30, seed=4))
 

@@ -75,7 +75,8 @@ def simulated_layer(model: EngineModel, channels: tuple[str, ...], *,
                 "a sensitivity is not a finite number")
         raise KnowledgeBaseError(f"{model.file.path or model.file.name}: {what} on this model's "
                                  "signature table (eq. 1-14 with its constants); the model is "
-                                 "implausible, check its constants (or identify it again)")
+                                 "implausible, check its constants (or identify it again, "
+                                 "from points at more than one load for a speed)")
     for f in faults.values():
         k = len(f["variants"])
         for var in f["variants"]:

@@ -211,7 +211,32 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
         raise ModelError(f"{source}: the data cover {len(pts)} operating point(s) "
                          f"(speed range {spd:.0f} rpm, rack range {rk:.1f} %); identification "
                          f"needs at least {MIN_POINTS} points spanning >= 100 rpm and >= 5 % rack")
+    one_line = _one_load_line(data["engine_speed"][ok], data["rack_position"][ok])
+    if one_line is not None:
+        warnings.append(
+            f"the rack follows the speed on one load line at every operating point (within "
+            f"{one_line:.1f} % rack, as on the propeller law): the fuel map and the combustion "
+            "cannot be told apart, and the knowledge-base build may refuse the model; hold some "
+            "points at another load for the same speed")
     return ok, warnings, with_ca
+
+
+ONE_LINE_RACK = 2.0     # % rack: points closer than this to one curve rack(speed) are one line
+
+
+def _one_load_line(speed: np.ndarray, rack: np.ndarray) -> float | None:
+    """The largest distance (% rack) of an operating point from one quadratic rack(speed)
+    through them all, when every point is within :data:`ONE_LINE_RACK` of it; else None."""
+    keys = np.round(speed / 25.0) * 1000 + np.round(rack / 2.0)
+    _u, inv = np.unique(keys, return_inverse=True)
+    n = int(inv.max()) + 1
+    if n < 4:
+        return None
+    s = np.bincount(inv, speed) / np.bincount(inv)
+    x = np.bincount(inv, rack) / np.bincount(inv)
+    coef = np.polyfit(s, x, 2)
+    dev = float(np.max(np.abs(x - np.polyval(coef, s))))
+    return dev if dev < ONE_LINE_RACK else None
 
 
 def operating_range(speed: np.ndarray, rack: np.ndarray, idle_speed: float, n_bins: int = 8,
