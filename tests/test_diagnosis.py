@@ -117,8 +117,11 @@ def test_cli_diagnose_json_and_fail_on(run_cli, tmp_path):
     ('{"measurements": {"engine_speed": 1, "engine_speed": 2}}', r"duplicate key 'engine_speed'"),
     ("[" * 100000 + "]" * 100000, r"nested too deeply|not JSON"),
     ('{"measurements": {"engine_speed": ' + "9" * 5000 + "}}", r"bad JSON number"),
+    ('{"measurements": {"engine_spe', r"s\.json:1:19: not JSON: Unterminated string starting "
+                                     r"here$"),
 ], ids=["empty", "not-json", "scalar", "no-measurements", "string", "bool", "list", "object",
-        "measurements-not-object", "infinity", "typo", "duplicate", "deep", "huge-int"])
+        "measurements-not-object", "infinity", "typo", "duplicate", "deep", "huge-int",
+        "cut-off"])
 def test_bad_snapshots_one_line_exit_2(run_cli, tmp_path, text, match):
     p = tmp_path / "s.json"
     p.write_text(text, encoding="utf-8")

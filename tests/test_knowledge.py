@@ -359,3 +359,30 @@ def test_priors_summing_to_one_are_named_in_the_expert_layer(run_cli, tmp_path):
         "the largest); expected a sum below 1" in err, err
     assert not (tmp_path / "kb.yaml").exists()
 
+
+
+# -- one channel's CPD row: a fault's symptom and a condition's on it ------------------------------
+
+def test_a_cpd_row_is_a_distribution_and_opposite_effects_cancel_in_a_third():
+    from fdi_expert.reasoning.compiled import CANCEL_SHARE, _cpd_row
+    assert CANCEL_SHARE == pytest.approx(1 / 3)
+    grid = np.linspace(0.0, 1.0, 11)
+    for s in grid:
+        for sc in grid:
+            for a in (0.0, 0.0005, 0.05, 0.49):
+                for h, k in (((0, s), None), ((0, s), (0, sc)), ((0, s), (2, sc)),
+                             ((2, s), (0, sc)), (None, None)):
+                    row = _cpd_row(h, k, a)
+                    assert row.min() >= -1e-12 and row.sum() == pytest.approx(1.0), (h, k, a)
+    # opposite directions: normal when neither shows (or the leak does not) and in a third of
+    # the cases where both do; each direction when it alone shows, and half the rest
+    s, sc, a = 0.8, 0.6, 0.01
+    row = _cpd_row((0, s), (2, sc), a)
+    assert row[1] == pytest.approx((1 - 2 * a) * (1 - s) * (1 - sc) + s * sc / 3)
+    assert row[0] == pytest.approx(s * (1 - sc) + s * sc / 3 + a * (1 - s) * (1 - sc))
+    assert row[2] == pytest.approx(sc * (1 - s) + s * sc / 3 + a * (1 - s) * (1 - sc))
+    assert _cpd_row((0, 1.0), (2, 1.0), 0.0) == pytest.approx([1 / 3, 1 / 3, 1 / 3])
+    # the same direction: two independent causes (noisy-OR)
+    row = _cpd_row((0, s), (0, sc), a)
+    assert row[0] == pytest.approx(1 - (1 - s) * (1 - sc) * (1 - a))
+    assert row[2] == pytest.approx(a * (1 - s) * (1 - sc))

@@ -100,7 +100,9 @@ def parse_json(text: str, source: str) -> Any:
             raise InputError(f"{source}:{line}:{col}: {exc}") from None
         raise InputError(f"{source}: {exc}") from None
     except json.JSONDecodeError as exc:
-        raise InputError(f"{source}:{exc.lineno}:{exc.colno}: not JSON: {exc.msg}") from None
+        # json's message can end on "at", its place given apart: the line and column say where
+        msg = exc.msg[:-3] + " here" if exc.msg.endswith(" at") else exc.msg
+        raise InputError(f"{source}:{exc.lineno}:{exc.colno}: not JSON: {msg}") from None
     except RecursionError:
         raise InputError(f"{source}: JSON nested too deeply") from None
     except ValueError as exc:   # e.g. integers of thousands of digits

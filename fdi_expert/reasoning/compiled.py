@@ -15,13 +15,15 @@ direction d with strength s, and the channel's false-alarm rate a,
 
 and for a variant that does not touch c (and for "no fault") P(increase) = P(decrease) = a.
 A condition that moves c with strength s_c combines with the hypothesis' own symptom as two
-independent causes: in the same direction, P(c = d) = 1 - (1 - s)(1 - s_c)(1 - a) and
-P(c = not d) = a (1 - s)(1 - s_c); in opposite directions each shows when the other does not,
-P(c = d_h) = s (1 - s_c) + a (1 - s)(1 - s_c), P(c = d_c) = s_c (1 - s) + a (1 - s)(1 - s_c),
-and when both show they cancel (normal) in :data:`CANCEL_SHARE` (a third) of the cases, the
-larger one showing otherwise, either as often (s s_c (1 - 1/3) / 2 added to each): two effects
-of their own sizes rarely sum to nothing, and a fault whose effect on a channel the noise hides
-is not "explained" by a condition that would have cancelled it, once per channel it moves.
+independent causes. In the same direction, P(c = d) = 1 - (1 - s)(1 - s_c)(1 - a) and
+P(c = not d) = a (1 - s)(1 - s_c). In opposite directions d_h (the hypothesis') and d_c (the
+condition's), with k = :data:`CANCEL_SHARE` (1/3),
+P(c = d_h) = s (1 - s_c) + s s_c (1 - k) / 2 + a (1 - s)(1 - s_c),
+P(c = d_c) = s_c (1 - s) + s s_c (1 - k) / 2 + a (1 - s)(1 - s_c),
+and normal the rest: each shows when the other does not, and when both do they cancel in a
+share k of the cases and otherwise show one direction or the other as often. Two effects of
+their own sizes rarely sum to nothing: with k = 1 (the old rule) a condition that would cancel
+a fault's symptom "explained" every channel where the noise hid that symptom.
 Fuzzy memberships enter as virtual (soft) evidence: the likelihood of channel c given (H, C) is
 sum_s P(c = s | H, C) mu_c(s). An unobserved channel contributes a likelihood of 1. The engine
 enumerates the joint states (H, C) and sums them out: :func:`posterior` gives the joint, (n,
@@ -159,7 +161,7 @@ def _cpd_row(h: tuple[int, float] | None, k: tuple[int, float] | None, a: float)
     elif len(causes) == 2:                       # opposite directions
         (dh, sh), (dk, sk) = causes
         none = (1.0 - sh) * (1.0 - sk)
-        both = sh * sk * (1.0 - CANCEL_SHARE) / 2.0     # both show, and the larger one wins
+        both = sh * sk * (1.0 - CANCEL_SHARE) / 2.0     # both show and do not cancel
         row[dh] = sh * (1.0 - sk) + both + a * none
         row[dk] = sk * (1.0 - sh) + both + a * none
     row[1] = 1.0 - row[0] - row[2]
