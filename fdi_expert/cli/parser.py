@@ -44,35 +44,24 @@ def _fleet_args(q: argparse.ArgumentParser) -> None:
     _fmt(q)
 
 
-def _count(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, got {text!r}") \
-            from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, got {text}")
-    return v
+def _number(cast: Any, ok: Any, expected: str, name: str) -> Any:
+    """An argparse type: ``cast`` the text, ``ok`` the value, else a usage error saying what
+    was ``expected`` (the text quoted when it is not a number at all)."""
+    def parse(text: str) -> Any:
+        try:
+            v = cast(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        if not ok(v):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text}")
+        return v
+    parse.__name__ = name                 # argparse names the type in its messages
+    return parse
 
 
-def _probability(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
-    if not 0.0 < v < 1.0:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text}")
-    return v
-
-
-def _positive(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not v > 0 or v != v or v == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
-    return v
+_count = _number(int, lambda v: v >= 1, "a whole number of at least 1", "count")
+_probability = _number(float, lambda v: 0.0 < v < 1.0, "a number in (0, 1)", "probability")
+_positive = _number(float, lambda v: 0.0 < v < float("inf"), "a positive number", "positive")
 
 
 def _source_address(text: str) -> int:
