@@ -499,12 +499,7 @@ class Diagnoser:
         (z_alt, w), both (n, C): another reading of the evidence, its memberships mixed in
         with weight w, as the monitor reads the temperatures with and without their shared
         part) -> memberships, posteriors, status."""
-        mu = memberships(z_star, **self.kb.membership)
-        if alternative is not None:
-            z_alt, w = alternative
-            mu_alt = memberships(z_alt, **self.kb.membership)
-            w = np.where(np.isfinite(z_alt) & np.isfinite(z_star), w, 0.0)[..., None]
-            mu = np.where(w > 0, (1.0 - w) * mu + w * mu_alt, mu)
+        mu = self.memberships(z_star, alternative)
         post, cpost, scaled = posterior_marginals(self.net, mu, extra_log)
         p_healthy, pf, p_cond = post[:, 0], post @ self.net.to_fault, cpost @ self.net.to_condition
         p_sensor = pf[:, self._sensor_cols]
@@ -522,6 +517,19 @@ class Diagnoser:
                 "p_fault": pf[:, self._engine_cols], "p_sensor": p_sensor,
                 "p_condition": p_cond, "unexplained": unexplained,
                 "status": status.astype(np.int8)}
+
+    def memberships(self, z_star: np.ndarray,
+                    alternative: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """The fuzzy memberships (n, C, 3) of evidence z* (n, C); with ``alternative``
+        (z_alt, w), another reading's memberships mixed in with weight w where both readings
+        exist (see :meth:`infer`)."""
+        mu = memberships(z_star, **self.kb.membership)
+        if alternative is not None:
+            z_alt, w = alternative
+            mu_alt = memberships(z_alt, **self.kb.membership)
+            w = np.where(np.isfinite(z_alt) & np.isfinite(z_star), w, 0.0)[..., None]
+            mu = np.where(w > 0, (1.0 - w) * mu + w * mu_alt, mu)
+        return mu
 
     def unexplained(self, z_star: np.ndarray, joint: np.ndarray) -> np.ndarray:
         """Per channel -1/+1 where |z*| passes the anomaly level and the most probable joint

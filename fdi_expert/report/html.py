@@ -281,24 +281,22 @@ def _checks_at(dx: Any, r: MonitorResult, i: int) -> tuple[Any, ...]:
     """The next checks from the monitor's evidence at row ``i``."""
     if dx is None or not dx.kb.checks or not r.channels:
         return ()
+    from ..monitor.memories import SHARED_MIX
     from ..reasoning.compiled import posterior
-    from ..reasoning.fuzzy import memberships
-    z = np.full((1, len(dx.kb.channels)), np.nan)
-    for c, ch in enumerate(dx.kb.channels):
-        if ch in r.channels:
-            z[0, c] = r.evidence[i, r.channels.index(ch)]
-    if not np.isfinite(z).any():
-        return ()
-    mu = memberships(z, **dx.kb.membership)
-    if r.evidence_whole is not None:       # the temperatures read as the monitor read them
-        from ..monitor.memories import SHARED_MIX
-        zw = np.full_like(z, np.nan)
+
+    def at_row(ev: np.ndarray) -> np.ndarray:
+        out = np.full((1, len(dx.kb.channels)), np.nan)
         for c, ch in enumerate(dx.kb.channels):
             if ch in r.channels:
-                zw[0, c] = r.evidence_whole[i, r.channels.index(ch)]
-        w = np.where(np.isfinite(zw) & np.isfinite(z), SHARED_MIX, 0.0)[..., None]
-        mu = np.where(w > 0, (1.0 - w) * mu + w * memberships(zw, **dx.kb.membership), mu)
-    ranked, _order = dx.advise(posterior(dx.net, mu).reshape(-1))
+                out[0, c] = ev[i, r.channels.index(ch)]
+        return out
+    z = at_row(r.evidence)
+    if not np.isfinite(z).any():
+        return ()
+    # the temperatures read as the monitor read them: with their shared part kept too
+    alternative = (None if r.evidence_whole is None else
+                   (at_row(r.evidence_whole), np.full(z.shape, SHARED_MIX)))
+    ranked, _order = dx.advise(posterior(dx.net, dx.memberships(z, alternative)).reshape(-1))
     return ranked[:3]
 
 
