@@ -8,12 +8,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..channels import EXHAUST, TURBINES
+from ..channels import TEMPERATURES
 
 if TYPE_CHECKING:
     import pandas as pd
-
-TEMPERATURES = frozenset((*EXHAUST, *TURBINES))
 
 
 def _num(v: float | None) -> float | None:
