@@ -14,6 +14,7 @@ reported as ``sensitivity``.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,11 +48,15 @@ class Signature:
                 "sensitivity": {k: round(v, 6) for k, v in self.sensitivity.items()}}
 
 
-def variant_residuals(model: EngineModel, spec: FaultSpec, engine_speed, rack_position,
-                      severity=SEVERITY, speed_coupling: float = 1.0, *,
+def variant_residuals(model: EngineModel, spec: FaultSpec | tuple[FaultSpec, ...],
+                      engine_speed, rack_position, severity=SEVERITY,
+                      speed_coupling: float = 1.0, *,
                       catalogue: Catalogue = CATALOGUE) -> dict[str, np.ndarray]:
-    """Residuals of one fault variant at the given (healthy) operating points."""
-    var = faults_variation([(spec, severity)], speed_coupling=speed_coupling,
+    """Residuals of one fault variant (or of several variants present together, each at
+    ``severity``: their parameter variations applied at once, eq. 15-22) at the given (healthy)
+    operating points."""
+    specs = spec if isinstance(spec, tuple) else (spec,)
+    var = faults_variation([(s, severity) for s in specs], speed_coupling=speed_coupling,
                            catalogue=catalogue)
     n = np.asarray(engine_speed, dtype=float)
     x = np.asarray(rack_position, dtype=float)
@@ -63,41 +68,146 @@ def variant_residuals(model: EngineModel, spec: FaultSpec, engine_speed, rack_po
     return {ch: faulty[ch] - healthy[ch] for ch in healthy}
 
 
+def _sized(text: str, severity: float) -> str:
+    """A variant's description (the paper's 1 %) at ``severity``."""
+    return re.sub(r"(?<![\d.])1 %", f"{severity * 100:g} %", text)
+
+
+def _symptoms(res: dict[str, np.ndarray], sigma: dict[str, float], severity: float,
+              significance: float) -> tuple[dict[str, str], dict[str, float]]:
+    """Symptom directions and sensitivities (residual / sigma per 1 % at the largest point)."""
+    symptoms, sens = {}, {}
+    for ch in RESIDUAL_CHANNELS:
+        z = res[ch] / sigma[ch] / (severity * 100)
+        k = int(np.argmax(np.abs(z)))
+        big = np.abs(z) > significance
+        sign = np.sign(z[k])
+        if big[k] and not np.any(big & (np.sign(z) == -sign)):
+            symptoms[ch] = "+" if sign > 0 else "-"
+        else:
+            symptoms[ch] = "0"
+        sens[ch] = float(z[k]) if symptoms[ch] != "0" else 0.0
+    return symptoms, sens
+
+
 def signature_table(model: EngineModel, *, speeds=EVALUATION_SPEEDS,
-                    significance: float = SIGNIFICANCE,
+                    significance: float = SIGNIFICANCE, severity: float = SEVERITY,
                     catalogue: Catalogue = CATALOGUE) -> list[Signature]:
     """Every variant of §IV.A of the paper (of the catalogue) -> its symptom directions on
-    every residual channel."""
+    every residual channel, for a variation of ``severity`` (the paper's 1 %)."""
     n = np.asarray(speeds, dtype=float)
     x = propeller_rack(model, n)
     sigma = {ch: model.file.noise[ch].std for ch in RESIDUAL_CHANNELS}
     rows = []
     for spec in catalogue.variants():
-        res = variant_residuals(model, spec, n, x, catalogue=catalogue)
-        symptoms, sens = {}, {}
-        for ch in RESIDUAL_CHANNELS:
-            z = res[ch] / sigma[ch] / (SEVERITY * 100)
-            k = int(np.argmax(np.abs(z)))
-            big = np.abs(z) > significance
-            sign = np.sign(z[k])
-            if big[k] and not np.any(big & (np.sign(z) == -sign)):
-                symptoms[ch] = "+" if sign > 0 else "-"
-            else:
-                symptoms[ch] = "0"
-            sens[ch] = float(z[k]) if symptoms[ch] != "0" else 0.0
-        rows.append(Signature(spec, catalogue.describe(spec), symptoms, sens))
+        res = variant_residuals(model, spec, n, x, severity, catalogue=catalogue)
+        symptoms, sens = _symptoms(res, sigma, severity, significance)
+        rows.append(Signature(spec, _sized(catalogue.describe(spec), severity), symptoms, sens))
     return rows
+
+
+@dataclass(frozen=True, slots=True)
+class PairSignature:
+    """One row of the two-fault table: both variants present at once, simulated together."""
+
+    specs: tuple[FaultSpec, FaultSpec]
+    variation: str
+    symptoms: dict[str, str]          # channel -> "+", "-" or "0", the pair simulated together
+    sensitivity: dict[str, float]     # channel -> residual / sigma per 1 % of each
+    added: dict[str, str]             # channel -> the sign of the two single residuals added
+    interaction: float                # largest |pair - (a + b)| / sigma over channels, points
+
+    def to_dict(self) -> dict:
+        return {"faults": [s.fault for s in self.specs],
+                "details": [s.detail() for s in self.specs], "variation": self.variation,
+                "symptoms": dict(self.symptoms),
+                "sensitivity": {k: round(v, 6) for k, v in self.sensitivity.items()},
+                "added": dict(self.added),
+                "differs_from_added": [c for c in RESIDUAL_CHANNELS
+                                       if self.symptoms[c] != self.added[c]],
+                "interaction_sigma": round(self.interaction, 6)}
+
+
+def parse_pairs(text: str, catalogue: Catalogue = CATALOGUE) -> tuple[tuple[str, str], ...]:
+    """``"F3+F1,F3+F6"`` -> (("F3", "F1"), ("F3", "F6")); ``"all"``: every pair of faults.
+    A ValueError names what is wrong."""
+    faults = [k.id for k in catalogue.diagnosable]
+    if text.strip() == "all":
+        return tuple((a, b) for i, a in enumerate(faults) for b in faults[i + 1:])
+    out = []
+    for part in text.split(","):
+        ab = [p.strip() for p in part.split("+")]
+        if len(ab) != 2 or not all(ab):
+            raise ValueError(f"{part.strip()!r}: expected two faults joined by '+', e.g. F3+F1")
+        for f in ab:
+            if f not in faults:
+                raise ValueError(f"{f!r}: expected one of {', '.join(faults)}")
+        if ab[0] == ab[1]:
+            raise ValueError(f"{part.strip()!r}: expected two different faults")
+        out.append((ab[0], ab[1]))
+    return tuple(out)
+
+
+def pair_signature_table(model: EngineModel, pairs: tuple[tuple[str, str], ...], *,
+                         speeds=EVALUATION_SPEEDS, significance: float = SIGNIFICANCE,
+                         severity: float = SEVERITY,
+                         catalogue: Catalogue = CATALOGUE) -> list[PairSignature]:
+    """The symptoms of two faults present together, every variant of the one with every
+    variant of the other, each at ``severity``: the two parameter variations applied at once
+    in the model (eq. 15-22 together), beside the signs the two single residuals give when
+    added (what adding two rows of Table I would say). ``interaction`` is how far the pair's
+    residual is from that sum, in sigmas."""
+    n = np.asarray(speeds, dtype=float)
+    x = propeller_rack(model, n)
+    sigma = {ch: model.file.noise[ch].std for ch in RESIDUAL_CHANNELS}
+    by_fault: dict[str, list[FaultSpec]] = {}
+    for spec in catalogue.variants():
+        by_fault.setdefault(spec.fault, []).append(spec)
+    single = {spec: variant_residuals(model, spec, n, x, severity, catalogue=catalogue)
+              for specs in by_fault.values() for spec in specs}
+    rows = []
+    for fa, fb in pairs:
+        for a in by_fault.get(fa, []):
+            for b in by_fault.get(fb, []):
+                res = variant_residuals(model, (a, b), n, x, severity, catalogue=catalogue)
+                symptoms, sens = _symptoms(res, sigma, severity, significance)
+                add = {ch: single[a][ch] + single[b][ch] for ch in RESIDUAL_CHANNELS}
+                added, _ = _symptoms(add, sigma, severity, significance)
+                inter = max(float(np.max(np.abs(res[ch] - add[ch]))) / sigma[ch]
+                            for ch in RESIDUAL_CHANNELS)
+                text = f"{catalogue.describe(a)} & {catalogue.describe(b)}"
+                rows.append(PairSignature((a, b), _sized(text, severity), symptoms, sens,
+                                          added, inter))
+    return rows
+
+
+_SHORT = {"engine_power": "Po", "fuel_filter_inlet_pressure": "Pefc",
+          "pump_inlet_pressure": "Pepi", "turbine_inlet_temp_flywheel": "Tflw",
+          "turbine_inlet_temp_gear": "Tdis", "fuel_filter_dp": "Pdfc",
+          **{f"exhaust_temp_cyl{k}": f"T{k}" for k in range(1, 7)}}
 
 
 def format_table(rows: list[Signature]) -> str:
     """The table as text, one row per variant, one column per channel."""
-    short = {"engine_power": "Po", "fuel_filter_inlet_pressure": "Pefc",
-             "pump_inlet_pressure": "Pepi", "turbine_inlet_temp_flywheel": "Tflw",
-             "turbine_inlet_temp_gear": "Tdis", "fuel_filter_dp": "Pdfc",
-             **{f"exhaust_temp_cyl{k}": f"T{k}" for k in range(1, 7)}}
-    head = f"{'fault':5} {'variation':22} " + " ".join(f"{short[c]:>4}" for c in RESIDUAL_CHANNELS)
+    head = f"{'fault':5} {'variation':22} " + " ".join(f"{_SHORT[c]:>4}" for c in RESIDUAL_CHANNELS)
     lines = [head]
     for r in rows:
         lines.append(f"{r.spec.fault:5} {r.variation:22} "
                      + " ".join(f"{r.symptoms[c]:>4}" for c in RESIDUAL_CHANNELS))
+    return "\n".join(lines)
+
+
+def format_pair_table(rows: list[PairSignature]) -> str:
+    """The two-fault table as text: one row per pair of variants; a sign in brackets is where
+    the pair simulated together differs from its two single rows added; the last column is
+    the interaction in sigmas."""
+    width = max([len(r.variation) for r in rows] + [9])
+    head = (f"{'faults':6} {'variation':{width}} "
+            + " ".join(f"{_SHORT[c]:>4}" for c in RESIDUAL_CHANNELS) + "  inter")
+    lines = [head]
+    for r in rows:
+        cells = [r.symptoms[c] if r.symptoms[c] == r.added[c] else f"({r.symptoms[c]})"
+                 for c in RESIDUAL_CHANNELS]
+        lines.append(f"{r.specs[0].fault + '+' + r.specs[1].fault:6} {r.variation:{width}} "
+                     + " ".join(f"{c:>4}" for c in cells) + f"  {r.interaction:5.2f}")
     return "\n".join(lines)

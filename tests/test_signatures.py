@@ -104,3 +104,66 @@ def test_cli_json_matches_library(run_cli, rows):
     assert {d["detail"].get("mode") for d in data if d["fault"] == "F2"} == {
         "viscosity_up", "viscosity_down", "density_up", "density_down", "lhv_down"}
     assert all(d["detail"] == {} for d in data if d["fault"] in ("F3", "F4", "F5", "F6"))
+
+
+# --- two faults present together (``signatures --pairs``) ------------------------------------
+
+def test_a_pair_is_the_two_variations_simulated_at_once(model):
+    """The pair's residuals are the model run with both parameter variations (eq. 15-22
+    together), not the two single residuals added: at 30 % each, a clogged filter with a weak
+    lift pump moves the filter inlet pressure unlike the sum of the two rows."""
+    import numpy as np
+
+    from fdi_expert.faults import FaultSpec
+    from fdi_expert.model.faults import faults_variation
+    from fdi_expert.model.simulate import propeller_rack
+    from fdi_expert.signatures import pair_signature_table, variant_residuals
+
+    a, b = FaultSpec("F3"), FaultSpec("F4")
+    n = np.array([1000.0, 1400.0, 1800.0])
+    x = propeller_rack(model, n)
+    joint = variant_residuals(model, (a, b), n, x, 0.3)
+    var = faults_variation([(a, 0.3), (b, 0.3)])
+    direct = model.estimate(engine_speed=n, rack_position=x, variation=var)
+    healthy = model.estimate(engine_speed=n * np.asarray(var.omega), rack_position=x)
+    for ch in RESIDUAL_CHANNELS:
+        np.testing.assert_allclose(joint[ch], direct[ch] - healthy[ch], rtol=1e-12, atol=1e-12)
+    ra, rb = (variant_residuals(model, s, n, x, 0.3) for s in (a, b))
+    sigma = model.file.noise["fuel_filter_inlet_pressure"].std
+    gap = np.abs(joint["fuel_filter_inlet_pressure"] - ra["fuel_filter_inlet_pressure"]
+                 - rb["fuel_filter_inlet_pressure"]) / sigma
+    assert gap.max() > 5.0
+    (row,) = pair_signature_table(model, (("F3", "F4"),), severity=0.3)
+    assert row.symptoms["fuel_filter_inlet_pressure"] != row.added["fuel_filter_inlet_pressure"]
+    assert row.interaction > 5.0
+
+
+def test_at_the_papers_one_percent_a_pair_reads_as_its_rows_added(model):
+    """In the paper's small-variation regime the joint simulation and the sum of the two
+    rows agree in sign on every channel, for every pair of variants of different faults."""
+    from fdi_expert.signatures import pair_signature_table, parse_pairs
+
+    rows = pair_signature_table(model, parse_pairs("all"))
+    assert len(rows) == 134            # 21 variants, pairs of variants of different faults
+    for r in rows:
+        assert r.symptoms == r.added, r.variation
+
+
+def test_cli_pairs_json_and_text(run_cli):
+    code, out, err = run_cli("signatures", "--pairs", "F3+F1", "--severity", "10",
+                             "--format", "json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert len(data) == 12 and all(d["faults"] == ["F3", "F1"] for d in data)
+    assert data[0]["variation"].startswith("D_c1 -10 % & m_f1 +10 %")
+    assert set(data[0]["symptoms"]) == set(RESIDUAL_CHANNELS)
+    code, out, err = run_cli("signatures", "--pairs", "F3+F6")
+    assert code == 0 and out.splitlines()[1].startswith("F3+F6")
+
+
+@pytest.mark.parametrize("pairs, expected", [("F3+F3", "two different faults"),
+                                             ("F3+F9", "one of F1"), ("F3", "two faults")])
+def test_cli_pairs_bad_input_is_one_line(run_cli, pairs, expected):
+    code, out, err = run_cli("signatures", "--pairs", pairs)
+    assert code == 2 and expected in err and len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err

@@ -88,12 +88,30 @@ def cmd_simulate(a: Any) -> int:
 
 
 def cmd_signatures(a: Any) -> int:
-    """``fdi-expert signatures``: the fault -> symptom table of the model."""
+    """``fdi-expert signatures``: the fault -> symptom table of the model (``--pairs``: of two
+    faults present together)."""
     from ..core.jsonout import dumps
+    from ..errors import InputError
     from ..model import load_engine
-    from ..signatures import format_table, signature_table
+    from ..signatures import (
+        format_pair_table,
+        format_table,
+        pair_signature_table,
+        parse_pairs,
+        signature_table,
+    )
 
-    rows = signature_table(load_engine(resolve(a.model)))
+    severity = a.severity / 100.0
+    if a.pairs is not None:
+        try:
+            pairs = parse_pairs(a.pairs)
+        except ValueError as e:
+            raise InputError(f"--pairs: {e}") from None
+        prs = pair_signature_table(load_engine(resolve(a.model)), pairs, severity=severity)
+        print_out(dumps([r.to_dict() for r in prs], indent=2) if a.format == "json"
+                  else format_pair_table(prs))
+        return 0
+    rows = signature_table(load_engine(resolve(a.model)), severity=severity)
     print_out(dumps([r.to_dict() for r in rows], indent=2) if a.format == "json"
               else format_table(rows))
     return 0

@@ -61,6 +61,8 @@ def _number(cast: Any, ok: Any, expected: str, name: str) -> Any:
 
 _count = _number(int, lambda v: v >= 1, "a whole number of at least 1", "count")
 _probability = _number(float, lambda v: 0.0 < v < 1.0, "a number in (0, 1)", "probability")
+_percent_severity = _number(float, lambda v: 0.0 < v <= 50.0, "a percentage in (0, 50]",
+                            "percentage")
 _positive = _number(float, lambda v: 0.0 < v < float("inf"), "a positive number", "positive")
 
 
@@ -147,6 +149,12 @@ def build_parser() -> argparse.ArgumentParser:
     q = _sub(sp, "signatures", "the fault -> symptom table of the paper's ±1 % variations",
              "fdi-expert signatures --format json")
     q.add_argument("--model", metavar="MODEL.yaml")
+    q.add_argument("--pairs", metavar="FA+FB[,...]",
+                   help="two faults present together, simulated at once (eq. 15-22 "
+                        "together), every variant of each, beside the two single rows added; "
+                        "'all' for every pair, e.g. --pairs F3+F1,F3+F6")
+    q.add_argument("--severity", type=_percent_severity, default=1.0, metavar="PCT",
+                   help="the size of each variation in percent (default 1, the paper's)")
     _fmt(q)
 
     q = _sub(sp, "diagnose", "rank the faults F1-F6 for each snapshot",
