@@ -31,6 +31,7 @@ snapshots:
   sensor_drift_K: [20, 40]
   per_sensor: 5
   power_drop: 0.05
+  pairs: {per_pair: 50, severity: [0.08, 0.30]}   # two faults at once (#20)
 units: {snapshots: 30, mistakes: [kelvin, fahrenheit, offset, kPa]}
 series:
   runs_per_fault: 2

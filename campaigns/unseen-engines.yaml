@@ -35,6 +35,7 @@ snapshots:
   sensor_drift_K: [20, 40]
   per_sensor: 3
   power_drop: 0.05
+  pairs: {per_pair: 50, severity: [0.08, 0.30]}   # two faults at once (#20)
 units: {snapshots: 30, mistakes: [kelvin, fahrenheit, offset, kPa]}
 series: {runs_per_fault: 1, duration_s: 900, onset_s: 300, severities: [0.04, 0.08]}
 long_runs:

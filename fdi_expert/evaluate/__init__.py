@@ -32,6 +32,7 @@ from .runs import (
     bench_run,
     holds_run,
     identification_data,
+    pair_snapshot_data,
     series_runs,
     snapshot_data,
     units_data,
@@ -44,6 +45,7 @@ from .scoring import (
     score_ideal,
     score_long,
     score_series,
+    score_several,
     score_snapshots,
     score_troubleshooting,
     score_units,
@@ -147,6 +149,13 @@ def run_configuration(c: Campaign, truth: Truth, reference: EngineModel, *, char
         ideal = score_ideal(dx, keep(data), keep(clean), keep(clean_h), specs, sev, offsets)
         if ideal is not None:
             out["snapshots"]["ideal"] = ideal
+        if c.snapshots.pairs is not None:
+            pdata, labels, _psev = pair_snapshot_data(truth, c.snapshots,
+                                                      np.random.default_rng([seed, 20]))
+            at_id = np.flatnonzero(offsets == 0)
+            single = dx.evaluate({k: np.asarray(v)[at_id] for k, v in keep(data).items()})
+            out["snapshots"]["several"] = score_several(
+                dx, single, [specs[i] for i in at_id], dx.evaluate(keep(pdata)), labels)
         if c.troubleshooting is not None:
             out["troubleshooting"] = score_troubleshooting(
                 dx, keep(data), specs, c.troubleshooting, seed=seed, sev=sev, clean=clean,

@@ -40,6 +40,10 @@ A campaign::
       per_sensor: 10
       power_drop: 0.05        # a symptom no fault explains: power alone low by this fraction
       faulty_offsets: true    # faulty snapshots at every intake_offset_K too (not only 0 K)
+      pairs:                  # two faults present together (and the calibration of the
+        per_pair: 50          #   per-fault probabilities over healthy, single- and two-fault
+        severity: [0.08, 0.30]  # snapshots); each fault's severity uniform in this range
+        faults: [F3+F1, F3+F6, F3+F2, F1+F2]
     series:                   # optional: monitor runs (persistence)
       runs_per_fault: 2
       duration_s: 900
@@ -107,6 +111,19 @@ class IdentificationPlan:
     historian_hold_s: float = 900.0
 
 
+PAIRS_DEFAULT: tuple[tuple[str, str], ...] = (("F3", "F1"), ("F3", "F6"), ("F3", "F2"),
+                                              ("F1", "F2"))
+"""The pairs of faults the two-fault snapshots carry by default: a slowly clogging filter
+with each other kind of fault that comes while it is there, and an injector with bad fuel."""
+
+
+@dataclass(frozen=True, slots=True)
+class PairsPlan:
+    per_pair: int = 50                                 # snapshots per pair of faults
+    severity: tuple[float, float] = (0.08, 0.30)       # each fault's severity, uniform
+    faults: tuple[tuple[str, str], ...] = PAIRS_DEFAULT
+
+
 @dataclass(frozen=True, slots=True)
 class SnapshotPlan:
     healthy: int = 3000
@@ -119,6 +136,7 @@ class SnapshotPlan:
     per_sensor: int = 10                              # snapshots per thermocouple, sign, drift
     power_drop: float = 0.0                           # 0: no unexplained-symptom cases
     faulty_offsets: bool = False                      # faulty snapshots at every offset too
+    pairs: PairsPlan | None = None                    # two-fault snapshots (and calibration)
 
 
 @dataclass(frozen=True, slots=True)
@@ -217,7 +235,29 @@ def _snapshots(node: Node) -> SnapshotPlan:
         per_sensor=node.integer("per_sensor", lo=0, hi=1_000_000,
                                 default=default_of(d, "per_sensor")),
         power_drop=node.number("power_drop", lo=0.0, hi=0.5, default=default_of(d, "power_drop")),
-        faulty_offsets=node.flag("faulty_offsets", default=False))
+        faulty_offsets=node.flag("faulty_offsets", default=False),
+        pairs=_pairs(node.child("pairs")) if node.has("pairs") else None)
+
+
+def _pairs(node: Node) -> PairsPlan:
+    from ..signatures import parse_pairs
+
+    node.mapping(fields_of(PairsPlan))
+    d = PairsPlan
+    lo, hi = node.numbers("severity", n=2, default=default_of(d, "severity"), lo=0.0, hi=0.9)
+    if lo > hi:
+        raise node.fail("expected [low, high] with low <= high", "severity")
+    faults = default_of(d, "faults")
+    if node.has("faults"):
+        child = node.child("faults")
+        try:
+            faults = tuple(p for it in child.list(min_items=1)
+                           for p in parse_pairs(it.text()))
+        except ValueError as e:
+            raise child.fail(str(e)) from None
+    return PairsPlan(per_pair=node.integer("per_pair", lo=1, hi=1_000_000,
+                                           default=default_of(d, "per_pair")),
+                     severity=(lo, hi), faults=faults)
 
 
 def _series(node: Node) -> SeriesPlan:

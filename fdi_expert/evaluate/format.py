@@ -306,6 +306,8 @@ def _snapshots(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, 
             for f in s["ideal"]["perfect_model"]["per_fault"]) + "; by severity: " + ", ".join(
             f"{k} {F.pct(r, q + ('perfect_model', 'per_severity', k))}"
             for k in s["ideal"]["perfect_model"]["per_severity"]))
+    if "several" in s:
+        out += _several(F, r, p + ("several",), s["several"])
     out.append("  confusion (rows: true fault; columns: flagged as; the mean over the seeds)")
     labels = list(next(iter(s["confusion"].values())).keys())
     out.append("           " + " ".join(f"{lab[:8]:>10}" for lab in labels))
@@ -313,6 +315,41 @@ def _snapshots(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, 
         out.append(f"  {f:<8} " + " ".join(
             f"{F.num(r, p + ('confusion', f, lab), '{:.4g}', spread=False):>10}"
             for lab in labels))
+    return out
+
+
+def _several(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, Any]
+             ) -> list[str]:
+    """Two-fault snapshots and the calibration of the per-fault probabilities."""
+    q = p + ("pairs",)
+    out = [f"  two faults together ({F.num(r, q + ('n',))} snapshots): both at probability "
+           f">= 0.5 {F.pct(r, q + ('both_listed',))}, at least one "
+           f"{F.pct(r, q + ('one_listed',))}, both by ambiguity group "
+           f"{F.pct(r, q + ('both_groups_listed',))}, flagged {F.pct(r, q + ('detected',))}",
+           "    per pair (both / at least one / both groups): " + ", ".join(
+               f"{k} {F.pct(r, q + ('per_pair', k, 'both_listed'))} / "
+               f"{F.pct(r, q + ('per_pair', k, 'one_listed'))} / "
+               f"{F.pct(r, q + ('per_pair', k, 'both_groups_listed'))}"
+               for k in s["pairs"]["per_pair"]),
+           f"  single faults detected: the true fault alone at >= 0.5 "
+           f"{F.pct(r, p + ('single_detected', 'true_alone_listed'))} (by ambiguity group "
+           f"{F.pct(r, p + ('single_detected', 'true_group_alone_listed'))})"]
+    c = p + ("calibration",)
+    out.append(f"  calibration of P(fault present) over healthy, single- and two-fault "
+               f"snapshots: expected calibration error {F.num(r, c + ('ece',), '{:.3f}')}, "
+               f"Brier {F.num(r, c + ('brier',), '{:.3f}')}, the three kinds weighing alike "
+               f"(every snapshot alike: {F.num(r, c + ('ece_pooled',), '{:.3f}')}; each kind "
+               "alone: "
+               + ", ".join(f"{k} {F.num(r, c + ('per_kind', k, 'ece'), '{:.3f}')}"
+                           for k in s["calibration"]["per_kind"]) + ")")
+    out.append("    bin          cases  predicted  observed")
+    bins = len(s["calibration"]["table"])
+    for i in range(bins):
+        t = c + ("table", i)
+        out.append(f"    {i / bins:.1f}-{(i + 1) / bins:.1f}  "
+                   f"{F.num(r, t + ('n',), '{:.0f}', spread=False):>9}  "
+                   f"{F.num(r, t + ('predicted',), '{:.2f}', spread=False):>9}  "
+                   f"{F.num(r, t + ('observed',), '{:.2f}')}")
     return out
 
 

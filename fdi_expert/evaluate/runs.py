@@ -201,6 +201,43 @@ def snapshot_data(truth: Truth, plan: SnapshotPlan, rng: np.random.Generator, *,
     return out, specs, sev_arr, np.array(off)
 
 
+def pair_snapshot_data(truth: Truth, plan: SnapshotPlan, rng: np.random.Generator, *,
+                       noise: bool = True
+                       ) -> tuple[dict[str, np.ndarray], list[tuple[FaultSpec, FaultSpec]],
+                                  np.ndarray]:
+    """Snapshots with two faults present together (``plan.pairs``): for each pair of faults,
+    ``per_pair`` snapshots, each with a variant of either fault drawn at random (F1: a cylinder
+    and direction; F2: a mode) and each fault's severity uniform in ``pairs.severity``, at the
+    intake air of identification and the operating points of :func:`snapshot_data`. Their own
+    generator: adding them changes no other snapshot. Returns the readings, the (spec, spec)
+    labels and the (n, 2) severities."""
+    pp = plan.pairs
+    assert pp is not None
+    by_fault: dict[str, list[FaultSpec]] = {}
+    for spec in all_variants():
+        by_fault.setdefault(spec.fault, []).append(spec)
+    labels: list[tuple[FaultSpec, FaultSpec]] = []
+    for fa, fb in pp.faults:
+        for _ in range(pp.per_pair):
+            a = by_fault[fa][int(rng.integers(len(by_fault[fa])))]
+            b = by_fault[fb][int(rng.integers(len(by_fault[fb])))]
+            labels.append((a, b))
+    n = len(labels)
+    sev = rng.uniform(*pp.severity, (n, 2))
+    speed = rng.uniform(*plan.speed, n)
+    rack = np.clip(truth.propeller_rack(speed) * rng.uniform(*plan.load_band, n), 5.0, 100.0)
+    load = []
+    for spec in {s for ab in labels for s in ab}:
+        per_row = np.array([sev[i, ab.index(spec)] if spec in ab else 0.0
+                            for i, ab in enumerate(labels)])
+        load.append((spec, per_row))
+    load.sort(key=lambda e: all_variants().index(e[0]))     # a fixed order
+    cond = Conditions(room_C=BASE_ROOM_C, sea_C=_sea_for_intake(np.zeros(n)))
+    out = truth.measure(time=np.arange(n, dtype=float), speed=speed, rack=rack, faults=load,
+                        conditions=cond, rng=rng, noise=noise, lag=False, independent=True)
+    return out, labels, sev
+
+
 MANOEUVRE_RPM = 250.0
 MANOEUVRE_PERIOD_S = 900.0
 

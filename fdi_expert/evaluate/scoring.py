@@ -69,6 +69,126 @@ def score_snapshots(dx: Diagnoser, data: dict[str, np.ndarray], specs: list[Any]
     return res
 
 
+CALIBRATION_BINS = 10
+LISTED = 0.5                    # a fault "at probability >= 0.5": reported as present
+
+
+def reliability(P: np.ndarray, Y: np.ndarray, *, weights: np.ndarray | None = None,
+                bins: int = CALIBRATION_BINS) -> dict[str, Any]:
+    """Calibration of per-fault probabilities: ``P`` (n, k) the predicted probability of each
+    fault, ``Y`` (n, k) whether it is present, ``weights`` (n,) a weight per snapshot (default
+    all alike). The reliability table (``bins`` equal bins of the predicted probability: count,
+    weighted mean predicted, weighted observed frequency), the expected calibration error (the
+    weight-weighted mean |observed - predicted| over the bins) and the Brier score (the
+    weighted mean squared difference over every snapshot and fault)."""
+    w = np.ones(P.shape[0]) if weights is None else np.asarray(weights, dtype=float)
+    p, y = P.ravel(), Y.ravel().astype(float)
+    w = np.repeat(w, P.shape[1]) if P.ndim == 2 else w
+    ok = np.isfinite(p)
+    p, y, w = p[ok], y[ok], w[ok]
+    if not p.size or w.sum() <= 0:
+        return {"n": 0, "ece": None, "brier": None, "table": []}
+    w = w / w.sum()
+    which = np.minimum((p * bins).astype(int), bins - 1)
+    table, ece = [], 0.0
+    for b in range(bins):
+        m = which == b
+        k, wb = int(m.sum()), float(w[m].sum())
+        row: dict[str, Any] = {"n": k,
+                               "predicted": float(np.sum(w[m] * p[m]) / wb) if k else None,
+                               "observed": float(np.sum(w[m] * y[m]) / wb) if k else None}
+        if k:
+            ece += wb * abs(row["observed"] - row["predicted"])
+        table.append(row)
+    return {"n": int(p.size), "ece": float(ece), "brier": float(np.sum(w * (p - y) ** 2)),
+            "table": table}
+
+
+def score_several(dx: Diagnoser, single: Evaluation, single_specs: list[Any],
+                  pairs: Evaluation, pair_labels: list[tuple[FaultSpec, FaultSpec]]
+                  ) -> dict[str, Any]:
+    """Two faults present together, and the calibration of the per-fault probabilities.
+
+    ``single`` holds the campaign's healthy and single-fault snapshots at the intake air of
+    identification (labels ``single_specs``: None or a FaultSpec), ``pairs`` the two-fault
+    ones. Measures: for two-fault snapshots how often both faults are at probability >= 0.5
+    (the text report lists both), at least one is, both faults' ambiguity groups are (F4, F5
+    and F6 show alike: a leak is found when the group is), and the snapshot is flagged; for
+    detected
+    single-fault snapshots how often the true fault is >= 0.5 and no other is; the reliability
+    table, expected calibration error and Brier score of P(fault present) over the three
+    kinds together and each alone."""
+    faults = list(dx.faults)
+    k = len(faults)
+    keep = [i for i, s in enumerate(single_specs) if s is None or isinstance(s, FaultSpec)]
+    Ps = np.asarray(single.p_fault, dtype=float)[keep]
+    Ys = np.zeros((len(keep), k), dtype=bool)
+    kinds = np.array(["healthy" if single_specs[i] is None else "single" for i in keep])
+    for j, i in enumerate(keep):
+        if single_specs[i] is not None:
+            Ys[j, faults.index(single_specs[i].fault)] = True
+    Pp = np.asarray(pairs.p_fault, dtype=float)
+    Yp = np.zeros((len(pair_labels), k), dtype=bool)
+    for j, (a, b) in enumerate(pair_labels):
+        Yp[j, faults.index(a.fault)] = Yp[j, faults.index(b.fault)] = True
+    det_p = pairs.determinate
+    # a fault's group probability: its ambiguity group's (F4, F5 and F6 show alike)
+    G = np.array([[g in dx.groups[f] for g in faults] for f in faults],
+                 dtype=float)
+    listed = np.nan_to_num(Pp) >= LISTED
+    glisted = np.nan_to_num(Pp) @ G.T >= LISTED
+    both = (listed & Yp).sum(axis=1) == 2
+    one = (listed & Yp).sum(axis=1) >= 1
+    gboth = (glisted & Yp).sum(axis=1) == 2
+    flagged = pairs.status == FAULT
+
+    def rates(m: np.ndarray) -> dict[str, Any]:
+        n = int(m.sum())
+        return {"n": n, "both_listed": _rate(int((both & m).sum()), n),
+                "one_listed": _rate(int((one & m).sum()), n),
+                "both_groups_listed": _rate(int((gboth & m).sum()), n)}
+
+    out: dict[str, Any] = {"pairs": {**rates(det_p),
+                                     "detected": _rate(int((flagged & det_p).sum()),
+                                                       int(det_p.sum())),
+                                     "per_pair": {}}}
+    names = np.array(["+".join(sorted((a.fault, b.fault), key=faults.index))
+                      for a, b in pair_labels])
+    for name in dict.fromkeys(names.tolist()):
+        out["pairs"]["per_pair"][name] = rates((names == name) & det_p)
+    sflag = (single.status == FAULT)[keep] & (kinds == "single")
+    ls = np.nan_to_num(Ps) >= LISTED
+    clean = (ls & Ys).any(axis=1) & ((ls & ~Ys).sum(axis=1) == 0)
+    gs = np.nan_to_num(Ps) @ G.T >= LISTED
+    Ygs = (Ys.astype(float) @ G) > 0                  # the faults of the true one's group
+    gclean = (gs & Ys).any(axis=1) & ((gs & ~Ygs).sum(axis=1) == 0)
+    out["single_detected"] = {"n": int(sflag.sum()),
+                              "true_alone_listed": _rate(int((clean & sflag).sum()),
+                                                         int(sflag.sum())),
+                              "true_group_alone_listed": _rate(int((gclean & sflag).sum()),
+                                                               int(sflag.sum()))}
+    det_s = single.determinate[keep]
+    P_all = np.vstack([Ps[det_s], Pp[det_p]])
+    Y_all = np.vstack([Ys[det_s], Yp[det_p]])
+    kind_all = np.r_[kinds[det_s], np.full(int(det_p.sum()), "pairs")]
+    # the three kinds weigh alike (else the healthy snapshots, most of them, would hide how
+    # the faulty ones are calibrated); ece_pooled weighs every snapshot alike
+    share = {k: 1.0 / max(int((kind_all == k).sum()), 1) for k in ("healthy", "single", "pairs")}
+    cal = reliability(P_all, Y_all, weights=np.array([share[k] for k in kind_all]))
+    pooled = reliability(P_all, Y_all)
+    cal["ece_pooled"], cal["brier_pooled"] = pooled["ece"], pooled["brier"]
+    cal["per_kind"] = {}
+    for kind, (P_, Y_) in {"healthy": (Ps[det_s & (kinds == "healthy")],
+                                       Ys[det_s & (kinds == "healthy")]),
+                           "single": (Ps[det_s & (kinds == "single")],
+                                      Ys[det_s & (kinds == "single")]),
+                           "pairs": (Pp[det_p], Yp[det_p])}.items():
+        r = reliability(P_, Y_)
+        cal["per_kind"][kind] = {"n": r["n"], "ece": r["ece"], "brier": r["brier"]}
+    out["calibration"] = cal
+    return out
+
+
 IDEAL_FALSE_ALARMS = 0.01       # the false-alarm budget the ideal detector is held to
 
 

@@ -1,0 +1,206 @@
+"""Several faults at once (issue #20): what the campaign measures and what it must reach.
+
+The measurement is built and tested here: two-fault snapshots of the four pairs of the issue
+(clog + injector, clog + leak, clog + contaminated fuel, injector + contaminated fuel, each
+fault 8-30 %), the per-fault calibration over healthy, single- and two-fault snapshots
+(reliability table, expected calibration error, Brier), and the monitor run of a clog joined by
+an injector fault. The network is still one hypothesis node (one fault at a time), so the
+targets of #20 are marked ``xfail(strict=True)`` with what was measured: the marks come off
+when the network allows several faults.
+
+The campaign: the project's engines of other physics (physics-a) and engines never seen
+(unseen-physics), each identified from 600 of its own healthy 1 Hz rows, with the charge-air
+channels, at the five seeds of ``campaigns/real-engines.yaml``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fdi_expert.evaluate import load_campaign, run_campaign
+from fdi_expert.evaluate.scoring import reliability
+
+SEEDS = (3, 11, 19, 27, 35)
+
+CAMPAIGN = """\
+schema_version: 1
+kind: fdi-expert-campaign
+name: several-faults-reduced
+seeds: [3, 11, 19, 27, 35]
+truth: [physics-a, unseen-physics]
+identify: true
+kb_from_model: true
+charge_air: [true]
+fluctuation: true
+identification: {shape: holds, rows: 600, hold_s: 60, intake_spread_K: 2}
+snapshots:
+  healthy: 1000
+  per_variant: 5
+  severities: [0.04, 0.08, 0.12]
+  per_sensor: 0
+  pairs: {per_pair: 50, severity: [0.08, 0.30]}
+"""
+
+
+# --- the calibration measure itself ------------------------------------------------------
+
+def test_reliability_of_calibrated_probabilities_is_near_zero():
+    rng = np.random.default_rng(5)
+    P = rng.uniform(0, 1, (20000, 3))
+    Y = rng.uniform(0, 1, P.shape) < P          # present with exactly the stated probability
+    r = reliability(P, Y)
+    assert r["ece"] < 0.02
+    assert sum(row["n"] for row in r["table"]) == P.size
+    for b, row in enumerate(r["table"]):
+        assert b / 10 <= row["predicted"] < (b + 1) / 10 + 1e-12
+    assert r["brier"] == pytest.approx(np.mean((P - Y) ** 2))
+
+
+def test_reliability_of_certain_wrong_answers_is_one():
+    P = np.array([[1.0, 0.0], [0.0, 1.0]])
+    Y = np.array([[False, True], [True, False]])
+    r = reliability(P, Y)
+    assert r["ece"] == pytest.approx(1.0) and r["brier"] == pytest.approx(1.0)
+
+
+def test_reliability_weights_a_kind_as_a_whole():
+    """Weights per snapshot: 1000 right healthy rows and 10 wrong faulty rows weigh alike."""
+    P = np.r_[np.zeros(1000), np.zeros(10)][:, None]
+    Y = np.r_[np.zeros(1000, bool), np.ones(10, bool)][:, None]
+    w = np.r_[np.full(1000, 1 / 1000), np.full(10, 1 / 10)]
+    assert reliability(P, Y)["ece"] == pytest.approx(10 / 1010)
+    assert reliability(P, Y, weights=w)["ece"] == pytest.approx(0.5)
+
+
+def test_reliability_skips_undecided_rows():
+    P = np.array([[np.nan, 0.2], [0.9, 0.1]])
+    Y = np.array([[True, False], [True, False]])
+    r = reliability(P, Y)
+    assert r["n"] == 3
+
+
+# --- the campaign's several-faults section -----------------------------------------------
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    p = tmp_path_factory.mktemp("campaign") / "several-faults-reduced.yaml"
+    p.write_text(CAMPAIGN)
+    return run_campaign(load_campaign(p))
+
+
+def _records(report):
+    return [(c, s, c["per_seed"][str(s)]) for c in report["configurations"] for s in SEEDS
+            if not c["per_seed"][str(s)].get("failed")]
+
+
+def test_every_seed_run_measures_pairs_and_calibration(report):
+    recs = _records(report)
+    assert len(recs) == 10
+    for _c, _s, rec in recs:
+        sv = rec["snapshots"]["several"]
+        assert sv["pairs"]["n"] == 200
+        assert set(sv["pairs"]["per_pair"]) == {"F1+F3", "F3+F6", "F2+F3", "F1+F2"}
+        for row in sv["pairs"]["per_pair"].values():
+            assert row["n"] == 50
+            assert row["both_listed"] <= row["one_listed"]
+            assert row["both_listed"] <= row["both_groups_listed"]
+        cal = sv["calibration"]
+        assert len(cal["table"]) == 10
+        assert sum(row["n"] for row in cal["table"]) == cal["n"]
+        assert 0.0 <= cal["ece"] <= 1.0 and 0.0 <= cal["brier"] <= 1.0
+        assert set(cal["per_kind"]) == {"healthy", "single", "pairs"}
+        assert sv["single_detected"]["n"] > 0
+
+
+def test_two_faults_are_flagged_even_when_one_is_named(report):
+    """Today's network names one fault; the pair (two faults of 8-30 %) is still reported as
+    a fault (measured 90-98 % over the seed runs; a regression guard)."""
+    for c, s, rec in _records(report):
+        assert rec["snapshots"]["several"]["pairs"]["detected"] >= 0.8, (c["truth"], s)
+
+
+def test_the_pairs_do_not_change_the_other_snapshot_figures(report, tmp_path):
+    """The two-fault snapshots have their own generator: without them every other figure of
+    the snapshots is the same."""
+    p = tmp_path / "without-pairs.yaml"
+    p.write_text(CAMPAIGN.replace("  pairs: {per_pair: 50, severity: [0.08, 0.30]}\n", "")
+                 .replace("seeds: [3, 11, 19, 27, 35]", "seeds: [3]")
+                 .replace("truth: [physics-a, unseen-physics]", "truth: physics-a"))
+    alone = run_campaign(load_campaign(p))["configurations"][0]["per_seed"]["3"]["snapshots"]
+    with_pairs = dict(report["configurations"][0]["per_seed"]["3"]["snapshots"])
+    assert report["configurations"][0]["truth"] == "physics-a"
+    with_pairs.pop("several")
+    assert with_pairs == alone
+
+
+TARGETS = {
+    "two-fault snapshots: both faults at >= 0.5 in >= 80 %":
+        lambda sv, snap: sv["pairs"]["both_listed"] >= 0.8,
+    "detected single faults: the true fault alone at >= 0.5 in >= 90 %":
+        lambda sv, snap: sv["single_detected"]["true_alone_listed"] >= 0.9,
+    "calibration: expected calibration error <= 0.05 (healthy, single, pairs)":
+        lambda sv, snap: sv["calibration"]["ece"] <= 0.05,
+    "snapshot detection >= 90 % of the ideal detector's (this model, 1 % false alarms)":
+        lambda sv, snap: (snap["detection_rate"]
+                          >= 0.9 * snap["ideal"]["this_model"]["detection_rate"]),
+}
+XFAIL = {
+    "two-fault snapshots: both faults at >= 0.5 in >= 80 %":
+        "#20: one hypothesis node: both listed in 0 % of two-fault snapshots at all 10 seed "
+        "runs (at least one 58.5-69.0 %; both by ambiguity group 0-19 %)",
+    "detected single faults: the true fault alone at >= 0.5 in >= 90 %":
+        "#20: 46.6-79.8 % over the seed runs (by ambiguity group 90.9-97.5 %: F4, F5 and F6 "
+        "share one signature, so one of them alone is at about 1/3)",
+    "calibration: expected calibration error <= 0.05 (healthy, single, pairs)":
+        "#20: ECE 0.084-0.108 with the three kinds weighing alike (every snapshot alike "
+        "0.035-0.050; the pairs alone 0.209-0.222), Brier 0.085-0.107",
+    "snapshot detection >= 90 % of the ideal detector's (this model, 1 % false alarms)":
+        "#20: 0.33-0.78 of it (detection 28-66 % against the ideal's 84-86 %; 28 % on the "
+        "unseen engine of seed 35)",
+}
+
+
+@pytest.mark.parametrize("target", [pytest.param(k, marks=pytest.mark.xfail(
+    strict=True, reason=XFAIL[k])) if k in XFAIL else k for k in TARGETS])
+def test_target_of_issue_20_at_every_seed_run(report, target):
+    missed = [(c["truth"], s) for c, s, rec in _records(report)
+              if not TARGETS[target](rec["snapshots"]["several"], rec["snapshots"])]
+    assert not missed, f"{target}: missed at {missed}"
+
+
+# --- the monitor: a clog joined by an injector fault ----------------------------------------
+
+@pytest.fixture(scope="module")
+def two_fault_run(model):
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.model.simulate import load_scenario, simulate
+    from fdi_expert.monitor import Monitor
+    from fdi_expert.resources import shipped
+
+    sc = load_scenario(shipped("scenarios/clog-then-injector.yaml"), model)
+    s = simulate(model, sc)
+    return s, Monitor(load_diagnoser()).run(s["time"], s)
+
+
+def test_the_two_fault_run_is_a_fault_from_the_clog_on(two_fault_run):
+    _s, res = two_fault_run
+    t = np.asarray(res.time)
+    st = np.asarray(res.status)
+    assert (st[(t >= 600)] == "fault").mean() >= 0.95
+    first = res.episodes[0]
+    assert 400 <= first.start <= 700
+
+
+@pytest.mark.xfail(strict=True, reason="#20: one hypothesis node: after 1400 s p_F1 >= 0.998 "
+                                       "and p_F3 <= 0.001 on every row; one episode from 445 s "
+                                       "named F1 (445-1200 s: F3 at 0.90-0.93)")
+def test_after_the_injector_fault_both_are_probable_and_have_their_own_episodes(two_fault_run):
+    _s, res = two_fault_run
+    t = np.asarray(res.time)
+    late = t >= 1400
+    p = {f: res.p_fault[:, res.faults.index(f)] for f in ("F1", "F3")}
+    both = (p["F3"][late] >= 0.5) & (p["F1"][late] >= 0.5)
+    assert both.mean() >= 0.9
+    starts = sorted(e.start for e in res.episodes)
+    assert len(starts) >= 2 and starts[0] < 800 and starts[1] >= 1200
