@@ -34,6 +34,7 @@ from .channels import CHANNEL_INDEX, CHANNELS, CHARGE_AIR, INPUTS
 from .core.values import frame_columns
 from .errors import InputError
 from .explain import explanation, hypothesis_warnings, input_warnings, why_fault
+from .faults import CATALOGUE, FaultSpec
 from .io.snapshot import Snapshot, snapshot_from_mapping, snapshot_from_obj
 from .knowledge.base import KnowledgeBase, load_kb
 from .knowledge.isolability import Isolability, isolability
@@ -62,6 +63,7 @@ from .reasoning.fuzzy import memberships
 from .reasoning.rules import CompiledRules, activations, compile_rules
 from .residuals import CommonMode, common_mode_of
 from .resources import shipped
+from .severity import Severity, severity_of
 from .units import MISTAKES, charge_air_candidates, units_mistakes
 from .units import describe as describe_units
 from .units import mark as mark_units
@@ -85,6 +87,7 @@ NORMAL, FAULT, ANOMALY, INDETERMINATE = range(4)
 DEFAULT_KB = "knowledge/injection.yaml"
 SCHEMA_VERSION = 1
 ANOMALY_MARGIN_Z = 3.0
+SEVERITY_AT = 0.2         # an engine fault this probable gets its severity (how bad)
 MIN_GAIN_BITS = 1e-4      # a check expected to tell less than this is not proposed
 
 
@@ -95,10 +98,12 @@ class RankedFault:
     probability: float
     detail: dict[str, Any]
     group: tuple[str, ...]
+    severity: Severity | None = None    # engine faults at SEVERITY_AT or more: how bad
 
     def to_dict(self) -> dict[str, Any]:
         return {"fault": self.fault, "name": self.name, "probability": _num(self.probability),
-                "detail": dict(self.detail), "group": list(self.group)}
+                "detail": dict(self.detail), "group": list(self.group),
+                "severity": None if self.severity is None else self.severity.to_dict()}
 
 
 @dataclass(frozen=True, slots=True)
@@ -774,6 +779,40 @@ class Diagnoser:
         out.sort(key=lambda r: -nan0(r.probability))
         return out
 
+    def severity_sigma(self, distance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(sigma, common), each (n, C): the spread of a single healthy residual as
+        :func:`~fdi_expert.severity.estimate_severity` takes it, the independent parts (the
+        sensors' own noise, the model's error at that point, the temperatures' own wander) and
+        the loadings of the input noise all share (the common mode)."""
+        fast, slow = self.uncertainty_at(distance)
+        cm = self.common_mode
+        sigma = np.sqrt(fast ** 2 * cm.psi + slow ** 2 + self._wander ** 2)
+        return sigma, fast * cm.loadings
+
+    def _with_severity(self, ranking: list[RankedFault], out: Evaluation, i: int,
+                       snap: Snapshot) -> list[RankedFault]:
+        """The ranking with the severity of each fault at SEVERITY_AT or more (its most
+        probable variant), where the snapshot has residuals."""
+        if not (out.determinate[i] and np.isfinite(out.residuals[i]).any()):
+            return ranking
+        speed = snap.measurements.get("engine_speed")
+        rack = snap.measurements.get("rack_position")
+        if speed is None or rack is None:
+            return ranking
+        sigma, common = (a[0] for a in self.severity_sigma(out.distance[i:i + 1]))
+        res = {ch: float(out.residuals[i, c] - self._bias[c])
+               for c, ch in enumerate(self.kb.channels) if np.isfinite(out.residuals[i, c])}
+        sig = {ch: float(sigma[c]) for c, ch in enumerate(self.kb.channels)}
+        com = {ch: float(common[c]) for c, ch in enumerate(self.kb.channels)}
+        done = []
+        for r in ranking:
+            if nan0(r.probability) >= SEVERITY_AT and r.fault in CATALOGUE:
+                spec = FaultSpec(r.fault, **r.detail)
+                r = dataclasses.replace(r, severity=severity_of(
+                    self.model, spec, float(speed), float(rack), res, sig, com))
+            done.append(r)
+        return done
+
     def joint_posterior(self, out: Evaluation, i: int,
                         extra_log: np.ndarray | None = None) -> np.ndarray:
         """The joint posterior over (H, C) of row ``i``, flattened (n_H * n_C,)."""
@@ -817,7 +856,8 @@ class Diagnoser:
         determinate = bool(out.determinate[i])
         status = STATUSES[int(out.status[i])]
         post = out.posterior[i]
-        ranking = self._ranked(self.faults, out.p_fault[i], post, determinate)
+        ranking = self._with_severity(self._ranked(self.faults, out.p_fault[i], post,
+                                                   determinate), out, i, snap)
         sensors = [r for r in self._ranked(self.sensor_faults, out.p_sensor[i], post, determinate)
                    if determinate and r.probability >= 0.05]
         conditions = [r for r in self._ranked(self.condition_faults, out.p_condition[i],

@@ -72,6 +72,8 @@ def format_diagnosis(d: Any, kb: KnowledgeBase, *, splits: Mapping[Any, Any] | N
     lines = head + ["", "Most probable faults:"]
     for r in d.ranking[:3]:
         lines.append(f"  {r.probability:5.2f}  {r.fault} {r.name}{detail_text(r.detail)}")
+        if r.severity is not None:
+            lines.append(f"         how bad: {r.severity.text()}")
     if d.status == "fault":
         top = d.ranking[0]
         if len(top.group) > 1:
