@@ -779,12 +779,14 @@ class Diagnoser:
         out.sort(key=lambda r: -nan0(r.probability))
         return out
 
-    def severity_sigma(self, distance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def severity_sigma(self, distance: np.ndarray, fast_slow: tuple[np.ndarray, np.ndarray]
+                       | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(sigma, common), each (n, C): the spread of a single healthy residual as
         :func:`~fdi_expert.severity.estimate_severity` takes it, the independent parts (the
         sensors' own noise, the model's error at that point, the temperatures' own wander) and
-        the loadings of the input noise all share (the common mode)."""
-        fast, slow = self.uncertainty_at(distance)
+        the loadings of the input noise all share (the common mode); from
+        :meth:`uncertainty_at` at ``distance``, or its ``fast_slow`` already computed."""
+        fast, slow = self.uncertainty_at(distance) if fast_slow is None else fast_slow
         cm = self.common_mode
         sigma = np.sqrt(fast ** 2 * cm.psi + slow ** 2 + self._wander ** 2)
         return sigma, fast * cm.loadings

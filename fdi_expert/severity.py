@@ -43,6 +43,8 @@ GRID = np.linspace(0.0, 0.6, 241)
 """Severities (fractions) at which the model is evaluated: 0-60 % in steps of 0.25 %."""
 LEVEL = 0.9
 """The interval's default level."""
+MONITOR_GRID = np.linspace(0.0, 0.6, 121)
+"""The monitor's grid (0.5 % steps: it sizes a fault once a minute over long histories)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,4 +156,4 @@ def severity_of(model: Any, spec: FaultSpec, speed: float, rack: float,
                     catalogue[spec.fault].severity_unit_of(spec), level)
 
 
-__all__ = ["GRID", "LEVEL", "Severity", "estimate_severity", "severity_of"]
+__all__ = ["GRID", "LEVEL", "MONITOR_GRID", "Severity", "estimate_severity", "severity_of"]

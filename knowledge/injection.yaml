@@ -324,6 +324,15 @@ faults:
     date: '2026-12-12'
     reason: Prior from service experience on medium-speed marine Diesels (injectors are the most frequent
       fuel-system repair); the check is the usual shop procedure.
+  limit:
+    indicator: severity
+    value: 0.1
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-22'
+      reason: A cylinder's fuel off by 10 % either way is the usual injector overhaul trigger (pop test
+        and nozzle change).
 - id: F2
   name: fuel contamination
   prior: 0.01
@@ -460,6 +469,15 @@ faults:
     date: '2026-12-12'
     reason: Water and air in the fuel are common after bunkering; the separator drain and a sample are
       the first, cheapest checks.
+  limit:
+    indicator: severity
+    value: 0.1
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-22'
+      reason: Team default, for the operator to set from the fuel specification. A fuel whose viscosity,
+        density or heating value is 10 % off is treated as off-spec here.
 - id: F3
   name: clogged fuel filter
   prior: 0.02
@@ -486,6 +504,16 @@ faults:
     date: '2026-12-12'
     reason: Filter clogging is as frequent as injector faults on engines whose fuel is not centrifuged;
       the differential pressure reading decides it.
+  limit:
+    indicator: filter_dp_rated
+    value: 0.8
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-22'
+      reason: Filter elements are changed at 0.8-1.0 bar differential pressure judged at a reference load
+        (0.03-0.20 bar on a clean element); the lower end, so the change is planned before the pump gallery
+        starves.
 - id: F4
   name: defective lift pump
   prior: 0.005
@@ -551,6 +579,15 @@ faults:
     author: fdi-expert founding team
     date: '2026-12-12'
     reason: A worn lift pump is rarer than clogging; delivery is checked before the suction side.
+  limit:
+    indicator: severity
+    value: 0.15
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-22'
+      reason: Team default, for the operator to set. A lift pump that has lost 15 % of its delivery is
+        overhauled before the gallery pressure falls below the injection pump's need.
 - id: F5
   name: defective injection pump
   prior: 0.005
@@ -616,6 +653,15 @@ faults:
     author: fdi-expert founding team
     date: '2026-12-12'
     reason: Injection pump wear is the rarest of the three flow faults and the most expensive to check.
+  limit:
+    indicator: severity
+    value: 0.1
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-22'
+      reason: Team default, for the operator to set. An injection pump 10 % short of delivery goes to
+        the pump specialist.
 - id: F6
   name: fuel leak
   prior: 0.01
@@ -681,6 +727,15 @@ faults:
     author: fdi-expert founding team
     date: '2026-12-12'
     reason: Leaks from cracked lines and aged seals are found by walking the lines.
+  limit:
+    indicator: severity
+    value: 0.05
+    provenance:
+      source: expert
+      author: fdi-expert founding team
+      date: '2026-12-22'
+      reason: Team default, for the operator to set. A leak of 5 % of the fuel flow is repaired at the
+        next stop (a fire risk at any size).
 - id: S1
   name: thermocouple drift
   kind: sensor

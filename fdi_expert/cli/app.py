@@ -19,13 +19,14 @@ from .kb import cmd_kb
 from .model import cmd_identify, cmd_signatures, cmd_simulate
 from .monitor import cmd_monitor
 from .parser import Usage, build_parser
+from .prognose import cmd_prognose
 from .report import cmd_report
 
 COMMANDS: dict[str, Callable[[Any], int]] = {
     "identify": cmd_identify, "simulate": cmd_simulate, "signatures": cmd_signatures,
     "diagnose": cmd_diagnose, "monitor": cmd_monitor, "j1939": cmd_j1939,
     "evaluate": cmd_evaluate, "kb": cmd_kb, "fleet": cmd_fleet,
-    "troubleshoot": cmd_troubleshoot, "report": cmd_report}
+    "troubleshoot": cmd_troubleshoot, "report": cmd_report, "prognose": cmd_prognose}
 
 
 class _Terminated(Exception):

@@ -122,7 +122,82 @@ def _kb_build(a: Any) -> int:
     return 0
 
 
+def _kb_checks(a: Any) -> int:
+    """The checks an engineer can make (``--observe CHECK=OUTCOME``), their cost and outcomes."""
+    from ..core.jsonout import dumps
+    from ..knowledge.base import load_kb
+
+    kb = load_kb(_kb_path(a))
+    rows: list[dict[str, Any]] = [{"id": c.id, "name": c.name, "minutes": c.minutes,
+             "engine_stopped": c.engine_stopped, "outcomes": list(c.outcomes),
+             "about": c.about, "procedure": c.procedure} for c in kb.checks]
+    if a.format == "json":
+        print_out(dumps(rows, indent=2))
+        return 0
+    if not rows:
+        print_out(f"{kb.path}: no checks")
+        return 0
+    lines = []
+    for r in rows:
+        stop = ", engine stopped" if r["engine_stopped"] else ""
+        lines.append(f"{r['id']}: {r['name']} ({r['minutes']:g} min{stop}); outcomes: "
+                     + ", ".join(r["outcomes"]))
+    print_out("\n".join(lines))
+    return 0
+
+
+def _kb_limits(a: Any) -> int:
+    """Each fault's indicator and limit (the expert layer's ``limit``), and the severity the
+    limit is on the model."""
+    from ..core.jsonout import dumps
+    from ..faults import CATALOGUE, FaultSpec
+    from ..indicators import indicator_name, severity_at_limit
+    from ..knowledge.base import load_kb
+    from ..model import load_engine
+
+    kb = load_kb(_kb_path(a))
+    model = load_engine(resolve(a.model))
+    rows = []
+    for f in kb.faults:
+        if f.kind != "engine":
+            continue
+        lim = f.limit
+        row: dict[str, Any] = {"fault": f.id, "name": f.name, "limit": None}
+        if lim is not None:
+            spec = (FaultSpec(f.id, **f.variants[0].detail) if f.id in CATALOGUE
+                    else FaultSpec(f.id))
+            name, unit = indicator_name(lim.indicator, spec)
+            if lim.indicator == "severity" and f.id in CATALOGUE:
+                name = CATALOGUE[f.id].severity_unit       # every variant's, not the first's
+            sev = (severity_at_limit(model, lim.indicator, spec, lim.value)
+                   if f.id in CATALOGUE else float("nan"))
+            row["limit"] = {"indicator": lim.indicator, "name": name, "value": lim.value,
+                            "unit": unit, "severity": None if sev != sev else round(sev, 4),
+                            "provenance": dict(lim.provenance)}
+        rows.append(row)
+    if a.format == "json":
+        print_out(dumps(rows, indent=2))
+        return 0
+    lines = []
+    for r in rows:
+        lim = r["limit"]
+        if lim is None:
+            lines.append(f"{r['fault']} {r['name']}: no limit (nothing is ever due)")
+            continue
+        value = (f"{100 * lim['value']:g} %" if lim["unit"] == "fraction"
+                 else f"{lim['value']:g} {lim['unit']}")
+        what = lim["name"] if lim["unit"] != "fraction" else lim["name"].removeprefix("fraction of ")
+        at = ("" if lim["indicator"] == "severity" or lim["severity"] is None
+              else f" (a severity of {100 * lim['severity']:.1f} % on this model)")
+        who = lim["provenance"].get("author", lim["provenance"].get("source", ""))
+        lines.append(f"{r['fault']} {r['name']}: due when {what} reaches {value}{at}; set by "
+                     f"{who}: {lim['provenance'].get('reason', '')}")
+    print_out("\n".join(lines))
+    return 0
+
+
 def cmd_kb(a: Any) -> int:
     """``fdi-expert kb ...``: the knowledge-base command named by ``kb_command``."""
     return {"check": _kb_check, "schema": _kb_schema, "isolability": _kb_isolability,
-            "compile": _kb_compile, "build": _kb_build}[a.kb_command](a)
+            "compile": _kb_compile, "build": _kb_build, "checks": _kb_checks,
+            "limits": _kb_limits}[a.kb_command](a)

@@ -230,6 +230,19 @@ def build_parser() -> argparse.ArgumentParser:
                    "shipped): fault names and checks")
     q.add_argument("--title", help="the report's title (default: from the file name)")
 
+    q = _sub(sp, "prognose", "how bad and how soon: each fault's severity trended over "
+             "running hours and the running hours left to its limit (kb limits)",
+             "fdi-expert prognose results.csv")
+    q.add_argument("results", metavar="RESULTS.csv", help="results of 'fdi-expert monitor' "
+                   "(CSV or Parquet)")
+    q.add_argument("--model", metavar="MODEL.yaml", help="model file the monitor used "
+                   "(default: shipped)")
+    q.add_argument("--kb", metavar="KB.yaml", help="knowledge base the monitor used (default: "
+                   "shipped): names and limits")
+    q.add_argument("--level", type=_probability, default=0.9, metavar="P",
+                   help="the level of the prediction interval (default 0.9)")
+    _fmt(q)
+
     q = _sub(sp, "j1939", "SAE J1939 CAN logs", "fdi-expert j1939 decode engine.log --out "
              "series.csv")
     jsp = q.add_subparsers(dest="j1939_command", metavar="J1939_COMMAND", parser_class=_Parser)
@@ -301,6 +314,18 @@ def build_parser() -> argparse.ArgumentParser:
              "fdi-expert kb isolability knowledge/injection.yaml")
     q.add_argument("kb", metavar="KB.yaml", nargs="?", default=None,
                    help="knowledge base (default: shipped)")
+    _fmt(q)
+    q = _sub(ksp, "checks", "the checks an engineer can make (--observe CHECK=OUTCOME): cost "
+             "and outcomes", "fdi-expert kb checks")
+    q.add_argument("kb", metavar="KB.yaml", nargs="?", default=None,
+                   help="knowledge base (default: shipped)")
+    _fmt(q)
+    q = _sub(ksp, "limits", "each fault's indicator and the limit at which it is due (the "
+             "expert layer's limit:), and the severity that is on the model",
+             "fdi-expert kb limits")
+    q.add_argument("kb", metavar="KB.yaml", nargs="?", default=None,
+                   help="knowledge base (default: shipped)")
+    q.add_argument("--model", metavar="MODEL.yaml")
     _fmt(q)
     q = _sub(ksp, "compile", "build the Bayesian network with pgmpy, check it, export BIF/XMLBIF",
              "fdi-expert kb compile knowledge/injection.yaml --bif injection.bif")

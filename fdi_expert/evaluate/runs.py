@@ -238,6 +238,48 @@ def pair_snapshot_data(truth: Truth, plan: SnapshotPlan, rng: np.random.Generato
     return out, labels, sev
 
 
+def service_history(truth: Truth, rng: np.random.Generator, *, days: int,
+                    hours_per_day: float = 18.0, dt_s: float = 10.0,
+                    faults: tuple[tuple[FaultSpec, float], ...] = (),
+                    speed: tuple[float, float] = (1000.0, 1750.0),
+                    repaired_at_h: float | None = None
+                    ) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+    """Weeks of service: each day ``hours_per_day`` of running (rows every ``dt_s``; none
+    while stopped, the rest of the day), holds of 1-3 h at random speeds on the propeller law
+    (one load for the history, 95-105 %) joined by slow ramps (0.5 rpm/s); each fault of
+    ``faults`` (spec, rate per running hour) grows steadily from zero with the running hours,
+    and a repair at ``repaired_at_h`` running hours sets every one back to zero. Returns the
+    time (s), the readings and the true severity of each fault (n, len(faults))."""
+    ts, sp = [], []
+    for d in range(days):
+        day0, day1 = d * 86400.0, d * 86400.0 + hours_per_day * 3600.0
+        t, n_prev = day0, rng.uniform(*speed)
+        while t < day1:
+            hold = rng.uniform(3600.0, 3 * 3600.0)
+            n_new = rng.uniform(*speed)
+            m, k = int(abs(n_new - n_prev) / 0.5 // dt_s), int(hold // dt_s)
+            seg = np.r_[np.linspace(n_prev, n_new, max(m, 1)), np.full(k, n_new)]
+            tt = t + dt_s * np.arange(seg.size)
+            keep = tt < day1
+            ts.append(tt[keep])
+            sp.append(seg[keep])
+            t = tt[keep][-1] + dt_s if keep.any() else day1
+            n_prev = n_new
+    time, spd = np.concatenate(ts), np.concatenate(sp)
+    rack = np.clip(truth.propeller_rack(spd) * rng.uniform(0.95, 1.05), 5.0, 100.0)
+    step = np.diff(time)
+    run_h = np.r_[0.0, np.cumsum(np.where(step <= 5 * dt_s, step, 0.0))] / 3600.0
+    grown = run_h if repaired_at_h is None else np.where(run_h < repaired_at_h, run_h,
+                                                         run_h - repaired_at_h)
+    sev = np.column_stack([rate * grown for _spec, rate in faults]) if faults \
+        else np.zeros((time.size, 0))
+    out = truth.measure(time=time, speed=spd, rack=rack,
+                        faults=[(spec, sev[:, j]) for j, (spec, _r) in enumerate(faults)],
+                        conditions=Conditions(room_C=BASE_ROOM_C, sea_C=BASE_SEA_C), rng=rng,
+                        lag=True)
+    return time, out, sev
+
+
 MANOEUVRE_RPM = 250.0
 MANOEUVRE_PERIOD_S = 900.0
 

@@ -59,6 +59,15 @@ class Variant:
 
 
 @dataclass(frozen=True, slots=True)
+class Limit:
+    """When a fault must be fixed: its ``indicator`` (fdi_expert.indicators) reaching ``value``."""
+
+    indicator: str
+    value: float
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True)
 class Fault:
     id: str
     name: str
@@ -68,6 +77,7 @@ class Fault:
     variants: tuple[Variant, ...]
     kind: str = "engine"               # engine | sensor | condition
     provenance: dict[str, Any] = field(default_factory=dict)
+    limit: Limit | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,13 +124,32 @@ _TOP = {"schema_version", "kind", "name", "description", "channels", "false_alar
         "membership", "faults", "candidate_sensors", "checks", "provenance"}
 _EXPERT_TOP = {"schema_version", "kind", "description", "false_alarm", "membership", "faults",
                "candidate_sensors", "checks"}
-_FAULT = {"id", "name", "description", "prior", "check_first", "variants", "kind", "provenance"}
+_FAULT = {"id", "name", "description", "prior", "check_first", "variants", "kind", "provenance",
+          "limit"}
+_LIMIT = {"indicator", "value", "provenance"}
 _VARIANT = {"id", "detail", "weight", "symptoms", "provenance"}
 _SYMPTOM = {"direction", "strength"}
 _CANDIDATE = {"id", "description", "symptoms", "provenance"}
 
 
 # -- entries ----------------------------------------------------------------------------------
+
+def read_limit(f: Node, fid: str) -> Limit | None:
+    """A fault's ``limit``: an indicator of :data:`fdi_expert.indicators.INDICATORS` that
+    applies to the fault, a positive value, and who set it (provenance)."""
+    from ..indicators import INDICATORS
+
+    if not f.has("limit"):
+        return None
+    node = f.child("limit")
+    node.mapping(_LIMIT, required=("indicator", "value", "provenance"))
+    ind = node.choice("indicator", tuple(INDICATORS))
+    allowed = INDICATORS[ind].faults
+    if allowed is not None and fid not in allowed:
+        raise node.fail(f"the indicator {ind} applies to {', '.join(allowed)}, not {fid}",
+                        "indicator")
+    return Limit(ind, node.number("value", lo=1e-9, hi=1e6), read_provenance(node))
+
 
 def read_provenance(node: Node, *, required: bool = True) -> dict[str, Any]:
     """A provenance mapping: ``source`` says where the entry comes from; an expert entry names
@@ -289,7 +318,7 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
         faults.append(Fault(fid, f.text("name"), f.text("description", default=""),
                             f.number("prior", lo=0.0, hi=1.0),
                             f.text("check_first", default=""), tuple(variants), kind,
-                            read_provenance(f, required=False)))
+                            read_provenance(f, required=False), read_limit(f, fid)))
     total = sum(f.prior for f in faults)
     if total >= 1.0:           # named where the largest was written (an expert layer's line)
         k = max(range(len(faults)), key=lambda i: faults[i].prior)
@@ -361,6 +390,7 @@ def check_expert(data: Any, *, path: str, known_faults: dict[str, set[str]] | No
         if f.has("kind"):
             f.choice("kind", FAULT_KINDS)
         read_provenance(f, required=False)
+        read_limit(f, fid)
         for v in f.list("variants", default=[], min_items=1 if new else 0):
             v.mapping(_VARIANT, required=("id",))
             vid = _variant_id(v, variant_ids)

@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..channels import ESTIMATED, MEASURED
+from ..indicators import INDICATORS
 from .base import DIRECTIONS, EXPERT_KIND, FAULT_KINDS, KIND, SCHEMA_VERSION
 
 _PROB = {"type": "number", "minimum": 0, "maximum": 1}
@@ -65,6 +66,13 @@ def _fault(p: dict[str, Any], *, complete: bool) -> dict[str, Any]:
                 "prior": {**_PROB, "description": "prior probability of the fault"},
                 "check_first": {"type": "string", "description": "what to check or do first"},
                 "kind": {"enum": list(FAULT_KINDS)},
+                "limit": {"type": "object", "additionalProperties": False,
+                          "description": "when the fault must be fixed: its indicator "
+                                         "reaching value (fdi-expert kb limits)",
+                          "required": ["indicator", "value", "provenance"],
+                          "properties": {"indicator": {"enum": list(INDICATORS)},
+                                         "value": {"type": "number", "exclusiveMinimum": 0},
+                                         "provenance": p["provenance"]}},
                 "provenance": p["provenance"],
                 "variants": {"type": "array", "minItems": 1 if complete else 0,
                              "items": _variant(p, complete=complete)}}}

@@ -133,23 +133,29 @@ class MonitorResult:
     # read it beside ``evidence`` (its memberships mixed in at SHARED_MIX), NaN elsewhere;
     # None: not known (results read back from a file without those columns)
     evidence_whole: np.ndarray | None = None
+    # (n, 3) the leading fault's severity, its 90 % interval's low and high, on the first fault
+    # row of each minute (NaN elsewhere; None: not known, results read back without them)
+    severity: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.time.size)
 
     def columns(self) -> dict[str, np.ndarray]:
         """The results table: the contract's columns first (time, status, p_no_fault, p_<fault>,
-        top_fault), then group, the sensor and condition hypotheses, note, transient, the
-        evidence z_<channel>, and zw_<channel> for each temperature: its evidence with the
-        temperatures' shared part kept, where the monitor read it too (NaN elsewhere), so that a
-        row's evidence can be diagnosed again as the monitor did
-        (:meth:`~fdi_expert.diagnosis.Diagnoser.assess_evidence`)."""
+        top_fault), then group, severity, severity_low and severity_high (the leading fault's
+        size and its 90 % interval, on the first fault row of each minute), the sensor and
+        condition hypotheses, note, transient, the evidence z_<channel>, and zw_<channel> for
+        each temperature: its evidence with the temperatures' shared part kept, where the
+        monitor read it too (NaN elsewhere), so that a row's evidence can be diagnosed again as
+        the monitor did (:meth:`~fdi_expert.diagnosis.Diagnoser.assess_evidence`)."""
         cols: dict[str, np.ndarray] = {"time": self.time, "status": self.status,
                                        "p_no_fault": self.p_no_fault}
         for k, f in enumerate(self.faults):
             cols[f"p_{f}"] = self.p_fault[:, k]
         cols["top_fault"] = self.top_fault
         cols["group"] = self.group
+        sev = self.severity if self.severity is not None else np.full((self.time.size, 3), np.nan)
+        cols["severity"], cols["severity_low"], cols["severity_high"] = sev.T
         for k, f in enumerate(self.sensor_faults):
             cols[f"p_{f}"] = self.p_sensor[:, k]
         for k, f in enumerate(self.condition_faults):
@@ -178,6 +184,9 @@ class MonitorResult:
         for name in ("time", "status", "p_no_fault", "p_fault", "p_sensor", "p_condition",
                      "top_fault", "group", "note", "transient", "evidence"):
             arrays[name] = np.concatenate([getattr(p, name) for p in parts])
+        arrays["severity"] = np.concatenate([
+            p.severity if p.severity is not None else np.full((p.time.size, 3), np.nan)
+            for p in parts])
         arrays["evidence_whole"] = np.concatenate([
             p.evidence_whole if p.evidence_whole is not None else np.full(p.evidence.shape, np.nan)
             for p in parts])

@@ -291,3 +291,56 @@ def transients(ctx: Context, st: TransientState, time: np.ndarray, speed: np.nda
     else:                               # the chunk ends unusable: the next usable row restarts
         new = TransientState([], [], [float("nan"), float("nan")], lf)
     return new, transient
+
+
+SEVERITY_EVERY_S = 60.0
+"""The monitor sizes the leading fault on the first fault row of each minute of the clock."""
+
+
+def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np.ndarray,
+             top: np.ndarray, inf: dict[str, np.ndarray], sen: Sensors, res: Residuals,
+             speed: np.ndarray, rack: np.ndarray) -> np.ndarray:
+    """(n, 3): the severity of the row's leading fault (its most probable variant) with its
+    90 % interval (:mod:`fdi_expert.severity`), from the row's own residuals, on the first row
+    of each :data:`SEVERITY_EVERY_S` of the clock where that row is a ``fault`` row
+    (``last_time``: the row before this chunk); NaN on every other row. A trend of these over
+    running hours is what ``prognose`` reads."""
+    from ..faults import CATALOGUE, FaultSpec
+    from ..severity import MONITOR_GRID, estimate_severity
+
+    dx = ctx.dx
+    n = time.size
+    out = np.full((n, 3), np.nan)
+    is_fault = (status == "fault") & (top != "")
+    if not is_fault.any():
+        return out
+    slot = np.floor(time / SEVERITY_EVERY_S)
+    prev = np.r_[np.floor(last_time / SEVERITY_EVERY_S) if last_time is not None else -np.inf,
+                 slot[:-1]]
+    # the first row of each slot, where it is a fault row: decided by the row's time and the
+    # one before it only, so that any chunking gives the same rows
+    idx = np.flatnonzero(is_fault & (slot != prev))
+    if not idx.size:
+        return out
+    pred = sen.v.prediction
+    fast_slow = dx.uncertainty_at(pred.distance[idx],
+                                  {k: np.asarray(v)[idx] for k, v in pred.extrapolation.items()}
+                                  if pred.extrapolation else None,
+                                  None if pred.data_distance is None else pred.data_distance[idx])
+    sigma, common = dx.severity_sigma(pred.distance[idx], fast_slow)
+    R = res.R[idx] - dx.bias
+    by_spec: dict[FaultSpec, list[int]] = {}
+    for j, i in enumerate(idx):
+        f = str(top[i])
+        if f not in CATALOGUE:
+            continue
+        spec = FaultSpec(f, **dx.best_detail(f, inf["posterior"][i]))
+        by_spec.setdefault(spec, []).append(j)
+    for spec, js in by_spec.items():
+        jj = np.array(js)
+        now, low, high = estimate_severity(dx.model, spec, speed[idx[jj]], rack[idx[jj]],
+                                           R[jj], sigma[jj], ctx.channels, common=common[jj],
+                                           grid=MONITOR_GRID)
+        out[idx[jj]] = np.column_stack([now, low, high])
+    return out
+

@@ -1,0 +1,105 @@
+"""The indicators a maintenance engineer reads, computed from a fault's severity by the model.
+
+A limit in the knowledge base (``faults[].limit``) is set on one of these indicators:
+
+* ``severity``: the fault's own parameter variation (the paper's: the cylinder's fuel, the
+  fuel's property, the filter's flow diameter lost, the delivery lost), a fraction;
+* ``filter_dp_rated``: the fuel filter's differential pressure at the rated point (the model
+  file's ``rated`` speed on the propeller law), bar: what a filter element is changed by
+  (0.8-1.0 bar), read at one reference load so that readings at other loads compare. F3 only.
+
+An indicator is a monotonic function of the severity, so a limit on it is a limit on the
+severity too (:func:`severity_at_limit`), which is what a trend of the severity is projected to.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .faults import CATALOGUE, FaultSpec
+
+
+@dataclass(frozen=True, slots=True)
+class Indicator:
+    id: str
+    name: str
+    unit: str
+    faults: tuple[str, ...] | None          # the faults it applies to (None: every fault)
+    of: Callable[[Any, FaultSpec, np.ndarray], np.ndarray]
+
+
+def _severity(model: Any, spec: FaultSpec, s: np.ndarray) -> np.ndarray:
+    return np.asarray(s, dtype=float)
+
+
+def rated_point(model: Any) -> tuple[float, float]:
+    """(speed, rack) of the rated point on the propeller law."""
+    from .model.simulate import propeller_rack
+
+    n = float(model.file.rated.engine_speed)
+    return n, float(propeller_rack(model, np.array([n]))[0])
+
+
+def _filter_dp_rated(model: Any, spec: FaultSpec, s: np.ndarray) -> np.ndarray:
+    from .model.faults import faults_variation
+
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    n, x = rated_point(model)
+    var = faults_variation([(spec, s)], speed_coupling=0.0)
+    est = model.estimate(engine_speed=np.full(s.size, n), rack_position=np.full(s.size, x),
+                         variation=var)
+    return np.asarray(est["fuel_filter_dp"], dtype=float)
+
+
+INDICATORS: dict[str, Indicator] = {
+    "severity": Indicator("severity", "severity (the fault's own parameter variation)",
+                          "fraction", None, _severity),
+    "filter_dp_rated": Indicator("filter_dp_rated",
+                                 "filter differential pressure at the rated point", "bar",
+                                 ("F3",), _filter_dp_rated),
+}
+
+
+def indicator_name(indicator: str, spec: FaultSpec) -> tuple[str, str]:
+    """(name, unit) of an indicator for a fault variant: ``severity`` says what it measures."""
+    ind = INDICATORS[indicator]
+    if indicator == "severity" and spec.fault in CATALOGUE:
+        return CATALOGUE[spec.fault].severity_unit_of(spec), "fraction"
+    return ind.name, ind.unit
+
+
+def indicator_value(model: Any, indicator: str, spec: FaultSpec, severity: Any) -> np.ndarray:
+    """The indicator at each severity (NaN stays NaN)."""
+    s = np.atleast_1d(np.asarray(severity, dtype=float))
+    out = np.full(s.shape, np.nan)
+    ok = np.isfinite(s)
+    if ok.any():
+        out[ok] = INDICATORS[indicator].of(model, spec, s[ok])
+    return out
+
+
+def severity_at_limit(model: Any, indicator: str, spec: FaultSpec, limit: float, *,
+                      top: float = 0.9) -> float:
+    """The severity at which the indicator reaches ``limit`` (NaN when it does not below
+    ``top``), by bisection on the monotonic indicator."""
+    lo, hi = 0.0, top
+    f_lo, f_hi = (float(indicator_value(model, indicator, spec, v)[0]) for v in (lo, hi))
+    rising = f_hi > f_lo
+    if not (min(f_lo, f_hi) <= limit <= max(f_lo, f_hi)):
+        return float("nan") if (limit > f_hi if rising else limit < f_hi) else 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        f = float(indicator_value(model, indicator, spec, mid)[0])
+        if (f < limit) == rising:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+__all__ = ["INDICATORS", "Indicator", "indicator_name", "indicator_value", "rated_point",
+           "severity_at_limit"]

@@ -1,0 +1,325 @@
+"""How soon: a fault's severity trended over running hours and projected to its limit.
+
+Input: a monitor's results (``monitor --out RESULTS.csv``), whose ``severity`` columns size the
+leading fault on the first fault row of each minute (:func:`fdi_expert.monitor.stages.severity`),
+and the knowledge base's limits (``faults[].limit``, ``fdi-expert kb limits``).
+
+* **Running hours** are the time with the engine running: a row's step from the row before
+  counts when the row is not "engine stopped or below idle" (nor without valid speed) and the
+  step is not a gap (more than :data:`GAP_FACTOR` times the median step). Gaps and stops cost
+  nothing, so a history logged only while running, or with its stops, gives the same hours.
+* **A repair resets the trend**: a fault's points are taken since the last stretch of at least
+  :data:`RESET_RUNNING_H` running hours in which the monitor decided rows and none of them led
+  with that fault (the filter changed, the injector overhauled).
+* **The trend**: the severities are gathered in bins of :data:`BIN_RUNNING_H` running hours
+  (their medians: the severity of one minute carries the noise of one row and the model's
+  error at its operating point, which the bins average over the operating points of an hour);
+  the Theil-Sen line through the bins (``scipy.stats.theilslopes``: robust to the odd bin at a
+  point the model fits badly) gives the rate per running hour with its ``level`` interval,
+  widened by the bins' lag-1 autocorrelation (the model's error at a hold's operating point
+  and the temperatures' wander last longer than a bin: sqrt((1 + rho) / (1 - rho))). A
+  fault trends (``rising``) when the interval's lower end is above zero and it has at least
+  :data:`MIN_BINS` bins; otherwise ``trend: none`` and no limit is predicted.
+* **The limit**: the knowledge base's indicator limit turned into a severity by the model
+  (:func:`fdi_expert.indicators.severity_at_limit`); the running hours left are (severity at
+  the limit - severity now on the line) / rate, their interval from the rate's interval and the
+  scatter of the bins about the line. The date is the last row's time plus those hours at the
+  history's own share of running time.
+
+Theil-Sen rather than a Kalman filter or ProgPy's degradation models: the monitor already did
+the state estimation (one severity a minute), the growth of a clogging element over a few
+hundred running hours is close to linear in its flow diameter, and a robust line with a
+distribution-free interval needs no process-noise tuning that a user could not check.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from datetime import UTC
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+from .faults import CATALOGUE, FaultSpec
+from .indicators import indicator_name, indicator_value, severity_at_limit
+
+SCHEMA_VERSION = 1
+GAP_FACTOR = 5.0            # a step of more than this many median steps is a gap
+RESET_RUNNING_H = 2.0       # running hours without the fault that reset its trend (a repair)
+BIN_RUNNING_H = 1.0         # running hours per bin of the trend
+MIN_BINS = 5                # bins needed for a trend
+BLOCK_BINS = 12            # bins per block of the bootstrap (half a running day)
+BOOTSTRAP = 300            # resamples
+LEVEL = 0.9
+STOPPED_NOTES = ("engine stopped or below idle", "no valid engine_speed or rack_position")
+
+
+@dataclass(frozen=True, slots=True)
+class History:
+    """What prognosis reads of a monitor's results, one entry per row, sorted by time."""
+
+    time: np.ndarray             # seconds
+    running_h: np.ndarray        # cumulative running hours at each row
+    decided: np.ndarray          # bool: normal or fault (a decided row)
+    top_fault: np.ndarray        # object: the leading fault on fault rows, else ""
+    severity: np.ndarray         # (n, 3) now, low, high (NaN where not sized)
+    engine_id: str | None = None
+
+
+def running_hours(time: np.ndarray, running: np.ndarray) -> np.ndarray:
+    """Cumulative running hours at each row (``running``: the row's engine above idle)."""
+    t = np.asarray(time, dtype=float)
+    if t.size < 2:
+        return np.zeros(t.size)
+    dt = np.diff(t)
+    pos = dt[dt > 0]
+    step = float(np.median(pos)) if pos.size else 1.0
+    ok = running[1:] & (dt > 0) & (dt <= GAP_FACTOR * step)
+    return np.r_[0.0, np.cumsum(np.where(ok, dt, 0.0))] / 3600.0
+
+
+def history_from_frame(df: Any, *, source: str = "<results>") -> History:
+    """A :class:`History` from a results table (pandas DataFrame of ``monitor --out``)."""
+    need = ("time", "status", "top_fault", "severity", "severity_low", "severity_high")
+    missing = [c for c in need if c not in df.columns]
+    if missing:
+        hint = (" (results of an older fdi-expert: run 'fdi-expert monitor' again)"
+                if "time" in df.columns and "severity" in missing else "")
+        raise InputError(f"{source}: no column {', '.join(missing)}; expected the results of "
+                         f"'fdi-expert monitor'{hint}")
+    t = _seconds(df["time"], source)
+    order = np.argsort(t, kind="stable")
+    t = t[order]
+    status = df["status"].fillna("").astype(str).to_numpy(dtype=object)[order]
+    note = (df["note"].fillna("").astype(str).to_numpy(dtype=object)[order]
+            if "note" in df.columns else np.full(t.size, "", dtype=object))
+    running = ~np.isin(note, STOPPED_NOTES)
+    sev = np.column_stack([_numbers(df[c], source, c)[order]
+                           for c in ("severity", "severity_low", "severity_high")])
+    eng = None
+    if "engine_id" in df.columns and df["engine_id"].notna().any():
+        eng = str(df["engine_id"].dropna().iloc[-1])
+    return History(t, running_hours(t, running), np.isin(status, ("normal", "fault")),
+                   df["top_fault"].fillna("").astype(str).to_numpy(dtype=object)[order], sev,
+                   eng)
+
+
+def _numbers(col: Any, source: str, name: str) -> np.ndarray:
+    import pandas as pd
+    v = pd.to_numeric(col, errors="coerce").to_numpy(dtype=float)
+    bad = col.notna().to_numpy() & ~np.isfinite(v)
+    if bad.any():
+        raise InputError(f"{source}: column {name}, row {int(np.flatnonzero(bad)[0]) + 2}: "
+                         f"expected a number, got {col.iloc[int(np.flatnonzero(bad)[0])]!r}")
+    return v
+
+
+def _seconds(col: Any, source: str) -> np.ndarray:
+    import pandas as pd
+    v = pd.to_numeric(col, errors="coerce")
+    if v.notna().all():
+        return v.to_numpy(dtype=float)
+    ts = pd.to_datetime(col, errors="coerce", utc=True, format="ISO8601")
+    if ts.isna().any():
+        i = int(np.flatnonzero((ts.isna() & v.isna()).to_numpy())[0])
+        raise InputError(f"{source}: column time, row {i + 2}: expected seconds or ISO 8601 "
+                         f"time, got {col.iloc[i]!r}")
+    return (ts.astype("int64").to_numpy() / 1e9).astype(float)
+
+
+def read_history(path: str | Path) -> History:
+    """The results file of ``monitor --out`` (CSV, or Parquet with the ``fleet`` extra)."""
+    import pandas as pd
+    p = Path(path)
+    try:
+        if p.suffix.lower() == ".parquet":
+            df = pd.read_parquet(p)
+        else:
+            df = pd.read_csv(p, low_memory=False)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (ValueError, pd.errors.ParserError, UnicodeDecodeError, OSError) as e:
+        raise InputError(f"{path}: not a results table ({str(e).splitlines()[0]})") from None
+    return history_from_frame(df, source=str(path))
+
+
+def _segment_start(h: History, fault: str) -> int:
+    """The first row of the fault's current stretch: after the last stretch of at least
+    RESET_RUNNING_H running hours of decided rows none of which led with it."""
+    with_fault = np.flatnonzero(h.top_fault == fault)
+    if not with_fault.size:
+        return h.time.size
+    start = int(with_fault[0])
+    for a, b in zip(with_fault[:-1], with_fault[1:]):
+        if b - a > 1:
+            between = slice(a + 1, b)
+            if h.decided[between].any() and h.running_h[b] - h.running_h[a] >= RESET_RUNNING_H:
+                start = int(b)
+    return start
+
+
+def _fit(x: np.ndarray, y: np.ndarray, level: float) -> tuple[float, float, float, float]:
+    """(slope, intercept, slope low, slope high): Theil-Sen with its ``level`` interval."""
+    from scipy.stats import theilslopes
+    r = theilslopes(y, x, alpha=level)
+    return float(r[0]), float(r[1]), float(r[2]), float(r[3])
+
+
+def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float = LEVEL
+                   ) -> dict[str, Any] | None:
+    """The prognosis of one fault of the history (None when it never led)."""
+    start = _segment_start(h, fault)
+    rows = np.arange(start, h.time.size)
+    pts = rows[(h.top_fault[rows] == fault) & np.isfinite(h.severity[rows, 0])]
+    if not pts.size:
+        return None
+    f = kb.fault(fault) if fault in kb.of_kind("engine") else None
+    spec = FaultSpec(fault) if fault in CATALOGUE and not CATALOGUE[fault].choices else None
+    name = f.name if f is not None else fault
+    x_all, s_all = h.running_h[pts], h.severity[pts]
+    bins = np.floor((x_all - x_all[0]) / BIN_RUNNING_H).astype(int)
+    ub = np.unique(bins)
+    xb = np.array([np.median(x_all[bins == b]) for b in ub])
+    yb = np.array([np.median(s_all[bins == b, 0]) for b in ub])
+    last = bins == ub[-1]
+    now = [float(np.median(s_all[last, k])) for k in range(3)]
+    unit = (CATALOGUE[fault].severity_unit if fault in CATALOGUE else "fraction")
+    out: dict[str, Any] = {
+        "fault": fault, "name": name, "detail": {},
+        "severity": {"now": round(now[0], 4), "low": round(now[1], 4), "high": round(now[2], 4),
+                     "unit": unit},
+        "indicator": None, "rate_per_running_hour": None, "limit_in_running_hours": None,
+        "due_time": None, "trend": "none", "points": int(pts.size), "bins": int(ub.size),
+        "since_running_hours": round(float(h.running_h[start]), 3)}
+    lim = f.limit if f is not None else None
+    ispec = spec if spec is not None else (FaultSpec(fault, **kb.fault(fault).variants[0].detail)
+                                           if f is not None and fault in CATALOGUE else None)
+    if lim is not None and ispec is not None:
+        iname, iunit = indicator_name(lim.indicator, ispec)
+        if lim.indicator == "severity":
+            iname = CATALOGUE[fault].severity_unit
+        ind_now = float(indicator_value(model, lim.indicator, ispec, now[0])[0])
+        out["indicator"] = {"name": iname, "id": lim.indicator, "now": round(ind_now, 4),
+                            "limit": lim.value, "unit": iunit}
+    if ub.size < MIN_BINS:
+        return out
+    slope, icpt, s_lo, s_hi = _fit(xb, yb, level)
+    # the bins' errors are not independent (the model's error at an operating point lasts as
+    # long as the hold, the temperatures wander for tens of minutes): the interval is widened
+    # by the effective number of bins their lag-1 autocorrelation leaves
+    e = yb - (icpt + slope * xb)
+    rho = float(np.corrcoef(e[:-1], e[1:])[0, 1]) if ub.size > 3 and np.std(e) > 0 else 0.0
+    widen = math.sqrt((1 + max(rho, 0.0)) / (1 - min(max(rho, 0.0), 0.95)))
+    s_lo, s_hi = slope - widen * (slope - s_lo), slope + widen * (s_hi - slope)
+    out["rate_per_running_hour"] = slope
+    out["rate_interval"] = [s_lo, s_hi]
+    if not (s_lo > 0.0):
+        return out
+    out["trend"] = "rising"
+    if lim is None or ispec is None:
+        return out
+    s_lim = severity_at_limit(model, lim.indicator, ispec, lim.value)
+    if not math.isfinite(s_lim):
+        return out
+    x_now = float(h.running_h[-1])
+    left = (s_lim - (icpt + slope * x_now)) / slope
+    lo, hi = _interval(xb, yb, s_lim, x_now, level)
+    out["limit_in_running_hours"] = {"estimate": round(max(left, 0.0), 1),
+                                     "low": round(max(min(lo, left), 0.0), 1),
+                                     "high": round(max(hi, left, 0.0), 1), "level": level}
+    out["severity_at_limit"] = round(s_lim, 4)
+    span_h = (h.time[-1] - h.time[0]) / 3600.0
+    share = float(h.running_h[-1]) / span_h if span_h > 0 else 1.0
+    if share > 0:
+        out["due_time"] = float(h.time[-1] + max(left, 0.0) * 3600.0 / share)
+    return out
+
+
+def _interval(xb: np.ndarray, yb: np.ndarray, s_lim: float, x_now: float, level: float
+              ) -> tuple[float, float]:
+    """The ``level`` interval of the running hours left: a moving-block bootstrap of the bins
+    (blocks of :data:`BLOCK_BINS`, so that errors that last hours stay together), the line
+    refitted on each resample, seeded (the same history gives the same interval)."""
+    from scipy.stats import theilslopes
+    rng = np.random.default_rng(0)
+    n = xb.size
+    b = min(BLOCK_BINS, max(n // 3, 1))
+    starts = np.arange(n - b + 1)
+    k = -(-n // b)
+    lefts = []
+    for _ in range(BOOTSTRAP):
+        idx = np.concatenate([np.arange(s0, s0 + b) for s0 in rng.choice(starts, k)])[:n]
+        if np.unique(xb[idx]).size < 3:
+            continue
+        r = theilslopes(yb[idx], xb[idx])
+        if r[0] > 0:
+            lefts.append((s_lim - (r[1] + r[0] * x_now)) / r[0])
+        else:
+            lefts.append(math.inf)
+    if not lefts:
+        return 0.0, math.inf
+    q = np.quantile(np.array(lefts), [(1 - level) / 2, (1 + level) / 2])
+    return float(q[0]), float(q[1])
+
+
+def _z(level: float) -> float:
+    from statistics import NormalDist
+    return NormalDist().inv_cdf(0.5 + level / 2.0)
+
+
+def prognose(h: History, *, model: Any, kb: Any, level: float = LEVEL) -> dict[str, Any]:
+    """The prognosis of every fault that led in the history (``interfaces.md`` §9)."""
+    faults = [f for f in kb.of_kind("engine") if (h.top_fault == f).any()]
+    rows = [r for f in faults if (r := prognose_fault(h, f, model=model, kb=kb, level=level))]
+    rows.sort(key=lambda r: (r["limit_in_running_hours"] is None,
+                             (r["limit_in_running_hours"] or {}).get("estimate", 0.0)))
+    return {"schema_version": SCHEMA_VERSION, "engine_id": h.engine_id,
+            "running_hours": round(float(h.running_h[-1]) if h.time.size else 0.0, 3),
+            "last_time": float(h.time[-1]) if h.time.size else None, "level": level,
+            "faults": rows}
+
+
+def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
+    """The text report of :func:`prognose`."""
+    head = f"{source}: " if source else ""
+    lines = [f"{head}{p['running_hours']:.1f} running hours"]
+    if not p["faults"]:
+        lines.append("nothing is due: no fault led in this history")
+        return "\n".join(lines)
+    for r in p["faults"]:
+        sev = r["severity"]
+        unit = sev["unit"].removeprefix("fraction of ")
+        lines.append(f"{r['fault']} {r['name']}: {100 * sev['now']:.1f} % "
+                     f"({100 * sev['low']:.1f}-{100 * sev['high']:.1f} %) of {unit}")
+        ind = r["indicator"]
+        if ind is not None and ind["id"] != "severity":
+            lines.append(f"  {ind['name']}: {ind['now']:.3g} {ind['unit']} (limit "
+                         f"{ind['limit']:g} {ind['unit']})")
+        if r["trend"] == "none":
+            why = ("too short a history to trend" if r["bins"] < MIN_BINS
+                   else "no significant trend")
+            lines.append(f"  trend: none ({why}); no limit predicted")
+            continue
+        rate = r["rate_per_running_hour"]
+        lines.append(f"  rising {100 * rate:.3g} % per running hour")
+        lim = r["limit_in_running_hours"]
+        if lim is None:
+            lines.append("  no limit in the knowledge base (fdi-expert kb limits)")
+            continue
+        lines.append(f"  limit in {lim['estimate']:.0f} running hours ({lim['low']:.0f}-"
+                     f"{lim['high']:.0f}, {100 * lim['level']:g} %)" + _date(r["due_time"]))
+    return "\n".join(lines)
+
+
+def _date(t: float | None) -> str:
+    if t is None or t < 1e8:               # seconds from a start, not a calendar time
+        return ""
+    from datetime import datetime
+    return f", about {datetime.fromtimestamp(t, tz=UTC):%Y-%m-%d}"
+
+
+__all__ = ["History", "format_prognosis", "history_from_frame", "prognose", "prognose_fault",
+           "read_history", "running_hours"]

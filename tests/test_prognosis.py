@@ -1,0 +1,121 @@
+"""How soon (issue #21): running hours, severity trends, the running hours left to a limit."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fdi_expert.diagnosis import load_diagnoser
+from fdi_expert.evaluate.engines import truth_engine
+from fdi_expert.evaluate.physics import Conditions
+from fdi_expert.evaluate.runs import service_history
+from fdi_expert.faults import FaultSpec
+from fdi_expert.monitor import Monitor
+from fdi_expert.prognosis import history_from_frame, prognose, running_hours
+
+RATE = 0.30 / (24 * 18)          # the filter loses 30 % of its flow diameter in 24 days of 18 h
+
+
+def test_running_hours_skip_stops_and_gaps():
+    t = np.r_[np.arange(0, 3600, 10.0), np.arange(7200, 10800, 10.0)]   # a 1 h gap
+    running = np.ones(t.size, bool)
+    running[10:20] = False                                             # 100 s stopped
+    h = running_hours(t, running)
+    assert h[-1] == pytest.approx((3590 - 100 + 3590) / 3600.0)
+
+
+def _truth_left(truth, model, s_now):
+    """Running hours until the truth engine's filter differential pressure at the rated point
+    reaches 0.8 bar, growing at RATE."""
+    n = float(model.file.rated.engine_speed)
+    x = truth.propeller_rack(np.array([n]))
+
+    def dp(s):
+        o = truth.measure(time=np.arange(1.0), speed=np.array([n]), rack=x,
+                          faults=[(FaultSpec("F3"), np.array([s]))],
+                          conditions=Conditions(room_C=30.0, sea_C=20.0),
+                          rng=np.random.default_rng(0), noise=False, lag=False,
+                          independent=True)
+        return float(o["fuel_filter_inlet_pressure"][0] - o["pump_inlet_pressure"][0])
+
+    lo, hi = 0.0, 0.9
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if dp(mid) < 0.8 else (lo, mid)
+    return (lo - s_now) / RATE
+
+
+@pytest.fixture(scope="module")
+def dx():
+    return load_diagnoser()
+
+
+def _run(dx, truth, seed, days, **kw):
+    t, data, sev = service_history(truth, np.random.default_rng(seed), days=days, **kw)
+    res = Monitor(dx).run(t, data)
+    return t, sev, res, prognose(history_from_frame(res.to_frame()), model=dx.model, kb=dx.kb)
+
+
+@pytest.mark.parametrize("seed", [3, 11, 19])
+def test_a_steady_clog_is_projected_to_its_limit(model, dx, seed):
+    """12 days of 18 h (10 s rows, none while stopped), the filter clogging steadily, on the
+    engine the model describes: the running hours left until 0.8 bar at the rated point within
+    10 % of the truth (measured 0.8-1.8 % at these seeds) and the 90 % interval holding it
+    (measured: at all three)."""
+    truth = truth_engine("reference", model, seed=seed)
+    _t, sev, _res, p = _run(dx, truth, seed, 12, faults=((FaultSpec("F3"), RATE),))
+    assert p["running_hours"] == pytest.approx(12 * 18, abs=0.1)
+    f3 = next(r for r in p["faults"] if r["fault"] == "F3")
+    assert f3["trend"] == "rising"
+    assert f3["rate_per_running_hour"] == pytest.approx(RATE, rel=0.1)
+    assert f3["indicator"]["id"] == "filter_dp_rated" and f3["indicator"]["limit"] == 0.8
+    lim = f3["limit_in_running_hours"]
+    true_left = _truth_left(truth, model, float(sev[-1, 0]))
+    assert abs(lim["estimate"] - true_left) <= 0.1 * true_left
+    assert lim["low"] <= true_left <= lim["high"]
+    assert f3["due_time"] > _t[-1]
+
+
+def test_a_healthy_history_has_nothing_due(model, dx):
+    """12 healthy days: no fault is predicted to reach its limit within 2000 running hours."""
+    truth = truth_engine("reference", model, seed=5)
+    _t, _sev, res, p = _run(dx, truth, 5, 12)
+    for r in p["faults"]:
+        lim = r["limit_in_running_hours"]
+        assert lim is None or lim["estimate"] > 2000, r
+
+
+def test_a_repair_resets_the_trend(model, dx):
+    """The filter changed at 60 running hours (20 % lost by then), clogging again after: the
+    trend starts after the change and its rate is the new element's."""
+    truth = truth_engine("reference", model, seed=7)
+    rate = 0.2 / 60.0
+    _t, sev, res, p = _run(dx, truth, 7, 8, faults=((FaultSpec("F3"), rate),),
+                           repaired_at_h=60.0)
+    f3 = next(r for r in p["faults"] if r["fault"] == "F3")
+    assert f3["since_running_hours"] > 60.0
+    assert f3["rate_per_running_hour"] == pytest.approx(rate, rel=0.15)
+
+
+def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli):
+    truth = truth_engine("reference", model, seed=3)
+    _t, _sev, res, _p = _run(dx, truth, 3, 4, faults=((FaultSpec("F3"), 3 * RATE),))
+    f = tmp_path / "results.csv"
+    res.to_frame().to_csv(f, index=False)
+    code, out, err = run_cli("prognose", str(f))
+    assert code == 0, err
+    assert "F3 clogged fuel filter" in out and "limit in" in out and "running hours" in out
+    code, out, err = run_cli("prognose", str(f), "--format", "json")
+    d = json.loads(out)
+    assert d["schema_version"] == 1 and d["faults"][0]["fault"] == "F3"
+    assert set(d["faults"][0]["limit_in_running_hours"]) == {"estimate", "low", "high", "level"}
+    old = tmp_path / "old.csv"
+    res.to_frame().drop(columns=["severity", "severity_low", "severity_high"]).to_csv(old)
+    code, out, err = run_cli("prognose", str(old))
+    assert code == 2 and "no column severity" in err and len(err.strip().splitlines()) == 1
+    code, out, err = run_cli("prognose", str(tmp_path / "missing.csv"))
+    assert code == 2 and "no such file" in err
+    code, out, err = run_cli("prognose", str(f), "--level", "1.5")
+    assert code == 2
