@@ -801,7 +801,13 @@ class Diagnoser:
         rack = snap.measurements.get("rack_position")
         if speed is None or rack is None:
             return ranking
-        sigma, common = (a[0] for a in self.severity_sigma(out.distance[i:i + 1]))
+        # the spread as the snapshot's residuals were normalised: outside the envelope and far
+        # from the healthy data the model's error grows (Diagnoser.normalise)
+        pred = self.model.predict({k: np.array([float(snap.measurements[k])])
+                                   for k in (*INPUTS, *CHARGE_AIR)
+                                   if snap.measurements.get(k) is not None})
+        fast_slow = self.uncertainty_at(pred.distance, pred.extrapolation, pred.data_distance)
+        sigma, common = (a[0] for a in self.severity_sigma(pred.distance, fast_slow))
         res = {ch: float(out.residuals[i, c] - self._bias[c])
                for c, ch in enumerate(self.kb.channels) if np.isfinite(out.residuals[i, c])}
         sig = {ch: float(sigma[c]) for c, ch in enumerate(self.kb.channels)}

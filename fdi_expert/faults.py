@@ -228,7 +228,11 @@ CATALOGUE = Catalogue((
         lambda spec: (f"m_f{spec.cylinder} {'+' if _sign(spec) > 0 else '-'}1 %, "
                       f"ω {'+' if _sign(spec) > 0 else '-'}1 %"),
         lambda s, spec: {"m_fi": _cylinder_factor(s, spec)},
-        "#d62728"),
+        "#d62728",
+        unit_of=lambda spec: ("fraction of the cylinder's fuel (+ more, - less)"
+                              if spec.direction is None else
+                              f"fraction of the cylinder's fuel "
+                              f"({'more' if spec.direction == 'increase' else 'less'})")),
     FaultKind(
         "F2", "fuel contamination", "eq. (18)-(20)", "μ_c, ρ_c, LHV",
         "fraction of the fuel's property",

@@ -1,7 +1,8 @@
 """How soon: a fault's severity trended over running hours and projected to its limit.
 
 Input: a monitor's results (``monitor --out RESULTS.csv``), whose ``severity`` columns size the
-leading fault on the first fault row of each minute (:func:`fdi_expert.monitor.stages.severity`),
+leading fault on the first row of each minute that is a fault row
+(:func:`fdi_expert.monitor.stages.severity`),
 and the knowledge base's limits (``faults[].limit``, ``fdi-expert kb limits``).
 
 * **Running hours** are the time with the engine running: a row's step from the row before
@@ -9,8 +10,9 @@ and the knowledge base's limits (``faults[].limit``, ``fdi-expert kb limits``).
   step is not a gap (more than :data:`GAP_FACTOR` times the median step). Gaps and stops cost
   nothing, so a history logged only while running, or with its stops, gives the same hours.
 * **A repair resets the trend**: a fault's points are taken since the last stretch of at least
-  :data:`RESET_RUNNING_H` running hours in which the monitor decided rows and none of them led
-  with that fault (the filter changed, the injector overhauled).
+  :data:`RESET_RUNNING_H` running hours of ``normal`` rows (the filter changed, the injector
+  overhauled). Another fault leading for a while does not reset it (two faults at once), but
+  the monitor sizes only the leading fault, so the first one is not sized meanwhile.
 * **The trend**: the severities are gathered in bins of :data:`BIN_RUNNING_H` running hours
   (their medians: the severity of one minute carries the noise of one row and the model's
   error at its operating point, which the bins average over the operating points of an hour);
@@ -63,7 +65,7 @@ class History:
 
     time: np.ndarray             # seconds
     running_h: np.ndarray        # cumulative running hours at each row
-    decided: np.ndarray          # bool: normal or fault (a decided row)
+    normal: np.ndarray           # bool: status normal (no engine fault)
     top_fault: np.ndarray        # object: the leading fault on fault rows, else ""
     severity: np.ndarray         # (n, 3) now, low, high (NaN where not sized)
     engine_id: str | None = None
@@ -93,18 +95,26 @@ def history_from_frame(df: Any, *, source: str = "<results>") -> History:
     t = _seconds(df["time"], source)
     order = np.argsort(t, kind="stable")
     t = t[order]
-    status = df["status"].fillna("").astype(str).to_numpy(dtype=object)[order]
-    note = (df["note"].fillna("").astype(str).to_numpy(dtype=object)[order]
-            if "note" in df.columns else np.full(t.size, "", dtype=object))
+    status = _text(df["status"])[order]
+    note = _text(df["note"])[order] if "note" in df.columns else np.full(t.size, "", dtype=object)
     running = ~np.isin(note, STOPPED_NOTES)
     sev = np.column_stack([_numbers(df[c], source, c)[order]
                            for c in ("severity", "severity_low", "severity_high")])
     eng = None
     if "engine_id" in df.columns and df["engine_id"].notna().any():
         eng = str(df["engine_id"].dropna().iloc[-1])
-    return History(t, running_hours(t, running), np.isin(status, ("normal", "fault")),
-                   df["top_fault"].fillna("").astype(str).to_numpy(dtype=object)[order], sev,
+    return History(t, running_hours(t, running), status == "normal",
+                   _text(df["top_fault"])[order], sev,
                    eng)
+
+
+def _text(col: Any) -> np.ndarray:
+    """A text column as an object array, empty cells ''."""
+    v = col.to_numpy(dtype=object)
+    empty = col.isna().to_numpy()
+    out = np.array([str(x) for x in v], dtype=object)
+    out[empty] = ""
+    return out
 
 
 def _numbers(col: Any, source: str, name: str) -> np.ndarray:
@@ -112,22 +122,31 @@ def _numbers(col: Any, source: str, name: str) -> np.ndarray:
     v = pd.to_numeric(col, errors="coerce").to_numpy(dtype=float)
     bad = col.notna().to_numpy() & ~np.isfinite(v)
     if bad.any():
-        raise InputError(f"{source}: column {name}, row {int(np.flatnonzero(bad)[0]) + 2}: "
-                         f"expected a number, got {col.iloc[int(np.flatnonzero(bad)[0])]!r}")
+        i = int(np.flatnonzero(bad)[0])
+        raise InputError(f"{source}: column {name}, row {i + 2}: expected a number or an empty "
+                         f"cell, got {str(col.iloc[i])!r}")
     return v
 
 
 def _seconds(col: Any, source: str) -> np.ndarray:
+    """Seconds from a time column: numbers as they are; timestamps (Parquet) or ISO 8601 text
+    as seconds since 1970 (UTC; a time without a zone is taken as UTC)."""
     import pandas as pd
-    v = pd.to_numeric(col, errors="coerce")
-    if v.notna().all():
-        return v.to_numpy(dtype=float)
-    ts = pd.to_datetime(col, errors="coerce", utc=True, format="ISO8601")
-    if ts.isna().any():
-        i = int(np.flatnonzero((ts.isna() & v.isna()).to_numpy())[0])
-        raise InputError(f"{source}: column time, row {i + 2}: expected seconds or ISO 8601 "
-                         f"time, got {col.iloc[i]!r}")
-    return (ts.astype("int64").to_numpy() / 1e9).astype(float)
+    if pd.api.types.is_datetime64_any_dtype(col):
+        ts = pd.to_datetime(col, utc=True)
+    else:
+        v = pd.to_numeric(col, errors="coerce")
+        if v.notna().all():
+            return v.to_numpy(dtype=float)
+        ts = pd.to_datetime(col.where(v.isna()), errors="coerce", utc=True, format="ISO8601")
+        bad = (ts.isna().to_numpy() | v.notna().to_numpy()) if v.notna().any() \
+            else ts.isna().to_numpy()
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            got = "an empty cell" if col.isna().iloc[i] else repr(str(col.iloc[i]))
+            raise InputError(f"{source}: column time, row {i + 2}: expected seconds or ISO 8601 "
+                             f"time (one or the other in the whole column), got {got}")
+    return ((ts - pd.Timestamp(0, tz="UTC")) / pd.Timedelta(seconds=1)).to_numpy(dtype=float)
 
 
 def read_history(path: str | Path) -> History:
@@ -148,16 +167,22 @@ def read_history(path: str | Path) -> History:
 
 def _segment_start(h: History, fault: str) -> int:
     """The first row of the fault's current stretch: after the last stretch of at least
-    RESET_RUNNING_H running hours of decided rows none of which led with it."""
+    RESET_RUNNING_H running hours of ``normal`` rows (no engine fault at all: it was repaired)
+    between two of its rows. Rows where another fault leads do not end it: two faults can be
+    present at once, and the monitor sizes the leading one."""
     with_fault = np.flatnonzero(h.top_fault == fault)
     if not with_fault.size:
         return h.time.size
     start = int(with_fault[0])
     for a, b in zip(with_fault[:-1], with_fault[1:]):
-        if b - a > 1:
-            between = slice(a + 1, b)
-            if h.decided[between].any() and h.running_h[b] - h.running_h[a] >= RESET_RUNNING_H:
-                start = int(b)
+        if b - a < 2 or h.running_h[b] - h.running_h[a] < RESET_RUNNING_H:
+            continue
+        nrm = h.normal[a + 1:b].astype(np.int8)
+        hrs = h.running_h[a + 1:b]
+        edges = np.flatnonzero(np.diff(np.r_[0, nrm, 0]))
+        if any(hrs[hi - 1] - hrs[lo] >= RESET_RUNNING_H
+               for lo, hi in zip(edges[::2], edges[1::2])):
+            start = int(b)
     return start
 
 
@@ -204,6 +229,12 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
         ind_now = float(indicator_value(model, lim.indicator, ispec, now[0])[0])
         out["indicator"] = {"name": iname, "id": lim.indicator, "now": round(ind_now, 4),
                             "limit": lim.value, "unit": iunit}
+    over = out["indicator"] is not None and out["indicator"]["now"] >= out["indicator"]["limit"]
+    if over:                                   # past its limit: due now, whatever the trend
+        out["over_limit"] = True
+        out["limit_in_running_hours"] = {"estimate": 0.0, "low": 0.0, "high": 0.0,
+                                         "level": level}
+        out["due_time"] = float(h.time[-1])
     if ub.size < MIN_BINS:
         return out
     slope, icpt, s_lo, s_hi = _fit(xb, yb, level)
@@ -219,7 +250,7 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     if not (s_lo > 0.0):
         return out
     out["trend"] = "rising"
-    if lim is None or ispec is None:
+    if lim is None or ispec is None or over:
         return out
     s_lim = severity_at_limit(model, lim.indicator, ispec, lim.value)
     if not math.isfinite(s_lim):
@@ -227,9 +258,11 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     x_now = float(h.running_h[-1])
     left = (s_lim - (icpt + slope * x_now)) / slope
     lo, hi = _interval(xb, yb, s_lim, x_now, level)
+    high = max(hi, left, 0.0)
     out["limit_in_running_hours"] = {"estimate": round(max(left, 0.0), 1),
                                      "low": round(max(min(lo, left), 0.0), 1),
-                                     "high": round(max(hi, left, 0.0), 1), "level": level}
+                                     "high": round(high, 1) if math.isfinite(high) else None,
+                                     "level": level}
     out["severity_at_limit"] = round(s_lim, 4)
     span_h = (h.time[-1] - h.time[0]) / 3600.0
     share = float(h.running_h[-1]) / span_h if span_h > 0 else 1.0
@@ -261,7 +294,8 @@ def _interval(xb: np.ndarray, yb: np.ndarray, s_lim: float, x_now: float, level:
             lefts.append(math.inf)
     if not lefts:
         return 0.0, math.inf
-    q = np.quantile(np.array(lefts), [(1 - level) / 2, (1 + level) / 2])
+    # inverted_cdf: an order statistic, so resamples without a rising line (inf) give inf
+    q = np.quantile(np.array(lefts), [(1 - level) / 2, (1 + level) / 2], method="inverted_cdf")
     return float(q[0]), float(q[1])
 
 
@@ -286,6 +320,9 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
     """The text report of :func:`prognose`."""
     head = f"{source}: " if source else ""
     lines = [f"{head}{p['running_hours']:.1f} running hours"]
+    if p["last_time"] is None:
+        lines.append("no rows: nothing to trend")
+        return "\n".join(lines)
     if not p["faults"]:
         lines.append("nothing is due: no fault led in this history")
         return "\n".join(lines)
@@ -298,6 +335,9 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
         if ind is not None and ind["id"] != "severity":
             lines.append(f"  {ind['name']}: {ind['now']:.3g} {ind['unit']} (limit "
                          f"{ind['limit']:g} {ind['unit']})")
+        if r.get("over_limit"):
+            lines.append("  over its limit now: due")
+            continue
         if r["trend"] == "none":
             why = ("too short a history to trend" if r["bins"] < MIN_BINS
                    else "no significant trend")
@@ -309,13 +349,18 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
         if lim is None:
             lines.append("  no limit in the knowledge base (fdi-expert kb limits)")
             continue
-        lines.append(f"  limit in {lim['estimate']:.0f} running hours ({lim['low']:.0f}-"
-                     f"{lim['high']:.0f}, {100 * lim['level']:g} %)" + _date(r["due_time"]))
+        if r.get("over_limit"):
+            lines.append("  over its limit now: due")
+            continue
+        span = (f"{lim['low']:.0f}-{lim['high']:.0f}" if lim["high"] is not None
+                else f"{lim['low']:.0f} or more")
+        lines.append(f"  limit in {lim['estimate']:.0f} running hours ({span}, "
+                     f"{100 * lim['level']:g} %)" + _date(r["due_time"]))
     return "\n".join(lines)
 
 
 def _date(t: float | None) -> str:
-    if t is None or t < 1e8:               # seconds from a start, not a calendar time
+    if t is None or not (1e8 <= t < 1e11):    # seconds from a start, not a calendar time
         return ""
     from datetime import datetime
     return f", about {datetime.fromtimestamp(t, tz=UTC):%Y-%m-%d}"

@@ -57,13 +57,23 @@ class Severity:
     unit: str
     level: float = LEVEL
 
+    @property
+    def unbounded(self) -> bool:
+        """The interval reaches the top of what is sized (60 %): its ``high`` is "at least"."""
+        return self.high >= float(GRID[-1]) - 1e-9
+
     def to_dict(self) -> dict[str, Any]:
+        """``high`` is None where the interval reaches the top of the grid (60 %)."""
         return {"now": round(self.now, 4), "low": round(self.low, 4),
-                "high": round(self.high, 4), "unit": self.unit, "level": self.level}
+                "high": None if self.unbounded else round(self.high, 4), "unit": self.unit,
+                "level": self.level}
 
     def text(self) -> str:
         """'8.1 % (6.0-10.3 %, 90 %) of the filter's flow diameter lost'."""
         unit = self.unit.removeprefix("fraction of ")
+        if self.unbounded:
+            return (f"{100 * self.low:.1f} % or more ({100 * self.level:g} %; sized up to "
+                    f"{100 * float(GRID[-1]):g} %) of {unit}")
         return (f"{100 * self.now:.1f} % ({100 * self.low:.1f}-{100 * self.high:.1f} %, "
                 f"{100 * self.level:g} %) of {unit}")
 

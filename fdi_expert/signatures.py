@@ -132,19 +132,21 @@ def parse_pairs(text: str, catalogue: Catalogue = CATALOGUE) -> tuple[tuple[str,
     """``"F3+F1,F3+F6"`` -> (("F3", "F1"), ("F3", "F6")); ``"all"``: every pair of faults.
     A ValueError names what is wrong."""
     faults = [k.id for k in catalogue.diagnosable]
-    if text.strip() == "all":
+    if text.strip().lower() == "all":
         return tuple((a, b) for i, a in enumerate(faults) for b in faults[i + 1:])
-    out = []
+    out: list[tuple[str, str]] = []
     for part in text.split(","):
         ab = [p.strip() for p in part.split("+")]
         if len(ab) != 2 or not all(ab):
-            raise ValueError(f"{part.strip()!r}: expected two faults joined by '+', e.g. F3+F1")
+            raise ValueError(f"{part.strip()!r}: expected two faults joined by '+', e.g. "
+                             "F3+F1, or 'all'")
         for f in ab:
             if f not in faults:
                 raise ValueError(f"{f!r}: expected one of {', '.join(faults)}")
         if ab[0] == ab[1]:
             raise ValueError(f"{part.strip()!r}: expected two different faults")
-        out.append((ab[0], ab[1]))
+        if (ab[0], ab[1]) not in out and (ab[1], ab[0]) not in out:
+            out.append((ab[0], ab[1]))
     return tuple(out)
 
 

@@ -97,6 +97,7 @@ def test_a_repair_resets_the_trend(model, dx):
     f3 = next(r for r in p["faults"] if r["fault"] == "F3")
     assert f3["since_running_hours"] > 60.0
     assert f3["rate_per_running_hour"] == pytest.approx(rate, rel=0.15)
+    assert f3["over_limit"]          # the new element is at 27 % by the end: past 0.8 bar
 
 
 def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli):
@@ -119,3 +120,79 @@ def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli):
     assert code == 2 and "no such file" in err
     code, out, err = run_cli("prognose", str(f), "--level", "1.5")
     assert code == 2
+
+
+# --- results as users have them: calendar times, Parquet, two faults, past the limit --------
+
+def _frame(hours=60.0, dt=60.0, rate=0.002, s0=0.05, top="F3", t0=0.0):
+    import pandas as pd
+    t = t0 + np.arange(0.0, hours * 3600.0, dt)
+    s = s0 + rate * (t - t0) / 3600.0
+    rng = np.random.default_rng(1)
+    s = s + rng.normal(0, 0.005, t.size)
+    return pd.DataFrame({"time": t, "status": "fault", "top_fault": top, "severity": s,
+                         "severity_low": s - 0.02, "severity_high": s + 0.02, "note": ""})
+
+
+def test_iso_and_timestamp_times_give_the_same_running_hours(model, tmp_path):
+    import pandas as pd
+
+    from fdi_expert.diagnosis import load_diagnoser
+    kb = load_diagnoser().kb
+    df = _frame(t0=1.8e9)
+    p0 = prognose(history_from_frame(df), model=model, kb=kb)
+    iso = df.assign(time=pd.to_datetime(df["time"], unit="s", utc=True)
+                    .dt.strftime("%Y-%m-%dT%H:%M:%SZ"))
+    iso.to_csv(tmp_path / "iso.csv", index=False)
+    from fdi_expert.prognosis import read_history
+    p1 = prognose(read_history(tmp_path / "iso.csv"), model=model, kb=kb)
+    ts = df.assign(time=pd.to_datetime(df["time"], unit="s"))          # no zone: UTC
+    p2 = prognose(history_from_frame(ts), model=model, kb=kb)
+    assert p0["running_hours"] == pytest.approx(60.0, abs=0.05)
+    assert p1["running_hours"] == p0["running_hours"] == p2["running_hours"]
+    assert p1["faults"][0]["limit_in_running_hours"] == p0["faults"][0]["limit_in_running_hours"]
+
+
+def test_mixed_or_empty_times_are_one_line_errors(run_cli, tmp_path):
+    df = _frame(hours=3)
+    df["time"] = df["time"].astype(object)
+    df.loc[5, "time"] = "2026-12-01T00:00:00Z"
+    df.to_csv(tmp_path / "mixed.csv", index=False)
+    code, out, err = run_cli("prognose", str(tmp_path / "mixed.csv"))
+    assert code == 2 and "column time" in err and "Traceback" not in err
+    df = _frame(hours=3)
+    df.loc[4, "severity"] = np.inf
+    df.to_csv(tmp_path / "inf.csv", index=False)
+    code, out, err = run_cli("prognose", str(tmp_path / "inf.csv"))
+    assert code == 2 and "column severity, row 6" in err and "np." not in err
+
+
+def test_another_fault_leading_does_not_reset_the_trend(model):
+    import pandas as pd
+
+    from fdi_expert.diagnosis import load_diagnoser
+    kb = load_diagnoser().kb
+    df = _frame(hours=60.0)
+    later = df["time"] > 40 * 3600.0
+    df.loc[later & (df["time"] < 50 * 3600.0), "top_fault"] = "F1"
+    p = prognose(history_from_frame(df), model=model, kb=kb)
+    f3 = next(r for r in p["faults"] if r["fault"] == "F3")
+    assert f3["since_running_hours"] == 0.0 and f3["trend"] == "rising"
+    rep = df.copy()
+    gap = later & (rep["time"] < 50 * 3600.0)
+    rep.loc[gap, "status"] = "normal"
+    rep.loc[gap, "top_fault"] = ""
+    p = prognose(history_from_frame(pd.DataFrame(rep)), model=model, kb=kb)
+    f3 = next(r for r in p["faults"] if r["fault"] == "F3")
+    assert f3["since_running_hours"] >= 50.0 - 0.1          # 10 h normal: a repair
+
+
+def test_a_fault_past_its_limit_is_due_now(model, run_cli, tmp_path):
+    df = _frame(hours=10.0, s0=0.35, rate=0.0)
+    df.to_csv(tmp_path / "past.csv", index=False)
+    code, out, err = run_cli("prognose", str(tmp_path / "past.csv"))
+    assert code == 0, err
+    assert "over its limit now" in out
+    code, out, err = run_cli("prognose", str(tmp_path / "past.csv"), "--format", "json")
+    f3 = json.loads(out)["faults"][0]
+    assert f3["over_limit"] and f3["limit_in_running_hours"]["estimate"] == 0.0

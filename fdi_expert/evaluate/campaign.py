@@ -245,14 +245,15 @@ def _pairs(node: Node) -> PairsPlan:
     node.mapping(fields_of(PairsPlan))
     d = PairsPlan
     lo, hi = node.numbers("severity", n=2, default=default_of(d, "severity"), lo=0.0, hi=0.9)
-    if lo > hi:
-        raise node.fail("expected [low, high] with low <= high", "severity")
+    if not 0.0 < lo <= hi:
+        raise node.fail("expected [low, high] with 0 < low <= high (a fault of size 0 is not "
+                        "present)", "severity")
     faults = default_of(d, "faults")
     if node.has("faults"):
         child = node.child("faults")
+        items = child.list(min_items=1)
         try:
-            faults = tuple(p for it in child.list(min_items=1)
-                           for p in parse_pairs(it.text()))
+            faults = tuple(dict.fromkeys(p for it in items for p in parse_pairs(it.text())))
         except ValueError as e:
             raise child.fail(str(e)) from None
     return PairsPlan(per_pair=node.integer("per_pair", lo=1, hi=1_000_000,

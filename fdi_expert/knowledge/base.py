@@ -148,7 +148,9 @@ def read_limit(f: Node, fid: str) -> Limit | None:
     if allowed is not None and fid not in allowed:
         raise node.fail(f"the indicator {ind} applies to {', '.join(allowed)}, not {fid}",
                         "indicator")
-    return Limit(ind, node.number("value", lo=1e-9, hi=1e6), read_provenance(node))
+    # a severity is sized up to 60 % (fdi_expert.severity.GRID): a limit above is never reached
+    hi = 0.6 if ind == "severity" else 1e6
+    return Limit(ind, node.number("value", lo=1e-9, hi=hi), read_provenance(node))
 
 
 def read_provenance(node: Node, *, required: bool = True) -> dict[str, Any]:

@@ -133,8 +133,8 @@ class MonitorResult:
     # read it beside ``evidence`` (its memberships mixed in at SHARED_MIX), NaN elsewhere;
     # None: not known (results read back from a file without those columns)
     evidence_whole: np.ndarray | None = None
-    # (n, 3) the leading fault's severity, its 90 % interval's low and high, on the first fault
-    # row of each minute (NaN elsewhere; None: not known, results read back without them)
+    # (n, 3) the leading fault's severity, its 90 % interval's low and high, on the first row of
+    # each minute where it is a fault row (NaN elsewhere; None: results read without them)
     severity: np.ndarray | None = None
 
     def __len__(self) -> int:
@@ -143,7 +143,7 @@ class MonitorResult:
     def columns(self) -> dict[str, np.ndarray]:
         """The results table: the contract's columns first (time, status, p_no_fault, p_<fault>,
         top_fault), then group, severity, severity_low and severity_high (the leading fault's
-        size and its 90 % interval, on the first fault row of each minute), the sensor and
+        size and its 90 % interval, on the first row of each minute if a fault row), the sensor and
         condition hypotheses, note, transient, the evidence z_<channel>, and zw_<channel> for
         each temperature: its evidence with the temperatures' shared part kept, where the
         monitor read it too (NaN elsewhere), so that a row's evidence can be diagnosed again as
