@@ -323,3 +323,47 @@ def test_results_keep_the_type_of_the_input_time(model, tmp_path, kind, expect):
     assert got.column("time").to_pylist() == pq.read_table(day / "a.parquet").column(
         "time").to_pylist()
 
+
+
+def test_fleet_prognose_lists_what_is_due_most_urgent_first(monitored, run_cli, tmp_path):
+    """`fleet prognose` on the fleet's results: each engine through `prognose`'s code. The
+    seeded faults of two 30-min days are too short to trend, so nothing is due; an engine whose
+    filter clogs steadily for 60 running hours (its results written as `fleet monitor` writes
+    them) is listed, and one past its limit first."""
+    import shutil
+
+    from fdi_expert.fleet.prognosis import fleet_prognose
+    out, _s = monitored
+    r = fleet_prognose(out)
+    assert [p["engine_id"] for p in r["engines"]] == ["ME-001", "ME-002", "ME-003"]
+    by = {p["engine_id"]: p for p in r["engines"]}
+    assert by["ME-001"]["faults"] == []
+    assert [f["trend"] for f in by["ME-002"]["faults"]] == ["none"]
+    # ME-003's injector is seeded at 10 %, F1's limit: sized at about that, and if listed as
+    # due, then as past its limit (no trend in an hour of data)
+    (f1,) = by["ME-003"]["faults"]
+    assert f1["fault"] == "F1" and abs(f1["severity"]["now"] - 0.10) < 0.03
+    assert all(d["engine_id"] == "ME-003" and d["over_limit"] for d in r["due"])
+
+    res = tmp_path / "results"
+    shutil.copytree(out, res)
+    t = pd.Timestamp("2026-12-01", tz="UTC") + pd.to_timedelta(np.arange(0, 60 * 3600, 60), "s")
+    for eid, s0, rate in (("ME-010", 0.05, 0.002), ("ME-011", 0.35, 0.0)):
+        s = s0 + rate * np.arange(t.size) / 60.0 + np.random.default_rng(2).normal(0, 0.004,
+                                                                                    t.size)
+        df = pd.DataFrame({"time": t, "status": "fault", "top_fault": "F3", "note": "",
+                           "severity": s, "severity_low": s - 0.02, "severity_high": s + 0.02})
+        d = res / f"engine_id={eid}" / "day=2026-12-01"
+        d.mkdir(parents=True)
+        df.to_parquet(d / "part-0.parquet", index=False)
+    code, text, err = run_cli("fleet", "prognose", str(res), "--within", "1000")
+    assert code == 0, err
+    code, js, err = run_cli("fleet", "prognose", str(res), "--within", "1000", "--format", "json")
+    due = json.loads(js)["due"]
+    due = [d for d in due if d["engine_id"] != "ME-003"]
+    assert [(d["engine_id"], d["over_limit"]) for d in due] == [("ME-011", True),
+                                                                 ("ME-010", False)]
+    assert 0 < due[1]["limit_in_running_hours"]["estimate"] < 1000
+    assert "over its limit now" in text and "ME-010" in text
+    code, _o, err = run_cli("fleet", "prognose", str(tmp_path / "nowhere"))
+    assert code == 2 and "no such directory" in err

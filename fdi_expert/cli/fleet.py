@@ -17,12 +17,18 @@ def _fleet_progress(p: dict[str, Any]) -> None:
 
 
 def cmd_fleet(a: Any) -> int:
-    """``fdi-expert fleet monitor|backtest``; 2 when an engine failed."""
+    """``fdi-expert fleet monitor|backtest|prognose``; 2 when an engine failed."""
     require("fleet", what=f"{PROG} fleet {a.fleet_command}")
     from ..core.jsonout import dumps
     from ..fleet import fleet_backtest, fleet_monitor
     from ..fleet.report import format_backtest, format_fleet
 
+    if a.fleet_command == "prognose":
+        from ..fleet.prognosis import fleet_prognose, format_fleet_prognosis
+        r = fleet_prognose(a.results, registry=resolve(a.registry), within_h=a.within,
+                           level=a.level)
+        print_out(dumps(r, indent=2) if a.format == "json" else format_fleet_prognosis(r))
+        return 0
     if a.fleet_command == "monitor":
         r = fleet_monitor(a.history, out=a.out, registry=resolve(a.registry),
                           scheduler=a.scheduler, workers=a.workers, progress=_fleet_progress)

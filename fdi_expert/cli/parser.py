@@ -289,6 +289,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the base to compare with (default: each engine's, from the registry)")
     _fleet_args(q)
 
+    q = _sub(fsp, "prognose", "what is due on each engine of a fleet's results, most urgent "
+             "first (the same code as 'fdi-expert prognose', each engine with its registry "
+             "model and knowledge base)", "fdi-expert fleet prognose results/ --within 500")
+    q.add_argument("results", metavar="RESULTS/", help="the --out of 'fdi-expert fleet monitor'")
+    q.add_argument("--registry", metavar="ENGINES.yaml",
+                   help="engine_id -> model and knowledge base (default: the one the run's "
+                        "summary names, else the shipped ones)")
+    q.add_argument("--within", type=_positive, default=500.0, metavar="H",
+                   help="list the faults due within H running hours (default 500)")
+    q.add_argument("--level", type=_probability, default=0.9, metavar="P",
+                   help="the level of the prediction interval (default 0.9)")
+    _fmt(q)
+
     kb = _sub(sp, "kb", "build and check knowledge bases",
               "fdi-expert kb check knowledge/injection.yaml")
     ksp = kb.add_subparsers(dest="kb_command", metavar="KB_COMMAND", parser_class=_Parser)
