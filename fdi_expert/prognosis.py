@@ -193,6 +193,21 @@ def _fit(x: np.ndarray, y: np.ndarray, level: float) -> tuple[float, float, floa
     return float(r[0]), float(r[1]), float(r[2]), float(r[3])
 
 
+def trend_bins(h: History, fault: str) -> tuple[np.ndarray, np.ndarray]:
+    """(running hours, severity) of the bins the fault's current trend is fitted to (its
+    points since the last repair, BIN_RUNNING_H bins, medians); empty when it has none."""
+    start = _segment_start(h, fault)
+    rows = np.arange(start, h.time.size)
+    pts = rows[(h.top_fault[rows] == fault) & np.isfinite(h.severity[rows, 0])]
+    if not pts.size:
+        return np.zeros(0), np.zeros(0)
+    x_all, s_all = h.running_h[pts], h.severity[pts, 0]
+    bins = np.floor((x_all - x_all[0]) / BIN_RUNNING_H).astype(int)
+    ub = np.unique(bins)
+    return (np.array([np.median(x_all[bins == b]) for b in ub]),
+            np.array([np.median(s_all[bins == b]) for b in ub]))
+
+
 def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float = LEVEL
                    ) -> dict[str, Any] | None:
     """The prognosis of one fault of the history (None when it never led)."""
@@ -247,6 +262,7 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     s_lo, s_hi = slope - widen * (slope - s_lo), slope + widen * (s_hi - slope)
     out["rate_per_running_hour"] = slope
     out["rate_interval"] = [s_lo, s_hi]
+    out["line"] = {"intercept": icpt, "slope": slope}      # severity = intercept + slope h
     if not (s_lo > 0.0):
         return out
     out["trend"] = "rising"
@@ -366,5 +382,5 @@ def _date(t: float | None) -> str:
     return f", about {datetime.fromtimestamp(t, tz=UTC):%Y-%m-%d}"
 
 
-__all__ = ["History", "format_prognosis", "history_from_frame", "prognose", "prognose_fault",
+__all__ = ["History", "format_prognosis", "trend_bins", "history_from_frame", "prognose", "prognose_fault",
            "read_history", "running_hours"]

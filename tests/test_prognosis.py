@@ -120,6 +120,16 @@ def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli):
     assert code == 2 and "no such file" in err
     code, out, err = run_cli("prognose", str(f), "--level", "1.5")
     assert code == 2
+    # the HTML report shows the trend with its limit and forecast (well-formed XHTML)
+    import xml.etree.ElementTree as ET
+    page = tmp_path / "report.html"
+    code, _o, err = run_cli("report", str(f), "--html", str(page))
+    assert code == 0, err
+    text = page.read_text(encoding="utf-8")
+    assert "Trends: how soon" in text and "limit in" in text
+    ET.fromstring(text.split("\n", 1)[1])
+    code, _o, err = run_cli("report", str(old), "--html", str(tmp_path / "old.html"))
+    assert code == 0 and "Trends" not in (tmp_path / "old.html").read_text(encoding="utf-8")
 
 
 # --- results as users have them: calendar times, Parquet, two faults, past the limit --------

@@ -398,6 +398,7 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
                    "the episode's strongest row; enter an outcome with "
                    "<code>fdi-expert diagnose SNAPSHOT --observe CHECK=OUTCOME</code> or walk "
                    "through them with <code>fdi-expert troubleshoot SNAPSHOT</code>.</p>")
+    out += _trends(results, dx)
     indet = st == "indeterminate"
     if indet.any():
         notes: dict[str, int] = {}
@@ -409,6 +410,36 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
                    + "</ul>")
     out.append("</body></html>\n")
     return "".join(out)
+
+
+def _trends(results: Results, dx: Any) -> list[str]:
+    """The trend section: each fault that trends (``prognose``), its severity against running
+    hours, the limit and the forecast with its interval; nothing for results without the
+    severity columns, or without a diagnoser (the limits are in its knowledge base)."""
+    if dx is None:
+        return []
+    from ..errors import InputError
+    from ..prognosis import format_prognosis, prognose, read_history, trend_bins
+    from .plot import trend_figure
+    try:
+        h = read_history(results.source)
+    except InputError:
+        return []                       # results written before the severity columns
+    p = prognose(h, model=dx.model, kb=dx.kb)
+    shown = [f for f in p["faults"] if f["trend"] == "rising" or f.get("over_limit")]
+    if not shown:
+        return []
+    out = ["<h2>Trends: how soon</h2>",
+           "<pre>" + html.escape(format_prognosis(p)) + "</pre>"]
+    for f in shown:
+        xb, yb = trend_bins(h, f["fault"])
+        out.append(_svg(trend_figure(xb, yb, f, running_h=p["running_hours"])))
+    out.append('<p class="small">Each fault\'s severity (the monitor sizes the leading fault '
+               "once a minute) against running hours, the trend projected to the severity at "
+               "its limit (the knowledge base's <code>limit</code>, <code>fdi-expert kb "
+               "limits</code>), and the running hours left with their interval; "
+               "<code>fdi-expert prognose</code> gives the same.</p>")
+    return out
 
 
 def write_html(results: Results, path: str | Path, **kwargs: Any) -> None:

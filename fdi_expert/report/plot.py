@@ -107,3 +107,43 @@ def plot(result: Any, path: str | Path, *, threshold_z: float, title: str = "") 
             fig.savefig(tmp, dpi=110)
     finally:
         plt.close(fig)
+
+
+def trend_figure(xb: np.ndarray, yb: np.ndarray, prog: dict[str, Any], *,
+                 running_h: float) -> Any:
+    """A fault's trend (the prognosis of :func:`fdi_expert.prognosis.prognose_fault`): the
+    severity of each running-hour bin, the fitted line projected to the severity at the limit
+    (a horizontal line), and the running hours left with their interval (a bar on it)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 3.2))
+    colour = FAULT_STYLES.get(prog["fault"], ("#333333", "-"))[0]
+    ax.plot(xb, 100 * yb, ".", ms=3, color=colour, label="severity (1 running-hour medians)")
+    line, lim = prog.get("line"), prog.get("limit_in_running_hours")
+    s_lim = prog.get("severity_at_limit")
+    end = running_h
+    if lim is not None and not prog.get("over_limit"):
+        end = running_h + (lim["high"] if lim["high"] is not None else 2 * lim["estimate"])
+    if line is not None:
+        xs = np.array([float(xb[0]) if xb.size else 0.0, end])
+        ax.plot(xs, 100 * (line["intercept"] + line["slope"] * xs), "-", color="#444444",
+                lw=1, label="trend (Theil-Sen), projected")
+    if s_lim is not None:
+        ax.axhline(100 * s_lim, color="#b00000", ls="--", lw=1, label="limit")
+        if lim is not None:
+            lo = running_h + lim["low"]
+            hi = running_h + (lim["high"] if lim["high"] is not None else 2 * lim["estimate"])
+            ax.plot([lo, hi], [100 * s_lim] * 2, "-", color="#b00000", lw=5, alpha=0.4,
+                    label=f"limit reached ({100 * lim['level']:g} % interval)")
+            ax.plot([running_h + lim["estimate"]], [100 * s_lim], "o", color="#b00000")
+    ax.axvline(running_h, color="#888888", lw=0.8)
+    unit = prog["severity"]["unit"].removeprefix("fraction of ")
+    ax.set_xlabel("running hours")
+    ax.set_ylabel(f"% of {unit}" if len(unit) < 30 else "severity, %")
+    ax.set_title(f"{prog['fault']} {prog['name']}: {unit}", fontsize=10)
+    ax.legend(loc="upper left", fontsize=8, frameon=False)
+    ax.grid(alpha=0.3)
+    return fig
+
