@@ -1,0 +1,106 @@
+"""The figures of issue #21's "done when", measured through the real pipeline (not a speed
+benchmark: the time ``prognose`` takes is printed beside each figure).
+
+    python benchmarks/prognosis.py unseen-physics      # about 4 minutes
+    python benchmarks/prognosis.py physics-a
+
+For each of five seeds: an engine of other physics, identified from 600 of its own healthy
+1 Hz rows (with the charge-air channels) and given a knowledge base built on that model; a
+filter clogging steadily (30 % of its flow diameter in 24 days of 18 h running, 10 s rows,
+none while stopped, holds of 1-3 h joined by slow ramps: ``evaluate.runs.service_history``),
+``monitor`` then ``prognose`` on the data up to day 12 and up to day 16, against the truth
+engine's own running hours until its filter differential pressure at the rated point reaches
+0.8 bar; and a healthy 12-day history, with what it predicts due within 2000 running hours.
+"""
+
+import sys
+import tempfile
+import time as T
+from pathlib import Path
+
+import numpy as np
+
+from fdi_expert.diagnosis import Diagnoser
+from fdi_expert.evaluate import diagnosis_model, knowledge_for, load_campaign
+from fdi_expert.evaluate.engines import truth_engine
+from fdi_expert.evaluate.physics import Conditions
+from fdi_expert.evaluate.runs import service_history
+from fdi_expert.faults import FaultSpec
+from fdi_expert.model import load_default_model
+from fdi_expert.monitor import Monitor
+from fdi_expert.prognosis import history_from_frame, prognose
+
+RATE = 0.30 / (24 * 18)          # the filter loses 30 % of its diameter in 24 days of 18 h
+IDENTIFY = """schema_version: 1
+kind: fdi-expert-campaign
+name: identify
+seeds: [3]
+truth: unseen-physics
+identify: true
+kb_from_model: true
+charge_air: [true]
+identification: {shape: holds, rows: 600, hold_s: 60, intake_spread_K: 2}
+snapshots: {healthy: 10}
+"""
+
+
+def truth_left(truth, model, s_now: float) -> float:
+    """Running hours until the truth's filter dp at the rated point reaches 0.8 bar."""
+    n = float(model.file.rated.engine_speed)
+    x = truth.propeller_rack(np.array([n]))
+
+    def dp(s: float) -> float:
+        o = truth.measure(time=np.arange(1.0), speed=np.array([n]), rack=x,
+                          faults=[(FaultSpec("F3"), np.array([s]))],
+                          conditions=Conditions(room_C=30.0, sea_C=20.0),
+                          rng=np.random.default_rng(0), noise=False, lag=False,
+                          independent=True)
+        return float(o["fuel_filter_inlet_pressure"][0] - o["pump_inlet_pressure"][0])
+
+    lo, hi = 0.0, 0.9
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if dp(mid) < 0.8 else (lo, mid)
+    return (lo - s_now) / RATE
+
+
+def main() -> None:
+    tname = sys.argv[1] if len(sys.argv) > 1 else "unseen-physics"
+    ref = load_default_model()
+    path = Path(tempfile.mkdtemp()) / "identify.yaml"
+    path.write_text(IDENTIFY)
+    c = load_campaign(path)
+    for seed in (3, 11, 19, 27, 35):
+        truth = truth_engine(tname, ref, seed=seed)
+        m, _ = diagnosis_model(c, truth, ref, charge_air=True,
+                               rng=np.random.default_rng(seed + 1), shape="holds")
+        dx = Diagnoser(m, knowledge_for(c, m, None, None))
+        for days in (12, 16):
+            t, d, sev = service_history(truth, np.random.default_rng(seed), days=days,
+                                        faults=((FaultSpec("F3"), RATE),))
+            res = Monitor(dx).run(t, d)
+            t0 = T.time()
+            p = prognose(history_from_frame(res.to_frame()), model=m, kb=dx.kb)
+            took = T.time() - t0
+            f = next((r for r in p["faults"] if r["fault"] == "F3"), None)
+            lim = f["limit_in_running_hours"] if f else None
+            tl = truth_left(truth, m, float(sev[-1, 0]))
+            if lim:
+                inside = lim["low"] <= tl <= (lim["high"] if lim["high"] is not None else np.inf)
+                print(f"{tname} seed {seed} day {days}: true {tl:.0f} h, predicted "
+                      f"{lim['estimate']:.0f} ({lim['low']:.0f}-{lim['high']}) error "
+                      f"{100 * (lim['estimate'] - tl) / tl:+.1f} %, interval holds it: {inside}; "
+                      f"prognose {took:.1f} s", flush=True)
+            else:
+                print(f"{tname} seed {seed} day {days}: true {tl:.0f} h, no limit predicted "
+                      f"({f and f['trend']})", flush=True)
+        t, d, _sev = service_history(truth, np.random.default_rng(seed + 100), days=12)
+        p = prognose(history_from_frame(Monitor(dx).run(t, d).to_frame()), model=m, kb=dx.kb)
+        due = [r["fault"] for r in p["faults"] if r["limit_in_running_hours"]
+               and r["limit_in_running_hours"]["estimate"] <= 2000]
+        print(f"{tname} seed {seed} healthy 12 days: faults led "
+              f"{[r['fault'] for r in p['faults']]}, due within 2000 h: {due}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
