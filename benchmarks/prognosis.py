@@ -23,8 +23,7 @@ import numpy as np
 from fdi_expert.diagnosis import Diagnoser
 from fdi_expert.evaluate import diagnosis_model, knowledge_for, load_campaign
 from fdi_expert.evaluate.engines import truth_engine
-from fdi_expert.evaluate.physics import Conditions
-from fdi_expert.evaluate.runs import service_history
+from fdi_expert.evaluate.runs import hours_to_filter_limit, service_history
 from fdi_expert.faults import FaultSpec
 from fdi_expert.model import load_default_model
 from fdi_expert.monitor import Monitor
@@ -42,26 +41,6 @@ charge_air: [true]
 identification: {shape: holds, rows: 600, hold_s: 60, intake_spread_K: 2}
 snapshots: {healthy: 10}
 """
-
-
-def truth_left(truth, model, s_now: float) -> float:
-    """Running hours until the truth's filter dp at the rated point reaches 0.8 bar."""
-    n = float(model.file.rated.engine_speed)
-    x = truth.propeller_rack(np.array([n]))
-
-    def dp(s: float) -> float:
-        o = truth.measure(time=np.arange(1.0), speed=np.array([n]), rack=x,
-                          faults=[(FaultSpec("F3"), np.array([s]))],
-                          conditions=Conditions(room_C=30.0, sea_C=20.0),
-                          rng=np.random.default_rng(0), noise=False, lag=False,
-                          independent=True)
-        return float(o["fuel_filter_inlet_pressure"][0] - o["pump_inlet_pressure"][0])
-
-    lo, hi = 0.0, 0.9
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if dp(mid) < 0.8 else (lo, mid)
-    return (lo - s_now) / RATE
 
 
 def main() -> None:
@@ -84,7 +63,7 @@ def main() -> None:
             took = T.time() - t0
             f = next((r for r in p["faults"] if r["fault"] == "F3"), None)
             lim = f["limit_in_running_hours"] if f else None
-            tl = truth_left(truth, m, float(sev[-1, 0]))
+            tl = hours_to_filter_limit(truth, m, rate=RATE, severity_now=float(sev[-1, 0]))
             if lim:
                 inside = lim["low"] <= tl <= (lim["high"] if lim["high"] is not None else np.inf)
                 print(f"{tname} seed {seed} day {days}: true {tl:.0f} h, predicted "

@@ -24,9 +24,9 @@ and the knowledge base's limits (``faults[].limit``, ``fdi-expert kb limits``).
   :data:`MIN_BINS` bins; otherwise ``trend: none`` and no limit is predicted.
 * **The limit**: the knowledge base's indicator limit turned into a severity by the model
   (:func:`fdi_expert.indicators.severity_at_limit`); the running hours left are (severity at
-  the limit - severity now on the line) / rate, their interval from the rate's interval and the
-  scatter of the bins about the line. The date is the last row's time plus those hours at the
-  history's own share of running time.
+  the limit - severity now on the line) / rate, their interval a moving-block bootstrap of the
+  bins (:func:`_interval`). The date is the last row's time plus those hours at the history's
+  own share of running time.
 
 Theil-Sen rather than a Kalman filter or ProgPy's degradation models: the monitor already did
 the state estimation (one severity a minute), the growth of a clogging element over a few
@@ -313,11 +313,6 @@ def _interval(xb: np.ndarray, yb: np.ndarray, s_lim: float, x_now: float, level:
     # inverted_cdf: an order statistic, so resamples without a rising line (inf) give inf
     q = np.quantile(np.array(lefts), [(1 - level) / 2, (1 + level) / 2], method="inverted_cdf")
     return float(q[0]), float(q[1])
-
-
-def _z(level: float) -> float:
-    from statistics import NormalDist
-    return NormalDist().inv_cdf(0.5 + level / 2.0)
 
 
 def prognose(h: History, *, model: Any, kb: Any, level: float = LEVEL) -> dict[str, Any]:

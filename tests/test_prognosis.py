@@ -9,8 +9,7 @@ import pytest
 
 from fdi_expert.diagnosis import load_diagnoser
 from fdi_expert.evaluate.engines import truth_engine
-from fdi_expert.evaluate.physics import Conditions
-from fdi_expert.evaluate.runs import service_history
+from fdi_expert.evaluate.runs import hours_to_filter_limit, service_history
 from fdi_expert.faults import FaultSpec
 from fdi_expert.monitor import Monitor
 from fdi_expert.prognosis import history_from_frame, prognose, running_hours
@@ -29,22 +28,7 @@ def test_running_hours_skip_stops_and_gaps():
 def _truth_left(truth, model, s_now):
     """Running hours until the truth engine's filter differential pressure at the rated point
     reaches 0.8 bar, growing at RATE."""
-    n = float(model.file.rated.engine_speed)
-    x = truth.propeller_rack(np.array([n]))
-
-    def dp(s):
-        o = truth.measure(time=np.arange(1.0), speed=np.array([n]), rack=x,
-                          faults=[(FaultSpec("F3"), np.array([s]))],
-                          conditions=Conditions(room_C=30.0, sea_C=20.0),
-                          rng=np.random.default_rng(0), noise=False, lag=False,
-                          independent=True)
-        return float(o["fuel_filter_inlet_pressure"][0] - o["pump_inlet_pressure"][0])
-
-    lo, hi = 0.0, 0.9
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if dp(mid) < 0.8 else (lo, mid)
-    return (lo - s_now) / RATE
+    return hours_to_filter_limit(truth, model, rate=RATE, severity_now=s_now)
 
 
 @pytest.fixture(scope="module")

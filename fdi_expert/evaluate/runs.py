@@ -280,6 +280,30 @@ def service_history(truth: Truth, rng: np.random.Generator, *, days: int,
     return time, out, sev
 
 
+def hours_to_filter_limit(truth: Truth, model: Any, *, rate: float, severity_now: float,
+                          limit_bar: float = 0.8) -> float:
+    """The true running hours until ``truth``'s filter differential pressure at the rated
+    point (``model``'s rated speed on the truth's propeller law) reaches ``limit_bar``, the
+    clog growing by ``rate`` per running hour from ``severity_now`` (bisection on the truth's
+    noiseless readings)."""
+    n = float(model.file.rated.engine_speed)
+    x = truth.propeller_rack(np.array([n]))
+
+    def dp(s: float) -> float:
+        o = truth.measure(time=np.arange(1.0), speed=np.array([n]), rack=x,
+                          faults=[(FaultSpec("F3"), np.array([s]))],
+                          conditions=Conditions(room_C=BASE_ROOM_C, sea_C=BASE_SEA_C),
+                          rng=np.random.default_rng(0), noise=False, lag=False,
+                          independent=True)
+        return float(o["fuel_filter_inlet_pressure"][0] - o["pump_inlet_pressure"][0])
+
+    lo, hi = 0.0, 0.9
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if dp(mid) < limit_bar else (lo, mid)
+    return (lo - severity_now) / rate
+
+
 MANOEUVRE_RPM = 250.0
 MANOEUVRE_PERIOD_S = 900.0
 
