@@ -226,6 +226,23 @@ def monitor(rows: int) -> None:
            "<= 300 MB, linear", r10 <= 300 and w10 / w1 <= 12)
 
 
+def jitter(rows: int) -> None:
+    """``Monitor.run`` on rows at 10 Hz with +-5 % timestamp jitter beside the same rows on a
+    regular 10 Hz clock (issue #22: jitter must cost no more than 1.5x), each on a fresh
+    monitor (its calibrations computed in the run, as a new process does)."""
+    from fdi_expert.monitor import Monitor
+
+    model, dx = load_default_model(), load_diagnoser()
+    day = _day(model, rows)
+    chans = {c: v for c, v in day.items() if c != "time"}
+    regular = np.arange(rows) * 0.1
+    jittered = regular + np.random.default_rng(7).uniform(-0.005, 0.005, rows)
+    t_reg = best_of(lambda: Monitor(dx).run(regular, chans), k=3)
+    t_jit = best_of(lambda: Monitor(dx).run(jittered, chans), k=3)
+    report(f"monitor {rows:,} rows at 10 Hz, +-5 % jitter", f"{t_jit:.2f} s",
+           f"regular clock {t_reg:.2f} s ({t_jit / t_reg:.2f}x)", "<= 1.5x", t_jit / t_reg <= 1.5)
+
+
 def streaming(rows: int, engines: int) -> None:
     """Monitor.update fed one sample at a time: latency per sample, and a fleet at 1 Hz."""
     from fdi_expert.monitor import Monitor
@@ -286,6 +303,7 @@ def main() -> int:
     fuzzy(100_000 if q else 500_000, 10 if q else 30)
     cold_start()
     monitor(8_640 if q else 86_400)
+    jitter(2_000 if q else 20_000)
     streaming(600 if q else 3_600, 50)
     identification(2_000 if q else 10_000)
     if a.json:

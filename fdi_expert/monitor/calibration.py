@@ -86,19 +86,30 @@ class MemoryCalibration:
 def _weights_variance(rho: np.ndarray, lam: float, k_max: int) -> np.ndarray:
     """V_k for k = 0..k_max (V_0 = 1 unused): the variance of the debiased EWMA of weight
     ``lam`` after k samples of a unit-variance process with autocorrelation ``rho`` (rho[l] at
-    a lag of l samples, rho[0] = 1, zero beyond its end)."""
+    a lag of l samples, rho[0] = 1, zero beyond its end).
+
+    The sum of the weights' products is built as step k adds its newest weight w_i (i = k - 1):
+    w_i^2 + 2 w_i c_i, with c_i = sum_l rho_l w_(i-l) over the lags l = 1..L the newest weight
+    is correlated with the older ones: a convolution of the weights with rho (by FFT when long,
+    so that a 10 Hz clock's 20,000 updates and 600 lags cost milliseconds), then a running sum.
+    """
     beta = 1.0 - lam
-    L = rho.size - 1
+    L = min(rho.size - 1, k_max)
     w = beta ** np.arange(k_max + 1)
+    r = np.zeros(L + 1)
+    r[1:] = rho[1:L + 1]
+    if L < 64:
+        c = np.convolve(w, r)[:k_max]
+    else:                                   # numpy's real FFT: the same sums, O(n log n)
+        n = k_max + 1 + L
+        nfft = 1 << (n - 1).bit_length()
+        c = np.fft.irfft(np.fft.rfft(w, nfft) * np.fft.rfft(r, nfft), nfft)[:k_max]
+    wi = w[:k_max]
+    num = np.cumsum(wi * wi + 2.0 * wi * c)
+    k = np.arange(1, k_max + 1)
+    s = (1.0 - beta ** k) / lam if lam < 1.0 else np.ones(k_max)
     V = np.ones(k_max + 1)
-    num = 0.0
-    for k in range(1, k_max + 1):
-        i = k - 1                          # the newest weight's age index added at step k
-        lo = max(0, i - L)
-        cross = float(np.dot(w[lo:i], rho[i - np.arange(lo, i)])) if i > 0 else 0.0
-        num += w[i] * w[i] + 2.0 * w[i] * cross
-        s = (1.0 - beta ** k) / lam if lam < 1.0 else 1.0
-        V[k] = num / (s * s)
+    V[1:] = num / (s * s)
     return np.maximum(V, 1e-12)
 
 

@@ -84,12 +84,22 @@ def noise(ctx: Context, st: NoiseState, R: np.ndarray, upd: np.ndarray, time: np
     ok = chained[:, None] & np.isfinite(d)
     lim = CLIP * np.sqrt(6.0) * np.maximum(ctx.prior_noise, ctx.hf_noise)
     d = np.minimum(np.where(ok, d, 0.0), lim[None, :])
-    lam = 1.0 - math.exp(-float(period[0] if period.size else 1.0) / S.noise_memory_s)
-    y, k = ewma_frozen(np.array(st.y, dtype=float) if len(st.y) == C else np.zeros(C),
-                        np.array(st.k, dtype=np.int64) if len(st.k) == C
-                        else np.zeros(C, np.int64), d, ok, lam)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean_abs = y / (1.0 - (1.0 - lam) ** k)
+    # the memory's weight from each row's own period: a run's first rows have the period of
+    # the steps seen so far (1 s before any), so one weight for a chunk would differ with
+    # where the chunks start (stretches of one period: a few in a run's first rows, else one)
+    y = np.empty((n, C))
+    k = np.empty((n, C), dtype=np.int64)
+    mean_abs = np.empty((n, C))
+    y0 = np.array(st.y, dtype=float) if len(st.y) == C else np.zeros(C)
+    k0 = np.array(st.k, dtype=np.int64) if len(st.k) == C else np.zeros(C, np.int64)
+    edges = np.r_[np.flatnonzero(np.r_[True, period[1:] != period[:-1]]), n] if n \
+        else np.zeros(1, dtype=np.int64)
+    for a, b in zip(edges[:-1], edges[1:]):
+        lam = 1.0 - math.exp(-float(period[a]) / S.noise_memory_s)
+        y[a:b], k[a:b] = ewma_frozen(y0, k0, d[a:b], ok[a:b], lam)
+        y0, k0 = y[b - 1], k[b - 1]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean_abs[a:b] = y[a:b] / (1.0 - (1.0 - lam) ** k[a:b])
     live = np.where(k >= S.noise_min_samples, mean_abs * SQRT_PI_12, np.nan)
     scale = np.ones((n, C))
     for p in (period[:1] if n and (period == period[0]).all() else np.unique(period)):

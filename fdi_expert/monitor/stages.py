@@ -27,6 +27,7 @@ from .context import Context
 from .state import ClockState, LagState, TransientState, UnitsState
 
 PERIOD_SAMPLES = 31          # the sampling period is the median of the first steps
+PERIOD_TOLERANCE = 0.02      # a median within 2 % of the period in use keeps it (jitter)
 
 Segments = list[tuple[int, int, bool, float]]
 """Runs of usable rows of one sampling period: (start, end, starts with a restart, period)."""
@@ -97,8 +98,9 @@ def sensors(ctx: Context, series: dict[str, SeriesMemory], time: np.ndarray,
 def clock(ctx: Context, st: ClockState, time: np.ndarray, usable: np.ndarray
           ) -> tuple[ClockState, Clock]:
     """The sampling period (the setting, or the median of the first PERIOD_SAMPLES steps seen,
-    fixed once that many have been seen) and the restarts: a step of more than ``gap_factor``
-    periods, or the first usable row after unusable ones."""
+    fixed once that many have been seen, and kept while the median stays within
+    PERIOD_TOLERANCE of it: :func:`period_of`) and the restarts: a step of more than
+    ``gap_factor`` periods, or the first usable row after unusable ones."""
     S = ctx.settings
     n = time.size
     t_prev = prepend(st.last_time if st.last_time is not None else np.nan, time[:-1])
@@ -112,10 +114,10 @@ def clock(ctx: Context, st: ClockState, time: np.ndarray, usable: np.ndarray
         while i < n and len(dts) < PERIOD_SAMPLES:
             if np.isfinite(dt[i]) and dt[i] > 0:
                 dts.append(float(dt[i]))
-            period[i] = float(statistics.median(dts)) if dts else 1.0
+            period[i] = period_of(dts)
             i += 1
         if i < n:
-            period[i:] = float(statistics.median(dts)) if dts else 1.0
+            period[i:] = period_of(dts)
     usable_prev = prepend(st.usable_prev, usable[:-1])
     gap = nan0(dt) > S.gap_factor * period
     restart = usable & (~usable_prev | gap)
@@ -132,6 +134,22 @@ def clock(ctx: Context, st: ClockState, time: np.ndarray, usable: np.ndarray
                                   else None))
     return new, Clock(period, restart, restart_time, since_usable,
                       _segments(usable, restart, period))
+
+
+def period_of(dts: list[float] | tuple[float, ...]) -> float:
+    """The sampling period after the steps ``dts`` (at most PERIOD_SAMPLES): the median of the
+    first step, then of the first two, ..., each taken only when it moves more than
+    PERIOD_TOLERANCE from the period in use. A regular clock gives its step from the first row
+    (the median of equal steps); a jittered one (+-5 % at 10 Hz) a period or two in its first
+    rows instead of one for every new median, each of which is a calibration of the memories
+    to compute. Replayed from the steps alone, so a run cut into chunks, or resumed from its
+    state, gives the same periods. 1 s before any step."""
+    cur = None
+    for j in range(1, len(dts) + 1):
+        m = float(statistics.median(dts[:j]))
+        if cur is None or abs(m - cur) > PERIOD_TOLERANCE * cur:
+            cur = m
+    return 1.0 if cur is None else cur
 
 
 def _segments(usable: np.ndarray, restart: np.ndarray, period: np.ndarray) -> Segments:
