@@ -13,6 +13,12 @@ and the knowledge base's limits (``faults[].limit``, ``fdi-expert kb limits``).
   :data:`RESET_RUNNING_H` running hours of ``normal`` rows (the filter changed, the injector
   overhauled). Another fault leading for a while does not reset it (two faults at once), but
   the monitor sizes only the leading fault, so the first one is not sized meanwhile.
+* **Faults the sensors cannot tell apart share one trend**: the members of an ambiguity group
+  (the results' ``group`` column) whose faults vary the same parameters (F4 lift pump, F5
+  injection pump and F6 leak all lose fuel delivery, eq. 22) are sized by the same number,
+  whichever of them leads; each is trended on the rows of any of them and projected to its own
+  limit (``shares_trend_with``), so a lift pump losing delivery is not hidden behind the leak
+  the monitor happens to name first.
 * **The trend**: the severities are gathered in bins of :data:`BIN_RUNNING_H` running hours
   (their medians: the severity of one minute carries the noise of one row and the model's
   error at its operating point, which the bins average over the operating points of an hour);
@@ -25,8 +31,9 @@ and the knowledge base's limits (``faults[].limit``, ``fdi-expert kb limits``).
 * **The limit**: the knowledge base's indicator limit turned into a severity by the model
   (:func:`fdi_expert.indicators.severity_at_limit`); the running hours left are (severity at
   the limit - severity now on the line) / rate, their interval a moving-block bootstrap of the
-  bins (:func:`_interval`). The date is the last row's time plus those hours at the history's
-  own share of running time.
+  bins (:func:`_interval`) combined with the severity's own interval (the model's measured
+  uncertainty, a scale every bin shares: :func:`_with_scale`). The date is the last row's time
+  plus those hours at the history's own share of running time.
 
 Theil-Sen rather than a Kalman filter or ProgPy's degradation models: the monitor already did
 the state estimation (one severity a minute), the growth of a clogging element over a few
@@ -69,6 +76,7 @@ class History:
     top_fault: np.ndarray        # object: the leading fault on fault rows, else ""
     severity: np.ndarray         # (n, 3) now, low, high (NaN where not sized)
     engine_id: str | None = None
+    group: np.ndarray | None = None  # object: the leading fault's ambiguity group ("F4 F5 F6")
 
 
 def running_hours(time: np.ndarray, running: np.ndarray) -> np.ndarray:
@@ -103,9 +111,9 @@ def history_from_frame(df: Any, *, source: str = "<results>") -> History:
     eng = None
     if "engine_id" in df.columns and df["engine_id"].notna().any():
         eng = str(df["engine_id"].dropna().iloc[-1])
+    group = _text(df["group"])[order] if "group" in df.columns else None
     return History(t, running_hours(t, running), status == "normal",
-                   _text(df["top_fault"])[order], sev,
-                   eng)
+                   _text(df["top_fault"])[order], sev, eng, group)
 
 
 def _text(col: Any) -> np.ndarray:
@@ -150,19 +158,45 @@ def _seconds(col: Any, source: str) -> np.ndarray:
 
 
 def read_history(path: str | Path) -> History:
-    """The results file of ``monitor --out`` (CSV, or Parquet with the ``fleet`` extra)."""
+    """The results file of ``monitor --out`` (CSV, or Parquet with the ``fleet`` extra; ``-``:
+    CSV on standard input, ``monitor ... --out - | prognose -``)."""
+    import sys
+
     import pandas as pd
     p = Path(path)
+    if str(path) == "-":
+        path = "<stdin>"
     try:
-        if p.suffix.lower() == ".parquet":
+        if str(path) == "<stdin>":
+            df = pd.read_csv(sys.stdin, low_memory=False)
+        elif p.suffix.lower() == ".parquet":
             df = pd.read_parquet(p)
         else:
             df = pd.read_csv(p, low_memory=False)
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
+    except pd.errors.EmptyDataError:
+        raise InputError(f"{path}: empty; expected the results of 'fdi-expert monitor'") from None
     except (ValueError, pd.errors.ParserError, UnicodeDecodeError, OSError) as e:
         raise InputError(f"{path}: not a results table ({str(e).splitlines()[0]})") from None
     return history_from_frame(df, source=str(path))
+
+
+def peers(h: History, fault: str) -> tuple[str, ...]:
+    """The faults whose rows size ``fault``: itself and the members of any ambiguity group the
+    results put it in whose faults vary the same parameters (the same severity)."""
+    if h.group is None or fault not in CATALOGUE:
+        return (fault,)
+    kind = CATALOGUE[fault]
+    out = [fault]
+    for g in np.unique(h.group[h.top_fault != ""]):
+        members = str(g).split()
+        if fault not in members:
+            continue
+        out += [m for m in members if m not in out and m in CATALOGUE
+                and CATALOGUE[m].parameter == kind.parameter
+                and CATALOGUE[m].variation is kind.variation]
+    return tuple(out)
 
 
 def _segment_start(h: History, fault: str) -> int:
@@ -170,7 +204,7 @@ def _segment_start(h: History, fault: str) -> int:
     RESET_RUNNING_H running hours of ``normal`` rows (no engine fault at all: it was repaired)
     between two of its rows. Rows where another fault leads do not end it: two faults can be
     present at once, and the monitor sizes the leading one."""
-    with_fault = np.flatnonzero(h.top_fault == fault)
+    with_fault = np.flatnonzero(np.isin(h.top_fault, peers(h, fault)))
     if not with_fault.size:
         return h.time.size
     start = int(with_fault[0])
@@ -198,7 +232,7 @@ def trend_bins(h: History, fault: str) -> tuple[np.ndarray, np.ndarray]:
     points since the last repair, BIN_RUNNING_H bins, medians); empty when it has none."""
     start = _segment_start(h, fault)
     rows = np.arange(start, h.time.size)
-    pts = rows[(h.top_fault[rows] == fault) & np.isfinite(h.severity[rows, 0])]
+    pts = rows[np.isin(h.top_fault[rows], peers(h, fault)) & np.isfinite(h.severity[rows, 0])]
     if not pts.size:
         return np.zeros(0), np.zeros(0)
     x_all, s_all = h.running_h[pts], h.severity[pts, 0]
@@ -213,7 +247,8 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     """The prognosis of one fault of the history (None when it never led)."""
     start = _segment_start(h, fault)
     rows = np.arange(start, h.time.size)
-    pts = rows[(h.top_fault[rows] == fault) & np.isfinite(h.severity[rows, 0])]
+    shared = peers(h, fault)
+    pts = rows[np.isin(h.top_fault[rows], shared) & np.isfinite(h.severity[rows, 0])]
     if not pts.size:
         return None
     f = kb.fault(fault) if fault in kb.of_kind("engine") else None
@@ -234,6 +269,8 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
         "indicator": None, "rate_per_running_hour": None, "limit_in_running_hours": None,
         "due_time": None, "trend": "none", "points": int(pts.size), "bins": int(ub.size),
         "since_running_hours": round(float(h.running_h[start]), 3)}
+    if len(shared) > 1:
+        out["shares_trend_with"] = list(shared[1:])
     lim = f.limit if f is not None else None
     ispec = spec if spec is not None else (FaultSpec(fault, **kb.fault(fault).variants[0].detail)
                                            if f is not None and fault in CATALOGUE else None)
@@ -274,6 +311,7 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     x_now = float(h.running_h[-1])
     left = (s_lim - (icpt + slope * x_now)) / slope
     lo, hi = _interval(xb, yb, s_lim, x_now, level)
+    lo, hi = _with_scale(left, lo, hi, s_lim, icpt + slope * x_now, slope, now)
     high = max(hi, left, 0.0)
     out["limit_in_running_hours"] = {"estimate": round(max(left, 0.0), 1),
                                      "low": round(max(min(lo, left), 0.0), 1),
@@ -285,6 +323,26 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     if share > 0:
         out["due_time"] = float(h.time[-1] + max(left, 0.0) * 3600.0 / share)
     return out
+
+
+def _with_scale(left: float, lo: float, hi: float, s_lim: float, s_now: float, slope: float,
+                now: list[float]) -> tuple[float, float]:
+    """The bootstrap's interval of the running hours left widened by the severity's own
+    interval (the model's measured uncertainty, which the bins share: a model that sizes the
+    fault 20 % small sizes every bin 20 % small, and no resampling of the bins shows it). The
+    interval [low, high] of the severity now gives the scale the sizes may be off by, k in
+    [now/high, now/low]; the true severity reaches the limit when the sized line reaches
+    k times it. The two parts are independent, so their half-widths add in quadrature."""
+    sized, s_low, s_high = now
+    if not (sized > 0 and s_high > 0 and slope > 0):
+        return lo, hi
+    k_lo = sized / s_high
+    k_hi = sized / s_low if s_low > 0 else math.inf
+    left_lo = (k_lo * s_lim - s_now) / slope
+    left_hi = (k_hi * s_lim - s_now) / slope
+    d_lo = math.hypot(left - lo, max(left - left_lo, 0.0))
+    d_hi = math.hypot(hi - left, max(left_hi - left, 0.0)) if math.isfinite(hi) else math.inf
+    return left - d_lo, left + d_hi
 
 
 def _interval(xb: np.ndarray, yb: np.ndarray, s_lim: float, x_now: float, level: float
@@ -317,7 +375,7 @@ def _interval(xb: np.ndarray, yb: np.ndarray, s_lim: float, x_now: float, level:
 
 def prognose(h: History, *, model: Any, kb: Any, level: float = LEVEL) -> dict[str, Any]:
     """The prognosis of every fault that led in the history (``interfaces.md`` §9)."""
-    faults = [f for f in kb.of_kind("engine") if (h.top_fault == f).any()]
+    faults = [f for f in kb.of_kind("engine") if np.isin(h.top_fault, peers(h, f)).any()]
     rows = [r for f in faults if (r := prognose_fault(h, f, model=model, kb=kb, level=level))]
     rows.sort(key=lambda r: (r["limit_in_running_hours"] is None,
                              (r["limit_in_running_hours"] or {}).get("estimate", 0.0)))
@@ -342,6 +400,9 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
         unit = sev["unit"].removeprefix("fraction of ")
         lines.append(f"{r['fault']} {r['name']}: {100 * sev['now']:.1f} % "
                      f"({100 * sev['low']:.1f}-{100 * sev['high']:.1f} %) of {unit}")
+        if r.get("shares_trend_with"):
+            lines.append(f"  not told apart from {', '.join(r['shares_trend_with'])} by the "
+                         "sensors: one trend, each fault's own limit")
         ind = r["indicator"]
         if ind is not None and ind["id"] != "severity":
             lines.append(f"  {ind['name']}: {ind['now']:.3g} {ind['unit']} (limit "
@@ -377,5 +438,5 @@ def _date(t: float | None) -> str:
     return f", about {datetime.fromtimestamp(t, tz=UTC):%Y-%m-%d}"
 
 
-__all__ = ["History", "format_prognosis", "trend_bins", "history_from_frame", "prognose", "prognose_fault",
-           "read_history", "running_hours"]
+__all__ = ["History", "format_prognosis", "history_from_frame", "peers", "prognose",
+           "prognose_fault", "read_history", "running_hours", "trend_bins"]

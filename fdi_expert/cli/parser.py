@@ -20,6 +20,12 @@ class _Parser(argparse.ArgumentParser):
         raise Usage(f"{self.prog}: {message}")
 
 
+def _level(q: argparse.ArgumentParser) -> None:
+    """``--level P``: the level of a prediction interval (prognose, fleet prognose)."""
+    q.add_argument("--level", type=_probability, default=0.9, metavar="P",
+                   help="the level of the prediction interval (default 0.9)")
+
+
 def _fmt(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=("text", "json"), default="text",
                    help="output format (default: text)")
@@ -234,13 +240,12 @@ def build_parser() -> argparse.ArgumentParser:
              "running hours and the running hours left to its limit (kb limits)",
              "fdi-expert prognose results.csv")
     q.add_argument("results", metavar="RESULTS.csv", help="results of 'fdi-expert monitor' "
-                   "(CSV or Parquet)")
+                   "(CSV or Parquet; - reads CSV from standard input)")
     q.add_argument("--model", metavar="MODEL.yaml", help="model file the monitor used "
                    "(default: shipped)")
     q.add_argument("--kb", metavar="KB.yaml", help="knowledge base the monitor used (default: "
                    "shipped): names and limits")
-    q.add_argument("--level", type=_probability, default=0.9, metavar="P",
-                   help="the level of the prediction interval (default 0.9)")
+    _level(q)
     _fmt(q)
 
     q = _sub(sp, "j1939", "SAE J1939 CAN logs", "fdi-expert j1939 decode engine.log --out "
@@ -298,8 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "summary names, else the shipped ones)")
     q.add_argument("--within", type=_positive, default=500.0, metavar="H",
                    help="list the faults due within H running hours (default 500)")
-    q.add_argument("--level", type=_probability, default=0.9, metavar="P",
-                   help="the level of the prediction interval (default 0.9)")
+    _level(q)
     _fmt(q)
 
     kb = _sub(sp, "kb", "build and check knowledge bases",

@@ -22,5 +22,6 @@ def cmd_prognose(a: Any) -> int:
     model = load_engine(resolve(a.model))
     kb = load_kb(resolve(a.kb) if a.kb is not None else default_kb_path())
     p = prognose(h, model=model, kb=kb, level=a.level)
-    print_out(dumps(p, indent=2) if a.format == "json" else format_prognosis(p, source=src))
+    print_out(dumps(p, indent=2) if a.format == "json"
+              else format_prognosis(p, source="<stdin>" if src == "-" else src))
     return 0
