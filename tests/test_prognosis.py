@@ -190,3 +190,98 @@ def test_a_fault_past_its_limit_is_due_now(model, run_cli, tmp_path):
     code, out, err = run_cli("prognose", str(tmp_path / "past.csv"), "--format", "json")
     f3 = json.loads(out)["faults"][0]
     assert f3["over_limit"] and f3["limit_in_running_hours"]["estimate"] == 0.0
+
+
+def test_faults_the_sensors_cannot_tell_apart_share_one_trend(model, run_cli, tmp_path):
+    """A loss of fuel delivery the monitor names F6 (its ambiguity group F4 F5 F6: eq. 22 gives
+    them one signature and one parameter): each of the three is trended on the same rows and
+    projected to its own limit (F6 0.05, F5 0.10, F4 0.15 of the delivery)."""
+    from fdi_expert.diagnosis import load_diagnoser
+    kb = load_diagnoser().kb
+    df = _frame(hours=60.0, rate=0.001, s0=0.02, top="F6").assign(group="F4 F5 F6")
+    p = prognose(history_from_frame(df), model=model, kb=kb)
+    rows = {r["fault"]: r for r in p["faults"]}
+    assert set(rows) == {"F4", "F5", "F6"}
+    assert rows["F4"]["shares_trend_with"] == ["F5", "F6"]
+    assert rows["F6"]["over_limit"]                      # 8 % leaked: past 5 %
+    assert rows["F4"]["severity"]["now"] == rows["F6"]["severity"]["now"]
+    for f, lim in (("F5", 0.10), ("F4", 0.15)):                 # 0.08 at 60 h, 0.001 / h
+        assert rows[f]["trend"] == "rising"
+        assert rows[f]["limit_in_running_hours"]["estimate"] == pytest.approx(
+            (lim - 0.08) / 0.001, rel=0.1)
+    assert [r["fault"] for r in p["faults"]] == ["F6", "F5", "F4"]     # most urgent first
+    # without the group column (results of another tool): the named fault alone
+    alone = prognose(history_from_frame(df.drop(columns=["group"])), model=model, kb=kb)
+    assert [r["fault"] for r in alone["faults"]] == ["F6"]
+    df.to_csv(tmp_path / "delivery.csv", index=False)
+    code, out, err = run_cli("prognose", str(tmp_path / "delivery.csv"))
+    assert code == 0, err
+    assert "F4 defective lift pump" in out and "not told apart from F5, F6" in out
+    # from standard input (monitor ... --out - | prognose -): the same
+    code, out2, err = run_cli("prognose", "-", input=(tmp_path / "delivery.csv").read_text())
+    assert code == 0, err
+    assert out2.replace("<stdin>", str(tmp_path / "delivery.csv")) == out
+    code, _o, err = run_cli("prognose", "-", input="")
+    assert code == 2 and err.strip() == "fdi-expert: error: <stdin>: empty; expected the " \
+        "results of 'fdi-expert monitor'"
+
+
+def test_the_severity_interval_widens_the_hours_left(model):
+    """The bins share the model's error (a model that sizes the clog 20 % small sizes every bin
+    so): the severity's own interval widens the interval of the running hours left, not the
+    estimate."""
+    from fdi_expert.diagnosis import load_diagnoser
+    kb = load_diagnoser().kb
+    narrow = _frame(hours=60.0, rate=0.002, s0=0.05)
+    wide = narrow.assign(severity_low=narrow["severity"] - 0.04,
+                         severity_high=narrow["severity"] + 0.04)
+    narrow = narrow.assign(severity_low=narrow["severity"] - 1e-4,
+                           severity_high=narrow["severity"] + 1e-4)
+    a, b = (next(r for r in prognose(history_from_frame(df), model=model, kb=kb)["faults"]
+                 if r["fault"] == "F3")["limit_in_running_hours"] for df in (narrow, wide))
+    assert a["estimate"] == b["estimate"]
+    assert b["low"] < a["low"] and b["high"] > a["high"]
+    assert b["high"] - b["low"] > 2 * (a["high"] - a["low"])
+
+
+PROGNOSIS_CAMPAIGN = """schema_version: 1
+kind: fdi-expert-campaign
+seed: {seed}
+truth: reference
+prognosis: {{days: 10, at_days: [6, 10], grows_to: {{F3: 0.30, F4: 0.20}}, over_days: 15,
+            healthy_days: 4}}
+"""
+
+
+@pytest.mark.parametrize("seed", [3])
+def test_evaluate_scores_the_prognosis_of_growing_faults(tmp_path, run_cli, seed):
+    """``evaluate``'s prognosis section through the real pipeline (service history, monitor,
+    prognose at two days, the truth engine's running hours left): on the engine the model
+    describes, the clog and the lift-pump loss within 10 % at both days and the interval
+    holding the truth (measured at seeds 3, 11, 19, 27, 35: |error| 0.1-5.0 %, the interval
+    held it at all 20 points), the lift pump trended though the monitor names its group's F6,
+    nothing due on the healthy history."""
+    from fdi_expert.evaluate import load_campaign, run_campaign
+    from fdi_expert.evaluate.format import format_report
+    (tmp_path / "c.yaml").write_text(PROGNOSIS_CAMPAIGN.format(seed=seed))
+    rep = run_campaign(load_campaign(tmp_path / "c.yaml"))
+    pr = rep["configurations"][0]["per_seed"][str(seed)]["prognosis"]
+    for f in ("F3", "F4"):
+        assert pr[f]["predicted"] == 1.0
+        for day in ("day 6", "day 10"):
+            a = pr[f]["at"][day]
+            assert abs(a["error_pct"]) <= 10.0 and a["holds"], (f, day, a)
+    assert pr["F3"]["indicator"] == "filter_dp_rated" and pr["F4"]["indicator"] == "severity"
+    assert pr["F4"]["at"]["day 10"]["led_by"] in ("F4", "F5", "F6")
+    assert pr["healthy"]["false_due"] == 0
+    text = format_report(rep)
+    assert "prognosis, a fault growing steadily" in text and "F4 to 20 % in 15 days" in text
+    # bad sections are one-line errors naming the place
+    (tmp_path / "bad.yaml").write_text(PROGNOSIS_CAMPAIGN.format(seed=seed)
+                                       .replace("F4: 0.20", "F1: 0.20"))
+    code, _o, err = run_cli("evaluate", str(tmp_path / "bad.yaml"))
+    assert code == 2 and "prognosis.grows_to" in err and "F1" in err
+    (tmp_path / "late.yaml").write_text(PROGNOSIS_CAMPAIGN.format(seed=seed)
+                                        .replace("[6, 10]", "[6, 12]"))
+    code, _o, err = run_cli("evaluate", str(tmp_path / "late.yaml"))
+    assert code == 2 and "at_days" in err and "at most days (10)" in err

@@ -22,7 +22,14 @@ from ..knowledge.base import KnowledgeBase
 from ..model import EngineModel, load_default_model
 from ..model.faults import FaultSpec
 from ..monitor import Monitor
-from .campaign import CALIBRATION_CAMPAIGN, CALIBRATION_SEEDS, TRUTHS, Campaign, load_campaign
+from .campaign import (
+    CALIBRATION_CAMPAIGN,
+    CALIBRATION_SEEDS,
+    TRUTHS,
+    Campaign,
+    PrognosisPlan,
+    load_campaign,
+)
 from .engines import ModelTruth, Truth, drop_charge_air, truth_engine, unseen_engine
 from .format import format_report
 from .runs import (
@@ -31,9 +38,11 @@ from .runs import (
     STOP,
     bench_run,
     holds_run,
+    hours_to_limit,
     identification_data,
     pair_snapshot_data,
     series_runs,
+    service_history,
     snapshot_data,
     units_data,
     voyage_run,
@@ -42,8 +51,10 @@ from .runs import (
 from .scoring import (
     score_bench,
     score_gap,
+    score_healthy_prognosis,
     score_ideal,
     score_long,
+    score_prognosis,
     score_series,
     score_several,
     score_snapshots,
@@ -167,6 +178,8 @@ def run_configuration(c: Campaign, truth: Truth, reference: EngineModel, *, char
         out["units"] = score_units(dx, [(m, keep(d)) for m, d in cases])
     if c.series is not None:
         out["series"] = _series(c, truth, mon, keep, seed)
+    if c.prognosis is not None:
+        out["prognosis"] = _prognosis(c.prognosis, truth, dx, keep, seed)
     lr = c.long_runs
     if lr is not None:
         rng = np.random.default_rng(seed + 11)
@@ -205,6 +218,40 @@ def _series(c: Campaign, truth: Truth, mon: Monitor, keep: Any, seed: int) -> di
     if len(conditions) > 1:
         out["per_condition"] = {_condition(p, o, o0): one(k, p, o)
                                 for k, (p, o) in enumerate(conditions) if k}
+    return out
+
+
+def _prognosis(plan: PrognosisPlan, truth: Truth, dx: Diagnoser, keep: Any, seed: int
+               ) -> dict[str, Any]:
+    """Each slowly growing fault alone in weeks of service (``service_history``), the monitor
+    over the whole history (it is causal: its rows up to a day are what it gives on the data up
+    to that day), ``prognose`` at each of the plan's days against the truth; a healthy
+    history."""
+    out: dict[str, Any] = {}
+    for k, (fault, reach) in enumerate(plan.grows_to):
+        rate = reach / (plan.over_days * plan.hours_per_day)
+        lim = dx.kb.fault(fault).limit if fault in dx.kb.of_kind("engine") else None
+        if lim is None:
+            out[fault] = {"fault": fault, "error": "no limit in the knowledge base"}
+            continue
+        t, d, sev = service_history(truth, np.random.default_rng([seed, 21, k]), days=plan.days,
+                                    hours_per_day=plan.hours_per_day, dt_s=plan.dt_s,
+                                    faults=((FaultSpec(fault), rate),))
+        frame = Monitor(dx).run(t, keep(d)).to_frame()
+        out[fault] = score_prognosis(
+            frame, lambda s, lim=lim, rate=rate: hours_to_limit(
+                truth, dx.model, lim, rate=rate, severity_now=s),
+            sev[:, 0], fault, at_days=plan.at_days, model=dx.model, kb=dx.kb)
+        out[fault].update({"grows_to": reach, "over_days": plan.over_days,
+                           "rate_per_running_hour": rate, "limit": lim.value,
+                           "indicator": lim.indicator})
+    if plan.healthy_days:
+        t, d, _sev = service_history(truth, np.random.default_rng([seed, 22]),
+                                     days=plan.healthy_days, hours_per_day=plan.hours_per_day,
+                                     dt_s=plan.dt_s)
+        out["healthy"] = score_healthy_prognosis(Monitor(dx).run(t, keep(d)).to_frame(),
+                                                 model=dx.model, kb=dx.kb,
+                                                 horizon_h=plan.horizon_h)
     return out
 
 

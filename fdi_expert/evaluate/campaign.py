@@ -59,6 +59,14 @@ A campaign::
     units:                    # optional: healthy snapshots logged in the wrong units
       snapshots: 30           #   per mistake
       mistakes: [kelvin, fahrenheit, offset, kPa]   # (psi too)
+    prognosis:                # optional: slowly growing faults over weeks of service, then
+      days: 16                #   monitor and prognose on the history up to each of at_days
+      at_days: [8, 12, 16]    #   (days of hours_per_day running, 10 s rows, none while
+      hours_per_day: 18       #   stopped, holds of 1-3 h joined by slow ramps)
+      grows_to: {F3: 0.30, F4: 0.20}   # each fault, alone in its history, grows steadily to
+      over_days: 24           #   this severity in over_days days of running
+      healthy_days: 12        # a healthy history: is anything predicted due within horizon_h?
+      horizon_h: 2000
     troubleshooting:          # optional: simulated troubleshooting sessions on the snapshots
       cases: 300              #   flagged faulty snapshots (engine faults and drifts), evenly
       sessions: 1             #   sessions per case (outcomes drawn from the likelihoods)
@@ -69,7 +77,7 @@ A campaign::
 The values shown are examples; every key of a section is optional and has a default (see the
 loader below and docs/evaluation.md); unknown keys are errors. ``charge_air`` and
 ``kb_from_model`` need ``identify: true``; a campaign needs at least one of ``snapshots``,
-``series``, ``long_runs``, ``units``.
+``series``, ``long_runs``, ``units``, ``prognosis``.
 """
 
 from __future__ import annotations
@@ -169,6 +177,22 @@ class LongRunsPlan:
 
 
 @dataclass(frozen=True, slots=True)
+class PrognosisPlan:
+    days: int = 16
+    at_days: tuple[float, ...] = (8.0, 12.0, 16.0)
+    hours_per_day: float = 18.0
+    grows_to: tuple[tuple[str, float], ...] = (("F3", 0.30), ("F4", 0.20))
+    over_days: float = 24.0
+    healthy_days: int = 12
+    horizon_h: float = 2000.0
+    dt_s: float = 10.0
+
+
+PROGNOSIS_FAULTS = ("F3", "F4", "F5", "F6")
+"""The faults a prognosis history can grow: the ones without variants (one parameter each)."""
+
+
+@dataclass(frozen=True, slots=True)
 class TroubleshootingPlan:
     cases: int = 300
     sessions: int = 1
@@ -199,6 +223,7 @@ class Campaign:
     shapes: tuple[str, ...] = ("holds",)
     fluctuation: bool = True
     units: UnitsPlan | None = None
+    prognosis: PrognosisPlan | None = None
 
     @property
     def seed(self) -> int:
@@ -291,6 +316,30 @@ def _long_runs(node: Node) -> LongRunsPlan:
     return LongRunsPlan(holds, voyage, node.flag("bench", default=False))
 
 
+def _prognosis(node: Node) -> PrognosisPlan:
+    node.mapping(fields_of(PrognosisPlan) - {"dt_s"})
+    d = PrognosisPlan()
+    days = node.integer("days", lo=1, hi=400, default=d.days)
+    at = node.numbers("at_days", lo=0.5, hi=400.0) if node.has("at_days") \
+        else tuple(x for x in d.at_days if x <= days) or (float(days),)
+    if max(at) > days:
+        raise node.fail(f"every day must be at most days ({days})", "at_days")
+    grows = d.grows_to
+    if node.has("grows_to"):
+        child = node.child("grows_to").mapping(PROGNOSIS_FAULTS)
+        grows = tuple((k, v.number(lo=0.0, hi=0.6)) for k, v in child.items())
+        if not grows:
+            raise child.fail(f"expected at least one of {', '.join(PROGNOSIS_FAULTS)} with "
+                             "the severity it grows to")
+    return PrognosisPlan(
+        days=days, at_days=tuple(sorted(at)),
+        hours_per_day=node.number("hours_per_day", lo=1.0, hi=24.0, default=d.hours_per_day),
+        grows_to=grows, over_days=node.number("over_days", lo=1.0, hi=1000.0,
+                                              default=d.over_days),
+        healthy_days=node.integer("healthy_days", lo=0, hi=400, default=d.healthy_days),
+        horizon_h=node.number("horizon_h", lo=1.0, hi=1e6, default=d.horizon_h))
+
+
 def _troubleshooting(root: Node) -> TroubleshootingPlan | None:
     if not root.has("troubleshooting"):
         return None
@@ -359,7 +408,8 @@ def load_campaign(path: str | Path) -> Campaign:
     root = Node.root(load_yaml(path, error=ScenarioError), source=path, error=ScenarioError)
     root.mapping({"schema_version", "kind", "name", "description", "seed", "seeds", "truth",
                   "identify", "kb_from_model", "charge_air", "fluctuation", "identification",
-                  "snapshots", "series", "long_runs", "troubleshooting", "units"},
+                  "snapshots", "series", "long_runs", "troubleshooting", "units",
+                  "prognosis"},
                  required=("kind",))
     root.kind(KIND, what="a campaign")
     if root.has("schema_version"):
@@ -406,7 +456,8 @@ def load_campaign(path: str | Path) -> Campaign:
         identification=ident, charge_air=ca,
         long_runs=_long_runs(root.child("long_runs")) if root.has("long_runs") else None,
         troubleshooting=_troubleshooting(root), path=path, shapes=shapes,
-        fluctuation=root.flag("fluctuation", default=True), units=_units(root))
+        fluctuation=root.flag("fluctuation", default=True), units=_units(root),
+        prognosis=_prognosis(root.child("prognosis")) if root.has("prognosis") else None)
     if not root.flag("identify", default=False):
         for key in ("charge_air", "kb_from_model"):
             if root.has(key):
@@ -415,7 +466,7 @@ def load_campaign(path: str | Path) -> Campaign:
     if not root.flag("identify", default=False) and root.has("identification") \
             and root.child("identification").has("shape"):
         raise root.child("identification").fail("'shape' needs identify: true", "shape")
-    if not any(root.has(k) for k in ("snapshots", "series", "long_runs", "units")):
+    if not any(root.has(k) for k in ("snapshots", "series", "long_runs", "units", "prognosis")):
         raise root.fail("nothing to run: give at least one of snapshots, series, long_runs, "
-                        "units")
+                        "units, prognosis")
     return camp

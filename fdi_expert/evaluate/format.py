@@ -208,7 +208,43 @@ def format_report(r: dict[str, Any], *, against: dict[str, Any] | None = None) -
                              f"({F.num(r, base + (key, 'false_episodes_per_hour'), '{:.2f}')}/h)")
         if "bench" in S:
             lines += _bench(F, r, base, S)
+        if "prognosis" in S:
+            lines += _prognosis(F, r, base + ("prognosis",), S["prognosis"])
     return "\n".join(lines)
+
+
+def _prognosis(F: _Figures, r: dict[str, Any], p: tuple[Any, ...], s: dict[str, Any]
+               ) -> list[str]:
+    """Slowly growing faults over weeks of service, ``prognose`` at several days of each."""
+    out = ["prognosis, a fault growing steadily over weeks of service (monitor, then prognose "
+           "on the history up to each day): running hours left to the knowledge base's limit, "
+           "true -> predicted (error), the interval holding the truth"]
+    for fault, f in s.items():
+        if fault == "healthy" or "at" not in f:
+            continue
+        q = p + (fault,)
+        lines = [f"  {fault} to {100 * val(f['grows_to']):g} % in {val(f['over_days']):g} days "
+                 f"(limit {val(f['indicator'])} {val(f['limit']):g}): mean |error| "
+                 f"{F.num(r, q + ('mean_abs_error_pct',), '{:.1f}')} %, within 25 % "
+                 f"{F.pct(r, q + ('within_25pct',))}, interval holds the truth "
+                 f"{F.pct(r, q + ('coverage',))}, predicted {F.pct(r, q + ('predicted',))}"]
+        for day in f["at"]:
+            w = q + ("at", day)
+            lines.append(f"    {day}: {F.num(r, w + ('true_h',))} h -> "
+                         f"{F.num(r, w + ('predicted_h',))} h (error "
+                         f"{F.num(r, w + ('error_pct',), '{:+.1f}')} %), holds "
+                         f"{F.pct(r, w + ('holds',))}; severity true "
+                         f"{F.num(r, w + ('severity_true',), '{:.3f}', spread=False)}, sized "
+                         f"{F.num(r, w + ('severity_sized',), '{:.3f}')}; led by "
+                         f"{F.text(r, w + ('led_by',))}")
+        out += lines
+    h = s.get("healthy")
+    if h:
+        q = p + ("healthy",)
+        out.append(f"  healthy, {F.num(r, q + ('running_hours',))} running hours: faults due "
+                   f"within {val(h['horizon_h']):g} h {F.num(r, q + ('false_due',))}, in fault "
+                   f"{F.pct(r, q + ('time_in_fault',))} of the time")
+    return out
 
 
 def _bench(F: _Figures, r: dict[str, Any], base: tuple[Any, ...], S: dict[str, Any]

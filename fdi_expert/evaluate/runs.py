@@ -304,6 +304,19 @@ def hours_to_filter_limit(truth: Truth, model: Any, *, rate: float, severity_now
     return (lo - severity_now) / rate
 
 
+def hours_to_limit(truth: Truth, model: Any, limit: Any, *, rate: float,
+                   severity_now: float) -> float:
+    """The true running hours until a fault growing by ``rate`` per running hour from
+    ``severity_now`` reaches the knowledge base's ``limit`` (its indicator on the truth engine:
+    the filter differential pressure at the rated point, or the severity itself)."""
+    if limit.indicator == "filter_dp_rated":
+        return hours_to_filter_limit(truth, model, rate=rate, severity_now=severity_now,
+                                     limit_bar=limit.value)
+    if limit.indicator == "severity":
+        return (limit.value - severity_now) / rate
+    raise ValueError(f"no truth for the indicator {limit.indicator!r}")
+
+
 MANOEUVRE_RPM = 250.0
 MANOEUVRE_PERIOD_S = 900.0
 

@@ -18,6 +18,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -370,6 +371,69 @@ def score_long(res: MonitorResult, *, hours: float) -> dict[str, Any]:
             "false_episodes": len(eps), "false_fault_episodes": len(fault_eps),
             "false_episodes_per_hour": len(eps) / hours if hours else None,
             "episodes": [e.to_dict() for e in eps[:20]]}
+
+
+def score_prognosis(frame: Any, truth_left: Any, true_severity: np.ndarray, fault: str, *,
+                    at_days: tuple[float, ...], model: Any, kb: Any) -> dict[str, Any]:
+    """A slowly growing fault's history (the monitor's results as a table): ``prognose`` on
+    the rows up to each of ``at_days``, against the truth (``truth_left(severity now)``, the
+    true running hours left to the fault's limit): the error of the running hours left, whether
+    the interval holds the truth, and what led the rows."""
+    from ..prognosis import history_from_frame, prognose
+    t = frame["time"].to_numpy(dtype=float)
+    points: dict[str, Any] = {}
+    for day in at_days:
+        cut = t < day * 86400.0
+        if not cut.any():
+            continue
+        sub = frame[cut]
+        p = prognose(history_from_frame(sub), model=model, kb=kb)
+        row = next((r for r in p["faults"] if r["fault"] == fault), None)
+        s_true = float(true_severity[np.flatnonzero(cut)[-1]])
+        true_h = max(float(truth_left(s_true)), 0.0)
+        tops = sub["top_fault"].astype(str)
+        tops = tops[tops != ""]
+        item: dict[str, Any] = {
+            "running_hours": p["running_hours"], "severity_true": round(s_true, 4),
+            "severity_sized": row["severity"]["now"] if row else None,
+            "led_by": str(tops.value_counts().index[0]) if tops.size else "",
+            "trend": row["trend"] if row else "not led",
+            "true_h": round(true_h, 1), "predicted_h": None, "low_h": None, "high_h": None,
+            "error_h": None, "error_pct": None, "holds": False,
+            "over_limit": bool(row and row.get("over_limit"))}
+        lim = row["limit_in_running_hours"] if row else None
+        if lim is not None:
+            hi = lim["high"] if lim["high"] is not None else math.inf
+            item.update({"predicted_h": lim["estimate"], "low_h": lim["low"],
+                         "high_h": lim["high"], "error_h": round(lim["estimate"] - true_h, 1),
+                         "error_pct": (round(100.0 * (lim["estimate"] - true_h) / true_h, 1)
+                                       if true_h > 0 else None),
+                         "holds": bool(lim["low"] <= true_h <= hi)})
+        points[f"day {day:g}"] = item
+    errs = [abs(v["error_pct"]) for v in points.values() if v["error_pct"] is not None]
+    return {"fault": fault, "at": points,
+            "predicted": _rate(sum(v["predicted_h"] is not None for v in points.values()),
+                               len(points)),
+            "coverage": _rate(sum(v["holds"] for v in points.values()), len(points)),
+            "mean_abs_error_pct": sum(errs) / len(errs) if errs else None,
+            "within_25pct": _rate(sum(e <= 25.0 for e in errs), len(points))}
+
+
+def score_healthy_prognosis(frame: Any, *, model: Any, kb: Any, horizon_h: float
+                            ) -> dict[str, Any]:
+    """A healthy history: the faults ``prognose`` predicts due within ``horizon_h`` running
+    hours (each a false "due")."""
+    from ..prognosis import history_from_frame, prognose
+    p = prognose(history_from_frame(frame), model=model, kb=kb)
+    due = [r["fault"] for r in p["faults"] if r["limit_in_running_hours"] is not None
+           and r["limit_in_running_hours"]["estimate"] <= horizon_h]
+    status = frame["status"].astype(str)
+    det = status != "indeterminate"
+    return {"running_hours": p["running_hours"], "horizon_h": horizon_h,
+            "false_due": len(due), "due": due,
+            "trending": [r["fault"] for r in p["faults"] if r["trend"] == "rising"],
+            "led": [r["fault"] for r in p["faults"]],
+            "time_in_fault": _rate(int((status == "fault").sum()), int(det.sum()))}
 
 
 def score_bench(res: MonitorResult, *, faults: tuple[tuple[FaultSpec, float, float | None,
