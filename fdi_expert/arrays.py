@@ -46,3 +46,24 @@ def const_array(values: tuple[Any, ...]) -> np.ndarray:
     a = np.asarray(values, dtype=float)
     a.flags.writeable = False
     return a
+
+
+def row_nanmedian(x: np.ndarray) -> np.ndarray:
+    """The median of each row's finite values (NaN for a row without any), as
+    ``np.nanmedian(x, axis=1)`` gives it, at a fraction of its cost on few rows (numpy takes
+    masked arrays for small inputs): NaN sorts last, so the middle of a row's finite values is
+    at (k - 1) // 2 and k // 2 of its sorted values.
+
+    >>> row_nanmedian(np.array([[3.0, np.nan, 1.0, 2.0], [np.nan] * 4, [4.0, 1.0, 2.0, 3.0]]))
+    array([2. , nan, 2.5])
+    """
+    a = np.sort(np.asarray(x, dtype=float), axis=1)
+    if a.shape[1] == 0:
+        return np.full(a.shape[0], np.nan)
+    k = np.sum(~np.isnan(a), axis=1)
+    r = np.arange(a.shape[0])
+    lo = a[r, np.maximum((k - 1) // 2, 0)]
+    hi = a[r, np.minimum(k // 2, a.shape[1] - 1)]
+    out = np.where(k % 2 == 1, lo, (lo + hi) / 2.0)
+    out[k == 0] = np.nan
+    return out

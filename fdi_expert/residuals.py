@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arrays import nan0
+from .arrays import nan0, row_nanmedian
 
 LOADING_MIN = 0.3         # channels that load on the factor enter its estimate
 MIN_PSI = 0.04            # an independent part of at least 20 % of the channel's std
@@ -89,7 +89,7 @@ class CommonMode:
             out[full] = 0.5 * (r[:, (m - 1) // 2] + r[:, m // 2])
         part = ~full & fin.any(axis=1)
         if part.any():
-            out[part] = np.nanmedian(ratio[part], axis=1)
+            out[part] = row_nanmedian(ratio[part])
         return out
 
     def remove(self, z: np.ndarray, extra: np.ndarray | None = None

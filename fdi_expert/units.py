@@ -36,6 +36,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .arrays import row_nanmedian
 from .channels import TEMPERATURES
 
 MISTAKES: tuple[str, ...] = ("", "kelvin", "fahrenheit", "offset", "kPa", "psi")
@@ -84,14 +85,14 @@ def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, n
             enough = np.isfinite(R).sum(axis=1) >= MIN_TEMPERATURES
             if enough.any():
                 med = np.full(n, np.nan)
-                med[enough] = np.nanmedian(R[enough], axis=1)
+                med[enough] = row_nanmedian(R[enough])
                 shift = med
                 spread = np.full(n, SPREAD_K)
                 kelvin = enough & (np.abs(med - 273.15) <= CONDITION_BOUND_K) & \
                     (_share_within(R, np.full(n, 273.15), spread) >= 0.75)
                 RF = M - (1.8 * E + 32.0)
                 medf = np.full(n, np.nan)
-                medf[enough] = np.nanmedian(RF[enough], axis=1)
+                medf[enough] = row_nanmedian(RF[enough])
                 fahr = enough & (np.abs(medf) <= 1.8 * CONDITION_BOUND_K) & \
                     (_share_within(RF, np.zeros(n), 1.8 * spread) >= 0.75)
                 # where both fit (about 300 °C, where 1.8 E + 32 = E + 273), the closer wins
@@ -99,7 +100,7 @@ def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, n
                 kelvin &= ~both | (np.abs(med - 273.15) <= np.abs(medf) / 1.8)
                 fahr &= ~kelvin
                 rise = np.full(n, np.nan)
-                rise[enough] = np.nanmedian(E[enough], axis=1) - INTAKE_C
+                rise[enough] = row_nanmedian(E[enough]) - INTAKE_C
                 power_ok = _power_not_following(measured, estimates, med / np.maximum(rise, 1.0))
                 tol = np.maximum(25.0, 0.3 * np.abs(med))
                 offset = enough & ~kelvin & ~fahr & (np.abs(med) > CONDITION_BOUND_K) & \

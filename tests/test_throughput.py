@@ -87,3 +87,20 @@ def test_jitter_costs_a_calibration_or_two_and_chunks_agree():
     from fdi_expert.monitor import MonitorResult
     pd.testing.assert_frame_equal(MonitorResult.concat(parts).to_frame(), whole.to_frame())
     assert (whole.status != "indeterminate").sum() >= n // 3     # after a 30 s warm-up
+
+
+def test_row_medians_are_numpys():
+    """The per-row median of finite values the per-sample paths use is np.nanmedian's, bit for
+    bit, on rows with NaN anywhere, of any length, and all-NaN rows (NaN)."""
+    import warnings
+
+    from fdi_expert.arrays import row_nanmedian
+    rng = np.random.default_rng(1)
+    for _ in range(2000):
+        n, c = int(rng.integers(1, 30)), int(rng.integers(1, 12))
+        x = rng.normal(size=(n, c)) * 10 ** rng.uniform(-3, 3)
+        x[rng.random((n, c)) < 0.4] = np.nan
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)      # all-NaN rows
+            want = np.nanmedian(x, axis=1)
+        assert np.array_equal(row_nanmedian(x), want, equal_nan=True)

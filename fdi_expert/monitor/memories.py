@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..arrays import columns, nan0
+from ..arrays import columns, nan0, row_nanmedian
 from ..filters import recursion
 from ..model.correction import FADE_SCALE
 from .calibration import MemoryCalibration
@@ -267,7 +267,7 @@ def shared_removed(ctx: Context, x: np.ndarray, sigma: np.ndarray
     if enough.all() and fin.all():
         m = np.median(xk, axis=1)
     else:
-        m[enough] = np.nanmedian(xk[enough], axis=1)
+        m[enough] = row_nanmedian(xk[enough])
     m = np.minimum(np.maximum(m, -band), band)
     out = x.copy()
     out[:, cols] = x[:, cols] - m[:, None] / sigma[:, cols]
