@@ -265,7 +265,7 @@ def shared_removed(ctx: Context, x: np.ndarray, sigma: np.ndarray
         return x, none
     m = np.zeros(x.shape[0])
     if enough.all() and fin.all():
-        m = np.median(xk, axis=1)
+        m = row_nanmedian(xk)                       # np.median's, at a fraction of its cost
     else:
         m[enough] = row_nanmedian(xk[enough])
     m = np.minimum(np.maximum(m, -band), band)

@@ -10,6 +10,7 @@ them in order.
 
 from __future__ import annotations
 
+import functools
 import math
 import statistics
 from collections.abc import Mapping
@@ -136,6 +137,16 @@ def clock(ctx: Context, st: ClockState, time: np.ndarray, usable: np.ndarray
                       _segments(usable, restart, period))
 
 
+@functools.lru_cache(maxsize=256)
+def _period_of(dts: tuple[float, ...]) -> float:
+    cur = None
+    for j in range(1, len(dts) + 1):
+        m = float(statistics.median(dts[:j]))
+        if cur is None or abs(m - cur) > PERIOD_TOLERANCE * cur:
+            cur = m
+    return 1.0 if cur is None else cur
+
+
 def period_of(dts: list[float] | tuple[float, ...]) -> float:
     """The sampling period after the steps ``dts`` (at most PERIOD_SAMPLES): the median of the
     first step, then of the first two, ..., each taken only when it moves more than
@@ -143,13 +154,9 @@ def period_of(dts: list[float] | tuple[float, ...]) -> float:
     (the median of equal steps); a jittered one (+-5 % at 10 Hz) a period or two in its first
     rows instead of one for every new median, each of which is a calibration of the memories
     to compute. Replayed from the steps alone, so a run cut into chunks, or resumed from its
-    state, gives the same periods. 1 s before any step."""
-    cur = None
-    for j in range(1, len(dts) + 1):
-        m = float(statistics.median(dts[:j]))
-        if cur is None or abs(m - cur) > PERIOD_TOLERANCE * cur:
-            cur = m
-    return 1.0 if cur is None else cur
+    state, gives the same periods. 1 s before any step (remembered: after the first steps a
+    stream asks it for the same steps at every update)."""
+    return _period_of(tuple(dts))
 
 
 def _segments(usable: np.ndarray, restart: np.ndarray, period: np.ndarray) -> Segments:
