@@ -13,6 +13,9 @@ and the knowledge base's limits (``faults[].limit``, ``fdi-expert kb limits``).
   :data:`RESET_RUNNING_H` running hours of ``normal`` rows (the filter changed, the injector
   overhauled). Another fault leading for a while does not reset it (two faults at once), but
   the monitor sizes only the leading fault, so the first one is not sized meanwhile.
+* **One trend per variant**: the results' ``severity_variant`` says which variant the monitor
+  sized (cylinder and direction of F1, F2's property); each has its own trend and limit
+  (cylinder 2's injector is not cylinder 5's).
 * **Faults the sensors cannot tell apart share one trend**: the members of an ambiguity group
   (the results' ``group`` column) whose faults vary the same parameters (F4 lift pump, F5
   injection pump and F6 leak all lose fuel delivery, eq. 22) are sized by the same number,
@@ -77,6 +80,7 @@ class History:
     severity: np.ndarray         # (n, 3) now, low, high (NaN where not sized)
     engine_id: str | None = None
     group: np.ndarray | None = None  # object: the leading fault's ambiguity group ("F4 F5 F6")
+    variant: np.ndarray | None = None  # object: the variant sized ("cylinder=2 direction=decrease")
 
 
 def running_hours(time: np.ndarray, running: np.ndarray) -> np.ndarray:
@@ -112,8 +116,10 @@ def history_from_frame(df: Any, *, source: str = "<results>") -> History:
     if "engine_id" in df.columns and df["engine_id"].notna().any():
         eng = str(df["engine_id"].dropna().iloc[-1])
     group = _text(df["group"])[order] if "group" in df.columns else None
+    variant = (_text(df["severity_variant"])[order] if "severity_variant" in df.columns
+               else None)
     return History(t, running_hours(t, running), status == "normal",
-                   _text(df["top_fault"])[order], sev, eng, group)
+                   _text(df["top_fault"])[order], sev, eng, group, variant)
 
 
 def _text(col: Any) -> np.ndarray:
@@ -227,12 +233,40 @@ def _fit(x: np.ndarray, y: np.ndarray, level: float) -> tuple[float, float, floa
     return float(r[0]), float(r[1]), float(r[2]), float(r[3])
 
 
-def trend_bins(h: History, fault: str) -> tuple[np.ndarray, np.ndarray]:
-    """(running hours, severity) of the bins the fault's current trend is fitted to (its
-    points since the last repair, BIN_RUNNING_H bins, medians); empty when it has none."""
-    start = _segment_start(h, fault)
+def _points(h: History, fault: str, variant: str | None, start: int) -> np.ndarray:
+    """The rows since ``start`` that size the fault (or a peer), of ``variant`` when given."""
     rows = np.arange(start, h.time.size)
-    pts = rows[np.isin(h.top_fault[rows], peers(h, fault)) & np.isfinite(h.severity[rows, 0])]
+    keep = np.isin(h.top_fault[rows], peers(h, fault)) & np.isfinite(h.severity[rows, 0])
+    if variant is not None and h.variant is not None:
+        keep &= h.variant[rows] == variant
+    return rows[keep]
+
+
+def variants(h: History, fault: str) -> list[str | None]:
+    """The variants of the fault the history sized (one trend each: cylinder 2's injector is
+    not cylinder 5's); [None] for a fault without variants or results without the column."""
+    if h.variant is None or fault not in CATALOGUE or not CATALOGUE[fault].choices:
+        return [None]
+    rows = (h.top_fault == fault) & np.isfinite(h.severity[:, 0]) & (h.variant != "")
+    found = list(dict.fromkeys(str(v) for v in h.variant[rows]))
+    return list(found) if found else [None]
+
+
+def detail_of(variant: str | None) -> dict[str, Any]:
+    """A variant label (``cylinder=2 direction=decrease``) as a fault spec's detail."""
+    out: dict[str, Any] = {}
+    for part in (variant or "").split():
+        k, _, v = part.partition("=")
+        out[k] = int(v) if v.isdigit() else v
+    return out
+
+
+def trend_bins(h: History, fault: str, variant: str | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """(running hours, severity) of the bins the fault's current trend is fitted to (its
+    points since the last repair, of ``variant`` when given, BIN_RUNNING_H bins, medians);
+    empty when it has none."""
+    pts = _points(h, fault, variant, _segment_start(h, fault))
     if not pts.size:
         return np.zeros(0), np.zeros(0)
     x_all, s_all = h.running_h[pts], h.severity[pts, 0]
@@ -242,18 +276,22 @@ def trend_bins(h: History, fault: str) -> tuple[np.ndarray, np.ndarray]:
             np.array([np.median(s_all[bins == b]) for b in ub]))
 
 
-def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float = LEVEL
-                   ) -> dict[str, Any] | None:
-    """The prognosis of one fault of the history (None when it never led)."""
+def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float = LEVEL,
+                   variant: str | None = None) -> dict[str, Any] | None:
+    """The prognosis of one fault of the history, of one of its variants when given (None when
+    it never led)."""
     start = _segment_start(h, fault)
-    rows = np.arange(start, h.time.size)
     shared = peers(h, fault)
-    pts = rows[np.isin(h.top_fault[rows], shared) & np.isfinite(h.severity[rows, 0])]
+    pts = _points(h, fault, variant, start)
     if not pts.size:
         return None
     f = kb.fault(fault) if fault in kb.of_kind("engine") else None
-    spec = FaultSpec(fault) if fault in CATALOGUE and not CATALOGUE[fault].choices else None
+    detail = detail_of(variant)
+    spec = (FaultSpec(fault) if fault in CATALOGUE and not CATALOGUE[fault].choices
+            else FaultSpec(fault, **detail) if detail else None)
     name = f.name if f is not None else fault
+    if detail:
+        name += ", " + ", ".join(f"{k} {v}" for k, v in detail.items())
     x_all, s_all = h.running_h[pts], h.severity[pts]
     bins = np.floor((x_all - x_all[0]) / BIN_RUNNING_H).astype(int)
     ub = np.unique(bins)
@@ -261,14 +299,17 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     yb = np.array([np.median(s_all[bins == b, 0]) for b in ub])
     last = bins == ub[-1]
     now = [float(np.median(s_all[last, k])) for k in range(3)]
-    unit = (CATALOGUE[fault].severity_unit if fault in CATALOGUE else "fraction")
+    unit = (CATALOGUE[fault].severity_unit_of(spec) if spec is not None
+            else CATALOGUE[fault].severity_unit if fault in CATALOGUE else "fraction")
     out: dict[str, Any] = {
-        "fault": fault, "name": name, "detail": {},
+        "fault": fault, "name": name, "detail": detail,
         "severity": {"now": round(now[0], 4), "low": round(now[1], 4), "high": round(now[2], 4),
                      "unit": unit},
         "indicator": None, "rate_per_running_hour": None, "limit_in_running_hours": None,
         "due_time": None, "trend": "none", "points": int(pts.size), "bins": int(ub.size),
         "since_running_hours": round(float(h.running_h[start]), 3)}
+    if variant:
+        out["variant"] = variant
     if len(shared) > 1:
         out["shares_trend_with"] = list(shared[1:])
     lim = f.limit if f is not None else None
@@ -376,7 +417,8 @@ def _interval(xb: np.ndarray, yb: np.ndarray, s_lim: float, x_now: float, level:
 def prognose(h: History, *, model: Any, kb: Any, level: float = LEVEL) -> dict[str, Any]:
     """The prognosis of every fault that led in the history (``interfaces.md`` §9)."""
     faults = [f for f in kb.of_kind("engine") if np.isin(h.top_fault, peers(h, f)).any()]
-    rows = [r for f in faults if (r := prognose_fault(h, f, model=model, kb=kb, level=level))]
+    rows = [r for f in faults for v in variants(h, f)
+            if (r := prognose_fault(h, f, model=model, kb=kb, level=level, variant=v))]
     rows.sort(key=lambda r: (r["limit_in_running_hours"] is None,
                              (r["limit_in_running_hours"] or {}).get("estimate", 0.0)))
     return {"schema_version": SCHEMA_VERSION, "engine_id": h.engine_id,
@@ -438,5 +480,6 @@ def _date(t: float | None) -> str:
     return f", about {datetime.fromtimestamp(t, tz=UTC):%Y-%m-%d}"
 
 
-__all__ = ["History", "format_prognosis", "history_from_frame", "peers", "prognose",
-           "prognose_fault", "read_history", "running_hours", "trend_bins"]
+__all__ = ["History", "detail_of", "format_prognosis", "history_from_frame", "peers",
+           "prognose", "prognose_fault", "read_history", "running_hours", "trend_bins",
+           "variants"]

@@ -285,3 +285,45 @@ def test_evaluate_scores_the_prognosis_of_growing_faults(tmp_path, run_cli, seed
                                         .replace("[6, 10]", "[6, 12]"))
     code, _o, err = run_cli("evaluate", str(tmp_path / "late.yaml"))
     assert code == 2 and "at_days" in err and "at most days (10)" in err
+
+
+def test_an_injector_wearing_has_its_cylinders_own_trend(model, dx):
+    """Cylinder 2's injector delivering less and less (10 % less in 10 days of 18 h), 6 days
+    of service on the engine the model describes: the monitor's results say which variant it
+    sized (``severity_variant``), and prognose trends that cylinder's injector to its own
+    limit (10 %): measured 71, 73 and 72 running hours left at seeds 3, 11, 19 against 72."""
+    rate = 0.10 / (10 * 18)
+    truth = truth_engine("reference", model, seed=3)
+    _t, sev, res, p = _run(dx, truth, 3, 6,
+                           faults=((FaultSpec("F1", cylinder=2, direction="decrease"), rate),))
+    sized = res.severity_variant[np.isfinite(res.severity[:, 0])]
+    assert set(sized) == {"cylinder=2 direction=decrease"}
+    f1 = next(r for r in p["faults"] if r["fault"] == "F1")
+    assert f1["detail"] == {"cylinder": 2, "direction": "decrease"}
+    assert "cylinder 2" in f1["name"] and f1["trend"] == "rising"
+    true_left = (0.10 - float(sev[-1, 0])) / rate
+    lim = f1["limit_in_running_hours"]
+    assert abs(lim["estimate"] - true_left) <= 0.1 * true_left
+    assert lim["low"] <= true_left <= lim["high"]
+
+
+def test_two_cylinders_have_two_trends(model):
+    """Rows that size cylinder 2's injector (rising) and cylinder 5's (steady) are two trends:
+    one rising to its limit, the other without a trend; results without the variant column
+    give one F1 trend, as before."""
+    from fdi_expert.diagnosis import load_diagnoser
+    kb = load_diagnoser().kb
+    df = _frame(hours=60.0, rate=0.001, s0=0.02, top="F1")
+    five = np.arange(len(df)) % 2 == 1
+    df["severity_variant"] = np.where(five, "cylinder=5 direction=increase",
+                                      "cylinder=2 direction=decrease")
+    df.loc[five, ["severity", "severity_low", "severity_high"]] = [0.03, 0.01, 0.05]
+    p = prognose(history_from_frame(df), model=model, kb=kb)
+    rows = {r["detail"]["cylinder"]: r for r in p["faults"] if r["fault"] == "F1"}
+    assert set(rows) == {2, 5}
+    assert rows[2]["trend"] == "rising" and rows[2]["limit_in_running_hours"] is not None
+    assert rows[5]["trend"] == "none"
+    assert rows[2]["severity"]["unit"].endswith("(less)")
+    one = prognose(history_from_frame(df.drop(columns=["severity_variant"])), model=model,
+                   kb=kb)
+    assert [r["fault"] for r in one["faults"]] == ["F1"]

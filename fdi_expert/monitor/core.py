@@ -304,7 +304,8 @@ class Monitor:
                              np.zeros(0, dtype=bool), np.zeros((0, len(self.channels))),
                              self.channels, (), (), St.warnings(self.ctx, st.counts),
                              evidence_whole=np.zeros((0, len(self.channels))),
-                             severity=np.zeros((0, 3)))
+                             severity=np.zeros((0, 3)),
+                             severity_variant=np.zeros(0, dtype=object))
 
 
 def _unknown(samples: Any) -> tuple[str, ...]:
@@ -353,7 +354,8 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
     status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,
                                    split_end)
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
-    sev = S_.severity(ctx, st.clock.last_time, time, status, top, inf, sen, res, speed, rack)
+    sev, variant = S_.severity(ctx, st.clock.last_time, time, status, top, inf, sen, res,
+                               speed, rack)
     counts = St.counts(ctx, st.counts, time, sen, determinate, inf, live, clk.period, unknown)
     new = MonitorState(clock=clock, series=series, lag=lag, transient=transient_st,
                        memory=memory, noise=noise_st, units=units_st, change=change_st,
@@ -365,7 +367,7 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
         p_fault=inf["p_fault"], p_sensor=inf["p_sensor"], p_condition=inf["p_condition"],
         faults=dx.faults, sensor_faults=dx.sensor_faults, condition_faults=dx.condition_faults,
         top_fault=top, group=group, note=note, transient=transient, evidence=evidence,
-        evidence_whole=read_whole, severity=sev,
+        evidence_whole=read_whole, severity=sev, severity_variant=variant,
         channels=ctx.channels, episodes=tuple(ended + open_ep), changes=tuple(changes),
         warnings=St.warnings(ctx, counts), new_warnings=St.warnings(ctx, CountState(
             {k: n for k, n in counts.counts.items() if k not in st.counts.counts},

@@ -136,14 +136,18 @@ class MonitorResult:
     # (n, 3) the leading fault's severity, its 90 % interval's low and high, on the first row of
     # each minute where it is a fault row (NaN elsewhere; None: results read without them)
     severity: np.ndarray | None = None
+    # (n,) the variant sized on those rows ("cylinder=2 direction=decrease"; "" for a fault
+    # without variants and elsewhere; None: results read without the column)
+    severity_variant: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.time.size)
 
     def columns(self) -> dict[str, np.ndarray]:
         """The results table: the contract's columns first (time, status, p_no_fault, p_<fault>,
-        top_fault), then group, severity, severity_low and severity_high (the leading fault's
-        size and its 90 % interval, on the first row of each minute if a fault row), the sensor and
+        top_fault), then group, severity, severity_low, severity_high (the leading fault's
+        size and its 90 % interval, on the first row of each minute if a fault row) and
+        severity_variant (the variant sized: cylinder and direction, F2's mode), the sensor and
         condition hypotheses, note, transient, the evidence z_<channel>, and zw_<channel> for
         each temperature: its evidence with the temperatures' shared part kept, where the
         monitor read it too (NaN elsewhere), so that a row's evidence can be diagnosed again as
@@ -156,6 +160,8 @@ class MonitorResult:
         cols["group"] = self.group
         sev = self.severity if self.severity is not None else np.full((self.time.size, 3), np.nan)
         cols["severity"], cols["severity_low"], cols["severity_high"] = sev.T
+        cols["severity_variant"] = (self.severity_variant if self.severity_variant is not None
+                                    else np.full(self.time.size, "", dtype=object))
         for k, f in enumerate(self.sensor_faults):
             cols[f"p_{f}"] = self.p_sensor[:, k]
         for k, f in enumerate(self.condition_faults):
@@ -187,6 +193,9 @@ class MonitorResult:
         arrays["severity"] = np.concatenate([
             p.severity if p.severity is not None else np.full((p.time.size, 3), np.nan)
             for p in parts])
+        arrays["severity_variant"] = np.concatenate([
+            p.severity_variant if p.severity_variant is not None
+            else np.full(p.time.size, "", dtype=object) for p in parts])
         arrays["evidence_whole"] = np.concatenate([
             p.evidence_whole if p.evidence_whole is not None else np.full(p.evidence.shape, np.nan)
             for p in parts])

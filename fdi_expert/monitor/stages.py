@@ -324,21 +324,24 @@ SEVERITY_EVERY_S = 60.0
 
 def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np.ndarray,
              top: np.ndarray, inf: dict[str, np.ndarray], sen: Sensors, res: Residuals,
-             speed: np.ndarray, rack: np.ndarray) -> np.ndarray:
+             speed: np.ndarray, rack: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(n, 3): the severity of the row's leading fault (its most probable variant) with its
     90 % interval (:mod:`fdi_expert.severity`), from the row's own residuals, on the first row
     of each :data:`SEVERITY_EVERY_S` of the clock where that row is a ``fault`` row
-    (``last_time``: the row before this chunk); NaN on every other row. A trend of these over
-    running hours is what ``prognose`` reads."""
+    (``last_time``: the row before this chunk); NaN on every other row. And (n,) the variant
+    sized (:func:`variant_label`: ``cylinder=2 direction=decrease``; "" for a fault without
+    variants and on the rows not sized). A trend of these over running hours is what
+    ``prognose`` reads, one per variant."""
     from ..faults import CATALOGUE, FaultSpec
     from ..severity import MONITOR_GRID, estimate_severity
 
     dx = ctx.dx
     n = time.size
     out = np.full((n, 3), np.nan)
+    label = np.full(n, "", dtype=object)
     is_fault = (status == "fault") & (top != "")
     if not is_fault.any():
-        return out
+        return out, label
     slot = np.floor(time / SEVERITY_EVERY_S)
     prev = np.r_[np.floor(last_time / SEVERITY_EVERY_S) if last_time is not None else -np.inf,
                  slot[:-1]]
@@ -346,7 +349,7 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
     # one before it only, so that any chunking gives the same rows
     idx = np.flatnonzero(is_fault & (slot != prev))
     if not idx.size:
-        return out
+        return out, label
     pred = sen.v.prediction
     fast_slow = dx.uncertainty_at(pred.distance[idx],
                                   {k: np.asarray(v)[idx] for k, v in pred.extrapolation.items()}
@@ -367,5 +370,17 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
                                            R[jj], sigma[jj], ctx.channels, common=common[jj],
                                            grid=MONITOR_GRID)
         out[idx[jj]] = np.column_stack([now, low, high])
-    return out
+        label[idx[jj]] = variant_label(spec)
+    return out, label
+
+
+def variant_label(spec: Any) -> str:
+    """The variant of a fault spec as ``key=value`` pairs (``cylinder=2 direction=decrease``,
+    ``mode=lhv``); "" for a fault without variants."""
+    from ..faults import CATALOGUE
+    kind = CATALOGUE.get(spec.fault)
+    if kind is None or not kind.choices:
+        return ""
+    return " ".join(f"{k}={getattr(spec, k)}" for k in kind.choices
+                    if getattr(spec, k, None) is not None)
 

@@ -432,7 +432,7 @@ def _trends(results: Results, dx: Any) -> list[str]:
     out = ["<h2>Trends: how soon</h2>",
            "<pre>" + html.escape(format_prognosis(p)) + "</pre>"]
     for f in shown:
-        xb, yb = trend_bins(h, f["fault"])
+        xb, yb = trend_bins(h, f["fault"], f.get("variant"))
         out.append(_svg(trend_figure(xb, yb, f, running_h=p["running_hours"])))
     out.append('<p class="small">Each fault\'s severity (the monitor sizes the leading fault '
                "once a minute) against running hours, the trend projected to the severity at "
