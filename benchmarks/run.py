@@ -226,6 +226,22 @@ def monitor(rows: int) -> None:
            "<= 300 MB, linear", r10 <= 300 and w10 / w1 <= 12)
 
 
+def plot_memory(rows: int) -> None:
+    """``monitor --plot`` on ten days at 1 Hz beside ``monitor`` alone on the same file: peak
+    memory (issue #22: at most 400 MB; the figure is min/max envelopes, bounded)."""
+    from fdi_expert.io.series import write_csv
+
+    model = load_default_model()
+    tmp = Path(tempfile.mkdtemp(prefix="fdi-bench-"))
+    path = tmp / "days.csv"
+    write_csv(path, _day(model, rows))
+    w0, r0 = run_cli(["monitor", str(path), "--out", str(tmp / "a.csv"), "--no-progress"], k=1)
+    w1, r1 = run_cli(["monitor", str(path), "--out", str(tmp / "b.csv"), "--plot",
+                      str(tmp / "b.png"), "--no-progress"], k=1)
+    report(f"monitor --plot, {rows:,} rows", f"{w1:.1f} s, {r1:.0f} MB",
+           f"without --plot {w0:.1f} s, {r0:.0f} MB", "<= 400 MB", r1 <= 400)
+
+
 def jitter(rows: int) -> None:
     """``Monitor.run`` on rows at 10 Hz with +-5 % timestamp jitter beside the same rows on a
     regular 10 Hz clock (issue #22: jitter must cost no more than 1.5x), each on a fresh
@@ -304,6 +320,7 @@ def main() -> int:
     cold_start()
     monitor(8_640 if q else 86_400)
     jitter(2_000 if q else 20_000)
+    plot_memory(86_400 if q else 864_000)
     streaming(600 if q else 3_600, 50)
     identification(2_000 if q else 10_000)
     if a.json:

@@ -104,3 +104,82 @@ def test_row_medians_are_numpys():
             warnings.simplefilter("ignore", RuntimeWarning)      # all-NaN rows
             want = np.nanmedian(x, axis=1)
         assert np.array_equal(row_nanmedian(x), want, equal_nan=True)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_figure_envelope_keeps_every_peak(seed):
+    """Rows fed in random chunks: each bucket covers consecutive rows, keeps their exact minimum
+    and maximum (NaN ignored) and their flag, and there are never more than 2 * width + 1."""
+    import warnings
+
+    from fdi_expert.report.envelope import Envelope
+    rng = np.random.default_rng(seed)
+    n, width = int(rng.integers(1, 30000)), int(rng.integers(1, 60))
+    t = np.arange(n, dtype=float)
+    v = rng.normal(size=(n, 3))
+    v[rng.random((n, 3)) < 0.1] = np.nan
+    f = rng.random(n) < 0.01
+    env, i = Envelope(width), 0
+    while i < n:
+        m = int(rng.integers(1, 3000))
+        env.add_arrays(t[i:i + m], v[i:i + m], f[i:i + m])
+        i += m
+    t0, t1, lo, hi, fl = env.arrays()
+    assert env.buckets == t0.size <= 2 * width + 1 and env.rows == n
+    assert t0[0] == 0 and t1[-1] == n - 1 and np.all(t0[1:] == t1[:-1] + 1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)          # all-NaN buckets
+        for k in range(t0.size):
+            a, b = int(t0[k]), int(t1[k]) + 1
+            assert np.array_equal(lo[k], np.nanmin(v[a:b], axis=0), equal_nan=True)
+            assert np.array_equal(hi[k], np.nanmax(v[a:b], axis=0), equal_nan=True)
+            assert fl[k] == f[a:b].any() and b - a <= env.rows_per_bucket
+
+
+def test_monitor_plot_of_a_long_run_shows_a_one_row_spike(tmp_path, run_cli, model):
+    """``monitor --plot`` draws envelopes: 20,000 rows (more buckets than the figure keeps), a
+    power reading 50 % high on one row: the figure's series holds that row's evidence peak;
+    the PNG is written."""
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.io.series import write_csv
+    from fdi_expert.model.simulate import Scenario, propeller_rack, simulate
+    from fdi_expert.report.envelope import MonitorEnvelope
+    n = 20_000
+    t = np.arange(n, dtype=float)
+    speed = np.full(n, 1500.0)
+    run = simulate(model, Scenario(name="hold", seed=2, dt_s=1.0, time=t, engine_speed=speed,
+                                   rack_position=propeller_rack(model, speed), faults=(),
+                                   noise=True, lag=True))
+    data = {"time": t, **{c: run[c] for c in run if c != "time"}}
+    data["engine_power"] = data["engine_power"].copy()
+    data["engine_power"][12_345] *= 1.5
+    dx = load_diagnoser()
+    res = Monitor(dx).run(t, {k: v for k, v in data.items() if k != "time"})
+    env = MonitorEnvelope(width=500)
+    for a in range(0, n, 4096):
+        env.add(_slice(res, a, a + 4096))
+    s = env.series()
+    c = list(res.channels).index("engine_power")
+    assert s.time.size <= 2 * (2 * 500 + 1)
+    assert np.nanmax(s.evidence[:, c]) == np.nanmax(res.evidence[:, c])
+    assert np.nanmin(s.p_no_fault) == np.nanmin(res.p_no_fault)
+    write_csv(tmp_path / "day.csv", data)
+    code, _o, err = run_cli("monitor", tmp_path / "day.csv", "--plot", tmp_path / "day.png",
+                            "--no-progress")
+    assert code in (0, 1), err
+    assert (tmp_path / "day.png").stat().st_size > 10_000
+
+
+def _slice(res, a, b):
+    """Rows a:b of a MonitorResult, as a run's chunk gives them (episodes: those ending in it,
+    the open one with the last chunk)."""
+    from dataclasses import replace
+    n = len(res)
+    b = min(b, n)
+    eps = tuple(e for e in res.episodes if (e.end is not None and a <= np.searchsorted(
+        res.time, e.end) < b) or (e.end is None and b == n))
+    arr = {k: getattr(res, k)[a:b] for k in ("time", "status", "p_no_fault", "p_fault",
+                                             "p_sensor", "p_condition", "top_fault", "group",
+                                             "note", "transient", "evidence")}
+    return replace(res, **arr, episodes=eps, evidence_whole=None, severity=None,
+                   severity_variant=None)

@@ -74,14 +74,19 @@ def cmd_monitor(a: Any) -> int:
     mon = Monitor(dx)
     names = {f.id: f.name for f in dx.kb.faults}
     streaming = source == "-" or a.can is not None
-    keep: list[MonitorResult] = []
+    # the figure in bounded memory: min/max envelopes of a few thousand buckets, whatever the
+    # length of the run (a peak of one row still shows)
+    figure = None
+    if a.plot:
+        from ..report.envelope import MonitorEnvelope
+        figure = MonitorEnvelope()
 
     def on_result(run: MonitorRun, res: MonitorResult) -> None:
         def when(t: float) -> str:
             return format_time(t, run.time_origin)
 
-        if a.plot:
-            keep.append(res)
+        if figure is not None:
+            figure.add(res)
         if streaming:
             for c in res.changes:
                 print(f"{PROG}: {describe_change(c, origin=run.time_origin)}", file=sys.stderr,
@@ -104,9 +109,9 @@ def cmd_monitor(a: Any) -> int:
     for w in mon.warnings():
         warn(f"{where}: {w}")
     episodes = run.episodes()
-    if a.plot and keep:
+    if figure is not None and figure.rows:
         from ..report.plot import plot
-        plot(MonitorResult.concat(keep), a.plot, threshold_z=dx.kb.membership["threshold_z"],
+        plot(figure.series(), a.plot, threshold_z=dx.kb.membership["threshold_z"],
              title=Path(source).name if source and source != "-" else str(a.can or "stdin"))
     rows = run.summary.rows_out
     if a.format == "json":
