@@ -227,8 +227,9 @@ def monitor(rows: int) -> None:
 
 
 def plot_memory(rows: int) -> None:
-    """``monitor --plot`` on ten days at 1 Hz beside ``monitor`` alone on the same file: peak
-    memory (issue #22: at most 400 MB; the figure is min/max envelopes, bounded)."""
+    """``monitor --plot`` on ten days at 1 Hz beside ``monitor`` alone on the same file, and
+    ``report --html`` on its results: peak memory (issue #22: at most 400 MB each; the figure
+    is min/max envelopes, the report keeps no evidence column)."""
     from fdi_expert.io.series import write_csv
 
     model = load_default_model()
@@ -240,6 +241,9 @@ def plot_memory(rows: int) -> None:
                       str(tmp / "b.png"), "--no-progress"], k=1)
     report(f"monitor --plot, {rows:,} rows", f"{w1:.1f} s, {r1:.0f} MB",
            f"without --plot {w0:.1f} s, {r0:.0f} MB", "<= 400 MB", r1 <= 400)
+    w2, r2 = run_cli(["report", str(tmp / "b.csv"), "--html", str(tmp / "b.html")], k=1)
+    report(f"report --html, {rows:,} rows", f"{w2:.1f} s, {r2:.0f} MB",
+           f"monitor alone {r0:.0f} MB", "<= 400 MB", r2 <= 400)
 
 
 def jitter(rows: int) -> None:

@@ -67,3 +67,19 @@ def row_nanmedian(x: np.ndarray) -> np.ndarray:
     out = np.where(k % 2 == 1, lo, (lo + hi) / 2.0)
     out[k == 0] = np.nan
     return out
+
+
+def labels(col: Any) -> np.ndarray:
+    """A text column (pandas Series, any dtype) as an object array of its values as text, empty
+    cells "": one string object per distinct value (a column of a million statuses holds four
+    strings, not a million).
+
+    >>> import pandas as pd
+    >>> labels(pd.Series(["fault", None, "fault", 3])).tolist()
+    ['fault', '', 'fault', '3']
+    """
+    import pandas as pd
+    cat = col if isinstance(col.dtype, pd.CategoricalDtype) else col.astype("category")
+    names = np.array([str(c) for c in cat.cat.categories] + [""], dtype=object)
+    codes = cat.cat.codes.to_numpy()
+    return names[np.where(codes >= 0, codes, names.size - 1)]

@@ -46,6 +46,7 @@ distribution-free interval needs no process-noise tuning that a user could not c
 
 from __future__ import annotations
 
+import io
 import math
 from dataclasses import dataclass
 from datetime import UTC
@@ -54,6 +55,7 @@ from typing import Any
 
 import numpy as np
 
+from .arrays import labels
 from .errors import InputError
 from .faults import CATALOGUE, FaultSpec
 from .indicators import indicator_name, indicator_value, severity_at_limit
@@ -123,12 +125,8 @@ def history_from_frame(df: Any, *, source: str = "<results>") -> History:
 
 
 def _text(col: Any) -> np.ndarray:
-    """A text column as an object array, empty cells ''."""
-    v = col.to_numpy(dtype=object)
-    empty = col.isna().to_numpy()
-    out = np.array([str(x) for x in v], dtype=object)
-    out[empty] = ""
-    return out
+    """A text column as an object array, empty cells '' (one string per distinct value)."""
+    return labels(col)
 
 
 def _numbers(col: Any, source: str, name: str) -> np.ndarray:
@@ -163,6 +161,19 @@ def _seconds(col: Any, source: str) -> np.ndarray:
     return ((ts - pd.Timestamp(0, tz="UTC")) / pd.Timedelta(seconds=1)).to_numpy(dtype=float)
 
 
+COLUMNS = ("time", "status", "top_fault", "group", "severity", "severity_low", "severity_high",
+           "severity_variant", "note", "engine_id")
+"""The columns of a results table prognosis reads (the rest are not read at all)."""
+
+
+TEXT = {c: "category" for c in ("status", "top_fault", "group", "severity_variant", "note",
+                                 "engine_id")}
+
+
+def _wanted(column: str) -> bool:
+    return column in COLUMNS
+
+
 def read_history(path: str | Path) -> History:
     """The results file of ``monitor --out`` (CSV, or Parquet with the ``fleet`` extra; ``-``:
     CSV on standard input, ``monitor ... --out - | prognose -``)."""
@@ -173,12 +184,17 @@ def read_history(path: str | Path) -> History:
     if str(path) == "-":
         path = "<stdin>"
     try:
-        if str(path) == "<stdin>":
-            df = pd.read_csv(sys.stdin, low_memory=False)
-        elif p.suffix.lower() == ".parquet":
-            df = pd.read_parquet(p)
+        if p.suffix.lower() == ".parquet" and str(path) != "<stdin>":
+            import pyarrow.parquet as pq
+            names = pq.ParquetFile(p).schema_arrow.names
+            df = pd.read_parquet(p, columns=[c for c in names if _wanted(c)])
         else:
-            df = pd.read_csv(p, low_memory=False)
+            # in chunks: the C reader holds a whole file's text at once otherwise (550 MB for
+            # ten days at 1 Hz), for the few columns kept
+            src = sys.stdin if str(path) == "<stdin>" else p
+            parts = list(pd.read_csv(src, usecols=_wanted, dtype=TEXT, chunksize=200_000))
+            df = (pd.concat(parts, ignore_index=True) if len(parts) > 1 else parts[0]) \
+                if parts else pd.read_csv(io.StringIO(""))
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
     except pd.errors.EmptyDataError:

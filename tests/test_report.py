@@ -166,3 +166,26 @@ def test_the_bench_report_renders_in_headless_chromium(tmp_path):
     assert p.returncode == 0, p.stderr
     data = out.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 50_000
+
+
+def test_the_report_read_in_bounded_memory_says_what_the_whole_table_says(bench):
+    """The report reads the results without keeping their evidence (envelopes for the figure,
+    the strongest rows read again): every section but the figure is the same as from the
+    whole table, and the figure's series reach the same extremes."""
+    import numpy as np
+
+    from fdi_expert.report.html import build_html
+    dx = load_diagnoser()
+    whole, slim = read_results(bench["results"]), read_results(bench["results"],
+                                                               evidence=False)
+    assert slim.result.evidence.shape[1] == 0 and slim.figure is not None
+    assert slim.result.episodes == whole.result.episodes
+
+    def sections(r):
+        text = build_html(r, dx=dx, threshold_z=dx.kb.membership["threshold_z"])
+        return re.sub(r"<h2>Evidence and posteriors</h2>.*?</svg>", "", text, count=1,
+                      flags=re.S)
+    assert sections(slim) == sections(whole)
+    s = slim.figure.series()
+    assert np.nanmax(s.evidence) == np.nanmax(whole.result.evidence)
+    assert np.nanmin(s.p_no_fault) == np.nanmin(whole.result.p_no_fault)

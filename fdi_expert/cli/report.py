@@ -17,7 +17,7 @@ def cmd_report(a: Any) -> int:
     src = resolve(a.results)
     assert src is not None
     check_output(a.html, option="--html", inputs=(src,), suffixes=(".html", ".htm"))
-    results = read_results(src)
+    results = read_results(src, evidence=False)      # bounded memory: envelopes, rows again
     dx = load_diagnoser(model=resolve(a.model), kb=resolve(a.kb))
     write_html(results, a.html, dx=dx, threshold_z=dx.kb.membership["threshold_z"],
                title=a.title or "")

@@ -185,6 +185,22 @@ class MonitorEnvelope:
         self._ended: list[Any] = []
         self._open: list[Any] = []
 
+    def add_arrays(self, time: np.ndarray, evidence: np.ndarray, p_no_fault: np.ndarray,
+                   p_fault: np.ndarray, status: np.ndarray, channels: tuple[str, ...],
+                   faults: tuple[str, ...]) -> None:
+        """Rows given as arrays (a results table read back); the episodes are set after."""
+        self.channels, self.faults = tuple(channels), tuple(faults)
+        vals = np.column_stack([evidence, p_no_fault, p_fault])
+        self.env.add_arrays(time, vals, np.asarray(status) == "indeterminate")
+
+    @property
+    def episodes(self) -> tuple[Any, ...]:
+        return tuple(self._ended + self._open)
+
+    @episodes.setter
+    def episodes(self, eps: tuple[Any, ...]) -> None:
+        self._ended, self._open = list(eps), []
+
     def add(self, res: Any) -> None:
         if not len(res):
             self._open = [e for e in res.episodes if e.end is None] or self._open

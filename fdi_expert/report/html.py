@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from ..arrays import labels
 from ..errors import InputError
 from ..monitor.result import Episode, MonitorResult, format_time
 from .text import already_settled
@@ -36,12 +37,57 @@ class Results:
     result: MonitorResult
     origin: str | None
     source: str
+    # read without the evidence (``read_results(..., evidence=False)``, what the report does):
+    # the figure's envelopes, each row's largest |z*|, and the evidence of chosen rows read
+    # again from the file; None when the evidence is in ``result``
+    figure: Any = None
+    absmax: np.ndarray | None = None
+    sized: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None   # rows, severity, variant
+
+    def evidence_rows(self, rows: list[int]) -> dict[int, tuple[np.ndarray, np.ndarray | None]]:
+        """Row -> (its evidence z*, its evidence with the shared part kept, or None)."""
+        r = self.result
+        if self.absmax is None:
+            whole = r.evidence_whole
+            return {i: (r.evidence[i], None if whole is None else whole[i]) for i in rows}
+        return _rows_again(self, sorted(set(rows)))
 
 
-def read_results(path: str | Path) -> Results:
+READ_ROWS = 25_000
+"""Rows of a results file read at a time: the table is never held whole as text, only as the
+arrays the report draws from (a few hundred MB for ten days at 1 Hz)."""
+TEXT_COLUMNS = ("status", "top_fault", "group", "note")
+
+
+def _chunks(p: Path, src: str, skip: Any = None) -> Any:
+    """The results table in frames of READ_ROWS rows (CSV: text columns as categories, so that
+    a row's status is a reference to one string, not a string of its own); ``skip(column)``:
+    columns not read."""
+    import pandas as pd
+    if src.lower().endswith(".parquet"):
+        import pyarrow.parquet as pq
+        f = pq.ParquetFile(p)
+        cols = [c for c in f.schema_arrow.names if skip is None or not skip(c)]
+        for batch in f.iter_batches(batch_size=READ_ROWS, columns=cols):
+            yield batch.to_pandas()
+        return
+    yield from pd.read_csv(p, dtype={c: "category" for c in TEXT_COLUMNS},
+                           keep_default_na=False, na_values=[""], chunksize=READ_ROWS,
+                           usecols=None if skip is None else (lambda c: not skip(c)))
+
+
+def _not_drawn(column: str) -> bool:
+    """The columns the report does not read in its pass (the sensor and condition hypotheses,
+    the evidence with the shared part kept: that is read again for the rows it needs)."""
+    return column.startswith("zw_") or re.fullmatch(r"p_[SC]\d+", column) is not None
+
+
+def read_results(path: str | Path, *, evidence: bool = True) -> Results:
     """The results file of ``fdi-expert monitor`` (CSV or Parquet), checked: the contract's
     columns (time, status, p_no_fault, p_<fault>, top_fault, group, z_<channel>) must be there.
-    """
+    Read READ_ROWS rows at a time into the arrays the report uses; without ``evidence`` the
+    evidence columns are not kept (the figure's envelopes and each row's largest |z*| are, and
+    :meth:`Results.evidence_rows` reads chosen rows again): bounded memory for the report."""
     import pandas as pd
     src = str(path)
     p = Path(src)
@@ -52,66 +98,146 @@ def read_results(path: str | Path) -> Results:
         raise InputError(f"{src}: no such file")
     if p.stat().st_size == 0:
         raise InputError(f"{src}: empty file; expected the results of 'fdi-expert monitor'")
+    parts: dict[str, list[np.ndarray]] = {}
+    layout: dict[str, Any] = {}
+    figure: Any = None
+    first_line = 2
+    origin_ts = None
     try:
-        if src.lower().endswith(".parquet"):
-            df = pd.read_parquet(p)
-        else:
-            df = pd.read_csv(p, dtype={"status": str, "top_fault": str, "group": str,
-                                       "note": str}, keep_default_na=False,
-                             na_values=[""], low_memory=False)
+        for df in _chunks(p, src, None if evidence else _not_drawn):
+            if not layout:
+                layout = _layout(df, src)
+            if not len(df):
+                continue
+            lines = first_line + np.arange(len(df))
+            first_line += len(df)
+            status = labels(df["status"])
+            bad = ~np.isin(status, list(STATUS_COLOURS))
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise InputError(f"{src}:{lines[i]}: status {status[i]!r}; expected one of "
+                                 f"{', '.join(STATUS_COLOURS)}")
+            tcol = df["time"]
+            if pd.api.types.is_numeric_dtype(tcol):
+                t = tcol.to_numpy(dtype=float)
+                if origin_ts is not None:
+                    raise InputError(f"{src}:{lines[0]}: time {tcol.iloc[0]!r} is seconds where "
+                                     "the rows before gave ISO 8601 times")
+                layout.setdefault("numeric_time", True)
+            else:
+                if layout.get("numeric_time"):
+                    raise InputError(f"{src}:{lines[0]}: time {tcol.iloc[0]!r} is an ISO 8601 "
+                                     "time where the rows before gave seconds")
+                stamps = pd.to_datetime(tcol.astype(str), utc=True, errors="coerce",
+                                        format="ISO8601")
+                if stamps.isna().any():
+                    i = int(np.flatnonzero(stamps.isna().to_numpy())[0])
+                    raise InputError(f"{src}:{lines[i]}: time {tcol.iloc[i]!r} is neither "
+                                     "seconds nor an ISO 8601 time")
+                if origin_ts is None:
+                    origin_ts = stamps.iloc[0]
+                t = (stamps - origin_ts).dt.total_seconds().to_numpy()
+            if not np.all(np.isfinite(t)):
+                i = int(np.flatnonzero(~np.isfinite(t))[0])
+                raise InputError(f"{src}:{lines[i]}: time is not a number")
+
+            got = _arrays(df, lines, layout, src, t, status)
+            if not evidence and "severity" in got:
+                # sized once a minute at most: kept as (row, severity, variant) where sized
+                sev = got.pop("severity")
+                var = got.pop("severity_variant")
+                at = np.flatnonzero(np.isfinite(sev[:, 0]))
+                got["sized_rows"] = at + (first_line - 2 - len(df))
+                got["sized"] = sev[at]
+                got["sized_variant"] = var[at]
+            if not evidence:
+                # the report draws neither the sensor nor the condition hypotheses
+                got["p_sensor"] = got["p_sensor"][:, :0]
+                got["p_condition"] = got["p_condition"][:, :0]
+                ev = got.pop("evidence")
+                got.pop("evidence_whole", None)
+                with np.errstate(invalid="ignore"):
+                    got["absmax"] = (np.fmax.reduce(np.abs(ev), axis=1) if ev.shape[1]
+                                     else np.full(len(df), np.nan))
+                if figure is None:
+                    from .envelope import MonitorEnvelope
+                    figure = MonitorEnvelope()
+                figure.add_arrays(t, ev, got["p_no_fault"], got["p_fault"], status,
+                                  layout["chans"], layout["faults"])
+            for k, v in got.items():
+                parts.setdefault(k, []).append(v)
     except UnicodeDecodeError:
         raise InputError(f"{src}: not UTF-8 text; expected the results of 'fdi-expert monitor' "
                          "(CSV or Parquet)") from None
     except pd.errors.EmptyDataError:
         raise InputError(f"{src}: no header row; expected the results of 'fdi-expert monitor'"
                          ) from None
+    except InputError:
+        raise
     except (ValueError, OSError, pd.errors.ParserError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise InputError(f"{src}: not a results table ({first})") from None
-    need = ["time", "status", "p_no_fault", "top_fault", "group"]
-    missing = [c for c in need if c not in df.columns]
-    if missing:
-        raise InputError(f"{src}: column(s) {', '.join(missing)} missing; expected the results "
-                         "of 'fdi-expert monitor' (time, status, p_no_fault, p_<fault>, "
-                         "top_fault, group, z_<channel>)")
-    if len(df) == 0:
+    if not parts or not parts["time"] or sum(x.size for x in parts["time"]) == 0:
         raise InputError(f"{src}: no rows")
-    status = df["status"].fillna("").astype(str).to_numpy()
-    bad = ~np.isin(status, list(STATUS_COLOURS))
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise InputError(f"{src}:{i + 2}: status {status[i]!r}; expected one of "
-                         f"{', '.join(STATUS_COLOURS)}")
-    origin = None
-    tcol = df["time"]
-    if pd.api.types.is_numeric_dtype(tcol):
-        t = tcol.to_numpy(dtype=float)
-    else:
-        stamps = pd.to_datetime(tcol, utc=True, errors="coerce", format="ISO8601")
-        if stamps.isna().any():
-            i = int(np.flatnonzero(stamps.isna().to_numpy())[0])
-            raise InputError(f"{src}:{i + 2}: time {tcol.iloc[i]!r} is neither seconds nor an "
-                             "ISO 8601 time")
-        origin = stamps.iloc[0].isoformat()
-        t = (stamps - stamps.iloc[0]).dt.total_seconds().to_numpy()
-    if not np.all(np.isfinite(t)):
-        i = int(np.flatnonzero(~np.isfinite(t))[0])
-        raise InputError(f"{src}:{i + 2}: time is not a number")
+    arrays: dict[str, Any] = {}
+    for k in list(parts):                 # one column at a time: its parts freed as it is made
+        arrays[k] = np.concatenate(parts.pop(k))
+    absmax = arrays.pop("absmax", None)
+    sized = ((arrays.pop("sized_rows"), arrays.pop("sized"), arrays.pop("sized_variant"))
+             if "sized_rows" in arrays else None)
+    if absmax is not None:
+        arrays["evidence"] = np.empty((absmax.size, 0))
+    sensors, conds = ((layout["sensors"], layout["conds"]) if evidence else ((), ()))
+    res = MonitorResult(
+        **arrays, faults=layout["faults"], sensor_faults=sensors, condition_faults=conds,
+        channels=layout["chans"], episodes=(), changes=())
+    res = _with_episodes(res)
+    if figure is not None:
+        figure.episodes = res.episodes
+    return Results(res, origin_ts.isoformat() if origin_ts is not None else None, src,
+                   figure=figure, absmax=absmax, sized=sized)
 
+
+def _rows_again(results: Results, rows: list[int]) -> dict[int, tuple[np.ndarray,
+                                                                      np.ndarray | None]]:
+    """The evidence of ``rows`` (row numbers of the table) read again from the file."""
+    r = results.result
+    chans = r.channels
+    out: dict[int, tuple[np.ndarray, np.ndarray | None]] = {}
+    if not rows:
+        return out
+    want = np.asarray(rows)
+    start = 0
+    for df in _chunks(Path(results.source), results.source):
+        stop = start + len(df)
+        here = want[(want >= start) & (want < stop)]
+        for i in here:
+            row = df.iloc[int(i - start)]
+            z = np.array([_num(row.get(f"z_{c}")) for c in chans])
+            zw = (np.array([_num(row.get(f"zw_{c}")) for c in chans])
+                  if any(f"zw_{c}" in df.columns for c in chans) else None)
+            out[int(i)] = (z, zw)
+        start = stop
+        if start > want.max():
+            break
+    return out
+
+
+def _num(v: Any) -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return float("nan")
+    return x if math.isfinite(x) else float("nan")
+
+
+def _arrays(df: Any, lines: np.ndarray, layout: dict[str, Any], src: str, t: np.ndarray,
+            status: np.ndarray) -> dict[str, np.ndarray]:
+    """The report's arrays of one frame of a results table (``lines``: its file lines)."""
     from ..io.series import column_numbers
-    lines = 2 + np.arange(len(df))
 
     def numbers(col: str) -> np.ndarray:
         return column_numbers(df[col], src, col, lines)
-
-    pcols = [c for c in df.columns if c.startswith("p_") and c != "p_no_fault"]
-    faults = tuple(c[2:] for c in pcols if re.fullmatch(r"p_F\d+", c))
-    sensors = tuple(c[2:] for c in pcols if re.fullmatch(r"p_S\d+", c))
-    conds = tuple(c[2:] for c in pcols if re.fullmatch(r"p_C\d+", c))
-    chans = tuple(c[2:] for c in df.columns if c.startswith("z_"))
-    if not faults:
-        raise InputError(f"{src}: no p_<fault> column; expected the results of "
-                         "'fdi-expert monitor'")
 
     def stack(cols: tuple[str, ...], prefix: str) -> np.ndarray:
         if not cols:
@@ -119,22 +245,53 @@ def read_results(path: str | Path) -> Results:
         return np.column_stack([numbers(prefix + c) for c in cols])
 
     def text(col: str) -> np.ndarray:
-        return (df[col].fillna("").astype(str).to_numpy(dtype=object) if col in df.columns
-                else np.full(len(df), "", dtype=object))
-    whole = None
-    if any(f"zw_{c}" in df.columns for c in chans):    # results written before them: none
-        whole = np.column_stack([numbers(f"zw_{c}") if f"zw_{c}" in df.columns
-                                 else np.full(len(df), np.nan) for c in chans]) \
-            if chans else np.empty((len(df), 0))
-    res = MonitorResult(
-        time=t, status=status.astype(object), p_no_fault=numbers("p_no_fault"),
-        p_fault=stack(faults, "p_"), p_sensor=stack(sensors, "p_"),
-        p_condition=stack(conds, "p_"), faults=faults, sensor_faults=sensors,
-        condition_faults=conds, top_fault=text("top_fault"), group=text("group"),
-        note=text("note"), transient=numbers("transient") if "transient" in df.columns
-        else np.zeros(len(df)), evidence=stack(chans, "z_"), channels=chans,
-        episodes=(), changes=(), evidence_whole=whole)
-    return Results(_with_episodes(res), origin, src)
+        if col not in df.columns:
+            return np.full(len(df), "", dtype=object)
+        return labels(df[col])
+
+    got = {"time": t, "status": status, "p_no_fault": numbers("p_no_fault"),
+           "p_fault": stack(layout["faults"], "p_"),
+           "p_sensor": stack(layout["sensors"], "p_"),
+           "p_condition": stack(layout["conds"], "p_"),
+           "top_fault": text("top_fault"), "group": text("group"), "note": text("note"),
+           "transient": (numbers("transient") if "transient" in df.columns
+                         else np.zeros(len(df))).astype(np.int8),
+           "evidence": stack(layout["chans"], "z_")}
+    if layout["severity"]:
+        got["severity"] = np.column_stack([numbers(c) for c in
+                                           ("severity", "severity_low", "severity_high")])
+        got["severity_variant"] = text("severity_variant")
+    if layout["whole"]:
+        got["evidence_whole"] = np.column_stack(
+            [numbers(f"zw_{c}") if f"zw_{c}" in df.columns else np.full(len(df), np.nan)
+             for c in layout["chans"]]) if layout["chans"] else np.empty((len(df), 0))
+    return got
+
+
+def _layout(df: Any, src: str) -> dict[str, Any]:
+    """The columns of a results table (from its first rows): the faults, sensor and condition
+    hypotheses and channels it has; the contract's columns must be there."""
+    need = ["time", "status", "p_no_fault", "top_fault", "group"]
+    missing = [c for c in need if c not in df.columns]
+    if missing:
+        raise InputError(f"{src}: column(s) {', '.join(missing)} missing; expected the results "
+                         "of 'fdi-expert monitor' (time, status, p_no_fault, p_<fault>, "
+                         "top_fault, group, z_<channel>)")
+    pcols = [c for c in df.columns if c.startswith("p_") and c != "p_no_fault"]
+    faults = tuple(c[2:] for c in pcols if re.fullmatch(r"p_F\d+", c))
+    if not faults:
+        raise InputError(f"{src}: no p_<fault> column; expected the results of "
+                         "'fdi-expert monitor'")
+    chans = tuple(c[2:] for c in df.columns if c.startswith("z_"))
+    return {"faults": faults,
+            "sensors": tuple(c[2:] for c in pcols if re.fullmatch(r"p_S\d+", c)),
+            "conds": tuple(c[2:] for c in pcols if re.fullmatch(r"p_C\d+", c)),
+            "chans": chans,
+            # results written before the zw_ columns: none
+            "whole": any(f"zw_{c}" in df.columns for c in chans),
+            # results written before the severity columns: no trends
+            "severity": all(c in df.columns for c in ("severity", "severity_low",
+                                                        "severity_high"))}
 
 
 def _with_episodes(r: MonitorResult) -> MonitorResult:
@@ -220,25 +377,38 @@ def _timeline(r: MonitorResult, origin: str | None) -> str:
     return "".join(parts)
 
 
-def episode_evidence(r: MonitorResult, e: Episode, threshold_z: float
-                     ) -> tuple[int, list[str]]:
-    """(the episode's strongest row, the channels beyond the threshold there)."""
+def strongest_row(r: MonitorResult, e: Episode, absmax: np.ndarray | None = None) -> int:
+    """The episode's strongest row: its fault's most probable row, or (an anomaly) the row of
+    the largest |z*| (``absmax``: each row's, when the evidence was not kept)."""
     t = r.time
     end = e.end if e.end is not None else float(t[-1]) + 1.0
     rows = np.flatnonzero((t >= e.start) & (t < end))
     if e.kind == "fault" and e.fault in r.faults:
         k = r.faults.index(e.fault)
-        i = int(rows[np.nanargmax(np.nan_to_num(r.p_fault[rows, k], nan=-1.0))])
+        return int(rows[np.nanargmax(np.nan_to_num(r.p_fault[rows, k], nan=-1.0))])
+    if absmax is None:
+        absmax_rows = (np.nanmax(np.abs(r.evidence[rows]), axis=1) if r.evidence.size
+                       else np.zeros(rows.size))
     else:
-        i = int(rows[np.nanargmax(np.nan_to_num(np.nanmax(np.abs(r.evidence[rows]), axis=1)
-                                                if r.evidence.size else np.zeros(rows.size),
-                                                nan=-1.0))])
+        absmax_rows = absmax[rows]
+    return int(rows[np.nanargmax(np.nan_to_num(absmax_rows, nan=-1.0))])
+
+
+def beyond(channels: tuple[str, ...], z: np.ndarray, threshold_z: float) -> list[str]:
+    """The channels of a row's evidence beyond the threshold, with their direction."""
     out = []
-    for c, ch in enumerate(r.channels):
-        z = r.evidence[i, c]
-        if math.isfinite(z) and abs(z) >= threshold_z:
-            out.append(f"{ch} {'increase' if z > 0 else 'decrease'} (z* = {z:+.1f})")
-    return i, out
+    for c, ch in enumerate(channels):
+        v = z[c]
+        if math.isfinite(v) and abs(v) >= threshold_z:
+            out.append(f"{ch} {'increase' if v > 0 else 'decrease'} (z* = {v:+.1f})")
+    return out
+
+
+def episode_evidence(r: MonitorResult, e: Episode, threshold_z: float
+                     ) -> tuple[int, list[str]]:
+    """(the episode's strongest row, the channels beyond the threshold there)."""
+    i = strongest_row(r, e)
+    return i, beyond(r.channels, r.evidence[i], threshold_z)
 
 
 def row_at(results: Results, at: str | None) -> tuple[int, Episode | None]:
@@ -277,9 +447,11 @@ def row_at(results: Results, at: str | None) -> tuple[int, Episode | None]:
     return int(before[-1]), None
 
 
-def _checks_at(dx: Any, r: MonitorResult, i: int) -> tuple[Any, ...]:
-    """The next checks from the monitor's evidence at row ``i``."""
-    if dx is None or not dx.kb.checks or not r.channels:
+def _checks_at(dx: Any, channels: tuple[str, ...], z_row: np.ndarray,
+               zw_row: np.ndarray | None) -> tuple[Any, ...]:
+    """The next checks from the monitor's evidence at a row (``z_row``; ``zw_row`` the
+    temperatures' with their shared part kept, or None)."""
+    if dx is None or not dx.kb.checks or not channels:
         return ()
     from ..monitor.memories import SHARED_MIX
     from ..reasoning.compiled import posterior
@@ -287,15 +459,14 @@ def _checks_at(dx: Any, r: MonitorResult, i: int) -> tuple[Any, ...]:
     def at_row(ev: np.ndarray) -> np.ndarray:
         out = np.full((1, len(dx.kb.channels)), np.nan)
         for c, ch in enumerate(dx.kb.channels):
-            if ch in r.channels:
-                out[0, c] = ev[i, r.channels.index(ch)]
+            if ch in channels:
+                out[0, c] = ev[channels.index(ch)]
         return out
-    z = at_row(r.evidence)
+    z = at_row(z_row)
     if not np.isfinite(z).any():
         return ()
     # the temperatures read as the monitor read them: with their shared part kept too
-    alternative = (None if r.evidence_whole is None else
-                   (at_row(r.evidence_whole), np.full(z.shape, SHARED_MIX)))
+    alternative = (None if zw_row is None else (at_row(zw_row), np.full(z.shape, SHARED_MIX)))
     ranked, _order = dx.advise(posterior(dx.net, dx.memberships(z, alternative)).reshape(-1))
     return ranked[:3]
 
@@ -347,7 +518,8 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
                          "the report names the group, and the checks split it."
                          for g in sorted(groups)) + "</p>")
     out.append("<h2>Evidence and posteriors</h2>")
-    fig = monitor_figure(r, threshold_z=threshold_z, title="")
+    fig = monitor_figure(results.figure.series() if results.figure is not None else r,
+                         threshold_z=threshold_z, title="")
     out.append(_svg(fig))
     out.append('<p class="small">Top: the accumulated evidence z* of each channel (symmetric '
                "log scale; dashed lines: the symptom threshold). Bottom: the probability of no "
@@ -359,9 +531,12 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
     else:
         out.append("<table><tr><th>#</th><th>from</th><th>to</th><th>duration</th>"
                    "<th>what</th><th>evidence at its strongest</th><th>next checks</th></tr>")
-        for k, e in enumerate(eps, 1):
+        strongest = [strongest_row(r, e, results.absmax) for e in eps]
+        at_rows = results.evidence_rows(strongest)
+        for k, (e, i) in enumerate(zip(eps, strongest), 1):
             end = e.end if e.end is not None else float(r.time[-1])
-            i, ev = episode_evidence(r, e, threshold_z)
+            z_row, zw_row = at_rows[i]
+            ev = beyond(r.channels, z_row, threshold_z)
             if e.kind == "fault":
                 if len(e.group) > 1:
                     what = (f'<span class="fault">{esc(", ".join(e.group))}</span> (cannot be '
@@ -375,7 +550,7 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
                 chans = ", ".join(f"{c} {d}" for c, d in e.channels.items())
                 what = (f'<span class="anomaly">unexplained anomaly</span> ({esc(chans)}): no '
                         "fault of the knowledge base explains it")
-            checks = _checks_at(dx, r, i)
+            checks = _checks_at(dx, r.channels, z_row, zw_row)
             chk = "".join(
                 f"<li><b>{esc(a.check.name)}</b> [{esc(a.id)}], {a.check.minutes:g} min"
                 f"{', engine stopped' if a.check.engine_stopped else ''}: "
@@ -412,18 +587,48 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
     return "".join(out)
 
 
+def history_of(results: Results) -> Any:
+    """What ``prognose`` reads, from the results as read (None without the severity
+    columns): the same as :func:`fdi_expert.prognosis.read_history` on the file, without
+    reading it again."""
+    from ..prognosis import STOPPED_NOTES, History, running_hours
+    r = results.result
+    severity, variant = r.severity, r.severity_variant
+    if results.sized is not None:
+        rows, vals, var = results.sized
+        severity = np.full((len(r), 3), np.nan)
+        severity[rows] = vals
+        variant = np.full(len(r), "", dtype=object)
+        variant[rows] = var
+    if severity is None:
+        return None
+    t = r.time
+    if results.origin is not None:
+        import pandas as pd
+        t = t + (pd.Timestamp(results.origin) - pd.Timestamp(0, tz="UTC")).total_seconds()
+    # a monitor writes its rows in time order: sorted (and copied) only when they are not
+    order: Any = (slice(None) if t.size < 2 or bool(np.all(t[1:] >= t[:-1]))
+                  else np.argsort(t, kind="stable"))
+    t = t[order]
+    note = r.note[order]
+    stopped = np.zeros(t.size, dtype=bool)
+    for s in STOPPED_NOTES:
+        stopped |= note == s
+    return History(t, running_hours(t, ~stopped), r.status[order] == "normal",
+                   r.top_fault[order], severity[order], None, r.group[order],
+                   None if variant is None else variant[order])
+
+
 def _trends(results: Results, dx: Any) -> list[str]:
     """The trend section: each fault that trends (``prognose``), its severity against running
     hours, the limit and the forecast with its interval; nothing for results without the
     severity columns, or without a diagnoser (the limits are in its knowledge base)."""
     if dx is None:
         return []
-    from ..errors import InputError
-    from ..prognosis import format_prognosis, prognose, read_history, trend_bins
+    from ..prognosis import format_prognosis, prognose, trend_bins
     from .plot import trend_figure
-    try:
-        h = read_history(results.source)
-    except InputError:
+    h = history_of(results)
+    if h is None:
         return []                       # results written before the severity columns
     p = prognose(h, model=dx.model, kb=dx.kb)
     shown = [f for f in p["faults"] if f["trend"] == "rising" or f.get("over_limit")]
