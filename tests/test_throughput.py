@@ -183,3 +183,131 @@ def _slice(res, a, b):
                                              "note", "transient", "evidence")}
     return replace(res, **arr, episodes=eps, evidence_whole=None, severity=None,
                    severity_variant=None)
+
+
+# --- the slow memory's change stage: its array form against its row-by-row rule ---------------
+
+from typing import Any  # noqa: E402
+
+from fdi_expert.arrays import columns, nan0  # noqa: E402
+from fdi_expert.model.correction import FADE_SCALE  # noqa: E402
+from fdi_expert.monitor.state import ChangeState  # noqa: E402
+
+
+def _change_rows(ctx: Any, st: ChangeState, mem: Any, z: np.ndarray, upd: np.ndarray,
+           speed: np.ndarray, rack: np.ndarray, usable: np.ndarray, clk: Any,
+           time: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray, fast_scale: np.ndarray
+           ) -> tuple[ChangeState, np.ndarray]:
+    """``memories.change`` as it was written first, one row after another: the reference
+    the array form must equal."""
+    S = ctx.settings
+    n, C = z.shape
+    out = np.full((n, C), np.nan)
+    P = columns([speed / FADE_SCALE["engine_speed"], rack / FADE_SCALE["rack_position"]], n)
+    nan2 = [float("nan")] * 2
+    anchor = list(st.anchor) if len(st.anchor) == 2 else nan2
+    a_time = st.anchor_time
+    ref = np.array(st.reference, dtype=float) if len(st.reference) == C else np.full(C, np.nan)
+    rsum = np.array(st.ref_sum, dtype=float) if len(st.ref_sum) == C else np.zeros(C)
+    rn = np.array(st.ref_n, dtype=np.int64) if len(st.ref_n) == C else np.zeros(C, np.int64)
+    restart, period = clk.restart, clk.period
+    ref_rows = np.full((n, C), np.nan)
+    ref_n = np.zeros((n, C))
+    r2 = S.change_radius ** 2
+    zz = np.where(np.isfinite(z), z, 0.0)
+    # quiet rows: every memory inside its healthy spread (the whole of it, model error too)
+    whole = np.abs(mem.val) / np.sqrt(1.0 + mem.q2)
+    quiet = ~np.any(nan0(whole) >= S.change_quiet_sigma, axis=(0, 2))
+    for i in range(n):
+        if not usable[i]:
+            continue
+        p0, p1 = P[i, 0], P[i, 1]
+        away = a_time is None or (p0 - anchor[0]) ** 2 + (p1 - anchor[1]) ** 2 > r2
+        back = restart[i] and not away and clk.since_usable[i] <= S.episode_gap_s
+        if away or (restart[i] and not back):
+            anchor, a_time = [float(p0), float(p1)], float(time[i])
+            ref, rsum, rn = np.full(C, np.nan), np.zeros(C), np.zeros(C, np.int64)
+        if np.isnan(ref[0]):
+            # quiet rows only make the baseline, and it needs half its window of them
+            if upd[i] and quiet[i]:
+                ok = np.isfinite(z[i])
+                rsum = rsum + zz[i] * ok
+                rn = rn + ok
+            if time[i] - a_time < S.change_settle_s or \
+                    rn.max() < 0.5 * S.change_settle_s / period[i]:
+                continue
+            ref = np.where(rn > 0, rsum / np.maximum(rn, 1), np.nan)
+        ref_rows[i] = ref
+        ref_n[i] = rn
+    new = ChangeState(list(anchor), a_time, np.asarray(ref, dtype=float).tolist(),
+                      np.asarray(rsum, dtype=float).tolist(),
+                      np.asarray(rn, dtype=np.int64).tolist())
+    have = np.isfinite(ref_rows).any(axis=1) & usable
+    if not have.any():
+        return new, out
+    ps = period[have]
+    for p in (ps[:1] if (ps == ps[0]).all() else np.unique(ps)):
+        rows = have & (period == p)
+        cal = ctx.calibration(p)[1]
+        x, sf = mem.x_slow[rows], mem.sf_slow[rows]
+        # the reference's noise: the fast part's over its samples (white-noise bound
+        # scaled by the memory's correlation, 1 + 2 sum rho, as V_k carries it)
+        infl = cal.V[-1] * (2.0 - cal.lam) / cal.lam
+        ref_var = (cal.fast * fast_scale[rows] / sigma[rows]) ** 2 * infl / np.maximum(
+            ref_n[rows], 1)
+        allow = S.change_allowance * slow_d[rows] / sigma[rows]
+        # the wander now and while the reference formed: at most twice its variance apart
+        wander = 2.0 * (cal.wander / sigma[rows]) ** 2
+        out[rows] = (x - ref_rows[rows]) / np.sqrt(sf ** 2 + ref_var + allow ** 2 + wander)
+    return new, out * (S.alarm_sigma / S.change_alarm_sigma)
+
+
+@pytest.mark.parametrize("case", ["bench-gap", "stop", "voyage", "service", "no-power"])
+def test_the_change_stage_is_its_row_by_row_rule(case, monkeypatch):
+    """Rows that leave and come back to an operating point, gaps, stops, a voyage's drift,
+    service rows (10 s) and a channel never read: the change stage's array form gives exactly
+    the results, and the state, of the row-by-row rule, whole and in uneven chunks."""
+    import pandas as pd
+
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.evaluate.campaign import HoldsPlan, VoyagePlan
+    from fdi_expert.evaluate.engines import truth_engine
+    from fdi_expert.evaluate.runs import (
+        GAP,
+        STOP,
+        bench_run,
+        holds_run,
+        service_history,
+        voyage_run,
+        without_rows,
+    )
+    from fdi_expert.faults import FaultSpec
+    from fdi_expert.monitor import MonitorResult, core
+    dx = load_diagnoser()
+    truth = truth_engine("physics-a", dx.model, seed=3)
+    rng = np.random.default_rng(1)
+    if case == "bench-gap":
+        t, d = without_rows(*bench_run(truth, rng), GAP)
+    elif case == "stop":
+        t, d = bench_run(truth, rng, stop=STOP)
+    elif case == "voyage":
+        t, d = voyage_run(truth, VoyagePlan(3600.0, 4.0), rng)
+    elif case == "service":
+        t, d, _s = service_history(truth, rng, days=1, faults=((FaultSpec("F3"), 0.002),))
+    else:            # healthy holds, the first channel never read: references without it
+        t, d = holds_run(truth, HoldsPlan(points=3, hold_s=600.0), rng)
+        d = {k: v for k, v in d.items() if k != "engine_power"}
+
+    def runs():
+        whole = Monitor(dx).run(t, d)
+        m = Monitor(dx)
+        cuts = [0, 1, 8, 308, 1308, 1310, t.size]
+        parts = [m.update(t[a:b], {k: v[a:b] for k, v in d.items()})
+                 for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+        return whole.to_frame(), MonitorResult.concat(parts).to_frame(), m.state_dict()
+    new = runs()
+    monkeypatch.setattr(core.M, "change", _change_rows)
+    old = runs()
+    pd.testing.assert_frame_equal(new[0], old[0], check_exact=True)
+    pd.testing.assert_frame_equal(new[1], old[1], check_exact=True)
+    assert new[2] == old[2]

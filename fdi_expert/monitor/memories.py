@@ -132,27 +132,34 @@ def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.
     # quiet rows: every memory inside its healthy spread (the whole of it, model error too)
     whole = np.abs(mem.val) / np.sqrt(1.0 + mem.q2)
     quiet = ~np.any(nan0(whole) >= S.change_quiet_sigma, axis=(0, 2))
-    for i in range(n):
-        if not usable[i]:
-            continue
-        p0, p1 = P[i, 0], P[i, 1]
-        away = a_time is None or (p0 - anchor[0]) ** 2 + (p1 - anchor[1]) ** 2 > r2
-        back = restart[i] and not away and clk.since_usable[i] <= S.episode_gap_s
-        if away or (restart[i] and not back):
-            anchor, a_time = [float(p0), float(p1)], float(time[i])
+    since = clk.since_usable
+    thresh = 0.5 * S.change_settle_s / period      # a reference needs this many quiet rows
+    pos, searched_from = 0, 0
+    while pos < n:
+        # the next row that starts a new reference: the engine away from the anchor, or back
+        # from a restart after more than episode_gap_s (searched in growing windows)
+        j, w = n, 1024
+        lo = searched_from
+        while lo < n:
+            hi = min(lo + w, n)
+            idx = np.arange(lo, hi)
+            if a_time is None:
+                hit = usable[idx]
+            else:
+                d2 = (P[idx, 0] - anchor[0]) ** 2 + (P[idx, 1] - anchor[1]) ** 2
+                hit = usable[idx] & ((d2 > r2) | (restart[idx] & ~(since[idx] <= S.episode_gap_s)))
+            k = np.flatnonzero(hit)
+            if k.size:
+                j = int(idx[k[0]])
+                break
+            lo, w = hi, 2 * w
+        if j > pos:                             # rows pos..j-1 with the current anchor
+            ref, rsum, rn = _reference(pos, j, ref, rsum, rn, a_time, usable, upd, quiet, z,
+                                       zz, time, thresh, S.change_settle_s, ref_rows, ref_n)
+        if j < n:                               # a new anchor at row j, its row processed next
+            anchor, a_time = [float(P[j, 0]), float(P[j, 1])], float(time[j])
             ref, rsum, rn = np.full(C, np.nan), np.zeros(C), np.zeros(C, np.int64)
-        if np.isnan(ref[0]):
-            # quiet rows only make the baseline, and it needs half its window of them
-            if upd[i] and quiet[i]:
-                ok = np.isfinite(z[i])
-                rsum = rsum + zz[i] * ok
-                rn = rn + ok
-            if time[i] - a_time < S.change_settle_s or \
-                    rn.max() < 0.5 * S.change_settle_s / period[i]:
-                continue
-            ref = np.where(rn > 0, rsum / np.maximum(rn, 1), np.nan)
-        ref_rows[i] = ref
-        ref_n[i] = rn
+        pos, searched_from = j, j + 1
     new = ChangeState(list(anchor), a_time, np.asarray(ref, dtype=float).tolist(),
                       np.asarray(rsum, dtype=float).tolist(),
                       np.asarray(rn, dtype=np.int64).tolist())
@@ -174,6 +181,47 @@ def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.
         wander = 2.0 * (cal.wander / sigma[rows]) ** 2
         out[rows] = (x - ref_rows[rows]) / np.sqrt(sf ** 2 + ref_var + allow ** 2 + wander)
     return new, out * (S.alarm_sigma / S.change_alarm_sigma)
+
+
+def _reference(a: int, b: int, ref: np.ndarray, rsum: np.ndarray, rn: np.ndarray,
+               a_time: float | None, usable: np.ndarray, upd: np.ndarray, quiet: np.ndarray,
+               z: np.ndarray, zz: np.ndarray, time: np.ndarray, thresh: np.ndarray,
+               settle_s: float, ref_rows: np.ndarray, ref_n: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows a..b-1 at one anchor: the reference as it forms and holds, written into
+    ``ref_rows``/``ref_n``; returns (reference, sum, count) after them. The rows' own rule, in
+    array form: while the reference is not formed (its first channel NaN), each usable, updated,
+    quiet row adds its finite z to the sum (in row order, as one row after another would), and
+    a usable row at least ``settle_s`` after the anchor with enough rows counted forms it (and
+    holds it from the first such row whose first channel has a count)."""
+    u = usable[a:b]
+    if not np.isnan(ref[0]):
+        ref_rows[a:b][u] = ref
+        ref_n[a:b][u] = rn
+        return ref, rsum, rn
+    q = u & upd[a:b] & quiet[a:b]
+    ok = np.isfinite(z[a:b]) & q[:, None]
+    cs = np.cumsum(np.vstack([rsum[None, :], zz[a:b] * ok]), axis=0)[1:]
+    cn = rn[None, :] + np.cumsum(ok, axis=0)
+    assert a_time is not None or not u.any()
+    t_ok = (time[a:b] - a_time >= settle_s) if a_time is not None else np.zeros(b - a, bool)
+    cond = u & t_ok & (cn.max(axis=1) >= thresh[a:b])
+    hold = np.flatnonzero(cond & (cn[:, 0] > 0))
+    f = int(hold[0]) if hold.size else b - a
+    k = np.flatnonzero(cond[:f])
+    if k.size:                                 # formed with its first channel still NaN
+        ref_rows[a + k] = np.where(cn[k] > 0, cs[k] / np.maximum(cn[k], 1), np.nan)
+        ref_n[a + k] = cn[k]
+    if hold.size:
+        ref = np.where(cn[f] > 0, cs[f] / np.maximum(cn[f], 1), np.nan)
+        rest = u.copy()
+        rest[:f] = False
+        ref_rows[a:b][rest] = ref
+        ref_n[a:b][rest] = cn[f]
+        return ref, cs[f], cn[f]
+    if k.size:
+        ref = ref_rows[a + k[-1]].copy()
+    return ref, cs[-1], cn[-1]
 
 
 def evidence(ctx: Context, mem: Readings, period: np.ndarray, usable: np.ndarray,
