@@ -7,7 +7,7 @@
 # of 1-3 h joined by slow ramps); the monitor runs over 16 days and prognose on the history up
 # to days 8, 12 and 16 predicts the running hours left to the knowledge base's limit, scored
 # against the truth engine's own. A healthy 12-day history: anything due within 2000 h?
-#   fdi-expert evaluate shipped:campaigns/prognosis.yaml      # about 20 minutes on 2 cores
+#   fdi-expert evaluate shipped:campaigns/prognosis.yaml      # about 15 minutes on 2 cores
 schema_version: 1
 kind: fdi-expert-campaign
 name: prognosis

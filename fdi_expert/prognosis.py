@@ -83,6 +83,8 @@ class History:
     engine_id: str | None = None
     group: np.ndarray | None = None  # object: the leading fault's ambiguity group ("F4 F5 F6")
     variant: np.ndarray | None = None  # object: the variant sized ("cylinder=2 direction=decrease")
+    source: str = "<results>"          # where it was read from (for the messages)
+    groups: tuple[str, ...] | None = None  # the distinct ambiguity groups of its fault rows
 
 
 def running_hours(time: np.ndarray, running: np.ndarray) -> np.ndarray:
@@ -120,8 +122,16 @@ def history_from_frame(df: Any, *, source: str = "<results>") -> History:
     group = _text(df["group"])[order] if "group" in df.columns else None
     variant = (_text(df["severity_variant"])[order] if "severity_variant" in df.columns
                else None)
-    return History(t, running_hours(t, running), status == "normal",
-                   _text(df["top_fault"])[order], sev, eng, group, variant)
+    top = _text(df["top_fault"])[order]
+    return History(t, running_hours(t, running), status == "normal", top, sev, eng, group,
+                   variant, source, distinct_groups(top, group))
+
+
+def distinct_groups(top: np.ndarray, group: np.ndarray | None) -> tuple[str, ...] | None:
+    """The ambiguity groups the rows with a leading fault name (computed once per history)."""
+    if group is None:
+        return None
+    return tuple(str(g) for g in dict.fromkeys(group[top != ""].tolist()))
 
 
 def _text(col: Any) -> np.ndarray:
@@ -176,7 +186,7 @@ def _wanted(column: str) -> bool:
 
 def read_history(path: str | Path) -> History:
     """The results file of ``monitor --out`` (CSV, or Parquet with the ``fleet`` extra; ``-``:
-    CSV on standard input, ``monitor ... --out - | prognose -``)."""
+    CSV on standard input, ``fdi-expert monitor SERIES.csv | fdi-expert prognose -``)."""
     import sys
 
     import pandas as pd
@@ -211,7 +221,8 @@ def peers(h: History, fault: str) -> tuple[str, ...]:
         return (fault,)
     kind = CATALOGUE[fault]
     out = [fault]
-    for g in np.unique(h.group[h.top_fault != ""]):
+    groups = h.groups if h.groups is not None else distinct_groups(h.top_fault, h.group)
+    for g in groups or ():
         members = str(g).split()
         if fault not in members:
             continue
@@ -265,15 +276,26 @@ def variants(h: History, fault: str) -> list[str | None]:
         return [None]
     rows = (h.top_fault == fault) & np.isfinite(h.severity[:, 0]) & (h.variant != "")
     found = list(dict.fromkeys(str(v) for v in h.variant[rows]))
+    for v in found:
+        detail_of(v, fault, source=h.source)              # a label that is no variant: an error
     return list(found) if found else [None]
 
 
-def detail_of(variant: str | None) -> dict[str, Any]:
-    """A variant label (``cylinder=2 direction=decrease``) as a fault spec's detail."""
+def detail_of(variant: str | None, fault: str | None = None, *, source: str = "<results>"
+              ) -> dict[str, Any]:
+    """A variant label (``cylinder=2 direction=decrease``) as a fault spec's detail; with
+    ``fault``, checked against its variants (an InputError naming the column otherwise)."""
     out: dict[str, Any] = {}
     for part in (variant or "").split():
         k, _, v = part.partition("=")
         out[k] = int(v) if v.isdigit() else v
+    if fault is not None and fault in CATALOGUE and variant:
+        choices = CATALOGUE[fault].choices
+        bad = any(k not in choices or val not in choices[k] for k, val in out.items())
+        if bad:
+            allowed = "; ".join(f"{k}={'|'.join(map(str, vals))}" for k, vals in choices.items())
+            raise InputError(f"{source}: column severity_variant: {variant!r} is not a variant "
+                             f"of {fault} (expected {allowed or 'an empty cell'})")
     return out
 
 
@@ -302,7 +324,7 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     if not pts.size:
         return None
     f = kb.fault(fault) if fault in kb.of_kind("engine") else None
-    detail = detail_of(variant)
+    detail = detail_of(variant, fault, source=h.source)
     spec = (FaultSpec(fault) if fault in CATALOGUE and not CATALOGUE[fault].choices
             else FaultSpec(fault, **detail) if detail else None)
     name = f.name if f is not None else fault
@@ -393,12 +415,13 @@ def _with_scale(left: float, lo: float, hi: float, s_lim: float, s_now: float, s
     sized, s_low, s_high = now
     if not (sized > 0 and s_high > 0 and slope > 0):
         return lo, hi
-    k_lo = sized / s_high
+    k_lo = sized / s_high                    # (each side's half-width only: never mirrored)
     k_hi = sized / s_low if s_low > 0 else math.inf
     left_lo = (k_lo * s_lim - s_now) / slope
     left_hi = (k_hi * s_lim - s_now) / slope
-    d_lo = math.hypot(left - lo, max(left - left_lo, 0.0))
-    d_hi = math.hypot(hi - left, max(left_hi - left, 0.0)) if math.isfinite(hi) else math.inf
+    d_lo = math.hypot(max(left - lo, 0.0), max(left - left_lo, 0.0))
+    d_hi = (math.hypot(max(hi - left, 0.0), max(left_hi - left, 0.0)) if math.isfinite(hi)
+            else math.inf)
     return left - d_lo, left + d_hi
 
 

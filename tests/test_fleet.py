@@ -348,11 +348,14 @@ def test_fleet_prognose_lists_what_is_due_most_urgent_first(monitored, run_cli, 
     res = tmp_path / "results"
     shutil.copytree(out, res)
     t = pd.Timestamp("2026-12-01", tz="UTC") + pd.to_timedelta(np.arange(0, 60 * 3600, 60), "s")
-    for eid, s0, rate in (("ME-010", 0.05, 0.002), ("ME-011", 0.35, 0.0)):
+    for eid, s0, rate, top in (("ME-010", 0.05, 0.002, "F3"), ("ME-011", 0.35, 0.0, "F3"),
+                               ("ME-012", 0.02, 0.001, "F6")):
         s = s0 + rate * np.arange(t.size) / 60.0 + np.random.default_rng(2).normal(0, 0.004,
                                                                                     t.size)
-        df = pd.DataFrame({"time": t, "status": "fault", "top_fault": "F3", "note": "",
-                           "severity": s, "severity_low": s - 0.02, "severity_high": s + 0.02})
+        df = pd.DataFrame({"time": t, "status": "fault", "top_fault": top, "note": "",
+                           "group": "F4 F5 F6" if top == "F6" else top,
+                           "severity": s, "severity_low": s - 0.02, "severity_high": s + 0.02,
+                           "severity_variant": ""})
         d = res / f"engine_id={eid}" / "day=2026-12-01"
         d.mkdir(parents=True)
         df.to_parquet(d / "part-0.parquet", index=False)
@@ -360,7 +363,10 @@ def test_fleet_prognose_lists_what_is_due_most_urgent_first(monitored, run_cli, 
     assert code == 0, err
     code, js, err = run_cli("fleet", "prognose", str(res), "--within", "1000", "--format", "json")
     due = json.loads(js)["due"]
-    due = [d for d in due if d["engine_id"] != "ME-003"]
+    # a delivery loss named F6: its group's F4 and F5 trended on the same rows, each due at
+    # its own limit, as prognose does
+    assert {d["fault"] for d in due if d["engine_id"] == "ME-012"} == {"F4", "F5", "F6"}
+    due = [d for d in due if d["engine_id"] not in ("ME-003", "ME-012")]
     assert [(d["engine_id"], d["over_limit"]) for d in due] == [("ME-011", True),
                                                                  ("ME-010", False)]
     assert 0 < due[1]["limit_in_running_hours"]["estimate"] < 1000

@@ -84,7 +84,7 @@ def test_a_repair_resets_the_trend(model, dx):
     assert f3["over_limit"]          # the new element is at 27 % by the end: past 0.8 bar
 
 
-def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli):
+def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli, monkeypatch):
     truth = truth_engine("reference", model, seed=3)
     _t, _sev, res, _p = _run(dx, truth, 3, 4, faults=((FaultSpec("F3"), 3 * RATE),))
     f = tmp_path / "results.csv"
@@ -114,6 +114,20 @@ def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli):
     ET.fromstring(text.split("\n", 1)[1])
     code, _o, err = run_cli("report", str(old), "--html", str(tmp_path / "old.html"))
     assert code == 0 and "Trends" not in (tmp_path / "old.html").read_text(encoding="utf-8")
+    # read in small chunks without the evidence (as the report does): the same document but
+    # the figure as from the whole table, the trend section included
+    import re
+
+    from fdi_expert.report import html as H
+    whole = H.read_results(f)
+    monkeypatch.setattr(H, "READ_ROWS", 997)
+    slim = H.read_results(f, evidence=False)
+
+    def sections(r):
+        return re.sub(r"<h2>Evidence and posteriors</h2>.*?</svg>", "",
+                      H.build_html(r, dx=dx, threshold_z=1.5), count=1, flags=re.S)
+    a, b = sections(whole), sections(slim)
+    assert "Trends: how soon" in a and a == b
 
 
 # --- results as users have them: calendar times, Parquet, two faults, past the limit --------
@@ -221,6 +235,12 @@ def test_faults_the_sensors_cannot_tell_apart_share_one_trend(model, run_cli, tm
     code, out2, err = run_cli("prognose", "-", input=(tmp_path / "delivery.csv").read_text())
     assert code == 0, err
     assert out2.replace("<stdin>", str(tmp_path / "delivery.csv")) == out
+    # a variant that is none of the fault's: one line, exit 2, naming the column
+    bad = df.assign(top_fault="F1", group="F1", severity_variant="cylinder=9 direction=up")
+    bad.to_csv(tmp_path / "badvar.csv", index=False)
+    code, _o, err = run_cli("prognose", str(tmp_path / "badvar.csv"))
+    assert code == 2 and "column severity_variant: 'cylinder=9 direction=up' is not a " \
+        "variant of F1" in err and len(err.strip().splitlines()) == 1
     code, _o, err = run_cli("prognose", "-", input="")
     assert code == 2 and err.strip() == "fdi-expert: error: <stdin>: empty; expected the " \
         "results of 'fdi-expert monitor'"
@@ -281,6 +301,10 @@ def test_evaluate_scores_the_prognosis_of_growing_faults(tmp_path, run_cli, seed
                                        .replace("F4: 0.20", "F1: 0.20"))
     code, _o, err = run_cli("evaluate", str(tmp_path / "bad.yaml"))
     assert code == 2 and "prognosis.grows_to" in err and "F1" in err
+    (tmp_path / "zero.yaml").write_text(PROGNOSIS_CAMPAIGN.format(seed=seed)
+                                        .replace("F4: 0.20", "F4: 0"))
+    code, _o, err = run_cli("evaluate", str(tmp_path / "zero.yaml"))
+    assert code == 2 and "prognosis.grows_to.F4" in err and "above 0" in err
     (tmp_path / "late.yaml").write_text(PROGNOSIS_CAMPAIGN.format(seed=seed)
                                         .replace("[6, 10]", "[6, 12]"))
     code, _o, err = run_cli("evaluate", str(tmp_path / "late.yaml"))

@@ -10,6 +10,7 @@ import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fdi_expert.channels import PAPER_SENSORS
@@ -189,3 +190,21 @@ def test_the_report_read_in_bounded_memory_says_what_the_whole_table_says(bench)
     s = slim.figure.series()
     assert np.nanmax(s.evidence) == np.nanmax(whole.result.evidence)
     assert np.nanmin(s.p_no_fault) == np.nanmin(whole.result.p_no_fault)
+
+
+def test_results_out_of_time_order_or_with_empty_transient_cells(bench, run_cli_module,
+                                                                 tmp_path):
+    """Rows that go back in time are a one-line error naming the line (an episode is a stretch
+    of rows in time); empty ``transient`` cells are read as 0, silently."""
+    import pandas as pd
+    df = pd.read_csv(bench["results"])
+    df.loc[10, "time"], df.loc[11, "time"] = df.loc[11, "time"], df.loc[10, "time"]
+    df.to_csv(tmp_path / "back.csv", index=False)
+    code, _o, err = run_cli_module("report", tmp_path / "back.csv", "--html", tmp_path / "b.html")
+    assert code == 2 and "back.csv:13: time goes back" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "b.html").exists()
+    df = pd.read_csv(bench["results"])
+    df.loc[5:20, "transient"] = np.nan
+    df.to_csv(tmp_path / "blank.csv", index=False)
+    code, _o, err = run_cli_module("report", tmp_path / "blank.csv", "--html", tmp_path / "c.html")
+    assert code == 0 and "Warning" not in err, err

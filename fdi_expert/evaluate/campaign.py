@@ -328,6 +328,10 @@ def _prognosis(node: Node) -> PrognosisPlan:
     if node.has("grows_to"):
         child = node.child("grows_to").mapping(PROGNOSIS_FAULTS)
         grows = tuple((k, v.number(lo=0.0, hi=0.6)) for k, v in child.items())
+        for (_name, v), (_key, node_v) in zip(grows, child.items()):
+            if v <= 0.0:
+                raise node_v.fail("expected a severity above 0 (a fault that does not grow "
+                                  "has no time to its limit)")
         if not grows:
             raise child.fail(f"expected at least one of {', '.join(PROGNOSIS_FAULTS)} with "
                              "the severity it grows to")

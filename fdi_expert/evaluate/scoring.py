@@ -406,8 +406,9 @@ def score_prognosis(frame: Any, truth_left: Any, true_severity: np.ndarray, faul
             hi = lim["high"] if lim["high"] is not None else math.inf
             item.update({"predicted_h": lim["estimate"], "low_h": lim["low"],
                          "high_h": lim["high"], "error_h": round(lim["estimate"] - true_h, 1),
+                         # past its limit (0 h left): right when due now, else undefined
                          "error_pct": (round(100.0 * (lim["estimate"] - true_h) / true_h, 1)
-                                       if true_h > 0 else None),
+                                       if true_h > 0 else 0.0 if lim["estimate"] == 0 else None),
                          "holds": bool(lim["low"] <= true_h <= hi)})
         points[f"day {day:g}"] = item
     errs = [abs(v["error_pct"]) for v in points.values() if v["error_pct"] is not None]
@@ -427,10 +428,13 @@ def score_healthy_prognosis(frame: Any, *, model: Any, kb: Any, horizon_h: float
     p = prognose(history_from_frame(frame), model=model, kb=kb)
     due = [r["fault"] for r in p["faults"] if r["limit_in_running_hours"] is not None
            and r["limit_in_running_hours"]["estimate"] <= horizon_h]
+    # faults the sensors cannot tell apart share one trend: one false "due", not three
+    trends = {frozenset([r["fault"], *r.get("shares_trend_with", ())]) for r in p["faults"]
+              if r["fault"] in due}
     status = frame["status"].astype(str)
     det = status != "indeterminate"
     return {"running_hours": p["running_hours"], "horizon_h": horizon_h,
-            "false_due": len(due), "due": due,
+            "false_due": len(trends), "due": due,
             "trending": [r["fault"] for r in p["faults"] if r["trend"] == "rising"],
             "led": [r["fault"] for r in p["faults"]],
             "time_in_fault": _rate(int((status == "fault").sum()), int(det.sum()))}

@@ -18,6 +18,10 @@ from .registry import load_registry
 
 KIND = "fdi-expert-fleet-prognosis"
 COLUMNS = ("time", "status", "top_fault", "note", "severity", "severity_low", "severity_high")
+OPTIONAL = ("group", "severity_variant")
+"""Read where the results have them (results of an older fdi-expert do not): the ambiguity
+group (faults told apart from no other share one trend) and the variant sized (one trend per
+cylinder's injector), as ``prognose`` reads them."""
 
 
 def _engines(results: Path) -> list[str]:
@@ -60,7 +64,10 @@ def fleet_prognose(results: str | Path, *, registry: str | Path | None = None,
         model, kb = cache[key]
         src = engine_path(root, eid)
         try:
-            df = pd.read_parquet(src, columns=list(COLUMNS))
+            import pyarrow.dataset as ds
+            names = set(ds.dataset(src, format="parquet", partitioning="hive").schema.names)
+            df = pd.read_parquet(src, columns=list(COLUMNS)
+                                 + [c for c in OPTIONAL if c in names])
         except (OSError, ValueError, KeyError) as e:
             raise InputError(f"{src}: not the results of 'fdi-expert fleet monitor' "
                              f"({str(e).splitlines()[0]})") from None

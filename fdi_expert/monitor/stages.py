@@ -329,9 +329,9 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
     90 % interval (:mod:`fdi_expert.severity`), from the row's own residuals, on the first row
     of each :data:`SEVERITY_EVERY_S` of the clock where that row is a ``fault`` row
     (``last_time``: the row before this chunk); NaN on every other row. And (n,) the variant
-    sized (:func:`variant_label`: ``cylinder=2 direction=decrease``; "" for a fault without
-    variants and on the rows not sized). A trend of these over running hours is what
-    ``prognose`` reads, one per variant."""
+    sized (:func:`variant_label`: ``cylinder=2 direction=decrease``, ``mode=lhv_down``; "" for
+    a fault without variants and on the rows not sized). A trend of these over running hours is
+    what ``prognose`` reads, one per variant."""
     from ..faults import CATALOGUE, FaultSpec
     from ..severity import MONITOR_GRID, estimate_severity
 
@@ -370,13 +370,14 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
                                            R[jj], sigma[jj], ctx.channels, common=common[jj],
                                            grid=MONITOR_GRID)
         out[idx[jj]] = np.column_stack([now, low, high])
-        label[idx[jj]] = variant_label(spec)
+        sized = idx[jj][np.isfinite(now)]               # "" where nothing was sized
+        label[sized] = variant_label(spec)
     return out, label
 
 
 def variant_label(spec: Any) -> str:
     """The variant of a fault spec as ``key=value`` pairs (``cylinder=2 direction=decrease``,
-    ``mode=lhv``); "" for a fault without variants."""
+    ``mode=lhv_down``); "" for a fault without variants."""
     from ..faults import CATALOGUE
     kind = CATALOGUE.get(spec.fault)
     if kind is None or not kind.choices:

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ..arrays import labels
+from ..arrays import labels, nan0
 from ..errors import InputError
 from ..monitor.result import Episode, MonitorResult, format_time
 from .text import already_settled
@@ -56,7 +56,7 @@ class Results:
 READ_ROWS = 25_000
 """Rows of a results file read at a time: the table is never held whole as text, only as the
 arrays the report draws from (a few hundred MB for ten days at 1 Hz)."""
-TEXT_COLUMNS = ("status", "top_fault", "group", "note")
+TEXT_COLUMNS = ("status", "top_fault", "group", "note", "severity_variant", "engine_id")
 
 
 def _chunks(p: Path, src: str, skip: Any = None) -> Any:
@@ -101,6 +101,7 @@ def read_results(path: str | Path, *, evidence: bool = True) -> Results:
     parts: dict[str, list[np.ndarray]] = {}
     layout: dict[str, Any] = {}
     figure: Any = None
+    last_t = -np.inf
     first_line = 2
     origin_ts = None
     try:
@@ -140,6 +141,13 @@ def read_results(path: str | Path, *, evidence: bool = True) -> Results:
             if not np.all(np.isfinite(t)):
                 i = int(np.flatnonzero(~np.isfinite(t))[0])
                 raise InputError(f"{src}:{lines[i]}: time is not a number")
+            back = np.flatnonzero(np.diff(np.r_[last_t, t]) < 0)
+            if back.size:
+                i = int(back[0])
+                raise InputError(f"{src}:{lines[i]}: time goes back ({tcol.iloc[i]!r} after an "
+                                 "earlier row's later time); expected the rows in time order, "
+                                 "as 'fdi-expert monitor' writes them")
+            last_t = float(t[-1])
 
             got = _arrays(df, lines, layout, src, t, status)
             if not evidence and "severity" in got:
@@ -254,8 +262,8 @@ def _arrays(df: Any, lines: np.ndarray, layout: dict[str, Any], src: str, t: np.
            "p_sensor": stack(layout["sensors"], "p_"),
            "p_condition": stack(layout["conds"], "p_"),
            "top_fault": text("top_fault"), "group": text("group"), "note": text("note"),
-           "transient": (numbers("transient") if "transient" in df.columns
-                         else np.zeros(len(df))).astype(np.int8),
+           "transient": nan0(numbers("transient") if "transient" in df.columns
+                             else np.zeros(len(df))).astype(np.int8),
            "evidence": stack(layout["chans"], "z_")}
     if layout["severity"]:
         got["severity"] = np.column_stack([numbers(c) for c in
@@ -591,7 +599,7 @@ def history_of(results: Results) -> Any:
     """What ``prognose`` reads, from the results as read (None without the severity
     columns): the same as :func:`fdi_expert.prognosis.read_history` on the file, without
     reading it again."""
-    from ..prognosis import STOPPED_NOTES, History, running_hours
+    from ..prognosis import STOPPED_NOTES, History, distinct_groups, running_hours
     r = results.result
     severity, variant = r.severity, r.severity_variant
     if results.sized is not None:
@@ -614,9 +622,10 @@ def history_of(results: Results) -> Any:
     stopped = np.zeros(t.size, dtype=bool)
     for s in STOPPED_NOTES:
         stopped |= note == s
-    return History(t, running_hours(t, ~stopped), r.status[order] == "normal",
-                   r.top_fault[order], severity[order], None, r.group[order],
-                   None if variant is None else variant[order])
+    top, group = r.top_fault[order], r.group[order]
+    return History(t, running_hours(t, ~stopped), r.status[order] == "normal", top,
+                   severity[order], None, group, None if variant is None else variant[order],
+                   results.source, distinct_groups(top, group))
 
 
 def _trends(results: Results, dx: Any) -> list[str]:
