@@ -108,23 +108,40 @@ def history_from_frame(df: Any, *, source: str = "<results>") -> History:
                 if "time" in df.columns and "severity" in missing else "")
         raise InputError(f"{source}: no column {', '.join(missing)}; expected the results of "
                          f"'fdi-expert monitor'{hint}")
-    t = _seconds(df["time"], source)
-    order = np.argsort(t, kind="stable")
-    t = t[order]
-    status = _text(df["status"])[order]
-    note = _text(df["note"])[order] if "note" in df.columns else np.full(t.size, "", dtype=object)
-    running = ~np.isin(note, STOPPED_NOTES)
-    sev = np.column_stack([_numbers(df[c], source, c)[order]
-                           for c in ("severity", "severity_low", "severity_high")])
     eng = None
     if "engine_id" in df.columns and df["engine_id"].notna().any():
         eng = str(df["engine_id"].dropna().iloc[-1])
-    group = _text(df["group"])[order] if "group" in df.columns else None
-    variant = (_text(df["severity_variant"])[order] if "severity_variant" in df.columns
-               else None)
-    top = _text(df["top_fault"])[order]
-    return History(t, running_hours(t, running), status == "normal", top, sev, eng, group,
-                   variant, source, distinct_groups(top, group))
+    return history(_seconds(df["time"], source), _text(df["status"]),
+                   _text(df["note"]) if "note" in df.columns else None,
+                   _text(df["top_fault"]),
+                   np.column_stack([_numbers(df[c], source, c)
+                                    for c in ("severity", "severity_low", "severity_high")]),
+                   engine_id=eng, group=_text(df["group"]) if "group" in df.columns else None,
+                   variant=(_text(df["severity_variant"]) if "severity_variant" in df.columns
+                            else None), source=source)
+
+
+def history(time: np.ndarray, status: np.ndarray, note: np.ndarray | None,
+            top_fault: np.ndarray, severity: np.ndarray, *, engine_id: str | None = None,
+            group: np.ndarray | None = None, variant: np.ndarray | None = None,
+            source: str = "<results>") -> History:
+    """A :class:`History` from a results table's columns (seconds, texts as object arrays,
+    severity (n, 3)): sorted by time (copied only when the rows are not in order), the running
+    hours from the notes of the rows stopped or without valid inputs."""
+    t = np.asarray(time, dtype=float)
+    order: Any = (slice(None) if t.size < 2 or bool(np.all(t[1:] >= t[:-1]))
+                  else np.argsort(t, kind="stable"))
+    t = t[order]
+    stopped = np.zeros(t.size, dtype=bool)
+    if note is not None:
+        note = note[order]
+        for s in STOPPED_NOTES:
+            stopped |= note == s
+    top = top_fault[order]
+    grp = None if group is None else group[order]
+    return History(t, running_hours(t, ~stopped), status[order] == "normal", top,
+                   severity[order], engine_id, grp, None if variant is None else variant[order],
+                   source, distinct_groups(top, grp))
 
 
 def distinct_groups(top: np.ndarray, group: np.ndarray | None) -> tuple[str, ...] | None:
@@ -519,6 +536,6 @@ def _date(t: float | None) -> str:
     return f", about {datetime.fromtimestamp(t, tz=UTC):%Y-%m-%d}"
 
 
-__all__ = ["History", "detail_of", "format_prognosis", "history_from_frame", "peers",
+__all__ = ["History", "detail_of", "format_prognosis", "history", "history_from_frame", "peers",
            "prognose", "prognose_fault", "read_history", "running_hours", "trend_bins",
            "variants"]

@@ -599,7 +599,7 @@ def history_of(results: Results) -> Any:
     """What ``prognose`` reads, from the results as read (None without the severity
     columns): the same as :func:`fdi_expert.prognosis.read_history` on the file, without
     reading it again."""
-    from ..prognosis import STOPPED_NOTES, History, distinct_groups, running_hours
+    from ..prognosis import history
     r = results.result
     severity, variant = r.severity, r.severity_variant
     if results.sized is not None:
@@ -614,18 +614,8 @@ def history_of(results: Results) -> Any:
     if results.origin is not None:
         import pandas as pd
         t = t + (pd.Timestamp(results.origin) - pd.Timestamp(0, tz="UTC")).total_seconds()
-    # a monitor writes its rows in time order: sorted (and copied) only when they are not
-    order: Any = (slice(None) if t.size < 2 or bool(np.all(t[1:] >= t[:-1]))
-                  else np.argsort(t, kind="stable"))
-    t = t[order]
-    note = r.note[order]
-    stopped = np.zeros(t.size, dtype=bool)
-    for s in STOPPED_NOTES:
-        stopped |= note == s
-    top, group = r.top_fault[order], r.group[order]
-    return History(t, running_hours(t, ~stopped), r.status[order] == "normal", top,
-                   severity[order], None, group, None if variant is None else variant[order],
-                   results.source, distinct_groups(top, group))
+    return history(t, r.status, r.note, r.top_fault, severity, group=r.group, variant=variant,
+                   source=results.source)
 
 
 def _trends(results: Results, dx: Any) -> list[str]:
