@@ -307,12 +307,14 @@ def detail_of(variant: str | None, fault: str | None = None, *, source: str = "<
         k, _, v = part.partition("=")
         out[k] = int(v) if v.isdigit() else v
     if fault is not None and fault in CATALOGUE and variant:
-        choices = CATALOGUE[fault].choices
-        bad = any(k not in choices or val not in choices[k] for k, val in out.items())
-        if bad:
-            allowed = "; ".join(f"{k}={'|'.join(map(str, vals))}" for k, vals in choices.items())
+        kind = CATALOGUE[fault]
+        try:
+            why = kind.check(FaultSpec(fault, **out))
+        except TypeError:                           # a key no fault spec has
+            why = f"keys {', '.join(kind.choices) or 'none'}"
+        if why is not None:
             raise InputError(f"{source}: column severity_variant: {variant!r} is not a variant "
-                             f"of {fault} (expected {allowed or 'an empty cell'})")
+                             f"of {fault} ({why})")
     return out
 
 

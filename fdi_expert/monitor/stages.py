@@ -378,10 +378,5 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
 def variant_label(spec: Any) -> str:
     """The variant of a fault spec as ``key=value`` pairs (``cylinder=2 direction=decrease``,
     ``mode=lhv_down``); "" for a fault without variants."""
-    from ..faults import CATALOGUE
-    kind = CATALOGUE.get(spec.fault)
-    if kind is None or not kind.choices:
-        return ""
-    return " ".join(f"{k}={getattr(spec, k)}" for k in kind.choices
-                    if getattr(spec, k, None) is not None)
+    return " ".join(f"{k}={v}" for k, v in spec.detail().items() if v is not None)
 
