@@ -306,7 +306,7 @@ class Diagnoser:
     _uncertain: bool
     _engine_cols: np.ndarray            # columns of the engine faults in the posteriors
     _sensor_cols: np.ndarray            # columns of the sensor faults
-    _hyps: dict[str, list[int]]         # fault -> its hypotheses
+    _hyps: dict[str, list[int]]         # fault -> its variants' columns of net.to_variant
     _conds: dict[str, list[int]]        # condition fault -> its conditions
     _explains: np.ndarray               # (H * K, C, 3) bool
     _frozen: bool
@@ -351,8 +351,9 @@ class Diagnoser:
         ids = net.faults
         s(self, "_engine_cols", np.array([ids.index(f) for f in self.faults], dtype=int))
         s(self, "_sensor_cols", np.array([ids.index(f) for f in self.sensor_faults], dtype=int))
-        s(self, "_hyps", {f: [h for h in range(1, len(net.hypotheses)) if net.fault_of[h] == f]
-                          for f in ids})
+        # fault -> the columns of its variants in the variant marginals (posterior @ to_variant)
+        s(self, "_hyps", {f: [j for j, vid in enumerate(net.variant_ids)
+                              if kb_variant_fault(kb, vid) == f] for f in ids})
         s(self, "_conds", {f: [k for k in range(1, len(net.conditions))
                                if net.condition_of[k] == f] for f in net.condition_faults})
         # (H * K, C, 3): does the joint state predict channel c in state s (explain it)
@@ -768,8 +769,9 @@ class Diagnoser:
             best = max(self._conds[fault], key=lambda k: row[k])
             vid = self.net.conditions[best]
         else:
-            best = max(self._hyps[fault], key=lambda h: row[h])
-            vid = self.net.hypotheses[best]
+            pv = row @ self.net.to_variant      # each variant's marginal (pairs hold two)
+            best = max(self._hyps[fault], key=lambda j: pv[j])
+            vid = self.net.variant_ids[best]
         return next(v.detail for v in self.kb.variants if v.id == vid)
 
     def _ranked(self, ids: tuple[str, ...], p: np.ndarray, post: np.ndarray,
@@ -908,6 +910,11 @@ class Diagnoser:
                          unexplained=unexplained, observed=dict(observed or {}),
                          next_checks=advice, check_order=order, units=units,
                          invalid={ch: REASONS[out.codes[i, CHANNEL_INDEX[ch]]] for ch in invalid})
+
+
+def kb_variant_fault(kb: KnowledgeBase, vid: str) -> str:
+    """The fault id of a variant id of the knowledge base."""
+    return next(v.fault for v in kb.variants if v.id == vid)
 
 
 def model_mismatch(model: EngineModel, kb: KnowledgeBase) -> tuple[str, ...]:

@@ -18,7 +18,7 @@ import numpy as np
 
 from .diagnosis import Diagnoser, Diagnosis
 from .errors import InputError
-from .reasoning.checks import CheckAdvice, fault_probabilities, update
+from .reasoning.checks import CheckAdvice, fault_probabilities, set_probabilities, update
 
 STOP_AT = 0.95
 
@@ -82,8 +82,10 @@ class Session:
 
     @property
     def conclusion(self) -> tuple[str, float] | None:
-        """(hypothesis, probability) once one passes ``stop_at``."""
-        p = self.probabilities
+        """(hypothesis, probability) once one passes ``stop_at``: a fault, ``no_fault``, or
+        with two faults at once the pair (``F1+F3``); confirming one of two faults is not a
+        conclusion, the session goes on with the other."""
+        p = set_probabilities(self.dx.checks, self.joint) if self.joint is not None else {}
         if not p:
             return None
         best = max(p, key=lambda k: p[k])
@@ -103,7 +105,7 @@ class Session:
 
     def _step(self, cid: str, outcome: str) -> None:
         c = self.dx.kb.check(cid)
-        p = self.probabilities
+        p = set_probabilities(self.dx.checks, self.joint) if self.joint is not None else {}
         best = max(p, key=lambda k: p[k]) if p else ""
         self.steps.append(Step(cid, outcome, c.minutes if outcome != "skip" else 0.0,
                                c.engine_stopped and outcome != "skip", best,
@@ -161,8 +163,9 @@ def fixed_order(dx: Diagnoser, joint: np.ndarray, done: Sequence[str],
     order (a check of one variant, such as one cylinder, by its variant's probability)."""
     if "order" not in memo:
         p = fault_probabilities(dx.checks, joint)
-        post = {dx.net.hypotheses[h]: float(ph) for h, ph in
-                enumerate(joint.reshape(len(dx.net.hypotheses), -1).sum(axis=1))}
+        # each variant's probability (with two faults at once, its marginal over the pairs)
+        ph = joint.reshape(len(dx.net.hypotheses), -1).sum(axis=1) @ dx.net.to_variant
+        post = {vid: float(p) for vid, p in zip(dx.net.variant_ids, ph)}
         faults = sorted((f for f in p if f != "no_fault"), key=lambda f: -p[f])
         order: list[str] = []
         for f in faults:
@@ -197,7 +200,7 @@ def simulate_session(dx: Diagnoser, joint: np.ndarray, truth: tuple[int, int],
     cc = dx.checks
     K = len(dx.net.conditions)
     s_true = truth[0] * K + truth[1]
-    t_true = int(np.argmax(cc.target[s_true]))
+    t_true = int(np.argmax(cc.sets[s_true]))      # the set of faults present (one: the fault)
     p = np.asarray(joint, dtype=float).reshape(-1)
     # one uniform draw per check: a check gives the same outcome whatever the order it is made
     # in, so the policies are compared on the same draws
@@ -207,7 +210,7 @@ def simulate_session(dx: Diagnoser, joint: np.ndarray, truth: tuple[int, int],
     minutes, wrong = 0.0, False
     memo: dict[str, Any] = {}
     while True:
-        pt = p @ cc.target
+        pt = p @ cc.sets
         if pt[t_true] >= stop_at:
             return {"minutes": minutes, "checks": len(done), "confirmed": True, "wrong": wrong}
         if int(np.argmax(pt)) != t_true and pt.max() >= stop_at:

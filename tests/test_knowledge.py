@@ -372,17 +372,51 @@ def test_a_cpd_row_is_a_distribution_and_opposite_effects_cancel_in_a_third():
             for a in (0.0, 0.0005, 0.05, 0.49):
                 for h, k in (((0, s), None), ((0, s), (0, sc)), ((0, s), (2, sc)),
                              ((2, s), (0, sc)), (None, None)):
-                    row = _cpd_row(h, k, a)
+                    row = _cpd_row([h] if h else [], k, a)
                     assert row.min() >= -1e-12 and row.sum() == pytest.approx(1.0), (h, k, a)
     # opposite directions: normal when neither shows (or the leak does not) and in a third of
     # the cases where both do; each direction when it alone shows, and half the rest
     s, sc, a = 0.8, 0.6, 0.01
-    row = _cpd_row((0, s), (2, sc), a)
+    row = _cpd_row([(0, s)], (2, sc), a)
     assert row[1] == pytest.approx((1 - 2 * a) * (1 - s) * (1 - sc) + s * sc / 3)
     assert row[0] == pytest.approx(s * (1 - sc) + s * sc / 3 + a * (1 - s) * (1 - sc))
     assert row[2] == pytest.approx(sc * (1 - s) + s * sc / 3 + a * (1 - s) * (1 - sc))
-    assert _cpd_row((0, 1.0), (2, 1.0), 0.0) == pytest.approx([1 / 3, 1 / 3, 1 / 3])
+    assert _cpd_row([(0, 1.0)], (2, 1.0), 0.0) == pytest.approx([1 / 3, 1 / 3, 1 / 3])
     # the same direction: two independent causes (noisy-OR)
-    row = _cpd_row((0, s), (0, sc), a)
+    row = _cpd_row([(0, s)], (0, sc), a)
     assert row[0] == pytest.approx(1 - (1 - s) * (1 - sc) * (1 - a))
     assert row[2] == pytest.approx(a * (1 - s) * (1 - sc))
+
+
+def _enumerated_row(causes, a):
+    """The combination rule by brute force: every subset of causes that shows."""
+    import itertools
+
+    from fdi_expert.reasoning.compiled import CANCEL_SHARE
+    row = np.zeros(3)
+    for shown in itertools.product((0, 1), repeat=len(causes)):
+        p = np.prod([s if on else 1 - s for on, (_d, s) in zip(shown, causes)])
+        dirs = {d for on, (d, _s) in zip(shown, causes) if on}
+        if not dirs:
+            row += p * np.array([a, 1 - 2 * a, a])
+        elif len(dirs) == 1:
+            row[dirs.pop()] += p
+        else:
+            row += p * np.array([(1 - CANCEL_SHARE) / 2, CANCEL_SHARE, (1 - CANCEL_SHARE) / 2])
+    return row
+
+
+def test_the_closed_forms_of_a_cpd_row_are_the_combination_rule_for_any_number_of_causes():
+    """Two faults and a condition on one channel (the network of ``max_faults: 2``): the row
+    is the same rule, every subset of the causes that shows; one or two causes in closed
+    form give the same numbers."""
+    from fdi_expert.reasoning.compiled import _cpd_row
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        n = int(rng.integers(1, 4))
+        causes = [(int(rng.choice([0, 2])), float(rng.uniform(0, 1))) for _ in range(n)]
+        a = float(rng.uniform(0, 0.2))
+        cond = causes[-1] if n > 1 and rng.random() < 0.5 else None
+        hyp = causes[:-1] if cond is not None else causes
+        np.testing.assert_allclose(_cpd_row(hyp, cond, a), _enumerated_row(causes, a),
+                                   atol=1e-12)

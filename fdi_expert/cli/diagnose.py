@@ -110,7 +110,7 @@ def cmd_troubleshoot(a: Any) -> int:
         c = session.conclusion
         if c is not None:
             who = ("no fault (a healthy engine and sensors)" if c[0] == "no_fault"
-                   else f"{c[0]} {dx.kb.fault(c[0]).name}")
+                   else " and ".join(f"{f} {dx.kb.fault(f).name}" for f in c[0].split("+")))
             emit(f"\nCONCLUSION: {who}, p = {c[1]:.2f}, after {len(session.steps)} check(s), "
                  f"{session.minutes:g} min")
             ended = ""

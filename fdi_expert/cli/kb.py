@@ -85,6 +85,12 @@ def _kb_compile(a: Any) -> int:
             print(f"{PROG}: wrote {out} ({fmt}, read back by pgmpy)", file=sys.stderr)
     cond = (f", a condition node with {len(net.conditions)} states"
             if len(net.conditions) > 1 else "")
+    if net.max_faults > 1:
+        print_out(f"{path}: network checked by pgmpy: one node per fault ({len(net.faults)}, "
+                  f"up to {net.max_faults} engine faults at once: {len(net.hypotheses)} states "
+                  f"of the faults together){cond}, {len(net.channels)} symptom nodes, "
+                  f"{len(kb.checks)} check nodes")
+        return 0
     print_out(f"{path}: network checked by pgmpy: a hypothesis node with {len(net.hypotheses)} "
               f"states{cond}, {len(net.channels)} symptom nodes, {len(kb.checks)} check nodes")
     return 0

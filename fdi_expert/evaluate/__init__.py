@@ -12,6 +12,7 @@ figure over the seeds, :mod:`.format` writes the report.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -130,6 +131,8 @@ def run_configuration(c: Campaign, truth: Truth, reference: EngineModel, *, char
         model, ident = diagnosis_model(c, truth, reference, charge_air=charge_air,
                                        rng=np.random.default_rng(seed + 1), shape=shape)
         knowledge = knowledge_for(c, model, kb, expert)
+        if c.max_faults is not None:
+            knowledge = dataclasses.replace(knowledge, max_faults=c.max_faults)
     except FdiError as e:
         # identification (or the knowledge base built on its model) failed on this engine's
         # data: a result of the campaign, not an error of its files (the expert layer was

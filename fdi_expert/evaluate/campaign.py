@@ -16,6 +16,8 @@ A campaign::
     identify: true            # identify a model on the truth's healthy data first, as on board
     kb_from_model: false      # build the knowledge base from the identified model and the
                               #   shipped expert layer (kb build --model), as on board
+    max_faults: 2             # engine faults the network holds at once (default: the
+                              #   knowledge base's network.max_faults)
     charge_air: [true, false] # identify and diagnose with / without the charge-air channels
     fluctuation: true         # the exhaust temperatures of the engines of other physics wander
                               #   (coloured, part shared by all eight; default true)
@@ -88,6 +90,7 @@ from pathlib import Path
 from ..core.validate import Node, default_of, fields_of
 from ..core.yamlio import load_yaml
 from ..errors import ScenarioError
+from ..knowledge.base import MAX_FAULTS
 
 KIND = "fdi-expert-campaign"
 SCHEMA_VERSION = 1
@@ -224,6 +227,7 @@ class Campaign:
     fluctuation: bool = True
     units: UnitsPlan | None = None
     prognosis: PrognosisPlan | None = None
+    max_faults: int | None = None       # overrides the knowledge base's network.max_faults
 
     @property
     def seed(self) -> int:
@@ -413,7 +417,7 @@ def load_campaign(path: str | Path) -> Campaign:
     root.mapping({"schema_version", "kind", "name", "description", "seed", "seeds", "truth",
                   "identify", "kb_from_model", "charge_air", "fluctuation", "identification",
                   "snapshots", "series", "long_runs", "troubleshooting", "units",
-                  "prognosis"},
+                  "prognosis", "max_faults"},
                  required=("kind",))
     root.kind(KIND, what="a campaign")
     if root.has("schema_version"):
@@ -461,7 +465,9 @@ def load_campaign(path: str | Path) -> Campaign:
         long_runs=_long_runs(root.child("long_runs")) if root.has("long_runs") else None,
         troubleshooting=_troubleshooting(root), path=path, shapes=shapes,
         fluctuation=root.flag("fluctuation", default=True), units=_units(root),
-        prognosis=_prognosis(root.child("prognosis")) if root.has("prognosis") else None)
+        prognosis=_prognosis(root.child("prognosis")) if root.has("prognosis") else None,
+        max_faults=(root.integer("max_faults", lo=1, hi=MAX_FAULTS) if root.has("max_faults")
+                    else None))
     if not root.flag("identify", default=False):
         for key in ("charge_air", "kb_from_model"):
             if root.has(key):

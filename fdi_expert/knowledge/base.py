@@ -104,6 +104,7 @@ class KnowledgeBase:
     warnings: tuple[str, ...] = field(default_factory=tuple)
     model: str = ""                    # the model it was built from (provenance), if it says
     model_sha256: str = ""
+    max_faults: int = 1                # engine faults present at once in the network (1 or 2)
 
     @property
     def variants(self) -> tuple[Variant, ...]:
@@ -121,9 +122,10 @@ class KnowledgeBase:
 
 
 _TOP = {"schema_version", "kind", "name", "description", "channels", "false_alarm",
-        "membership", "faults", "candidate_sensors", "checks", "provenance"}
-_EXPERT_TOP = {"schema_version", "kind", "description", "false_alarm", "membership", "faults",
-               "candidate_sensors", "checks"}
+        "membership", "network", "faults", "candidate_sensors", "checks", "provenance"}
+_EXPERT_TOP = {"schema_version", "kind", "description", "false_alarm", "membership", "network",
+               "faults", "candidate_sensors", "checks"}
+MAX_FAULTS = 2             # the most engine faults the network can hold at once
 _FAULT = {"id", "name", "description", "prior", "check_first", "variants", "kind", "provenance",
           "limit"}
 _LIMIT = {"indicator", "value", "provenance"}
@@ -296,6 +298,7 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
         chans.append(ch)
     channels = tuple(chans)
     false_alarm, membership = _false_alarm(root, channels), _membership(root)
+    max_faults = _max_faults(root)
     faults_n = root.list("faults", min_items=1)
     check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}
@@ -336,13 +339,22 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
                          false_alarm=false_alarm, membership=membership, faults=tuple(faults),
                          candidate_sensors=cands, checks=checks, path=path, sha256=sha256,
                          model=str(built.get("model") or ""),
-                         model_sha256=str(built.get("model_sha256") or ""))
+                         model_sha256=str(built.get("model_sha256") or ""),
+                         max_faults=max_faults)
 
 
 def _false_alarm(root: Node, channels: tuple[str, ...]) -> dict[str, float]:
     fa = root.child("false_alarm", default={}).mapping({"default", *channels})
     default = fa.number("default", lo=0.0, hi=0.49, default=0.01)
     return {ch: fa.number(ch, lo=0.0, hi=0.49, default=default) for ch in channels}
+
+
+def _max_faults(root: Node) -> int:
+    """``network: {max_faults: N}``: how many engine faults the network holds at once (1, the
+    paper's single-fault assumption, by default; 2: every pair of engine fault variants is a
+    state of its own, see :mod:`fdi_expert.reasoning.compiled`)."""
+    net = root.child("network", default={}).mapping({"max_faults"})
+    return net.integer("max_faults", lo=1, hi=MAX_FAULTS, default=1)
 
 
 def _membership(root: Node) -> dict[str, float]:
@@ -370,6 +382,7 @@ def check_expert(data: Any, *, path: str, known_faults: dict[str, set[str]] | No
     channels = ESTIMATED
     _false_alarm(root, channels)
     _membership(root)
+    _max_faults(root)
     faults_n = root.list("faults", default=[])
     check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}

@@ -102,7 +102,7 @@ def merge_expert(base: dict[str, Any], expert: dict[str, Any]) -> dict[str, Any]
     into the merged data for error messages.
     """
     out = copy.deepcopy(base)
-    for key in ("false_alarm", "membership"):
+    for key in ("false_alarm", "membership", "network"):
         if key in expert:
             merged = {**out.get(key, {}), **expert[key]}
             out[key] = _from_expert(merged, expert[key])

@@ -9,20 +9,22 @@ independent given the state, as in the pgmpy network with one node per check
 
 The next best check (:func:`rank_checks`) is the one with the largest expected reduction of
 the entropy of the fault (no fault, each engine fault, each sensor problem: the fault of H,
-whatever the variant) per minute of work:
+whatever the variant; with two faults at once, the set of faults present, so that a check that
+confirms one of two faults gains what it tells about the pair) per minute of work:
 
     gain(j) = H(F) - sum_o P(o) H(F | o),    P(o) = sum_s p(s) L[j][s, o]
 
-with ``p`` the current joint posterior. Beside it, the order of Heckerman, Breese and Rommelse
-(1995) for a single fault with checks that each look for one fault: by p/c, the probability of
-the faults a check looks for over its cost (:func:`check_order`).
+with ``p`` the current joint posterior. Under two faults a check's outcome has the row of the
+one of them it looks for (:func:`state_likelihood`). Beside it, the order of Heckerman, Breese
+and Rommelse (1995) for a single fault with checks that each look for one fault: by p/c, the
+probability of the faults a check looks for over its cost (:func:`check_order`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -38,7 +40,9 @@ class CompiledChecks:
     checks: tuple[Check, ...]
     lik: tuple[np.ndarray, ...]          # per check (n_H * n_C, n_outcomes)
     target_ids: tuple[str, ...]          # "no_fault", then the faults of H
-    target: np.ndarray                   # (n_H * n_C, n_targets) 0/1: joint state -> fault
+    target: np.ndarray                   # (n_H * n_C, n_targets) 0/1: joint state -> faults
+    set_ids: tuple[str, ...] = ()        # the sets of faults present ("F1+F3"), no_fault first
+    sets: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))   # joint state -> set
 
     def index(self, cid: str) -> int:
         for j, c in enumerate(self.checks):
@@ -57,16 +61,36 @@ def compile_checks(checks: tuple[Check, ...], net: CompiledNetwork) -> CompiledC
                             for k in range(K)])
             L = np.repeat(per[None, :, :], H, axis=0)               # (H, K, n_out)
         else:
-            per = np.array([c.likelihood(NO_FAULT_KEY, NO_FAULT_KEY)]
-                           + [c.likelihood(net.hypotheses[h], net.fault_of[h])
-                              for h in range(1, H)])
+            per = np.array([state_likelihood(c, net.members[h] if net.members else
+                                             ((net.fault_of[h], net.hypotheses[h]),))
+                            if h else c.likelihood(NO_FAULT_KEY, NO_FAULT_KEY)
+                            for h in range(H)])
             L = np.repeat(per[:, None, :], K, axis=1)               # (H, K, n_out)
         lik.append(L.reshape(H * K, len(c.outcomes)))
     targets = (NO_FAULT,) + net.faults
     T = np.zeros((H, len(targets)))
     T[0, 0] = 1.0
     T[1:, 1:] = net.to_fault[1:]
-    return CompiledChecks(tuple(checks), tuple(lik), targets, np.repeat(T, K, axis=0))
+    # the entropy is that of the set of faults present (one fault at a time: the fault itself)
+    sets = list(dict.fromkeys(net.fault_of))
+    S = np.zeros((H, len(sets)))
+    S[np.arange(H), [sets.index(f) for f in net.fault_of]] = 1.0
+    return CompiledChecks(tuple(checks), tuple(lik), targets, np.repeat(T, K, axis=0),
+                          tuple(sets), np.repeat(S, K, axis=0))
+
+
+def state_likelihood(check: Check, members: tuple[tuple[str, str], ...]
+                     ) -> tuple[float, ...] | None:
+    """P(outcomes | the faults present), ``members`` (fault id, variant id) each: one fault's
+    row of the check; with two, the row of the one the check looks for, that is the row
+    farthest (in total variation) from the no-fault row, the first on a tie (None where the
+    check has no row for a fault: a base not validated as complete)."""
+    rows = [check.likelihood(vid, fid) for fid, vid in members]
+    if len(rows) == 1 or any(r is None for r in rows):
+        return rows[0] if len(rows) == 1 else None
+    base = np.asarray(check.likelihood(NO_FAULT_KEY, NO_FAULT_KEY), dtype=float)
+    far = [float(np.abs(np.asarray(r, dtype=float) - base).sum()) for r in rows]
+    return rows[int(np.argmax(far))]
 
 
 def parse_observation(text: str, *, where: str = "--observe") -> tuple[str, str]:
@@ -108,7 +132,8 @@ def log_evidence(cc: CompiledChecks, observations: Mapping[str, str] | None,
 class OutcomeAdvice:
     outcome: str
     probability: float                  # predictive probability of the outcome
-    leading: str                        # the most probable fault (or no_fault) after it
+    leading: str                        # the most probable fault, or set of faults ("F1+F3"),
+                                        # or no_fault, after it
     leading_probability: float
 
     def to_dict(self) -> dict[str, object]:
@@ -154,8 +179,8 @@ def rank_checks(cc: CompiledChecks, joint: np.ndarray, *, exclude: Iterable[str]
     (H, C), flattened, summing to 1."""
     p = np.asarray(joint, dtype=float).reshape(-1)
     p = p / p.sum()
-    pt = p @ cc.target
-    h0 = float(_entropy(pt))
+    ps = p @ cc.sets
+    h0 = float(_entropy(ps))
     done = set(exclude)
     out = []
     for j, c in enumerate(cc.checks):
@@ -163,19 +188,27 @@ def rank_checks(cc: CompiledChecks, joint: np.ndarray, *, exclude: Iterable[str]
             continue
         L = cc.lik[j]
         po = p @ L                                        # (n_out,)
-        post = (p[:, None] * L).T @ cc.target             # (n_out, n_targets), unnormalised
+        pl = (p[:, None] * L).T
+        post = pl @ cc.target                             # (n_out, n_targets), unnormalised
+        pset = pl @ cc.sets
         with np.errstate(invalid="ignore", divide="ignore"):
             post = np.where(po[:, None] > 0, post / po[:, None], 0.0)
-        gain = max(0.0, h0 - float(np.sum(po * _entropy(post))))
-        top = np.argmax(post, axis=1)
-        lead = post[np.arange(len(po)), top]
+            pset = np.where(po[:, None] > 0, pset / po[:, None], 0.0)
+        gain = max(0.0, h0 - float(np.sum(po * _entropy(pset))))
+        # what an outcome leaves in front: the set of faults present (one fault at a time,
+        # the fault; with two at once "F1+F3", or one of them alone)
+        top = np.argmax(pset, axis=1)
+        lead = pset[np.arange(len(po)), top]
         settles = float(np.sum(po[lead >= settle_at]))
         targets = set(c.targets())
         if c.about == "conditions":
             p_t = float("nan")
         else:
-            p_t = float(sum(pt[k] for k, t in enumerate(cc.target_ids) if t in targets))
-        outs = tuple(OutcomeAdvice(o, float(po[i]), cc.target_ids[int(top[i])], float(lead[i]))
+            # P(any fault it looks for is present): by the sets of faults (with one fault at a
+            # time, the sum of their probabilities)
+            p_t = float(sum(ps[k] for k, t in enumerate(cc.set_ids)
+                            if targets.intersection(t.split("+"))))
+        outs = tuple(OutcomeAdvice(o, float(po[i]), cc.set_ids[int(top[i])], float(lead[i]))
                      for i, o in enumerate(c.outcomes))
         out.append(CheckAdvice(c, gain, gain / c.minutes, settles, outs, p_t))
     out.sort(key=lambda a: (-round(a.gain_per_minute, 12), a.check.minutes, a.check.id))
@@ -197,6 +230,14 @@ def fault_probabilities(cc: CompiledChecks, joint: np.ndarray) -> dict[str, floa
     p = np.asarray(joint, dtype=float).reshape(-1)
     pt = (p / p.sum()) @ cc.target
     return {t: float(pt[k]) for k, t in enumerate(cc.target_ids)}
+
+
+def set_probabilities(cc: CompiledChecks, joint: np.ndarray) -> dict[str, float]:
+    """The probability of each set of faults present (``no_fault``, ``F3``, ``F1+F3``, ...)
+    of a joint posterior; with one fault at a time, :func:`fault_probabilities`."""
+    p = np.asarray(joint, dtype=float).reshape(-1)
+    ps = (p / p.sum()) @ cc.sets
+    return {t: float(ps[k]) for k, t in enumerate(cc.set_ids)}
 
 
 def update(cc: CompiledChecks, joint: np.ndarray, cid: str, outcome: str) -> np.ndarray:

@@ -32,6 +32,8 @@ n_H, n_C).
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -69,6 +71,13 @@ class CompiledNetwork:
     to_condition: np.ndarray            # (n_C, n_condition_faults) 0/1
     marginal: np.ndarray                # (n_H * n_C, n_H + n_C) 0/1: joint state -> H, C
     row_spans: tuple[tuple[int, int], ...] = ()   # per channel: its rows of ``rows``
+    max_faults: int = 1                 # engine faults at once (2: pairs are states of H)
+    members: tuple[tuple[tuple[str, str], ...], ...] = ()   # per state: (fault, variant) present
+    variant_ids: tuple[str, ...] = ()   # every variant of the faults of H, in KB order
+    to_variant: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (n_H, n_var)
+    # per variant of ``variant_ids`` and per condition state: channel index -> (state, strength)
+    variant_causes: tuple[dict[int, tuple[int, float]], ...] = ()
+    condition_causes: tuple[dict[int, tuple[int, float]], ...] = ()
     # derived: ``rows`` transposed and contiguous (one likelihood product for all channels)
     rows_t: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -87,32 +96,81 @@ def _signature(v: Variant, chans: tuple[str, ...]) -> dict[int, tuple[int, float
     return out
 
 
-def compile_network(kb: KnowledgeBase) -> CompiledNetwork:
+@dataclass(frozen=True, slots=True)
+class _Hypothesis:
+    id: str                                  # a variant id, or "id+id" for two faults
+    fault: str                               # its fault id, or "F1+F3"
+    members: tuple[tuple[str, str], ...]     # (fault id, variant id) of each fault present
+    prior: float
+    signature: tuple[dict[int, tuple[int, float]], ...]   # each member's
+
+
+def _hypotheses(kb: KnowledgeBase, hyp_faults: list, chans: tuple[str, ...],
+                max_faults: int) -> list[_Hypothesis]:
+    """The states of H: no fault, every single variant (engine faults and sensor problems),
+    and with ``max_faults`` 2 every pair of variants of two different engine faults.
+
+    With one fault at a time, P(no fault) = 1 - sum of the priors and P(variant) = prior x
+    weight, as the paper's single-fault network. With pairs, every fault is a node of its own,
+    present with its prior independently of the others (pgmpy's network,
+    :func:`fdi_expert.reasoning.network.to_pgmpy`), restricted to at most two engine faults and
+    to a sensor problem coming alone: P(state) is the product of each fault's probability
+    (prior x weight present, 1 - prior absent), renormalised over those states, so that two
+    faults are rarer than one by about a fault's prior."""
+    sig = {v.id: _signature(v, chans) for f in hyp_faults for v in f.variants}
+    out = [_Hypothesis(NO_FAULT, NO_FAULT, (), 1.0, ())]
+    if max_faults <= 1:
+        out[0] = _Hypothesis(NO_FAULT, NO_FAULT, (), 1.0 - sum(f.prior for f in hyp_faults), ())
+        out += [_Hypothesis(v.id, f.id, ((f.id, v.id),), f.prior * v.weight, (sig[v.id],))
+                for f in hyp_faults for v in f.variants]
+        return out
+    absent = {f.id: 1.0 - f.prior for f in hyp_faults}
+    none = float(np.prod(list(absent.values())))
+    out[0] = _Hypothesis(NO_FAULT, NO_FAULT, (), none, ())
+    for f in hyp_faults:
+        for v in f.variants:
+            out.append(_Hypothesis(v.id, f.id, ((f.id, v.id),),
+                                   none / absent[f.id] * f.prior * v.weight, (sig[v.id],)))
+    engine = [f for f in hyp_faults if f.kind == "engine"]
+    for i, f in enumerate(engine):
+        for g in engine[i + 1:]:
+            both = none / absent[f.id] / absent[g.id] * f.prior * g.prior
+            for v in f.variants:
+                for w in g.variants:
+                    out.append(_Hypothesis(f"{v.id}+{w.id}", f"{f.id}+{g.id}",
+                                           ((f.id, v.id), (g.id, w.id)),
+                                           both * v.weight * w.weight, (sig[v.id], sig[w.id])))
+    total = sum(h.prior for h in out)
+    return [dataclasses.replace(h, prior=h.prior / total) for h in out]
+
+
+def compile_network(kb: KnowledgeBase, max_faults: int | None = None) -> CompiledNetwork:
+    """The knowledge base's network as arrays; ``max_faults`` (default: the knowledge base's
+    ``network.max_faults``) engine faults at once."""
     chans = kb.channels
     C = len(chans)
+    m = kb.max_faults if max_faults is None else int(max_faults)
     hyp_faults = [f for f in kb.faults if f.kind != "condition"]
     cond_faults = [f for f in kb.faults if f.kind == "condition"]
-    hyps = [NO_FAULT] + [v.id for f in hyp_faults for v in f.variants]
-    fault_of = [NO_FAULT] + [f.id for f in hyp_faults for _v in f.variants]
+    states = _hypotheses(kb, hyp_faults, chans, m)
+    hyps = [h.id for h in states]
+    fault_of = [h.fault for h in states]
     conds = [NO_CONDITION] + [v.id for f in cond_faults for v in f.variants]
     cond_of = [NO_CONDITION] + [f.id for f in cond_faults for _v in f.variants]
-    prior = [1.0 - sum(f.prior for f in hyp_faults)]
-    for f in hyp_faults:
-        prior += [f.prior * v.weight for v in f.variants]
+    prior = [h.prior for h in states]
     cprior = [1.0 - sum(f.prior for f in cond_faults)]
     for f in cond_faults:
         cprior += [f.prior * v.weight for v in f.variants]
     a = np.array([kb.false_alarm[ch] for ch in chans])
     H, K = len(hyps), len(conds)
-    h_sig: list[dict[int, tuple[int, float]]] = [{}] + [_signature(v, chans) for f in hyp_faults
-                                                        for v in f.variants]
     c_sig: list[dict[int, tuple[int, float]]] = [{}] + [_signature(v, chans) for f in cond_faults
                                                         for v in f.variants]
     joint = np.zeros((H, K, C, 3))
-    for h in range(H):
+    for h, st in enumerate(states):
         for k in range(K):
             for c in range(C):
-                joint[h, k, c] = _cpd_row(h_sig[h].get(c), c_sig[k].get(c), a[c])
+                causes = [sg[c] for sg in st.signature if c in sg]
+                joint[h, k, c] = _cpd_row(causes, c_sig[k].get(c), a[c])
     cpt = joint[:, 0].copy()
     conditioned = tuple(ch for c, ch in enumerate(chans) if any(c in sig for sig in c_sig))
     faults = tuple(f.id for f in hyp_faults)
@@ -131,9 +189,13 @@ def compile_network(kb: KnowledgeBase) -> CompiledNetwork:
             r[3 * c:3 * c + 3] = uniq[u]
             rows.append(r)
             scatter.append((inv.reshape(-1) == u).astype(float))
+    variant_ids = tuple(v.id for f in hyp_faults for v in f.variants)
     to_fault = np.zeros((H, len(faults)))
-    for h in range(1, H):
-        to_fault[h, faults.index(fault_of[h])] = 1.0
+    to_variant = np.zeros((H, len(variant_ids)))
+    for h, st in enumerate(states):
+        for fid, vid in st.members:
+            to_fault[h, faults.index(fid)] = 1.0
+            to_variant[h, variant_ids.index(vid)] = 1.0
     to_cond = np.zeros((K, len(cond_ids)))
     for k in range(1, K):
         to_cond[k, cond_ids.index(cond_of[k])] = 1.0
@@ -144,14 +206,22 @@ def compile_network(kb: KnowledgeBase) -> CompiledNetwork:
     return CompiledNetwork(tuple(hyps), tuple(fault_of), tuple(conds), tuple(cond_of), chans,
                            prior_a, cprior_a, cpt, joint, conditioned, faults, cond_ids,
                            np.array(rows), np.array(scatter), log_joint, to_fault, to_cond,
-                           marginal, tuple(spans))
+                           marginal, tuple(spans), m, tuple(h.members for h in states),
+                           variant_ids, to_variant,
+                           tuple(_signature(v, chans) for f in hyp_faults for v in f.variants),
+                           tuple(c_sig))
 
 
-def _cpd_row(h: tuple[int, float] | None, k: tuple[int, float] | None, a: float) -> np.ndarray:
-    """P(decrease, normal, increase) of one channel given a hypothesis' symptom and a
-    condition's symptom on it ((state index, strength) or None), leak ``a``."""
+def _cpd_row(hyp: list[tuple[int, float]], k: tuple[int, float] | None,
+             a: float) -> np.ndarray:
+    """P(decrease, normal, increase) of one channel given the symptoms on it of the faults of a
+    hypothesis (``hyp``, (state index, strength) each) and of a condition (``k`` or None),
+    leak ``a``. Each cause shows independently with its strength; when none shows, the leak
+    does; when those that show agree, the channel moves their way; when they disagree, they
+    cancel in a share :data:`CANCEL_SHARE` of the cases and otherwise show one direction or
+    the other as often."""
     row = np.array([a, 0.0, a])
-    causes = [x for x in (h, k) if x is not None]
+    causes = [*hyp, *([k] if k is not None else [])]
     if len(causes) == 1 or (len(causes) == 2 and causes[0][0] == causes[1][0]):
         d = causes[0][0]
         o = 2 - d
@@ -164,6 +234,20 @@ def _cpd_row(h: tuple[int, float] | None, k: tuple[int, float] | None, a: float)
         both = sh * sk * (1.0 - CANCEL_SHARE) / 2.0     # both show and do not cancel
         row[dh] = sh * (1.0 - sk) + both + a * none
         row[dk] = sk * (1.0 - sh) + both + a * none
+    elif causes:                                 # three or more: every subset that shows
+        row[:] = 0.0
+        for shown in itertools.product((False, True), repeat=len(causes)):
+            p = float(np.prod([s if on else 1.0 - s for on, (_d, s) in zip(shown, causes)]))
+            dirs = {d for on, (d, _s) in zip(shown, causes) if on}
+            if not dirs:
+                row += p * np.array([a, 1.0 - 2.0 * a, a])
+            elif len(dirs) == 1:
+                row[dirs.pop()] += p
+            else:
+                row[1] += p * CANCEL_SHARE
+                row[0] += p * (1.0 - CANCEL_SHARE) / 2.0
+                row[2] += p * (1.0 - CANCEL_SHARE) / 2.0
+        return row
     row[1] = 1.0 - row[0] - row[2]
     return row
 

@@ -91,7 +91,11 @@ def format_diagnosis(d: Any, kb: KnowledgeBase, *, splits: Mapping[Any, Any] | N
             lines.append("  none alone is strong; the combination is")
         lines += ["", "Why:"] + [f"  {e}" for e in d.explanation[:8]]
         lines += ["", "Check first:"]
-        for f in top.group:
+        # the leading fault's group, then every other fault at 0.5 or more (with two faults at
+        # once, both are probable; one at a time, at most one can be)
+        first = list(dict.fromkeys([*top.group, *(f for r in d.ranking[1:]
+                                                  if r.probability >= 0.5 for f in r.group)]))
+        for f in first:
             cf = kb.fault(f).check_first
             if cf:
                 lines.append(f"  {f}: {cf}")
