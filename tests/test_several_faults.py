@@ -169,6 +169,73 @@ def test_target_of_issue_20_at_every_seed_run(report, target):
     assert not missed, f"{target}: missed at {missed}"
 
 
+# --- the same campaign with two faults at once in the network (network.max_faults: 2) ----------
+
+PAIR_SEEDS = (3, 19, 35)
+
+
+@pytest.fixture(scope="module")
+def pairs_report(tmp_path_factory):
+    p = tmp_path_factory.mktemp("campaign") / "several-faults-pairs.yaml"
+    p.write_text(CAMPAIGN.replace("kb_from_model: true\n", "kb_from_model: true\nmax_faults: 2\n")
+                 .replace("seeds: [3, 11, 19, 27, 35]", "seeds: [3, 19, 35]"))
+    return run_campaign(load_campaign(p))
+
+
+def _side_by_side(report, pairs_report):
+    for one, two in zip(report["configurations"], pairs_report["configurations"]):
+        assert one["truth"] == two["truth"]
+        for s in PAIR_SEEDS:
+            a, b = one["per_seed"][str(s)], two["per_seed"][str(s)]
+            if not (a.get("failed") or b.get("failed")):
+                yield one["truth"], s, a["snapshots"], b["snapshots"]
+
+
+def test_with_pairs_in_the_network_both_faults_are_named_and_calibration_improves(
+        report, pairs_report):
+    """Measured over the 10 seed runs of the campaign (``max_faults: 2`` against 1): both
+    faults at >= 0.5 in 26-43 % of the two-fault snapshots (0 % with one fault at a time),
+    clog + injector 60-94 %; the ECE 0.056-0.089 (0.084-0.108), lower at every seed run; the
+    true single fault alone at >= 0.5 in 54.5-85.0 % (46.6-79.8 %); false alarms and
+    detection the same to 0.1 %."""
+    rows = list(_side_by_side(report, pairs_report))
+    assert len(rows) == 2 * len(PAIR_SEEDS)
+    for truth, s, one, two in rows:
+        sv1, sv2 = one["several"], two["several"]
+        assert sv1["pairs"]["both_listed"] == 0.0
+        assert sv2["pairs"]["both_listed"] >= 0.15, (truth, s)
+        assert sv2["pairs"]["per_pair"]["F1+F3"]["both_listed"] >= 0.5, (truth, s)
+        assert sv2["calibration"]["ece"] < sv1["calibration"]["ece"], (truth, s)
+        assert (sv2["single_detected"]["true_alone_listed"]
+                >= sv1["single_detected"]["true_alone_listed"]), (truth, s)
+        assert two["false_alarm_rate"] <= one["false_alarm_rate"] + 0.002, (truth, s)
+        assert abs(two["detection_rate"] - one["detection_rate"]) <= 0.02, (truth, s)
+
+
+PAIR_XFAIL = {
+    "two-fault snapshots: both faults at >= 0.5 in >= 80 %":
+        "#20: with pairs in the network 26-43 % over the seed runs (clog + injector 60-94 %; "
+        "clog + leak 10-32 %, clog + fuel 2-30 %, injector + fuel 12-32 %: a symptom of one "
+        "masked by the other's, which directions alone cannot tell)",
+    "detected single faults: the true fault alone at >= 0.5 in >= 90 %":
+        "#20: with pairs 54.5-85.0 % (by ambiguity group 88.6-97.5 %)",
+    "calibration: expected calibration error <= 0.05 (healthy, single, pairs)":
+        "#20: with pairs ECE 0.056-0.089 (the pairs alone 0.126-0.164), Brier 0.060-0.091",
+    "snapshot detection >= 90 % of the ideal detector's (this model, 1 % false alarms)":
+        "#20: the same with pairs: 0.33-0.78 of it",
+}
+
+
+@pytest.mark.parametrize("target", [pytest.param(k, marks=pytest.mark.xfail(
+    strict=True, reason=PAIR_XFAIL[k])) if k in PAIR_XFAIL else k for k in TARGETS])
+def test_target_of_issue_20_with_pairs_in_the_network(pairs_report, target):
+    missed = [(c["truth"], s) for c, s, rec in
+              ((c, s, c["per_seed"][str(s)]) for c in pairs_report["configurations"]
+               for s in PAIR_SEEDS) if not rec.get("failed")
+              and not TARGETS[target](rec["snapshots"]["several"], rec["snapshots"])]
+    assert not missed, f"{target}: missed at {missed}"
+
+
 # --- the monitor: a clog joined by an injector fault ----------------------------------------
 
 @pytest.fixture(scope="module")
@@ -202,5 +269,39 @@ def test_after_the_injector_fault_both_are_probable_and_have_their_own_episodes(
     p = {f: res.p_fault[:, res.faults.index(f)] for f in ("F1", "F3")}
     both = (p["F3"][late] >= 0.5) & (p["F1"][late] >= 0.5)
     assert both.mean() >= 0.9
+    starts = sorted(e.start for e in res.episodes)
+    assert len(starts) >= 2 and starts[0] < 800 and starts[1] >= 1200
+
+
+@pytest.fixture(scope="module")
+def two_fault_run_with_pairs(model, two_fault_run):
+    import dataclasses
+
+    from fdi_expert.diagnosis import Diagnoser, load_diagnoser
+    from fdi_expert.monitor import Monitor
+    dx = load_diagnoser()
+    s, _res = two_fault_run
+    pairs = Diagnoser(dx.model, dataclasses.replace(dx.kb, max_faults=2))
+    return s, Monitor(pairs).run(s["time"], s)
+
+
+def test_with_pairs_the_monitor_keeps_the_clog_when_the_injector_fault_comes(
+        two_fault_run_with_pairs):
+    """``max_faults: 2``: after 1400 s p_F3 and p_F1 both >= 0.5 (measured on every row at
+    the scenario's seed and at seeds 3 and 11); before the injector fault, the clog alone."""
+    _s, res = two_fault_run_with_pairs
+    t = np.asarray(res.time)
+    p = {f: res.p_fault[:, res.faults.index(f)] for f in ("F1", "F3")}
+    late = t >= 1400
+    assert ((p["F3"][late] >= 0.5) & (p["F1"][late] >= 0.5)).mean() >= 0.9
+    early = (t >= 700) & (t < 1200)
+    assert ((p["F3"][early] >= 0.5) & (p["F1"][early] < 0.5)).mean() >= 0.9
+
+
+@pytest.mark.xfail(strict=True, reason="#20 part 2: the monitor's episodes follow one status; "
+                                       "with pairs one episode from 445 s named F3, the "
+                                       "injector fault has no episode of its own")
+def test_with_pairs_each_fault_has_its_own_episode(two_fault_run_with_pairs):
+    _s, res = two_fault_run_with_pairs
     starts = sorted(e.start for e in res.episodes)
     assert len(starts) >= 2 and starts[0] < 800 and starts[1] >= 1200
