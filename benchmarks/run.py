@@ -149,6 +149,42 @@ def batch(n: int, k_ref: int) -> None:
            f"max |dp| vs pgmpy {diff:.1e} ({k_ref})", "agree to 1e-9", diff <= 1e-9)
 
 
+def pairs(n: int, k_ref: int) -> None:
+    """Two engine faults at once (``network.max_faults: 2``) beside one at a time, on the same
+    rows in the same run: diagnose_frame's rows/s, the joint states, and the agreement with
+    pgmpy's network of one node per fault."""
+    import dataclasses
+
+    from fdi_expert.diagnosis import Diagnoser
+    from fdi_expert.reasoning.compiled import posterior
+    from fdi_expert.reasoning.network import pgmpy_posterior, to_pgmpy
+
+    model, dx = load_default_model(), load_diagnoser()
+    dx2 = Diagnoser(model, dataclasses.replace(dx.kb, max_faults=2))
+    plan = SnapshotPlan(healthy=n - 21 * 3 * 200, per_variant=200, per_sensor=0)
+    data, _, _, _ = snapshot_data(ModelTruth(model, "reference"), plan,
+                                  np.random.default_rng(0))
+    import pandas as pd
+    df = pd.DataFrame(data)
+    t1 = best_of(lambda: dx.diagnose_frame(df))
+    t2 = best_of(lambda: dx2.diagnose_frame(df))
+    j1 = len(dx.net.hypotheses) * len(dx.net.conditions)
+    j2 = len(dx2.net.hypotheses) * len(dx2.net.conditions)
+    report("diagnose_frame, two faults at once", f"{n / t2:,.0f}/s ({t1 / t2:.2f}x)",
+           f"one at a time {n / t1:,.0f}/s", ">= 0.8x (#20)", t1 / t2 >= 0.8)
+    report("  joint states (H x C)", f"{j2:,} ({j2 / j1:.1f}x)", f"one at a time {j1:,}", "",
+           None)
+    bn = to_pgmpy(dx2.net, dx2.kb.checks)
+    mu = dx2.evaluate({k: v[:k_ref] for k, v in data.items()}).mu
+    ok = np.isfinite(mu).all(axis=(1, 2))
+    ref = np.array([pgmpy_posterior(bn, mu[i], dx2.net.channels, net=dx2.net)
+                    for i in np.flatnonzero(ok)])
+    ours = posterior(dx2.net, mu[ok]).sum(axis=2)
+    diff = float(np.max(np.abs(ref - ours))) if ref.size else float("nan")
+    report("  pairs network vs pgmpy", f"max |dp| {diff:.1e}",
+           f"one node per fault, {int(ok.sum())} rows", "agree to 1e-9", diff <= 1e-9)
+
+
 def fuzzy(n: int, k_ref: int) -> None:
     from skfuzzy import control as ctrl
 
@@ -320,6 +356,7 @@ def main() -> int:
           f"Python {platform.python_version()}, numpy {np.__version__}")
     print(f"{'figure':<34} {'ours':<26} {'reference (same run)':<34} {'target':<18}")
     batch(100_000 if q else 500_000, 10 if q else 40)
+    pairs(100_000 if q else 500_000, 10 if q else 20)
     fuzzy(100_000 if q else 500_000, 10 if q else 30)
     cold_start()
     monitor(8_640 if q else 86_400)

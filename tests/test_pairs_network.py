@@ -99,6 +99,23 @@ def test_one_fault_at_a_time_is_the_default_and_unchanged(kb):
                                                    if f.kind != "condition"))
 
 
+def test_an_expert_layer_sets_max_faults_for_the_base_it_builds(model, tmp_path):
+    import yaml
+
+    from fdi_expert.knowledge.build import build_checked
+    from fdi_expert.resources import shipped
+    layer = yaml.safe_load(shipped("knowledge/expert.yaml").read_text())
+    layer["network"] = {"max_faults": 2}
+    p = tmp_path / "expert.yaml"
+    p.write_text(yaml.safe_dump(layer, sort_keys=False))
+    kb0 = load_kb(shipped("knowledge/injection.yaml"))
+    text, built = build_checked(model, str(p), out=str(tmp_path / "kb.yaml"),
+                                channels=kb0.channels)
+    assert built.max_faults == 2
+    (tmp_path / "kb.yaml").write_text(text)
+    assert load_kb(tmp_path / "kb.yaml").max_faults == 2
+
+
 @pytest.mark.parametrize("value", [0, 3, "two", 1.5])
 def test_a_bad_max_faults_is_a_one_line_error_naming_the_key(value):
     data = {"schema_version": 1, "kind": "fdi-expert-knowledge-base", "channels": ["engine_power"],
