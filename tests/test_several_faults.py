@@ -298,10 +298,34 @@ def test_with_pairs_the_monitor_keeps_the_clog_when_the_injector_fault_comes(
     assert ((p["F3"][early] >= 0.5) & (p["F1"][early] < 0.5)).mean() >= 0.9
 
 
-@pytest.mark.xfail(strict=True, reason="#20 part 2: the monitor's episodes follow one status; "
-                                       "with pairs one episode from 445 s named F3, the "
-                                       "injector fault has no episode of its own")
 def test_with_pairs_each_fault_has_its_own_episode(two_fault_run_with_pairs):
+    """The clog's episode goes on when the injector fault comes (measured 453-460 s to the
+    end at seeds 20, 3, 11), the injector's starts on its own (1257-1262 s)."""
     _s, res = two_fault_run_with_pairs
-    starts = sorted(e.start for e in res.episodes)
-    assert len(starts) >= 2 and starts[0] < 800 and starts[1] >= 1200
+    eps = sorted(res.episodes, key=lambda e: e.start)
+    assert [e.fault for e in eps] == ["F3", "F1"]
+    assert eps[0].start < 800 and eps[0].end is None
+    assert 1200 <= eps[1].start <= 1400 and eps[1].end is None
+    assert eps[1].detail == {"cylinder": 2, "direction": "decrease"}
+
+
+def test_with_pairs_the_episodes_are_the_same_in_chunks_and_across_a_saved_state(
+        two_fault_run_with_pairs):
+    import dataclasses
+
+    from fdi_expert.diagnosis import Diagnoser, load_diagnoser
+    from fdi_expert.monitor import Monitor
+    dx = load_diagnoser()
+    pairs = Diagnoser(dx.model, dataclasses.replace(dx.kb, max_faults=2))
+    s, whole = two_fault_run_with_pairs
+    t = np.asarray(s["time"])
+    data = {k: np.asarray(v) for k, v in s.items() if k != "time"}
+    mon = Monitor(pairs)
+    ended = []
+    for a, b in ((0, 700), (700, 1250), (1250, 1300), (1300, t.size)):
+        if a == 1250:                                   # a restart from the saved state
+            mon = Monitor.from_state(pairs, mon.state_dict())
+        r = mon.update(t[a:b], {k: v[a:b] for k, v in data.items()})
+        ended += [e for e in r.episodes if e.end is not None]
+    got = ended + mon.open_episodes()
+    assert [e.to_dict() for e in got] == [e.to_dict() for e in whole.episodes]

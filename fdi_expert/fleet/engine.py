@@ -197,8 +197,7 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
         origin_ts = pd.Timestamp(origin)
     kb_out = []
     for tr in tracks:
-        open_ep = tr.monitor.open_episode()
-        eps = tr.episodes + ([open_ep.to_dict()] if open_ep is not None else [])
+        eps = tr.episodes + [e.to_dict() for e in tr.monitor.open_episodes()]
         for e in eps:
             e["start_time"] = _iso(origin_ts, e["start"])
             e["end_time"] = _iso(origin_ts, e["end"])

@@ -52,6 +52,9 @@ class Context:
     prior_noise: np.ndarray     # (C,) the sensors' noise of the model file
     own_wander: np.ndarray      # (C,) each channel's own wander (edge units)
     shared_band: float          # how far the temperatures' shared wander moves them (K)
+    # with two faults at once in the network: the faults (columns of p_fault) of each
+    # ambiguity group, each with an episode of its own; () one fault at a time
+    fault_sets: tuple[np.ndarray, ...] = ()
     _cal: dict[float, tuple[MemoryCalibration, MemoryCalibration]] = field(
         default_factory=dict, repr=False, compare=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
@@ -87,6 +90,9 @@ class Context:
             fault_groups=np.array([" ".join(dx.groups[f]) for f in dx.faults], dtype=object),
             groups=np.array([[g in dx.groups[f] for g in dx.faults] for f in dx.faults],
                             dtype=float).reshape(F, F),
+            fault_sets=tuple(np.array([dx.faults.index(g) for g in grp], dtype=int)
+                             for grp in dict.fromkeys(dx.groups[f] for f in dx.faults))
+            if dx.net.max_faults > 1 else (),
             uncertainty=u, fast=fast,
             hf_noise=fast * np.sqrt(np.maximum((6.0 - 8.0 * rho1 + 2.0 * rho2) / 6.0, 0.1)),
             prior_noise=np.where(prior > 0, prior, fast),

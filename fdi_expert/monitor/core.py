@@ -147,9 +147,14 @@ class Monitor:
         return self._state.clock.last_time
 
     def open_episode(self) -> Episode | None:
-        """The episode in progress, if any (end None)."""
-        ep = self._state.status.episode
-        return St.episode_of(self.ctx, ep, None) if ep else None
+        """The episode in progress, if any (end None); the first of :meth:`open_episodes`."""
+        eps = self.open_episodes()
+        return eps[0] if eps else None
+
+    def open_episodes(self) -> list[Episode]:
+        """The episodes in progress (end None): one at most with one fault at a time; with
+        two at once in the network, an anomaly and each probable group's fault episode."""
+        return open_episodes(self.ctx, self._state)
 
     def calibration(self, period_s: float) -> tuple[MemoryCalibration, MemoryCalibration]:
         """The (fast, slow) memory calibrations at a sampling period (computed once each)."""
@@ -308,6 +313,16 @@ class Monitor:
                              severity_variant=np.zeros(0, dtype=object))
 
 
+def open_episodes(ctx: Context, st: MonitorState) -> list[Episode]:
+    """The episodes in progress in a state: the alarm's (with two faults at once in the
+    network, only an anomaly), then each group's fault episode."""
+    ep = st.status.episode
+    out = [St.episode_of(ctx, ep, None)] if ep and not (ctx.fault_sets and ep.kind == "fault") \
+        else []
+    return out + sorted((St.episode_of(ctx, g.episode, None) for g in st.fault_status
+                         if g.episode is not None), key=lambda e: e.start)
+
+
 def _unknown(samples: Any) -> tuple[str, ...]:
     """The names given that are not channels (warned of, then ignored)."""
     return tuple(str(k) for k in samples if k not in CHANNELS) if isinstance(samples, Mapping) \
@@ -353,15 +368,19 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
         ctx, st.status, time, clk, determinate, transient, inf, sen.v.units)
     status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,
                                    split_end)
+    fault_st = st.fault_status
+    if ctx.fault_sets:             # two faults at once: each group's episodes, not the alarm's
+        fault_st, ended_f, _open = St.fault_episodes(ctx, st.fault_status, time, clk,
+                                                           determinate, transient, modes, inf)
+        ended = sorted([e for e in ended if e.kind != "fault"] + ended_f, key=lambda e: e.start)
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
     sev, variant = S_.severity(ctx, st.clock.last_time, time, status, top, inf, sen, res,
                                speed, rack)
     counts = St.counts(ctx, st.counts, time, sen, determinate, inf, live, clk.period, unknown)
     new = MonitorState(clock=clock, series=series, lag=lag, transient=transient_st,
                        memory=memory, noise=noise_st, units=units_st, change=change_st,
-                       status=status_st, counts=counts)
-    ep = status_st.episode
-    open_ep = [St.episode_of(ctx, ep, None)] if ep else []
+                       status=status_st, counts=counts, fault_status=fault_st)
+    open_ep = open_episodes(ctx, new)
     return new, MonitorResult(
         time=time, status=status.astype(object), p_no_fault=inf["p_no_fault"],
         p_fault=inf["p_fault"], p_sensor=inf["p_sensor"], p_condition=inf["p_condition"],

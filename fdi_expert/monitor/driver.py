@@ -179,8 +179,7 @@ class MonitorRun:
 
     def episodes(self) -> list[Episode]:
         """Episodes that ended, then the one still open."""
-        open_ep = self.mon.open_episode()
-        return self.summary.episodes + ([open_ep] if open_ep else [])
+        return self.summary.episodes + self.mon.open_episodes()
 
     def kinds(self) -> set[str]:
         """What the rows of this run showed, in the words of ``--fail-on``, decided on the

@@ -38,6 +38,17 @@ def _f(v: Any) -> float | None:
     return None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)
 
 
+def _episode(ep: Any) -> Episode_ | None:
+    """An episode in progress from its saved form (None for none)."""
+    if ep is None:
+        return None
+    return Episode_(str(ep["kind"]), float(ep["start"]), int(ep["rows"]),
+                    [float(x) for x in ep["p_sum"]], [float(x) for x in ep["p_peak"]],
+                    [float(x) for x in ep["g_peak"]], [float(x) for x in ep["post_sum"]],
+                    {str(a): str(b) for a, b in ep["channels"].items()},
+                    str(ep.get("units", "")))
+
+
 def _back(v: Any) -> float:
     return float("nan") if v is None else float(v)
 
@@ -157,6 +168,9 @@ class MonitorState:
     change: ChangeState = ChangeState()
     status: StatusState = StatusState()
     counts: CountState = CountState()
+    # with two faults at once in the network: each ambiguity group's own status and episode
+    # (:func:`fdi_expert.monitor.status.fault_episodes`), in the order of Context.fault_sets
+    fault_status: tuple[StatusState, ...] = ()
 
     @classmethod
     def new(cls, n_channels: int, n_temperatures: int) -> MonitorState:
@@ -195,7 +209,10 @@ class MonitorState:
             "run_anomaly": s.run_anomaly,
             "episode": s.episode.to_dict() if s.episode else None,
             "counts": dict(n.counts), "first_seen": dict(n.first_seen),
-            "peaks": dict(n.peaks)}
+            "peaks": dict(n.peaks),
+            "fault_status": [{"mode": g.mode, "run_on": g.run_on, "run_off": g.run_off,
+                              "episode": g.episode.to_dict() if g.episode else None}
+                             for g in self.fault_status]}
 
     @classmethod
     def from_dict(cls, d: Any, *, identity: dict[str, Any], source: str = "state") -> MonitorState:
@@ -214,16 +231,7 @@ class MonitorState:
                                  f"this monitor has {value!r} (start without the state, or use "
                                  "the model, knowledge base and settings it was saved with)")
         try:
-            ep = d.get("episode")
-            episode = None
-            if ep is not None:
-                episode = Episode_(str(ep["kind"]), float(ep["start"]), int(ep["rows"]),
-                                   [float(x) for x in ep["p_sum"]],
-                                   [float(x) for x in ep["p_peak"]],
-                                   [float(x) for x in ep["g_peak"]],
-                                   [float(x) for x in ep["post_sum"]],
-                                   {str(a): str(b) for a, b in ep["channels"].items()},
-                                   str(ep.get("units", "")))
+            episode = _episode(d.get("episode"))
             return cls(
                 clock=ClockState(int(d["n_rows"]), _opt(d["last_time"]),
                                  tuple(float(x) for x in d["dts"]), bool(d["usable_prev"]),
@@ -254,7 +262,10 @@ class MonitorState:
                                    int(d["run_anomaly"]), episode),
                 counts=CountState({str(a): int(b) for a, b in d["counts"].items()},
                                   {str(a): float(b) for a, b in d["first_seen"].items()},
-                                  {str(a): float(b) for a, b in d["peaks"].items()}))
+                                  {str(a): float(b) for a, b in d["peaks"].items()}),
+                fault_status=tuple(StatusState(str(g["mode"]), int(g["run_on"]),
+                                               int(g["run_off"]), 0, _episode(g["episode"]))
+                                   for g in d.get("fault_status", [])))
         except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as exc:
             raise InputError(f"{source}: damaged monitor state ({type(exc).__name__}: {exc})") \
                 from None

@@ -16,6 +16,7 @@ import numpy as np
 from ..arrays import nan0, prepend
 from ..channels import CHANNELS, describe_known
 from ..diagnosis import ANOMALY
+from ..diagnosis import NORMAL as NORMAL_CODE
 from ..units import MISTAKES
 from ..units import TEXT as UNITS_TEXT
 from ..validation import REASONS, TEXT
@@ -144,6 +145,40 @@ def episodes(ctx: Context, st: StatusState, time: np.ndarray, status: np.ndarray
                 last = un[:, c][un[:, c] != 0][-1]
                 ep.channels[ctx.channels[c]] = "increase" if last > 0 else "decrease"
     return StatusState(st.mode, st.run_on, st.run_off, st.run_anomaly, ep), out
+
+
+def fault_episodes(ctx: Context, states: tuple[StatusState, ...], time: np.ndarray, clk: Any,
+                   determinate: np.ndarray, transient: np.ndarray, modes: np.ndarray,
+                   inf: dict[str, np.ndarray]
+                   ) -> tuple[tuple[StatusState, ...], list[Episode], list[Episode]]:
+    """With two faults at once in the network, an episode per ambiguity group inside the
+    alarm: the group's own hysteresis on its probability (the sum of its faults' marginals)
+    where the status is ``fault`` (on after ``on_s`` at the threshold, off after ``off_s``
+    below 1 - ``off_threshold`` or when the alarm ends), so that a clog's episode goes on when
+    an injector fault comes and the injector's has its own start. Returns the groups' states,
+    the episodes that ended in the chunk and those still open (by their start)."""
+    n = time.size
+    pf = nan0(inf["p_fault"])
+    alarm = modes == "fault"
+    new, ended, still = [], [], []
+    quiet = np.full(n, NORMAL_CODE, dtype=np.int8)
+    for g, members in enumerate(ctx.fault_sets):
+        st = states[g] if g < len(states) else StatusState()
+        pg = np.minimum(pf[:, members].sum(axis=1), 1.0)
+        only = np.zeros_like(pf)
+        only[:, members] = pf[:, members]
+        sub = {"p_no_fault": np.where(alarm, 1.0 - pg, 1.0), "status": quiet, "p_fault": only,
+               "posterior": inf["posterior"], "unexplained": np.zeros_like(inf["unexplained"])}
+        st, status_g, modes_g, _ch, split_end = hysteresis(ctx, st, time, clk, determinate,
+                                                           transient, sub)
+        st, done = episodes(ctx, st, time, status_g, modes_g, sub, None, split_end)
+        new.append(st)
+        ended += done
+        if st.episode is not None:
+            still.append(episode_of(ctx, st.episode, None))
+    ended.sort(key=lambda e: e.start)
+    still.sort(key=lambda e: e.start)
+    return tuple(new), ended, still
 
 
 def episode_of(ctx: Context, ep: Episode_, end: float | None) -> Episode:
