@@ -56,6 +56,7 @@ from .reasoning.compiled import (
     STATES,
     CompiledNetwork,
     compile_network,
+    fault_marginals,
     posterior,
     posterior_marginals,
 )
@@ -497,8 +498,8 @@ class Diagnoser:
 
     def infer(self, z_star: np.ndarray, determinate: np.ndarray,
               extra_log: np.ndarray | None = None, units: np.ndarray | None = None,
-              alternative: tuple[np.ndarray, np.ndarray] | None = None
-              ) -> dict[str, np.ndarray]:
+              alternative: tuple[np.ndarray, np.ndarray] | None = None, *,
+              lean: bool = False) -> dict[str, np.ndarray]:
         """Evidence (decorrelated z*, NaN = unobserved; ``extra_log`` the log-likelihood of
         checks' outcomes per joint state; ``units`` (n,) a likely units mistake per row, whose
         readings are already excluded: such a row is at least an anomaly; ``alternative``
@@ -506,8 +507,15 @@ class Diagnoser:
         with weight w, as the monitor reads the temperatures with and without their shared
         part) -> memberships, posteriors, status."""
         mu = self.memberships(z_star, alternative)
-        post, cpost, scaled = posterior_marginals(self.net, mu, extra_log)
-        p_healthy, pf, p_cond = post[:, 0], post @ self.net.to_fault, cpost @ self.net.to_condition
+        if lean and self.net.max_faults > 1:
+            # a table's columns only (``lean``): with two faults at once the posterior over
+            # every hypothesis is wide, and the faults' marginals come without it
+            p_healthy, pf, p_cond, scaled = fault_marginals(self.net, mu, extra_log)
+            post = cpost = np.empty((mu.shape[0], 0))
+        else:
+            post, cpost, scaled = posterior_marginals(self.net, mu, extra_log)
+            p_healthy, pf = post[:, 0], post @ self.net.to_fault
+            p_cond = cpost @ self.net.to_condition
         p_sensor = pf[:, self._sensor_cols]
         p0 = p_healthy + p_sensor.sum(axis=1)
         unexplained = self.unexplained(z_star, scaled)
@@ -573,8 +581,9 @@ class Diagnoser:
         needs a few columns of a large batch does not pay for writing the others)."""
         data = {ch: np.asarray(v, dtype=float) for ch, v in data.items() if ch in CHANNELS}
         n = len(next(iter(data.values()))) if data else 0
+        lean = not {"posterior", "condition_posterior"} & set(names)
         if n <= BLOCK_ROWS:
-            ev = self._evaluate_block(data, extra_log)
+            ev = self._evaluate_block(data, extra_log, lean=lean)
             return {k: getattr(ev, k) for k in names}
         blocks = [{ch: v[a:a + BLOCK_ROWS] for ch, v in data.items()}
                   for a in range(0, n, BLOCK_ROWS)]
@@ -587,7 +596,7 @@ class Diagnoser:
             # each block writes its rows into the result in place (no concatenation at the
             # end); the result is allocated when the first block tells the shapes
             while (i := next(taken)) < len(blocks):
-                ev = self._evaluate_block(blocks[i], extra_log)
+                ev = self._evaluate_block(blocks[i], extra_log, lean=lean)
                 if not out:
                     with made:
                         if not out:
@@ -616,7 +625,8 @@ class Diagnoser:
         return out
 
     def _evaluate_block(self, data: dict[str, np.ndarray],
-                        extra_log: np.ndarray | None = None) -> Evaluation:
+                        extra_log: np.ndarray | None = None, *, lean: bool = False
+                        ) -> Evaluation:
         v = self.validate(data)
         n = v.n
         est = v.prediction.values
@@ -627,7 +637,7 @@ class Diagnoser:
         R[~v.inside] = np.nan
         Z, f = self.normalise(R, v.prediction)
         determinate = v.inside & np.any(np.isfinite(Z), axis=1)
-        out = self.infer(Z, determinate, extra_log, units=v.units)
+        out = self.infer(Z, determinate, extra_log, units=v.units, lean=lean)
         return Evaluation(residuals=R, z=Z, common_mode=f, determinate=determinate,
                           ok_inputs=v.ok_inputs, running=v.running, inside=v.inside,
                           codes=v.codes, distance=v.prediction.distance,

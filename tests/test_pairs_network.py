@@ -243,3 +243,22 @@ def test_a_diagnosis_with_pairs_ranks_each_fault_by_its_marginal(model, kb, clog
     assert top["F1"].detail == {"cylinder": 2, "direction": "decrease"}
     # marginals: several faults can each be near 1, so they need not sum to 1
     assert sum(r.probability for r in d.ranking) > 1.0
+
+
+def test_a_table_of_results_gives_the_marginals_of_the_full_posterior(model, kb,
+                                                                       clog_then_injector):
+    """diagnose_frame takes the faults' marginals without the posterior over every hypothesis
+    (172 with pairs): the same probabilities as evaluate() to 1e-12, the same statuses."""
+    from fdi_expert.diagnosis import STATUSES, Diagnoser
+    dx = Diagnoser(model, dataclasses.replace(kb, max_faults=2))
+    s = clog_then_injector[1]
+    data = {k: np.asarray(v, dtype=float) for k, v in s.items()
+            if k != "time" and np.asarray(v).dtype.kind == "f"}
+    ev = dx.evaluate(data)
+    frame = dx.diagnose_frame(data)
+    for k, f in enumerate(dx.faults):
+        np.testing.assert_allclose(frame[f"p_{f}"].to_numpy(), ev.p_fault[:, k], atol=1e-12,
+                                   rtol=0)
+    np.testing.assert_allclose(frame["p_no_fault"].to_numpy(), ev.p_no_fault, atol=1e-12,
+                               rtol=0)
+    assert list(frame["status"].astype(str)) == [STATUSES[c] for c in ev.status]

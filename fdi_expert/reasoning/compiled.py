@@ -80,9 +80,17 @@ class CompiledNetwork:
     condition_causes: tuple[dict[int, tuple[int, float]], ...] = ()
     # derived: ``rows`` transposed and contiguous (one likelihood product for all channels)
     rows_t: np.ndarray = field(init=False, repr=False, compare=False)
+    # derived: joint state -> [no fault (healthy), each fault of H, each condition, total]
+    fused: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rows_t", np.ascontiguousarray(self.rows.T))
+        H, K = len(self.hypotheses), len(self.conditions)
+        healthy = np.zeros((H, 1))
+        healthy[0] = 1.0
+        cols = [np.kron(np.hstack([healthy, self.to_fault]), np.ones((K, 1))),
+                np.kron(np.ones((H, 1)), self.to_condition), np.ones((H * K, 1))]
+        object.__setattr__(self, "fused", np.ascontiguousarray(np.hstack(cols)))
 
     @property
     def variants(self) -> tuple[str, ...]:
@@ -321,6 +329,22 @@ def posterior_marginals(net: CompiledNetwork, mu: np.ndarray,
     both = p @ net.marginal
     both /= both[:, :H].sum(axis=1, keepdims=True)
     return both[:, :H], both[:, H:], p
+
+
+def fault_marginals(net: CompiledNetwork, mu: np.ndarray,
+                    extra_log: np.ndarray | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(P(healthy) (n,), each fault of H (n, n_faults), each condition (n, n_condition_faults),
+    the joint up to a factor per row (n, n_H * n_C)): what a table of results needs, without
+    the posterior over every hypothesis (one small matrix product; with two faults at once the
+    hypotheses are many)."""
+    mu = np.asarray(mu, dtype=float)
+    n = mu.shape[0]
+    p = _scaled_joint(net, mu.reshape(n, len(net.channels) * 3), extra_log)
+    f = p @ net.fused
+    f /= f[:, -1:]
+    F = len(net.faults)
+    return f[:, 0], f[:, 1:1 + F], f[:, 1 + F:-1], p
 
 
 def marginals(net: CompiledNetwork, joint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
