@@ -63,7 +63,7 @@ def main() -> None:
             both = float(((p["F3"] >= 0.5) & (p["F1"] >= 0.5))[late].mean())
             eps = ", ".join(f"{e.fault or e.kind} {e.start:.0f}-"
                             f"{'end' if e.end is None else f'{e.end:.0f}'} s"
-                            for e in res.episodes)
+                            for e in (res.fault_episodes or res.episodes))
             print(f"{tname} seed {seed} max_faults {max_faults}: both at >= 0.5 after 1400 s "
                   f"on {100 * both:.1f} % of the rows; episodes: {eps or 'none'}", flush=True)
 

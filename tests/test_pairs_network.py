@@ -262,3 +262,35 @@ def test_a_table_of_results_gives_the_marginals_of_the_full_posterior(model, kb,
     np.testing.assert_allclose(frame["p_no_fault"].to_numpy(), ev.p_no_fault, atol=1e-12,
                                rtol=0)
     assert list(frame["status"].astype(str)) == [STATUSES[c] for c in ev.status]
+
+
+def test_one_engine_fault_and_a_sensor_problem_export_the_states_the_engine_holds():
+    """A sensor problem comes alone whatever else the base holds: the exported network counts
+    it apart from the engine faults (a review found it allowing F3 with S1 here)."""
+    from fdi_expert.reasoning.network import pgmpy_posterior, to_pgmpy
+    prov = {"source": "simulation"}
+    data = {"schema_version": 1, "kind": "fdi-expert-knowledge-base",
+            "channels": ["engine_power", "exhaust_temp_cyl1"], "network": {"max_faults": 2},
+            "faults": [
+                {"id": "F3", "name": "clog", "prior": 0.02, "variants": [
+                    {"id": "F3", "provenance": prov, "symptoms": {
+                        "engine_power": {"direction": "decrease", "strength": 0.6}}}]},
+                {"id": "S1", "name": "drift", "prior": 0.01, "kind": "sensor", "variants": [
+                    {"id": "S1.t1", "provenance": prov, "symptoms": {
+                        "exhaust_temp_cyl1": {"direction": "increase", "strength": 0.8}}}]}]}
+    net = compile_network(kb_from_data(data, path="kb.yaml"))
+    assert [m for m in net.members] == [(), (("F3", "F3"),), (("S1", "S1.t1"),)]
+    bn = to_pgmpy(net)
+    mu = np.array([[0.7, 0.3, 0.0], [0.0, 0.2, 0.8]])
+    np.testing.assert_allclose(pgmpy_posterior(bn, mu, net.channels, net=net),
+                               posterior(net, mu[None])[0].sum(axis=1), atol=1e-12, rtol=0)
+
+
+def test_a_plus_in_an_id_is_refused_and_max_faults_is_checked(kb):
+    data = {"schema_version": 1, "kind": "fdi-expert-knowledge-base", "channels": ["engine_power"],
+            "faults": [{"id": "F3+F6", "name": "clog", "prior": 0.02,
+                        "variants": [{"id": "F3", "symptoms": {}}]}]}
+    with pytest.raises(KnowledgeBaseError, match=r"holds '\+'"):
+        kb_from_data(data, path="kb.yaml")
+    with pytest.raises(ValueError, match="max_faults"):
+        compile_network(kb, max_faults=3)

@@ -299,14 +299,17 @@ def test_with_pairs_the_monitor_keeps_the_clog_when_the_injector_fault_comes(
 
 
 def test_with_pairs_each_fault_has_its_own_episode(two_fault_run_with_pairs):
-    """The clog's episode goes on when the injector fault comes (measured 453-460 s to the
-    end at seeds 20, 3, 11), the injector's starts on its own (1257-1262 s)."""
+    """Within the alarm (one episode from 445 s, as one fault at a time), the clog's episode
+    goes on when the injector fault comes (measured from 446 s at the scenario's seed), the
+    injector's starts on its own (1262 s)."""
     _s, res = two_fault_run_with_pairs
-    eps = sorted(res.episodes, key=lambda e: e.start)
+    assert len(res.episodes) == 1 and res.episodes[0].end is None
+    eps = sorted(res.fault_episodes, key=lambda e: e.start)
     assert [e.fault for e in eps] == ["F3", "F1"]
-    assert eps[0].start < 800 and eps[0].end is None
+    assert res.episodes[0].start <= eps[0].start < 800 and eps[0].end is None
     assert 1200 <= eps[1].start <= 1400 and eps[1].end is None
     assert eps[1].detail == {"cylinder": 2, "direction": "decrease"}
+    assert all(e.peak_group_probability <= 1.0 for e in (*res.episodes, *eps))
 
 
 def test_with_pairs_the_episodes_are_the_same_in_chunks_and_across_a_saved_state(
@@ -321,11 +324,14 @@ def test_with_pairs_the_episodes_are_the_same_in_chunks_and_across_a_saved_state
     t = np.asarray(s["time"])
     data = {k: np.asarray(v) for k, v in s.items() if k != "time"}
     mon = Monitor(pairs)
-    ended = []
+    ended, ended_f = [], []
     for a, b in ((0, 700), (700, 1250), (1250, 1300), (1300, t.size)):
         if a == 1250:                                   # a restart from the saved state
             mon = Monitor.from_state(pairs, mon.state_dict())
         r = mon.update(t[a:b], {k: v[a:b] for k, v in data.items()})
         ended += [e for e in r.episodes if e.end is not None]
-    got = ended + mon.open_episodes()
-    assert [e.to_dict() for e in got] == [e.to_dict() for e in whole.episodes]
+        ended_f += [e for e in r.fault_episodes if e.end is not None]
+    assert [e.to_dict() for e in ended + mon.open_episodes()] == [
+        e.to_dict() for e in whole.episodes]
+    assert [e.to_dict() for e in ended_f + mon.open_fault_episodes()] == [
+        e.to_dict() for e in whole.fault_episodes]

@@ -95,6 +95,10 @@ def cmd_monitor(a: Any) -> int:
                 if e.end is not None:
                     print(f"{PROG}: episode {e.describe(names, when).strip()}",
                           file=sys.stderr, flush=True)
+            for e in res.fault_episodes:
+                if e.end is not None:
+                    print(f"{PROG}: fault episode {e.describe(names, when).strip()}",
+                          file=sys.stderr, flush=True)
 
     bar = progress_bar(not a.no_progress and not streaming and sys.stderr.isatty())
     run = run_monitor(mon, source=source, can=a.can, out=a.out, state=a.state,
@@ -109,6 +113,7 @@ def cmd_monitor(a: Any) -> int:
     for w in mon.warnings():
         warn(f"{where}: {w}")
     episodes = run.episodes()
+    faults = run.fault_episodes()               # two faults at once: each group's own
     if figure is not None and figure.rows:
         from ..report.plot import plot
         plot(figure.series(), a.plot, threshold_z=dx.kb.membership["threshold_z"],
@@ -117,12 +122,20 @@ def cmd_monitor(a: Any) -> int:
     if a.format == "json":
         print_out(dumps({"rows": rows, "rows_skipped": run.summary.rows_skipped, "out": a.out,
                          "episodes": [e.to_dict() for e in episodes],
+                         **({"fault_episodes": [e.to_dict() for e in faults]}
+                            if dx.net.max_faults > 1 else {}),
                          "warnings": list(mon.warnings())}, indent=2))
     elif not streaming or a.out:
         lines = [f"{rows} rows" + (f" ({run.summary.rows_skipped} already covered by the state, "
                                     "skipped)" if run.summary.rows_skipped else "")
                  + f", {len(episodes)} episode(s)" + (f"; results in {a.out}" if a.out else "")]
-        lines += [e.describe(names, when) for e in episodes]
+        for e in episodes:
+            lines.append(e.describe(names, when))
+            # two faults at once: the faults of the alarm, each with its own start and end
+            within = [f for f in faults if f.start >= e.start
+                      and (e.end is None or f.start < e.end)]
+            if len(within) > 1 or (within and within[0].fault != e.fault):
+                lines += ["    " + f.describe(names, when).strip() for f in within]
         # standard output carries the result rows when there is no --out
         print("\n".join(lines), file=sys.stdout if a.out else sys.stderr)
     return 1 if run.kinds() & fail_set(a) else 0

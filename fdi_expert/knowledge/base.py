@@ -233,9 +233,18 @@ def _where(first: Node) -> str:
     return f"first at {first.path}"
 
 
+def _id(node: Node) -> str:
+    """A fault's or variant's id; ``+`` is refused (it joins the faults of a pair: F1+F3)."""
+    value = node.text("id")
+    if "+" in value:
+        raise node.child("id").fail(f"id '{value}' holds '+', which names two faults at once "
+                                    "(F1+F3); expected an id without it")
+    return value
+
+
 def _variant_id(v: Node, seen: dict[str, Node]) -> str:
     """The id of a variant, refused when another variant has it; recorded in ``seen``."""
-    vid = v.text("id")
+    vid = _id(v)
     if vid in seen:
         raise v.child("id").fail(f"duplicate variant id '{vid}' ({_where(seen[vid])})")
     seen[vid] = v
@@ -307,7 +316,7 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
     for f in faults_n:
         nodes.append(f)
         f.mapping(_FAULT, required=("id", "name", "prior", "variants"))
-        fid = f.text("id")
+        fid = _id(f)
         kind = f.choice("kind", FAULT_KINDS, default="engine")
         vlist = f.list("variants", min_items=1)
         variants = []
@@ -391,7 +400,7 @@ def check_expert(data: Any, *, path: str, known_faults: dict[str, set[str]] | No
     variants_of = {vid: fid for fid, vids in known.items() for vid in vids}
     for f in faults_n:
         f.mapping(_FAULT, required=("id",))
-        fid = f.text("id")
+        fid = _id(f)
         ids.add(fid)
         kinds[fid] = f.get("kind") if f.get("kind") in FAULT_KINDS else kinds.get(fid, "engine")
         new = fid not in known

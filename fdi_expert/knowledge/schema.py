@@ -112,6 +112,10 @@ def _common(p: dict[str, Any]) -> dict[str, Any]:
             "threshold_z": {"type": "number", "minimum": 0.1, "maximum": 20},
             "slope": {"type": "number", "minimum": 0.1, "maximum": 50}}},
         "candidate_sensors": {"type": "array", "items": candidate},
+        "network": {"type": "object", "additionalProperties": False, "properties": {
+            "max_faults": {"type": "integer", "minimum": 1, "maximum": 2,
+                           "description": "engine faults the network holds at once (1: one "
+                                          "at a time, the default; 2: pairs too)"}}},
     }
 
 

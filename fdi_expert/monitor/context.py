@@ -55,6 +55,10 @@ class Context:
     # with two faults at once in the network: the faults (columns of p_fault) of each
     # ambiguity group, each with an episode of its own; () one fault at a time
     fault_sets: tuple[np.ndarray, ...] = ()
+    # ... and per fault, the hypotheses holding any fault of its group (n_H, F): the group's
+    # probability is posterior @ any_of (the faults' marginals summed would count a pair of
+    # two of them twice)
+    any_of: np.ndarray | None = None
     _cal: dict[float, tuple[MemoryCalibration, MemoryCalibration]] = field(
         default_factory=dict, repr=False, compare=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
@@ -93,6 +97,9 @@ class Context:
             fault_sets=tuple(np.array([dx.faults.index(g) for g in grp], dtype=int)
                              for grp in dict.fromkeys(dx.groups[f] for f in dx.faults))
             if dx.net.max_faults > 1 else (),
+            any_of=np.stack([dx.net.to_fault[:, [dx.net.faults.index(g) for g in dx.groups[f]]]
+                             .max(axis=1) for f in dx.faults], axis=1)
+            if dx.net.max_faults > 1 and dx.faults else None,
             uncertainty=u, fast=fast,
             hf_noise=fast * np.sqrt(np.maximum((6.0 - 8.0 * rho1 + 2.0 * rho2) / 6.0, 0.1)),
             prior_noise=np.where(prior > 0, prior, fast),

@@ -123,7 +123,9 @@ class Monitor:
                      ch.reference) and len(ch.ref_n) == len(ch.reference),
                  "ma_speed": len(t.ma_speed) == len(t.ma_rack),
                  "dts": len(c.dts) <= PERIOD_SAMPLES and all(x > 0 for x in c.dts),
-                 "n_rows": c.n_rows >= 0}
+                 "n_rows": c.n_rows >= 0,
+                 "fault_status": len(st.fault_status) in (0, len(self.ctx.fault_sets)) and all(
+                     0 <= g.run_on < big and 0 <= g.run_off < big for g in st.fault_status)}
         bad = [k for k, ok in sizes.items() if not ok]
         if bad:
             raise InputError(f"{source}: damaged monitor state ({', '.join(bad)} of the wrong "
@@ -147,14 +149,19 @@ class Monitor:
         return self._state.clock.last_time
 
     def open_episode(self) -> Episode | None:
-        """The episode in progress, if any (end None); the first of :meth:`open_episodes`."""
-        eps = self.open_episodes()
-        return eps[0] if eps else None
+        """The episode in progress, if any (end None)."""
+        ep = self._state.status.episode
+        return St.episode_of(self.ctx, ep, None) if ep else None
 
     def open_episodes(self) -> list[Episode]:
-        """The episodes in progress (end None): one at most with one fault at a time; with
-        two at once in the network, an anomaly and each probable group's fault episode."""
-        return open_episodes(self.ctx, self._state)
+        """The episode in progress as a list (empty or one)."""
+        ep = self.open_episode()
+        return [ep] if ep else []
+
+    def open_fault_episodes(self) -> list[Episode]:
+        """With two faults at once in the network, each ambiguity group's episode in progress
+        within the alarm (by start); empty one fault at a time."""
+        return open_fault_episodes(self.ctx, self._state)
 
     def calibration(self, period_s: float) -> tuple[MemoryCalibration, MemoryCalibration]:
         """The (fast, slow) memory calibrations at a sampling period (computed once each)."""
@@ -313,14 +320,10 @@ class Monitor:
                              severity_variant=np.zeros(0, dtype=object))
 
 
-def open_episodes(ctx: Context, st: MonitorState) -> list[Episode]:
-    """The episodes in progress in a state: the alarm's (with two faults at once in the
-    network, only an anomaly), then each group's fault episode."""
-    ep = st.status.episode
-    out = [St.episode_of(ctx, ep, None)] if ep and not (ctx.fault_sets and ep.kind == "fault") \
-        else []
-    return out + sorted((St.episode_of(ctx, g.episode, None) for g in st.fault_status
-                         if g.episode is not None), key=lambda e: e.start)
+def open_fault_episodes(ctx: Context, st: MonitorState) -> list[Episode]:
+    """The groups' fault episodes in progress in a state (two faults at once), by start."""
+    return sorted((St.episode_of(ctx, g.episode, None) for g in st.fault_status
+                   if g.episode is not None), key=lambda e: e.start)
 
 
 def _unknown(samples: Any) -> tuple[str, ...]:
@@ -368,11 +371,11 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
         ctx, st.status, time, clk, determinate, transient, inf, sen.v.units)
     status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,
                                    split_end)
-    fault_st = st.fault_status
-    if ctx.fault_sets:             # two faults at once: each group's episodes, not the alarm's
-        fault_st, ended_f, _open = St.fault_episodes(ctx, st.fault_status, time, clk,
-                                                           determinate, transient, modes, inf)
-        ended = sorted([e for e in ended if e.kind != "fault"] + ended_f, key=lambda e: e.start)
+    fault_st, fault_eps = st.fault_status, []
+    if ctx.fault_sets:             # two faults at once: each group's episodes in the alarms
+        fault_st, ended_f, open_f = St.fault_episodes(ctx, st.fault_status, time, clk,
+                                                      determinate, transient, modes, inf)
+        fault_eps = ended_f + open_f
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
     sev, variant = S_.severity(ctx, st.clock.last_time, time, status, top, inf, sen, res,
                                speed, rack)
@@ -380,7 +383,8 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
     new = MonitorState(clock=clock, series=series, lag=lag, transient=transient_st,
                        memory=memory, noise=noise_st, units=units_st, change=change_st,
                        status=status_st, counts=counts, fault_status=fault_st)
-    open_ep = open_episodes(ctx, new)
+    ep = status_st.episode
+    open_ep = [St.episode_of(ctx, ep, None)] if ep else []
     return new, MonitorResult(
         time=time, status=status.astype(object), p_no_fault=inf["p_no_fault"],
         p_fault=inf["p_fault"], p_sensor=inf["p_sensor"], p_condition=inf["p_condition"],
@@ -388,6 +392,7 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
         top_fault=top, group=group, note=note, transient=transient, evidence=evidence,
         evidence_whole=read_whole, severity=sev, severity_variant=variant,
         channels=ctx.channels, episodes=tuple(ended + open_ep), changes=tuple(changes),
+        fault_episodes=tuple(fault_eps),
         warnings=St.warnings(ctx, counts), new_warnings=St.warnings(ctx, CountState(
             {k: n for k, n in counts.counts.items() if k not in st.counts.counts},
             counts.first_seen)) if counts.counts.keys() - st.counts.counts.keys() else ())

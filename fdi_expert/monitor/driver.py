@@ -55,6 +55,7 @@ class RunSummary:
     rows_out: int = 0
     rows_skipped: int = 0
     episodes: list[Episode] = field(default_factory=list)
+    fault_episodes: list[Episode] = field(default_factory=list)   # two faults at once
     indeterminate_rows: int = 0
     warming_rows: int = 0
 
@@ -161,6 +162,7 @@ class MonitorRun:
         self.summary.indeterminate_rows += int(np.sum(undecided & ~res.transient))
         self.summary.warming_rows += int(np.sum(undecided & res.transient))
         self.summary.episodes += [e for e in res.episodes if e.end is not None]
+        self.summary.fault_episodes += [e for e in res.fault_episodes if e.end is not None]
         if self.on_result:
             self.on_result(res, text)
         if self.state_path and _time.monotonic() - self._last_save >= self.state_every_s:
@@ -180,6 +182,12 @@ class MonitorRun:
     def episodes(self) -> list[Episode]:
         """Episodes that ended, then the one still open."""
         return self.summary.episodes + self.mon.open_episodes()
+
+    def fault_episodes(self) -> list[Episode]:
+        """With two faults at once in the network: each group's episodes within the alarms,
+        those that ended then those still open, by start."""
+        return sorted(self.summary.fault_episodes + self.mon.open_fault_episodes(),
+                      key=lambda e: e.start)
 
     def kinds(self) -> set[str]:
         """What the rows of this run showed, in the words of ``--fail-on``, decided on the

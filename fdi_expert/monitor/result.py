@@ -133,6 +133,9 @@ class MonitorResult:
     # read it beside ``evidence`` (its memberships mixed in at SHARED_MIX), NaN elsewhere;
     # None: not known (results read back from a file without those columns)
     evidence_whole: np.ndarray | None = None
+    # with two faults at once in the network: each ambiguity group's episodes within the
+    # alarms (those that ended in these rows, then those still open); () one at a time
+    fault_episodes: tuple[Episode, ...] = ()
     # (n, 3) the leading fault's severity, its 90 % interval's low and high, on the first row of
     # each minute where it is a fault row (NaN elsewhere; None: results read without them)
     severity: np.ndarray | None = None
@@ -201,9 +204,11 @@ class MonitorResult:
             for p in parts])
         episodes = [e for p in parts[:-1] for e in p.episodes if e.end is not None]
         episodes += list(last.episodes)
+        fault_eps = [e for p in parts[:-1] for e in p.fault_episodes if e.end is not None]
+        fault_eps += list(last.fault_episodes)
         return cls(**arrays, faults=first.faults, sensor_faults=first.sensor_faults,
                    condition_faults=first.condition_faults, channels=first.channels,
-                   episodes=tuple(episodes),
+                   episodes=tuple(episodes), fault_episodes=tuple(fault_eps),
                    changes=tuple(c for p in parts for c in p.changes),
                    warnings=last.warnings,
                    new_warnings=tuple(w for p in parts for w in p.new_warnings))

@@ -134,7 +134,9 @@ def episodes(ctx: Context, st: StatusState, time: np.ndarray, status: np.ndarray
         ep.rows += int(rows.size)
         ep.p_sum = list(np.asarray(ep.p_sum) + pf.sum(axis=0))
         ep.p_peak = list(np.maximum(ep.p_peak, pf.max(axis=0)))
-        ep.g_peak = list(np.maximum(ep.g_peak, (pf @ ctx.groups.T).max(axis=0)))
+        grp = (pf @ ctx.groups.T if ctx.any_of is None       # one fault at a time: exclusive
+               else nan0(inf["posterior"][rows]) @ ctx.any_of)
+        ep.g_peak = list(np.maximum(ep.g_peak, grp.max(axis=0)))
         ep.post_sum = list(np.asarray(ep.post_sum) + nan0(inf["posterior"][rows]).sum(axis=0))
         if m == "anomaly":
             units = sen_units[rows] if sen_units is not None else np.zeros(0)
@@ -151,27 +153,33 @@ def fault_episodes(ctx: Context, states: tuple[StatusState, ...], time: np.ndarr
                    determinate: np.ndarray, transient: np.ndarray, modes: np.ndarray,
                    inf: dict[str, np.ndarray]
                    ) -> tuple[tuple[StatusState, ...], list[Episode], list[Episode]]:
-    """With two faults at once in the network, an episode per ambiguity group inside the
-    alarm: the group's own hysteresis on its probability (the sum of its faults' marginals)
-    where the status is ``fault`` (on after ``on_s`` at the threshold, off after ``off_s``
-    below 1 - ``off_threshold`` or when the alarm ends), so that a clog's episode goes on when
-    an injector fault comes and the injector's has its own start. Returns the groups' states,
-    the episodes that ended in the chunk and those still open (by their start)."""
+    """With two faults at once in the network, an episode per ambiguity group within the
+    alarms: the status's hysteresis on the group's probability (P(any fault of the group)),
+    on after ``on_s`` at the threshold, off after ``off_s`` below 1 - ``off_threshold``, and
+    only while the status is ``fault``: a clog's episode goes on when an injector fault comes
+    and the injector's has its own start. The alarm's own episodes are unchanged (an alarm
+    whose probability is split between groups has no group episode). Returns the groups'
+    states, the episodes that ended in the chunk and those still open (by their start)."""
     n = time.size
     pf = nan0(inf["p_fault"])
     alarm = modes == "fault"
     new, ended, still = [], [], []
     quiet = np.full(n, NORMAL_CODE, dtype=np.int8)
+    p_any = nan0(inf["posterior"]) @ ctx.any_of if ctx.any_of is not None else pf
     for g, members in enumerate(ctx.fault_sets):
         st = states[g] if g < len(states) else StatusState()
-        pg = np.minimum(pf[:, members].sum(axis=1), 1.0)
+        pg = np.where(determinate, p_any[:, members[0]], np.nan)
         only = np.zeros_like(pf)
         only[:, members] = pf[:, members]
-        sub = {"p_no_fault": np.where(alarm, 1.0 - pg, 1.0), "status": quiet, "p_fault": only,
-               "posterior": inf["posterior"], "unexplained": np.zeros_like(inf["unexplained"])}
+        sub: dict[str, np.ndarray] = {
+            "p_no_fault": 1.0 - pg, "status": quiet, "p_fault": only,
+            "posterior": inf["posterior"], "unexplained": np.zeros_like(inf["unexplained"])}
         st, status_g, modes_g, _ch, split_end = hysteresis(ctx, st, time, clk, determinate,
                                                            transient, sub)
-        st, done = episodes(ctx, st, time, status_g, modes_g, sub, None, split_end)
+        # an episode of the group only within an alarm (the group's timers run outside it)
+        inside = np.where(alarm, modes_g, "normal")
+        status_g = np.where(alarm | (status_g != "fault"), status_g, "normal")
+        st, done = episodes(ctx, st, time, status_g, inside, sub, None, split_end)
         new.append(st)
         ended += done
         if st.episode is not None:

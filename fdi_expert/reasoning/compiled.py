@@ -78,6 +78,7 @@ class CompiledNetwork:
     # per variant of ``variant_ids`` and per condition state: channel index -> (state, strength)
     variant_causes: tuple[dict[int, tuple[int, float]], ...] = ()
     condition_causes: tuple[dict[int, tuple[int, float]], ...] = ()
+    fault_kinds: tuple[str, ...] = ()   # the kind (engine, sensor) of each fault of ``faults``
     # derived: ``rows`` transposed and contiguous (one likelihood product for all channels)
     rows_t: np.ndarray = field(init=False, repr=False, compare=False)
     # derived: joint state -> [no fault (healthy), each fault of H, each condition, total]
@@ -155,9 +156,12 @@ def _hypotheses(kb: KnowledgeBase, hyp_faults: list, chans: tuple[str, ...],
 def compile_network(kb: KnowledgeBase, max_faults: int | None = None) -> CompiledNetwork:
     """The knowledge base's network as arrays; ``max_faults`` (default: the knowledge base's
     ``network.max_faults``) engine faults at once."""
+    from ..knowledge.base import MAX_FAULTS
     chans = kb.channels
     C = len(chans)
     m = kb.max_faults if max_faults is None else int(max_faults)
+    if not 1 <= m <= MAX_FAULTS:
+        raise ValueError(f"max_faults: expected 1 to {MAX_FAULTS}, got {max_faults!r}")
     hyp_faults = [f for f in kb.faults if f.kind != "condition"]
     cond_faults = [f for f in kb.faults if f.kind == "condition"]
     states = _hypotheses(kb, hyp_faults, chans, m)
@@ -217,7 +221,7 @@ def compile_network(kb: KnowledgeBase, max_faults: int | None = None) -> Compile
                            marginal, tuple(spans), m, tuple(h.members for h in states),
                            variant_ids, to_variant,
                            tuple(_signature(v, chans) for f in hyp_faults for v in f.variants),
-                           tuple(c_sig))
+                           tuple(c_sig), tuple(f.kind for f in hyp_faults))
 
 
 def _cpd_row(hyp: list[tuple[int, float]], k: tuple[int, float] | None,

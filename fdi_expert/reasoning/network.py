@@ -260,10 +260,8 @@ def _per_fault(net: CompiledNetwork, checks: Any, TabularCPD: Any, Network: Any)
                                state_names={ch: list(STATES),
                                             **{e: effect_states for e in parents}}))
     # how many engine faults and sensor problems are present: a chain of counting nodes
-    kinds = {f: "engine" if any(len(m) == 2 and f in (m[0][0], m[1][0]) for m in net.members)
-             else "sensor" for f in nodes}
-    if all(k == "sensor" for k in kinds.values()):       # no pair: every fault counts alike
-        kinds = {f: "engine" for f in nodes}
+    kinds = {f: ("sensor" if k == "sensor" else "engine")
+             for f, k in zip(net.faults, net.fault_kinds)}
     last: dict[str, str | None] = {"engine": None, "sensor": None}
     for f in nodes:
         node = f"count_{state_name(f)}"

@@ -328,7 +328,10 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
             cols = [r.faults.index(g) for g in group if g in r.faults]
             eps.append(Episode(float(r.time[i]), end, "fault", f, group,
                                float(np.nanmax(r.p_fault[rows, k])),
-                               float(np.nanmax(np.nansum(r.p_fault[rows][:, cols], axis=1)))))
+                               # the group's probability (a pair of two of its faults
+                               # would count twice in the sum)
+                               float(np.minimum(np.nanmax(np.nansum(r.p_fault[rows][:, cols],
+                                                                    axis=1)), 1.0))))
         else:
             chans: dict[str, str] = {}
             for note in r.note[rows]:

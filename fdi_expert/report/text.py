@@ -159,10 +159,14 @@ def format_summary(results: Sequence[Any]) -> str:
         counts[d.status] = counts.get(d.status, 0) + 1
         who = _when(d) or f"[{i}]"
         if d.status == "fault":
-            r = d.ranking[0]
-            what = (f"{', '.join(r.group)} (cannot be told apart)" if len(r.group) > 1
-                    else f"{r.fault} {r.name}{detail_text(r.detail)}")
-            lines.append(f"  [{i}] {who}: FAULT {what}, p = {r.probability:.2f}")
+            # the leading fault, and every other at 0.5 or more (two faults at once)
+            shown = [d.ranking[0], *(r for r in d.ranking[1:] if r.probability >= 0.5)]
+            parts = []
+            for r in shown:
+                what = (f"{', '.join(r.group)} (cannot be told apart)" if len(r.group) > 1
+                        else f"{r.fault} {r.name}{detail_text(r.detail)}")
+                parts.append(f"{what}, p = {r.probability:.2f}")
+            lines.append(f"  [{i}] {who}: FAULT " + " and ".join(parts))
         elif d.status == "anomaly":
             what = ", ".join(f"{u.channel} {u.direction}" for u in d.unexplained)
             lines.append(f"  [{i}] {who}: ANOMALY unexplained {what}")
