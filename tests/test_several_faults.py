@@ -335,3 +335,25 @@ def test_with_pairs_the_episodes_are_the_same_in_chunks_and_across_a_saved_state
         e.to_dict() for e in whole.episodes]
     assert [e.to_dict() for e in ended_f + mon.open_fault_episodes()] == [
         e.to_dict() for e in whole.fault_episodes]
+
+
+def test_with_pairs_the_results_file_gives_the_report_each_faults_episode(
+        two_fault_run_with_pairs, tmp_path):
+    """The results carry ``fault_groups`` (the groups in an episode on each row): the HTML
+    report lists each fault's episode as the monitor did, and ``troubleshoot --results --at``
+    inside both starts from a row where both faults show."""
+    from fdi_expert.report.html import build_html, read_results, row_at
+    _s, res = two_fault_run_with_pairs
+    path = tmp_path / "res.csv"
+    res.to_frame().to_csv(path, index=False)
+    back = read_results(path)
+    got = [(e.fault, e.start, e.end) for e in back.result.fault_episodes]
+    assert got == [(e.fault, e.start, e.end) for e in res.fault_episodes]
+    html = build_html(back)
+    assert "Faults within the alarms" in html
+    row, alarm = row_at(back, "1300")
+    assert alarm is not None and alarm.start < 800
+    t = float(back.result.time[row])
+    assert t >= 1262
+    k = {f: back.result.faults.index(f) for f in ("F1", "F3")}
+    assert back.result.p_fault[row, k["F1"]] >= 0.5 and back.result.p_fault[row, k["F3"]] >= 0.5

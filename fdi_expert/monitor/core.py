@@ -317,7 +317,9 @@ class Monitor:
                              self.channels, (), (), St.warnings(self.ctx, st.counts),
                              evidence_whole=np.zeros((0, len(self.channels))),
                              severity=np.zeros((0, 3)),
-                             severity_variant=np.zeros(0, dtype=object))
+                             severity_variant=np.zeros(0, dtype=object),
+                             fault_groups=np.zeros(0, dtype=object) if self.ctx.fault_sets
+                             else None)
 
 
 def open_fault_episodes(ctx: Context, st: MonitorState) -> list[Episode]:
@@ -371,10 +373,10 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
         ctx, st.status, time, clk, determinate, transient, inf, sen.v.units)
     status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,
                                    split_end)
-    fault_st, fault_eps = st.fault_status, []
+    fault_st, fault_eps, fault_groups = st.fault_status, [], None
     if ctx.fault_sets:             # two faults at once: each group's episodes in the alarms
-        fault_st, ended_f, open_f = St.fault_episodes(ctx, st.fault_status, time, clk,
-                                                      determinate, transient, modes, inf)
+        fault_st, ended_f, open_f, fault_groups = St.fault_episodes(
+            ctx, st.fault_status, time, clk, determinate, transient, modes, inf)
         fault_eps = ended_f + open_f
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
     sev, variant = S_.severity(ctx, st.clock.last_time, time, status, top, inf, sen, res,
@@ -392,7 +394,7 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
         top_fault=top, group=group, note=note, transient=transient, evidence=evidence,
         evidence_whole=read_whole, severity=sev, severity_variant=variant,
         channels=ctx.channels, episodes=tuple(ended + open_ep), changes=tuple(changes),
-        fault_episodes=tuple(fault_eps),
+        fault_episodes=tuple(fault_eps), fault_groups=fault_groups,
         warnings=St.warnings(ctx, counts), new_warnings=St.warnings(ctx, CountState(
             {k: n for k, n in counts.counts.items() if k not in st.counts.counts},
             counts.first_seen)) if counts.counts.keys() - st.counts.counts.keys() else ())

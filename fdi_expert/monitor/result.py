@@ -136,6 +136,8 @@ class MonitorResult:
     # with two faults at once in the network: each ambiguity group's episodes within the
     # alarms (those that ended in these rows, then those still open); () one at a time
     fault_episodes: tuple[Episode, ...] = ()
+    # ... and per row the groups in such an episode there ("F1;F3"), None one at a time
+    fault_groups: np.ndarray | None = None
     # (n, 3) the leading fault's severity, its 90 % interval's low and high, on the first row of
     # each minute where it is a fault row (NaN elsewhere; None: results read without them)
     severity: np.ndarray | None = None
@@ -161,6 +163,8 @@ class MonitorResult:
             cols[f"p_{f}"] = self.p_fault[:, k]
         cols["top_fault"] = self.top_fault
         cols["group"] = self.group
+        if self.fault_groups is not None:      # two faults at once in the network
+            cols["fault_groups"] = self.fault_groups
         sev = self.severity if self.severity is not None else np.full((self.time.size, 3), np.nan)
         cols["severity"], cols["severity_low"], cols["severity_high"] = sev.T
         cols["severity_variant"] = (self.severity_variant if self.severity_variant is not None
@@ -206,6 +210,8 @@ class MonitorResult:
         episodes += list(last.episodes)
         fault_eps = [e for p in parts[:-1] for e in p.fault_episodes if e.end is not None]
         fault_eps += list(last.fault_episodes)
+        if all(p.fault_groups is not None for p in parts):
+            arrays["fault_groups"] = np.concatenate([p.fault_groups for p in parts])
         return cls(**arrays, faults=first.faults, sensor_faults=first.sensor_faults,
                    condition_faults=first.condition_faults, channels=first.channels,
                    episodes=tuple(episodes), fault_episodes=tuple(fault_eps),

@@ -152,15 +152,18 @@ def episodes(ctx: Context, st: StatusState, time: np.ndarray, status: np.ndarray
 def fault_episodes(ctx: Context, states: tuple[StatusState, ...], time: np.ndarray, clk: Any,
                    determinate: np.ndarray, transient: np.ndarray, modes: np.ndarray,
                    inf: dict[str, np.ndarray]
-                   ) -> tuple[tuple[StatusState, ...], list[Episode], list[Episode]]:
+                   ) -> tuple[tuple[StatusState, ...], list[Episode], list[Episode], np.ndarray]:
     """With two faults at once in the network, an episode per ambiguity group within the
     alarms: the status's hysteresis on the group's probability (P(any fault of the group)),
     on after ``on_s`` at the threshold, off after ``off_s`` below 1 - ``off_threshold``, and
     only while the status is ``fault``: a clog's episode goes on when an injector fault comes
     and the injector's has its own start. The alarm's own episodes are unchanged (an alarm
     whose probability is split between groups has no group episode). Returns the groups'
-    states, the episodes that ended in the chunk and those still open (by their start)."""
+    states, the episodes that ended in the chunk, those still open (by their start), and per
+    row the groups in an episode there (``F1;F3``, ``F3;F4 F5 F6``; ``""`` for none: the
+    results' ``fault_groups`` column)."""
     n = time.size
+    label = np.full(n, "", dtype=object)
     pf = nan0(inf["p_fault"])
     alarm = modes == "fault"
     new, ended, still = [], [], []
@@ -178,6 +181,10 @@ def fault_episodes(ctx: Context, states: tuple[StatusState, ...], time: np.ndarr
                                                            transient, sub)
         # an episode of the group only within an alarm (the group's timers run outside it)
         inside = np.where(alarm, modes_g, "normal")
+        on = inside == "fault"
+        if on.any():
+            name = " ".join(ctx.dx.groups[ctx.dx.faults[int(members[0])]])
+            label[on] = np.where(label[on] == "", name, label[on] + ";" + name)
         status_g = np.where(alarm | (status_g != "fault"), status_g, "normal")
         st, done = episodes(ctx, st, time, status_g, inside, sub, None, split_end)
         new.append(st)
@@ -186,7 +193,7 @@ def fault_episodes(ctx: Context, states: tuple[StatusState, ...], time: np.ndarr
             still.append(episode_of(ctx, st.episode, None))
     ended.sort(key=lambda e: e.start)
     still.sort(key=lambda e: e.start)
-    return tuple(new), ended, still
+    return tuple(new), ended, still, label
 
 
 def episode_of(ctx: Context, ep: Episode_, end: float | None) -> Episode:

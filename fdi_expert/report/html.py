@@ -56,7 +56,8 @@ class Results:
 READ_ROWS = 25_000
 """Rows of a results file read at a time: the table is never held whole as text, only as the
 arrays the report draws from (a few hundred MB for ten days at 1 Hz)."""
-TEXT_COLUMNS = ("status", "top_fault", "group", "note", "severity_variant", "engine_id")
+TEXT_COLUMNS = ("status", "top_fault", "group", "note", "severity_variant", "engine_id",
+                "fault_groups")
 
 
 def _chunks(p: Path, src: str, skip: Any = None) -> Any:
@@ -265,6 +266,8 @@ def _arrays(df: Any, lines: np.ndarray, layout: dict[str, Any], src: str, t: np.
            "transient": nan0(numbers("transient") if "transient" in df.columns
                              else np.zeros(len(df))).astype(np.int8),
            "evidence": stack(layout["chans"], "z_")}
+    if "fault_groups" in df.columns:            # two faults at once in the network
+        got["fault_groups"] = text("fault_groups")
     if layout["severity"]:
         got["severity"] = np.column_stack([numbers(c) for c in
                                            ("severity", "severity_low", "severity_high")])
@@ -341,7 +344,37 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
                         chans.setdefault(ch, d)
             eps.append(Episode(float(r.time[i]), end, "anomaly", channels=chans))
         i = j + 1
-    return dataclasses.replace(r, episodes=tuple(eps))
+    return dataclasses.replace(r, episodes=tuple(eps), fault_episodes=_group_episodes(r))
+
+
+def _group_episodes(r: MonitorResult) -> tuple[Episode, ...]:
+    """With two faults at once in the network, each group's episodes as the results'
+    ``fault_groups`` column shows them (the stretches where a group is listed), the fault
+    named by its highest mean probability in the stretch; () without the column."""
+    if r.fault_groups is None:
+        return ()
+    lab = np.asarray(r.fault_groups, dtype=object)
+    names = sorted({g for x in lab if x for g in str(x).split(";")})
+    out = []
+    n = lab.size
+    for name in names:
+        group = tuple(name.split())
+        cols = [r.faults.index(f) for f in group if f in r.faults]
+        if not cols:
+            continue
+        on = np.array([name in str(x).split(";") for x in lab], dtype=bool)
+        edges = np.flatnonzero(np.diff(np.r_[0, on.astype(np.int8), 0]))
+        for a, b in zip(edges[::2], edges[1::2]):
+            rows = slice(int(a), int(b))
+            mean = np.nanmean(r.p_fault[rows][:, cols], axis=0)
+            k = cols[int(np.nanargmax(mean))] if np.isfinite(mean).any() else cols[0]
+            end = None if b == n else float(r.time[b])
+            out.append(Episode(float(r.time[a]), end, "fault", r.faults[k], group,
+                               float(np.nanmax(r.p_fault[rows, k])),
+                               float(np.minimum(np.nanmax(np.nansum(r.p_fault[rows][:, cols],
+                                                                    axis=1)), 1.0))))
+    out.sort(key=lambda e: e.start)
+    return tuple(out)
 
 
 # -- the document -------------------------------------------------------------------------------
@@ -426,16 +459,27 @@ def row_at(results: Results, at: str | None) -> tuple[int, Episode | None]:
     """The row of a results table to troubleshoot from: with ``at`` (seconds as in the file,
     ``1054`` or ``1054 s``, or an ISO 8601 time) the strongest row of the episode that holds
     that time, or the row at (or just before) it when no episode does; without, the strongest
-    row of the last episode. Returns (row, its episode or None)."""
+    row of the last episode. With two faults at once in the network, the strongest row of the
+    alarm's fault episode that holds the time and started last. Returns (row, its episode or
+    None)."""
     import pandas as pd
     r = results.result
     t = r.time
+
+    def within(e: Episode, x: float) -> Episode:
+        """With two faults at once, the fault episode of the alarm ``e`` that holds ``x`` and
+        started last (its strongest row has every fault of the alarm there), else ``e``."""
+        holding = [f for f in r.fault_episodes if f.start <= x and (f.end is None or x < f.end)
+                   and f.start >= e.start]
+        return max(holding, key=lambda f: f.start) if holding else e
+
     if at is None:
         if not r.episodes:
             raise InputError(f"{results.source}: no fault or anomaly episode; give --at TIME for "
                              "the row to troubleshoot from")
         e = r.episodes[-1]
-        return episode_evidence(r, e, 0.0)[0], e
+        last = float(t[-1]) if e.end is None else float(e.end) - 1e-9
+        return episode_evidence(r, within(e, last), 0.0)[0], e
     text = at.strip().removesuffix("s").strip()
     try:
         x = float(text)
@@ -450,7 +494,7 @@ def row_at(results: Results, at: str | None) -> tuple[int, Episode | None]:
             raise InputError(f"--at: {at!r} is neither seconds nor an ISO 8601 time") from None
     for e in r.episodes:
         if e.start <= x and (e.end is None or x < e.end):
-            return episode_evidence(r, e, 0.0)[0], e
+            return episode_evidence(r, within(e, x), 0.0)[0], e
     before = np.flatnonzero(t <= x)
     if before.size == 0:
         raise InputError(f"--at: {at} is before the first row of {results.source} "
@@ -579,6 +623,23 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
                        + f" <span class=\"small\">(at {esc(when(float(r.time[i])))})</span></td>"
                        f"<td>{'<ol>' + chk + '</ol>' if chk else '-'}</td></tr>")
         out.append("</table>")
+        if r.fault_episodes:             # two faults at once: each fault within the alarms
+            out.append("<h3>Faults within the alarms</h3><p>The network holds two faults at "
+                       "once: each fault (or group the sensors cannot split) has its own "
+                       "episode within the alarms above.</p><table><tr><th>from</th><th>to"
+                       "</th><th>duration</th><th>what</th></tr>")
+            for e in r.fault_episodes:
+                end = e.end if e.end is not None else float(r.time[-1])
+                what = (f"{esc(', '.join(e.group))} (cannot be told apart; most probable "
+                        f"{esc(e.fault)}), peak p(group) = {e.peak_group_probability:.2f}"
+                        if len(e.group) > 1 else
+                        f"{esc(e.fault)} {esc(names.get(e.fault, ''))}, peak p = "
+                        f"{e.peak_probability:.2f}")
+                out.append(f"<tr><td>{esc(when(e.start))}</td><td>"
+                           f"{esc(when(e.end)) if e.end is not None else 'end of data'}</td>"
+                           f"<td>{end - e.start:,.0f} s</td><td><span class=\"fault\">"
+                           f"{what}</span></td></tr>")
+            out.append("</table>")
         out.append('<p class="small">Next checks: ranked by the information each is expected '
                    "to give about the fault per minute of work, from the monitor's evidence at "
                    "the episode's strongest row; enter an outcome with "
