@@ -44,7 +44,8 @@ def _kb_check(a: Any) -> int:
             if len(v.symptoms) == 1:
                 warn(f"{path}: variant {v.id} rests on a single symptom ({v.symptoms[0].channel})")
     print_out(f"{path}: ok, {what} ({len(kb.faults)} faults, {len(kb.variants)} variants, "
-              f"{len(kb.channels)} channels)")
+              f"{len(kb.channels)} channels" + (f", up to {kb.max_faults} engine faults at once"
+                                                if kb.max_faults > 1 else "") + ")")
     return 0
 
 
