@@ -163,6 +163,9 @@ class Diagnosis:
     check_order: tuple[dict[str, Any], ...] = ()
     units: tuple[UnitsMistake, ...] = ()
     invalid: dict[str, str] = field(default_factory=dict)     # channel -> validation reason
+    # each ambiguity group of the engine faults and the probability that any of its faults is
+    # present, most probable first
+    groups: tuple[tuple[tuple[str, ...], float], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of the contract (docs/interfaces.md §4): strict JSON, a value that is
@@ -182,7 +185,8 @@ class Diagnosis:
                 "observed": dict(self.observed),
                 "next_checks": [a.to_dict() for a in self.next_checks],
                 "check_order": [dict(r) for r in self.check_order],
-                "units": [u.to_dict() for u in self.units], "invalid": dict(self.invalid)}
+                "units": [u.to_dict() for u in self.units], "invalid": dict(self.invalid),
+                "groups": [{"faults": list(g), "probability": _num(p)} for g, p in self.groups]}
 
 
 @dataclass(frozen=True, slots=True)
@@ -908,6 +912,7 @@ class Diagnoser:
         expl = explanation(status, fault_lines, unexplained,
                            common_mode=float(out.common_mode[i]) if determinate else 0.0,
                            limit=self.common_mode.limit)
+        groups = self._group_probabilities(post, determinate)
         return Diagnosis(status=status, p_no_fault=float(out.p_no_fault[i]),
                          ranking=tuple(ranking), residuals=residuals, normalized=normalized,
                          symptoms=symptoms, explanation=expl,
@@ -919,7 +924,23 @@ class Diagnoser:
                          sensor_problems=tuple(sensors), conditions=tuple(conditions),
                          unexplained=unexplained, observed=dict(observed or {}),
                          next_checks=advice, check_order=order, units=units,
-                         invalid={ch: REASONS[out.codes[i, CHANNEL_INDEX[ch]]] for ch in invalid})
+                         invalid={ch: REASONS[out.codes[i, CHANNEL_INDEX[ch]]] for ch in invalid},
+                         groups=groups)
+
+    def _group_probabilities(self, post: np.ndarray, determinate: bool
+                             ) -> tuple[tuple[tuple[str, ...], float], ...]:
+        """Each ambiguity group of the engine faults with P(any of its faults) from the
+        posterior over the hypotheses (one fault at a time: the sum of theirs; with two at
+        once a pair of two of them counts once), most probable first."""
+        net = self.net
+        out = []
+        for g in dict.fromkeys(self.groups[f] for f in self.faults):
+            cols = [net.faults.index(f) for f in g]
+            p = float(nan0(post) @ net.to_fault[:, cols].max(axis=1)) if determinate \
+                else float("nan")
+            out.append((tuple(g), p))
+        out.sort(key=lambda x: -nan0(x[1]))
+        return tuple(out)
 
 
 def kb_variant_fault(kb: KnowledgeBase, vid: str) -> str:

@@ -294,3 +294,28 @@ def test_a_plus_in_an_id_is_refused_and_max_faults_is_checked(kb):
         kb_from_data(data, path="kb.yaml")
     with pytest.raises(ValueError, match="max_faults"):
         compile_network(kb, max_faults=3)
+
+
+def test_the_diagnosis_gives_each_ambiguity_groups_probability(model, kb, clog_then_injector):
+    """``groups``: P(any fault of the group). One fault at a time it is the sum of the
+    members' probabilities; with two at once both faults of a clog + injector snapshot are
+    there, and a pair of two members of a group is counted once."""
+    import json
+
+    from fdi_expert.diagnosis import Diagnoser, load_diagnoser
+    from fdi_expert.resources import shipped
+    one = load_diagnoser()
+    leak = one.diagnose(json.loads(shipped("examples/fuel-leak.json").read_text()))
+    d = leak.to_dict()
+    by = {tuple(g["faults"]): g["probability"] for g in d["groups"]}
+    p = {r["fault"]: r["probability"] for r in d["ranking"]}
+    assert by[("F4", "F5", "F6")] == pytest.approx(p["F4"] + p["F5"] + p["F6"], abs=1e-12)
+    assert [g["probability"] for g in d["groups"]] == sorted(by.values(), reverse=True)
+    dx = Diagnoser(model, dataclasses.replace(kb, max_faults=2))
+    s = clog_then_injector[0]
+    i = int(np.flatnonzero(np.asarray(s["time"]) >= 2000)[0])
+    two = dx.diagnose({k: float(np.asarray(v)[i]) for k, v in s.items()
+                       if k != "time" and np.asarray(v).dtype.kind == "f"}).to_dict()
+    by = {tuple(g["faults"]): g["probability"] for g in two["groups"]}
+    assert by[("F1",)] >= 0.5 and by[("F3",)] >= 0.5
+    assert all(0.0 <= x <= 1.0 + 1e-12 for x in by.values())
