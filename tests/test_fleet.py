@@ -373,3 +373,22 @@ def test_fleet_prognose_lists_what_is_due_most_urgent_first(monitored, run_cli, 
     assert "over its limit now" in text and "ME-010" in text
     code, _o, err = run_cli("fleet", "prognose", str(tmp_path / "nowhere"))
     assert code == 2 and "no such directory" in err
+
+
+def test_a_fleet_on_a_knowledge_base_of_two_faults_at_once_lists_each_faults_episodes(
+        history, tmp_path):
+    """``network: {max_faults: 2}``: each engine's results carry ``fault_episodes`` beside its
+    alarms' episodes (the clog of ME-002 among them)."""
+    import yaml
+    data = yaml.safe_load(shipped("knowledge/injection.yaml").read_text(encoding="utf-8"))
+    data["network"] = {"max_faults": 2}
+    kb = tmp_path / "pairs.yaml"
+    kb.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    reg = tmp_path / "engines.yaml"
+    reg.write_text("kind: fdi-expert-fleet-registry\nengines:\n  ME-002:\n"
+                   f"    kb: {kb}\n")
+    s = fleet_monitor(history, out=tmp_path / "r", registry=reg, workers=1)
+    by = {e["engine_id"]: e for e in s["engines"]}
+    assert "fault_episodes" in by["ME-002"], by["ME-002"].keys()
+    assert any(e["fault"] == "F3" and e["start_time"] for e in by["ME-002"]["fault_episodes"])
+    assert "fault_episodes" not in by["ME-001"]

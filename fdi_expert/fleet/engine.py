@@ -93,6 +93,8 @@ class _Track:
     status_rows: dict[str, int] = field(default_factory=dict)
     episodes: list[dict[str, Any]] = field(default_factory=list)
     labels: _Labels = field(default_factory=_Labels)
+    # two faults at once in the network: each group's episodes within the alarms
+    fault_episodes: list[dict[str, Any]] = field(default_factory=list)
 
 
 @functools.lru_cache(maxsize=16)
@@ -175,6 +177,8 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
                         for st, c in zip(*np.unique(res.status, return_counts=True)):
                             tr.status_rows[str(st)] = tr.status_rows.get(str(st), 0) + int(c)
                         tr.episodes += [e.to_dict() for e in res.episodes if e.end is not None]
+                        tr.fault_episodes += [e.to_dict() for e in res.fault_episodes
+                                              if e.end is not None]
                         if i == 0 and writer is not None and len(res):
                             cols = res.columns()
                             given = chunk.results_time()    # as the history gave it
@@ -198,10 +202,13 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
     kb_out = []
     for tr in tracks:
         eps = tr.episodes + [e.to_dict() for e in tr.monitor.open_episodes()]
-        for e in eps:
+        faults = tr.fault_episodes + [e.to_dict() for e in tr.monitor.open_fault_episodes()]
+        for e in (*eps, *faults):
             e["start_time"] = _iso(origin_ts, e["start"])
             e["end_time"] = _iso(origin_ts, e["end"])
         kb_out.append({"rows": tr.rows, "status_rows": tr.status_rows, "episodes": eps,
+                       **({"fault_episodes": faults}
+                          if tr.monitor.dx.net.max_faults > 1 else {}),
                        "labels": tr.labels.to_dict() if has_labels else None,
                        "warnings": list(tr.monitor.warnings())})
     return {"engine_id": job.engine_id, "rows": tracks[0].rows, "days": len(job.partitions),

@@ -143,6 +143,8 @@ def _engine_summary(r: dict[str, Any], k: int = 0) -> dict[str, Any]:
             "time_in_fault": res["status_rows"].get("fault", 0) / rows,
             "time_indeterminate": res["status_rows"].get("indeterminate", 0) / rows,
             "episodes": len(res["episodes"]), "episodes_per_fault": _episode_counts(res["episodes"]),
+            # two faults at once in the network: each fault's episodes within the alarms
+            **({"fault_episodes": res["fault_episodes"]} if "fault_episodes" in res else {}),
             "labels": res["labels"], "seconds": r["seconds"],
             "warnings": list(dict.fromkeys(r.get("warnings", []) + res.get("warnings", [])))}
 
