@@ -18,6 +18,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from prognosis import IDENTIFY  # benchmarks/prognosis.py: the same identification
 
 from fdi_expert.diagnosis import Diagnoser
 from fdi_expert.evaluate import diagnosis_model, knowledge_for, load_campaign
@@ -27,17 +28,6 @@ from fdi_expert.faults import FaultSpec
 from fdi_expert.model import load_default_model
 from fdi_expert.monitor import Monitor
 
-IDENTIFY = """schema_version: 1
-kind: fdi-expert-campaign
-name: identify
-seeds: [3]
-truth: unseen-physics
-identify: true
-kb_from_model: true
-charge_air: [true]
-identification: {shape: holds, rows: 600, hold_s: 60, intake_spread_K: 2}
-snapshots: {healthy: 10}
-"""
 FAULTS = ((FaultSpec("F3"), 400.0, None, 0.08),
           (FaultSpec("F1", cylinder=2, direction="decrease"), 1200.0, None, 0.05))
 

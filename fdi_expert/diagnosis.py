@@ -289,7 +289,8 @@ class Diagnoser:
     __slots__ = ("model", "kb", "net", "checks", "threshold", "isolability", "groups", "faults",
                  "sensor_faults", "condition_faults", "common_mode", "rules", "anomaly_z",
                  "_bias", "_std", "_slow", "_wander", "_uncertain", "_engine_cols",
-                 "_sensor_cols", "_hyps", "_conds", "_explains", "_frozen", "warnings")
+                 "_sensor_cols", "_hyps", "_conds", "_explains", "_frozen", "warnings",
+                 "group_any")
 
     model: EngineModel
     kb: KnowledgeBase
@@ -316,6 +317,9 @@ class Diagnoser:
     _explains: np.ndarray               # (H * K, C, 3) bool
     _frozen: bool
     warnings: tuple[str, ...]           # about the pair: a base built on another model
+    group_any: np.ndarray               # (n_H, F): the hypotheses holding any fault of each
+                                        # engine fault's ambiguity group (posterior @ it: the
+                                        # group's probability)
 
     def __init__(self, model: EngineModel, kb: KnowledgeBase, *, threshold: float = 0.5,
                  anomaly_margin_z: float = ANOMALY_MARGIN_Z):
@@ -366,6 +370,9 @@ class Diagnoser:
         expl[:, :, 1] = True
         s(self, "_explains", expl)
         s(self, "warnings", model_mismatch(model, kb))
+        s(self, "group_any", np.stack(
+            [net.to_fault[:, [ids.index(g) for g in self.groups[f]]].max(axis=1)
+             for f in self.faults], axis=1) if self.faults else np.zeros((len(net.hypotheses), 0)))
         s(self, "_frozen", True)
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -932,13 +939,11 @@ class Diagnoser:
         """Each ambiguity group of the engine faults with P(any of its faults) from the
         posterior over the hypotheses (one fault at a time: the sum of theirs; with two at
         once a pair of two of them counts once), most probable first."""
-        net = self.net
+        p = nan0(post) @ self.group_any if determinate else None
         out = []
         for g in dict.fromkeys(self.groups[f] for f in self.faults):
-            cols = [net.faults.index(f) for f in g]
-            p = float(nan0(post) @ net.to_fault[:, cols].max(axis=1)) if determinate \
-                else float("nan")
-            out.append((tuple(g), p))
+            k = self.faults.index(g[0])
+            out.append((tuple(g), float(p[k]) if p is not None else float("nan")))
         out.sort(key=lambda x: -nan0(x[1]))
         return tuple(out)
 

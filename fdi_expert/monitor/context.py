@@ -97,9 +97,7 @@ class Context:
             fault_sets=tuple(np.array([dx.faults.index(g) for g in grp], dtype=int)
                              for grp in dict.fromkeys(dx.groups[f] for f in dx.faults))
             if dx.net.max_faults > 1 else (),
-            any_of=np.stack([dx.net.to_fault[:, [dx.net.faults.index(g) for g in dx.groups[f]]]
-                             .max(axis=1) for f in dx.faults], axis=1)
-            if dx.net.max_faults > 1 and dx.faults else None,
+            any_of=dx.group_any if dx.net.max_faults > 1 and dx.faults else None,
             uncertainty=u, fast=fast,
             hf_noise=fast * np.sqrt(np.maximum((6.0 - 8.0 * rho1 + 2.0 * rho2) / 6.0, 0.1)),
             prior_noise=np.where(prior > 0, prior, fast),
