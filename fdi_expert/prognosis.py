@@ -30,7 +30,10 @@ and the knowledge base's limits (``faults[].limit``, ``fdi-expert kb limits``).
   widened by the bins' lag-1 autocorrelation (the model's error at a hold's operating point
   and the temperatures' wander last longer than a bin: sqrt((1 + rho) / (1 - rho))). A
   fault trends (``rising``) when the interval's lower end is above zero and it has at least
-  :data:`MIN_BINS` bins; otherwise ``trend: none`` and no limit is predicted.
+  :data:`MIN_BINS` bins; otherwise ``trend: none`` and no limit is predicted. A rising trend
+  whose last size is further back than its own span and than :data:`STALE_MIN_RUNNING_H`
+  running hours is ``stale``: no limit is projected from it (its line says nothing of now:
+  the fault was repaired without a healthy stretch, or another explanation took over).
 * **The limit**: the knowledge base's indicator limit turned into a severity by the model
   (:func:`fdi_expert.indicators.severity_at_limit`); the running hours left are (severity at
   the limit - severity now on the line) / rate, their interval a moving-block bootstrap of the
@@ -65,6 +68,7 @@ GAP_FACTOR = 5.0            # a step of more than this many median steps is a ga
 RESET_RUNNING_H = 2.0       # running hours without the fault that reset its trend (a repair)
 BIN_RUNNING_H = 1.0         # running hours per bin of the trend
 MIN_BINS = 5                # bins needed for a trend
+STALE_MIN_RUNNING_H = 24.0  # a trend not sized for longer than this and than its own span is stale
 BLOCK_BINS = 12            # bins per block of the bootstrap (half a running day)
 BOOTSTRAP = 300            # resamples
 LEVEL = 0.9
@@ -401,6 +405,15 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     if not (s_lo > 0.0):
         return out
     out["trend"] = "rising"
+    # a trend the monitor has not sized for longer than its own span (and than a running day)
+    # is not carried forward: the fault was repaired without a healthy stretch, or another
+    # explanation took over; its line says nothing of now
+    x_last = float(h.running_h[pts[-1]])
+    quiet = float(h.running_h[-1]) - x_last
+    if quiet > max(STALE_MIN_RUNNING_H, x_last - float(h.running_h[pts[0]])):
+        out["trend"] = "stale"
+        out["last_sized_running_hours"] = round(x_last, 3)
+        return out
     if lim is None or ispec is None or over:
         return out
     s_lim = severity_at_limit(model, lim.indicator, ispec, lim.value)
@@ -516,6 +529,12 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
             lines.append(f"  trend: none ({why}); no limit predicted")
             continue
         rate = r["rate_per_running_hour"]
+        if r["trend"] == "stale":
+            quiet = p["running_hours"] - r["last_sized_running_hours"]
+            lines.append(f"  trend: stale (rose {100 * rate:.3g} % per running hour until "
+                         f"{r['last_sized_running_hours']:.0f} h, not sized in the "
+                         f"{quiet:.0f} running hours since); no limit predicted")
+            continue
         lines.append(f"  rising {100 * rate:.3g} % per running hour")
         lim = r["limit_in_running_hours"]
         if lim is None:

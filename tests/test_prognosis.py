@@ -351,3 +351,29 @@ def test_two_cylinders_have_two_trends(model):
     one = prognose(history_from_frame(df.drop(columns=["severity_variant"])), model=model,
                    kb=kb)
     assert [r["fault"] for r in one["faults"]] == ["F1"]
+
+
+def test_a_trend_not_sized_for_longer_than_its_span_is_stale(model):
+    """A fault variant sized rising from 29 to 55 running hours, then never again while the
+    history runs to 144 h with another fault leading: its line is not projected to 144 h (which
+    said "limit in 0 h"); the same trend cut at 70 h, 15 h after its last size, still is."""
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.prognosis import format_prognosis
+    kb = load_diagnoser().kb
+    df = _frame(hours=144.0, rate=0.0018, s0=-0.04, top="F2")     # 1.2 % at 29 h, 5.9 % at 55 h
+    df["severity_variant"] = "mode=lhv_down"
+    h = df["time"] / 3600.0
+    other = (h < 29.0) | (h >= 55.0)
+    df.loc[other, "top_fault"] = "F1"
+    df.loc[other, ["severity", "severity_low", "severity_high"]] = np.nan
+    df.loc[other, "severity_variant"] = ""
+    p = prognose(history_from_frame(df), model=model, kb=kb)
+    f2 = next(r for r in p["faults"] if r["fault"] == "F2")
+    assert f2["trend"] == "stale" and f2["limit_in_running_hours"] is None
+    assert f2["due_time"] is None and f2["last_sized_running_hours"] == pytest.approx(55, abs=0.1)
+    assert f2["rate_per_running_hour"] == pytest.approx(0.0018, rel=0.2)
+    assert not f2.get("over_limit")
+    assert "trend: stale" in format_prognosis(p) and "not sized in the 89 running" in format_prognosis(p)
+    recent = prognose(history_from_frame(df[h < 70.0]), model=model, kb=kb)
+    f2 = next(r for r in recent["faults"] if r["fault"] == "F2")
+    assert f2["trend"] == "rising" and f2["limit_in_running_hours"] is not None
