@@ -122,17 +122,51 @@ def history_from_frame(df: Any, *, source: str = "<results>") -> History:
                                     for c in ("severity", "severity_low", "severity_high")]),
                    engine_id=eng, group=_text(df["group"]) if "group" in df.columns else None,
                    variant=(_text(df["severity_variant"]) if "severity_variant" in df.columns
-                            else None), source=source)
+                            else None), source=source, second=_second_columns(df, source))
+
+
+SECOND = ("second_fault", "second_severity", "second_severity_low", "second_severity_high",
+          "second_severity_variant")
+"""The columns of the second fault sized (two faults at once in the network)."""
+
+
+def _second_columns(df: Any, source: str
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None] | None:
+    """(fault, severity (n, 3), variant) of the second fault sized, from a results table with
+    those columns (two faults at once in the network), else None."""
+    if not all(c in df.columns for c in SECOND[:4]):
+        return None
+    return (_text(df["second_fault"]),
+            np.column_stack([_numbers(df[c], source, c) for c in SECOND[1:4]]),
+            _text(df[SECOND[4]]) if SECOND[4] in df.columns else None)
 
 
 def history(time: np.ndarray, status: np.ndarray, note: np.ndarray | None,
             top_fault: np.ndarray, severity: np.ndarray, *, engine_id: str | None = None,
             group: np.ndarray | None = None, variant: np.ndarray | None = None,
-            source: str = "<results>") -> History:
+            source: str = "<results>",
+            second: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None) -> History:
     """A :class:`History` from a results table's columns (seconds, texts as object arrays,
     severity (n, 3)): sorted by time (copied only when the rows are not in order), the running
-    hours from the notes of the rows stopped or without valid inputs."""
+    hours from the notes of the rows stopped or without valid inputs.
+
+    ``second`` (fault (n,), severity (n, 3), variant (n,) or None): the second fault the monitor
+    sized on a row (two faults at once in the network). Each such row is taken twice, once for
+    each fault sized, at the same time (a step of zero adds no running hours), so that each
+    fault's trend goes on while the other leads."""
     t = np.asarray(time, dtype=float)
+    if second is not None and (two := np.flatnonzero((second[0] != "")
+                                                    & np.isfinite(second[1][:, 0]))).size:
+        f2, s2, v2 = second
+        t = np.r_[t, t[two]]
+        status = np.r_[status, status[two]]
+        note = None if note is None else np.r_[note, note[two]]
+        top_fault = np.r_[top_fault, f2[two]]
+        severity = np.r_[severity, s2[two]]
+        group = None if group is None else np.r_[group, np.full(two.size, "", dtype=object)]
+        if variant is not None:
+            variant = np.r_[variant, v2[two] if v2 is not None
+                            else np.full(two.size, "", dtype=object)]
     order: Any = (slice(None) if t.size < 2 or bool(np.all(t[1:] >= t[:-1]))
                   else np.argsort(t, kind="stable"))
     t = t[order]
@@ -193,12 +227,12 @@ def _seconds(col: Any, source: str) -> np.ndarray:
 
 
 COLUMNS = ("time", "status", "top_fault", "group", "severity", "severity_low", "severity_high",
-           "severity_variant", "note", "engine_id")
+           "severity_variant", "note", "engine_id", *SECOND)
 """The columns of a results table prognosis reads (the rest are not read at all)."""
 
 
 TEXT = {c: "category" for c in ("status", "top_fault", "group", "severity_variant", "note",
-                                 "engine_id")}
+                                 "engine_id", "second_fault", "second_severity_variant")}
 
 
 def _wanted(column: str) -> bool:

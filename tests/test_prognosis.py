@@ -377,3 +377,44 @@ def test_a_trend_not_sized_for_longer_than_its_span_is_stale(model):
     recent = prognose(history_from_frame(df[h < 70.0]), model=model, kb=kb)
     f2 = next(r for r in recent["faults"] if r["fault"] == "F2")
     assert f2["trend"] == "rising" and f2["limit_in_running_hours"] is not None
+
+
+@pytest.mark.parametrize("seed", [3, 11])
+def test_with_pairs_a_clog_keeps_its_trend_while_an_injector_fault_leads(model, dx, seed,
+                                                                         tmp_path, run_cli):
+    """10 days of 18 h, the filter clogging steadily and cylinder 2 injecting 10 % less from 60
+    running hours on (the monitor then names F1). With two faults at once in the network
+    (``max_faults: 2``) the clog is sized as the second fault beside F1 and its trend goes on:
+    the running hours left within 10 % of the truth (measured -0.9 to +3.7 % at seeds 3, 11,
+    19), the interval holding it. One fault at a time, the clog is not sized after 60 h (its
+    trend stale or none at those seeds, 4-6 % sized against 12.5 %). The results file gives
+    ``prognose`` and the report's trends the same."""
+    import dataclasses
+
+    from fdi_expert.diagnosis import Diagnoser
+    from fdi_expert.prognosis import read_history
+    from fdi_expert.report.html import history_of, read_results
+    pairs = Diagnoser(dx.model, dataclasses.replace(dx.kb, max_faults=2))
+    truth = truth_engine("reference", model, seed=seed)
+    t, data, sev = service_history(
+        truth, np.random.default_rng(seed), days=10, faults=((FaultSpec("F3"), RATE),),
+        steps=((FaultSpec("F1", cylinder=2, direction="decrease"), 0.10, 60.0),))
+    res = Monitor(pairs).run(t, data)
+    p = prognose(history_from_frame(res.to_frame()), model=model, kb=pairs.kb)
+    f3 = next(r for r in p["faults"] if r["fault"] == "F3")
+    assert f3["trend"] == "rising" and f3["since_running_hours"] < 60.0    # before F1 came
+    lim = f3["limit_in_running_hours"]
+    true_left = _truth_left(truth, model, float(sev[-1, 0]))
+    assert abs(lim["estimate"] - true_left) <= 0.1 * true_left
+    assert lim["low"] <= true_left <= lim["high"]
+    f1 = next(r for r in p["faults"] if r["fault"] == "F1")
+    assert f1["detail"] == {"cylinder": 2, "direction": "decrease"}
+    assert f1["severity"]["now"] == pytest.approx(0.10, abs=0.015)
+    path = tmp_path / "res.csv"
+    res.to_frame().to_csv(path, index=False)
+    assert prognose(read_history(path), model=model, kb=pairs.kb)["faults"] == p["faults"]
+    back = prognose(history_of(read_results(path, evidence=False)), model=model, kb=pairs.kb)
+    assert back["faults"] == p["faults"]
+    rc, out, err = run_cli("prognose", str(path), "--format", "json")
+    assert rc == 0, err
+    assert "F3" in {r["fault"] for r in json.loads(out)["faults"]}

@@ -312,6 +312,26 @@ def test_with_pairs_each_fault_has_its_own_episode(two_fault_run_with_pairs):
     assert all(e.peak_group_probability <= 1.0 for e in (*res.episodes, *eps))
 
 
+def test_with_pairs_the_second_fault_is_sized_with_the_leading_one(two_fault_run_with_pairs):
+    """After the injector fault (5 % less fuel in cylinder 2 from 1200 s) the monitor names F1
+    and sizes the clog (8 %) as the second fault, the two together: each on the residuals the
+    other's size leaves (measured: F1 4.9-5.2 %, F3 7.8-8.9 % in medians over the minutes)."""
+    _s, res = two_fault_run_with_pairs
+    t = np.asarray(res.time)
+    sized = (t >= 1300) & np.isfinite(res.severity[:, 0])
+    assert sized.sum() >= 15
+    assert set(res.top_fault[sized]) == {"F1"}
+    assert set(res.severity_variant[sized]) == {"cylinder=2 direction=decrease"}
+    assert set(res.second_fault[sized]) == {"F3"}
+    assert 0.04 <= np.median(res.severity[sized, 0]) <= 0.06
+    assert 0.06 <= np.median(res.second_severity[sized, 0]) <= 0.10
+    lo, hi = res.second_severity[sized, 1], res.second_severity[sized, 2]
+    assert np.mean((lo <= 0.08) & (0.08 <= hi)) >= 0.8
+    before = (t >= 700) & (t < 1200) & np.isfinite(res.severity[:, 0])
+    assert set(res.top_fault[before]) == {"F3"} and set(res.second_fault[before]) == {""}
+    assert not np.isfinite(res.second_severity[~np.isfinite(res.severity[:, 0])]).any()
+
+
 def test_with_pairs_the_episodes_are_the_same_in_chunks_and_across_a_saved_state(
         two_fault_run_with_pairs):
     import dataclasses
@@ -324,13 +344,20 @@ def test_with_pairs_the_episodes_are_the_same_in_chunks_and_across_a_saved_state
     t = np.asarray(s["time"])
     data = {k: np.asarray(v) for k, v in s.items() if k != "time"}
     mon = Monitor(pairs)
-    ended, ended_f = [], []
+    ended, ended_f, frames = [], [], []
     for a, b in ((0, 700), (700, 1250), (1250, 1300), (1300, t.size)):
         if a == 1250:                                   # a restart from the saved state
             mon = Monitor.from_state(pairs, mon.state_dict())
         r = mon.update(t[a:b], {k: v[a:b] for k, v in data.items()})
         ended += [e for e in r.episodes if e.end is not None]
         ended_f += [e for e in r.fault_episodes if e.end is not None]
+        frames.append(r.to_frame())
+    import pandas as pd
+    cols = ["severity", "severity_low", "severity_high", "severity_variant", "second_fault",
+            "second_severity", "second_severity_low", "second_severity_high",
+            "second_severity_variant"]
+    pd.testing.assert_frame_equal(pd.concat(frames, ignore_index=True)[cols],
+                                  whole.to_frame()[cols])
     assert [e.to_dict() for e in ended + mon.open_episodes()] == [
         e.to_dict() for e in whole.episodes]
     assert [e.to_dict() for e in ended_f + mon.open_fault_episodes()] == [

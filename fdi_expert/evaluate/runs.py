@@ -242,14 +242,17 @@ def service_history(truth: Truth, rng: np.random.Generator, *, days: int,
                     hours_per_day: float = 18.0, dt_s: float = 10.0,
                     faults: tuple[tuple[FaultSpec, float], ...] = (),
                     speed: tuple[float, float] = (1000.0, 1750.0),
-                    repaired_at_h: float | None = None
+                    repaired_at_h: float | None = None,
+                    steps: tuple[tuple[FaultSpec, float, float], ...] = ()
                     ) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
     """Weeks of service: each day ``hours_per_day`` of running (rows every ``dt_s``; none
     while stopped, the rest of the day), holds of 1-3 h at random speeds on the propeller law
     (one load for the history, 95-105 %) joined by slow ramps (0.5 rpm/s); each fault of
     ``faults`` (spec, rate per running hour) grows steadily from zero with the running hours,
-    and a repair at ``repaired_at_h`` running hours sets every one back to zero. Returns the
-    time (s), the readings and the true severity of each fault (n, len(faults))."""
+    and a repair at ``repaired_at_h`` running hours sets every one back to zero; each of
+    ``steps`` (spec, severity, running hours) comes at that many running hours with that
+    severity and stays. Returns the time (s), the readings and the true severity of each fault
+    (n, len(faults) + len(steps)), those of ``steps`` last."""
     ts, sp = [], []
     for d in range(days):
         day0, day1 = d * 86400.0, d * 86400.0 + hours_per_day * 3600.0
@@ -271,10 +274,12 @@ def service_history(truth: Truth, rng: np.random.Generator, *, days: int,
     run_h = np.r_[0.0, np.cumsum(np.where(step <= 5 * dt_s, step, 0.0))] / 3600.0
     grown = run_h if repaired_at_h is None else np.where(run_h < repaired_at_h, run_h,
                                                          run_h - repaired_at_h)
-    sev = np.column_stack([rate * grown for _spec, rate in faults]) if faults \
-        else np.zeros((time.size, 0))
+    cols = [rate * grown for _spec, rate in faults]
+    cols += [np.where(run_h >= at_h, size, 0.0) for _spec, size, at_h in steps]
+    sev = np.column_stack(cols) if cols else np.zeros((time.size, 0))
+    specs = [spec for spec, _r in faults] + [spec for spec, _s, _h in steps]
     out = truth.measure(time=time, speed=spd, rack=rack,
-                        faults=[(spec, sev[:, j]) for j, (spec, _r) in enumerate(faults)],
+                        faults=[(spec, sev[:, j]) for j, spec in enumerate(specs)],
                         conditions=Conditions(room_C=BASE_ROOM_C, sea_C=BASE_SEA_C), rng=rng,
                         lag=True)
     return time, out, sev

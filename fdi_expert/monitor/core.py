@@ -308,6 +308,8 @@ class Monitor:
     def _empty(self, st: MonitorState) -> MonitorResult:
         dx = self.dx
         e = np.zeros(0)
+        pairs = bool(self.ctx.fault_sets)
+        text = np.zeros(0, dtype=object)
         return MonitorResult(e, np.zeros(0, dtype=object), e, np.zeros((0, len(dx.faults))),
                              np.zeros((0, len(dx.sensor_faults))),
                              np.zeros((0, len(dx.condition_faults))), dx.faults, dx.sensor_faults,
@@ -318,8 +320,10 @@ class Monitor:
                              evidence_whole=np.zeros((0, len(self.channels))),
                              severity=np.zeros((0, 3)),
                              severity_variant=np.zeros(0, dtype=object),
-                             fault_groups=np.zeros(0, dtype=object) if self.ctx.fault_sets
-                             else None)
+                             fault_groups=text if pairs else None,
+                             second_fault=text if pairs else None,
+                             second_severity=np.zeros((0, 3)) if pairs else None,
+                             second_variant=text if pairs else None)
 
 
 def open_fault_episodes(ctx: Context, st: MonitorState) -> list[Episode]:
@@ -379,8 +383,7 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
             ctx, st.fault_status, time, clk, determinate, transient, modes, inf)
         fault_eps = ended_f + open_f
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
-    sev, variant = S_.severity(ctx, st.clock.last_time, time, status, top, inf, sen, res,
-                               speed, rack)
+    sizes = S_.severity(ctx, st.clock.last_time, time, status, top, inf, sen, res, speed, rack)
     counts = St.counts(ctx, st.counts, time, sen, determinate, inf, live, clk.period, unknown)
     new = MonitorState(clock=clock, series=series, lag=lag, transient=transient_st,
                        memory=memory, noise=noise_st, units=units_st, change=change_st,
@@ -392,7 +395,9 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
         p_fault=inf["p_fault"], p_sensor=inf["p_sensor"], p_condition=inf["p_condition"],
         faults=dx.faults, sensor_faults=dx.sensor_faults, condition_faults=dx.condition_faults,
         top_fault=top, group=group, note=note, transient=transient, evidence=evidence,
-        evidence_whole=read_whole, severity=sev, severity_variant=variant,
+        evidence_whole=read_whole, severity=sizes.severity, severity_variant=sizes.variant,
+        second_fault=sizes.second, second_severity=sizes.second_severity,
+        second_variant=sizes.second_variant,
         channels=ctx.channels, episodes=tuple(ended + open_ep), changes=tuple(changes),
         fault_episodes=tuple(fault_eps), fault_groups=fault_groups,
         warnings=St.warnings(ctx, counts), new_warnings=St.warnings(ctx, CountState(

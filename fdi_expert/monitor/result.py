@@ -144,6 +144,12 @@ class MonitorResult:
     # (n,) the variant sized on those rows ("cylinder=2 direction=decrease"; "" for a fault
     # without variants and elsewhere; None: results read without the column)
     severity_variant: np.ndarray | None = None
+    # with two faults at once in the network: on the sized rows, the second fault of at least
+    # 0.5 probability (n,) ("" where none), its severity and interval (n, 3) and variant (n,),
+    # sized together with the leading one; None one fault at a time
+    second_fault: np.ndarray | None = None
+    second_severity: np.ndarray | None = None
+    second_variant: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.time.size)
@@ -152,7 +158,9 @@ class MonitorResult:
         """The results table: the contract's columns first (time, status, p_no_fault, p_<fault>,
         top_fault), then group, severity, severity_low, severity_high (the leading fault's
         size and its 90 % interval, on the first row of each minute if a fault row) and
-        severity_variant (the variant sized: cylinder and direction, F2's mode), the sensor and
+        severity_variant (the variant sized: cylinder and direction, F2's mode), with two faults
+        at once second_fault, second_severity, second_severity_low, second_severity_high and
+        second_severity_variant (the second probable fault sized with the leading one), the sensor and
         condition hypotheses, note, transient, the evidence z_<channel>, and zw_<channel> for
         each temperature: its evidence with the temperatures' shared part kept, where the
         monitor read it too (NaN elsewhere), so that a row's evidence can be diagnosed again as
@@ -169,6 +177,15 @@ class MonitorResult:
         cols["severity"], cols["severity_low"], cols["severity_high"] = sev.T
         cols["severity_variant"] = (self.severity_variant if self.severity_variant is not None
                                     else np.full(self.time.size, "", dtype=object))
+        if self.second_fault is not None:      # two faults at once in the network
+            cols["second_fault"] = self.second_fault
+            sev2 = (self.second_severity if self.second_severity is not None
+                    else np.full((self.time.size, 3), np.nan))
+            (cols["second_severity"], cols["second_severity_low"],
+             cols["second_severity_high"]) = sev2.T
+            cols["second_severity_variant"] = (
+                self.second_variant if self.second_variant is not None
+                else np.full(self.time.size, "", dtype=object))
         for k, f in enumerate(self.sensor_faults):
             cols[f"p_{f}"] = self.p_sensor[:, k]
         for k, f in enumerate(self.condition_faults):
@@ -212,6 +229,14 @@ class MonitorResult:
         fault_eps += list(last.fault_episodes)
         if all(p.fault_groups is not None for p in parts):
             arrays["fault_groups"] = np.concatenate([p.fault_groups for p in parts])
+        if all(p.second_fault is not None for p in parts):
+            arrays["second_fault"] = np.concatenate([p.second_fault for p in parts])
+            arrays["second_severity"] = np.concatenate([
+                p.second_severity if p.second_severity is not None
+                else np.full((p.time.size, 3), np.nan) for p in parts])
+            arrays["second_variant"] = np.concatenate([
+                p.second_variant if p.second_variant is not None
+                else np.full(p.time.size, "", dtype=object) for p in parts])
         return cls(**arrays, faults=first.faults, sensor_faults=first.sensor_faults,
                    condition_faults=first.condition_faults, channels=first.channels,
                    episodes=tuple(episodes), fault_episodes=tuple(fault_eps),

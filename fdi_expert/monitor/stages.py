@@ -14,7 +14,7 @@ import functools
 import math
 import statistics
 from collections.abc import Mapping
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -320,18 +320,43 @@ def transients(ctx: Context, st: TransientState, time: np.ndarray, speed: np.nda
 
 SEVERITY_EVERY_S = 60.0
 """The monitor sizes the leading fault on the first fault row of each minute of the clock."""
+SECOND_AT = 0.5
+"""With two faults at once in the network, a second fault of at least this probability on a
+sized row is sized with the leading one (:data:`BACKFIT_ROUNDS` rounds of each on the residuals
+the other's size leaves)."""
+BACKFIT_ROUNDS = 1         # measured: a second round changes no size by a grid step
+
+
+@dataclass(frozen=True, slots=True)
+class Sizes:
+    """What :func:`severity` sized: the leading fault's severity (n, 3) and variant (n,); with
+    two faults at once in the network, the second probable fault (n,) ("" where none), its
+    severity (n, 3) and variant (n,) (None one fault at a time)."""
+
+    severity: np.ndarray
+    variant: np.ndarray
+    second: np.ndarray | None = None
+    second_severity: np.ndarray | None = None
+    second_variant: np.ndarray | None = None
 
 
 def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np.ndarray,
              top: np.ndarray, inf: dict[str, np.ndarray], sen: Sensors, res: Residuals,
-             speed: np.ndarray, rack: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(n, 3): the severity of the row's leading fault (its most probable variant) with its
-    90 % interval (:mod:`fdi_expert.severity`), from the row's own residuals, on the first row
-    of each :data:`SEVERITY_EVERY_S` of the clock where that row is a ``fault`` row
-    (``last_time``: the row before this chunk); NaN on every other row. And (n,) the variant
-    sized (:func:`variant_label`: ``cylinder=2 direction=decrease``, ``mode=lhv_down``; "" for
-    a fault without variants and on the rows not sized). A trend of these over running hours is
-    what ``prognose`` reads, one per variant."""
+             speed: np.ndarray, rack: np.ndarray) -> Sizes:
+    """The severity of the row's leading fault (its most probable variant) with its 90 %
+    interval (:mod:`fdi_expert.severity`), from the row's own residuals, on the first row of
+    each :data:`SEVERITY_EVERY_S` of the clock where that row is a ``fault`` row
+    (``last_time``: the row before this chunk); NaN on every other row. And the variant sized
+    (:func:`variant_label`: ``cylinder=2 direction=decrease``, ``mode=lhv_down``; "" for a fault
+    without variants and on the rows not sized). A trend of these over running hours is what
+    ``prognose`` reads, one per variant.
+
+    With two faults at once in the network (``ctx.fault_sets``), a second engine fault whose
+    probability on such a row is at least :data:`SECOND_AT` (not one the sensors cannot tell
+    from the leading one by its parameter: F4-F6) is sized too, the two together: each on the
+    residuals less the other's effect at its size, :data:`BACKFIT_ROUNDS` rounds from the
+    leading one alone (the pairs' signatures add: docs/knowledge-and-model.md). Each interval
+    is then the one given the other's size."""
     from ..faults import CATALOGUE, FaultSpec
     from ..severity import MONITOR_GRID, estimate_severity
 
@@ -339,9 +364,14 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
     n = time.size
     out = np.full((n, 3), np.nan)
     label = np.full(n, "", dtype=object)
+    pairs = bool(ctx.fault_sets)
+    second = np.full(n, "", dtype=object) if pairs else None
+    out2 = np.full((n, 3), np.nan) if pairs else None
+    label2 = np.full(n, "", dtype=object) if pairs else None
+    sizes = Sizes(out, label, second, out2, label2)
     is_fault = (status == "fault") & (top != "")
     if not is_fault.any():
-        return out, label
+        return sizes
     slot = np.floor(time / SEVERITY_EVERY_S)
     prev = np.r_[np.floor(last_time / SEVERITY_EVERY_S) if last_time is not None else -np.inf,
                  slot[:-1]]
@@ -349,7 +379,7 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
     # one before it only, so that any chunking gives the same rows
     idx = np.flatnonzero(is_fault & (slot != prev))
     if not idx.size:
-        return out, label
+        return sizes
     pred = sen.v.prediction
     fast_slow = dx.uncertainty_at(pred.distance[idx],
                                   {k: np.asarray(v)[idx] for k, v in pred.extrapolation.items()}
@@ -357,22 +387,65 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
                                   None if pred.data_distance is None else pred.data_distance[idx])
     sigma, common = dx.severity_sigma(pred.distance[idx], fast_slow)
     R = res.R[idx] - dx.bias
-    by_spec: dict[FaultSpec, list[int]] = {}
+    by_spec: dict[tuple[FaultSpec, FaultSpec | None], list[int]] = {}
     for j, i in enumerate(idx):
         f = str(top[i])
         if f not in CATALOGUE:
             continue
         spec = FaultSpec(f, **dx.best_detail(f, inf["posterior"][i]))
-        by_spec.setdefault(spec, []).append(j)
-    for spec, js in by_spec.items():
+        other = _second_fault(dx, f, inf["p_fault"][i]) if pairs else None
+        spec2 = (FaultSpec(other, **dx.best_detail(other, inf["posterior"][i]))
+                 if other is not None else None)
+        by_spec.setdefault((spec, spec2), []).append(j)
+
+    def size(sp: FaultSpec, jj: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, ...]:
+        return estimate_severity(dx.model, sp, speed[idx[jj]], rack[idx[jj]], r, sigma[jj],
+                                 ctx.channels, common=common[jj], grid=MONITOR_GRID)
+
+    for (spec, spec2), js in by_spec.items():
         jj = np.array(js)
-        now, low, high = estimate_severity(dx.model, spec, speed[idx[jj]], rack[idx[jj]],
-                                           R[jj], sigma[jj], ctx.channels, common=common[jj],
-                                           grid=MONITOR_GRID)
+        now, low, high = size(spec, jj, R[jj])
+        if spec2 is not None:
+            assert out2 is not None and label2 is not None and second is not None
+            for _ in range(BACKFIT_ROUNDS):
+                now2, low2, high2 = size(spec2, jj, R[jj] - _effect(ctx, spec, jj, idx, speed,
+                                                                    rack, now))
+                now, low, high = size(spec, jj, R[jj] - _effect(ctx, spec2, jj, idx, speed,
+                                                               rack, now2))
+            out2[idx[jj]] = np.column_stack([now2, low2, high2])
+            sized2 = idx[jj][np.isfinite(now2)]
+            second[sized2] = spec2.fault
+            label2[sized2] = variant_label(spec2)
         out[idx[jj]] = np.column_stack([now, low, high])
         sized = idx[jj][np.isfinite(now)]               # "" where nothing was sized
         label[sized] = variant_label(spec)
-    return out, label
+    return sizes
+
+
+def _second_fault(dx: Any, top: str, p_fault: np.ndarray) -> str | None:
+    """The most probable engine fault beside the leading one with probability at least
+    :data:`SECOND_AT`, not one that varies the leading one's parameter (F4-F6: the sensors
+    cannot tell them apart, so they are not two faults to size); None if there is none."""
+    from ..faults import CATALOGUE
+    kind = CATALOGUE[top]
+    best, p_best = None, SECOND_AT
+    for k, f in enumerate(dx.faults):
+        if f == top or f not in CATALOGUE or not p_fault[k] >= p_best:
+            continue
+        if CATALOGUE[f].parameter == kind.parameter and CATALOGUE[f].variation is kind.variation:
+            continue
+        best, p_best = f, float(p_fault[k])
+    return best
+
+
+def _effect(ctx: Context, spec: Any, jj: np.ndarray, idx: np.ndarray, speed: np.ndarray,
+            rack: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """(k, C): the residuals a fault variant of severity ``s`` (k,) leaves at the rows' speed
+    and rack (0 where it was not sized)."""
+    from ..signatures import variant_residuals
+    g = variant_residuals(ctx.dx.model, spec, speed[idx[jj]], rack[idx[jj]], np.nan_to_num(s),
+                          speed_coupling=0.0)
+    return np.stack([np.asarray(g[ch], dtype=float) for ch in ctx.channels], axis=1)
 
 
 def variant_label(spec: Any) -> str:

@@ -43,6 +43,8 @@ class Results:
     figure: Any = None
     absmax: np.ndarray | None = None
     sized: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None   # rows, severity, variant
+    # ... and the second fault sized (two faults at once): rows, fault, severity, variant
+    second: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def evidence_rows(self, rows: list[int]) -> dict[int, tuple[np.ndarray, np.ndarray | None]]:
         """Row -> (its evidence z*, its evidence with the shared part kept, or None)."""
@@ -57,7 +59,7 @@ READ_ROWS = 25_000
 """Rows of a results file read at a time: the table is never held whole as text, only as the
 arrays the report draws from (a few hundred MB for ten days at 1 Hz)."""
 TEXT_COLUMNS = ("status", "top_fault", "group", "note", "severity_variant", "engine_id",
-                "fault_groups")
+                "fault_groups", "second_fault", "second_severity_variant")
 
 
 def _chunks(p: Path, src: str, skip: Any = None) -> Any:
@@ -159,6 +161,13 @@ def read_results(path: str | Path, *, evidence: bool = True) -> Results:
                 got["sized_rows"] = at + (first_line - 2 - len(df))
                 got["sized"] = sev[at]
                 got["sized_variant"] = var[at]
+            if not evidence and "second_fault" in got:
+                f2 = got.pop("second_fault")
+                s2, v2 = got.pop("second_severity"), got.pop("second_variant")
+                at = np.flatnonzero(f2 != "")
+                got["second_rows"] = at + (first_line - 2 - len(df))
+                got["second_sized_fault"], got["second_sized"] = f2[at], s2[at]
+                got["second_sized_variant"] = v2[at]
             if not evidence:
                 # the report draws neither the sensor nor the condition hypotheses
                 got["p_sensor"] = got["p_sensor"][:, :0]
@@ -194,6 +203,9 @@ def read_results(path: str | Path, *, evidence: bool = True) -> Results:
     absmax = arrays.pop("absmax", None)
     sized = ((arrays.pop("sized_rows"), arrays.pop("sized"), arrays.pop("sized_variant"))
              if "sized_rows" in arrays else None)
+    second = ((arrays.pop("second_rows"), arrays.pop("second_sized_fault"),
+               arrays.pop("second_sized"), arrays.pop("second_sized_variant"))
+              if "second_rows" in arrays else None)
     if absmax is not None:
         arrays["evidence"] = np.empty((absmax.size, 0))
     sensors, conds = ((layout["sensors"], layout["conds"]) if evidence else ((), ()))
@@ -204,7 +216,7 @@ def read_results(path: str | Path, *, evidence: bool = True) -> Results:
     if figure is not None:
         figure.episodes = res.episodes
     return Results(res, origin_ts.isoformat() if origin_ts is not None else None, src,
-                   figure=figure, absmax=absmax, sized=sized)
+                   figure=figure, absmax=absmax, sized=sized, second=second)
 
 
 def _rows_again(results: Results, rows: list[int]) -> dict[int, tuple[np.ndarray,
@@ -272,6 +284,12 @@ def _arrays(df: Any, lines: np.ndarray, layout: dict[str, Any], src: str, t: np.
         got["severity"] = np.column_stack([numbers(c) for c in
                                            ("severity", "severity_low", "severity_high")])
         got["severity_variant"] = text("severity_variant")
+    if "second_fault" in df.columns:            # two faults at once: the second fault sized
+        got["second_fault"] = text("second_fault")
+        got["second_severity"] = np.column_stack(
+            [numbers(c) if c in df.columns else np.full(len(df), np.nan)
+             for c in ("second_severity", "second_severity_low", "second_severity_high")])
+        got["second_variant"] = text("second_severity_variant")
     if layout["whole"]:
         got["evidence_whole"] = np.column_stack(
             [numbers(f"zw_{c}") if f"zw_{c}" in df.columns else np.full(len(df), np.nan)
@@ -678,8 +696,16 @@ def history_of(results: Results) -> Any:
     if results.origin is not None:
         import pandas as pd
         t = t + (pd.Timestamp(results.origin) - pd.Timestamp(0, tz="UTC")).total_seconds()
+    second = None
+    if r.second_fault is not None and r.second_severity is not None:
+        second = (r.second_fault, r.second_severity, r.second_variant)
+    elif results.second is not None:
+        rows, f2, vals, var = results.second
+        second = (np.full(len(r), "", dtype=object), np.full((len(r), 3), np.nan),
+                  np.full(len(r), "", dtype=object))
+        second[0][rows], second[1][rows], second[2][rows] = f2, vals, var
     return history(t, r.status, r.note, r.top_fault, severity, group=r.group, variant=variant,
-                   source=results.source)
+                   source=results.source, second=second)
 
 
 def _trends(results: Results, dx: Any) -> list[str]:
