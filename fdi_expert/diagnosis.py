@@ -64,7 +64,7 @@ from .reasoning.fuzzy import memberships
 from .reasoning.rules import CompiledRules, activations, compile_rules
 from .residuals import CommonMode, common_mode_of
 from .resources import shipped
-from .severity import Severity, severity_of
+from .severity import Severity, severities_together, severity_of, sized_apart
 from .units import MISTAKES, charge_air_candidates, units_mistakes
 from .units import describe as describe_units
 from .units import mark as mark_units
@@ -89,6 +89,7 @@ DEFAULT_KB = "knowledge/injection.yaml"
 SCHEMA_VERSION = 1
 ANOMALY_MARGIN_Z = 3.0
 SEVERITY_AT = 0.2         # an engine fault this probable gets its severity (how bad)
+SECOND_AT = 0.5           # with two faults at once, two this probable are sized together
 MIN_GAIN_BITS = 1e-4      # a check expected to tell less than this is not proposed
 
 
@@ -835,9 +836,23 @@ class Diagnoser:
                for c, ch in enumerate(self.kb.channels) if np.isfinite(out.residuals[i, c])}
         sig = {ch: float(sigma[c]) for c, ch in enumerate(self.kb.channels)}
         com = {ch: float(common[c]) for c, ch in enumerate(self.kb.channels)}
+        together: dict[str, Severity | None] = {}
+        if self.net.max_faults > 1:
+            # two faults at once: the two most probable at 0.5 or more that the sizes can tell
+            # apart are sized together (each on the residuals the other's size leaves)
+            two = [r for r in ranking if nan0(r.probability) >= SECOND_AT and r.fault in CATALOGUE]
+            pair = next(((a, b) for i, a in enumerate(two) for b in two[i + 1:]
+                         if sized_apart(a.fault, b.fault)), None)
+            if pair is not None:
+                a, b = pair
+                together = dict(zip((a.fault, b.fault), severities_together(
+                    self.model, FaultSpec(a.fault, **a.detail), FaultSpec(b.fault, **b.detail),
+                    float(speed), float(rack), res, sig, com)))
         done = []
         for r in ranking:
-            if nan0(r.probability) >= SEVERITY_AT and r.fault in CATALOGUE:
+            if r.fault in together:
+                r = dataclasses.replace(r, severity=together[r.fault])
+            elif nan0(r.probability) >= SEVERITY_AT and r.fault in CATALOGUE:
                 spec = FaultSpec(r.fault, **r.detail)
                 r = dataclasses.replace(r, severity=severity_of(
                     self.model, spec, float(speed), float(rack), res, sig, com))

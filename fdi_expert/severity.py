@@ -145,6 +145,57 @@ def estimate_severity(model: Any, spec: FaultSpec, speed: Any, rack: Any,
     return best, np.minimum(low, best), np.maximum(high, best)
 
 
+BACKFIT_ROUNDS = 1
+"""Rounds of :func:`estimate_together` after the first fault alone (measured: a second round
+changes no size by a step of the monitor's grid)."""
+
+
+def sized_apart(a: str, b: str, catalogue: Catalogue = CATALOGUE) -> bool:
+    """Two faults of the catalogue that vary different parameters, so that two sizes of them
+    mean something (F4, F5 and F6 all vary the fuel delivery, eq. 22: one size)."""
+    ka, kb = catalogue[a], catalogue[b]
+    return not (ka.parameter == kb.parameter and ka.variation is kb.variation)
+
+
+def effect(model: Any, spec: FaultSpec, speed: Any, rack: Any, s: np.ndarray,
+           channels: Sequence[str], *, catalogue: Catalogue = CATALOGUE) -> np.ndarray:
+    """(n, C): the residuals a fault variant of severity ``s`` (n,) leaves over ``channels``
+    at measured ``speed`` and ``rack`` (n,) (nothing where ``s`` is NaN)."""
+    from .signatures import variant_residuals
+    g = variant_residuals(model, spec, np.atleast_1d(np.asarray(speed, dtype=float)),
+                          np.atleast_1d(np.asarray(rack, dtype=float)),
+                          np.nan_to_num(np.asarray(s, dtype=float)), speed_coupling=0.0,
+                          catalogue=catalogue)
+    return np.stack([np.asarray(g[ch], dtype=float) for ch in channels], axis=1)
+
+
+def estimate_together(model: Any, first: FaultSpec, second: FaultSpec, speed: Any, rack: Any,
+                      residuals: np.ndarray, sigma: np.ndarray, channels: Sequence[str], *,
+                      common: np.ndarray | None = None, level: float = LEVEL,
+                      grid: np.ndarray = GRID, catalogue: Catalogue = CATALOGUE
+                      ) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray],
+                                 tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The (now, low, high) of two faults present together (as :func:`estimate_severity`,
+    each (n,)): ``first`` sized alone, then :data:`BACKFIT_ROUNDS` rounds of each on the
+    residuals less the other's effect at its size (backfitting: the pairs' signatures add, the
+    largest interaction measured 0.07 sigma at 1 %). Each interval is the one given the
+    other's size."""
+    R = np.atleast_2d(np.asarray(residuals, dtype=float))
+
+    def size(spec: FaultSpec, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return estimate_severity(model, spec, speed, rack, r, sigma, channels, common=common,
+                                 level=level, grid=grid, catalogue=catalogue)
+
+    a = size(first, R)
+    b = a
+    for _ in range(BACKFIT_ROUNDS):
+        b = size(second, R - effect(model, first, speed, rack, a[0], channels,
+                                    catalogue=catalogue))
+        a = size(first, R - effect(model, second, speed, rack, b[0], channels,
+                                   catalogue=catalogue))
+    return a, b
+
+
 def severity_of(model: Any, spec: FaultSpec, speed: float, rack: float,
                 residuals: Mapping[str, float], sigma: Mapping[str, float],
                 common: Mapping[str, float] | None = None, *, level: float = LEVEL,
@@ -166,4 +217,28 @@ def severity_of(model: Any, spec: FaultSpec, speed: float, rack: float,
                     catalogue[spec.fault].severity_unit_of(spec), level)
 
 
-__all__ = ["GRID", "LEVEL", "MONITOR_GRID", "Severity", "estimate_severity", "severity_of"]
+def severities_together(model: Any, first: FaultSpec, second: FaultSpec, speed: float,
+                        rack: float, residuals: Mapping[str, float], sigma: Mapping[str, float],
+                        common: Mapping[str, float] | None = None, *, level: float = LEVEL,
+                        catalogue: Catalogue = CATALOGUE
+                        ) -> tuple[Severity | None, Severity | None]:
+    """The :class:`Severity` of two faults of one snapshot sized together
+    (:func:`estimate_together`; the arguments as :func:`severity_of`)."""
+    chans = [ch for ch in residuals if ch in sigma]
+    if not chans or not (np.isfinite(speed) and np.isfinite(rack)):
+        return None, None
+    u = None if common is None else np.array([[common.get(c, 0.0) for c in chans]])
+    got = estimate_together(model, first, second, [speed], [rack],
+                            np.array([[residuals[c] for c in chans]]),
+                            np.array([[sigma[c] for c in chans]]), chans, common=u,
+                            level=level, catalogue=catalogue)
+    out = [Severity(float(now[0]), float(low[0]), float(high[0]),
+                    catalogue[sp.fault].severity_unit_of(sp), level)
+           if np.isfinite(now[0]) else None
+           for sp, (now, low, high) in zip((first, second), got)]
+    return out[0], out[1]
+
+
+__all__ = ["BACKFIT_ROUNDS", "GRID", "LEVEL", "MONITOR_GRID", "Severity", "effect",
+           "estimate_severity", "estimate_together", "severities_together", "severity_of",
+           "sized_apart"]

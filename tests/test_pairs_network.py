@@ -319,3 +319,34 @@ def test_the_diagnosis_gives_each_ambiguity_groups_probability(model, kb, clog_t
     by = {tuple(g["faults"]): g["probability"] for g in two["groups"]}
     assert by[("F1",)] >= 0.5 and by[("F3",)] >= 0.5
     assert all(0.0 <= x <= 1.0 + 1e-12 for x in by.values())
+
+
+@pytest.mark.parametrize("seed", [3, 4, 5])
+def test_a_snapshot_of_two_faults_sizes_both_together(model, kb2, seed):
+    """The clog at 15 % and cylinder 2 injecting 10 % less, one snapshot at 1500 rpm of the
+    model's own engine: with two faults at once both are probable and each is sized with the
+    other's effect taken out of the residuals (measured: F3 14.2-15.6 %, F1 10.0-10.5 %, each
+    interval holding the truth at these seeds); one fault at a time, F3 is not even sized."""
+    from fdi_expert.diagnosis import Diagnoser, load_diagnoser
+    from fdi_expert.evaluate.engines import truth_engine
+    from fdi_expert.evaluate.physics import Conditions
+    from fdi_expert.faults import FaultSpec
+    dx = load_diagnoser()
+    pairs = Diagnoser(dx.model, kb2)
+    truth = truth_engine("reference", model, seed=3)
+    speed = np.full(1, 1500.0)
+    d = truth.measure(time=np.zeros(1), speed=speed, rack=truth.propeller_rack(speed),
+                      faults=[(FaultSpec("F3"), 0.15),
+                              (FaultSpec("F1", cylinder=2, direction="decrease"), 0.10)],
+                      conditions=Conditions(), rng=np.random.default_rng(seed),
+                      independent=True)
+    snap = {"time": 0.0, "measurements": {k: float(v[0]) for k, v in d.items()}}
+    got = {r.fault: r for r in pairs.diagnose(snap).ranking}
+    for f, true in (("F3", 0.15), ("F1", 0.10)):
+        assert got[f].probability >= 0.5
+        sev = got[f].severity
+        assert sev is not None and abs(sev.now - true) <= 0.02
+        assert sev.low <= true <= sev.high
+    assert got["F1"].detail == {"cylinder": 2, "direction": "decrease"}
+    one = {r.fault: r for r in dx.diagnose(snap).ranking}
+    assert one["F3"].probability < 0.2 and one["F3"].severity is None

@@ -322,9 +322,7 @@ SEVERITY_EVERY_S = 60.0
 """The monitor sizes the leading fault on the first fault row of each minute of the clock."""
 SECOND_AT = 0.5
 """With two faults at once in the network, a second fault of at least this probability on a
-sized row is sized with the leading one (:data:`BACKFIT_ROUNDS` rounds of each on the residuals
-the other's size leaves)."""
-BACKFIT_ROUNDS = 1         # measured: a second round changes no size by a grid step
+sized row is sized with the leading one (:func:`fdi_expert.severity.estimate_together`)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -353,12 +351,11 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
 
     With two faults at once in the network (``ctx.fault_sets``), a second engine fault whose
     probability on such a row is at least :data:`SECOND_AT` (not one the sensors cannot tell
-    from the leading one by its parameter: F4-F6) is sized too, the two together: each on the
-    residuals less the other's effect at its size, :data:`BACKFIT_ROUNDS` rounds from the
-    leading one alone (the pairs' signatures add: docs/knowledge-and-model.md). Each interval
-    is then the one given the other's size."""
+    from the leading one by its parameter: F4-F6) is sized too, the two together
+    (:func:`fdi_expert.severity.estimate_together`: each on the residuals less the other's
+    effect at its size). Each interval is then the one given the other's size."""
     from ..faults import CATALOGUE, FaultSpec
-    from ..severity import MONITOR_GRID, estimate_severity
+    from ..severity import MONITOR_GRID, estimate_severity, estimate_together
 
     dx = ctx.dx
     n = time.size
@@ -398,22 +395,18 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
                  if other is not None else None)
         by_spec.setdefault((spec, spec2), []).append(j)
 
-    def size(sp: FaultSpec, jj: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, ...]:
-        return estimate_severity(dx.model, sp, speed[idx[jj]], rack[idx[jj]], r, sigma[jj],
-                                 ctx.channels, common=common[jj], grid=MONITOR_GRID)
-
     for (spec, spec2), js in by_spec.items():
         jj = np.array(js)
-        now, low, high = size(spec, jj, R[jj])
-        if spec2 is not None:
+        args = (speed[idx[jj]], rack[idx[jj]], R[jj], sigma[jj], ctx.channels)
+        if spec2 is None:
+            now, low, high = estimate_severity(dx.model, spec, *args, common=common[jj],
+                                               grid=MONITOR_GRID)
+        else:
             assert out2 is not None and label2 is not None and second is not None
-            for _ in range(BACKFIT_ROUNDS):
-                now2, low2, high2 = size(spec2, jj, R[jj] - _effect(ctx, spec, jj, idx, speed,
-                                                                    rack, now))
-                now, low, high = size(spec, jj, R[jj] - _effect(ctx, spec2, jj, idx, speed,
-                                                               rack, now2))
-            out2[idx[jj]] = np.column_stack([now2, low2, high2])
-            sized2 = idx[jj][np.isfinite(now2)]
+            (now, low, high), two = estimate_together(dx.model, spec, spec2, *args,
+                                                      common=common[jj], grid=MONITOR_GRID)
+            out2[idx[jj]] = np.column_stack(two)
+            sized2 = idx[jj][np.isfinite(two[0])]
             second[sized2] = spec2.fault
             label2[sized2] = variant_label(spec2)
         out[idx[jj]] = np.column_stack([now, low, high])
@@ -427,25 +420,12 @@ def _second_fault(dx: Any, top: str, p_fault: np.ndarray) -> str | None:
     :data:`SECOND_AT`, not one that varies the leading one's parameter (F4-F6: the sensors
     cannot tell them apart, so they are not two faults to size); None if there is none."""
     from ..faults import CATALOGUE
-    kind = CATALOGUE[top]
+    from ..severity import sized_apart
     best, p_best = None, SECOND_AT
     for k, f in enumerate(dx.faults):
-        if f == top or f not in CATALOGUE or not p_fault[k] >= p_best:
-            continue
-        if CATALOGUE[f].parameter == kind.parameter and CATALOGUE[f].variation is kind.variation:
-            continue
-        best, p_best = f, float(p_fault[k])
+        if f != top and f in CATALOGUE and p_fault[k] >= p_best and sized_apart(top, f):
+            best, p_best = f, float(p_fault[k])
     return best
-
-
-def _effect(ctx: Context, spec: Any, jj: np.ndarray, idx: np.ndarray, speed: np.ndarray,
-            rack: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """(k, C): the residuals a fault variant of severity ``s`` (k,) leaves at the rows' speed
-    and rack (0 where it was not sized)."""
-    from ..signatures import variant_residuals
-    g = variant_residuals(ctx.dx.model, spec, speed[idx[jj]], rack[idx[jj]], np.nan_to_num(s),
-                          speed_coupling=0.0)
-    return np.stack([np.asarray(g[ch], dtype=float) for ch in ctx.channels], axis=1)
 
 
 def variant_label(spec: Any) -> str:
