@@ -69,6 +69,7 @@ def main() -> None:
                 print(f"{tname} seed {seed} day {days}: true {tl:.0f} h, predicted "
                       f"{lim['estimate']:.0f} ({lim['low']:.0f}-{lim['high']}) error "
                       f"{100 * (lim['estimate'] - tl) / tl:+.1f} %, interval holds it: {inside}; "
+                      f"sizes scaled by {f.get('sizing_scale')} to the measured dp; "
                       f"prognose {took:.1f} s", flush=True)
             else:
                 print(f"{tname} seed {seed} day {days}: true {tl:.0f} h, no limit predicted "

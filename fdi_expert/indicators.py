@@ -64,6 +64,21 @@ INDICATORS: dict[str, Indicator] = {
 }
 
 
+def measured_filter_dp_rated(model: Any, dp: np.ndarray, dp_healthy: np.ndarray) -> np.ndarray:
+    """The filter differential pressure measured (``dp``: the filter inlet pressure less the
+    pump inlet pressure, bar) at operating points where the model's healthy estimate of it is
+    ``dp_healthy``, brought to the rated point by the model's healthy flow law: dp times the
+    healthy estimate at the rated point over ``dp_healthy``. A clogged element multiplies the
+    flow law (eq. 21: the loss is a function of the flow times one of the diameter), so this is
+    the element's differential pressure at the rated point whatever the load it was read at,
+    without the model's sizing of the clog (NaN where the healthy estimate is not positive)."""
+    rated = float(_filter_dp_rated(model, FaultSpec("F3"), np.zeros(1))[0])
+    h = np.asarray(dp_healthy, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(h > 0, np.asarray(dp, dtype=float) * rated / np.where(h > 0, h, 1.0),
+                        np.nan)
+
+
 def indicator_name(indicator: str, spec: FaultSpec) -> tuple[str, str]:
     """(name, unit) of an indicator for a fault variant: ``severity`` says what it measures."""
     ind = INDICATORS[indicator]
@@ -101,5 +116,5 @@ def severity_at_limit(model: Any, indicator: str, spec: FaultSpec, limit: float,
     return 0.5 * (lo + hi)
 
 
-__all__ = ["INDICATORS", "Indicator", "indicator_name", "indicator_value", "rated_point",
-           "severity_at_limit"]
+__all__ = ["INDICATORS", "Indicator", "indicator_name", "indicator_value",
+           "measured_filter_dp_rated", "rated_point", "severity_at_limit"]

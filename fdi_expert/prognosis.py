@@ -89,6 +89,7 @@ class History:
     variant: np.ndarray | None = None  # object: the variant sized ("cylinder=2 direction=decrease")
     source: str = "<results>"          # where it was read from (for the messages)
     groups: tuple[str, ...] | None = None  # the distinct ambiguity groups of its fault rows
+    dp_rated: np.ndarray | None = None     # the filter dp measured, at the rated point (bar)
 
 
 def running_hours(time: np.ndarray, running: np.ndarray) -> np.ndarray:
@@ -122,7 +123,9 @@ def history_from_frame(df: Any, *, source: str = "<results>") -> History:
                                     for c in ("severity", "severity_low", "severity_high")]),
                    engine_id=eng, group=_text(df["group"]) if "group" in df.columns else None,
                    variant=(_text(df["severity_variant"]) if "severity_variant" in df.columns
-                            else None), source=source, second=_second_columns(df, source))
+                            else None), source=source, second=_second_columns(df, source),
+                   dp_rated=(_numbers(df["filter_dp_rated"], source, "filter_dp_rated")
+                             if "filter_dp_rated" in df.columns else None))
 
 
 SECOND = ("second_fault", "second_severity", "second_severity_low", "second_severity_high",
@@ -145,7 +148,8 @@ def history(time: np.ndarray, status: np.ndarray, note: np.ndarray | None,
             top_fault: np.ndarray, severity: np.ndarray, *, engine_id: str | None = None,
             group: np.ndarray | None = None, variant: np.ndarray | None = None,
             source: str = "<results>",
-            second: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None) -> History:
+            second: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None,
+            dp_rated: np.ndarray | None = None) -> History:
     """A :class:`History` from a results table's columns (seconds, texts as object arrays,
     severity (n, 3)): sorted by time (copied only when the rows are not in order), the running
     hours from the notes of the rows stopped or without valid inputs.
@@ -164,6 +168,7 @@ def history(time: np.ndarray, status: np.ndarray, note: np.ndarray | None,
         top_fault = np.r_[top_fault, f2[two]]
         severity = np.r_[severity, s2[two]]
         group = None if group is None else np.r_[group, np.full(two.size, "", dtype=object)]
+        dp_rated = None if dp_rated is None else np.r_[dp_rated, dp_rated[two]]
         if variant is not None:
             variant = np.r_[variant, v2[two] if v2 is not None
                             else np.full(two.size, "", dtype=object)]
@@ -179,7 +184,8 @@ def history(time: np.ndarray, status: np.ndarray, note: np.ndarray | None,
     grp = None if group is None else group[order]
     return History(t, running_hours(t, ~stopped), status[order] == "normal", top,
                    severity[order], engine_id, grp, None if variant is None else variant[order],
-                   source, distinct_groups(top, grp))
+                   source, distinct_groups(top, grp),
+                   None if dp_rated is None else np.asarray(dp_rated, dtype=float)[order])
 
 
 def distinct_groups(top: np.ndarray, group: np.ndarray | None) -> tuple[str, ...] | None:
@@ -227,7 +233,7 @@ def _seconds(col: Any, source: str) -> np.ndarray:
 
 
 COLUMNS = ("time", "status", "top_fault", "group", "severity", "severity_low", "severity_high",
-           "severity_variant", "note", "engine_id", *SECOND)
+           "severity_variant", "note", "engine_id", "filter_dp_rated", *SECOND)
 """The columns of a results table prognosis reads (the rest are not read at all)."""
 
 
@@ -410,6 +416,16 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     lim = f.limit if f is not None else None
     ispec = spec if spec is not None else (FaultSpec(fault, **kb.fault(fault).variants[0].detail)
                                            if f is not None and fault in CATALOGUE else None)
+    # the indicator measured (the filter dp at the rated point), in the trend's bins
+    dpb = scale = None
+    if h.dp_rated is not None and lim is not None and lim.indicator == "filter_dp_rated":
+        d_all = h.dp_rated[pts]
+        dpb = np.full(ub.size, np.nan)
+        for k, b in enumerate(ub):
+            d = d_all[bins == b]
+            if np.isfinite(d).any():
+                dpb[k] = np.nanmedian(d)
+        scale = _measured_scale(model, ispec, yb, dpb) if ispec is not None else None
     if lim is not None and ispec is not None:
         iname, iunit = indicator_name(lim.indicator, ispec)
         if lim.indicator == "severity":
@@ -417,6 +433,12 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
         ind_now = float(indicator_value(model, lim.indicator, ispec, now[0])[0])
         out["indicator"] = {"name": iname, "id": lim.indicator, "now": round(ind_now, 4),
                             "limit": lim.value, "unit": iunit}
+        if scale is not None and dpb is not None and np.isfinite(dpb[-1]):
+            # the engineer's indicator as the two pressures read it, beside the model's
+            out["indicator"].update(now=round(float(dpb[-1]), 4), measured=True,
+                                    model_now=round(ind_now, 4))
+    if scale is not None:
+        out["sizing_scale"] = round(scale, 4)
     over = out["indicator"] is not None and out["indicator"]["now"] >= out["indicator"]["limit"]
     if over:                                   # past its limit: due now, whatever the trend
         out["over_limit"] = True
@@ -453,6 +475,10 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     s_lim = severity_at_limit(model, lim.indicator, ispec, lim.value)
     if not math.isfinite(s_lim):
         return out
+    if scale is not None:
+        # the limit where the measured indicator puts it: the model's indicator reaches it at
+        # ``scale`` times the sizes, so the sizes reach it at the model's severity / scale
+        s_lim /= scale
     x_now = float(h.running_h[-1])
     left = (s_lim - (icpt + slope * x_now)) / slope
     lo, hi = _interval(xb, yb, s_lim, x_now, level)
@@ -468,6 +494,27 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     if share > 0:
         out["due_time"] = float(h.time[-1] + max(left, 0.0) * 3600.0 / share)
     return out
+
+
+SCALES = np.linspace(0.5, 2.0, 301)
+"""The scales of the sizes :func:`_measured_scale` considers."""
+
+
+def _measured_scale(model: Any, spec: FaultSpec, yb: np.ndarray, dpb: np.ndarray
+                    ) -> float | None:
+    """The scale c such that the model's filter dp at the rated point at c times the sized
+    severity is the one measured (the bins' medians: least absolute deviations over
+    :data:`SCALES`): the model's sizes and the limit's severity are mapped by the model, and a
+    model that sizes the clog 15 % small on an engine of other physics predicts it late by
+    more; the measured dp is the engine's own. None with fewer than :data:`MIN_BINS` bins
+    measured."""
+    ok = np.isfinite(dpb) & np.isfinite(yb)
+    if ok.sum() < MIN_BINS:
+        return None
+    grid = np.linspace(0.0, 0.9, 361)
+    curve = indicator_value(model, "filter_dp_rated", spec, grid)
+    pred = np.interp(np.outer(SCALES, yb[ok]), grid, curve)
+    return float(SCALES[int(np.argmin(np.abs(pred - dpb[ok]).sum(axis=1)))])
 
 
 def _with_scale(left: float, lo: float, hi: float, s_lim: float, s_now: float, slope: float,

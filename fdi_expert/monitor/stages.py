@@ -327,12 +327,14 @@ sized row is sized with the leading one (:func:`fdi_expert.severity.estimate_tog
 
 @dataclass(frozen=True, slots=True)
 class Sizes:
-    """What :func:`severity` sized: the leading fault's severity (n, 3) and variant (n,); with
+    """What :func:`severity` sized: the leading fault's severity (n, 3) and variant (n,), the
+    filter differential pressure measured there brought to the rated point (n,); with
     two faults at once in the network, the second probable fault (n,) ("" where none), its
     severity (n, 3) and variant (n,) (None one fault at a time)."""
 
     severity: np.ndarray
     variant: np.ndarray
+    filter_dp_rated: np.ndarray
     second: np.ndarray | None = None
     second_severity: np.ndarray | None = None
     second_variant: np.ndarray | None = None
@@ -347,7 +349,10 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
     (``last_time``: the row before this chunk); NaN on every other row. And the variant sized
     (:func:`variant_label`: ``cylinder=2 direction=decrease``, ``mode=lhv_down``; "" for a fault
     without variants and on the rows not sized). A trend of these over running hours is what
-    ``prognose`` reads, one per variant.
+    ``prognose`` reads, one per variant. On the same rows, the filter differential pressure
+    the two pressures measure, brought to the rated point by the model's healthy flow law
+    (:func:`fdi_expert.indicators.measured_filter_dp_rated`): what ``prognose`` maps the clog's
+    limit by, without the model's sizing of it.
 
     With two faults at once in the network (``ctx.fault_sets``), a second engine fault whose
     probability on such a row is at least :data:`SECOND_AT` (not one the sensors cannot tell
@@ -365,7 +370,8 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
     second = np.full(n, "", dtype=object) if pairs else None
     out2 = np.full((n, 3), np.nan) if pairs else None
     label2 = np.full(n, "", dtype=object) if pairs else None
-    sizes = Sizes(out, label, second, out2, label2)
+    dp_rated = np.full(n, np.nan)
+    sizes = Sizes(out, label, dp_rated, second, out2, label2)
     is_fault = (status == "fault") & (top != "")
     if not is_fault.any():
         return sizes
@@ -384,6 +390,15 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
                                   None if pred.data_distance is None else pred.data_distance[idx])
     sigma, common = dx.severity_sigma(pred.distance[idx], fast_slow)
     R = res.R[idx] - dx.bias
+    chans = ctx.channels
+    if ("fuel_filter_inlet_pressure" in chans and "pump_inlet_pressure" in chans
+            and "fuel_filter_dp" in sen.est):
+        from ..indicators import measured_filter_dp_rated
+        a, b = chans.index("fuel_filter_inlet_pressure"), chans.index("pump_inlet_pressure")
+        est = np.asarray(sen.est["fuel_filter_dp"], dtype=float)[idx]
+        # the measured dp: the two readings (residual plus estimate), their estimates' dp
+        dp_rated[idx] = measured_filter_dp_rated(dx.model, res.R[idx, a] - res.R[idx, b] + est,
+                                                 est)
     by_spec: dict[tuple[FaultSpec, FaultSpec | None], list[int]] = {}
     for j, i in enumerate(idx):
         f = str(top[i])

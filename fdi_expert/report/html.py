@@ -42,7 +42,8 @@ class Results:
     # again from the file; None when the evidence is in ``result``
     figure: Any = None
     absmax: np.ndarray | None = None
-    sized: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None   # rows, severity, variant
+    # rows, severity, variant, filter dp at the rated point
+    sized: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
     # ... and the second fault sized (two faults at once): rows, fault, severity, variant
     second: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
@@ -161,6 +162,7 @@ def read_results(path: str | Path, *, evidence: bool = True) -> Results:
                 got["sized_rows"] = at + (first_line - 2 - len(df))
                 got["sized"] = sev[at]
                 got["sized_variant"] = var[at]
+                got["sized_dp"] = got.pop("filter_dp_rated")[at]
             if not evidence and "second_fault" in got:
                 f2 = got.pop("second_fault")
                 s2, v2 = got.pop("second_severity"), got.pop("second_variant")
@@ -201,7 +203,8 @@ def read_results(path: str | Path, *, evidence: bool = True) -> Results:
     for k in list(parts):                 # one column at a time: its parts freed as it is made
         arrays[k] = np.concatenate(parts.pop(k))
     absmax = arrays.pop("absmax", None)
-    sized = ((arrays.pop("sized_rows"), arrays.pop("sized"), arrays.pop("sized_variant"))
+    sized = ((arrays.pop("sized_rows"), arrays.pop("sized"), arrays.pop("sized_variant"),
+              arrays.pop("sized_dp"))
              if "sized_rows" in arrays else None)
     second = ((arrays.pop("second_rows"), arrays.pop("second_sized_fault"),
                arrays.pop("second_sized"), arrays.pop("second_sized_variant"))
@@ -284,6 +287,8 @@ def _arrays(df: Any, lines: np.ndarray, layout: dict[str, Any], src: str, t: np.
         got["severity"] = np.column_stack([numbers(c) for c in
                                            ("severity", "severity_low", "severity_high")])
         got["severity_variant"] = text("severity_variant")
+        got["filter_dp_rated"] = (numbers("filter_dp_rated") if "filter_dp_rated" in df.columns
+                                  else np.full(len(df), np.nan))
     if "second_fault" in df.columns:            # two faults at once: the second fault sized
         got["second_fault"] = text("second_fault")
         got["second_severity"] = np.column_stack(
@@ -683,13 +688,15 @@ def history_of(results: Results) -> Any:
     reading it again."""
     from ..prognosis import history
     r = results.result
-    severity, variant = r.severity, r.severity_variant
+    severity, variant, dp = r.severity, r.severity_variant, r.filter_dp_rated
     if results.sized is not None:
-        rows, vals, var = results.sized
+        rows, vals, var, dps = results.sized
         severity = np.full((len(r), 3), np.nan)
         severity[rows] = vals
         variant = np.full(len(r), "", dtype=object)
         variant[rows] = var
+        dp = np.full(len(r), np.nan)
+        dp[rows] = dps
     if severity is None:
         return None
     t = r.time
@@ -705,7 +712,7 @@ def history_of(results: Results) -> Any:
                   np.full(len(r), "", dtype=object))
         second[0][rows], second[1][rows], second[2][rows] = f2, vals, var
     return history(t, r.status, r.note, r.top_fault, severity, group=r.group, variant=variant,
-                   source=results.source, second=second)
+                   source=results.source, second=second, dp_rated=dp)
 
 
 def _trends(results: Results, dx: Any) -> list[str]:
