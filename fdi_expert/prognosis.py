@@ -139,9 +139,22 @@ def _second_columns(df: Any, source: str
     those columns (two faults at once in the network), else None."""
     if not all(c in df.columns for c in SECOND[:4]):
         return None
-    return (_text(df["second_fault"]),
-            np.column_stack([_numbers(df[c], source, c) for c in SECOND[1:4]]),
-            _text(df[SECOND[4]]) if SECOND[4] in df.columns else None)
+    f2 = _text(df["second_fault"])
+    top = _text(df["top_fault"])
+    named = f2 != ""
+    if named.any():
+        engine = [k.id for k in CATALOGUE.kinds if k.diagnosable]
+        bad = named & (~np.isin(f2, engine) | (f2 == top))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            why = ("the row's top_fault too" if f2[i] == top[i]
+                   else f"expected one of {', '.join(engine)} or an empty cell")
+            raise InputError(f"{source}: column second_fault, row {i + 2}: {f2[i]!r}: {why}")
+    v2 = _text(df[SECOND[4]]) if SECOND[4] in df.columns else None
+    if v2 is not None and named.any():
+        for f, v in dict.fromkeys(zip(f2[named].tolist(), v2[named].tolist())):
+            detail_of(v, f, source=source, column=SECOND[4])
+    return (f2, np.column_stack([_numbers(df[c], source, c) for c in SECOND[1:4]]), v2)
 
 
 def history(time: np.ndarray, status: np.ndarray, note: np.ndarray | None,
@@ -162,12 +175,18 @@ def history(time: np.ndarray, status: np.ndarray, note: np.ndarray | None,
     if second is not None and (two := np.flatnonzero((second[0] != "")
                                                     & np.isfinite(second[1][:, 0]))).size:
         f2, s2, v2 = second
+        if group is not None:
+            # a second fault's ambiguity group: the one the rows where it leads name (F4 F5
+            # F6), else itself
+            known = distinct_groups(top_fault, group) or ()
+            of = {f: next((g for g in known if f in g.split()), f)
+                  for f in dict.fromkeys(f2[two].tolist())}
+            group = np.r_[group, np.array([of[f] for f in f2[two]], dtype=object)]
         t = np.r_[t, t[two]]
         status = np.r_[status, status[two]]
         note = None if note is None else np.r_[note, note[two]]
         top_fault = np.r_[top_fault, f2[two]]
         severity = np.r_[severity, s2[two]]
-        group = None if group is None else np.r_[group, np.full(two.size, "", dtype=object)]
         dp_rated = None if dp_rated is None else np.r_[dp_rated, dp_rated[two]]
         if variant is not None:
             variant = np.r_[variant, v2[two] if v2 is not None
@@ -342,8 +361,8 @@ def variants(h: History, fault: str) -> list[str | None]:
     return list(found) if found else [None]
 
 
-def detail_of(variant: str | None, fault: str | None = None, *, source: str = "<results>"
-              ) -> dict[str, Any]:
+def detail_of(variant: str | None, fault: str | None = None, *, source: str = "<results>",
+              column: str = "severity_variant") -> dict[str, Any]:
     """A variant label (``cylinder=2 direction=decrease``) as a fault spec's detail; with
     ``fault``, checked against its variants (an InputError naming the column otherwise)."""
     out: dict[str, Any] = {}
@@ -357,7 +376,7 @@ def detail_of(variant: str | None, fault: str | None = None, *, source: str = "<
         except TypeError:                           # a key no fault spec has
             why = f"keys {', '.join(kind.choices) or 'none'}"
         if why is not None:
-            raise InputError(f"{source}: column severity_variant: {variant!r} is not a variant "
+            raise InputError(f"{source}: column {column}: {variant!r} is not a variant "
                              f"of {fault} ({why})")
     return out
 
@@ -507,14 +526,20 @@ def _measured_scale(model: Any, spec: FaultSpec, yb: np.ndarray, dpb: np.ndarray
     :data:`SCALES`): the model's sizes and the limit's severity are mapped by the model, and a
     model that sizes the clog 15 % small on an engine of other physics predicts it late by
     more; the measured dp is the engine's own. None with fewer than :data:`MIN_BINS` bins
-    measured."""
-    ok = np.isfinite(dpb) & np.isfinite(yb)
+    measured, or where the best scale is at an end of :data:`SCALES` (the readings do not
+    follow the model's law: the model's mapping is kept)."""
+    ok = np.isfinite(dpb) & np.isfinite(yb) & (dpb > 0)
     if ok.sum() < MIN_BINS:
         return None
     grid = np.linspace(0.0, 0.9, 361)
     curve = indicator_value(model, "filter_dp_rated", spec, grid)
     pred = np.interp(np.outer(SCALES, yb[ok]), grid, curve)
-    return float(SCALES[int(np.argmin(np.abs(pred - dpb[ok]).sum(axis=1)))])
+    k = int(np.argmin(np.abs(pred - dpb[ok]).sum(axis=1)))
+    if k in (0, SCALES.size - 1):
+        # at an end of what is considered: the readings do not follow the model's law at any
+        # scale (a transmitter's offset, another fault moving the flow): the model's mapping
+        return None
+    return float(SCALES[k])
 
 
 def _with_scale(left: float, lo: float, hi: float, s_lim: float, s_now: float, slope: float,
@@ -602,7 +627,9 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
             lines.append(f"  {ind['name']}: {ind['now']:.3g} {ind['unit']} (limit "
                          f"{ind['limit']:g} {ind['unit']})")
         if r.get("over_limit"):
-            lines.append("  over its limit now: due")
+            lines.append("  over its limit now: due" if r["trend"] != "stale" else
+                         f"  over its limit when last sized, at "
+                         f"{r['last_sized_running_hours']:.0f} running hours: due")
             continue
         if r["trend"] == "none":
             why = ("too short a history to trend" if r["bins"] < MIN_BINS

@@ -418,3 +418,48 @@ def test_with_pairs_a_clog_keeps_its_trend_while_an_injector_fault_leads(model, 
     rc, out, err = run_cli("prognose", str(path), "--format", "json")
     assert rc == 0, err
     assert "F3" in {r["fault"] for r in json.loads(out)["faults"]}
+
+
+def test_second_fault_columns_are_checked(model, tmp_path, run_cli):
+    """A second fault that is no engine fault, or the row's own top_fault, or a variant that is
+    none of its fault's: one-line errors naming the column (and row), exit 2."""
+    df = _frame(hours=10.0)
+    df["second_fault"] = ""
+    df["second_severity"] = np.nan
+    df["second_severity_low"] = np.nan
+    df["second_severity_high"] = np.nan
+    df["second_severity_variant"] = ""
+    for col, value, says in (("second_fault", "F99", "column second_fault, row 4: 'F99'"),
+                             ("second_fault", "F3", "the row's top_fault too"),
+                             ("second_severity_variant", "cylinder=99 direction=up",
+                              "column second_severity_variant")):
+        bad = df.copy()
+        bad.loc[2, ["second_fault", "second_severity"]] = ["F1", 0.05]
+        bad.loc[2, col] = value
+        path = tmp_path / "bad.csv"
+        bad.to_csv(path, index=False)
+        rc, out, err = run_cli("prognose", str(path))
+        assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err, err
+        assert says in err, err
+
+
+def test_a_measured_dp_that_follows_no_scale_keeps_the_models_mapping(model):
+    """filter_dp_rated far from anything the model's law gives at any scale (a transmitter's
+    offset, 5 bar), or not positive: the limit stays mapped by the model (no sizing_scale), as
+    without the column; readings that follow it at 1.1 times the sizes give that scale."""
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.indicators import indicator_value
+    kb = load_diagnoser().kb
+    df = _frame(hours=60.0)
+    base = prognose(history_from_frame(df), model=model, kb=kb)["faults"][0]
+    for dp in (5.0, -1.0, 0.0):
+        got = prognose(history_from_frame(df.assign(filter_dp_rated=dp)), model=model,
+                       kb=kb)["faults"][0]
+        assert "sizing_scale" not in got
+        assert got["limit_in_running_hours"] == base["limit_in_running_hours"]
+    dp = indicator_value(model, "filter_dp_rated", FaultSpec("F3"), 1.1 * df["severity"])
+    got = prognose(history_from_frame(df.assign(filter_dp_rated=dp)), model=model,
+                   kb=kb)["faults"][0]
+    assert got["sizing_scale"] == pytest.approx(1.1, abs=0.01)
+    assert got["indicator"]["measured"]
+    assert got["limit_in_running_hours"]["estimate"] < base["limit_in_running_hours"]["estimate"]

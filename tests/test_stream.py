@@ -273,3 +273,31 @@ def test_rows_without_their_header_are_refused(bench, tmp_path):
     p = _monitor_stdin(["--out", str(tmp_path / "r.csv")], "".join(bench["rows"][:50]))
     assert p.returncode == 2 and "<stdin>:1: the first row is numbers, not a header" in p.stderr
     assert not (tmp_path / "r.csv").exists()
+
+
+def test_a_results_file_of_other_columns_is_not_appended_to(bench, tmp_path):
+    """A state saved by an older fdi-expert covers results with fewer columns (no
+    filter_dp_rated): resuming with this one used to append rows of 39 fields under a 38-field
+    header, exit 0. It is a one-line error naming the columns, and the file is left as it was."""
+    import hashlib
+    state, out = tmp_path / "state.json", tmp_path / "r.csv"
+    p = _monitor_stdin(["--state", str(state), "--out", str(out)],
+                       bench["header"] + "".join(bench["rows"][:300]))
+    assert p.returncode == 0, p.stderr
+    lines = out.read_text(encoding="utf-8").splitlines(keepends=True)
+    cols = lines[0].rstrip("\n").split(",")
+    k = cols.index("filter_dp_rated")
+    old = "".join(",".join(c for j, c in enumerate(ln.rstrip("\n").split(",")) if j != k) + "\n"
+                  for ln in lines)
+    out.write_text(old, encoding="utf-8")
+    d = json.loads(state.read_text())
+    d["out_bytes"] = len(old.encode("utf-8"))
+    d["out_sha256"] = hashlib.sha256(old.encode("utf-8")).hexdigest()
+    state.write_text(json.dumps(d))
+    before = out.read_bytes()
+    p = _monitor_stdin(["--state", str(state), "--out", str(out)],
+                       bench["header"] + "".join(bench["rows"][300:]))
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "Traceback" not in p.stderr, \
+        p.stderr
+    assert "r.csv" in p.stderr and "new: filter_dp_rated" in p.stderr, p.stderr
+    assert out.read_bytes() == before

@@ -249,10 +249,10 @@ def service_history(truth: Truth, rng: np.random.Generator, *, days: int,
     while stopped, the rest of the day), holds of 1-3 h at random speeds on the propeller law
     (one load for the history, 95-105 %) joined by slow ramps (0.5 rpm/s); each fault of
     ``faults`` (spec, rate per running hour) grows steadily from zero with the running hours,
-    and a repair at ``repaired_at_h`` running hours sets every one back to zero; each of
-    ``steps`` (spec, severity, running hours) comes at that many running hours with that
-    severity and stays. Returns the time (s), the readings and the true severity of each fault
-    (n, len(faults) + len(steps)), those of ``steps`` last."""
+    and a repair at ``repaired_at_h`` running hours sets every one of them back to zero; each
+    of ``steps`` (spec, severity, running hours) comes at that many running hours with that
+    severity and stays (a repair does not remove it). Returns the time (s), the readings and
+    the true severity of each fault (n, len(faults) + len(steps)), those of ``steps`` last."""
     ts, sp = [], []
     for d in range(days):
         day0, day1 = d * 86400.0, d * 86400.0 + hours_per_day * 3600.0

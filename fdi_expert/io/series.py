@@ -565,7 +565,11 @@ class CsvAppender:
             if resume_at is not None and resume_at > 0:
                 _check_resumed(p, resume_at, resume_sha256, digest, state or "the monitor state")
                 self.fh: IO[bytes] = open(p, "r+b")
-                self.fh.truncate(resume_at)
+                # the header the file was written with: the rows appended must have its columns
+                # (a state saved by an older fdi-expert, whose results had fewer), checked
+                # before anything of the file is cut
+                self._resumed_header: bytes | None = self.fh.readline()
+                self._path = p
                 self.fh.seek(resume_at)
             else:
                 p.parent.mkdir(parents=True, exist_ok=True)
@@ -574,8 +578,23 @@ class CsvAppender:
             self.fh = target                      # type: ignore[assignment]
         self._out = _Hashed(self.fh, digest)
         self.header_written = resume_at is not None and resume_at > 0
+        if not self.header_written:
+            self._resumed_header = None
 
     def write(self, columns: Mapping[str, Any]) -> None:
+        if self._resumed_header is not None:
+            want = _header_bytes(list(columns))
+            if want != self._resumed_header:
+                got = self._resumed_header.decode("utf-8", "replace").strip().split(",")
+                new = [c for c in columns if c not in got]
+                gone = [c for c in got if c not in columns]
+                raise InputError(
+                    f"{self._path}: its columns are not those this fdi-expert writes "
+                    f"(new: {', '.join(new) or 'none'}; gone: {', '.join(gone) or 'none'}; "
+                    "written by another version?): start a new results file (--out) without "
+                    "the state, or resume with the version that wrote it")
+            self._resumed_header = None
+            self.fh.truncate(self.fh.tell())
         write_rows(self._out, columns, header=not self.header_written)  # type: ignore[arg-type]
         self.header_written = True
         self.fh.flush()
@@ -597,6 +616,8 @@ class CsvAppender:
         return self.fh.tell()
 
     def close(self, ok: bool = True) -> None:
+        if self._resumed_header is not None and ok:      # resumed, nothing appended
+            self.fh.truncate(self.fh.tell())
         self.fh.flush()
         if self._own:
             self.fh.close()

@@ -24,6 +24,7 @@ import numpy as np
 from ..arrays import labels, nan0
 from ..errors import InputError
 from ..monitor.result import Episode, MonitorResult, format_time
+from ..prognosis import SECOND
 from .text import already_settled
 
 STATUS_COLOURS = {"normal": "#4daf4a", "fault": "#e41a1c", "anomaly": "#377eb8",
@@ -289,7 +290,7 @@ def _arrays(df: Any, lines: np.ndarray, layout: dict[str, Any], src: str, t: np.
         got["severity_variant"] = text("severity_variant")
         got["filter_dp_rated"] = (numbers("filter_dp_rated") if "filter_dp_rated" in df.columns
                                   else np.full(len(df), np.nan))
-    if "second_fault" in df.columns:            # two faults at once: the second fault sized
+    if all(c in df.columns for c in SECOND[:4]):   # two faults at once: the second fault sized
         got["second_fault"] = text("second_fault")
         got["second_severity"] = np.column_stack(
             [numbers(c) if c in df.columns else np.full(len(df), np.nan)
@@ -736,7 +737,8 @@ def _trends(results: Results, dx: Any) -> list[str]:
         xb, yb = trend_bins(h, f["fault"], f.get("variant"))
         out.append(_svg(trend_figure(xb, yb, f, running_h=p["running_hours"])))
     out.append('<p class="small">Each fault\'s severity (the monitor sizes the leading fault '
-               "once a minute) against running hours, the trend projected to the severity at "
+               "once a minute, and with two faults at once in the network the second one "
+               "with it) against running hours, the trend projected to the severity at "
                "its limit (the knowledge base's <code>limit</code>, <code>fdi-expert kb "
                "limits</code>), and the running hours left with their interval; "
                "<code>fdi-expert prognose</code> gives the same.</p>")
