@@ -837,20 +837,26 @@ class Diagnoser:
         sig = {ch: float(sigma[c]) for c, ch in enumerate(self.kb.channels)}
         com = {ch: float(common[c]) for c, ch in enumerate(self.kb.channels)}
         together: dict[str, Severity | None] = {}
-        if self.net.max_faults > 1:
-            # two faults at once: the two most probable at 0.5 or more that the sizes can tell
-            # apart are sized together (each on the residuals the other's size leaves)
-            two = [r for r in ranking if nan0(r.probability) >= SECOND_AT and r.fault in CATALOGUE]
-            pair = next(((a, b) for i, a in enumerate(two) for b in two[i + 1:]
-                         if sized_apart(a.fault, b.fault)), None)
-            if pair is not None:
-                a, b = pair
-                together = dict(zip((a.fault, b.fault), severities_together(
-                    self.model, FaultSpec(a.fault, **a.detail), FaultSpec(b.fault, **b.detail),
-                    float(speed), float(rack), res, sig, com)))
+        lead = ranking[0] if ranking and ranking[0].fault in CATALOGUE else None
+        other = (self.second_fault(lead.fault, out.posterior[i])
+                 if lead is not None and out.posterior.shape[1] else None)
+        if lead is not None and other is not None:
+            # two faults at once: the leading fault and the second one sized together (each
+            # on the residuals the other's size leaves); the members of their groups that vary
+            # the same parameter (F4-F6) get the same size, in their own unit
+            sec = next(r for r in ranking if r.fault == other)
+            pair = severities_together(
+                self.model, FaultSpec(lead.fault, **lead.detail), FaultSpec(other, **sec.detail),
+                float(speed), float(rack), res, sig, com)
+            for r0, sv in zip((lead, sec), pair):
+                for f in self.groups[r0.fault]:
+                    if f == r0.fault or (f in CATALOGUE and not sized_apart(r0.fault, f)):
+                        together[f] = sv if sv is None or f == r0.fault else dataclasses.replace(
+                            sv, unit=CATALOGUE[f].severity_unit_of(FaultSpec(f)))
         done = []
         for r in ranking:
-            if r.fault in together:
+            if r.fault in together and (nan0(r.probability) >= SEVERITY_AT
+                                        or r.fault in (getattr(lead, "fault", None), other)):
                 r = dataclasses.replace(r, severity=together[r.fault])
             elif nan0(r.probability) >= SEVERITY_AT and r.fault in CATALOGUE:
                 spec = FaultSpec(r.fault, **r.detail)
@@ -948,6 +954,27 @@ class Diagnoser:
                          next_checks=advice, check_order=order, units=units,
                          invalid={ch: REASONS[out.codes[i, CHANNEL_INDEX[ch]]] for ch in invalid},
                          groups=groups)
+
+    def second_fault(self, top: str, post: np.ndarray) -> str | None:
+        """With two faults at once in the network, the engine fault to size beside the leading
+        one ``top`` from a row's posterior over the hypotheses (n_H,): the most probable member
+        of the most probable ambiguity group, other than ``top``'s, whose probability (P(any
+        of its faults): F4, F5 and F6 are one signature, each member's own probability a third
+        of it) is at least :data:`SECOND_AT` and that varies another parameter than ``top``;
+        None if there is none (or one fault at a time)."""
+        if self.net.max_faults < 2 or top not in self.faults or not np.isfinite(post).all():
+            return None
+        pg = post @ self.group_any                      # (F,) each fault's group
+        pf = post @ self.net.to_fault[:, self._engine_cols]
+        best, p_best = None, SECOND_AT
+        for g in dict.fromkeys(self.groups[f] for f in self.faults):
+            if top in g or not all(f in CATALOGUE and sized_apart(top, f) for f in g):
+                continue
+            k = self.faults.index(g[0])
+            if pg[k] >= p_best:
+                best = max(g, key=lambda f: (pf[self.faults.index(f)], -g.index(f)))
+                p_best = float(pg[k])
+        return best
 
     def _group_probabilities(self, post: np.ndarray, determinate: bool
                              ) -> tuple[tuple[tuple[str, ...], float], ...]:

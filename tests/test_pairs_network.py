@@ -350,3 +350,28 @@ def test_a_snapshot_of_two_faults_sizes_both_together(model, kb2, seed):
     assert got["F1"].detail == {"cylinder": 2, "direction": "decrease"}
     one = {r.fault: r for r in dx.diagnose(snap).ranking}
     assert one["F3"].probability < 0.2 and one["F3"].severity is None
+
+
+def test_the_second_fault_is_chosen_by_its_groups_probability(kb, kb2):
+    """F4, F5 and F6 are one signature: with the clog and a loss of delivery both certain, the
+    group holds 1.00 while F6 alone holds 0.50 and F4, F5 0.25 each. The fault sized beside F3
+    is the group's most probable member (F6), by the group's probability; beside a member of
+    that group the others are not a second fault (one parameter); one fault at a time, none."""
+    from fdi_expert.diagnosis import Diagnoser, load_diagnoser
+    dx = load_diagnoser()
+    pairs = Diagnoser(dx.model, kb2)
+    hyp = pairs.net.hypotheses
+    post = np.zeros(len(hyp))
+    for h, p in (("F3+F6", 0.5), ("F3+F4", 0.25), ("F3+F5", 0.25)):
+        post[hyp.index(h)] = p
+    assert pairs.second_fault("F3", post) == "F6"
+    assert pairs.second_fault("F6", post) == "F3"
+    only = np.zeros(len(hyp))
+    for h, p in (("F6", 0.5), ("F4", 0.25), ("F5", 0.25)):
+        only[hyp.index(h)] = p
+    assert pairs.second_fault("F6", only) is None
+    low = np.zeros(len(hyp))
+    low[hyp.index("F3")], low[hyp.index("F3+F6")] = 0.6, 0.4
+    assert pairs.second_fault("F3", low) is None
+    assert dx.second_fault("F3", np.full(len(dx.net.hypotheses), 1.0 / len(dx.net.hypotheses))) \
+        is None

@@ -385,7 +385,7 @@ def test_with_pairs_a_clog_keeps_its_trend_while_an_injector_fault_leads(model, 
     """10 days of 18 h, the filter clogging steadily and cylinder 2 injecting 10 % less from 60
     running hours on (the monitor then names F1). With two faults at once in the network
     (``max_faults: 2``) the clog is sized as the second fault beside F1 and its trend goes on:
-    the running hours left within 10 % of the truth (measured -0.9 to +3.7 % at seeds 3, 11,
+    the running hours left within 10 % of the truth (measured +0.5 to +3.7 % at seeds 3, 11,
     19), the interval holding it. One fault at a time, the clog is not sized after 60 h (its
     trend stale or none at those seeds, 4-6 % sized against 12.5 %). The results file gives
     ``prognose`` and the report's trends the same."""

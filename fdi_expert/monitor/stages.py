@@ -320,9 +320,6 @@ def transients(ctx: Context, st: TransientState, time: np.ndarray, speed: np.nda
 
 SEVERITY_EVERY_S = 60.0
 """The monitor sizes the leading fault on the first fault row of each minute of the clock."""
-SECOND_AT = 0.5
-"""With two faults at once in the network, a second fault of at least this probability on a
-sized row is sized with the leading one (:func:`fdi_expert.severity.estimate_together`)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -354,9 +351,10 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
     (:func:`fdi_expert.indicators.measured_filter_dp_rated`): what ``prognose`` maps the clog's
     limit by, without the model's sizing of it.
 
-    With two faults at once in the network (``ctx.fault_sets``), a second engine fault whose
-    probability on such a row is at least :data:`SECOND_AT` (not one the sensors cannot tell
-    from the leading one by its parameter: F4-F6) is sized too, the two together
+    With two faults at once in the network (``ctx.fault_sets``), a second engine fault
+    (:meth:`~fdi_expert.diagnosis.Diagnoser.second_fault`: of an ambiguity group other than the
+    leading one's, the group at least 0.5 probable, varying another parameter) is sized too,
+    the two together
     (:func:`fdi_expert.severity.estimate_together`: each on the residuals less the other's
     effect at its size). Each interval is then the one given the other's size."""
     from ..faults import CATALOGUE, FaultSpec
@@ -405,7 +403,7 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
         if f not in CATALOGUE:
             continue
         spec = FaultSpec(f, **dx.best_detail(f, inf["posterior"][i]))
-        other = _second_fault(dx, f, inf["p_fault"][i]) if pairs else None
+        other = dx.second_fault(f, inf["posterior"][i]) if pairs else None
         spec2 = (FaultSpec(other, **dx.best_detail(other, inf["posterior"][i]))
                  if other is not None else None)
         by_spec.setdefault((spec, spec2), []).append(j)
@@ -428,19 +426,6 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
         sized = idx[jj][np.isfinite(now)]               # "" where nothing was sized
         label[sized] = variant_label(spec)
     return sizes
-
-
-def _second_fault(dx: Any, top: str, p_fault: np.ndarray) -> str | None:
-    """The most probable engine fault beside the leading one with probability at least
-    :data:`SECOND_AT`, not one that varies the leading one's parameter (F4-F6: the sensors
-    cannot tell them apart, so they are not two faults to size); None if there is none."""
-    from ..faults import CATALOGUE
-    from ..severity import sized_apart
-    best, p_best = None, SECOND_AT
-    for k, f in enumerate(dx.faults):
-        if f != top and f in CATALOGUE and p_fault[k] >= p_best and sized_apart(top, f):
-            best, p_best = f, float(p_fault[k])
-    return best
 
 
 def variant_label(spec: Any) -> str:
