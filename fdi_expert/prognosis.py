@@ -62,6 +62,7 @@ from .arrays import labels
 from .errors import InputError
 from .faults import CATALOGUE, FaultSpec
 from .indicators import indicator_name, indicator_value, severity_at_limit
+from .severity import sized_apart
 
 SCHEMA_VERSION = 1
 GAP_FACTOR = 5.0            # a step of more than this many median steps is a gap
@@ -299,7 +300,6 @@ def peers(h: History, fault: str) -> tuple[str, ...]:
     results put it in whose faults vary the same parameters (the same severity)."""
     if h.group is None or fault not in CATALOGUE:
         return (fault,)
-    kind = CATALOGUE[fault]
     out = [fault]
     groups = h.groups if h.groups is not None else distinct_groups(h.top_fault, h.group)
     for g in groups or ():
@@ -307,8 +307,7 @@ def peers(h: History, fault: str) -> tuple[str, ...]:
         if fault not in members:
             continue
         out += [m for m in members if m not in out and m in CATALOGUE
-                and CATALOGUE[m].parameter == kind.parameter
-                and CATALOGUE[m].variation is kind.variation]
+                and not sized_apart(fault, m)]
     return tuple(out)
 
 

@@ -196,6 +196,30 @@ def estimate_together(model: Any, first: FaultSpec, second: FaultSpec, speed: An
     return a, b
 
 
+def _snapshot_arrays(speed: float, rack: float, residuals: Mapping[str, float],
+                     sigma: Mapping[str, float], common: Mapping[str, float] | None
+                     ) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray | None] | None:
+    """(channels, residuals (1, C), sigma (1, C), common (1, C) or None) of one snapshot's
+    mappings by channel, as :func:`estimate_severity` takes them; None when no channel is
+    observed or the inputs are not finite."""
+    chans = [ch for ch in residuals if ch in sigma]
+    if not chans or not (np.isfinite(speed) and np.isfinite(rack)):
+        return None
+    u = None if common is None else np.array([[common.get(c, 0.0) for c in chans]])
+    return (chans, np.array([[residuals[c] for c in chans]]),
+            np.array([[sigma[c] for c in chans]]), u)
+
+
+def _as_severity(spec: FaultSpec, got: tuple[np.ndarray, np.ndarray, np.ndarray], level: float,
+                 catalogue: Catalogue) -> Severity | None:
+    """The :class:`Severity` of a one-row (now, low, high); None where nothing was sized."""
+    now, low, high = got
+    if not np.isfinite(now[0]):
+        return None
+    return Severity(float(now[0]), float(low[0]), float(high[0]),
+                    catalogue[spec.fault].severity_unit_of(spec), level)
+
+
 def severity_of(model: Any, spec: FaultSpec, speed: float, rack: float,
                 residuals: Mapping[str, float], sigma: Mapping[str, float],
                 common: Mapping[str, float] | None = None, *, level: float = LEVEL,
@@ -203,18 +227,13 @@ def severity_of(model: Any, spec: FaultSpec, speed: float, rack: float,
     """The :class:`Severity` of one snapshot (``residuals``, ``sigma`` and ``common`` by
     channel, as :func:`estimate_severity`; a channel absent from the first two is unobserved);
     None when no observed channel moves with the fault."""
-    chans = [ch for ch in residuals if ch in sigma]
-    if not chans or not (np.isfinite(speed) and np.isfinite(rack)):
+    arr = _snapshot_arrays(speed, rack, residuals, sigma, common)
+    if arr is None:
         return None
-    u = None if common is None else np.array([[common.get(c, 0.0) for c in chans]])
-    now, low, high = estimate_severity(
-        model, spec, [speed], [rack], np.array([[residuals[c] for c in chans]]),
-        np.array([[sigma[c] for c in chans]]), chans, common=u, level=level,
-        catalogue=catalogue)
-    if not np.isfinite(now[0]):
-        return None
-    return Severity(float(now[0]), float(low[0]), float(high[0]),
-                    catalogue[spec.fault].severity_unit_of(spec), level)
+    chans, R, S, u = arr
+    return _as_severity(spec, estimate_severity(model, spec, [speed], [rack], R, S, chans,
+                                                common=u, level=level, catalogue=catalogue),
+                        level, catalogue)
 
 
 def severities_together(model: Any, first: FaultSpec, second: FaultSpec, speed: float,
@@ -224,19 +243,13 @@ def severities_together(model: Any, first: FaultSpec, second: FaultSpec, speed: 
                         ) -> tuple[Severity | None, Severity | None]:
     """The :class:`Severity` of two faults of one snapshot sized together
     (:func:`estimate_together`; the arguments as :func:`severity_of`)."""
-    chans = [ch for ch in residuals if ch in sigma]
-    if not chans or not (np.isfinite(speed) and np.isfinite(rack)):
+    arr = _snapshot_arrays(speed, rack, residuals, sigma, common)
+    if arr is None:
         return None, None
-    u = None if common is None else np.array([[common.get(c, 0.0) for c in chans]])
-    got = estimate_together(model, first, second, [speed], [rack],
-                            np.array([[residuals[c] for c in chans]]),
-                            np.array([[sigma[c] for c in chans]]), chans, common=u,
-                            level=level, catalogue=catalogue)
-    out = [Severity(float(now[0]), float(low[0]), float(high[0]),
-                    catalogue[sp.fault].severity_unit_of(sp), level)
-           if np.isfinite(now[0]) else None
-           for sp, (now, low, high) in zip((first, second), got)]
-    return out[0], out[1]
+    chans, R, S, u = arr
+    a, b = estimate_together(model, first, second, [speed], [rack], R, S, chans, common=u,
+                             level=level, catalogue=catalogue)
+    return _as_severity(first, a, level, catalogue), _as_severity(second, b, level, catalogue)
 
 
 __all__ = ["BACKFIT_ROUNDS", "GRID", "LEVEL", "MONITOR_GRID", "Severity", "effect",
