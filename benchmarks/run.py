@@ -282,6 +282,66 @@ def plot_memory(rows: int) -> None:
            f"monitor alone {r0:.0f} MB", "<= 400 MB", r2 <= 400)
 
 
+def parquet_read(rows: int) -> None:
+    """``ParquetReader`` on a file written as one row group (what pandas' ``to_parquet`` does
+    below 64 M rows): the most Arrow memory held while its chunks are read, streamed
+    (:func:`fdi_expert.io.parquet.open_parquet`) beside pyarrow's default reader, in one run."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from fdi_expert.io.parquet import ParquetReader
+    from fdi_expert.io.series import CHUNK_ROWS
+
+    model = load_default_model()
+    tmp = Path(tempfile.mkdtemp(prefix="fdi-bench-"))
+    path = tmp / "one-group.parquet"
+    table = pa.table(_day(model, rows))
+    pq.write_table(table, path, row_group_size=table.num_rows)
+    del table
+
+    def most(chunks) -> float:
+        top = 0
+        for _ in chunks:
+            top = max(top, pa.total_allocated_bytes())
+        return top / 2**20
+
+    ours = most(ParquetReader(path))
+    ref = most(pq.ParquetFile(path).iter_batches(batch_size=CHUNK_ROWS))
+    report(f"Parquet read, {rows:,} rows, 1 group", f"{ours:.0f} MB of Arrow buffers",
+           f"pyarrow default {ref:.0f} MB ({ours / ref:.2f}x)", "bounded", None)
+
+
+def worker_allocator(rows: int) -> None:
+    """``Monitor.run`` in a process started as Dask's nanny starts a worker
+    (``MALLOC_TRIM_THRESHOLD_=65536``), with and without the fleet task's allocator setting
+    (:func:`fdi_expert.fleet.engine.allocator_for_arrays`), beside a plain process; each in a
+    fresh process, the same rows."""
+    code = ("import sys, time, numpy as np\n"
+            f"sys.path.insert(0, {str(ROOT)!r})\n"
+            "from benchmarks.run import _day\n"
+            "from fdi_expert.diagnosis import load_diagnoser\n"
+            "from fdi_expert.model import load_default_model\n"
+            "from fdi_expert.monitor import Monitor\n"
+            "from fdi_expert.fleet.engine import allocator_for_arrays\n"
+            "if sys.argv[1] == '1': allocator_for_arrays()\n"
+            f"day = _day(load_default_model(), {rows})\n"
+            "t = day.pop('time'); dx = load_diagnoser()\n"
+            "s = time.perf_counter(); Monitor(dx).run(t, day); print(time.perf_counter() - s)")
+
+    def wall(env: dict[str, str], arg: str) -> float:
+        p = subprocess.run([sys.executable, "-c", code, arg], capture_output=True, text=True,
+                           check=True, cwd=ROOT, env={**os.environ, **env})
+        return float(p.stdout.split()[-1])
+
+    dask_env = {"MALLOC_TRIM_THRESHOLD_": "65536"}
+    plain = min(wall({}, "0") for _ in range(2))
+    bare = min(wall(dask_env, "0") for _ in range(2))
+    fixed = min(wall(dask_env, "1") for _ in range(2))
+    report(f"monitor {rows:,} rows, Dask worker env", f"{fixed:.2f} s (allocator set)",
+           f"plain {plain:.2f} s, unset {bare:.2f} s ({plain / fixed:.2f}x)", ">= 0.9x plain",
+           plain / fixed >= 0.9)
+
+
 def jitter(rows: int) -> None:
     """``Monitor.run`` on rows at 10 Hz with +-5 % timestamp jitter beside the same rows on a
     regular 10 Hz clock (issue #22: jitter must cost no more than 1.5x), each on a fresh
@@ -361,6 +421,8 @@ def main() -> int:
     cold_start()
     monitor(8_640 if q else 86_400)
     jitter(2_000 if q else 20_000)
+    parquet_read(300_000 if q else 3_000_000)
+    worker_allocator(20_000 if q else 200_000)
     plot_memory(86_400 if q else 864_000)
     streaming(600 if q else 3_600, 50)
     identification(2_000 if q else 10_000)

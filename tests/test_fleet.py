@@ -65,6 +65,52 @@ def test_a_parquet_file_in_other_units_is_refused(tmp_path):
         read_parquet_series(tmp_path / "bad.parquet")
 
 
+def test_a_parquet_file_of_one_row_group_is_read_in_bounded_memory(tmp_path):
+    """pandas' to_parquet writes one row group below 64 M rows; pyarrow's default reader holds
+    the whole group while it hands out batches, the series reader streams it, same rows."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from fdi_expert.io.parquet import ParquetReader
+    n = 600_000
+    t = np.arange(n, dtype=float)
+    rng = np.random.default_rng(3)
+    cols = {"time": t, **{c: rng.normal(1.6, 0.01, n) for c in
+                          ("pump_inlet_pressure", "filter_inlet_pressure", "engine_speed",
+                           "rack_position", "power")}}
+    pq.write_table(pa.table(cols), tmp_path / "one.parquet", row_group_size=n)
+
+    def most(chunks):
+        top, rows = 0, 0
+        for c in chunks:
+            top = max(top, pa.total_allocated_bytes())
+            rows += len(c)
+        return top, rows
+
+    ours, rows = most(ParquetReader(tmp_path / "one.parquet"))
+    whole, _ = most(pq.ParquetFile(tmp_path / "one.parquet").iter_batches(batch_size=8192))
+    assert rows == n
+    assert ours < 0.5 * whole            # about 0.15 here: the buffers no longer scale with n
+    s = read_parquet_series(tmp_path / "one.parquet")
+    assert np.array_equal(s.channels["pump_inlet_pressure"], cols["pump_inlet_pressure"])
+
+
+def test_the_fleet_task_sets_the_allocator_a_dask_worker_is_started_with():
+    """Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, which halves the
+    monitor's speed (benchmarks/run.py, "Dask worker env"); each engine's task sets glibc's
+    thresholds back, once per process."""
+    import platform
+
+    from fdi_expert.fleet import engine
+    engine.allocator_for_arrays.cache_clear()
+    got = engine.allocator_for_arrays()
+    if platform.system() == "Linux" and platform.libc_ver()[0] == "glibc":
+        assert got is True
+    else:
+        assert got is False
+    assert engine.allocator_for_arrays.cache_info().currsize == 1
+
+
 def test_monitor_reads_and_writes_parquet_as_it_does_csv(run_cli, tmp_path):
     code, _, err = run_cli("simulate", "shipped:scenarios/paper-bench.yaml", "--out",
                            tmp_path / "b.parquet")

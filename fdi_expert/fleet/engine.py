@@ -124,11 +124,47 @@ def _iso(origin: Any, seconds: float | None) -> str | None:
     return (origin + pd.Timedelta(seconds=float(seconds))).isoformat()
 
 
+TRIM_BYTES = 64 << 20
+MMAP_BYTES = 32 << 20
+
+
+@functools.cache
+def allocator_for_arrays() -> bool:
+    """Set the C allocator of this (worker) process for the monitor's arrays, once: glibc
+    ``mallopt`` with a trim threshold of :data:`TRIM_BYTES` and an mmap threshold of
+    :data:`MMAP_BYTES`. True where it was set (glibc), False elsewhere (nothing changed).
+
+    Why: Dask's nanny starts every worker with ``MALLOC_TRIM_THRESHOLD_=65536`` (its
+    ``distributed.nanny.pre-spawn-environ``, to hand freed memory back to the system). Setting
+    it turns off glibc's adaptive mmap threshold, so every array above 128 kB of a chunk's
+    decision is a fresh ``mmap`` whose pages fault in again, and the monitor ran at half its
+    speed in a worker: 20,600 rows/s against 42,900 in a plain process on the same 7-day
+    history, the same in a plain process given that variable (docs/fleet.md, "Speed"). These
+    two values put a worker back at a plain process's speed; at most 64 MB of freed memory
+    stays with the process."""
+    import ctypes
+    import ctypes.util
+    import platform
+
+    if platform.system() != "Linux":
+        return False
+    name = ctypes.util.find_library("c")
+    try:
+        libc = ctypes.CDLL(name or "libc.so.6")
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):          # not glibc (musl has no mallopt)
+        return False
+    m_trim_threshold, m_mmap_threshold = -1, -3
+    return bool(mallopt(m_trim_threshold, TRIM_BYTES)) and bool(mallopt(m_mmap_threshold,
+                                                                        MMAP_BYTES))
+
+
 def run_engine(job: EngineJob) -> dict[str, Any]:
     """Run one engine's history; returns its summary (rows, statuses, episodes per knowledge
     base, label counts, warnings). An input problem is returned as ``error``, not raised, so
     that one bad engine does not stop a fleet."""
     t0 = _time.perf_counter()
+    allocator_for_arrays()
     try:
         return _run(job, t0)
     except FdiError as exc:

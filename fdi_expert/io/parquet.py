@@ -44,6 +44,19 @@ from .series import (
 UNITS_KEY = b"fdi_expert.units"
 
 
+STREAM_BUFFER = 1 << 20
+
+
+def open_parquet(path: str | os.PathLike[str]) -> Any:
+    """A ``pyarrow.parquet.ParquetFile`` read as a stream: its column chunks are read through a
+    buffer of :data:`STREAM_BUFFER` bytes, not whole. Without that, ``iter_batches`` holds a
+    whole row group, and a file written with one row group (pandas' ``to_parquet`` of a table
+    under 64 M rows) costs memory in proportion to its rows: 350 MB of Arrow buffers for
+    3 M rows, against 44 MB streamed (``benchmarks/run.py``, "Parquet read")."""
+    import pyarrow.parquet as pq
+    return pq.ParquetFile(path, buffer_size=STREAM_BUFFER, pre_buffer=False)
+
+
 def units_metadata(names: list[str]) -> dict[bytes, bytes]:
     """The schema metadata of a file with these columns: the unit of each channel column."""
     units = {n: CHANNELS[n].unit for n in names if n in CHANNELS}
@@ -140,7 +153,6 @@ class ParquetReader(CheckedReader):
         """``used``: columns the caller reads itself (a fleet's ``true_fault``): not named as
         ignored."""
         import pyarrow as pa
-        import pyarrow.parquet as pq
 
         self.path = Path(path)
         src = str(self.path)
@@ -149,7 +161,7 @@ class ParquetReader(CheckedReader):
         if self.path.is_dir():
             raise InputError(f"{src}: is a directory, expected a Parquet file")
         try:
-            self._file = pq.ParquetFile(self.path)
+            self._file = open_parquet(self.path)
         except (pa.ArrowInvalid, OSError) as exc:
             raise InputError(f"{src}: not a Parquet file ({str(exc).splitlines()[0]})") from None
         schema = self._file.schema_arrow

@@ -70,8 +70,8 @@ def _chunks(p: Path, src: str, skip: Any = None) -> Any:
     columns not read."""
     import pandas as pd
     if src.lower().endswith(".parquet"):
-        import pyarrow.parquet as pq
-        f = pq.ParquetFile(p)
+        from ..io.parquet import open_parquet
+        f = open_parquet(p)
         cols = [c for c in f.schema_arrow.names if skip is None or not skip(c)]
         for batch in f.iter_batches(batch_size=READ_ROWS, columns=cols):
             yield batch.to_pandas()
