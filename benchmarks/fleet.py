@@ -43,6 +43,17 @@ def line(name: str, value: str, note: str = "") -> None:
 
 
 def _peak_rss_mb() -> float:
+    """This process's own peak resident set (MB): ``VmHWM``, which starts again at ``exec``.
+    Not ``ru_maxrss``: that survives ``exec``, and a worker process is forked from this one
+    (the nanny's spawn) after it has held the single-process runs' tables, so every worker
+    reported this process's 700 MB (the figures before 2026-12-24)."""
+    try:
+        with open("/proc/self/status") as f:
+            for ln in f:
+                if ln.startswith("VmHWM:"):
+                    return int(ln.split()[1]) / 1024
+    except OSError:
+        pass
     import resource
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 

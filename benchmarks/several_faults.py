@@ -9,7 +9,9 @@ charge-air channels) and given a knowledge base built on that model, once as bui
 at a time) and once with ``network: {max_faults: 2}``; a hold at 1500 rpm on the propeller law,
 the filter clogged 8 % from 400 s and cylinder 2 injecting 5 % less from 1200 s (the two-fault
 scenario ``scenarios/clog-then-injector.yaml`` on the truth engine); ``monitor`` on it: the
-share of rows after 1400 s with p_F3 and p_F1 both at 0.5 or more, and the episodes.
+share of rows after 1400 s with p_F3 and p_F1 both at 0.5 or more, the episodes, and the
+sizes over the last 400 s (the median of each fault's severity, as the top fault or the second
+fault sized beside it, against the truth: 8 % and 5 %).
 """
 
 import dataclasses
@@ -55,7 +57,27 @@ def main() -> None:
                             f"{'end' if e.end is None else f'{e.end:.0f}'} s"
                             for e in (res.fault_episodes or res.episodes))
             print(f"{tname} seed {seed} max_faults {max_faults}: both at >= 0.5 after 1400 s "
-                  f"on {100 * both:.1f} % of the rows; episodes: {eps or 'none'}", flush=True)
+                  f"on {100 * both:.1f} % of the rows; episodes: {eps or 'none'}; "
+                  f"sized after 2000 s: {sizes(res.columns(), 2000.0)}", flush=True)
+
+
+def sizes(cols: dict, after: float) -> str:
+    """The median severity (%) of F1 and F3 over the rows after ``after`` where each is sized,
+    as the top fault or as the second fault."""
+    t = np.asarray(cols["time"], dtype=float)
+    late = t >= after
+    out = []
+    for f in ("F3", "F1"):
+        vals = []
+        for fc, sc in (("top_fault", "severity"), ("second_fault", "second_severity")):
+            if fc in cols and sc in cols:
+                who = np.asarray(cols[fc], dtype=object)
+                v = np.asarray(cols[sc], dtype=float)
+                vals.append(v[late & (who == f) & np.isfinite(v)])
+        v = np.concatenate(vals) if vals else np.zeros(0)
+        out.append(f"{f} {100 * np.median(v):.1f} % ({v.size} rows)" if v.size
+                   else f"{f} not sized")
+    return ", ".join(out)
 
 
 if __name__ == "__main__":

@@ -198,6 +198,13 @@ def test_fleet_results_equal_monitor_on_each_engines_concatenated_history(monito
         eps = summary["episodes"][eid]
         assert [(e["fault"], e["start"]) for e in eps] == \
             [(e.fault or None, e.start) for e in whole.episodes]
+        # the per-day table, counted by the task as it wrote: that of the results dataset
+        for p in days:
+            st = pd.read_parquet(out / f"engine_id={eid}" / f"day={p.day}")["status"]
+            row = next(d for d in summary["days"] if (d["engine_id"], d["day"]) == (eid, p.day))
+            assert (row["rows"], row["fault"], row["anomaly"], row["indeterminate"]) == \
+                (len(st), int((st == "fault").sum()), int((st == "anomaly").sum()),
+                 int((st == "indeterminate").sum())), (eid, p.day)
 
 
 def test_fleet_summary_names_the_seeded_faults_and_no_false_alarm(monitored):

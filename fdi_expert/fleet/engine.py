@@ -93,6 +93,7 @@ class _Track:
     status_rows: dict[str, int] = field(default_factory=dict)
     episodes: list[dict[str, Any]] = field(default_factory=list)
     labels: _Labels = field(default_factory=_Labels)
+    days: dict[str, dict[str, int]] = field(default_factory=dict)     # day: {status: rows}
     # two faults at once in the network: each group's episodes within the alarms
     fault_episodes: list[dict[str, Any]] = field(default_factory=list)
 
@@ -210,8 +211,10 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
                             raise InputError(f"{path}:{chunk.first_line}: {exc}") from None
                         statuses[i].append(res.status)
                         tr.rows += len(res)
+                        day = tr.days.setdefault(part.day, {})
                         for st, c in zip(*np.unique(res.status, return_counts=True)):
                             tr.status_rows[str(st)] = tr.status_rows.get(str(st), 0) + int(c)
+                            day[str(st)] = day.get(str(st), 0) + int(c)
                         tr.episodes += [e.to_dict() for e in res.episodes if e.end is not None]
                         tr.fault_episodes += [e.to_dict() for e in res.fault_episodes
                                               if e.end is not None]
@@ -243,6 +246,7 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
             e["start_time"] = _iso(origin_ts, e["start"])
             e["end_time"] = _iso(origin_ts, e["end"])
         kb_out.append({"rows": tr.rows, "status_rows": tr.status_rows, "episodes": eps,
+                       "days": {d: c for d, c in tr.days.items() if c},
                        **({"fault_episodes": faults}
                           if tr.monitor.dx.net.max_faults > 1 else {}),
                        "labels": tr.labels.to_dict() if has_labels else None,

@@ -5,8 +5,9 @@ One task per engine (:func:`~fdi_expert.fleet.engine.run_engine`) goes to a Dask
 process per core by default), or an existing scheduler. An engine's days run in order inside its
 task, the monitor's state carried from day to day, so the results for an engine are those of
 ``monitor`` on its concatenated history; engines run in parallel, the largest first. Results go
-to a Parquet dataset in the history's layout, and the per-day table of statuses is then computed
-from that dataset with ``dask.dataframe`` on the same cluster.
+to a Parquet dataset in the history's layout; each task counts its engine's rows per day and
+status as it writes them, which is the summary's per-day table (no second pass over the
+results).
 """
 
 from __future__ import annotations
@@ -149,19 +150,14 @@ def _engine_summary(r: dict[str, Any], k: int = 0) -> dict[str, Any]:
             "warnings": list(dict.fromkeys(r.get("warnings", []) + res.get("warnings", [])))}
 
 
-def _daily(client: Any, out: Path) -> list[dict[str, Any]]:
-    """Rows per engine, day and status, from the results dataset (dask.dataframe)."""
-    import dask.dataframe as dd
-
-    ddf = dd.read_parquet(str(out), columns=["engine_id", "day", "status"],
-                          dataset={"partitioning": "hive"})
-    table = ddf.groupby(["engine_id", "day", "status"], observed=True).size().compute()
-    days: dict[tuple[str, str], dict[str, int]] = {}
-    for (eid, day, status), n in table.items():
-        days.setdefault((str(eid), str(day)), {})[str(status)] = int(n)
+def _daily(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Rows per engine, day and status, as each engine's task counted them while it wrote its
+    results (the first knowledge base's; engines that failed have none)."""
+    days = [(r["engine_id"], d, c) for r in results if "error" not in r
+            for d, c in r["results"][0]["days"].items()]
     return [{"engine_id": e, "day": d, "rows": sum(c.values()),
              "fault": c.get("fault", 0), "anomaly": c.get("anomaly", 0),
-             "indeterminate": c.get("indeterminate", 0)} for (e, d), c in sorted(days.items())]
+             "indeterminate": c.get("indeterminate", 0)} for e, d, c in sorted(days, key=lambda x: x[:2])]
 
 
 def fleet_monitor(history: str | Path, *, out: str | Path, registry: str | Path | None = None,
@@ -175,7 +171,7 @@ def fleet_monitor(history: str | Path, *, out: str | Path, registry: str | Path 
     o = _prepare_out(out, history, [j.engine_id for j in jobs])
     with dask_client(scheduler, workers) as client:
         results = _gather(client, jobs, progress)
-        daily = _daily(client, o) if any("error" not in r for r in results) else []
+    daily = _daily(results)
     engines = [_engine_summary(r) for r in results]
     ok = [e for e in engines if "error" not in e]
     per_fault: dict[str, int] = {}
