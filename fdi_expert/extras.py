@@ -6,7 +6,7 @@ identifies, evaluates and edits knowledge bases. Two jobs need more, each an ext
 =========  ===================================  ==========================================
 extra      installs                             for
 =========  ===================================  ==========================================
-``fleet``  dask[dataframe], distributed, bokeh  ``fdi-expert fleet`` (many engines on Dask)
+``fleet``  dask, distributed, bokeh            ``fdi-expert fleet`` (many engines on Dask)
 ``can``    python-can, cantools                 ``fdi-expert j1939``, ``monitor --can``
 ``all``    both                                 everything
 =========  ===================================  ==========================================
@@ -22,8 +22,7 @@ import importlib
 from .errors import MissingExtraError
 
 EXTRAS: dict[str, tuple[tuple[str, str], ...]] = {
-    "fleet": (("dask", "dask[dataframe]"), ("dask.dataframe", "dask[dataframe]"),
-              ("distributed", "distributed")),
+    "fleet": (("dask", "dask"), ("distributed", "distributed")),
     "can": (("can", "python-can"), ("cantools", "cantools")),
 }
 """Each extra's modules, with the distribution that provides each."""

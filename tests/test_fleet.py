@@ -67,31 +67,40 @@ def test_a_parquet_file_in_other_units_is_refused(tmp_path):
 
 def test_a_parquet_file_of_one_row_group_is_read_in_bounded_memory(tmp_path):
     """pandas' to_parquet writes one row group below 64 M rows; pyarrow's default reader holds
-    the whole group while it hands out batches, the series reader streams it, same rows."""
+    the whole group while it hands out batches, the series reader streams it: the same
+    columns read, the Arrow memory it holds does not grow with the rows, the same values."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     from fdi_expert.io.parquet import ParquetReader
-    n = 600_000
-    t = np.arange(n, dtype=float)
     rng = np.random.default_rng(3)
-    cols = {"time": t, **{c: rng.normal(1.6, 0.01, n) for c in
-                          ("pump_inlet_pressure", "filter_inlet_pressure", "engine_speed",
-                           "rack_position", "power")}}
-    pq.write_table(pa.table(cols), tmp_path / "one.parquet", row_group_size=n)
+    chans = ("engine_speed", "rack_position", "engine_power", "fuel_filter_inlet_pressure",
+             "pump_inlet_pressure")
 
-    def most(chunks):
-        top, rows = 0, 0
-        for c in chunks:
-            top = max(top, pa.total_allocated_bytes())
-            rows += len(c)
-        return top, rows
+    def held(n):
+        path = tmp_path / f"one-{n}.parquet"
+        cols = {"time": np.arange(n, dtype=float), **{c: rng.normal(1.6, 0.01, n) for c in chans}}
+        pq.write_table(pa.table(cols), path, row_group_size=n)
+        reader = ParquetReader(path)
+        out = []
+        for chunks in (reader, pq.ParquetFile(path).iter_batches(batch_size=8192,
+                                                                   columns=reader.columns)):
+            base, top, rows = pa.total_allocated_bytes(), 0, 0
+            for c in chunks:
+                top = max(top, pa.total_allocated_bytes() - base)
+                rows += len(c)
+            assert rows == n
+            out.append(top)
+        return out, path, cols
 
-    ours, rows = most(ParquetReader(tmp_path / "one.parquet"))
-    whole, _ = most(pq.ParquetFile(tmp_path / "one.parquet").iter_batches(batch_size=8192))
-    assert rows == n
-    assert ours < 0.5 * whole            # about 0.15 here: the buffers no longer scale with n
-    s = read_parquet_series(tmp_path / "one.parquet")
+    (ours, whole), _, _ = held(400_000)
+    (ours2, whole2), path, cols = held(800_000)
+    # 400,000 rows more of 6 float columns are 19.2 MB: the default reader holds most of them
+    # (17.7 MB here), the stream none (0.05 MB)
+    assert whole2 - whole > 0.5 * 400_000 * 6 * 8
+    assert ours2 - ours < 0.1 * (whole2 - whole)
+    assert ours2 < whole2
+    s = read_parquet_series(path)
     assert np.array_equal(s.channels["pump_inlet_pressure"], cols["pump_inlet_pressure"])
 
 
@@ -104,7 +113,9 @@ def test_the_fleet_task_sets_the_allocator_a_dask_worker_is_started_with():
     from fdi_expert.fleet import engine
     engine.allocator_for_arrays.cache_clear()
     got = engine.allocator_for_arrays()
-    if platform.system() == "Linux" and platform.libc_ver()[0] == "glibc":
+    import sys
+    if platform.system() == "Linux" and platform.libc_ver()[0] == "glibc" \
+            and sys.maxsize > 2**32:
         assert got is True
     else:
         assert got is False

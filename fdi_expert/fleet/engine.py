@@ -140,24 +140,27 @@ def allocator_for_arrays() -> bool:
     it turns off glibc's adaptive mmap threshold, so every array above 128 kB of a chunk's
     decision is a fresh ``mmap`` whose pages fault in again, and the monitor ran at half its
     speed in a worker: 20,600 rows/s against 42,900 in a plain process on the same 7-day
-    history, the same in a plain process given that variable (docs/fleet.md, "Speed"). These
-    two values put a worker back at a plain process's speed; at most 64 MB of freed memory
-    stays with the process."""
-    import ctypes
-    import ctypes.util
+    history, the same in a plain process given that variable (``benchmarks/run.py``, "Dask
+    worker env"; docs/usage.md, "Speed"). These two values put a worker back at a plain
+    process's speed; freed memory up to 64 MB at the top of each of the allocator's heaps stays
+    with the process. The setting is the process's: on a cluster of your own (``--scheduler``)
+    it stays with its workers after the run."""
     import platform
+    import sys
 
     if platform.system() != "Linux":
         return False
-    name = ctypes.util.find_library("c")
     try:
-        libc = ctypes.CDLL(name or "libc.so.6")
+        import ctypes
+        import ctypes.util
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
         mallopt = libc.mallopt
-    except (OSError, AttributeError):          # not glibc (musl has no mallopt)
+    except (ImportError, OSError, AttributeError):    # no ctypes, or not glibc (musl)
         return False
     m_trim_threshold, m_mmap_threshold = -1, -3
-    return bool(mallopt(m_trim_threshold, TRIM_BYTES)) and bool(mallopt(m_mmap_threshold,
-                                                                        MMAP_BYTES))
+    if sys.maxsize <= 2**32 or not mallopt(m_mmap_threshold, MMAP_BYTES):
+        return False                   # 32-bit: glibc caps the mmap threshold at 512 kB
+    return bool(mallopt(m_trim_threshold, TRIM_BYTES))
 
 
 def run_engine(job: EngineJob) -> dict[str, Any]:

@@ -157,7 +157,8 @@ def _daily(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
             for d, c in r["results"][0]["days"].items()]
     return [{"engine_id": e, "day": d, "rows": sum(c.values()),
              "fault": c.get("fault", 0), "anomaly": c.get("anomaly", 0),
-             "indeterminate": c.get("indeterminate", 0)} for e, d, c in sorted(days, key=lambda x: x[:2])]
+             "indeterminate": c.get("indeterminate", 0)}
+            for e, d, c in sorted(days, key=lambda x: x[:2])]
 
 
 def fleet_monitor(history: str | Path, *, out: str | Path, registry: str | Path | None = None,
