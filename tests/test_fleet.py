@@ -351,6 +351,51 @@ def test_false_alarms_are_counted_as_evaluate_counts_them_on_the_bench(model, tm
     assert not any("true_fault" in w for w in got["warnings"]), got["warnings"]
 
 
+def test_a_files_labels_are_handed_out_in_the_monitors_chunks(tmp_path):
+    """The true_fault column is read as a stream beside the chunks, whatever their lengths
+    (missing cells healthy); a file without it has no labels."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from fdi_expert.fleet.engine import _Truth
+    n = 20_000
+    lab = np.where(np.arange(n) % 7 == 0, "F3", "none").astype(object)
+    lab[5] = None
+    pq.write_table(pa.table({"time": np.arange(n, dtype=float), "true_fault": list(lab)}),
+                   tmp_path / "l.parquet", row_group_size=3000)
+    tr = _Truth(str(tmp_path / "l.parquet"))
+    got = np.concatenate([tr.take(k) for k in (8192, 1, 8191, 3616)])
+    want = np.array(["" if v is None else v for v in lab], dtype=object)
+    assert tr.present and (got == want).all()
+    with pytest.raises(InputError, match=r"l\.parquet: true_fault has fewer rows"):
+        tr.take(1)
+    write_parquet(tmp_path / "u.parquet", {"time": [0.0, 1.0], "engine_speed": [1.0, 1.0]})
+    assert not _Truth(str(tmp_path / "u.parquet")).present
+
+
+def test_label_counts_do_not_depend_on_how_the_rows_are_chunked():
+    """The fleet adds each chunk's labels as the monitor decides it (a labelled file is read as
+    a stream): the counts of any chunking are those of the whole file, a fault's end and its
+    grace carried across chunk boundaries."""
+    from fdi_expert.fleet.engine import _Labels
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        n = int(rng.integers(50, 600))
+        time = np.cumsum(rng.choice([1.0, 1.0, 1.0, 40.0], n))
+        truth = np.where(rng.random(n) < 0.3, "F3", rng.choice(["", "none"], n)).astype(object)
+        truth[rng.integers(0, n, 3)] = "F1"
+        runs = rng.integers(1, 40, n)          # faults in stretches, as histories have them
+        truth = np.repeat(truth, runs)[:n]
+        status = rng.choice(["normal", "fault", "anomaly", "indeterminate"], n)
+        whole = _Labels()
+        whole.add(truth, status, time)
+        parts = _Labels()
+        cuts = np.sort(rng.choice(np.arange(1, n), int(rng.integers(1, 12)), replace=False))
+        for a, b in zip(np.r_[0, cuts], np.r_[cuts, n]):
+            parts.add(truth[a:b], status[a:b], time[a:b])
+        assert parts.to_dict() == whole.to_dict()
+
+
 @pytest.mark.parametrize(("kind", "expect"), [
     ("zone", "timestamp[us, tz=Europe/Oslo]"), ("utc", "timestamp[us, tz=UTC]"),
     ("naive", "timestamp[us]"), ("int", "int64")], ids=["zone", "utc", "naive", "int"])

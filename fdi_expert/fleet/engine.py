@@ -105,17 +105,32 @@ def _diagnoser(model: str, kb: str, threshold: float) -> Any:
     return load_diagnoser(model=model, kb=kb, threshold=threshold)
 
 
-def _truth(path: str, n_expected: int) -> np.ndarray | None:
-    import pyarrow.parquet as pq
+class _Truth:
+    """A file's ``true_fault`` column, handed out in the lengths of the monitor's chunks (read as
+    a stream beside them, so that a labelled file of any size is read in bounded memory);
+    ``present`` is False where the file has no such column."""
 
-    schema = pq.read_schema(path)
-    if TRUTH not in schema.names:
-        return None
-    col = pq.read_table(path, columns=[TRUTH]).column(0).to_pylist()
-    out = np.array(["" if v is None else str(v) for v in col], dtype=object)
-    if out.size != n_expected:
-        raise InputError(f"{path}: true_fault has {out.size} rows; expected {n_expected}")
-    return out
+    def __init__(self, path: str):
+        from ..io.parquet import open_parquet
+        from ..io.series import CHUNK_ROWS
+
+        f = open_parquet(path)
+        self.path = path
+        self.present = TRUTH in f.schema_arrow.names
+        self._batches = (iter(f.iter_batches(batch_size=CHUNK_ROWS, columns=[TRUTH]))
+                         if self.present else iter(()))
+        self._buf = np.zeros(0, dtype=object)
+
+    def take(self, n: int) -> np.ndarray:
+        while self._buf.size < n:
+            b = next(self._batches, None)
+            if b is None:
+                raise InputError(f"{self.path}: true_fault has fewer rows than the file")
+            col = np.array(["" if v is None else str(v) for v in b.column(0).to_pylist()],
+                           dtype=object)
+            self._buf = np.concatenate([self._buf, col]) if self._buf.size else col
+        out, self._buf = self._buf[:n], self._buf[n:]
+        return out
 
 
 def _iso(origin: Any, seconds: float | None) -> str | None:
@@ -201,10 +216,10 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
                 reader = ParquetReader(path, require_monotonic=True, time_origin=origin,
                                        used=(TRUTH,))
                 warnings += [w for w in reader.header.warnings if w not in warnings]
-                statuses: list[list[np.ndarray]] = [[] for _ in tracks]
-                times: list[np.ndarray] = []
+                truth = _Truth(path)
+                has_labels |= truth.present
                 for chunk in reader:
-                    times.append(chunk.time)
+                    labels = truth.take(len(chunk.time)) if truth.present else None
                     if origin is None and reader.time_origin is not None:
                         origin = reader.time_origin
                     for i, tr in enumerate(tracks):
@@ -212,7 +227,8 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
                             res = tr.monitor.update(chunk.time, chunk.channels)
                         except InputError as exc:
                             raise InputError(f"{path}:{chunk.first_line}: {exc}") from None
-                        statuses[i].append(res.status)
+                        if labels is not None:
+                            tr.labels.add(labels, res.status, chunk.time)
                         tr.rows += len(res)
                         day = tr.days.setdefault(part.day, {})
                         for st, c in zip(*np.unique(res.status, return_counts=True)):
@@ -227,13 +243,6 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
                             if given is not None:
                                 cols["time"] = given
                             writer.write(cols)
-                truth = _truth(path, sum(len(x) for x in statuses[0]))
-                if truth is not None:
-                    has_labels = True
-                    t_all = np.concatenate(times) if times else np.zeros(0)
-                    for tr, st_list in zip(tracks, statuses):
-                        tr.labels.add(truth, np.concatenate(st_list) if st_list
-                                      else np.zeros(0), t_all)
             ok = True
         finally:
             if writer is not None:
