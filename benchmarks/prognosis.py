@@ -3,6 +3,12 @@ benchmark: the time ``prognose`` takes is printed beside each figure).
 
     python benchmarks/prognosis.py unseen-physics      # about 4 minutes
     python benchmarks/prognosis.py physics-a
+    python benchmarks/prognosis.py timing              # about 1 minute
+
+``timing``: the "done when"'s time for ``prognose`` on 24 days of 10 s rows (18 h a day, a
+clog growing, on the engine the shipped model describes, seeds 3 and 11): ``monitor``'s
+results to CSV, then the installed ``fdi-expert prognose RESULTS.csv --format json`` in a
+fresh process, three times, beside ``fdi-expert diagnose examples/snapshot.json`` (start-up).
 
 For each of five seeds: an engine of other physics, identified from 600 of its own healthy
 1 Hz rows (with the charge-air channels) and given a knowledge base built on that model; a
@@ -43,8 +49,43 @@ snapshots: {healthy: 10}
 """
 
 
+def timing() -> None:
+    import subprocess
+
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.evaluate.engines import ModelTruth
+    from fdi_expert.io.series import write_csv
+
+    root = Path(__file__).resolve().parents[1]
+    exe = Path(sys.executable).with_name("fdi-expert")
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "fdi_expert.cli"]
+    m, dx = load_default_model(), load_diagnoser()
+    tmp = Path(tempfile.mkdtemp())
+    for seed in (3, 11):
+        t, d, _sev = service_history(ModelTruth(m, "reference"), np.random.default_rng(seed),
+                                     days=24, faults=((FaultSpec("F3"), RATE),))
+        out = tmp / f"results-{seed}.csv"
+        write_csv(out, Monitor(dx).run(t, d).columns())
+        walls = []
+        for _ in range(3):
+            t0 = T.perf_counter()
+            p = subprocess.run([*cmd, "prognose", str(out), "--format", "json"], cwd=root,
+                               capture_output=True, text=True)
+            walls.append(T.perf_counter() - t0)
+        t0 = T.perf_counter()
+        subprocess.run([*cmd, "diagnose", "examples/snapshot.json"], cwd=root,
+                       capture_output=True)
+        start = T.perf_counter() - t0
+        print(f"timing seed {seed}: {t.size:,} rows; prognose exit {p.returncode}, "
+              f"{min(walls):.2f}-{max(walls):.2f} s (target < 10 s; diagnose start-up "
+              f"{start:.2f} s)", flush=True)
+
+
 def main() -> None:
     tname = sys.argv[1] if len(sys.argv) > 1 else "unseen-physics"
+    if tname == "timing":
+        timing()
+        return
     ref = load_default_model()
     path = Path(tempfile.mkdtemp()) / "identify.yaml"
     path.write_text(IDENTIFY)
