@@ -90,12 +90,20 @@ class _Track:
 
     monitor: Any
     rows: int = 0
-    status_rows: dict[str, int] = field(default_factory=dict)
     episodes: list[dict[str, Any]] = field(default_factory=list)
     labels: _Labels = field(default_factory=_Labels)
     days: dict[str, dict[str, int]] = field(default_factory=dict)     # day: {status: rows}
     # two faults at once in the network: each group's episodes within the alarms
     fault_episodes: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def status_rows(self) -> dict[str, int]:
+        """Rows per status over the whole history: the days' counts summed."""
+        out: dict[str, int] = {}
+        for counts in self.days.values():
+            for st, n in counts.items():
+                out[st] = out.get(st, 0) + n
+        return out
 
 
 @functools.lru_cache(maxsize=16)
@@ -232,7 +240,6 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
                         tr.rows += len(res)
                         day = tr.days.setdefault(part.day, {})
                         for st, c in zip(*np.unique(res.status, return_counts=True)):
-                            tr.status_rows[str(st)] = tr.status_rows.get(str(st), 0) + int(c)
                             day[str(st)] = day.get(str(st), 0) + int(c)
                         tr.episodes += [e.to_dict() for e in res.episodes if e.end is not None]
                         tr.fault_episodes += [e.to_dict() for e in res.fault_episodes
