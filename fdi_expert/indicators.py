@@ -6,7 +6,18 @@ A limit in the knowledge base (``faults[].limit``) is set on one of these indica
   fuel's property, the filter's flow diameter lost, the delivery lost), a fraction;
 * ``filter_dp_rated``: the fuel filter's differential pressure at the rated point (the model
   file's ``rated`` speed on the propeller law), bar: what a filter element is changed by
-  (0.8-1.0 bar), read at one reference load so that readings at other loads compare. F3 only.
+  (0.8-1.0 bar), read at one reference load so that readings at other loads compare. F3 only;
+* ``supply_drop_rated``: how far the fuel supply pressure (the pump inlet pressure the lift
+  pump holds) has fallen below its healthy value at the rated point, bar: what a feed pump is
+  judged by (its delivery pressure at a reference load), without the delivery itself, which
+  no sensor reads. F4 only.
+
+Both are **measured** too (:data:`MEASURED`): the monitor reads them on the rows it sizes
+(the results' columns of the same names), from the pressures and the model's healthy
+estimates brought to the rated point by the model's law, without the model's sizing of the
+fault. ``prognose`` then maps the limit by the measured indicator: the model's sizes of a
+fault can be off by a factor on an engine of other physics (the lift pump's, read from every
+channel, the temperatures too, scatter by a factor of two), the engine's pressures are its own.
 
 An indicator is a monotonic function of the severity, so a limit on it is a limit on the
 severity too (:func:`severity_at_limit`), which is what a trend of the severity is projected to.
@@ -55,13 +66,64 @@ def _filter_dp_rated(model: Any, spec: FaultSpec, s: np.ndarray) -> np.ndarray:
     return np.asarray(est["fuel_filter_dp"], dtype=float)
 
 
+SUPPLY_REFERENCE = 0.1
+"""The delivery lost (a fraction) at which :func:`supply_drop_ratio` compares the model's
+pressure drops between operating points (they are nearly proportional to the loss)."""
+
+
+def _supply_drop(model: Any, spec: FaultSpec, s: np.ndarray, speed: np.ndarray,
+                 rack: np.ndarray) -> np.ndarray:
+    """The pump inlet pressure's fall from its healthy value (bar, positive when it falls)
+    that ``spec`` at severities ``s`` gives at (speed, rack), by the model."""
+    from .signatures import variant_residuals
+
+    g = variant_residuals(model, spec, speed, rack, s, speed_coupling=0.0)
+    return -np.asarray(g["pump_inlet_pressure"], dtype=float)
+
+
+def _supply_drop_rated(model: Any, spec: FaultSpec, s: np.ndarray) -> np.ndarray:
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    n, x = rated_point(model)
+    return _supply_drop(model, spec, s, np.full(s.size, n), np.full(s.size, x))
+
+
+def supply_drop_ratio(model: Any, speed: Any, rack: Any) -> np.ndarray:
+    """The model's lift-pump pressure drop at the rated point over the one at each (speed,
+    rack), at :data:`SUPPLY_REFERENCE` of the delivery lost: what brings a drop measured at a
+    point to the rated point (NaN where the model gives no drop there). Only the law's shape
+    over the load is the model's: on engines of other physics, with models identified from
+    their own 1 Hz holds, a reading from 1000 rpm up brought to the rated point is within
+    -4 to +11 % of the engine's own fall there (+17 % at 800 rpm; ``tests/test_prognosis.py``)."""
+    n_ = np.atleast_1d(np.asarray(speed, dtype=float))
+    x_ = np.atleast_1d(np.asarray(rack, dtype=float))
+    spec = FaultSpec("F4")
+    here = _supply_drop(model, spec, np.full(n_.size, SUPPLY_REFERENCE), n_, x_)
+    rated = float(_supply_drop_rated(model, spec, np.array([SUPPLY_REFERENCE]))[0])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(here > 1e-6, rated / np.where(here > 1e-6, here, 1.0), np.nan)
+
+
+def measured_supply_drop_rated(model: Any, drop: np.ndarray, speed: Any, rack: Any
+                               ) -> np.ndarray:
+    """The fuel supply pressure's fall measured at (speed, rack) (``drop``: the healthy
+    estimate, corrected and with its healthy bias, less the pump inlet pressure read, bar),
+    brought to the rated point by :func:`supply_drop_ratio`."""
+    return np.asarray(drop, dtype=float) * supply_drop_ratio(model, speed, rack)
+
+
 INDICATORS: dict[str, Indicator] = {
     "severity": Indicator("severity", "severity (the fault's own parameter variation)",
                           "fraction", None, _severity),
     "filter_dp_rated": Indicator("filter_dp_rated",
                                  "filter differential pressure at the rated point", "bar",
                                  ("F3",), _filter_dp_rated),
+    "supply_drop_rated": Indicator("supply_drop_rated",
+                                   "fuel supply pressure drop at the rated point", "bar",
+                                   ("F4",), _supply_drop_rated),
 }
+
+MEASURED: tuple[str, ...] = ("filter_dp_rated", "supply_drop_rated")
+"""The indicators the monitor measures on the rows it sizes (results columns of these names)."""
 
 
 def measured_filter_dp_rated(model: Any, dp: np.ndarray, dp_healthy: np.ndarray) -> np.ndarray:
@@ -116,5 +178,6 @@ def severity_at_limit(model: Any, indicator: str, spec: FaultSpec, limit: float,
     return 0.5 * (lo + hi)
 
 
-__all__ = ["INDICATORS", "Indicator", "indicator_name", "indicator_value",
-           "measured_filter_dp_rated", "rated_point", "severity_at_limit"]
+__all__ = ["INDICATORS", "MEASURED", "Indicator", "indicator_name", "indicator_value",
+           "measured_filter_dp_rated", "measured_supply_drop_rated", "rated_point",
+           "severity_at_limit", "supply_drop_ratio"]

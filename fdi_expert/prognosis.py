@@ -40,6 +40,10 @@ and the knowledge base's limits (``faults[].limit``, ``fdi-expert kb limits``).
   bins (:func:`_interval`) combined with the severity's own interval (the model's measured
   uncertainty, a scale every bin shares: :func:`_with_scale`). The date is the last row's time
   plus those hours at the history's own share of running time.
+* **Measured indicators**: the clog's limit is mapped by the filter dp the results measure
+  (:func:`_measured_scale`); the lift pump's trend is that of the supply pressure's fall the
+  results measure (``supply_drop_rated``), each bin's reading turned into the model's severity
+  (:func:`_as_severity`), where at least :data:`MIN_BINS` bins have one (``trend_of``).
 
 Theil-Sen rather than a Kalman filter or ProgPy's degradation models: the monitor already did
 the state estimation (one severity a minute), the growth of a clogging element over a few
@@ -61,7 +65,7 @@ import numpy as np
 from .arrays import labels
 from .errors import InputError
 from .faults import CATALOGUE, FaultSpec
-from .indicators import indicator_name, indicator_value, severity_at_limit
+from .indicators import MEASURED, indicator_name, indicator_value, severity_at_limit
 from .severity import sized_apart
 
 SCHEMA_VERSION = 1
@@ -74,6 +78,8 @@ BLOCK_BINS = 12            # bins per block of the bootstrap (half a running day
 BOOTSTRAP = 300            # resamples
 LEVEL = 0.9
 STOPPED_NOTES = ("engine stopped or below idle", "no valid engine_speed or rack_position")
+TRENDED = ("supply_drop_rated",)
+"""Measured indicators whose readings are trended instead of the sizes (the lift pump's)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -90,7 +96,9 @@ class History:
     variant: np.ndarray | None = None  # object: the variant sized ("cylinder=2 direction=decrease")
     source: str = "<results>"          # where it was read from (for the messages)
     groups: tuple[str, ...] | None = None  # the distinct ambiguity groups of its fault rows
-    dp_rated: np.ndarray | None = None     # the filter dp measured, at the rated point (bar)
+    # the indicators the monitor measured (:data:`fdi_expert.indicators.MEASURED`: the filter
+    # dp, the supply pressure's fall, both at the rated point, bar), by indicator id
+    measured: dict[str, np.ndarray] | None = None
 
 
 def running_hours(time: np.ndarray, running: np.ndarray) -> np.ndarray:
@@ -125,8 +133,8 @@ def history_from_frame(df: Any, *, source: str = "<results>") -> History:
                    engine_id=eng, group=_text(df["group"]) if "group" in df.columns else None,
                    variant=(_text(df["severity_variant"]) if "severity_variant" in df.columns
                             else None), source=source, second=_second_columns(df, source),
-                   dp_rated=(_numbers(df["filter_dp_rated"], source, "filter_dp_rated")
-                             if "filter_dp_rated" in df.columns else None))
+                   measured={c: _numbers(df[c], source, c) for c in MEASURED
+                             if c in df.columns} or None)
 
 
 SECOND = ("second_fault", "second_severity", "second_severity_low", "second_severity_high",
@@ -163,7 +171,7 @@ def history(time: np.ndarray, status: np.ndarray, note: np.ndarray | None,
             group: np.ndarray | None = None, variant: np.ndarray | None = None,
             source: str = "<results>",
             second: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None,
-            dp_rated: np.ndarray | None = None) -> History:
+            measured: dict[str, np.ndarray] | None = None) -> History:
     """A :class:`History` from a results table's columns (seconds, texts as object arrays,
     severity (n, 3)): sorted by time (copied only when the rows are not in order), the running
     hours from the notes of the rows stopped or without valid inputs.
@@ -171,7 +179,8 @@ def history(time: np.ndarray, status: np.ndarray, note: np.ndarray | None,
     ``second`` (fault (n,), severity (n, 3), variant (n,) or None): the second fault the monitor
     sized on a row (two faults at once in the network). Each such row is taken twice, once for
     each fault sized, at the same time (a step of zero adds no running hours), so that each
-    fault's trend goes on while the other leads."""
+    fault's trend goes on while the other leads. ``measured``: the indicators the monitor
+    measured, by id (:data:`fdi_expert.indicators.MEASURED`)."""
     t = np.asarray(time, dtype=float)
     if second is not None and (two := np.flatnonzero((second[0] != "")
                                                     & np.isfinite(second[1][:, 0]))).size:
@@ -188,7 +197,8 @@ def history(time: np.ndarray, status: np.ndarray, note: np.ndarray | None,
         note = None if note is None else np.r_[note, note[two]]
         top_fault = np.r_[top_fault, f2[two]]
         severity = np.r_[severity, s2[two]]
-        dp_rated = None if dp_rated is None else np.r_[dp_rated, dp_rated[two]]
+        if measured:
+            measured = {k: np.r_[v, v[two]] for k, v in measured.items()}
         if variant is not None:
             variant = np.r_[variant, v2[two] if v2 is not None
                             else np.full(two.size, "", dtype=object)]
@@ -205,7 +215,8 @@ def history(time: np.ndarray, status: np.ndarray, note: np.ndarray | None,
     return History(t, running_hours(t, ~stopped), status[order] == "normal", top,
                    severity[order], engine_id, grp, None if variant is None else variant[order],
                    source, distinct_groups(top, grp),
-                   None if dp_rated is None else np.asarray(dp_rated, dtype=float)[order])
+                   {k: np.asarray(v, dtype=float)[order] for k, v in measured.items()}
+                   if measured else None)
 
 
 def distinct_groups(top: np.ndarray, group: np.ndarray | None) -> tuple[str, ...] | None:
@@ -253,7 +264,7 @@ def _seconds(col: Any, source: str) -> np.ndarray:
 
 
 COLUMNS = ("time", "status", "top_fault", "group", "severity", "severity_low", "severity_high",
-           "severity_variant", "note", "engine_id", "filter_dp_rated", *SECOND)
+           "severity_variant", "note", "engine_id", *MEASURED, *SECOND)
 """The columns of a results table prognosis reads (the rest are not read at all)."""
 
 
@@ -380,19 +391,52 @@ def detail_of(variant: str | None, fault: str | None = None, *, source: str = "<
     return out
 
 
-def trend_bins(h: History, fault: str, variant: str | None = None
-               ) -> tuple[np.ndarray, np.ndarray]:
-    """(running hours, severity) of the bins the fault's current trend is fitted to (its
-    points since the last repair, of ``variant`` when given, BIN_RUNNING_H bins, medians);
-    empty when it has none."""
-    pts = _points(h, fault, variant, _segment_start(h, fault))
-    if not pts.size:
-        return np.zeros(0), np.zeros(0)
+def _bins(h: History, pts: np.ndarray
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(each point's bin, the bins, their running hours, their severity): BIN_RUNNING_H bins
+    of the points, medians."""
     x_all, s_all = h.running_h[pts], h.severity[pts, 0]
     bins = np.floor((x_all - x_all[0]) / BIN_RUNNING_H).astype(int)
     ub = np.unique(bins)
-    return (np.array([np.median(x_all[bins == b]) for b in ub]),
+    return (bins, ub, np.array([np.median(x_all[bins == b]) for b in ub]),
             np.array([np.median(s_all[bins == b]) for b in ub]))
+
+
+def _readings(h: History, indicator: str, pts: np.ndarray, bins: np.ndarray, ub: np.ndarray
+              ) -> np.ndarray | None:
+    """A measured indicator's median in each bin (NaN where none), or None where the history
+    does not have it."""
+    if not h.measured or indicator not in h.measured:
+        return None
+    d_all = h.measured[indicator][pts]
+    out = np.full(ub.size, np.nan)
+    for k, b in enumerate(ub):
+        d = d_all[bins == b]
+        if np.isfinite(d).any():
+            out[k] = np.nanmedian(d)
+    return out
+
+
+def trend_bins(h: History, fault: str, variant: str | None = None, *, model: Any = None,
+               kb: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    """(running hours, severity) of the bins the fault's current trend is fitted to (its
+    points since the last repair, of ``variant`` when given, BIN_RUNNING_H bins, medians; with
+    ``model`` and ``kb``, the readings' bins where the trend is theirs, ``trend_of``); empty
+    when it has none."""
+    pts = _points(h, fault, variant, _segment_start(h, fault))
+    if not pts.size:
+        return np.zeros(0), np.zeros(0)
+    bins, ub, xb, yb = _bins(h, pts)
+    if model is not None and kb is not None and fault in kb.of_kind("engine") \
+            and fault in CATALOGUE and not CATALOGUE[fault].choices:
+        lim = kb.fault(fault).limit
+        dpb = _readings(h, lim.indicator, pts, bins, ub) if lim is not None else None
+        if dpb is not None and lim.indicator in TRENDED:
+            eq = _as_severity(model, lim.indicator, FaultSpec(fault), dpb)
+            if eq is not None:
+                keep = np.isfinite(eq)
+                return xb[keep], eq[keep]
+    return xb, yb
 
 
 def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float = LEVEL,
@@ -411,13 +455,9 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     name = f.name if f is not None else fault
     if detail:
         name += ", " + ", ".join(f"{k} {v}" for k, v in detail.items())
-    x_all, s_all = h.running_h[pts], h.severity[pts]
-    bins = np.floor((x_all - x_all[0]) / BIN_RUNNING_H).astype(int)
-    ub = np.unique(bins)
-    xb = np.array([np.median(x_all[bins == b]) for b in ub])
-    yb = np.array([np.median(s_all[bins == b, 0]) for b in ub])
+    bins, ub, xb, yb = _bins(h, pts)
     last = bins == ub[-1]
-    now = [float(np.median(s_all[last, k])) for k in range(3)]
+    now = [float(np.median(h.severity[pts][last, k])) for k in range(3)]
     unit = (CATALOGUE[fault].severity_unit_of(spec) if spec is not None
             else CATALOGUE[fault].severity_unit if fault in CATALOGUE else "fraction")
     out: dict[str, Any] = {
@@ -434,16 +474,20 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     lim = f.limit if f is not None else None
     ispec = spec if spec is not None else (FaultSpec(fault, **kb.fault(fault).variants[0].detail)
                                            if f is not None and fault in CATALOGUE else None)
-    # the indicator measured (the filter dp at the rated point), in the trend's bins
+    # the indicator measured (the filter dp, the supply pressure's fall, at the rated point),
+    # in the trend's bins
     dpb = scale = None
-    if h.dp_rated is not None and lim is not None and lim.indicator == "filter_dp_rated":
-        d_all = h.dp_rated[pts]
-        dpb = np.full(ub.size, np.nan)
-        for k, b in enumerate(ub):
-            d = d_all[bins == b]
-            if np.isfinite(d).any():
-                dpb[k] = np.nanmedian(d)
-        scale = _measured_scale(model, ispec, yb, dpb) if ispec is not None else None
+    trended: str | None = None                 # the line is the readings' (not the sizes')
+    if lim is not None and (dpb := _readings(h, lim.indicator, pts, bins, ub)) is not None:
+        if ispec is None:
+            pass
+        elif lim.indicator == "filter_dp_rated":
+            scale = _measured_scale(model, ispec, yb, dpb)
+        elif lim.indicator in TRENDED and (
+                eq := _as_severity(model, lim.indicator, ispec, dpb)) is not None:
+            # the readings themselves trended, in the model's severity (the lift pump)
+            keep = np.isfinite(eq)
+            xb, yb, trended = xb[keep], eq[keep], lim.indicator
     if lim is not None and ispec is not None:
         iname, iunit = indicator_name(lim.indicator, ispec)
         if lim.indicator == "severity":
@@ -451,26 +495,28 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
         ind_now = float(indicator_value(model, lim.indicator, ispec, now[0])[0])
         out["indicator"] = {"name": iname, "id": lim.indicator, "now": round(ind_now, 4),
                             "limit": lim.value, "unit": iunit}
-        if scale is not None and dpb is not None and np.isfinite(dpb[-1]):
-            # the engineer's indicator as the two pressures read it, beside the model's
+        if (scale is not None or trended) and dpb is not None and np.isfinite(dpb[-1]):
+            # the engineer's indicator as the pressures read it, beside the model's
             out["indicator"].update(now=round(float(dpb[-1]), 4), measured=True,
                                     model_now=round(ind_now, 4))
     if scale is not None:
         out["sizing_scale"] = round(scale, 4)
+    if trended:
+        out["trend_of"] = trended
     over = out["indicator"] is not None and out["indicator"]["now"] >= out["indicator"]["limit"]
     if over:                                   # past its limit: due now, whatever the trend
         out["over_limit"] = True
         out["limit_in_running_hours"] = {"estimate": 0.0, "low": 0.0, "high": 0.0,
                                          "level": level}
         out["due_time"] = float(h.time[-1])
-    if ub.size < MIN_BINS:
+    if xb.size < MIN_BINS:
         return out
     slope, icpt, s_lo, s_hi = _fit(xb, yb, level)
     # the bins' errors are not independent (the model's error at an operating point lasts as
     # long as the hold, the temperatures wander for tens of minutes): the interval is widened
     # by the effective number of bins their lag-1 autocorrelation leaves
     e = yb - (icpt + slope * xb)
-    rho = float(np.corrcoef(e[:-1], e[1:])[0, 1]) if ub.size > 3 and np.std(e) > 0 else 0.0
+    rho = float(np.corrcoef(e[:-1], e[1:])[0, 1]) if xb.size > 3 and np.std(e) > 0 else 0.0
     widen = math.sqrt((1 + max(rho, 0.0)) / (1 - min(max(rho, 0.0), 0.95)))
     s_lo, s_hi = slope - widen * (slope - s_lo), slope + widen * (s_hi - slope)
     out["rate_per_running_hour"] = slope
@@ -500,7 +546,9 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     x_now = float(h.running_h[-1])
     left = (s_lim - (icpt + slope * x_now)) / slope
     lo, hi = _interval(xb, yb, s_lim, x_now, level)
-    lo, hi = _with_scale(left, lo, hi, s_lim, icpt + slope * x_now, slope, now)
+    if not trended:
+        # the sizes' own uncertainty, which every bin shares (a line of readings has none)
+        lo, hi = _with_scale(left, lo, hi, s_lim, icpt + slope * x_now, slope, now)
     high = max(hi, left, 0.0)
     out["limit_in_running_hours"] = {"estimate": round(max(left, 0.0), 1),
                                      "low": round(max(min(lo, left), 0.0), 1),
@@ -511,6 +559,27 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     share = float(h.running_h[-1]) / span_h if span_h > 0 else 1.0
     if share > 0:
         out["due_time"] = float(h.time[-1] + max(left, 0.0) * 3600.0 / share)
+    return out
+
+
+def _as_severity(model: Any, indicator: str, spec: FaultSpec, readings: np.ndarray
+                 ) -> np.ndarray | None:
+    """The bins' readings of a measured ``indicator`` as the severity at which the model gives
+    them (its inverse; a reading below zero, the noise of a fault not yet there, in
+    proportion to the law's slope at zero): the readings' own trend, in the units of the
+    sizes and the limit. NaN where no reading, or one beyond anything the model gives (a
+    transmitter's offset); None with fewer than :data:`MIN_BINS` usable readings."""
+    grid = np.linspace(0.0, 0.9, 361)
+    curve = indicator_value(model, indicator, spec, grid)
+    if not (np.all(np.diff(curve) > 0)):
+        return None
+    r = np.asarray(readings, dtype=float)
+    ok = np.isfinite(r) & (r <= curve[-1])
+    if ok.sum() < MIN_BINS:
+        return None
+    out = np.full(r.shape, np.nan)
+    out[ok] = np.where(r[ok] >= 0.0, np.interp(np.maximum(r[ok], 0.0), curve, grid),
+                       r[ok] * grid[1] / (curve[1] - curve[0]))
     return out
 
 

@@ -580,14 +580,17 @@ faults:
     date: '2026-12-12'
     reason: A worn lift pump is rarer than clogging; delivery is checked before the suction side.
   limit:
-    indicator: severity
-    value: 0.15
+    indicator: supply_drop_rated
+    value: 0.2
     provenance:
       source: expert
       author: fdi-expert founding team
-      date: '2026-12-22'
-      reason: Team default, for the operator to set. A lift pump that has lost 15 % of its delivery is
-        overhauled before the gallery pressure falls below the injection pump's need.
+      date: '2026-12-24'
+      reason: Team default, for the operator to set. A feed pump is judged by its delivery pressure at
+        a reference load; 0.2 bar below its healthy value at the rated point (about 1.7 bar healthy, an
+        overflow valve holding 0.9-1.5 bar) it is overhauled before the gallery pressure falls below the
+        injection pump's need. On the shipped model that is 14 % of the delivery lost; the pressure, not
+        the delivery, is what the engine's sensors read.
 - id: F5
   name: defective injection pump
   prior: 0.005

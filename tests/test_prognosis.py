@@ -9,8 +9,9 @@ import pytest
 
 from fdi_expert.diagnosis import load_diagnoser
 from fdi_expert.evaluate.engines import truth_engine
-from fdi_expert.evaluate.runs import hours_to_filter_limit, service_history
+from fdi_expert.evaluate.runs import hours_to_filter_limit, hours_to_limit, service_history
 from fdi_expert.faults import FaultSpec
+from fdi_expert.indicators import severity_at_limit
 from fdi_expert.monitor import Monitor
 from fdi_expert.prognosis import history_from_frame, prognose, running_hours
 
@@ -209,7 +210,8 @@ def test_a_fault_past_its_limit_is_due_now(model, run_cli, tmp_path):
 def test_faults_the_sensors_cannot_tell_apart_share_one_trend(model, run_cli, tmp_path):
     """A loss of fuel delivery the monitor names F6 (its ambiguity group F4 F5 F6: eq. 22 gives
     them one signature and one parameter): each of the three is trended on the same rows and
-    projected to its own limit (F6 0.05, F5 0.10, F4 0.15 of the delivery)."""
+    projected to its own limit (F6 0.05 and F5 0.10 of the delivery, F4 0.2 bar of supply
+    pressure at the rated point)."""
     from fdi_expert.diagnosis import load_diagnoser
     kb = load_diagnoser().kb
     df = _frame(hours=60.0, rate=0.001, s0=0.02, top="F6").assign(group="F4 F5 F6")
@@ -219,7 +221,11 @@ def test_faults_the_sensors_cannot_tell_apart_share_one_trend(model, run_cli, tm
     assert rows["F4"]["shares_trend_with"] == ["F5", "F6"]
     assert rows["F6"]["over_limit"]                      # 8 % leaked: past 5 %
     assert rows["F4"]["severity"]["now"] == rows["F6"]["severity"]["now"]
-    for f, lim in (("F5", 0.10), ("F4", 0.15)):                 # 0.08 at 60 h, 0.001 / h
+    # F4's limit is on the supply pressure's fall at the rated point (0.2 bar): on the model
+    # that is 14 % of the delivery
+    f4 = severity_at_limit(model, "supply_drop_rated", FaultSpec("F4"), 0.2)
+    assert 0.13 < f4 < 0.15
+    for f, lim in (("F5", 0.10), ("F4", f4)):                   # 0.08 at 60 h, 0.001 / h
         assert rows[f]["trend"] == "rising"
         assert rows[f]["limit_in_running_hours"]["estimate"] == pytest.approx(
             (lim - 0.08) / 0.001, rel=0.1)
@@ -291,7 +297,8 @@ def test_evaluate_scores_the_prognosis_of_growing_faults(tmp_path, run_cli, seed
         for day in ("day 6", "day 10"):
             a = pr[f]["at"][day]
             assert abs(a["error_pct"]) <= 10.0 and a["holds"], (f, day, a)
-    assert pr["F3"]["indicator"] == "filter_dp_rated" and pr["F4"]["indicator"] == "severity"
+    assert pr["F3"]["indicator"] == "filter_dp_rated"
+    assert pr["F4"]["indicator"] == "supply_drop_rated"
     assert pr["F4"]["at"]["day 10"]["led_by"] in ("F4", "F5", "F6")
     assert pr["healthy"]["false_due"] == 0
     text = format_report(rep)
@@ -463,3 +470,95 @@ def test_a_measured_dp_that_follows_no_scale_keeps_the_models_mapping(model):
     assert got["sizing_scale"] == pytest.approx(1.1, abs=0.01)
     assert got["indicator"]["measured"]
     assert got["limit_in_running_hours"]["estimate"] < base["limit_in_running_hours"]["estimate"]
+
+
+def test_the_supply_pressure_fall_is_the_engines_reading_not_the_models_sizing(model, dx):
+    """F4's limit is on the fuel supply pressure's fall at the rated point, read from the
+    engine's own pump inlet pressure and brought to the rated point by the model's law. On
+    engines of other physics, with models identified from their own 1 Hz holds, a reading at
+    any point from 1000 rpm up lands within 15 % of the engine's own fall at the rated point
+    (measured at seeds 3, 11, 19: -4 to +11 %; +17 % at 800 rpm), however the model sizes the
+    delivery lost (the lift pump's sizes, read from every channel, scatter by a factor of two
+    on these engines)."""
+    import tempfile
+    from pathlib import Path
+
+    from fdi_expert.evaluate import diagnosis_model, load_campaign
+    from fdi_expert.evaluate.physics import Conditions
+    from fdi_expert.indicators import indicator_value, measured_supply_drop_rated, rated_point
+
+    path = Path(tempfile.mkdtemp()) / "identify.yaml"
+    path.write_text("schema_version: 1\nkind: fdi-expert-campaign\nseeds: [3]\n"
+                    "truth: unseen-physics\nidentify: true\nkb_from_model: true\n"
+                    "charge_air: [true]\nidentification: {shape: holds, rows: 600, hold_s: 60, "
+                    "intake_spread_K: 2}\nsnapshots: {healthy: 10}\n")
+    camp = load_campaign(path)
+    for seed in (3, 19):
+        truth = truth_engine("unseen-physics", model, seed=seed)
+        m, _ = diagnosis_model(camp, truth, model, charge_air=True,
+                               rng=np.random.default_rng(seed + 1), shape="holds")
+        n_rated, _x = rated_point(m)
+        speed = np.array([1000.0, 1200.0, 1400.0, 1600.0, n_rated])
+        rack = truth.propeller_rack(speed)
+        kw = dict(time=np.arange(speed.size, dtype=float), speed=speed, rack=rack,
+                  conditions=Conditions(room_C=30.0, sea_C=20.0), rng=np.random.default_rng(0),
+                  noise=False, lag=False, independent=True)
+        healthy = truth.measure(faults=[], **kw)["pump_inlet_pressure"]
+        for s in (0.05, 0.15):
+            lost = truth.measure(faults=[(FaultSpec("F4"), np.full(speed.size, s))],
+                                 **kw)["pump_inlet_pressure"]
+            drop = healthy - lost
+            got = measured_supply_drop_rated(m, drop, speed, rack)
+            assert np.all(np.abs(got / drop[-1] - 1.0) < 0.15), (seed, s, got, drop[-1])
+    # through the monitor on the engine the model describes: the reading is the model's
+    # indicator at the true delivery lost, on the rows it sizes
+    truth = truth_engine("reference", model, seed=3)
+    rate = 0.10 / 72.0                             # 10 % of the delivery lost in 4 days
+    _t, sev, res, p = _run(dx, truth, 3, 4, faults=((FaultSpec("F4"), rate),))
+    rows = np.flatnonzero(np.isfinite(res.supply_drop_rated))
+    assert rows.size > 100
+    late = rows[rows > 0.8 * res.time.size]
+    want = indicator_value(model, "supply_drop_rated", FaultSpec("F4"), sev[late, 0])
+    assert np.median(res.supply_drop_rated[late] / want) == pytest.approx(1.0, abs=0.1)
+    f4 = next(r for r in p["faults"] if r["fault"] == "F4")
+    assert f4["indicator"]["id"] == "supply_drop_rated" and f4["indicator"]["measured"]
+    assert f4["trend_of"] == "supply_drop_rated"
+    true_left = hours_to_limit(truth, model, dx.kb.fault("F4").limit, rate=rate,
+                               severity_now=float(sev[-1, 0]))
+    lim = f4["limit_in_running_hours"]
+    assert abs(lim["estimate"] - true_left) <= 0.1 * true_left
+    assert lim["low"] <= true_left <= lim["high"]
+
+
+def test_a_supply_pressure_falling_faster_than_the_sizes_brings_the_limit_forward(model):
+    """Readings of supply_drop_rated at 1.5 times what the model gives at the sizes (the engine
+    loses more pressure than the model's sizes say): the readings are trended (``trend_of``),
+    in the model's severity, and the limit comes sooner, where their own line reaches it;
+    readings beyond anything the model gives (a transmitter's offset) leave the sizes' trend."""
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.indicators import indicator_value
+    kb = load_diagnoser().kb
+    df = _frame(hours=60.0, rate=0.001, s0=0.02, top="F4")
+    base = prognose(history_from_frame(df), model=model, kb=kb)["faults"][0]
+    assert "trend_of" not in base and base["trend"] == "rising"
+    spec = FaultSpec("F4")
+    drop = indicator_value(model, "supply_drop_rated", spec, 1.5 * df["severity"])
+    got = prognose(history_from_frame(df.assign(supply_drop_rated=drop)), model=model,
+                   kb=kb)["faults"][0]
+    assert got["trend_of"] == "supply_drop_rated" and "sizing_scale" not in got
+    assert got["indicator"]["measured"] and got["indicator"]["now"] == pytest.approx(
+        float(np.median(drop[-60:])), rel=0.1)
+    # the readings' own line, in the model's severity: where it reaches the limit
+    grid = np.linspace(0.0, 0.9, 361)
+    eq = np.interp(drop, indicator_value(model, "supply_drop_rated", spec, grid), grid)
+    hours = df["time"].to_numpy() / 3600.0
+    slope, icpt = np.polyfit(hours, eq, 1)
+    want = (base["severity_at_limit"] - (icpt + slope * hours[-1])) / slope
+    left = got["limit_in_running_hours"]
+    assert left["estimate"] == pytest.approx(want, rel=0.1)
+    assert left["estimate"] < 0.8 * base["limit_in_running_hours"]["estimate"]
+    assert left["low"] <= want <= left["high"]
+    far = prognose(history_from_frame(df.assign(supply_drop_rated=5.0)), model=model,
+                   kb=kb)["faults"][0]
+    assert "trend_of" not in far
+    assert far["limit_in_running_hours"] == base["limit_in_running_hours"]

@@ -309,13 +309,42 @@ def hours_to_filter_limit(truth: Truth, model: Any, *, rate: float, severity_now
     return (lo - severity_now) / rate
 
 
+def hours_to_supply_limit(truth: Truth, model: Any, *, rate: float, severity_now: float,
+                          limit_bar: float) -> float:
+    """The true running hours until ``truth``'s fuel supply (pump inlet) pressure at the rated
+    point (``model``'s rated speed on the truth's propeller law) has fallen ``limit_bar`` below
+    its healthy value, the lift pump losing ``rate`` of its delivery per running hour from
+    ``severity_now`` (bisection on the truth's noiseless readings)."""
+    n = float(model.file.rated.engine_speed)
+    x = truth.propeller_rack(np.array([n]))
+
+    def p(s: float) -> float:
+        load = [(FaultSpec("F4"), np.array([s]))] if s > 0 else []
+        o = truth.measure(time=np.arange(1.0), speed=np.array([n]), rack=x, faults=load,
+                          conditions=Conditions(room_C=BASE_ROOM_C, sea_C=BASE_SEA_C),
+                          rng=np.random.default_rng(0), noise=False, lag=False,
+                          independent=True)
+        return float(o["pump_inlet_pressure"][0])
+
+    healthy = p(0.0)
+    lo, hi = 0.0, 0.9
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if healthy - p(mid) < limit_bar else (lo, mid)
+    return (lo - severity_now) / rate
+
+
 def hours_to_limit(truth: Truth, model: Any, limit: Any, *, rate: float,
                    severity_now: float) -> float:
     """The true running hours until a fault growing by ``rate`` per running hour from
     ``severity_now`` reaches the knowledge base's ``limit`` (its indicator on the truth engine:
-    the filter differential pressure at the rated point, or the severity itself)."""
+    the filter differential pressure at the rated point, the fall of the supply pressure
+    there, or the severity itself)."""
     if limit.indicator == "filter_dp_rated":
         return hours_to_filter_limit(truth, model, rate=rate, severity_now=severity_now,
+                                     limit_bar=limit.value)
+    if limit.indicator == "supply_drop_rated":
+        return hours_to_supply_limit(truth, model, rate=rate, severity_now=severity_now,
                                      limit_bar=limit.value)
     if limit.indicator == "severity":
         return (limit.value - severity_now) / rate

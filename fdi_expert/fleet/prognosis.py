@@ -18,8 +18,9 @@ from .registry import load_registry
 
 KIND = "fdi-expert-fleet-prognosis"
 COLUMNS = ("time", "status", "top_fault", "note", "severity", "severity_low", "severity_high")
-OPTIONAL = ("group", "severity_variant", "filter_dp_rated", "second_fault", "second_severity",
-            "second_severity_low", "second_severity_high", "second_severity_variant")
+OPTIONAL = ("group", "severity_variant", "filter_dp_rated", "supply_drop_rated", "second_fault",
+            "second_severity", "second_severity_low", "second_severity_high",
+            "second_severity_variant")
 """Read where the results have them (results of an older fdi-expert do not): the ambiguity
 group (faults told apart from no other share one trend) and the variant sized (one trend per
 cylinder's injector), as ``prognose`` reads them."""

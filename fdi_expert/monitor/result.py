@@ -147,6 +147,9 @@ class MonitorResult:
     # (n,) on those rows, the filter differential pressure measured brought to the rated point
     # (bar; NaN elsewhere; None: results read without the column)
     filter_dp_rated: np.ndarray | None = None
+    # (n,) on those rows, how far the fuel supply (pump inlet) pressure has fallen below its
+    # healthy estimate, brought to the rated point (bar; NaN elsewhere; None: read without it)
+    supply_drop_rated: np.ndarray | None = None
     # with two faults at once in the network: on the sized rows, the second fault of at least
     # 0.5 probability (n,) ("" where none), its severity and interval (n, 3) and variant (n,),
     # sized together with the leading one; None one fault at a time
@@ -162,7 +165,8 @@ class MonitorResult:
         top_fault), then group, severity, severity_low, severity_high (the leading fault's
         size and its 90 % interval, on the first row of each minute if a fault row) and
         severity_variant (the variant sized: cylinder and direction, F2's mode), filter_dp_rated
-        (on those rows the filter differential pressure measured, at the rated point), with two faults
+        and supply_drop_rated (on those rows the filter differential pressure measured and the
+        fall of the fuel supply pressure below its healthy value, at the rated point), with two faults
         at once second_fault, second_severity, second_severity_low, second_severity_high and
         second_severity_variant (the second probable fault sized with the leading one), the sensor and
         condition hypotheses, note, transient, the evidence z_<channel>, and zw_<channel> for
@@ -183,6 +187,8 @@ class MonitorResult:
                                     else np.full(self.time.size, "", dtype=object))
         cols["filter_dp_rated"] = (self.filter_dp_rated if self.filter_dp_rated is not None
                                    else np.full(self.time.size, np.nan))
+        cols["supply_drop_rated"] = (self.supply_drop_rated if self.supply_drop_rated is not None
+                                     else np.full(self.time.size, np.nan))
         if self.second_fault is not None:      # two faults at once in the network
             cols["second_fault"] = self.second_fault
             sev2 = (self.second_severity if self.second_severity is not None
@@ -226,9 +232,10 @@ class MonitorResult:
         arrays["severity_variant"] = np.concatenate([
             p.severity_variant if p.severity_variant is not None
             else np.full(p.time.size, "", dtype=object) for p in parts])
-        arrays["filter_dp_rated"] = np.concatenate([
-            p.filter_dp_rated if p.filter_dp_rated is not None else np.full(p.time.size, np.nan)
-            for p in parts])
+        for name in ("filter_dp_rated", "supply_drop_rated"):
+            arrays[name] = np.concatenate([
+                getattr(p, name) if getattr(p, name) is not None else np.full(p.time.size, np.nan)
+                for p in parts])
         arrays["evidence_whole"] = np.concatenate([
             p.evidence_whole if p.evidence_whole is not None else np.full(p.evidence.shape, np.nan)
             for p in parts])

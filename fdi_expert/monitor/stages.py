@@ -325,13 +325,15 @@ SEVERITY_EVERY_S = 60.0
 @dataclass(frozen=True, slots=True)
 class Sizes:
     """What :func:`severity` sized: the leading fault's severity (n, 3) and variant (n,), the
-    filter differential pressure measured there brought to the rated point (n,); with
+    filter differential pressure and the fall of the fuel supply pressure measured there, each
+    brought to the rated point (n,); with
     two faults at once in the network, the second probable fault (n,) ("" where none), its
     severity (n, 3) and variant (n,) (None one fault at a time)."""
 
     severity: np.ndarray
     variant: np.ndarray
     filter_dp_rated: np.ndarray
+    supply_drop_rated: np.ndarray
     second: np.ndarray | None = None
     second_severity: np.ndarray | None = None
     second_variant: np.ndarray | None = None
@@ -348,8 +350,10 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
     without variants and on the rows not sized). A trend of these over running hours is what
     ``prognose`` reads, one per variant. On the same rows, the filter differential pressure
     the two pressures measure, brought to the rated point by the model's healthy flow law
-    (:func:`fdi_expert.indicators.measured_filter_dp_rated`): what ``prognose`` maps the clog's
-    limit by, without the model's sizing of it.
+    (:func:`fdi_expert.indicators.measured_filter_dp_rated`), and how far the pump inlet
+    pressure has fallen below its healthy estimate, brought to the rated point by the model's
+    law (:func:`fdi_expert.indicators.measured_supply_drop_rated`): what ``prognose`` maps the
+    clog's and the lift pump's limits by, without the model's sizing of them.
 
     With two faults at once in the network (``ctx.fault_sets``), a second engine fault
     (:meth:`~fdi_expert.diagnosis.Diagnoser.second_fault`: of an ambiguity group other than the
@@ -369,7 +373,8 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
     out2 = np.full((n, 3), np.nan) if pairs else None
     label2 = np.full(n, "", dtype=object) if pairs else None
     dp_rated = np.full(n, np.nan)
-    sizes = Sizes(out, label, dp_rated, second, out2, label2)
+    supply_rated = np.full(n, np.nan)
+    sizes = Sizes(out, label, dp_rated, supply_rated, second, out2, label2)
     is_fault = (status == "fault") & (top != "")
     if not is_fault.any():
         return sizes
@@ -397,6 +402,11 @@ def severity(ctx: Context, last_time: float | None, time: np.ndarray, status: np
         # the measured dp: the two readings (residual plus estimate), their estimates' dp
         dp_rated[idx] = measured_filter_dp_rated(dx.model, res.R[idx, a] - res.R[idx, b] + est,
                                                  est)
+    if "pump_inlet_pressure" in chans:
+        from ..indicators import measured_supply_drop_rated
+        # the healthy value (estimate plus healthy bias) less the reading: minus the residual
+        supply_rated[idx] = measured_supply_drop_rated(
+            dx.model, -R[:, chans.index("pump_inlet_pressure")], speed[idx], rack[idx])
     by_spec: dict[tuple[FaultSpec, FaultSpec | None], list[int]] = {}
     for j, i in enumerate(idx):
         f = str(top[i])

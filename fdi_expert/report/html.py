@@ -23,6 +23,7 @@ import numpy as np
 
 from ..arrays import labels, nan0
 from ..errors import InputError
+from ..indicators import MEASURED
 from ..monitor.result import Episode, MonitorResult, format_time
 from ..prognosis import SECOND
 from .text import already_settled
@@ -43,7 +44,8 @@ class Results:
     # again from the file; None when the evidence is in ``result``
     figure: Any = None
     absmax: np.ndarray | None = None
-    # rows, severity, variant, filter dp at the rated point
+    # rows, severity, variant, the measured indicators (filter dp, supply pressure's fall:
+    # :data:`fdi_expert.indicators.MEASURED`, one column each)
     sized: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
     # ... and the second fault sized (two faults at once): rows, fault, severity, variant
     second: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -163,7 +165,7 @@ def read_results(path: str | Path, *, evidence: bool = True) -> Results:
                 got["sized_rows"] = at + (first_line - 2 - len(df))
                 got["sized"] = sev[at]
                 got["sized_variant"] = var[at]
-                got["sized_dp"] = got.pop("filter_dp_rated")[at]
+                got["sized_measured"] = np.column_stack([got.pop(c)[at] for c in MEASURED])
             if not evidence and "second_fault" in got:
                 f2 = got.pop("second_fault")
                 s2, v2 = got.pop("second_severity"), got.pop("second_variant")
@@ -205,7 +207,7 @@ def read_results(path: str | Path, *, evidence: bool = True) -> Results:
         arrays[k] = np.concatenate(parts.pop(k))
     absmax = arrays.pop("absmax", None)
     sized = ((arrays.pop("sized_rows"), arrays.pop("sized"), arrays.pop("sized_variant"),
-              arrays.pop("sized_dp"))
+              arrays.pop("sized_measured"))
              if "sized_rows" in arrays else None)
     second = ((arrays.pop("second_rows"), arrays.pop("second_sized_fault"),
                arrays.pop("second_sized"), arrays.pop("second_sized_variant"))
@@ -288,8 +290,8 @@ def _arrays(df: Any, lines: np.ndarray, layout: dict[str, Any], src: str, t: np.
         got["severity"] = np.column_stack([numbers(c) for c in
                                            ("severity", "severity_low", "severity_high")])
         got["severity_variant"] = text("severity_variant")
-        got["filter_dp_rated"] = (numbers("filter_dp_rated") if "filter_dp_rated" in df.columns
-                                  else np.full(len(df), np.nan))
+        for c in MEASURED:
+            got[c] = numbers(c) if c in df.columns else np.full(len(df), np.nan)
     if all(c in df.columns for c in SECOND[:4]):   # two faults at once: the second fault sized
         got["second_fault"] = text("second_fault")
         got["second_severity"] = np.column_stack(
@@ -689,15 +691,18 @@ def history_of(results: Results) -> Any:
     reading it again."""
     from ..prognosis import history
     r = results.result
-    severity, variant, dp = r.severity, r.severity_variant, r.filter_dp_rated
+    severity, variant = r.severity, r.severity_variant
+    measured = {c: getattr(r, c) for c in MEASURED if getattr(r, c) is not None}
     if results.sized is not None:
-        rows, vals, var, dps = results.sized
+        rows, vals, var, got = results.sized
         severity = np.full((len(r), 3), np.nan)
         severity[rows] = vals
         variant = np.full(len(r), "", dtype=object)
         variant[rows] = var
-        dp = np.full(len(r), np.nan)
-        dp[rows] = dps
+        measured = {}
+        for k, c in enumerate(MEASURED):
+            measured[c] = np.full(len(r), np.nan)
+            measured[c][rows] = got[:, k]
     if severity is None:
         return None
     t = r.time
@@ -713,7 +718,7 @@ def history_of(results: Results) -> Any:
                   np.full(len(r), "", dtype=object))
         second[0][rows], second[1][rows], second[2][rows] = f2, vals, var
     return history(t, r.status, r.note, r.top_fault, severity, group=r.group, variant=variant,
-                   source=results.source, second=second, dp_rated=dp)
+                   source=results.source, second=second, measured=measured or None)
 
 
 def _trends(results: Results, dx: Any) -> list[str]:
@@ -734,11 +739,13 @@ def _trends(results: Results, dx: Any) -> list[str]:
     out = ["<h2>Trends: how soon</h2>",
            "<pre>" + html.escape(format_prognosis(p)) + "</pre>"]
     for f in shown:
-        xb, yb = trend_bins(h, f["fault"], f.get("variant"))
+        xb, yb = trend_bins(h, f["fault"], f.get("variant"), model=dx.model, kb=dx.kb)
         out.append(_svg(trend_figure(xb, yb, f, running_h=p["running_hours"])))
     out.append('<p class="small">Each fault\'s severity (the monitor sizes the leading fault '
                "once a minute, and with two faults at once in the network the second one "
-               "with it) against running hours, the trend projected to the severity at "
+               "with it) against running hours (where the trend is that of a measured "
+               "indicator, <code>trend_of</code>: its readings, as the severity at which the "
+               "model gives them), the trend projected to the severity at "
                "its limit (the knowledge base's <code>limit</code>, <code>fdi-expert kb "
                "limits</code>), and the running hours left with their interval; "
                "<code>fdi-expert prognose</code> gives the same.</p>")

@@ -120,7 +120,10 @@ def trend_figure(xb: np.ndarray, yb: np.ndarray, prog: dict[str, Any], *,
 
     fig, ax = plt.subplots(figsize=(9, 3.2))
     colour = FAULT_STYLES.get(prog["fault"], ("#333333", "-"))[0]
-    ax.plot(xb, 100 * yb, ".", ms=3, color=colour, label="severity (1 running-hour medians)")
+    what = ("severity (1 running-hour medians)" if not prog.get("trend_of") else
+            f"{prog['indicator']['name']} read, as severity (1 running-hour medians)"
+            if prog.get("indicator") else "readings, as severity (1 running-hour medians)")
+    ax.plot(xb, 100 * yb, ".", ms=3, color=colour, label=what)
     line, lim = prog.get("line"), prog.get("limit_in_running_hours")
     s_lim = prog.get("severity_at_limit")
     end = running_h
