@@ -103,12 +103,21 @@ def supply_drop_ratio(model: Any, speed: Any, rack: Any) -> np.ndarray:
         return np.where(here > 1e-6, rated / np.where(here > 1e-6, here, 1.0), np.nan)
 
 
+MAX_SUPPLY_RATIO = 3.0
+"""A reading whose :func:`supply_drop_ratio` is above this (light load: below about 750 rpm on
+the shipped model's propeller law, where the ratio is 3-5 and 27 at 300 rpm) is not brought to
+the rated point: its noise would be multiplied as much (0.054 bar of spread at 450-700 rpm
+against 0.020 bar at 1000-1750 rpm, measured on the shipped model's engine)."""
+
+
 def measured_supply_drop_rated(model: Any, drop: np.ndarray, speed: Any, rack: Any
                                ) -> np.ndarray:
     """The fuel supply pressure's fall measured at (speed, rack) (``drop``: the healthy
     estimate, corrected and with its healthy bias, less the pump inlet pressure read, bar),
-    brought to the rated point by :func:`supply_drop_ratio`."""
-    return np.asarray(drop, dtype=float) * supply_drop_ratio(model, speed, rack)
+    brought to the rated point by :func:`supply_drop_ratio`; NaN at light load (a ratio
+    above :data:`MAX_SUPPLY_RATIO`)."""
+    ratio = supply_drop_ratio(model, speed, rack)
+    return np.where(ratio <= MAX_SUPPLY_RATIO, np.asarray(drop, dtype=float) * ratio, np.nan)
 
 
 INDICATORS: dict[str, Indicator] = {
@@ -178,6 +187,6 @@ def severity_at_limit(model: Any, indicator: str, spec: FaultSpec, limit: float,
     return 0.5 * (lo + hi)
 
 
-__all__ = ["INDICATORS", "MEASURED", "Indicator", "indicator_name", "indicator_value",
+__all__ = ["INDICATORS", "MAX_SUPPLY_RATIO", "MEASURED", "Indicator", "indicator_name", "indicator_value",
            "measured_filter_dp_rated", "measured_supply_drop_rated", "rated_point",
            "severity_at_limit", "supply_drop_ratio"]

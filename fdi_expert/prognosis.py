@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import io
 import math
+import warnings
 from dataclasses import dataclass
 from datetime import UTC
 from pathlib import Path
@@ -294,7 +295,10 @@ def read_history(path: str | Path) -> History:
             # in chunks: the C reader holds a whole file's text at once otherwise (550 MB for
             # ten days at 1 Hz), for the few columns kept
             src = sys.stdin if str(path) == "<stdin>" else p
-            parts = list(pd.read_csv(src, usecols=_wanted, dtype=TEXT, chunksize=200_000))
+            with warnings.catch_warnings():
+                # a column of numbers with a bad cell: named by the one-line error below
+                warnings.simplefilter("ignore", pd.errors.DtypeWarning)
+                parts = list(pd.read_csv(src, usecols=_wanted, dtype=TEXT, chunksize=200_000))
             df = (pd.concat(parts, ignore_index=True) if len(parts) > 1 else parts[0]) \
                 if parts else pd.read_csv(io.StringIO(""))
     except FileNotFoundError:
@@ -485,9 +489,16 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
             scale = _measured_scale(model, ispec, yb, dpb)
         elif lim.indicator in TRENDED and (
                 eq := _as_severity(model, lim.indicator, ispec, dpb)) is not None:
-            # the readings themselves trended, in the model's severity (the lift pump)
+            # the readings themselves trended, in the model's severity (the lift pump); a
+            # reading set aside is not the indicator's now either
             keep = np.isfinite(eq)
-            xb, yb, trended = xb[keep], eq[keep], lim.indicator
+            dpb = np.where(keep, dpb, np.nan)
+            if keep[-MIN_BINS:].any():
+                xb, yb, trended = xb[keep], eq[keep], lim.indicator
+            else:
+                # none in the last bins while the sizes go on (the transmitter failed, the
+                # column stopped): the sizes' trend
+                out["readings_stopped_running_hours"] = round(float(xb[keep][-1]), 3)
     if lim is not None and ispec is not None:
         iname, iunit = indicator_name(lim.indicator, ispec)
         if lim.indicator == "severity":
@@ -711,7 +722,9 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
                          f"{r['last_sized_running_hours']:.0f} h, not sized in the "
                          f"{quiet:.0f} running hours since); no limit predicted")
             continue
-        lines.append(f"  rising {100 * rate:.3g} % per running hour")
+        lines.append(f"  rising {100 * rate:.3g} % per running hour"
+                     + (f" (the trend of the readings of the {r['indicator']['name']})"
+                        if r.get("trend_of") and r.get("indicator") else ""))
         lim = r["limit_in_running_hours"]
         if lim is None:
             lines.append("  no limit in the knowledge base (fdi-expert kb limits)")

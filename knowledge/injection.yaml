@@ -587,10 +587,10 @@ faults:
       author: fdi-expert founding team
       date: '2026-12-24'
       reason: Team default, for the operator to set. A feed pump is judged by its delivery pressure at
-        a reference load; 0.2 bar below its healthy value at the rated point (about 1.7 bar healthy, an
-        overflow valve holding 0.9-1.5 bar) it is overhauled before the gallery pressure falls below the
-        injection pump's need. On the shipped model that is 14 % of the delivery lost; the pressure, not
-        the delivery, is what the engine's sensors read.
+        a reference load; 0.2 bar below its healthy value at the rated point (about 1.7 bar healthy there
+        on the shipped model) it is overhauled before the gallery pressure falls below the injection pump's
+        need. On the shipped model that is 14 % of the delivery lost; the pressure, not the delivery,
+        is what the engine's sensors read.
 - id: F5
   name: defective injection pump
   prior: 0.005

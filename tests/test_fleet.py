@@ -484,6 +484,40 @@ def test_fleet_prognose_lists_what_is_due_most_urgent_first(monitored, run_cli, 
     assert code == 2 and "no such directory" in err
 
 
+def test_fleet_prognose_reads_a_column_that_only_later_days_have(tmp_path):
+    """An engine's first day written without ``supply_drop_rated`` (an older fdi-expert), the
+    later ones with it: the column is read from the days that have it (the lift pump's trend
+    is then the readings', as ``prognose`` gives on the same rows), not dropped for all."""
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.faults import FaultSpec
+    from fdi_expert.fleet.prognosis import fleet_prognose
+    from fdi_expert.indicators import indicator_value
+    from fdi_expert.model import load_default_model
+    from fdi_expert.prognosis import history_from_frame, prognose
+    model = load_default_model()
+    t = pd.Timestamp("2026-12-01", tz="UTC") + pd.to_timedelta(np.arange(0, 72 * 3600, 60), "s")
+    s = 0.02 + 0.001 * np.arange(t.size) / 60.0 + np.random.default_rng(2).normal(0, 0.004,
+                                                                                 t.size)
+    df = pd.DataFrame({"time": t, "status": "fault", "top_fault": "F4", "note": "",
+                       "group": "F4", "severity": s, "severity_low": s - 0.02,
+                       "severity_high": s + 0.02, "severity_variant": "",
+                       "supply_drop_rated": indicator_value(model, "supply_drop_rated",
+                                                            FaultSpec("F4"), 1.3 * s)})
+    for k, day in enumerate(("2026-12-01", "2026-12-02", "2026-12-03")):
+        part = df.iloc[k * 1440:(k + 1) * 1440]
+        if k == 0:
+            part = part.drop(columns=["supply_drop_rated"])
+        d = tmp_path / "res" / "engine_id=ME-020" / f"day={day}"
+        d.mkdir(parents=True)
+        part.to_parquet(d / "part-0.parquet", index=False)
+    (f4,) = fleet_prognose(tmp_path / "res")["engines"][0]["faults"]
+    assert f4["trend_of"] == "supply_drop_rated"
+    want = prognose(history_from_frame(df.assign(supply_drop_rated=df["supply_drop_rated"]
+                                                 .where(np.arange(len(df)) >= 1440))),
+                    model=model, kb=load_diagnoser().kb)["faults"][0]
+    assert f4["limit_in_running_hours"] == want["limit_in_running_hours"]
+
+
 def test_a_fleet_on_a_knowledge_base_of_two_faults_at_once_lists_each_faults_episodes(
         history, tmp_path):
     """``network: {max_faults: 2}``: each engine's results carry ``fault_episodes`` beside its

@@ -562,3 +562,38 @@ def test_a_supply_pressure_falling_faster_than_the_sizes_brings_the_limit_forwar
                    kb=kb)["faults"][0]
     assert "trend_of" not in far
     assert far["limit_in_running_hours"] == base["limit_in_running_hours"]
+
+
+def test_supply_readings_set_aside_or_stopped_leave_the_sizes(model, run_cli, tmp_path):
+    """A reading beyond anything the model gives (5 bar: a transmitter's offset) in the last
+    bins is neither trended nor the indicator's now (no "due now" from it); readings that
+    stopped while the sizes go on (none in the last 5 bins) leave the sizes' trend; a text cell
+    in the column is a one-line error naming it."""
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.indicators import indicator_value
+    kb = load_diagnoser().kb
+    df = _frame(hours=60.0, rate=0.001, s0=0.02, top="F4")
+    drop = indicator_value(model, "supply_drop_rated", FaultSpec("F4"), df["severity"])
+    good = prognose(history_from_frame(df.assign(supply_drop_rated=drop)), model=model,
+                    kb=kb)["faults"][0]
+    tail = drop.copy()
+    tail[-30:] = 5.0
+    got = prognose(history_from_frame(df.assign(supply_drop_rated=tail)), model=model,
+                   kb=kb)["faults"][0]
+    assert not got.get("over_limit") and got["trend_of"] == "supply_drop_rated"
+    assert got["indicator"]["now"] < 0.2 and "measured" not in got["indicator"]
+    assert got["limit_in_running_hours"]["estimate"] == pytest.approx(
+        good["limit_in_running_hours"]["estimate"], rel=0.05)
+    stopped = drop.copy()
+    stopped[-36 * 60:] = np.nan                     # the last 36 of 60 h without a reading
+    sizes = prognose(history_from_frame(df), model=model, kb=kb)["faults"][0]
+    got = prognose(history_from_frame(df.assign(supply_drop_rated=stopped)), model=model,
+                   kb=kb)["faults"][0]
+    assert "trend_of" not in got and got["readings_stopped_running_hours"] < 25.0
+    assert got["limit_in_running_hours"] == sizes["limit_in_running_hours"]
+    bad = df.assign(supply_drop_rated=drop).astype({"supply_drop_rated": object})
+    bad.loc[7, "supply_drop_rated"] = "abc"
+    bad.to_csv(tmp_path / "bad.csv", index=False)
+    code, _out, err = run_cli("prognose", str(tmp_path / "bad.csv"))
+    assert code == 2 and "supply_drop_rated" in err and "row 9" in err, err
+    assert len(err.strip().splitlines()) == 1, err

@@ -43,7 +43,6 @@ def fleet_prognose(results: str | Path, *, registry: str | Path | None = None,
     """The prognosis of every engine of a fleet's results, and the faults due within
     ``within_h`` running hours (or past their limit), most urgent first. ``registry``: the
     one the run used (default: the one its summary names, else the shipped defaults)."""
-    import pandas as pd
 
     from ..knowledge.base import load_kb
     from ..model import load_engine
@@ -66,10 +65,15 @@ def fleet_prognose(results: str | Path, *, registry: str | Path | None = None,
         model, kb = cache[key]
         src = engine_path(root, eid)
         try:
+            import pyarrow as pa
             import pyarrow.dataset as ds
-            names = set(ds.dataset(src, format="parquet", partitioning="hive").schema.names)
-            df = pd.read_parquet(src, columns=list(COLUMNS)
-                                 + [c for c in OPTIONAL if c in names])
+            # the columns of every day's file, not of the first one only: a day written by an
+            # older fdi-expert without a column leaves it empty there, not everywhere
+            found = ds.dataset(src, format="parquet", partitioning="hive")
+            schema = pa.unify_schemas([f.physical_schema for f in found.get_fragments()])
+            names = set(schema.names)
+            df = ds.dataset(src, format="parquet", schema=schema).to_table(
+                columns=list(COLUMNS) + [c for c in OPTIONAL if c in names]).to_pandas()
         except (OSError, ValueError, KeyError) as e:
             raise InputError(f"{src}: not the results of 'fdi-expert fleet monitor' "
                              f"({str(e).splitlines()[0]})") from None

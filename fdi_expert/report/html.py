@@ -15,6 +15,7 @@ import html
 import io
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -78,9 +79,18 @@ def _chunks(p: Path, src: str, skip: Any = None) -> Any:
         for batch in f.iter_batches(batch_size=READ_ROWS, columns=cols):
             yield batch.to_pandas()
         return
-    yield from pd.read_csv(p, dtype={c: "category" for c in TEXT_COLUMNS},
-                           keep_default_na=False, na_values=[""], chunksize=READ_ROWS,
-                           usecols=None if skip is None else (lambda c: not skip(c)))
+    with pd.read_csv(p, dtype={c: "category" for c in TEXT_COLUMNS},
+                     keep_default_na=False, na_values=[""], chunksize=READ_ROWS,
+                     usecols=None if skip is None else (lambda c: not skip(c))) as reader:
+        while True:
+            with warnings.catch_warnings():
+                # a column of numbers with a bad cell: named by the one-line error of its
+                # reader (the filter only around each read, not while this generator waits)
+                warnings.simplefilter("ignore", pd.errors.DtypeWarning)
+                chunk = next(reader, None)
+            if chunk is None:
+                return
+            yield chunk
 
 
 def _not_drawn(column: str) -> bool:
