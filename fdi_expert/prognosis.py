@@ -114,8 +114,11 @@ def running_hours(time: np.ndarray, running: np.ndarray) -> np.ndarray:
     return np.r_[0.0, np.cumsum(np.where(ok, dt, 0.0))] / 3600.0
 
 
-def history_from_frame(df: Any, *, source: str = "<results>") -> History:
-    """A :class:`History` from a results table (pandas DataFrame of ``monitor --out``)."""
+def history_from_frame(df: Any, *, source: str = "<results>", ordered: bool = False
+                       ) -> History:
+    """A :class:`History` from a results table (pandas DataFrame of ``monitor --out``);
+    ``ordered``: a file's rows, whose time must not go back (an error naming the row: a line
+    of a CSV file), as ``monitor`` writes them; otherwise they are sorted."""
     need = ("time", "status", "top_fault", "severity", "severity_low", "severity_high")
     missing = [c for c in need if c not in df.columns]
     if missing:
@@ -123,10 +126,16 @@ def history_from_frame(df: Any, *, source: str = "<results>") -> History:
                 if "time" in df.columns and "severity" in missing else "")
         raise InputError(f"{source}: no column {', '.join(missing)}; expected the results of "
                          f"'fdi-expert monitor'{hint}")
+    seconds = _seconds(df["time"], source)
+    if ordered and seconds.size > 1 and (back := np.flatnonzero(np.diff(seconds) < 0)).size:
+        i = int(back[0]) + 1
+        raise InputError(f"{source}:{i + 2}: time goes back ({_plain(df['time'].iloc[i])} "
+                         f"after {_plain(df['time'].iloc[i - 1])}); expected the rows in time "
+                         "order, as 'fdi-expert monitor' writes them")
     eng = None
     if "engine_id" in df.columns and df["engine_id"].notna().any():
         eng = str(df["engine_id"].dropna().iloc[-1])
-    return history(_seconds(df["time"], source), _text(df["status"]),
+    return history(seconds, _text(df["status"]),
                    _text(df["note"]) if "note" in df.columns else None,
                    _text(df["top_fault"]),
                    np.column_stack([_numbers(df[c], source, c)
@@ -227,6 +236,11 @@ def distinct_groups(top: np.ndarray, group: np.ndarray | None) -> tuple[str, ...
     return tuple(str(g) for g in dict.fromkeys(group[top != ""].tolist()))
 
 
+def _plain(x: Any) -> str:
+    """A cell as the file shows it (no numpy repr)."""
+    return str(x.item() if hasattr(x, "item") else x)
+
+
 def _text(col: Any) -> np.ndarray:
     """A text column as an object array, empty cells '' (one string per distinct value)."""
     return labels(col)
@@ -295,6 +309,9 @@ def read_history(path: str | Path) -> History:
             # in chunks: the C reader holds a whole file's text at once otherwise (550 MB for
             # ten days at 1 Hz), for the few columns kept
             src = sys.stdin if str(path) == "<stdin>" else p
+            if src is p and p.is_file():
+                from .core.files import check_csv_table
+                check_csv_table(p, expected="the results of 'fdi-expert monitor'")
             with warnings.catch_warnings():
                 # a column of numbers with a bad cell: named by the one-line error below
                 warnings.simplefilter("ignore", pd.errors.DtypeWarning)
@@ -303,11 +320,16 @@ def read_history(path: str | Path) -> History:
                 if parts else pd.read_csv(io.StringIO(""))
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
+    except InputError:
+        raise
     except pd.errors.EmptyDataError:
         raise InputError(f"{path}: empty; expected the results of 'fdi-expert monitor'") from None
-    except (ValueError, pd.errors.ParserError, UnicodeDecodeError, OSError) as e:
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not UTF-8 text; expected the results of 'fdi-expert "
+                         "monitor' (CSV, UTF-8)") from None
+    except (ValueError, pd.errors.ParserError, OSError) as e:
         raise InputError(f"{path}: not a results table ({str(e).splitlines()[0]})") from None
-    return history_from_frame(df, source=str(path))
+    return history_from_frame(df, source=str(path), ordered=True)
 
 
 def peers(h: History, fault: str) -> tuple[str, ...]:
@@ -703,7 +725,8 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
                          "sensors: one trend, each fault's own limit")
         ind = r["indicator"]
         if ind is not None and ind["id"] != "severity":
-            lines.append(f"  {ind['name']}: {ind['now']:.3g} {ind['unit']} (limit "
+            how = "read" if ind.get("measured") else "by the model from the size"
+            lines.append(f"  {ind['name']}: {ind['now']:.3g} {ind['unit']}, {how} (limit "
                          f"{ind['limit']:g} {ind['unit']})")
         if r.get("over_limit"):
             lines.append("  over its limit now: due" if r["trend"] != "stale" else
@@ -722,8 +745,8 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
                          f"{r['last_sized_running_hours']:.0f} h, not sized in the "
                          f"{quiet:.0f} running hours since); no limit predicted")
             continue
-        lines.append(f"  rising {100 * rate:.3g} % per running hour"
-                     + (f" (the trend of the readings of the {r['indicator']['name']})"
+        lines.append(f"  rising {100 * rate:.3g} % of {unit} per running hour"
+                     + (f" (from the readings of the {r['indicator']['name']})"
                         if r.get("trend_of") and r.get("indicator") else ""))
         lim = r["limit_in_running_hours"]
         if lim is None:
@@ -732,11 +755,16 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
         if r.get("over_limit"):
             lines.append("  over its limit now: due")
             continue
-        span = (f"{lim['low']:.0f}-{lim['high']:.0f}" if lim["high"] is not None
-                else f"{lim['low']:.0f} or more")
-        lines.append(f"  limit in {lim['estimate']:.0f} running hours ({span}, "
+        span = (f"{_hours(lim['low'])}-{_hours(lim['high'])}" if lim["high"] is not None
+                else f"{_hours(lim['low'])} or more")
+        lines.append(f"  limit in {_hours(lim['estimate'])} running hours ({span}, "
                      f"{100 * lim['level']:g} %)" + _date(r["due_time"]))
     return "\n".join(lines)
+
+
+def _hours(h: float) -> str:
+    """Running hours as the report prints them: whole hours from 10 h up, tenths below."""
+    return f"{h:.0f}" if h >= 10 else f"{h:.1f}"
 
 
 def _date(t: float | None) -> str:

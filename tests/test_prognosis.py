@@ -598,3 +598,26 @@ def test_supply_readings_set_aside_or_stopped_leave_the_sizes(model, run_cli, tm
     code, _out, err = run_cli("prognose", str(tmp_path / "bad.csv"))
     assert code == 2 and "supply_drop_rated" in err and "row 9" in err, err
     assert len(err.strip().splitlines()) == 1, err
+
+
+def test_results_files_a_parser_would_take_are_refused_naming_the_line(tmp_path, run_cli):
+    """A results file cut short in its last row, separated by ';', in UTF-16, or whose time
+    goes back (rows that pandas would read, or sort, without a word): ``prognose`` gives one
+    line naming the file and the line, exit 2 (``report``'s: tests/test_report.py)."""
+    df = _frame(hours=3.0, top="F3")
+    good = tmp_path / "good.csv"
+    df.to_csv(good, index=False)
+    text = good.read_text()
+    cases = {"cut.csv": (text.rstrip("\n")[:-12], "cut short", f":{len(df) + 1}:"),
+             "semi.csv": (text.replace(",", ";"), "';' as separator", ":1:"),
+             "back.csv": (text.replace("\n3600.0,", "\n30.0,", 1), "time goes back", ":")}
+    for name, (body, _says, _where) in cases.items():
+        (tmp_path / name).write_text(body)
+    (tmp_path / "utf16.csv").write_text(text, encoding="utf-16")
+    cases["utf16.csv"] = ("", "not UTF-8 text", ":1:")
+    for name, (_body, says, where) in cases.items():
+        code, _out, err = run_cli("prognose", str(tmp_path / name))
+        assert code == 2 and says in err and f"{name}{where}" in err, (name, err)
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    code, out, err = run_cli("prognose", str(good))
+    assert code == 0, err

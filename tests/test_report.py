@@ -203,6 +203,15 @@ def test_results_out_of_time_order_or_with_empty_transient_cells(bench, run_cli_
     code, _o, err = run_cli_module("report", tmp_path / "back.csv", "--html", tmp_path / "b.html")
     assert code == 2 and "back.csv:13: time goes back" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "b.html").exists()
+    # a file cut short in its last row (copied while the monitor was writing it), or in UTF-16
+    text = Path(bench["results"]).read_text()
+    (tmp_path / "cut.csv").write_text(text.rstrip("\n")[:-40])
+    (tmp_path / "u16.csv").write_text(text, encoding="utf-16")
+    for name, says in (("cut.csv", "field(s) where the header has"),
+                       ("u16.csv", "u16.csv:1: not UTF-8")):
+        code, _o, err = run_cli_module("report", tmp_path / name, "--html", tmp_path / "d.html")
+        assert code == 2 and says in err and len(err.splitlines()) == 1, err
+        assert not (tmp_path / "d.html").exists()
     df = pd.read_csv(bench["results"])
     df.loc[5:20, "transient"] = np.nan
     df.to_csv(tmp_path / "blank.csv", index=False)

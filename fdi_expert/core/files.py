@@ -114,3 +114,44 @@ def check_output(path: str | os.PathLike[str], *, option: str,
         parent = parent.parent          # directories that do not exist yet are created
     if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
         raise InputError(f"{p}: {option}: cannot write in {parent}")
+
+
+def check_csv_table(path: str | os.PathLike[str], *, expected: str) -> None:
+    """Refuse, before a CSV table is parsed, what a parser would read without complaint: a
+    header that is not UTF-8 text, one separated by ';', and a last row with another number of
+    fields than the header (a file copied while it was being written, or cut short), naming
+    the line. ``expected`` says what the file should be (for the messages)."""
+    import csv
+
+    src = os.fspath(path)
+    with open(src, "rb") as fh:
+        head = fh.readline(1 << 20)
+        try:
+            header = head.decode("utf-8-sig").rstrip("\r\n")
+        except UnicodeDecodeError:
+            raise InputError(f"{src}:1: not UTF-8 text; expected {expected} (CSV, UTF-8)"
+                             ) from None
+        if "," not in header and ";" in header:
+            raise InputError(f"{src}:1: the header uses ';' as separator; expected {expected} "
+                             "(comma-separated)")
+        n_header = len(next(csv.reader([header]))) if header else 0
+        lines = head.count(b"\n")
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            lines += block.count(b"\n")
+        size = fh.tell()
+        fh.seek(max(0, size - (1 << 20)))
+        tail = fh.read()
+    text = tail.rstrip(b"\r\n \t")
+    # the line number of the last line with text: one more than the newlines before it
+    number = lines - tail[len(text):].count(b"\n") + 1
+    if not text or number <= 1 or not n_header:
+        return
+    last = text.rsplit(b"\n", 1)[-1].decode("utf-8", errors="replace").rstrip("\r")
+    n = len(next(csv.reader([last])))
+    if n < n_header:
+        raise InputError(f"{src}:{number}: {n} field(s) where the header has {n_header}: the row "
+                         "is cut short (a file copied while it was being written, or truncated); "
+                         f"expected {expected}")
+    if n > n_header:
+        raise InputError(f"{src}:{number}: {n} fields where the header has {n_header}; "
+                         f"expected {expected}")

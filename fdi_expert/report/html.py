@@ -115,6 +115,9 @@ def read_results(path: str | Path, *, evidence: bool = True) -> Results:
         raise InputError(f"{src}: no such file")
     if p.stat().st_size == 0:
         raise InputError(f"{src}: empty file; expected the results of 'fdi-expert monitor'")
+    if not src.lower().endswith(".parquet"):
+        from ..core.files import check_csv_table
+        check_csv_table(p, expected="the results of 'fdi-expert monitor'")
     parts: dict[str, list[np.ndarray]] = {}
     layout: dict[str, Any] = {}
     figure: Any = None
@@ -161,7 +164,7 @@ def read_results(path: str | Path, *, evidence: bool = True) -> Results:
             back = np.flatnonzero(np.diff(np.r_[last_t, t]) < 0)
             if back.size:
                 i = int(back[0])
-                raise InputError(f"{src}:{lines[i]}: time goes back ({tcol.iloc[i]!r} after an "
+                raise InputError(f"{src}:{lines[i]}: time goes back ({tcol.iloc[i]} after an "
                                  "earlier row's later time); expected the rows in time order, "
                                  "as 'fdi-expert monitor' writes them")
             last_t = float(t[-1])
