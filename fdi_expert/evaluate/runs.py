@@ -6,7 +6,7 @@ gap and a stop), each on a truth engine (:mod:`.engines`), seeded."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -285,53 +285,56 @@ def service_history(truth: Truth, rng: np.random.Generator, *, days: int,
     return time, out, sev
 
 
-def hours_to_filter_limit(truth: Truth, model: Any, *, rate: float, severity_now: float,
-                          limit_bar: float = 0.8) -> float:
-    """The true running hours until ``truth``'s filter differential pressure at the rated
-    point (``model``'s rated speed on the truth's propeller law) reaches ``limit_bar``, the
-    clog growing by ``rate`` per running hour from ``severity_now`` (bisection on the truth's
-    noiseless readings)."""
+Readings = dict[str, np.ndarray]
+
+
+def _hours_to_rated_limit(truth: Truth, model: Any, fault: str,
+                          indicator: Callable[[Readings, Readings], float], limit: float, *,
+                          rate: float, severity_now: float) -> float:
+    """The true running hours until ``indicator(readings, healthy)`` reaches ``limit``,
+    ``fault`` growing by ``rate`` per running hour from ``severity_now``: ``truth``'s noiseless
+    readings at the rated point (``model``'s rated speed on the truth's propeller law) with the
+    fault at a severity, and without it; bisection on the severity."""
     n = float(model.file.rated.engine_speed)
     x = truth.propeller_rack(np.array([n]))
 
-    def dp(s: float) -> float:
-        o = truth.measure(time=np.arange(1.0), speed=np.array([n]), rack=x,
-                          faults=[(FaultSpec("F3"), np.array([s]))],
-                          conditions=Conditions(room_C=BASE_ROOM_C, sea_C=BASE_SEA_C),
-                          rng=np.random.default_rng(0), noise=False, lag=False,
-                          independent=True)
-        return float(o["fuel_filter_inlet_pressure"][0] - o["pump_inlet_pressure"][0])
+    def readings(s: float) -> Readings:
+        return truth.measure(time=np.arange(1.0), speed=np.array([n]), rack=x,
+                             faults=[(FaultSpec(fault), np.array([s]))] if s > 0 else [],
+                             conditions=Conditions(room_C=BASE_ROOM_C, sea_C=BASE_SEA_C),
+                             rng=np.random.default_rng(0), noise=False, lag=False,
+                             independent=True)
 
+    healthy = readings(0.0)
     lo, hi = 0.0, 0.9
     for _ in range(50):
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if dp(mid) < limit_bar else (lo, mid)
+        lo, hi = (mid, hi) if indicator(readings(mid), healthy) < limit else (lo, mid)
     return (lo - severity_now) / rate
+
+
+def hours_to_filter_limit(truth: Truth, model: Any, *, rate: float, severity_now: float,
+                          limit_bar: float = 0.8) -> float:
+    """The true running hours until ``truth``'s filter differential pressure at the rated
+    point reaches ``limit_bar``, the clog growing by ``rate`` per running hour from
+    ``severity_now``."""
+    def dp(o: Readings, _healthy: Readings) -> float:
+        return float(o["fuel_filter_inlet_pressure"][0] - o["pump_inlet_pressure"][0])
+
+    return _hours_to_rated_limit(truth, model, "F3", dp, limit_bar, rate=rate,
+                                 severity_now=severity_now)
 
 
 def hours_to_supply_limit(truth: Truth, model: Any, *, rate: float, severity_now: float,
                           limit_bar: float) -> float:
     """The true running hours until ``truth``'s fuel supply (pump inlet) pressure at the rated
-    point (``model``'s rated speed on the truth's propeller law) has fallen ``limit_bar`` below
-    its healthy value, the lift pump losing ``rate`` of its delivery per running hour from
-    ``severity_now`` (bisection on the truth's noiseless readings)."""
-    n = float(model.file.rated.engine_speed)
-    x = truth.propeller_rack(np.array([n]))
+    point has fallen ``limit_bar`` below its healthy value, the lift pump losing ``rate`` of
+    its delivery per running hour from ``severity_now``."""
+    def fall(o: Readings, healthy: Readings) -> float:
+        return float(healthy["pump_inlet_pressure"][0] - o["pump_inlet_pressure"][0])
 
-    def p(s: float) -> float:
-        load = [(FaultSpec("F4"), np.array([s]))] if s > 0 else []
-        o = truth.measure(time=np.arange(1.0), speed=np.array([n]), rack=x, faults=load,
-                          conditions=Conditions(room_C=BASE_ROOM_C, sea_C=BASE_SEA_C),
-                          rng=np.random.default_rng(0), noise=False, lag=False,
-                          independent=True)
-        return float(o["pump_inlet_pressure"][0])
-
-    healthy = p(0.0)
-    lo, hi = 0.0, 0.9
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if healthy - p(mid) < limit_bar else (lo, mid)
-    return (lo - severity_now) / rate
+    return _hours_to_rated_limit(truth, model, "F4", fall, limit_bar, rate=rate,
+                                 severity_now=severity_now)
 
 
 def hours_to_limit(truth: Truth, model: Any, limit: Any, *, rate: float,
