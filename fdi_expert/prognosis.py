@@ -81,6 +81,9 @@ LEVEL = 0.9
 STOPPED_NOTES = ("engine stopped or below idle", "no valid engine_speed or rack_position")
 TRENDED = ("supply_drop_rated",)
 """Measured indicators whose readings are trended instead of the sizes (the lift pump's)."""
+CURVE_GRID = np.linspace(0.0, 0.9, 361)
+"""Severities at which a measured indicator's curve is taken from the model (its readings are
+mapped through it: :func:`_measured_scale`, :func:`_as_severity`)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,8 +132,8 @@ def history_from_frame(df: Any, *, source: str = "<results>", ordered: bool = Fa
     seconds = _seconds(df["time"], source)
     if ordered and seconds.size > 1 and (back := np.flatnonzero(np.diff(seconds) < 0)).size:
         i = int(back[0]) + 1
-        raise InputError(f"{source}:{i + 2}: time goes back ({_plain(df['time'].iloc[i])} "
-                         f"after {_plain(df['time'].iloc[i - 1])}); expected the rows in time "
+        raise InputError(f"{source}:{i + 2}: time goes back ({df['time'].iloc[i]} "
+                         f"after {df['time'].iloc[i - 1]}); expected the rows in time "
                          "order, as 'fdi-expert monitor' writes them")
     eng = None
     if "engine_id" in df.columns and df["engine_id"].notna().any():
@@ -234,11 +237,6 @@ def distinct_groups(top: np.ndarray, group: np.ndarray | None) -> tuple[str, ...
     if group is None:
         return None
     return tuple(str(g) for g in dict.fromkeys(group[top != ""].tolist()))
-
-
-def _plain(x: Any) -> str:
-    """A cell as the file shows it (no numpy repr)."""
-    return str(x.item() if hasattr(x, "item") else x)
 
 
 def _text(col: Any) -> np.ndarray:
@@ -457,11 +455,11 @@ def trend_bins(h: History, fault: str, variant: str | None = None, *, model: Any
             and fault in CATALOGUE and not CATALOGUE[fault].choices:
         lim = kb.fault(fault).limit
         dpb = _readings(h, lim.indicator, pts, bins, ub) if lim is not None else None
-        if dpb is not None and lim.indicator in TRENDED:
-            eq = _as_severity(model, lim.indicator, FaultSpec(fault), dpb)
-            if eq is not None:
-                keep = np.isfinite(eq)
-                return xb[keep], eq[keep]
+        eq, stopped = (_trended(model, lim.indicator, FaultSpec(fault), dpb)
+                       if dpb is not None else (None, False))
+        if eq is not None and not stopped:
+            keep = np.isfinite(eq)
+            return xb[keep], eq[keep]
     return xb, yb
 
 
@@ -505,21 +503,18 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     dpb = scale = None
     trended: str | None = None                 # the line is the readings' (not the sizes')
     if lim is not None and (dpb := _readings(h, lim.indicator, pts, bins, ub)) is not None:
-        if ispec is None:
-            pass
-        elif lim.indicator == "filter_dp_rated":
+        eq, stopped = (_trended(model, lim.indicator, ispec, dpb) if ispec is not None
+                       else (None, False))
+        if ispec is not None and lim.indicator == "filter_dp_rated":
             scale = _measured_scale(model, ispec, yb, dpb)
-        elif lim.indicator in TRENDED and (
-                eq := _as_severity(model, lim.indicator, ispec, dpb)) is not None:
+        elif eq is not None:
             # the readings themselves trended, in the model's severity (the lift pump); a
             # reading set aside is not the indicator's now either
             keep = np.isfinite(eq)
             dpb = np.where(keep, dpb, np.nan)
-            if keep[-MIN_BINS:].any():
+            if not stopped:
                 xb, yb, trended = xb[keep], eq[keep], lim.indicator
             else:
-                # none in the last bins while the sizes go on (the transmitter failed, the
-                # column stopped): the sizes' trend
                 out["readings_stopped_running_hours"] = round(float(xb[keep][-1]), 3)
     if lim is not None and ispec is not None:
         iname, iunit = indicator_name(lim.indicator, ispec)
@@ -595,6 +590,18 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     return out
 
 
+def _trended(model: Any, indicator: str, spec: FaultSpec, readings: np.ndarray
+             ) -> tuple[np.ndarray | None, bool]:
+    """(the bins' readings as the model's severity, :func:`_as_severity`, or None where the
+    indicator's readings are not trended (not in :data:`TRENDED`, too few usable); whether
+    they stopped: none in the last :data:`MIN_BINS` bins while the sizes go on (the
+    transmitter failed, the column stopped), where the sizes are trended instead)."""
+    if indicator not in TRENDED:
+        return None, False
+    eq = _as_severity(model, indicator, spec, readings)
+    return eq, eq is not None and not np.isfinite(eq[-MIN_BINS:]).any()
+
+
 def _as_severity(model: Any, indicator: str, spec: FaultSpec, readings: np.ndarray
                  ) -> np.ndarray | None:
     """The bins' readings of a measured ``indicator`` as the severity at which the model gives
@@ -602,7 +609,7 @@ def _as_severity(model: Any, indicator: str, spec: FaultSpec, readings: np.ndarr
     proportion to the law's slope at zero): the readings' own trend, in the units of the
     sizes and the limit. NaN where no reading, or one beyond anything the model gives (a
     transmitter's offset); None with fewer than :data:`MIN_BINS` usable readings."""
-    grid = np.linspace(0.0, 0.9, 361)
+    grid = CURVE_GRID
     curve = indicator_value(model, indicator, spec, grid)
     if not (np.all(np.diff(curve) > 0)):
         return None
@@ -632,9 +639,8 @@ def _measured_scale(model: Any, spec: FaultSpec, yb: np.ndarray, dpb: np.ndarray
     ok = np.isfinite(dpb) & np.isfinite(yb) & (dpb > 0)
     if ok.sum() < MIN_BINS:
         return None
-    grid = np.linspace(0.0, 0.9, 361)
-    curve = indicator_value(model, "filter_dp_rated", spec, grid)
-    pred = np.interp(np.outer(SCALES, yb[ok]), grid, curve)
+    curve = indicator_value(model, "filter_dp_rated", spec, CURVE_GRID)
+    pred = np.interp(np.outer(SCALES, yb[ok]), CURVE_GRID, curve)
     k = int(np.argmin(np.abs(pred - dpb[ok]).sum(axis=1)))
     if k in (0, SCALES.size - 1):
         # at an end of what is considered: the readings do not follow the model's law at any
