@@ -135,23 +135,25 @@ def check_csv_table(path: str | os.PathLike[str], *, expected: str) -> None:
             raise InputError(f"{src}:1: the header uses ';' as separator; expected {expected} "
                              "(comma-separated)")
         n_header = len(next(csv.reader([header]))) if header else 0
-        lines = head.count(b"\n")
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            lines += block.count(b"\n")
-        size = fh.tell()
-        fh.seek(max(0, size - (1 << 20)))
+        size = fh.seek(0, os.SEEK_END)
+        start = max(len(head), size - (1 << 20))
+        fh.seek(start)
         tail = fh.read()
-    text = tail.rstrip(b"\r\n \t")
-    # the line number of the last line with text: one more than the newlines before it
+        text = tail.rstrip(b"\r\n \t")
+        if not text or not n_header:
+            return                              # a header and no rows: the reader says so
+        n = len(next(csv.reader([text.rsplit(b"\n", 1)[-1].decode("utf-8", errors="replace")
+                                 .rstrip("\r")])))
+        if n == n_header:
+            return
+        # the line number, only for the message (the whole file's newlines counted): one more
+        # than the newlines before the last line with text
+        fh.seek(0)
+        lines = sum(block.count(b"\n") for block in iter(lambda: fh.read(1 << 20), b""))
     number = lines - tail[len(text):].count(b"\n") + 1
-    if not text or number <= 1 or not n_header:
-        return
-    last = text.rsplit(b"\n", 1)[-1].decode("utf-8", errors="replace").rstrip("\r")
-    n = len(next(csv.reader([last])))
     if n < n_header:
         raise InputError(f"{src}:{number}: {n} field(s) where the header has {n_header}: the row "
                          "is cut short (a file copied while it was being written, or truncated); "
                          f"expected {expected}")
-    if n > n_header:
-        raise InputError(f"{src}:{number}: {n} fields where the header has {n_header}; "
-                         f"expected {expected}")
+    raise InputError(f"{src}:{number}: {n} fields where the header has {n_header}; "
+                     f"expected {expected}")
