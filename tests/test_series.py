@@ -124,3 +124,78 @@ def test_a_row_with_too_few_fields_is_refused_as_on_a_pipe(tmp_path):
     ok = read_series(csv(tmp_path, 'time,engine_speed,rack_position\n0,1500,\n"1",1500,70\n'))
     assert ok.time.tolist() == [0.0, 1.0] and np.isnan(ok.channels["rack_position"][0])
 
+
+
+def _short_row_by_lines(text: str, want: int) -> tuple[int, int] | None:
+    """The reference for the file reader's short-row check: each line on its own, (file line,
+    fields) of the first non-blank line with fewer than ``want`` fields."""
+    import csv as csvmod
+    for i, raw in enumerate(text.encode("utf-8").split(b"\n")[1:], start=2):   # as readline
+        if not raw.strip():
+            continue
+        got = (len(next(csvmod.reader([raw.decode("utf-8")]))) if b'"' in raw
+               else raw.count(b",") + 1)
+        if got < want:
+            return i, got
+    return None
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_short_row_found_over_the_chunks_bytes_is_the_one_line_by_line(tmp_path, seed):
+    """The short-row check counts the commas of a whole chunk at once; the line it names, and
+    the fields it counts, are those of a check line by line, for any chunk length, with blank
+    lines, quoted commas, CRLF and whitespace-only lines."""
+    from fdi_expert.io.series import _check_header, _FieldCounts
+    rng = np.random.default_rng(seed)
+    lines = []
+    for _ in range(int(rng.integers(20, 60))):
+        k = rng.random()
+        if k < 0.08:
+            lines.append(str(rng.choice(["", " ", "\t", " \r"])))
+        elif k < 0.15:
+            lines.append('"1",1500,"70"')
+        elif k < 0.2:
+            lines.append('1,"1,500"')                       # two fields: a comma inside quotes
+        else:
+            lines.append(f"{len(lines)},1500,70")
+    if seed % 2:                                           # a short row somewhere, or none
+        lines[int(rng.integers(0, len(lines)))] = "7,1500"
+    end = "\r\n" if seed % 3 == 0 else "\n"
+    text = end.join(["time,engine_speed,rack_position", *lines]) + end
+    p = tmp_path / "s.csv"
+    p.write_bytes(text.encode("utf-8"))
+    want = _short_row_by_lines(text, 3)
+    header = _check_header(text.split(end)[0], str(p))
+    n = len(lines)
+    for chunk in (1, 3, 7, 64):
+        with _FieldCounts(p, header) as counts:
+            if want is None:
+                for _ in range(0, n + 2, chunk):      # beyond the end: no line, no error
+                    counts.check(chunk)
+                continue
+            with pytest.raises(InputError) as err:
+                for _ in range(0, n + 2, chunk):
+                    counts.check(chunk)
+        assert str(err.value) == (f"{p}:{want[0]}: {want[1]} field(s); expected 3 "
+                                  "(time,engine_speed,rack_position)")
+
+
+def test_text_columns_are_written_as_their_text(tmp_path):
+    """The writer's text columns: None an empty cell, anything not a string its str, a comma,
+    quote or newline quoted (read back the same)."""
+    import pandas as pd
+
+    from fdi_expert.io.series import write_csv
+    p = tmp_path / "o.csv"
+    write_csv(p, {"time": np.array([0.0, 1.0, 2.0]),
+                  "a": np.array(["x", None, "y"], dtype=object),
+                  "b": np.array([1, "q", None], dtype=object),
+                  "c": np.array(['say "hi", then', "two\nlines", ""], dtype=object)})
+    assert p.read_text().startswith('time,a,b,c\n0,"x","1","say ""hi"", then"\n')
+    back = pd.read_csv(p, keep_default_na=False, dtype=str)
+    assert back["a"].tolist() == ["x", "", "y"]
+    assert back["b"].tolist() == ["1", "q", ""]
+    assert back["c"].tolist() == ['say "hi", then', "two\nlines", ""]
+    plain = tmp_path / "plain.csv"
+    write_csv(plain, {"time": np.array([0.0]), "a": np.array(["x"], dtype=object)})
+    assert plain.read_text() == "time,a\n0,x\n"

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import os
 import re
 from collections.abc import Iterator, Mapping
@@ -366,18 +367,29 @@ class _FieldCounts:
         self.fh.close()
 
     def check(self, n: int) -> None:
-        """The next ``n`` lines: an error at the first with fewer fields than the header."""
+        """The next ``n`` lines: an error at the first with fewer fields than the header (the
+        commas of the lines without a quote counted at once, over the chunk's bytes)."""
         want = len(self.header.columns)
-        for _ in range(n):
-            raw = self.fh.readline()
-            self.line += 1
-            if not raw.strip():
-                continue                                   # a blank line
-            got = (len(next(csv.reader([raw.decode("utf-8", errors="replace")])))
-                   if b'"' in raw else raw.count(b",") + 1)
-            if got < want:
-                raise InputError(f"{self.header.source}:{self.line}: {got} field(s); expected "
-                                 f"{want} ({','.join(self.header.columns)})")
+        first = self.line + 1                              # the file line of lines[0]
+        self.line += n
+        lines = list(itertools.islice(self.fh, n))         # fewer at the end of the file
+        if not lines:
+            return
+        a = np.frombuffer(b"".join(lines), dtype=np.uint8)
+        lens = np.fromiter(map(len, lines), dtype=np.int64, count=len(lines))
+        starts = np.zeros(len(lines), dtype=np.int64)
+        np.cumsum(lens[:-1], out=starts[1:])
+        # bytes.strip()'s whitespace: a line of nothing else is blank
+        space = (a == 32) | ((a >= 9) & (a <= 13))
+        filled = np.add.reduceat(~space, starts, dtype=np.int64) > 0
+        got = np.add.reduceat(a == 44, starts, dtype=np.int64) + 1
+        for j in np.flatnonzero(np.add.reduceat(a == 34, starts, dtype=np.int64) > 0):  # as CSV
+            got[j] = len(next(csv.reader([lines[j].decode("utf-8", errors="replace")])))
+        bad = np.flatnonzero(filled & (got < want))
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(f"{self.header.source}:{first + i}: {int(got[i])} field(s); "
+                             f"expected {want} ({','.join(self.header.columns)})")
 
 
 class LineParser(CheckedReader):
