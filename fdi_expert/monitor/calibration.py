@@ -79,8 +79,13 @@ class MemoryCalibration:
         idx = np.arange(self.V.shape[1]) if cols is None else np.asarray(cols)
         # np.minimum/np.maximum: np.clip's wrapper costs more than the work on one row
         kk = np.minimum(np.maximum(np.asarray(k, dtype=np.int64), 1), self.V.shape[0] - 1)
-        f = self.fast[idx] * np.sqrt(self.V[kk, idx]) * fast_scale
-        return f / sigma, (slow_d ** 2 + self.W[kk, idx]) / f ** 2
+        if kk.size > len(idx) and kk.ndim == 2 and (kk == kk[0, 0]).all():
+            # every row past the memory's warm-up (the common case): one row of the tables
+            v, w = self.V[kk[0, 0], idx], self.W[kk[0, 0], idx]
+        else:
+            v, w = self.V[kk, idx], self.W[kk, idx]
+        f = self.fast[idx] * np.sqrt(v) * fast_scale
+        return f / sigma, (slow_d ** 2 + w) / f ** 2
 
 
 def _weights_variance(rho: np.ndarray, lam: float, k_max: int) -> np.ndarray:

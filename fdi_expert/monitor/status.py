@@ -58,6 +58,21 @@ def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, clk: Any,
     status = np.empty(n, dtype=object)
     modes = np.empty(n, dtype=object)
     changes: list[StatusChange] = []
+    # the common chunks without a row that could change the mode (healthy rows in normal, a
+    # fault's rows in fault): what the loop below gives, without the loop
+    if not split.any() and not at_once.any() and (
+            (mode == "normal" and not below.any() and not unexpl.any())
+            or (mode == "fault" and not above.any())):
+        status[:] = "indeterminate"
+        status[determinate] = mode
+        modes[:] = mode
+        if determinate.any():          # every usable row sets its counter back to 0
+            if mode == "normal":
+                run_on, run_an = 0, 0
+            else:
+                run_off = 0
+        return StatusState(mode, run_on, run_off, run_an, st.episode), status, modes, \
+            changes, split_end
     for i in range(n):
         if split[i] and mode != "normal":
             split_end[i] = time[i] - clk.since_usable[i]
