@@ -249,8 +249,9 @@ def monitor(rows: int) -> None:
     tmp = Path(tempfile.mkdtemp(prefix="fdi-bench-"))
     figures = {}
     for n in (rows, 10 * rows):
+        day = _day(model, n)
         path = tmp / f"day-{n}.csv"
-        write_csv(path, _day(model, n))
+        write_csv(path, day)
         out = tmp / f"res-{n}.csv"
         wall, rss = run_cli(["monitor", str(path), "--out", str(out), "--no-progress"],
                             k=1 if n > rows else 3)
@@ -260,6 +261,17 @@ def monitor(rows: int) -> None:
            "(CSV read and write incl.)", "<= 3 s, <= 300 MB", w1 <= 3.0 and r1 <= 300)
     report(f"  10x rows ({10 * rows:,})", f"{w10:.2f} s, {r10:.0f} MB", f"ratio {w10 / w1:.1f}x",
            "<= 300 MB, linear", r10 <= 300 and w10 / w1 <= 12)
+    # beside it, the batch engine on the same rows (in memory, its default threads): the
+    # monitor decides these rows plus its memories, and reads and writes CSV
+    import pandas as pd
+    df = pd.DataFrame({k: v for k, v in day.items() if k != "time"})
+    dx = load_diagnoser()
+    dx.diagnose_frame(df.iloc[:1000])
+    t_frame = best_of(lambda: dx.diagnose_frame(df), k=3)
+    n10 = 10 * rows
+    ratio = (n10 / w10) / (n10 / t_frame)
+    report("  monitor CLI over diagnose_frame", f"{n10 / w10:,.0f} rows/s = {ratio:.2f}x",
+           f"diagnose_frame {n10 / t_frame:,.0f}/s", ">= 0.35x", ratio >= 0.35)
 
 
 def plot_memory(rows: int) -> None:
