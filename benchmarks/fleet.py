@@ -77,9 +77,11 @@ def run_fleet(history: Path, out: Path, workers: int) -> tuple[float, int, list[
     return wall, int(s["total"]["rows"]), mem
 
 
-def single_process(files: list[Path], tmp: Path) -> tuple[float, int, float]:
-    """`fdi-expert monitor` in a fresh process on one engine's concatenated history (Parquet):
-    wall time, rows, peak memory (MB)."""
+def single_process(files: list[Path], tmp: Path, threads: int = 1
+                   ) -> tuple[float, int, float]:
+    """`fdi-expert monitor --threads N` in a fresh process on one engine's concatenated history
+    (Parquet): wall time, rows, peak memory (MB). One thread is a Dask worker's like: each
+    worker is one single-threaded process."""
     import pandas as pd
     src = tmp / "one-engine.parquet"
     frames = [pd.read_parquet(f) for f in files]
@@ -89,7 +91,7 @@ def single_process(files: list[Path], tmp: Path) -> tuple[float, int, float]:
     exe = Path(sys.executable).with_name("fdi-expert")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "fdi_expert.cli"]
     probe = ("import subprocess, sys, time, resource\n"
-             f"t = time.perf_counter(); subprocess.run({cmd + ['monitor', str(src), '--out', str(out), '--no-progress']!r}, "
+             f"t = time.perf_counter(); subprocess.run({cmd + ['monitor', str(src), '--out', str(out), '--no-progress', '--threads', str(threads)]!r}, "
              "stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)\n"
              "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
     p = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
@@ -121,20 +123,24 @@ def main() -> int:
              f"{size:,.0f} MB Parquet, {gen:.0f} s to simulate")
         # single process, on some engines' concatenated histories
         k = min(engines, 2 if a.quick else 3)
-        walls, rows, rss = 0.0, 0, 0.0
-        for eid in sorted(files)[:k]:
-            w, n, r = single_process(files[eid], tmp)
-            walls, rows, rss = walls + w, rows + n, max(rss, r)
-        single = rows / walls
-        line("single-process monitor (1 engine at a time)", f"{single:,.0f} rows/s",
-             f"{k} engines' {days}-day histories, peak {rss:.0f} MB")
+        rates = {}
+        for threads in (1, 2):
+            walls, rows, rss = 0.0, 0, 0.0
+            for eid in sorted(files)[:k]:
+                w, n, r = single_process(files[eid], tmp, threads)
+                walls, rows, rss = walls + w, rows + n, max(rss, r)
+            rates[threads] = rows / walls
+            line(f"single-process monitor --threads {threads}", f"{rows / walls:,.0f} rows/s",
+                 f"{k} engines' {days}-day histories, peak {rss:.0f} MB")
+        single = rates[1]
         res = {}
         for w in (1, 2):
             wall, n, mem = run_fleet(hist, tmp / f"out-{w}", w)
             res[w] = (wall, n, mem)
             line(f"fleet monitor, {w} worker(s)", f"{n / wall:,.0f} rows/s ({wall:.0f} s)",
                  f"peak per worker {', '.join(f'{m:.0f}' for m in mem)} MB; "
-                 f"{n / wall / single:.2f}x single-process")
+                 f"{n / wall / single:.2f}x single-process --threads 1, "
+                 f"{n / wall / rates[2]:.2f}x --threads 2")
         speedup = res[1][0] / res[2][0]
         line("  2 workers over 1", f"{speedup:.2f}x", "2 cores")
         # growth with the number of engines (2 workers)

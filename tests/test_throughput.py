@@ -311,3 +311,184 @@ def test_the_change_stage_is_its_row_by_row_rule(case, monkeypatch):
     pd.testing.assert_frame_equal(new[0], old[0], check_exact=True)
     pd.testing.assert_frame_equal(new[1], old[1], check_exact=True)
     assert new[2] == old[2]
+
+
+# -- a file's chunks decided on two threads (Monitor.update_chunks) --------------------------
+
+@pytest.fixture(scope="module")
+def manoeuvres(model, tmp_path_factory):
+    """Two hours of slow manoeuvres at 1 Hz with the filter clogging from the first hour, as
+    a CSV file (several of the reader's chunks)."""
+    from fdi_expert.channels import PAPER_SENSORS
+    from fdi_expert.faults import FaultSpec
+    from fdi_expert.io.series import write_csv
+    from fdi_expert.model.simulate import FaultEvent, Scenario, propeller_rack, simulate
+    t = np.arange(7200.0)
+    speed = 1300 + 400 * np.sin(2 * np.pi * t / 1800.0)
+    sc = Scenario(name="m", seed=4, dt_s=1.0, time=t, engine_speed=speed,
+                  rack_position=propeller_rack(model, speed),
+                  faults=(FaultEvent(FaultSpec("F3"), 3600.0, None, 0.15, 1200.0),),
+                  noise=True, lag=True)
+    run = simulate(model, sc)
+    path = tmp_path_factory.mktemp("chunks") / "m.csv"
+    write_csv(path, {"time": t, **{ch: run[ch] for ch in PAPER_SENSORS}})
+    return path
+
+
+@pytest.fixture(scope="module")
+def dx():
+    from fdi_expert.diagnosis import load_diagnoser
+    return load_diagnoser()
+
+
+def _fed(dx, path, *, overlap, state=None, chunk_rows=700, fail_at=None):
+    """A MonitorRun over ``path`` in chunks of ``chunk_rows``: (results bytes, state, summary,
+    the error raised or None); ``fail_at`` the index of a chunk whose writing fails."""
+    import io
+
+    from fdi_expert.errors import InputError
+    from fdi_expert.io.series import CsvAppender, CsvReader
+    from fdi_expert.monitor.driver import MonitorRun
+    mon = Monitor(dx)
+    if state is not None:
+        mon.load_state(state)
+    buf = io.BytesIO()
+    seen = []
+
+    def on_result(res, _text):
+        seen.append(len(res))
+        if fail_at is not None and len(seen) == fail_at:
+            raise RuntimeError("the writer failed")
+
+    run = MonitorRun(mon, writer=CsvAppender(buf), state_path=None, on_result=on_result)
+    reader = CsvReader(path, chunk_rows=chunk_rows, require_monotonic=True)
+    err = None
+    try:
+        run.feed_chunks(reader, origin=lambda: reader.time_origin, warn=lambda w: None,
+                        overlap=overlap)
+    except (InputError, RuntimeError) as exc:
+        err = str(exc)
+    return buf.getvalue(), mon.state_dict(), run.summary, err
+
+
+def test_chunks_on_two_threads_give_the_rows_and_state_of_one(dx, manoeuvres):
+    """The next chunk's first stages run while this one's later stages do: the results bytes,
+    the state after the run and the episodes are those of one thread, and of the chunks fed
+    one at a time (MonitorRun.feed)."""
+    from fdi_expert.io.series import CsvAppender, CsvReader
+    from fdi_expert.monitor.driver import MonitorRun
+    two = _fed(dx, manoeuvres, overlap=True)
+    one = _fed(dx, manoeuvres, overlap=False)
+    assert two[0] == one[0] and two[1] == one[1]
+    assert [e.start for e in two[2].episodes] == [e.start for e in one[2].episodes]
+    assert two[2].rows_in == two[2].rows_out == 7200
+    import io
+
+    from threadpoolctl import threadpool_limits
+    for blas in (None, 1):
+        # the chunks one at a time: the same results file; the same state to the last bit
+        # with the BLAS on one thread, as the chunks' feed runs it (its threads may sum a
+        # matrix product in another order)
+        buf, mon = io.BytesIO(), Monitor(dx)
+        run = MonitorRun(mon, writer=CsvAppender(buf), state_path=None)
+        with threadpool_limits(limits=blas, user_api="blas"):
+            for chunk in CsvReader(manoeuvres, chunk_rows=700, require_monotonic=True):
+                run.feed(chunk)
+        assert buf.getvalue() == two[0]
+        if blas == 1:
+            assert mon.state_dict() == two[1]
+    assert b",fault," in two[0]                         # the clog is found
+
+
+def test_chunks_on_two_threads_skip_what_a_state_covers(dx, manoeuvres):
+    """Resumed from a state covering the first 2,500 rows, the whole file fed again: those
+    rows are skipped (counted), the rest decided as one thread decides them."""
+    import pandas as pd
+
+    from fdi_expert.io.series import read_series
+    s = read_series(manoeuvres)
+    mon = Monitor(dx)
+    mon.update(s.time[:2500], {ch: v[:2500] for ch, v in s.channels.items()})
+    state = mon.state_dict()
+    two = _fed(dx, manoeuvres, overlap=True, state=state)
+    one = _fed(dx, manoeuvres, overlap=False, state=state)
+    assert two[0] == one[0] and two[1] == one[1]
+    assert two[2].rows_skipped == 2500 and two[2].rows_out == 4700
+    whole = _fed(dx, manoeuvres, overlap=False)[0].decode().splitlines()
+    assert two[0].decode().splitlines()[1:] == whole[2501:]
+    assert pd.read_csv(manoeuvres).shape[0] == 7200
+
+
+def test_a_bad_row_or_a_failed_write_on_two_threads_stops_where_one_thread_stops(
+        dx, manoeuvres, tmp_path):
+    """A bad row in a later chunk: the rows before its chunk decided and written, the same
+    message and state as one thread; a writer that fails at the third chunk: the same error
+    raised, no thread left running, and the monitor can be fed again."""
+    lines = manoeuvres.read_text().splitlines(keepends=True)
+    lines[3001] = "3000,oops" + lines[3001][lines[3001].index(",", 5):]
+    bad = tmp_path / "bad.csv"
+    bad.write_text("".join(lines))
+    two = _fed(dx, bad, overlap=True)
+    one = _fed(dx, bad, overlap=False)
+    assert two[3] is not None and "bad.csv:3002" in two[3] and "oops" in two[3]
+    assert two[3] == one[3] and two[0] == one[0] and two[1] == one[1]
+    assert two[1]["n_rows"] == 2800                               # four chunks of 700
+    failed = _fed(dx, manoeuvres, overlap=True, fail_at=3)
+    assert failed[3] == "the writer failed"
+    assert failed[1] == _fed(dx, manoeuvres, overlap=False, fail_at=3)[1]
+    import threading
+    assert not [t for t in threading.enumerate() if t.name.startswith("fdi-expert-monitor")]
+
+
+def test_the_monitor_command_gives_the_same_file_on_one_thread_and_two(manoeuvres, tmp_path,
+                                                                          run_cli):
+    outs = []
+    for threads in ("1", "2"):
+        out = tmp_path / f"r{threads}.csv"
+        code, _out, err = run_cli("monitor", str(manoeuvres), "--out", str(out), "--threads",
+                                  threads, "--no-progress")
+        assert code == 0, err
+        outs.append(out.read_bytes())
+    assert outs[0] == outs[1]
+    code, _out, err = run_cli("monitor", str(manoeuvres), "--threads", "3")
+    assert code == 2 and "Traceback" not in err and "--threads" in err
+
+
+@pytest.mark.parametrize("written", [0.0, 0.5])
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_run_stopped_while_writing_a_chunk_resumes_without_losing_its_rows(
+        dx, manoeuvres, tmp_path, monkeypatch, written, threads):
+    """SIGTERM or Ctrl-C arriving while a chunk's rows are written (a share ``written`` of
+    its bytes on disk): the state saved covers the chunks before it, with their length, and
+    the restart cuts the file back and decides that chunk again: the results equal an
+    uninterrupted run's. (The state used to cover the chunk, so a restart skipped its rows.)"""
+    import fdi_expert.io.series as series
+    from fdi_expert.io.series import CsvReader
+    from fdi_expert.monitor.driver import run_monitor
+    whole = tmp_path / "whole.csv"
+    run_monitor(Monitor(dx), source=str(manoeuvres), out=str(whole), threads=threads)
+    out, state = tmp_path / "r.csv", tmp_path / "state.json"
+    real = series.write_rows
+    calls = []
+
+    def stopped(fh, columns, *, header):
+        calls.append(1)
+        if len(calls) == 3:                           # the third chunk, part of it written
+            import io
+            buf = io.BytesIO()
+            real(buf, columns, header=header)
+            fh.write(buf.getvalue()[:int(len(buf.getvalue()) * written)])
+            raise KeyboardInterrupt
+        real(fh, columns, header=header)
+
+    monkeypatch.setattr(series, "write_rows", stopped)
+    monkeypatch.setitem(CsvReader.__init__.__kwdefaults__, "chunk_rows", 1000)
+    with pytest.raises(KeyboardInterrupt):
+        run_monitor(Monitor(dx), source=str(manoeuvres), out=str(out), state=str(state),
+                    threads=threads)
+    import json
+    assert json.loads(state.read_text())["monitor"]["n_rows"] == 2000
+    monkeypatch.setattr(series, "write_rows", real)
+    run_monitor(Monitor(dx), source=str(manoeuvres), out=str(out), state=str(state),
+                threads=threads)
+    assert out.read_bytes() == whole.read_bytes()

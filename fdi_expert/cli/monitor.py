@@ -103,7 +103,7 @@ def cmd_monitor(a: Any) -> int:
     bar = progress_bar(not a.no_progress and not streaming and sys.stderr.isatty())
     run = run_monitor(mon, source=source, can=a.can, out=a.out, state=a.state,
                       state_every_s=a.state_every, period_s=a.period, idle_exit_s=a.idle_exit,
-                      source_address=a.source_address,
+                      source_address=a.source_address, threads=a.threads,
                       on_result=on_result, progress=bar, warn=warn)
 
     def when(t: float) -> str:

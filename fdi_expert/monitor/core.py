@@ -36,10 +36,11 @@ by two threads at once; the :class:`~fdi_expert.diagnosis.Diagnoser` it uses is 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
-from collections.abc import Callable, Mapping
-from typing import Any
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -61,6 +62,7 @@ from .state import CountState, MonitorState, settings_identity
 
 CHUNK_ROWS = 65536
 NOTES = St.NOTES
+_STATE = object()                  # _check's default: the last time of the monitor's state
 
 
 def _num(x: Any) -> str:
@@ -94,10 +96,17 @@ class Monitor:
         with self._feed:
             self._state = self.new_state()
 
-    def state_dict(self) -> dict[str, Any]:
-        """The state as plain JSON (versioned); :meth:`from_state` restores it."""
+    def state_dict(self, state: MonitorState | None = None) -> dict[str, Any]:
+        """The state as plain JSON (versioned); :meth:`from_state` restores it. ``state``: an
+        earlier :attr:`current_state` of this monitor instead of the current one."""
         with self._feed:
-            return self._state.to_dict(self.identity())
+            return (state or self._state).to_dict(self.identity())
+
+    @property
+    def current_state(self) -> MonitorState:
+        """The state after the rows fed so far (immutable: a value to keep, e.g. the state
+        that covers the results written, for :meth:`state_dict`)."""
+        return self._state
 
     def load_state(self, state: Mapping[str, Any], *, source: str = "state") -> None:
         """Continue from a saved state (it must come from the same model, knowledge base,
@@ -182,6 +191,60 @@ class Monitor:
             self._state, res = self._process(self._state, t, data, err, _unknown(samples))
             return res
 
+    def update_chunks(self, chunks: Iterable[Any],
+                      prepare: Callable[[Any, float | None], tuple[Any, ...] | None], *,
+                      overlap: bool = True) -> Iterator[tuple[Any, MonitorResult]]:
+        """:meth:`update` over a sequence of chunks, each chunk's first stages (up to the
+        evidence) run on a second thread while the previous chunk's later stages run here, so
+        that the two share the machine's cores (numpy releases the GIL in its loops). The rows,
+        the state and the errors are those of :meth:`update` chunk by chunk, in the same order.
+
+        ``prepare(chunk, last_time)`` (called on that thread, in order, with the last time
+        the monitor will have been fed before this chunk) gives ``(time, samples, errors,
+        tag)``, or None to skip the chunk; each decided chunk is yielded as ``(tag,
+        result)``. While the generator runs, the monitor is not fed otherwise (it holds the
+        monitor's lock); ``overlap=False`` runs everything on this thread (one core)."""
+        ctx = self.ctx
+
+        def first_stages(st: MonitorState, it: Iterator[Any]) -> tuple[Any, Front] | None:
+            for chunk in it:
+                got = prepare(chunk, st.clock.last_time)
+                if got is None:
+                    continue
+                time, samples, errors, tag = got
+                t, data = self._check(time, samples, last=st.clock.last_time)
+                if t.size == 0:
+                    continue
+                err = error_mask(errors, t.size) if errors else None
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    return tag, front(ctx, st, t, data, err, _unknown(samples))
+            return None
+
+        from threadpoolctl import threadpool_limits
+
+        # the BLAS on one thread per call, with one thread of ours or two: its threads and
+        # ours would share the cores, and the two ways give the same bits
+        with self._feed, threadpool_limits(limits=1, user_api="blas"):
+            it = iter(chunks)
+            if not overlap:
+                while (got := first_stages(self._state, it)) is not None:
+                    with np.errstate(invalid="ignore", divide="ignore"):
+                        self._state, res = back(ctx, self._state, got[1])
+                    yield got[0], res
+                return
+            from concurrent.futures import ThreadPoolExecutor
+            pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="fdi-expert-monitor")
+            try:
+                pending = pool.submit(first_stages, self._state, it)
+                while (got := pending.result()) is not None:
+                    tag, fr = got
+                    pending = pool.submit(first_stages, fr.state, it)
+                    with np.errstate(invalid="ignore", divide="ignore"):
+                        self._state, res = back(ctx, self._state, fr)
+                    yield tag, res
+            finally:
+                pool.shutdown(wait=True, cancel_futures=True)
+
     def run(self, time: Any, data: Mapping[str, Any], *,
             errors: Mapping[str, Any] | None = None,
             progress: Callable[[int, int], None] | None = None,
@@ -215,11 +278,15 @@ class Monitor:
         return St.warnings(self.ctx, (state or self._state).counts)
 
     # -- input checks ------------------------------------------------------------------------
-    def _check(self, time: Any, samples: Mapping[str, Any], *, fresh: bool = False
-               ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    def _check(self, time: Any, samples: Mapping[str, Any], *, fresh: bool = False,
+               last: Any = _STATE) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """The samples as arrays, checked; ``last`` the last time fed (default: the state's;
+        None after a fresh start)."""
+        if last is _STATE:
+            last = None if fresh else self._state.clock.last_time
         if isinstance(time, (int, float)) and not isinstance(time, bool) \
                 and isinstance(samples, Mapping):
-            fast = self._check_one(float(time), samples, fresh)
+            fast = self._check_one(float(time), samples, last)
             if fast is not None:
                 return fast
         try:
@@ -244,7 +311,6 @@ class Monitor:
             raise InputError(f"time[{i}]: a step of {t[i] - t[i - 1]:g} s; the monitor takes "
                              f"at most {1 / MIN_STEP_S:g} samples per second (resample faster "
                              "data first)")
-        last = None if fresh else self._state.clock.last_time
         if last is not None and t.size and t[0] <= last:
             raise InputError(f"time[0]: {_num(t[0])} is not after the last time fed "
                              f"({_num(last)}); "
@@ -273,14 +339,13 @@ class Monitor:
             data[str(ch)] = arr
         return t, data
 
-    def _check_one(self, t: float, samples: Mapping[str, Any], fresh: bool
+    def _check_one(self, t: float, samples: Mapping[str, Any], last: float | None
                    ) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
         """The common live case, one sample of plain numbers, checked without numpy's
         per-call costs; None when anything needs the general path (which also words the
         errors)."""
         if not math.isfinite(t) or abs(t) > MAX_TIME_S:
             return None
-        last = None if fresh else self._state.clock.last_time
         if last is not None and (t <= last or t - last < MIN_STEP_S):
             return None
         data: dict[str, np.ndarray] = {}
@@ -339,11 +404,40 @@ def _unknown(samples: Any) -> tuple[str, ...]:
         else ()
 
 
+class Front(NamedTuple):
+    """What the first stages made of a chunk (:func:`front`): the state of those stages after
+    it (``state``: a MonitorState whose status, counts and fault_status are still those before
+    the chunk) and what the later stages (:func:`back`) read."""
+
+    state: MonitorState
+    time: np.ndarray
+    sen: Any
+    clk: Any
+    transient: np.ndarray
+    res: Any
+    live: Any
+    evidence: np.ndarray
+    read_whole: np.ndarray
+    alternative: Any
+    determinate: np.ndarray
+    speed: np.ndarray
+    rack: np.ndarray
+    last_time: float | None              # the clock's last time before the chunk
+    unknown: tuple[str, ...]
+
+
 def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray],
              errors: dict[str, np.ndarray] | None = None, unknown: tuple[str, ...] = ()
              ) -> tuple[MonitorState, MonitorResult]:
     """Every stage over one chunk of rows, in order: the next state and the rows decided."""
-    dx = ctx.dx
+    return back(ctx, st, front(ctx, st, time, data, errors, unknown))
+
+
+def front(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray],
+          errors: dict[str, np.ndarray] | None = None, unknown: tuple[str, ...] = ()) -> Front:
+    """The stages up to the evidence (sensors, clock, lag, transients, units, residuals, live
+    noise, memories, change): they read and write only their own parts of the state, so a
+    chunk's :func:`front` can run while the previous chunk's :func:`back` does."""
     n = time.size
     nan = np.full(n, np.nan)
     if not data:
@@ -373,7 +467,21 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
         w = M.shared_weights(ctx, mem)
         alternative = (whole, w)
         read_whole = np.where((w > 0) & np.isfinite(whole) & np.isfinite(evidence), whole, np.nan)
-    inf = dx.infer(evidence, determinate, units=sen.v.units, alternative=alternative)
+    new = dataclasses.replace(st, clock=clock, series=series, lag=lag, transient=transient_st,
+                              memory=memory, noise=noise_st, units=units_st, change=change_st)
+    return Front(new, time, sen, clk, transient, res, live, evidence, read_whole, alternative,
+                 determinate, speed, rack, st.clock.last_time, unknown)
+
+
+def back(ctx: Context, st: MonitorState, fr: Front) -> tuple[MonitorState, MonitorResult]:
+    """The stages after the evidence (posteriors, status, episodes, labels, sizes, counts),
+    on their own parts of ``st`` (the state before the chunk) and a chunk's :func:`front`:
+    the next state and the rows decided."""
+    dx = ctx.dx
+    time, sen, clk, transient, res, live = fr.time, fr.sen, fr.clk, fr.transient, fr.res, fr.live
+    evidence, determinate, speed, rack = fr.evidence, fr.determinate, fr.speed, fr.rack
+    read_whole, unknown = fr.read_whole, fr.unknown
+    inf = dx.infer(evidence, determinate, units=sen.v.units, alternative=fr.alternative)
     status_st, status, modes, changes, split_end = St.hysteresis(
         ctx, st.status, time, clk, determinate, transient, inf, sen.v.units)
     status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,
@@ -384,11 +492,9 @@ def pipeline(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, n
             ctx, st.fault_status, time, clk, determinate, transient, modes, inf)
         fault_eps = ended_f + open_f
     note, top, group = St.labels(ctx, sen, determinate, status, inf)
-    sizes = S_.severity(ctx, st.clock.last_time, time, status, top, inf, sen, res, speed, rack)
+    sizes = S_.severity(ctx, fr.last_time, time, status, top, inf, sen, res, speed, rack)
     counts = St.counts(ctx, st.counts, time, sen, determinate, inf, live, clk.period, unknown)
-    new = MonitorState(clock=clock, series=series, lag=lag, transient=transient_st,
-                       memory=memory, noise=noise_st, units=units_st, change=change_st,
-                       status=status_st, counts=counts, fault_status=fault_st)
+    new = dataclasses.replace(fr.state, status=status_st, counts=counts, fault_status=fault_st)
     ep = status_st.episode
     open_ep = [St.episode_of(ctx, ep, None)] if ep else []
     return new, MonitorResult(

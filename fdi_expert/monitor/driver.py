@@ -95,11 +95,14 @@ def load_run_state(path: str | Path, mon: Monitor
 
 
 def save_run_state(path: str | Path, mon: Monitor, *, out_bytes: int | None,
-                   time_origin: str | None, out_sha256: str | None = None) -> None:
+                   time_origin: str | None, out_sha256: str | None = None,
+                   state: Any = None) -> None:
+    """Write a run's state file: the monitor's state (``state``: an earlier
+    :attr:`Monitor.current_state` instead of the current one) and the results it covers."""
     atomic_write_text(path, dumps({"kind": RUN_KIND, "version": RUN_VERSION,
                                    "out_bytes": out_bytes, "out_sha256": out_sha256,
                                    "time_origin": time_origin,
-                                   "monitor": mon.state_dict()}))
+                                   "monitor": mon.state_dict(state)}))
 
 
 class MonitorRun:
@@ -121,6 +124,11 @@ class MonitorRun:
         self.time_origin = time_origin
         self.summary = RunSummary()
         self._last_save = _time.monotonic()
+        # what a saved state covers: the monitor's state after the last chunk whose rows are
+        # all written, with the results' length and hash then (a run stopped while a chunk
+        # was being decided or written saves the state before that chunk, and a restart cuts
+        # the results back to its length: its rows are decided again, none lost)
+        self._covered = (mon.current_state, *self._written())
 
     def feed(self, series: Series, *, time_origin: str | None = None) -> MonitorResult | None:
         """Diagnose a chunk; rows the state already covers are skipped."""
@@ -140,6 +148,31 @@ class MonitorRun:
         self.emit(res, series.results_time(keep))
         return res
 
+    def feed_chunks(self, chunks: Iterable[Series], *, origin: Callable[[], str | None],
+                    warn: Callable[[str], None], overlap: bool = True) -> None:
+        """:meth:`feed` over a file's chunks, each chunk's first stages overlapping the
+        previous chunk's later stages and its writing (:meth:`Monitor.update_chunks`): the
+        same rows, results and state. ``origin()`` the reader's time origin once known;
+        ``warn`` gets each chunk's warnings, in order."""
+        def prepare(series: Series, last: float | None) -> tuple[Any, ...] | None:
+            self.time_origin = origin() or self.time_origin
+            for w in series.warnings:
+                warn(w)
+            t = series.time
+            self.summary.rows_in += t.size
+            keep = np.ones(t.size, dtype=bool) if last is None else t > last
+            if not keep.all():
+                self.summary.rows_skipped += int((~keep).sum())
+                if not keep.any():
+                    return None
+                return (t[keep], {ch: v[keep] for ch, v in series.channels.items()},
+                        {ch: m[keep] for ch, m in series.errors.items()} or None,
+                        series.results_time(keep))
+            return t, series.channels, series.errors or None, series.results_time(keep)
+
+        for text, res in self.mon.update_chunks(chunks, prepare, overlap=overlap):
+            self.emit(res, text)
+
     def feed_rows(self, time: np.ndarray, data: Mapping[str, np.ndarray],
                   errors: Mapping[str, np.ndarray] | None = None) -> MonitorResult:
         """Diagnose rows given as arrays (a CAN bus), with the source's error mask."""
@@ -156,6 +189,7 @@ class MonitorRun:
             cols["time"] = text
         if self.writer is not None:
             self.writer.write(cols)
+        self._covered = (self.mon.current_state, *self._written())
         self.summary.rows_out += len(res)
         # a row warming up (the hold-off after a start or a gap) is a transient row
         undecided = res.status == "indeterminate"
@@ -168,15 +202,27 @@ class MonitorRun:
         if self.state_path and _time.monotonic() - self._last_save >= self.state_every_s:
             self.save()
 
+    def _written(self) -> tuple[int | None, str | None]:
+        """The results' length and SHA-256 now (None on a stream such as standard output,
+        which a state cannot cover)."""
+        w = self.writer
+        try:
+            length = int(w.tell())
+        except (AttributeError, OSError, ValueError):    # no writer, a pipe
+            return None, None
+        return length, (w.sha256() if hasattr(w, "sha256") else None)
+
     def save(self) -> None:
-        """Flush the results to disk, then write the state that covers them."""
+        """Flush the results to disk, then write the state that covers them: the state after
+        the last chunk whose rows were all written (see ``_covered``)."""
         if not self.state_path:
             return
         out = self.writer.sync() if self.writer is not None else None
-        digest = self.writer.sha256() if out is not None and hasattr(self.writer, "sha256") \
-            else None
-        save_run_state(self.state_path, self.mon, out_bytes=out, time_origin=self.time_origin,
-                       out_sha256=digest)
+        state, length, digest = self._covered
+        if out is None:
+            length = digest = None
+        save_run_state(self.state_path, self.mon, out_bytes=length,
+                       time_origin=self.time_origin, out_sha256=digest, state=state)
         self._last_save = _time.monotonic()
 
     def episodes(self) -> list[Episode]:
@@ -222,7 +268,7 @@ def check_resumable(out: str | None, state: str | None) -> None:
 def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = None,
                 out: str | None = None, state: str | None = None, state_every_s: float = 10.0,
                 period_s: float | None = None, idle_exit_s: float | None = None,
-                source_address: int | None = None,
+                source_address: int | None = None, threads: int | None = None,
                 on_result: Callable[[MonitorRun, MonitorResult], None] | None = None,
                 progress: Callable[[int, bool], None] | None = None,
                 warn: Callable[[str], None] | None = None) -> MonitorRun:
@@ -251,6 +297,11 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
     source_address : int, optional
         With ``can``: the source address of the engine's ECU (default: the first seen sending
         a known PGN, kept for every PGN).
+    threads : int, optional
+        For a file: 2 decides each chunk's first stages on a second thread while the previous
+        chunk's later stages and writing run on this one (:meth:`Monitor.update_chunks`; the
+        same results), 1 keeps to this thread; default 2 where the machine has two cores or
+        more.
     on_result : callable, optional
         ``on_result(run, result)`` for every decided chunk (status changes, episodes, plots).
     progress : callable, optional
@@ -327,7 +378,8 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
             feed_stdin(run, origin, warn=warn)
         else:
             assert source is not None
-            feed_file(run, source, origin, warn=say)
+            overlap = (threads or (2 if (os.cpu_count() or 1) >= 2 else 1)) >= 2
+            feed_file(run, source, origin, warn=say, overlap=overlap)
         ok = True
     finally:
         if progress is not None:
@@ -354,7 +406,7 @@ def _to_stderr(msg: str) -> None:
 
 
 def feed_file(run: MonitorRun, source: str, origin: str | None, *,
-              warn: Callable[[str], None]) -> None:
+              warn: Callable[[str], None], overlap: bool = True) -> None:
     """Feed ``run`` a CSV or Parquet file in chunks (times strictly increasing).
 
     Parameters
@@ -367,16 +419,15 @@ def feed_file(run: MonitorRun, source: str, origin: str | None, *,
         The ISO time seconds are counted from (a resumed run's).
     warn : callable
         Gets the header's warnings once, then each chunk's new ones.
+    overlap : bool
+        Each chunk's first stages on a second thread (:meth:`MonitorRun.feed_chunks`).
     """
     from ..io.parquet import open_series
     reader = open_series(source, require_monotonic=True, time_origin=origin)
     for w in reader.header.warnings:
         warn(w)
-    for chunk in reader:
-        for w in chunk.warnings:
-            if w not in reader.header.warnings:
-                warn(w)
-        run.feed(chunk, time_origin=reader.time_origin)
+    run.feed_chunks(reader, origin=lambda: reader.time_origin, overlap=overlap,
+                    warn=lambda w: None if w in reader.header.warnings else warn(w))
 
 
 def feed_stdin(run: MonitorRun, origin: str | None, *, warn: Callable[[str], None]) -> None:
