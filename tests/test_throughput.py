@@ -492,3 +492,37 @@ def test_a_run_stopped_while_writing_a_chunk_resumes_without_losing_its_rows(
     run_monitor(Monitor(dx), source=str(manoeuvres), out=str(out), state=str(state),
                 threads=threads)
     assert out.read_bytes() == whole.read_bytes()
+
+
+def test_a_long_run_on_two_threads_is_the_run_on_one(dx, manoeuvres):
+    """Monitor.run beyond OVERLAP_ROWS: in chunks on two threads, the same rows and episodes
+    as on one thread (to the last bit), and as the chunks of the monitor's own size fed one by
+    one (to 1e-12: the BLAS may sum in another order); an unknown name is warned of the same."""
+    from fdi_expert.io.series import read_series
+    from fdi_expert.monitor.core import OVERLAP_ROWS
+    s = read_series(manoeuvres)
+    assert s.time.size > 2 * OVERLAP_ROWS / 3          # several chunks at 2,500 rows below
+    data = {**s.channels, "shaft_rpm": s.channels["engine_speed"]}
+    mon = Monitor(dx)
+    import fdi_expert.monitor.core as core
+    keep = core.OVERLAP_ROWS
+    core.OVERLAP_ROWS = 2500
+    try:
+        two = mon.run(s.time, data, threads=2)
+        one = mon.run(s.time, data, threads=1)
+    finally:
+        core.OVERLAP_ROWS = keep
+    f2, f1 = two.to_frame(), one.to_frame()
+    assert f2.equals(f1)
+    assert [e.to_dict() for e in two.episodes] == [e.to_dict() for e in one.episodes]
+    assert two.warnings == one.warnings and any("shaft_rpm" in w for w in two.warnings)
+    m = Monitor(dx)
+    parts = [m.update(s.time[a:a + 2500], {ch: v[a:a + 2500] for ch, v in data.items()})
+             for a in range(0, s.time.size, 2500)]
+    fed = type(two).concat(parts).to_frame()
+    num = [c for c in f2.columns if f2[c].dtype.kind == "f"]
+    assert (f2.drop(columns=num).astype(str) == fed.drop(columns=num).astype(str)).all().all()
+    np.testing.assert_allclose(f2[num].to_numpy(float), fed[num].to_numpy(float), rtol=1e-12,
+                               atol=1e-12)
+    with pytest.raises(ValueError, match="threads"):
+        mon.run(s.time[:10], {ch: v[:10] for ch, v in s.channels.items()}, threads=3)

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import threading
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any, NamedTuple
@@ -63,6 +64,29 @@ from .state import CountState, MonitorState, settings_identity
 CHUNK_ROWS = 65536
 NOTES = St.NOTES
 _STATE = object()                  # _check's default: the last time of the monitor's state
+# Monitor.run: a series longer than this is decided in chunks of this many rows on two threads
+OVERLAP_ROWS = 8192
+_BLAS: Any = None
+
+
+def two_threads(threads: int | None) -> bool:
+    """Whether to decide on two threads: ``threads`` 1 or 2, default (None) 2 where the
+    machine has two cores or more."""
+    if threads is None:
+        return (os.cpu_count() or 1) >= 2
+    if threads not in (1, 2):
+        raise ValueError(f"threads: expected 1 or 2, got {threads!r}")
+    return threads == 2
+
+
+def _blas_controller() -> Any:
+    """threadpoolctl's controller of the loaded BLAS, made once (each threadpool_limits call
+    would look for the libraries again)."""
+    global _BLAS
+    if _BLAS is None:
+        from threadpoolctl import ThreadpoolController
+        _BLAS = ThreadpoolController()
+    return _BLAS
 
 
 def _num(x: Any) -> str:
@@ -204,6 +228,15 @@ class Monitor:
         tag)``, or None to skip the chunk; each decided chunk is yielded as ``(tag,
         result)``. While the generator runs, the monitor is not fed otherwise (it holds the
         monitor's lock); ``overlap=False`` runs everything on this thread (one core)."""
+        with self._feed:
+            for tag, res, st in self._decided(self._state, chunks, prepare, overlap):
+                self._state = st
+                yield tag, res
+
+    def _decided(self, st: MonitorState, chunks: Iterable[Any],
+                 prepare: Callable[[Any, float | None], tuple[Any, ...] | None], overlap: bool
+                 ) -> Iterator[tuple[Any, MonitorResult, MonitorState]]:
+        """:meth:`update_chunks` from the state ``st``: (tag, rows, state after them)."""
         ctx = self.ctx
 
         def first_stages(st: MonitorState, it: Iterator[Any]) -> tuple[Any, Front] | None:
@@ -220,47 +253,67 @@ class Monitor:
                     return tag, front(ctx, st, t, data, err, _unknown(samples))
             return None
 
-        from threadpoolctl import threadpool_limits
-
         # the BLAS on one thread per call, with one thread of ours or two: its threads and
         # ours would share the cores, and the two ways give the same bits
-        with self._feed, threadpool_limits(limits=1, user_api="blas"):
+        with _blas_controller().limit(limits=1, user_api="blas"):
             it = iter(chunks)
             if not overlap:
-                while (got := first_stages(self._state, it)) is not None:
+                while (got := first_stages(st, it)) is not None:
                     with np.errstate(invalid="ignore", divide="ignore"):
-                        self._state, res = back(ctx, self._state, got[1])
-                    yield got[0], res
+                        st, res = back(ctx, st, got[1])
+                    yield got[0], res, st
                 return
             from concurrent.futures import ThreadPoolExecutor
             pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="fdi-expert-monitor")
             try:
-                pending = pool.submit(first_stages, self._state, it)
+                pending = pool.submit(first_stages, st, it)
                 while (got := pending.result()) is not None:
                     tag, fr = got
                     pending = pool.submit(first_stages, fr.state, it)
                     with np.errstate(invalid="ignore", divide="ignore"):
-                        self._state, res = back(ctx, self._state, fr)
-                    yield tag, res
+                        st, res = back(ctx, st, fr)
+                    yield tag, res, st
             finally:
                 pool.shutdown(wait=True, cancel_futures=True)
 
     def run(self, time: Any, data: Mapping[str, Any], *,
             errors: Mapping[str, Any] | None = None,
             progress: Callable[[int, int], None] | None = None,
-            chunk_rows: int = CHUNK_ROWS) -> MonitorResult:
+            chunk_rows: int = CHUNK_ROWS, threads: int | None = None) -> MonitorResult:
         """Diagnose a whole series from a fresh start (this monitor's own stream state is left
-        as it was): the same rows as :meth:`update` fed the series in any chunks."""
+        as it was): the same rows as :meth:`update` fed the series in any chunks. A series
+        longer than :data:`OVERLAP_ROWS` is decided in chunks of that many rows, each chunk's
+        first stages overlapping the previous chunk's later stages on a second thread
+        (:meth:`update_chunks`), on ``threads`` threads (1 or 2; default 2 where the machine
+        has two cores or more)."""
         t, d = self._check(time, data, fresh=True)
         err = error_mask(errors, t.size) if errors else {}
-        st = self.new_state()
         n = t.size
+        unknown = _unknown(data)
+        if two_threads(threads) and n > OVERLAP_ROWS:
+            step = min(chunk_rows, OVERLAP_ROWS)
+
+            def prepare(a: int, _last: float | None) -> tuple[Any, ...]:
+                sl = slice(a, a + step)
+                # the names that are not channels go along, to be warned of as update does
+                return (t[sl], {**{ch: v[sl] for ch, v in d.items()},
+                                **{k: None for k in unknown}},
+                        {ch: v[sl] for ch, v in err.items()}, a)
+
+            parts = []
+            for a, part, _st in self._decided(self.new_state(), range(0, n, step), prepare,
+                                              True):
+                parts.append(part)
+                if progress:
+                    progress(min(a + step, n), n)
+            return MonitorResult.concat(parts)
+        st = self.new_state()
         parts = []
         for a in range(0, max(n, 1), chunk_rows):
             st, part = self._process(st, t[a:a + chunk_rows],
                                      {ch: v[a:a + chunk_rows] for ch, v in d.items()},
                                      {ch: v[a:a + chunk_rows] for ch, v in err.items()},
-                                     _unknown(data))
+                                     unknown)
             parts.append(part)
             if progress:
                 progress(min(a + chunk_rows, n), n)

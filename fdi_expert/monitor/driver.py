@@ -38,7 +38,7 @@ from ..core.files import atomic_path, atomic_write_text
 from ..core.jsonout import dumps
 from ..core.values import Series
 from ..errors import InputError
-from .core import Monitor
+from .core import Monitor, two_threads
 from .result import Episode, MonitorResult, StatusChange, format_time
 
 RUN_KIND = "fdi-expert-monitor-run"
@@ -378,8 +378,7 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
             feed_stdin(run, origin, warn=warn)
         else:
             assert source is not None
-            overlap = (threads or (2 if (os.cpu_count() or 1) >= 2 else 1)) >= 2
-            feed_file(run, source, origin, warn=say, overlap=overlap)
+            feed_file(run, source, origin, warn=say, overlap=two_threads(threads))
         ok = True
     finally:
         if progress is not None:
