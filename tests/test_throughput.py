@@ -526,3 +526,42 @@ def test_a_long_run_on_two_threads_is_the_run_on_one(dx, manoeuvres):
                                atol=1e-12)
     with pytest.raises(ValueError, match="threads"):
         mon.run(s.time[:10], {ch: v[:10] for ch, v in s.channels.items()}, threads=3)
+
+
+def test_feeding_the_monitor_while_its_chunks_are_decided_is_refused(dx, manoeuvres):
+    """update_chunks holds the monitor: a callback that feeds it meanwhile would have its rows
+    overwritten by the next chunk's, so it is an error, not a silent loss."""
+    from fdi_expert.io.series import read_series
+    s = read_series(manoeuvres)
+    mon = Monitor(dx)
+    chunks = [(s.time[a:a + 1000], {ch: v[a:a + 1000] for ch, v in s.channels.items()})
+              for a in range(0, 3000, 1000)]
+    gen = mon.update_chunks(chunks, lambda c, _last: (c[0], c[1], None, None))
+    next(gen)
+    mon.update(s.time[5000], {ch: float(v[5000]) for ch, v in s.channels.items()})
+    with pytest.raises(RuntimeError, match="update_chunks"):
+        next(gen)
+
+
+def test_the_blas_limit_is_lifted_by_the_last_monitor_to_leave():
+    """Two monitors deciding chunks at once, leaving in either order: BLAS on one thread while
+    either decides, its own setting back after both."""
+    from threadpoolctl import threadpool_info
+
+    from fdi_expert.monitor.core import ONE_BLAS_THREAD
+    blas = [i for i in threadpool_info() if i["user_api"] == "blas"]
+    if not blas:
+        pytest.skip("no BLAS library that threadpoolctl controls")
+    before = [i["num_threads"] for i in blas]
+
+    def now():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    a = ONE_BLAS_THREAD
+    a.__enter__()
+    a.__enter__()                       # a second monitor on the same limiter
+    assert now() == [1] * len(before)
+    a.__exit__(None, None, None)        # the first to have entered leaves first
+    assert now() == [1] * len(before)
+    a.__exit__(None, None, None)
+    assert now() == before

@@ -66,27 +66,52 @@ NOTES = St.NOTES
 _STATE = object()                  # _check's default: the last time of the monitor's state
 # Monitor.run: a series longer than this is decided in chunks of this many rows on two threads
 OVERLAP_ROWS = 8192
-_BLAS: Any = None
+
+
+def _cores() -> int:
+    """The cores this process may run on (its CPU affinity where the system tells it)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 def two_threads(threads: int | None) -> bool:
-    """Whether to decide on two threads: ``threads`` 1 or 2, default (None) 2 where the
-    machine has two cores or more."""
+    """Whether to decide on two threads: ``threads`` 1 or 2, default (None) 2 where this
+    process may run on two cores or more."""
     if threads is None:
-        return (os.cpu_count() or 1) >= 2
+        return _cores() >= 2
     if threads not in (1, 2):
         raise ValueError(f"threads: expected 1 or 2, got {threads!r}")
     return threads == 2
 
 
-def _blas_controller() -> Any:
-    """threadpoolctl's controller of the loaded BLAS, made once (each threadpool_limits call
-    would look for the libraries again)."""
-    global _BLAS
-    if _BLAS is None:
-        from threadpoolctl import ThreadpoolController
-        _BLAS = ThreadpoolController()
-    return _BLAS
+class _OneBlasThread:
+    """The BLAS on one thread per call while any monitor decides chunks (its threads and ours
+    would share the cores, and one thread or two then give the same bits): the limit is set
+    by the first to enter and lifted by the last to leave, in whatever order they leave."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._users = 0
+        self._limit: Any = None
+
+    def __enter__(self) -> None:
+        with self._lock:
+            if self._users == 0:
+                from threadpoolctl import threadpool_limits
+                self._limit = threadpool_limits(limits=1, user_api="blas")
+            self._users += 1
+
+    def __exit__(self, *exc: Any) -> None:
+        with self._lock:
+            self._users -= 1
+            if self._users == 0 and self._limit is not None:
+                self._limit.restore_original_limits()
+                self._limit = None
+
+
+ONE_BLAS_THREAD = _OneBlasThread()
 
 
 def _num(x: Any) -> str:
@@ -229,8 +254,13 @@ class Monitor:
         result)``. While the generator runs, the monitor is not fed otherwise (it holds the
         monitor's lock); ``overlap=False`` runs everything on this thread (one core)."""
         with self._feed:
+            last = self._state
             for tag, res, st in self._decided(self._state, chunks, prepare, overlap):
-                self._state = st
+                if self._state is not last:       # fed, reset or loaded meanwhile
+                    raise RuntimeError("the monitor was fed, reset or given a state while "
+                                       "update_chunks was deciding its chunks; feed it "
+                                       "through update_chunks only until it ends")
+                self._state = last = st
                 yield tag, res
 
     def _decided(self, st: MonitorState, chunks: Iterable[Any],
@@ -255,7 +285,7 @@ class Monitor:
 
         # the BLAS on one thread per call, with one thread of ours or two: its threads and
         # ours would share the cores, and the two ways give the same bits
-        with _blas_controller().limit(limits=1, user_api="blas"):
+        with ONE_BLAS_THREAD:
             it = iter(chunks)
             if not overlap:
                 while (got := first_stages(st, it)) is not None:
@@ -282,16 +312,18 @@ class Monitor:
             chunk_rows: int = CHUNK_ROWS, threads: int | None = None) -> MonitorResult:
         """Diagnose a whole series from a fresh start (this monitor's own stream state is left
         as it was): the same rows as :meth:`update` fed the series in any chunks. A series
-        longer than :data:`OVERLAP_ROWS` is decided in chunks of that many rows, each chunk's
-        first stages overlapping the previous chunk's later stages on a second thread
-        (:meth:`update_chunks`), on ``threads`` threads (1 or 2; default 2 where the machine
-        has two cores or more)."""
+        longer than :data:`OVERLAP_ROWS` is decided in chunks of that many rows on ``threads``
+        threads (1 or 2; default 2 where this process may run on two cores or more): with 2,
+        each chunk's first stages overlap the previous chunk's later stages on a second thread
+        (:meth:`update_chunks`); the same bits either way."""
         t, d = self._check(time, data, fresh=True)
         err = error_mask(errors, t.size) if errors else {}
         n = t.size
         unknown = _unknown(data)
-        if two_threads(threads) and n > OVERLAP_ROWS:
+        if n > OVERLAP_ROWS:
+            # the chunks of two threads on one thread too (the same bits either way)
             step = min(chunk_rows, OVERLAP_ROWS)
+            overlap = two_threads(threads)
 
             def prepare(a: int, _last: float | None) -> tuple[Any, ...]:
                 sl = slice(a, a + step)
@@ -302,11 +334,12 @@ class Monitor:
 
             parts = []
             for a, part, _st in self._decided(self.new_state(), range(0, n, step), prepare,
-                                              True):
+                                              overlap):
                 parts.append(part)
                 if progress:
                     progress(min(a + step, n), n)
             return MonitorResult.concat(parts)
+        two_threads(threads)                          # checked on a short series too
         st = self.new_state()
         parts = []
         for a in range(0, max(n, 1), chunk_rows):

@@ -127,11 +127,17 @@ class MonitorRun:
         # what a saved state covers: the monitor's state after the last chunk whose rows are
         # all written, with the results' length and hash then (a run stopped while a chunk
         # was being decided or written saves the state before that chunk, and a restart cuts
-        # the results back to its length: its rows are decided again, none lost)
-        self._covered = (mon.current_state, *self._written())
+        # the results back to its length: its rows are decided again, none lost); taken when
+        # the first rows are fed (a state loaded after the run was made counts)
+        self._covered: tuple[Any, int | None, str | None] | None = None
+
+    def _start(self) -> None:
+        if self._covered is None:
+            self._covered = (self.mon.current_state, *self._written())
 
     def feed(self, series: Series, *, time_origin: str | None = None) -> MonitorResult | None:
         """Diagnose a chunk; rows the state already covers are skipped."""
+        self._start()
         if time_origin is not None:
             self.time_origin = time_origin
         t = series.time
@@ -153,7 +159,11 @@ class MonitorRun:
         """:meth:`feed` over a file's chunks, each chunk's first stages overlapping the
         previous chunk's later stages and its writing (:meth:`Monitor.update_chunks`): the
         same rows, results and state. ``origin()`` the reader's time origin once known;
-        ``warn`` gets each chunk's warnings, in order."""
+        ``warn`` gets each chunk's warnings, in order. ``warn``, the time origin and the
+        summary's rows read are updated as each chunk is read, one chunk ahead of its rows
+        being decided."""
+        self._start()
+
         def prepare(series: Series, last: float | None) -> tuple[Any, ...] | None:
             self.time_origin = origin() or self.time_origin
             for w in series.warnings:
@@ -176,6 +186,7 @@ class MonitorRun:
     def feed_rows(self, time: np.ndarray, data: Mapping[str, np.ndarray],
                   errors: Mapping[str, np.ndarray] | None = None) -> MonitorResult:
         """Diagnose rows given as arrays (a CAN bus), with the source's error mask."""
+        self._start()
         self.summary.rows_in += time.size
         res = self.mon.update(time, data, errors=errors or None)
         self.emit(res, None)
@@ -218,6 +229,8 @@ class MonitorRun:
         if not self.state_path:
             return
         out = self.writer.sync() if self.writer is not None else None
+        self._start()
+        assert self._covered is not None
         state, length, digest = self._covered
         if out is None:
             length = digest = None
