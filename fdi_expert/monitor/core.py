@@ -251,8 +251,9 @@ class Monitor:
         ``prepare(chunk, last_time)`` (called on that thread, in order, with the last time
         the monitor will have been fed before this chunk) gives ``(time, samples, errors,
         tag)``, or None to skip the chunk; each decided chunk is yielded as ``(tag,
-        result)``. While the generator runs, the monitor is not fed otherwise (it holds the
-        monitor's lock); ``overlap=False`` runs everything on this thread (one core)."""
+        result)``. While the generator runs, feed the monitor only through it: a monitor fed,
+        reset or given a state meanwhile is a RuntimeError; ``overlap=False`` runs everything
+        on this thread (one core)."""
         with self._feed:
             last = self._state
             for tag, res, st in self._decided(self._state, chunks, prepare, overlap):

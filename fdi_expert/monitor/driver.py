@@ -140,19 +140,28 @@ class MonitorRun:
         self._start()
         if time_origin is not None:
             self.time_origin = time_origin
+        got = self._kept(series, self.mon.last_time)
+        if got is None:
+            return None
+        t, data, errors, text = got
+        res = self.mon.update(t, data, errors=errors)
+        self.emit(res, text)
+        return res
+
+    def _kept(self, series: Series, last: float | None) -> tuple[Any, ...] | None:
+        """(time, channels, errors or None, results' time text) of the rows of a chunk after
+        ``last`` (the rows a state covers are skipped and counted), or None if none is."""
         t = series.time
         self.summary.rows_in += t.size
-        last = self.mon.last_time
         keep = np.ones(t.size, dtype=bool) if last is None else t > last
-        if not keep.all():
-            self.summary.rows_skipped += int((~keep).sum())
-            if not keep.any():
-                return None
-        data = {ch: v[keep] for ch, v in series.channels.items()}
-        errors = {ch: m[keep] for ch, m in series.errors.items()}
-        res = self.mon.update(t[keep], data, errors=errors or None)
-        self.emit(res, series.results_time(keep))
-        return res
+        if keep.all():
+            return t, series.channels, series.errors or None, series.results_time(keep)
+        self.summary.rows_skipped += int((~keep).sum())
+        if not keep.any():
+            return None
+        return (t[keep], {ch: v[keep] for ch, v in series.channels.items()},
+                {ch: m[keep] for ch, m in series.errors.items()} or None,
+                series.results_time(keep))
 
     def feed_chunks(self, chunks: Iterable[Series], *, origin: Callable[[], str | None],
                     warn: Callable[[str], None], overlap: bool = True) -> None:
@@ -168,17 +177,7 @@ class MonitorRun:
             self.time_origin = origin() or self.time_origin
             for w in series.warnings:
                 warn(w)
-            t = series.time
-            self.summary.rows_in += t.size
-            keep = np.ones(t.size, dtype=bool) if last is None else t > last
-            if not keep.all():
-                self.summary.rows_skipped += int((~keep).sum())
-                if not keep.any():
-                    return None
-                return (t[keep], {ch: v[keep] for ch, v in series.channels.items()},
-                        {ch: m[keep] for ch, m in series.errors.items()} or None,
-                        series.results_time(keep))
-            return t, series.channels, series.errors or None, series.results_time(keep)
+            return self._kept(series, last)
 
         for text, res in self.mon.update_chunks(chunks, prepare, overlap=overlap):
             self.emit(res, text)
@@ -313,8 +312,8 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
     threads : int, optional
         For a file: 2 decides each chunk's first stages on a second thread while the previous
         chunk's later stages and writing run on this one (:meth:`Monitor.update_chunks`; the
-        same results), 1 keeps to this thread; default 2 where the machine has two cores or
-        more.
+        same results), 1 keeps to this thread; default 2 where this process may run on two
+        cores or more.
     on_result : callable, optional
         ``on_result(run, result)`` for every decided chunk (status changes, episodes, plots).
     progress : callable, optional
