@@ -151,3 +151,83 @@ def test_without_time_the_prior_time_constant_is_kept(model):
     res = identify(run, prior=model.file, source="x.csv", sha256="0" * 64)
     assert res.model.sensors.temperature_tau_s == model.file.sensors.temperature_tau_s
     assert "kept from the prior" in res.model.provenance["temperature_tau"]
+
+
+def _plain_combustion_cost(prior, w, x, Po, T, weights, theta, bsfc_ref, w_ref, p_a, T_a, fit,
+                           lag, taus, terms):
+    """The combustion fit's cost computed plainly, every part at every call (the form the
+    identification had before its parts that do not depend on theta were computed once)."""
+    from fdi_expert.channels import TEMPERATURES
+    from fdi_expert.model.equations import air_flow, fuel_flow, temperature_basis
+    from fdi_expert.model.fit import _power_columns
+
+    t1, t3, s1, s2 = theta
+    q = t1 + x + t3 * x**2
+    if np.any(q <= 0):
+        return None
+    Pf = Po[fit]
+    top = fit & (Po >= np.quantile(Pf, 0.9))
+    k = bsfc_ref * np.mean(Po[top]) / np.mean(w[top] * q[top])
+    eta_ref = prior.a_c[0] + prior.a_c[1] * w_ref + prior.a_c[2] * w_ref**2
+    a3 = eta_ref * s2 / w_ref**2
+    a2 = eta_ref * (s1 / w_ref - 2 * s2 / w_ref)
+    a1 = eta_ref * (1 - s1 + s2)
+    c = replace(prior, b_c=(k * t1, k, k * t3), a_c=(a1, a2, a3))
+    m_f = fuel_flow(c, w, x)
+    m_ei = air_flow(c, w, p_a, T_a)
+    if np.any(m_ei <= 0):
+        return None
+    lam = m_ei / m_f
+    cols = _power_columns(lam, w, m_ei * c.LHV / c.eta_m)[fit, :terms]
+    cs = np.abs(cols).max(axis=0)
+    d, *_ = np.linalg.lstsq(cols / cs, Pf, rcond=None)
+    d = np.r_[d / cs, np.zeros(7 - terms)]
+    cols = np.pad(cols, ((0, 0), (0, 7 - terms)))
+    sse = {"engine_power": float(np.sum((cols @ d - Pf) ** 2))}
+    B0 = np.column_stack([temperature_basis(lam, w),
+                          np.full(w.shape, c.T_a) if T_a is None else T_a])
+    lagged = {tau: lag(B0, tau)[fit] for tau in np.unique(taus)}
+    for j, ch in enumerate(TEMPERATURES):
+        B, Ta = lagged[taus[j]][:, :4], lagged[taus[j]][:, 4]
+        coef, *_ = np.linalg.lstsq(B, T[fit, j] - Ta, rcond=None)
+        sse[ch] = float(np.sum((B @ coef + Ta - T[fit, j]) ** 2))
+    return sum(sse[ch] / weights[ch] for ch in sse), d
+
+
+@pytest.mark.parametrize("terms", [7, 3])
+@pytest.mark.parametrize("charge_air", [False, True])
+def test_combustion_cost_is_the_plain_computation_bit_for_bit(model, terms, charge_air):
+    """Nelder-Mead's objective computes once what does not depend on the shape: at shapes
+    around the prior's, on rows with a gap (the lag restarts), with one time constant and one
+    per probe, its cost and eq. (8)'s constants have the same bits as computed plainly, so the
+    identified model is the one the plain computation gives."""
+    from fdi_expert.channels import TEMPERATURES, to_si
+    from fdi_expert.model.fit import _CombustionFit, _Lag
+
+    run = simulate(model, bench_scenario(model, n_points=12, hold_s=40, seed=5, lag=True))
+    n = run["time"].size
+    t = run["time"] + np.where(np.arange(n) >= n // 2, 300.0, 0.0)      # a gap mid-way
+    w = to_si("engine_speed", run["engine_speed"])
+    x = to_si("rack_position", run["rack_position"])
+    Po = to_si("engine_power", run["engine_power"])
+    T = np.stack([to_si(ch, run[ch]) for ch in TEMPERATURES], axis=1)
+    rng = np.random.default_rng(8)
+    p_a = 2.2e5 + 1e3 * rng.standard_normal(n) if charge_air else None
+    T_a = 318.0 + rng.standard_normal(n) if charge_air else None
+    fit = rng.random(n) < 0.8
+    lag = _Lag(t, n, 5.0)
+    assert lag.starts.size == 2
+    c = model.constants
+    w_ref = float(np.max(w))
+    weights = {"engine_power": 3.1e6, **{ch: 4.0 + j for j, ch in enumerate(TEMPERATURES)}}
+    theta0 = np.array([c.b_c[0] / c.b_c[1], c.b_c[2] / c.b_c[1], 0.1, -0.05])
+    for taus in (np.full(8, 5.0), np.linspace(3.0, 9.0, 8)):
+        problem = _CombustionFit(c, w, x, Po, T, 2.3e-8, w_ref, p_a, T_a, fit, lag, taus, terms)
+        for _ in range(6):
+            theta = theta0 * (1.0 + 0.05 * rng.standard_normal(4))
+            want = _plain_combustion_cost(c, w, x, Po, T, weights, theta, 2.3e-8, w_ref, p_a,
+                                          T_a, fit, lag, taus, terms)
+            got = problem(theta, weights)
+            assert want is not None and got is not None
+            assert got[0] == want[0] == problem.cost(theta, weights)
+            assert got[1].d_c == tuple(want[1])

@@ -115,16 +115,13 @@ def fit_physics(h: HealthyData, prior: ModelFile, *, rows: np.ndarray, source: s
                                         else si.T[rows, TEMPERATURES.index(ch)])), 1e-12)
                    for ch in ("engine_power",) + TEMPERATURES}
         best: Constants | None = None
+        problem = _CombustionFit(c0, w, x, si.Po, si.T, bsfc_ref, w_ref, si.pa, si.Ta, rows,
+                                 lag, taus, terms)
         for _pass in range(passes):
-            def obj(th: np.ndarray, weights: dict[str, float] = weights) -> float:
-                r = _combustion_fit(c0, w, x, si.Po, si.T, weights, th, bsfc_ref, w_ref, si.pa,
-                                    si.Ta, rows, lag, taus, terms)
-                return 1e30 if r is None or not np.isfinite(r[0]) else r[0]
-            sol = minimize(obj, theta0, method="Nelder-Mead",
+            sol = minimize(problem.cost, theta0, args=(weights,), method="Nelder-Mead",
                            options={"maxiter": maxiter, "xatol": 1e-5, "fatol": 1e-9})
             theta0 = sol.x
-            r = _combustion_fit(c0, w, x, si.Po, si.T, weights, sol.x, bsfc_ref, w_ref, si.pa,
-                                si.Ta, rows, lag, taus, terms)
+            r = problem(sol.x, weights)
             if r is None or not np.isfinite(r[0]):
                 raise ModelError(f"{source}: the combustion fit did not converge (the data may "
                                  "not be from a running, healthy engine)")
@@ -231,6 +228,7 @@ class _Lag:
             self.period = float(np.median(np.diff(t)))
             self.starts = np.flatnonzero(np.r_[True, np.diff(t) > 5.0 * self.period])
         self.n = n
+        self._stretches = list(zip(self.starts.tolist(), self.starts[1:].tolist() + [n]))
         self._timed = t is not None
         self.active = t is not None and tau > 0
 
@@ -245,64 +243,117 @@ class _Lag:
         out = np.empty_like(flat)
         a_ = 1.0 - np.exp(-self.period / tau)
         b, a = np.array([a_]), np.array([1.0, a_ - 1.0])
-        for s0, s1 in zip(self.starts, np.r_[self.starts[1:], self.n]):
+        for s0, s1 in self._stretches:
             # y_t = (1 - a) y_(t-1) + a x_t from y_(s0-1) = x_s0 (steady at the stretch's start)
             zi = (1.0 - a_) * flat[s0][None, :]
             out[s0:s1], _ = lfilter(b, a, flat[s0:s1], axis=0, zi=zi)
         return out.reshape(X.shape)
 
 
-def _combustion_fit(prior: Constants, w: np.ndarray, x: np.ndarray, Po: np.ndarray,
-                    T: np.ndarray, weights: Mapping[str, float], theta: np.ndarray,
-                    bsfc_ref: float, w_ref: float, p_a: np.ndarray | None,
-                    T_a: np.ndarray | None, fit: np.ndarray, lag: _Lag, taus: np.ndarray,
-                    terms: int = POWER_TERMS[-1]) -> tuple[float, Constants] | None:
-    """Inner linear least squares for a given nonlinear shape theta = (t1, t3, s1, s2).
+class _CombustionFit:
+    """Inner linear least squares for a given nonlinear shape theta = (t1, t3, s1, s2): what
+    Nelder-Mead minimises.
 
     Arrays cover every row in time order; ``fit`` selects the rows fitted. Temperatures are
     fitted through the thermocouple lag (the lagged basis of the reduced eq. 10). ``terms``:
-    the first so many of eq. (8)'s seven d_c (the others 0).
+    the first so many of eq. (8)'s seven d_c (the others 0). What does not depend on theta
+    (the top tenth of the power, the theoretical air flow, the lagged columns of the basis that
+    hold no lambda) is computed once; each is computed by the same operations as it would be at
+    every call, so the cost has the same bits (the lag filters each column on its own). Eq. (3)
+    to (6) and the reduced eq. (10)'s basis are written out here as in :mod:`.equations`
+    (a test holds the two to the same bits).
     """
-    t1, t3, s1, s2 = theta
-    q = t1 + x + t3 * x**2
-    if np.any(q <= 0):
-        return None
-    Pf = Po[fit]
-    top = fit & (Po >= np.quantile(Pf, 0.9))
-    # fuel scale: BSFC of the highest-power tenth = bsfc_ref (kg/J)
-    k = bsfc_ref * np.mean(Po[top]) / np.mean(w[top] * q[top])
-    b_c = (k * t1, k, k * t3)
-    eta_ref = prior.a_c[0] + prior.a_c[1] * w_ref + prior.a_c[2] * w_ref**2
-    # eta_v = eta_ref (1 + s1 u + s2 u^2), u = (w - w_ref)/w_ref  ->  a1 + a2 w + a3 w^2
-    a3 = eta_ref * s2 / w_ref**2
-    a2 = eta_ref * (s1 / w_ref - 2 * s2 / w_ref)
-    a1 = eta_ref * (1 - s1 + s2)
-    c = replace(prior, b_c=b_c, a_c=(a1, a2, a3))
-    m_f = fuel_flow(c, w, x)
-    m_ei = air_flow(c, w, p_a, T_a)
-    if np.any(m_ei <= 0):
-        return None
-    lam = m_ei / m_f
-    scale = m_ei * c.LHV / c.eta_m
-    cols = _power_columns(lam, w, scale)[fit, :terms]
-    cs = np.abs(cols).max(axis=0)
-    d, *_ = np.linalg.lstsq(cols / cs, Pf, rcond=None)
-    d = np.r_[d / cs, np.zeros(7 - terms)]
-    cols = np.pad(cols, ((0, 0), (0, 7 - terms)))
-    sse = {"engine_power": float(np.sum((cols @ d - Pf) ** 2))}
-    B0 = np.column_stack([temperature_basis(lam, w), np.full(w.shape, c.T_a) if T_a is None
-                          else T_a])
-    lagged = {tau: lag(B0, tau)[fit] for tau in np.unique(taus)}
-    red = []
-    for j, ch in enumerate(TEMPERATURES):
-        BT = lagged[taus[j]]
-        B, Ta = BT[:, :4], BT[:, 4]
-        coef, *_ = np.linalg.lstsq(B, T[fit, j] - Ta, rcond=None)
-        red.append(coef)
-        sse[ch] = float(np.sum((B @ coef + Ta - T[fit, j]) ** 2))
-    cost = sum(sse[ch] / weights[ch] for ch in sse)
-    a_T = tuple(tuple(r) for r in paper_from_reduced(np.array(red)))
-    return cost, replace(c, d_c=tuple(d), a_T=a_T)
+
+    def __init__(self, prior: Constants, w: np.ndarray, x: np.ndarray, Po: np.ndarray,
+                 T: np.ndarray, bsfc_ref: float, w_ref: float, p_a: np.ndarray | None,
+                 T_a: np.ndarray | None, fit: np.ndarray, lag: _Lag, taus: np.ndarray,
+                 terms: int = POWER_TERMS[-1]):
+        self.prior, self.w, self.x, self.fit, self.lag = prior, w, x, fit, lag
+        self.bsfc_ref, self.w_ref, self.taus, self.terms = bsfc_ref, w_ref, taus, terms
+        self.p_a, self.T_a = p_a, T_a
+        self.Pf = Po[fit]
+        self.top = fit & (Po >= np.quantile(self.Pf, 0.9))
+        self.Po_top = np.mean(Po[self.top])
+        self.eta_ref = prior.a_c[0] + prior.a_c[1] * w_ref + prior.a_c[2] * w_ref**2
+        self.x2, self.w2 = x**2, w**2
+        p = prior.p_a if p_a is None else p_a
+        Ta = prior.T_a if T_a is None else T_a
+        # eq. (6), as air_flow computes it
+        self.m_th = prior.n_cyl * prior.V_cyl * p / (prior.r_air * Ta) * w / (4.0 * np.pi)
+        self.Tf = [np.ascontiguousarray(T[fit, j]) for j in range(len(TEMPERATURES))]
+        # the basis' columns without lambda (1, 1/omega, T_a), lagged once per time constant
+        one = np.ones_like(w)
+        fixed = np.column_stack([one, one / w, np.full(w.shape, prior.T_a) if T_a is None
+                                 else T_a])
+        self.basis: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        for tau in np.unique(taus):
+            f = lag(fixed, tau)[fit]
+            B = np.empty((f.shape[0], 4))          # (1, g, lambda, 1/omega), g and lambda
+            B[:, 0], B[:, 3] = f[:, 0], f[:, 1]     # filled at each call
+            self.basis[float(tau)] = (B, np.ascontiguousarray(f[:, 2]))
+
+    def _linear(self, theta: np.ndarray, weights: Mapping[str, float], full: bool
+                ) -> tuple[float, Constants | None] | None:
+        t1, t3, s1, s2 = theta
+        x, w, fit, terms, prior = self.x, self.w, self.fit, self.terms, self.prior
+        q = t1 + x + t3 * self.x2
+        if np.any(q <= 0):
+            return None
+        # fuel scale: BSFC of the highest-power tenth = bsfc_ref (kg/J)
+        top = self.top
+        k = self.bsfc_ref * self.Po_top / np.mean(w[top] * q[top])
+        b_c = (k * t1, k, k * t3)
+        w_ref, eta_ref = self.w_ref, self.eta_ref
+        # eta_v = eta_ref (1 + s1 u + s2 u^2), u = (w - w_ref)/w_ref  ->  a1 + a2 w + a3 w^2
+        a3 = eta_ref * s2 / w_ref**2
+        a2 = eta_ref * (s1 / w_ref - 2 * s2 / w_ref)
+        a1 = eta_ref * (1 - s1 + s2)
+        b1, b2, b3 = b_c
+        m_f = w * (b1 + b2 * x + b3 * self.x2)                          # eq. (3)
+        m_ei = (a1 + a2 * w + a3 * self.w2) * self.m_th                 # eq. (4)-(5)
+        if np.any(m_ei <= 0):
+            return None
+        lam = m_ei / m_f
+        scale = m_ei * prior.LHV / prior.eta_m
+        cols = _power_columns(lam, w, scale)[fit, :terms]
+        cs = np.abs(cols).max(axis=0)
+        Pf = self.Pf
+        d, *_ = np.linalg.lstsq(cols / cs, Pf, rcond=None)
+        d7 = np.zeros(7)
+        d7[:terms] = d / cs
+        if terms < 7:                             # the seven columns, the others 0
+            cols7 = np.zeros((cols.shape[0], 7))
+            cols7[:, :terms] = cols
+            cols = cols7
+        cost = float(np.sum((cols @ d7 - Pf) ** 2)) / weights["engine_power"]
+        g = 1.0 / (1.2 + lam / 15.0)                                    # temperature_basis
+        moving = np.column_stack([g, lam])
+        for tau, (B, _Ta) in self.basis.items():
+            B[:, 1:3] = self.lag(moving, tau)[fit]
+        red = []
+        for j, ch in enumerate(TEMPERATURES):
+            B, Ta = self.basis[float(self.taus[j])]
+            Tj = self.Tf[j]
+            coef, *_ = np.linalg.lstsq(B, Tj - Ta, rcond=None)
+            red.append(coef)
+            cost += float(np.sum((B @ coef + Ta - Tj) ** 2)) / weights[ch]
+        if not full:
+            return cost, None
+        a_T = tuple(tuple(r) for r in paper_from_reduced(np.array(red)))
+        return cost, replace(prior, b_c=b_c, a_c=(a1, a2, a3), d_c=tuple(d7), a_T=a_T)
+
+    def cost(self, theta: np.ndarray, weights: Mapping[str, float]) -> float:
+        """The weighted sum of squares at theta (1e30 where the shape is not physical)."""
+        r = self._linear(theta, weights, False)
+        return 1e30 if r is None or not np.isfinite(r[0]) else r[0]
+
+    def __call__(self, theta: np.ndarray, weights: Mapping[str, float]
+                 ) -> tuple[float, Constants] | None:
+        """(cost, the constants) at theta, or None where the shape is not physical."""
+        r = self._linear(theta, weights, True)
+        if r is None or r[1] is None:
+            return None
+        return r[0], r[1]
 
 
 def _power_columns(lam: np.ndarray, w: np.ndarray, scale: np.ndarray) -> np.ndarray:

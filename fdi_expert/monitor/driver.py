@@ -546,4 +546,4 @@ def feed_bus(run: MonitorRun, can: str, *, period_s: float = 1.0,
 
 
 __all__ = ["MonitorRun", "RunSummary", "check_resumable", "describe_change", "feed_bus",
-           "feed_file", "feed_stdin", "load_run_state", "run_monitor", "save_run_state", "Iterable"]
+           "feed_file", "feed_stdin", "load_run_state", "run_monitor", "save_run_state"]
