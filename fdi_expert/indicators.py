@@ -25,6 +25,7 @@ severity too (:func:`severity_at_limit`), which is what a trend of the severity 
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -47,12 +48,30 @@ def _severity(model: Any, spec: FaultSpec, s: np.ndarray) -> np.ndarray:
     return np.asarray(s, dtype=float)
 
 
+_RATED: dict[int, tuple[Any, tuple[float, float]]] = {}
+_RATED_LOCK = threading.Lock()
+RATED_CACHED = 32
+"""Model files whose rated point is kept (the bisection is 50 model evaluations, about 12 ms;
+the monitor's sizes and every diagnosis read it)."""
+
+
 def rated_point(model: Any) -> tuple[float, float]:
-    """(speed, rack) of the rated point on the propeller law."""
+    """(speed, rack) of the rated point on the propeller law (computed once per model file:
+    a model file does not change)."""
     from .model.simulate import propeller_rack
 
-    n = float(model.file.rated.engine_speed)
-    return n, float(propeller_rack(model, np.array([n]))[0])
+    f = model.file
+    with _RATED_LOCK:
+        hit = _RATED.get(id(f))
+    if hit is not None and hit[0] is f:   # the file is held, so its id is not reused
+        return hit[1]
+    n = float(f.rated.engine_speed)
+    out = (n, float(propeller_rack(model, np.array([n]))[0]))
+    with _RATED_LOCK:
+        _RATED[id(f)] = (f, out)
+        while len(_RATED) > RATED_CACHED:
+            del _RATED[next(iter(_RATED))]
+    return out
 
 
 def _filter_dp_rated(model: Any, spec: FaultSpec, s: np.ndarray) -> np.ndarray:

@@ -113,3 +113,29 @@ def test_a_clog_is_sized_in_the_report_and_the_json(model, dx, tmp_path, run_cli
     assert set(s) == {"now", "low", "high", "unit", "level"}
     assert s["low"] <= s["now"] <= s["high"] and s["level"] == 0.9
     assert abs(s["now"] - 0.15) < 0.05
+
+
+def test_the_rated_point_is_each_model_files_own_and_kept_once_computed(model, monkeypatch):
+    """The rated point is the bisection's on each model file (one whose fuel map differs gets
+    its own, not the first's), computed once per file, and the files kept are bounded."""
+    from dataclasses import replace
+
+    import fdi_expert.model.simulate as sim
+    from fdi_expert import indicators
+    from fdi_expert.model import EngineModel
+
+    n = float(model.file.rated.engine_speed)
+    plain = sim.propeller_rack
+    assert indicators.rated_point(model) == (n, float(plain(model, np.array([n]))[0]))
+    c = model.constants
+    other = EngineModel(replace(model.file, constants=replace(
+        c, b_c=(c.b_c[0], c.b_c[1] * 1.1, c.b_c[2]))))
+    x_other = float(plain(other, np.array([n]))[0])
+    assert indicators.rated_point(other) == (n, x_other) != indicators.rated_point(model)
+    calls = []
+    monkeypatch.setattr(sim, "propeller_rack", lambda *a: calls.append(1) or plain(*a))
+    assert indicators.rated_point(other) == (n, x_other) and not calls
+    for i in range(indicators.RATED_CACHED + 5):
+        indicators.rated_point(EngineModel(replace(model.file, name=f"m{i}")))
+    assert len(calls) == indicators.RATED_CACHED + 5
+    assert len(indicators._RATED) <= indicators.RATED_CACHED
