@@ -58,15 +58,21 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def run_fleet(history: Path, out: Path, workers: int) -> tuple[float, int, list[float]]:
+def run_fleet(history: Path, out: Path, workers: int, dask_defaults: bool = False
+              ) -> tuple[float, int, list[float]]:
     """Wall time, rows, and the peak memory of each worker (MB) of one fleet monitor run on a
-    fresh LocalCluster of ``workers`` single-threaded processes."""
+    fresh LocalCluster of ``workers`` single-threaded processes, with the settings of the one
+    ``fleet monitor`` starts (``LOCAL_WORKER_CONFIG``), or Dask's defaults."""
     import logging
 
+    import dask
     from distributed import Client, LocalCluster
+
+    from fdi_expert.fleet.run import LOCAL_WORKER_CONFIG
     shutil.rmtree(out, ignore_errors=True)
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+    with dask.config.set({} if dask_defaults else LOCAL_WORKER_CONFIG), \
+            LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                         dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
             Client(cluster) as client:
         t0 = time.perf_counter()
         s = fleet_monitor(history, out=out, scheduler=cluster.scheduler_address)
@@ -143,6 +149,11 @@ def main() -> int:
                  f"{n / wall / rates[2]:.2f}x --threads 2")
         speedup = res[1][0] / res[2][0]
         line("  2 workers over 1", f"{speedup:.2f}x", "2 cores")
+        # beside it, one worker with Dask's defaults (its statistical profiler on)
+        wall, n, mem = run_fleet(hist, tmp / "out-defaults", 1, dask_defaults=True)
+        line("  1 worker with Dask's defaults", f"{n / wall:,.0f} rows/s ({wall:.0f} s)",
+             f"peak {mem[0]:.0f} MB; fleet monitor's settings {res[1][0] / wall:.2f}x the "
+             f"time, {res[1][2][0] - mem[0]:+.0f} MB")
         # growth with the number of engines (2 workers)
         grow = []
         for n_eng in sorted({max(1, engines // 4), max(2, engines // 2)}):

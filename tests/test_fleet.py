@@ -122,6 +122,23 @@ def test_the_fleet_task_sets_the_allocator_a_dask_worker_is_started_with():
     assert engine.allocator_for_arrays.cache_info().currsize == 1
 
 
+def _profiling(dask_worker):
+    import dask
+    return (dask.config.get("distributed.worker.profile.enabled"),
+            "profile" in dask_worker.periodic_callbacks)
+
+
+def test_the_workers_fleet_monitor_starts_run_without_dasks_profiler():
+    """Dask's statistical profiler samples a worker's stack every 10 ms and keeps an hour of
+    samples (benchmarks/fleet.py: a worker's time and peak memory with it); the LocalCluster
+    that fleet runs start has it off in every worker."""
+    from fdi_expert.fleet.run import dask_client
+
+    with dask_client(workers=1) as client:
+        got = client.run(_profiling)
+    assert got and all(v == (False, False) for v in got.values()), got
+
+
 def test_monitor_reads_and_writes_parquet_as_it_does_csv(run_cli, tmp_path):
     code, _, err = run_cli("simulate", "shipped:scenarios/paper-bench.yaml", "--out",
                            tmp_path / "b.parquet")

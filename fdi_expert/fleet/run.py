@@ -32,11 +32,20 @@ from .registry import Registry, load_registry
 SUMMARY = "fleet-summary.json"
 Progress = Callable[[dict[str, Any]], None]
 
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+"""The Dask settings of the workers of a LocalCluster started here: Dask's statistical profiler
+off. It samples each worker's stack every 10 ms and keeps an hour of the samples, and that
+history is what made a worker's peak grow with the length of its run: on 20 engines x 7 days at
+1 Hz, one worker peaked at 331 MB with it and 276 MB without (``benchmarks/fleet.py``, in one
+run; the time within this machine's spread, 235 s and 250 s). The dashboard's Profile page is
+empty for such a run; a cluster of your own (``--scheduler``) keeps its own settings."""
+
 
 @contextlib.contextmanager
 def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
     """A ``distributed.Client``: on the scheduler given, or on a LocalCluster of ``workers``
-    single-threaded processes (one per core by default) that is stopped afterwards."""
+    single-threaded processes (one per core by default, :data:`LOCAL_WORKER_CONFIG`) that is
+    stopped afterwards."""
     require("fleet", what="a fleet run on Dask")
     from distributed import Client, LocalCluster
 
@@ -55,9 +64,12 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         dashboard: str | None = "127.0.0.1:0"
     except ImportError:
         dashboard = None
+    import dask
+
     n = workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                      dashboard_address=dashboard, silence_logs=logging.ERROR) as cluster, \
+    with dask.config.set(LOCAL_WORKER_CONFIG), \
+            LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                         dashboard_address=dashboard, silence_logs=logging.ERROR) as cluster, \
             Client(cluster) as client:
         yield client
 
