@@ -169,9 +169,9 @@ def main() -> int:
                  f"{wall / n_eng:.1f} s per engine")
         # the overnight estimate, from the per-worker rate of the 2-worker run
         per_worker = res[2][1] / res[2][0] / 2
-        need = FLEET_ROWS / (per_worker * NIGHT_S)
+        need = int(np.ceil(FLEET_ROWS / (per_worker * NIGHT_S)))     # whole workers, up
         line("overnight estimate, 200 engines x 8 years", f"{FLEET_ROWS:.2e} rows",
-             f"at {per_worker:,.0f} rows/s per worker: {need:,.0f} single-threaded workers "
+             f"at {per_worker:,.0f} rows/s per worker: {need:,} single-threaded workers "
              f"for 12 h (about {int(np.ceil(need / 32))} machines of 32 cores)")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -187,20 +187,25 @@ def _plain_combustion_cost(prior, w, x, Po, T, weights, theta, bsfc_ref, w_ref, 
     B0 = np.column_stack([temperature_basis(lam, w),
                           np.full(w.shape, c.T_a) if T_a is None else T_a])
     lagged = {tau: lag(B0, tau)[fit] for tau in np.unique(taus)}
+    red = []
     for j, ch in enumerate(TEMPERATURES):
         B, Ta = lagged[taus[j]][:, :4], lagged[taus[j]][:, 4]
         coef, *_ = np.linalg.lstsq(B, T[fit, j] - Ta, rcond=None)
+        red.append(coef)
         sse[ch] = float(np.sum((B @ coef + Ta - T[fit, j]) ** 2))
-    return sum(sse[ch] / weights[ch] for ch in sse), d
+    a_T = tuple(tuple(r) for r in paper_from_reduced(np.array(red)))
+    return sum(sse[ch] / weights[ch] for ch in sse), replace(c, d_c=tuple(d), a_T=a_T)
 
 
+@pytest.mark.parametrize("timed", [True, False])
 @pytest.mark.parametrize("terms", [7, 3])
 @pytest.mark.parametrize("charge_air", [False, True])
-def test_combustion_cost_is_the_plain_computation_bit_for_bit(model, terms, charge_air):
+def test_combustion_cost_is_the_plain_computation_bit_for_bit(model, terms, charge_air, timed):
     """Nelder-Mead's objective computes once what does not depend on the shape: at shapes
-    around the prior's, on rows with a gap (the lag restarts), with one time constant and one
-    per probe, its cost and eq. (8)'s constants have the same bits as computed plainly, so the
-    identified model is the one the plain computation gives."""
+    around the prior's, on rows with a gap (the lag restarts) or without times (no lag), with
+    one time constant, one per probe, and none, its cost and every constant it fits have the
+    same bits as computed plainly, so the identified model is the one the plain computation
+    gives; a shape that is not physical is refused by both."""
     from fdi_expert.channels import TEMPERATURES, to_si
     from fdi_expert.model.fit import _CombustionFit, _Lag
 
@@ -215,13 +220,13 @@ def test_combustion_cost_is_the_plain_computation_bit_for_bit(model, terms, char
     p_a = 2.2e5 + 1e3 * rng.standard_normal(n) if charge_air else None
     T_a = 318.0 + rng.standard_normal(n) if charge_air else None
     fit = rng.random(n) < 0.8
-    lag = _Lag(t, n, 5.0)
-    assert lag.starts.size == 2
+    lag = _Lag(t if timed else None, n, 5.0)
+    assert lag.starts.size == (2 if timed else 1)
     c = model.constants
     w_ref = float(np.max(w))
     weights = {"engine_power": 3.1e6, **{ch: 4.0 + j for j, ch in enumerate(TEMPERATURES)}}
     theta0 = np.array([c.b_c[0] / c.b_c[1], c.b_c[2] / c.b_c[1], 0.1, -0.05])
-    for taus in (np.full(8, 5.0), np.linspace(3.0, 9.0, 8)):
+    for taus in (np.full(8, 5.0), np.linspace(3.0, 9.0, 8), np.r_[np.zeros(4), np.full(4, 6.0)]):
         problem = _CombustionFit(c, w, x, Po, T, 2.3e-8, w_ref, p_a, T_a, fit, lag, taus, terms)
         for _ in range(6):
             theta = theta0 * (1.0 + 0.05 * rng.standard_normal(4))
@@ -230,4 +235,8 @@ def test_combustion_cost_is_the_plain_computation_bit_for_bit(model, terms, char
             got = problem(theta, weights)
             assert want is not None and got is not None
             assert got[0] == want[0] == problem.cost(theta, weights)
-            assert got[1].d_c == tuple(want[1])
+            assert got[1] == want[1]                     # every constant, to the last bit
+        bad = np.array([-2.0 * float(np.max(x)), 0.0, 0.1, -0.05])    # fuel map <= 0 somewhere
+        assert _plain_combustion_cost(c, w, x, Po, T, weights, bad, 2.3e-8, w_ref, p_a, T_a,
+                                      fit, lag, taus, terms) is None
+        assert problem(bad, weights) is None and problem.cost(bad, weights) == 1e30
