@@ -333,7 +333,11 @@ class Diagnoser:
         s(self, "checks", compile_checks(kb.checks, net))
         iso = isolability(kb)
         s(self, "isolability", iso)
-        s(self, "groups", {f: iso.group_of(f) for f in iso.faults})
+        # the ambiguity groups the diagnosis reads are among faults of one kind (an engine
+        # fault with engine faults): a condition or a sensor problem is another node
+        kind = {f.id: f.kind for f in kb.faults}
+        s(self, "groups", {f: tuple(g for g in iso.group_of(f) if kind[g] == kind[f])
+                           for f in iso.faults})
         noise = model.file.noise
         s(self, "_bias", np.array([noise[ch].bias for ch in kb.channels]))
         s(self, "_std", np.array([noise[ch].std for ch in kb.channels]))
@@ -370,7 +374,7 @@ class Diagnoser:
         expl = net.joint_cpt.reshape(-1, len(kb.channels), 3) >= 0.5
         expl[:, :, 1] = True
         s(self, "_explains", expl)
-        s(self, "warnings", model_mismatch(model, kb))
+        s(self, "warnings", model_mismatch(model, kb) + shared_signatures(kb, iso))
         s(self, "group_any", np.stack(
             [net.to_fault[:, [ids.index(g) for g in self.groups[f]]].max(axis=1)
              for f in self.faults], axis=1) if self.faults else np.zeros((len(net.hypotheses), 0)))
@@ -993,6 +997,24 @@ class Diagnoser:
 def kb_variant_fault(kb: KnowledgeBase, vid: str) -> str:
     """The fault id of a variant id of the knowledge base."""
     return next(v.fault for v in kb.variants if v.id == vid)
+
+
+def shared_signatures(kb: KnowledgeBase, iso: Isolability) -> tuple[str, ...]:
+    """A warning for each ambiguity group that mixes an engine fault with a sensor problem or
+    a change of conditions: their signatures are the same in this knowledge base (built on a
+    model whose signatures collapse, e.g. one identified on data that could not fix it), so
+    the diagnosis cannot tell them apart and names the engine faults' groups without them."""
+    kind = {f.id: f.kind for f in kb.faults}
+    out = []
+    for g in iso.groups:
+        kinds = {kind[f] for f in g}
+        if "engine" in kinds and len(kinds) > 1:
+            engine = [f for f in g if kind[f] == "engine"]
+            other = [f"{f} ({kind[f]})" for f in g if kind[f] != "engine"]
+            out.append(f"{kb.path or kb.name}: {', '.join(engine)} and {', '.join(other)} have "
+                       "the same signature in this knowledge base and cannot be told apart; "
+                       "check the model it was built from (fdi-expert signatures --model)")
+    return tuple(out)
 
 
 def model_mismatch(model: EngineModel, kb: KnowledgeBase) -> tuple[str, ...]:

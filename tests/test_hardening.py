@@ -408,3 +408,36 @@ def test_ruff_is_clean_on_the_project():
     p = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", "."], cwd=root,
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stdout[-4000:]
+
+
+def test_an_engine_fault_with_a_conditions_signature_is_warned_of_not_a_traceback(
+        tmp_path, run_cli):
+    """A knowledge base built on a model whose signatures collapse (found identifying a model
+    on data that could not fix it) gave a fuel-contamination variant the signature of colder
+    intake air: F2 and C1 were one ambiguity group, and loading it was a ValueError traceback
+    in diagnose, monitor and fleet. Now the engine faults' groups leave the condition out, a
+    warning names the two, and the diagnosis and the monitor run."""
+    import yaml
+
+    from fdi_expert.diagnosis import default_kb_path
+    from fdi_expert.monitor import Monitor
+
+    doc = yaml.safe_load(default_kb_path().read_text())
+    faults = {f["id"]: f for f in doc["faults"]}
+    colder = next(v for v in faults["C1"]["variants"] if v["detail"]["direction"] == "decrease")
+    for v in faults["F2"]["variants"]:
+        v["symptoms"] = dict(colder["symptoms"])
+    doc.pop("provenance", None)
+    kb = tmp_path / "collapsed.yaml"
+    kb.write_text(yaml.safe_dump(doc, sort_keys=False))
+    d = load_diagnoser(kb=str(kb))
+    assert "C1" in d.isolability.group_of("F2")
+    assert all(g in d.faults for f in d.faults for g in d.groups[f])
+    assert any("F2" in w and "C1 (condition)" in w for w in d.warnings), d.warnings
+    snap = _meas(d.model)
+    assert d.diagnose(snap).status in ("normal", "fault", "anomaly", "indeterminate")
+    mon = Monitor(d)
+    res = mon.update(np.arange(40.0), {k: np.full(40, v) for k, v in snap.items()})
+    assert len(res) == 40
+    code, out, err = run_cli("diagnose", str(shipped("examples/snapshot.json")), "--kb", str(kb))
+    assert code == 0 and "Traceback" not in err and "cannot be told apart" in err
