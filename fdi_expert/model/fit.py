@@ -270,7 +270,6 @@ class _CombustionFit:
                  terms: int = POWER_TERMS[-1]):
         self.prior, self.w, self.x, self.fit, self.lag = prior, w, x, fit, lag
         self.bsfc_ref, self.w_ref, self.taus, self.terms = bsfc_ref, w_ref, taus, terms
-        self.p_a, self.T_a = p_a, T_a
         self.Pf = Po[fit]
         self.top = fit & (Po >= np.quantile(self.Pf, 0.9))
         self.Po_top = np.mean(Po[self.top])
