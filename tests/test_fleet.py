@@ -501,6 +501,29 @@ def test_fleet_prognose_lists_what_is_due_most_urgent_first(monitored, run_cli, 
     assert code == 2 and "no such directory" in err
 
 
+def test_fleet_prognose_names_each_variant_and_refuses_the_history_it_was_given(
+        history, run_cli, tmp_path):
+    """An engine whose contaminated fuel was sized as two modes gets one line per mode in the
+    text (not "F2 none, F2 none"); the history folder instead of the results is a one-line
+    error that names the missing columns, not pyarrow's message."""
+    t = pd.Timestamp("2026-12-01", tz="UTC") + pd.to_timedelta(np.arange(0, 20 * 3600, 60), "s")
+    s = np.full(t.size, 0.06)
+    mode = np.where(np.arange(t.size) % 2 == 0, "mode=viscosity_up", "mode=density_down")
+    df = pd.DataFrame({"time": t, "status": "fault", "top_fault": "F2", "note": "",
+                       "group": "F2", "severity": s, "severity_low": s - 0.02,
+                       "severity_high": s + 0.02, "severity_variant": mode})
+    d = tmp_path / "res" / "engine_id=ME-030" / "day=2026-12-01"
+    d.mkdir(parents=True)
+    df.to_parquet(d / "part-0.parquet", index=False)
+    code, text, err = run_cli("fleet", "prognose", str(tmp_path / "res"))
+    assert code == 0, err
+    line = next(ln for ln in text.splitlines() if "ME-030:" in ln)
+    assert "F2 (mode=viscosity_up)" in line and "F2 (mode=density_down)" in line, line
+    code, _o, err = run_cli("fleet", "prognose", str(history))
+    assert code == 2 and "no column status" in err and "--out" in err, err
+    assert "FieldRef" not in err and len(err.strip().splitlines()) == 1, err
+
+
 def test_fleet_prognose_reads_a_column_that_only_later_days_have(tmp_path):
     """An engine's first day written without ``supply_drop_rated`` (an older fdi-expert), the
     later ones with it: the column is read from the days that have it (the lift pump's trend

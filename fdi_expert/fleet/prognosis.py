@@ -72,11 +72,16 @@ def fleet_prognose(results: str | Path, *, registry: str | Path | None = None,
             found = ds.dataset(src, format="parquet", partitioning="hive")
             schema = pa.unify_schemas([f.physical_schema for f in found.get_fragments()])
             names = set(schema.names)
-            df = ds.dataset(src, format="parquet", schema=schema).to_table(
+            absent = [c for c in COLUMNS if c not in names]
+            df = None if absent else ds.dataset(src, format="parquet", schema=schema).to_table(
                 columns=list(COLUMNS) + [c for c in OPTIONAL if c in names]).to_pandas()
         except (OSError, ValueError, KeyError) as e:
             raise InputError(f"{src}: not the results of 'fdi-expert fleet monitor' "
                              f"({str(e).splitlines()[0]})") from None
+        if df is None:
+            raise InputError(f"{src}: not the results of 'fdi-expert fleet monitor' (no column "
+                             f"{', '.join(absent)}; is it the history the run read? give the "
+                             "folder of its --out)")
         h = history_from_frame(df, source=str(src))
         p = prognose(h, model=model, kb=kb, level=level)
         p["engine_id"] = eid
@@ -111,7 +116,8 @@ def format_fleet_prognosis(r: dict[str, Any]) -> str:
                 left = f"{lim['estimate']:.0f} ({lim['low']:.0f}-{hi})"
             lines.append(f"  {d['engine_id']:<14} {d['fault']:<6} {left:<24} {d['name']}")
     for p in r["engines"]:
-        trending = [f"{f['fault']} {f['trend']}" for f in p["faults"]]
+        trending = [f"{f['fault']}" + (f" ({f['variant']})" if f.get("variant") else "")
+                    + f" {f['trend']}" for f in p["faults"]]
         lines.append(f"  {p['engine_id']}: {p['running_hours']:.1f} running hours; "
                      + (", ".join(trending) if trending else "no fault led"))
     return "\n".join(lines)
