@@ -8,13 +8,14 @@ import numpy as np
 import pytest
 
 from fdi_expert.channels import PAPER_SENSORS as MEASURED
-from fdi_expert.channels import RESIDUAL_CHANNELS
+from fdi_expert.channels import RESIDUAL_CHANNELS, TEMPERATURES
 from fdi_expert.errors import ModelError
 from fdi_expert.io.series import write_csv
 from fdi_expert.model import EngineModel
 from fdi_expert.model.equations import paper_from_reduced, reduced_from_paper
 from fdi_expert.model.identify import identify
 from fdi_expert.model.simulate import bench_scenario, simulate
+from fdi_expert.units import PRESSURES
 
 
 def noise_floor(model: EngineModel, seed: int) -> dict[str, float]:
@@ -126,6 +127,115 @@ def test_cli_identify_refusal_is_one_line_exit_2_and_writes_nothing(tmp_path, ru
     assert code == 2
     assert err.count("\n") == 1 and err.startswith("fdi-expert: error:") and "Traceback" not in err
     assert not out.exists()
+
+
+def test_cli_identify_drops_repeated_rows_refuses_times_out_of_order_and_counts_empty_cells(
+        model, tmp_path, run_cli):
+    """A row repeating the one before it (an export's overlap) is dropped with a warning that
+    names its line, and the rows stay a time series (the thermocouple lag still fitted); a time
+    going back is a one-line error naming the line, as in the monitor; the rows left out for an
+    empty reading are counted per channel, not only in the row count."""
+    import pandas as pd
+    run = _bench(model, n_points=20)
+    df = pd.DataFrame({"time": run["time"], **{ch: run[ch] for ch in MEASURED}})
+    df.loc[[30, 31, 32, 33], "exhaust_temp_cyl3"] = np.nan
+    df.loc[[50], "engine_power"] = np.nan
+    rep = pd.concat([df.iloc[:100], df.iloc[99:100], df.iloc[99:100], df.iloc[100:]])
+    csv = tmp_path / "healthy.csv"
+    rep.to_csv(csv, index=False)
+    out = tmp_path / "m.yaml"
+    code, stdout, err = run_cli("identify", csv, "--out", out)
+    assert code == 0, err
+    # line 102: the header is line 1, row 99 line 101, its first repeat line 102
+    assert "healthy.csv:102: 2 row(s) repeating the row before them" in err, err
+    assert "5 of 600 rows left out for an empty reading" in err, err
+    assert "exhaust_temp_cyl3 4, engine_power 1" in err, err
+    assert "a row every" in stdout and "time constants" in stdout and "fitted" in stdout
+    back = pd.concat([df.iloc[:100], df.iloc[95:96], df.iloc[100:]])
+    back.to_csv(csv, index=False)
+    out.unlink()
+    code, _, err = run_cli("identify", csv, "--out", out)
+    assert code == 2 and err.count("\n") == 1, err
+    assert "healthy.csv:102: time" in err and "does not increase" in err, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(("mistake", "convert"), [
+    ("kPa", lambda d: {**d, **{ch: 100.0 * d[ch] for ch in PRESSURES}}),
+    ("psi", lambda d: {**d, **{ch: 14.5038 * d[ch] for ch in PRESSURES}}),
+])
+def test_identification_data_with_pressures_in_another_unit_are_refused(model, mistake,
+                                                                          convert):
+    d = {k: np.asarray(v, dtype=float) for k, v in _bench(model).items()
+         if k in MEASURED or k == "time"}
+    with pytest.raises(ModelError, match=rf"likely units mistake \({mistake}\): the fuel "
+                       rf"pressures .* look like {mistake}, not bar"):
+        identify(convert(d), prior=model.file, source="x.csv", sha256="")
+
+
+def test_identification_data_in_kelvin_are_warned_of_and_in_celsius_are_not(model):
+    """The exhaust temperatures of engines of other physics differ too much from the prior's
+    for its pattern to decide (the prior extrapolated to another engine's rack reads below
+    0 °C): a median hotter than any exhaust's is a warning, not a refusal; °C data get none."""
+    d = {k: np.asarray(v, dtype=float) for k, v in _bench(model).items()
+         if k in MEASURED or k == "time"}
+    plain = identify(d, prior=model.file, source="x.csv", sha256="")
+    assert not any("kelvin" in w for w in plain.warnings), plain.warnings
+    kelvin = identify({k: v + 273.15 if k in TEMPERATURES else v for k, v in d.items()},
+                      prior=model.file, source="x.csv", sha256="")
+    assert any("if they are in kelvin or °F, convert them first" in w
+               for w in kelvin.warnings), kelvin.warnings
+
+
+MANOEUVRES = """schema_version: 1
+kind: fdi-expert-scenario
+name: manoeuvres-short
+seed: 4
+dt_s: 1.0
+profile:
+  - {hold: 100, engine_speed: 1200, propeller_law: true}
+  - {ramp: 20, engine_speed: 1700, propeller_law: true}
+  - {hold: 100, engine_speed: 1700, propeller_law: true}
+  - {ramp: 5, engine_speed: 1700, rack_position: 60}
+  - {hold: 100, engine_speed: 1700, rack_position: 60}
+  - {ramp: 30, engine_speed: 1000, propeller_law: true}
+  - {hold: 100, engine_speed: 1000, propeller_law: true}
+  - {propeller_sweep: 300, from_speed: 1000, to_speed: 1800}
+  - {hold: 100, engine_speed: 1800, propeller_law: true}
+  - {ramp: 10, engine_speed: 1400, propeller_law: true}
+  - {hold: 200, engine_speed: 1400, propeller_law: true}
+noise: true
+lag: true
+"""
+
+
+def test_a_model_that_gets_the_physics_backwards_is_warned_of_and_no_knowledge_is_built_on_it(
+        tmp_path, run_cli):
+    """Healthy manoeuvres on the propeller law with a single hold off it: the fit reproduces
+    the rows and its constants trade against each other (d_c of order 1e6), so that more fuel
+    in a cylinder lowers the power and cools its exhaust. ``identify`` says so (it does not
+    refuse); ``kb build`` refuses the model in one line, since more and less fuel move the
+    power the same way on its signature table; the shipped model passes both checks."""
+    from fdi_expert.model import load_default_model
+    from fdi_expert.model.plausible import implausible
+    scen = tmp_path / "manoeuvres.yaml"
+    scen.write_text(MANOEUVRES, encoding="utf-8")
+    csv, out = tmp_path / "healthy.csv", tmp_path / "m.yaml"
+    code, _, err = run_cli("simulate", scen, "--out", csv)
+    assert code == 0, err
+    code, _, err = run_cli("identify", csv, "--out", out)
+    assert code == 0, err
+    assert "the model gets the physics backwards: more fuel in a cylinder lowers the power" \
+        in err and "cools its exhaust" in err, err
+    code, _, err = run_cli("kb", "build", "--model", out, "--out", tmp_path / "kb.yaml")
+    assert code == 2 and err.count("\n") == 1, err
+    assert "F1.cyl1.increase and F1.cyl1.decrease both move engine_power" in err, err
+    assert not (tmp_path / "kb.yaml").exists()
+    ref = load_default_model()
+    r = ref.file.operating_range
+    speed = np.array(r.envelope_speed)
+    rack = 0.5 * (np.array(r.envelope_rack_min) + np.array(r.envelope_rack_max))
+    assert implausible(ref.file, speed, rack) == []
 
 
 @pytest.mark.parametrize("tau", [6.0, 20.0])

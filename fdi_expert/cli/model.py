@@ -23,9 +23,11 @@ def cmd_identify(a: Any) -> int:
     check_output(a.out, option="--out", inputs=(src, prior_path, cal_path),
                  suffixes=YAML_SUFFIXES)
     prior = load_engine(prior_path).file
-    s = read_series(src)
-    cal = read_series(cal_path, require_monotonic=True) if cal_path else None
-    data = {"time": s.time, **s.channels} if s.time_monotonic else dict(s.channels)
+    # times must increase, as in the monitor (a row repeating the one before it, an export's
+    # overlap, is dropped with a warning): out of order, they are not a time series
+    s = read_series(src, require_monotonic=True, drop_repeats=True)
+    cal = read_series(cal_path, require_monotonic=True, drop_repeats=True) if cal_path else None
+    data = {"time": s.time, **s.channels}
     res = identify(data, prior=prior, source=src, sha256=sha256_file(src),
                    name=a.name or Path(a.out).stem, correct=not a.no_correction,
                    shape=a.shape, averaging_s=a.averaging)

@@ -207,9 +207,10 @@ class ParquetReader(CheckedReader):
 
 
 def read_parquet_series(path: str | os.PathLike[str], *, require_monotonic: bool = False,
-                        time_origin: str | None = None) -> Series:
-    """A whole Parquet series in memory."""
+                        time_origin: str | None = None, drop_repeats: bool = False) -> Series:
+    """A whole Parquet series in memory (``drop_repeats``: as :func:`.series.read_series`)."""
     reader = ParquetReader(path, require_monotonic=require_monotonic, time_origin=time_origin)
+    reader.converter.drop_repeats = drop_repeats
     return concat_series(list(reader), reader.source)
 
 

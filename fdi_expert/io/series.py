@@ -116,10 +116,14 @@ class ChunkConverter:
     before (for line numbers), the first ISO time, the last time (monotonic check)."""
 
     def __init__(self, header: SeriesHeader, *, require_monotonic: bool,
-                 time_origin: str | None = None):
+                 time_origin: str | None = None, drop_repeats: bool = False):
 
         self.h = header
         self.require_monotonic = require_monotonic
+        # a row that repeats the one before it, time and readings (an export's overlap), is
+        # dropped with a warning instead of refused
+        self.drop_repeats = drop_repeats
+        self.last_row: np.ndarray | None = None
         self.rows_before = 0
         # the first ISO time (seconds count from it); a resumed run gives the original one
         self.t0: Any = _origin(time_origin, header.source) if time_origin else None
@@ -152,6 +156,10 @@ class ChunkConverter:
             time, time_text = self._time(df["time"], lines)
         else:
             time = np.arange(self.rows_before, self.rows_before + n, dtype=float)
+        if self.drop_repeats and n:
+            time, channels, errors, time_text, lines = self._drop_repeats(
+                time, channels, errors, time_text, lines)
+            n = time.size
         prev = np.r_[self.last_time if self.last_time is not None else -np.inf, time[:-1]]
         bad = ~(time > prev)
         if bad.any():
@@ -177,7 +185,7 @@ class ChunkConverter:
                         f"a step of {time[k] - prev[k]:g} s; the monitor takes at most "
                         f"{1 / MIN_STEP_S:g} samples per second (resample faster data first)"
                         if short[k] else f"beyond +-{MAX_TIME_S:g} s"))
-        self.rows_before += n
+        self.rows_before += len(df)
         if n:
             self.last_time = float(time[-1])
         warnings = tuple(self.h.warnings + self.warned) if first else tuple(self.warned)
@@ -186,6 +194,31 @@ class ChunkConverter:
                       time_monotonic=self.monotonic, time_text=time_text,
                       first_line=int(lines[0]) if n else 2, errors=errors,
                       time_zone=self.zone, time_integer=self.integer)
+
+    def _drop_repeats(self, time: np.ndarray, channels: dict[str, np.ndarray],
+                      errors: dict[str, np.ndarray], time_text: np.ndarray | None,
+                      lines: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray],
+                                                  dict[str, np.ndarray], np.ndarray | None,
+                                                  np.ndarray]:
+        """The rows without those that repeat the row before them: the same time, the same
+        readings (empty cells alike) and the same error flags; a warning counts them."""
+        names = sorted(channels)
+        rows = np.column_stack([time] + [channels[c] for c in names]
+                               + [errors[c].astype(float) for c in sorted(errors)])
+        before = np.vstack([self.last_row if self.last_row is not None
+                            and self.last_row.shape == rows.shape[1:]
+                            else np.full(rows.shape[1], np.nan), rows[:-1]])
+        same = ((rows == before) | (np.isnan(rows) & np.isnan(before))).all(axis=1)
+        self.last_row = rows[-1].copy()
+        if not same.any():
+            return time, channels, errors, time_text, lines
+        keep = ~same
+        self.warned.append(f"{self.h.source}:{lines[same][0]}: {int(same.sum())} row(s) "
+                           "repeating the row before them (the same time and readings) "
+                           "dropped")
+        return (time[keep], {c: v[keep] for c, v in channels.items()},
+                {c: v[keep] for c, v in errors.items()},
+                time_text[keep] if time_text is not None else None, lines[keep])
 
     def _time(self, col: pd.Series, lines: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         import pandas as pd
@@ -422,12 +455,17 @@ class LineParser(CheckedReader):
         return self.converter.convert(df, np.array(where, dtype=np.int64))
 
 
-def read_series(path: str | os.PathLike[str], *, require_monotonic: bool = False) -> Series:
-    """A whole series in memory (CSV, or Parquet for a ``.parquet`` file)."""
+def read_series(path: str | os.PathLike[str], *, require_monotonic: bool = False,
+                drop_repeats: bool = False) -> Series:
+    """A whole series in memory (CSV, or Parquet for a ``.parquet`` file). ``drop_repeats``
+    drops a row that repeats the one before it (time and readings) with a warning, before the
+    times are checked."""
     if str(path).lower().endswith(".parquet"):
         from .parquet import read_parquet_series
-        return read_parquet_series(path, require_monotonic=require_monotonic)
+        return read_parquet_series(path, require_monotonic=require_monotonic,
+                                   drop_repeats=drop_repeats)
     reader = CsvReader(path, require_monotonic=require_monotonic)
+    reader.converter.drop_repeats = drop_repeats
     return concat_series(list(reader), reader.source)
 
 

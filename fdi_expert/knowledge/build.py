@@ -77,11 +77,39 @@ def simulated_layer(model: EngineModel, channels: tuple[str, ...], *,
                                  "signature table (eq. 1-14 with its constants); the model is "
                                  "implausible, check its constants (or identify it again, "
                                  "from points at more than one load for a speed)")
+    backwards = _same_both_ways(rows, channels, catalogue)
+    if backwards:
+        raise KnowledgeBaseError(f"{model.file.path or model.file.name}: {backwards} on this "
+                                 "model's signature table (eq. 1-14 with its constants): a 1 % "
+                                 "variation and its opposite must move a channel in opposite "
+                                 "directions; the model is implausible, check its constants (or "
+                                 "identify it again, from points at more than one load for a "
+                                 "speed)")
     for f in faults.values():
         k = len(f["variants"])
         for var in f["variants"]:
             var["weight"] = round(1.0 / k, 12)
     return {"faults": list(faults.values())}
+
+
+def _same_both_ways(rows: list, channels: tuple[str, ...], catalogue: Catalogue) -> str:
+    """The first pair of opposite variants (more and less fuel in a cylinder, viscosity up and
+    down) whose signatures move a channel the same way, as a phrase; empty when none does."""
+    seen: dict[tuple, Any] = {}
+    for sig in rows:
+        base, _, way = (sig.spec.mode or "").rpartition("_")
+        if sig.spec.direction is None and way not in ("up", "down"):
+            continue                # a variant without an opposite (LHV lower, F3-F6)
+        key = (sig.spec.fault, sig.spec.cylinder, base if way in ("up", "down")
+               else sig.spec.mode)
+        other = seen.setdefault(key, sig)
+        same = [ch for ch in channels if other is not sig
+                and sig.symptoms[ch] != "0" and sig.symptoms[ch] == other.symptoms[ch]]
+        if same:
+            return (f"fault variants {catalogue.variant_id(other.spec)} and "
+                    f"{catalogue.variant_id(sig.spec)} both move {', '.join(same)} the same "
+                    "way")
+    return ""
 
 
 def _from_expert(merged: dict[str, Any], expert: Any) -> LineDict:

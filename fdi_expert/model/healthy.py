@@ -195,6 +195,13 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
                         "identified without them")
         with_ca = False
         ok = np.all([np.isfinite(data[c]) for c in PAPER_SENSORS], axis=0)
+    if not ok.all():
+        empty = {ch: int(np.sum(~np.isfinite(data[ch]))) for ch in need}
+        worst = sorted((k for k, v in empty.items() if v), key=lambda k: -empty[k])
+        warnings.append(f"{int(np.sum(~ok))} of {ok.size} rows left out for an empty reading "
+                        "(identification needs every channel on a row): "
+                        + ", ".join(f"{k} {empty[k]}" for k in worst[:4])
+                        + (f" and {len(worst) - 4} more channel(s)" if len(worst) > 4 else ""))
     running = data["engine_speed"] >= 0.9 * idle_speed
     if np.any(ok & ~running):
         warnings.append(f"{int(np.sum(ok & ~running))} rows below idle speed ignored")

@@ -22,6 +22,12 @@ correction fitted without it, so every model-error figure stored and printed is 
 fold starts from the whole data's solution and keeps its thermocouple time constants, a
 property of the probes, not of the operating point).
 
+Checks on the data and on what was fitted: a fuel pressure in kPa or psi (against the prior,
+which the overflow valve makes a fair reference), a charge air beyond any °C or bar are
+refused; exhaust temperatures hotter than any exhaust's (kelvin or °F?) are warned of; and the
+fitted model's response at the data's own operating points (more rack, more fuel in a
+cylinder: more power, a hotter exhaust there, :mod:`.plausible`) is warned of where backwards.
+
 Identifiability traps (engine facts) and how they are handled:
 
 * eq. (2) misprinted: eq. (8) is fitted;
@@ -40,7 +46,16 @@ from typing import Any
 
 import numpy as np
 
-from ..channels import CHARGE_AIR, DERIVED, ESTIMATED, INPUTS, RESIDUAL_CHANNELS, TEMPERATURES
+from ..channels import (
+    CHARGE_AIR,
+    DERIVED,
+    ESTIMATED,
+    EXHAUST,
+    INPUTS,
+    RESIDUAL_CHANNELS,
+    TEMPERATURES,
+)
+from ..errors import ModelError
 from .correction import (
     Correction,
     correction_values,
@@ -55,6 +70,7 @@ from .engine import EngineModel
 from .fit import Physics, boost_map, fit_physics, lag_of
 from .healthy import DataShape, HealthyData, healthy_data, operating_range
 from .modelfile import ChargeAirFallback, ModelFile, NoiseStats
+from .plausible import implausible
 from .uncertainty import Uncertainty, measure, shaped, total_correlation
 
 FOLDS = 5
@@ -235,6 +251,53 @@ def _corrected(st: _Stage, h: HealthyData) -> dict[str, np.ndarray]:
     return out
 
 
+UNITS_SHARE = 0.5        # the share of rows a units mistake must fit for identify to refuse
+CHARGE_AIR_TEMP_MAX_C = 150.0     # a charge-air temperature above this is not in °C
+CHARGE_AIR_PRESSURE_MAX_BAR = 10.0
+EXHAUST_MEDIAN_MAX_C = 600.0
+"""Above this median over the rows, exhaust temperatures are likely not in °C. Measured on the
+campaign engines' healthy data (five engine kinds, five seeds, holds and logbooks): medians
+361-493 °C; the same data in kelvin 634-766, in °F 682-919."""
+
+
+def _units_mistakes(h: HealthyData, prior: ModelFile, source: str) -> list[str]:
+    """A ModelError when the pressures are in another unit than the model's (bar): identified
+    as they are, the constants would absorb the unit and every later reading in bar would be a
+    fault. The fuel pressures are set by the overflow valve on every engine of the kind (within
+    some 15 % of the prior model's), so kPa and psi are the monitor's patterns against the prior
+    (:mod:`fdi_expert.units`) on most rows; a charge air above any bar or °C it can read is
+    refused too. The exhaust temperatures differ too much between engines for that (the prior
+    extrapolated to another engine's rack is no reference): a median above any exhaust's is a
+    warning, returned."""
+    from ..units import MISTAKES, PRESSURES, channels_of, units_mistakes
+
+    est = EngineModel(prior).predict(h.d).values
+    code, _shift, temps = units_mistakes({ch: h.d[ch] for ch in PRESSURES}, est)
+    for c, what in enumerate(MISTAKES):
+        if what in ("kPa", "psi") and np.mean(code == c) >= UNITS_SHARE:
+            raise ModelError(
+                f"{source}: likely units mistake ({what}): the fuel pressures "
+                f"({', '.join(channels_of(c, temps))}) read about "
+                f"{'100' if what == 'kPa' else '14.5'} x the prior model's on "
+                f"{100 * np.mean(code == c):.0f} % of the rows: they look like {what}, not bar; "
+                "identify takes bar (convert them first)")
+    if h.with_ca:
+        for ch, top, unit in (("charge_air_temp", CHARGE_AIR_TEMP_MAX_C, "°C (kelvin?)"),
+                              ("charge_air_pressure", CHARGE_AIR_PRESSURE_MAX_BAR,
+                               "bar gauge (kPa or psi?)")):
+            med = float(np.nanmedian(h.d[ch]))
+            if med > top:
+                raise ModelError(f"{source}: likely units mistake: {ch} reads {med:g} (median), "
+                                 f"above anything it can read in {unit}; identify takes °C "
+                                 "and bar (convert it first)")
+    med = float(np.nanmedian(np.stack([h.d[ch] for ch in EXHAUST])))
+    if med > EXHAUST_MEDIAN_MAX_C:
+        return [f"the exhaust temperatures read {med:.0f} °C (median over the rows), hotter "
+                "than an exhaust runs: if they are in kelvin or °F, convert them first (the "
+                "model would take the unit in, and every reading in °C would then be a fault)"]
+    return []
+
+
 def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, sha256: str,
              name: str = "identified", correct: bool = True, shape: str | None = None,
              averaging_s: float | None = None, folds: int = FOLDS) -> IdentifyResult:
@@ -249,7 +312,7 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
     """
     h = healthy_data(data, idle_speed=prior.operating_range.idle_speed, source=source,
                      shape=shape, averaging_s=averaging_s)
-    warnings = list(h.warnings)
+    warnings = list(h.warnings) + _units_mistakes(h, prior, source)
     usable = h.usable
     feats_u = {k: v[usable] for k, v in h.features.items()}
     groups_u = (operating_groups(feats_u) if h.shape.kind == "samples" and h.t is not None
@@ -365,6 +428,14 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
         warnings.append("no steady stretch of 10 min or more: the temperatures' slow wander "
                         "is the conservative default (2.4 K; identify a longer healthy run "
                         "to measure it)")
+
+    backwards = implausible(model.physical, h.d["engine_speed"][usable],
+                            h.d["rack_position"][usable])
+    if backwards:
+        warnings.append("the model gets the physics backwards: " + "; ".join(backwards)
+                        + " (these data do not pin its constants, and its signature table "
+                        "and the diagnoses read from it are wrong there; hold more points at "
+                        "other loads for a speed)")
 
     fits = []
     for ch in RESIDUAL_CHANNELS:
