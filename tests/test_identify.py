@@ -254,6 +254,34 @@ def test_thermocouple_time_constant_is_identified_from_settling_rows(model, tau)
             assert f.rms_held_out <= 1.2 * floor[f.channel], (f.channel, f.rms_held_out)
 
 
+def test_rows_missing_here_and_there_leave_the_time_constant_and_the_fit_as_they_were(model):
+    """An eighth of the rows gone at random (a logger dropping samples, rows with an empty
+    reading left out): the lag steps over each missing row with its own length, so the time
+    constant and the temperatures' fit on the whole run stay those of the complete data (the lag
+    stepping one period per row gave 8.8 s instead of 10 s, and twice the residual)."""
+    from fdi_expert.model.fit import lag_of
+    from fdi_expert.model.healthy import healthy_data
+    run = simulate(model, bench_scenario(model, n_points=20, hold_s=60, seed=5, lag=True))
+    full = identify(run, prior=model.file, source="a.csv", sha256="")
+    keep = np.random.default_rng(6).random(run["time"].size) >= 0.125
+    gapped = identify({k: np.asarray(v)[keep] for k, v in run.items()}, prior=model.file,
+                      source="a.csv", sha256="")
+    tau = model.file.sensors.temperature_tau_s
+    assert abs(gapped.model.sensors.temperature_tau_s - tau) <= 0.05 * tau
+    h = healthy_data({k: np.asarray(v, dtype=float) for k, v in run.items()
+                      if k in MEASURED or k == "time"},
+                     idle_speed=model.file.operating_range.idle_speed, source="a.csv")
+
+    def rms(mf):
+        est = EngineModel(mf).predict(h.d).values
+        taus = np.array([mf.sensors.thermocouple_tau_s[ch] for ch in TEMPERATURES])
+        lag = lag_of(h, taus)
+        return np.mean([np.sqrt(np.mean((h.d[ch] - lag(est[ch], taus[j]))[h.usable] ** 2))
+                        for j, ch in enumerate(TEMPERATURES)])
+
+    assert rms(gapped.model) <= 1.1 * rms(full.model), (rms(gapped.model), rms(full.model))
+
+
 def test_without_time_the_prior_time_constant_is_kept(model):
     from fdi_expert.model.simulate import bench_scenario
     run = simulate(model, bench_scenario(model, n_points=40, hold_s=40, seed=3))
