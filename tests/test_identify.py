@@ -238,6 +238,23 @@ def test_a_model_that_gets_the_physics_backwards_is_warned_of_and_no_knowledge_i
     assert implausible(ref.file, speed, rack) == []
 
 
+def test_a_model_backwards_at_a_few_points_is_told_so_in_places(model):
+    """An engine of other physics identified from a logbook (seed 3): its power stops rising
+    with the rack at a few of its 200 operating points, at the top of the range; the warning
+    says where, and that it is in places, not that the model is backwards."""
+    from fdi_expert.evaluate.campaign import IdentificationPlan
+    from fdi_expert.evaluate.engines import truth_engine
+    from fdi_expert.evaluate.runs import identification_data
+    truth = truth_engine("unseen-physics", model, seed=3)
+    plan = IdentificationPlan(shape="logbook", rows=600)
+    data = identification_data(truth, plan, np.random.default_rng(4))
+    res = identify(data, prior=model.file, source="logbook.csv", sha256="")
+    (w,) = [w for w in res.warnings if "backwards" in w]
+    assert w.startswith("the model's response is backwards in places: more rack lowers the "
+                        "power at "), w
+    assert " rpm, rack " in w and "gets the physics backwards" not in w
+
+
 @pytest.mark.parametrize("tau", [6.0, 20.0])
 def test_thermocouple_time_constant_is_identified_from_settling_rows(model, tau):
     from fdi_expert.model.simulate import bench_scenario

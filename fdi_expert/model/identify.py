@@ -70,7 +70,7 @@ from .engine import EngineModel
 from .fit import Physics, boost_map, fit_physics, lag_of
 from .healthy import DataShape, HealthyData, healthy_data, operating_range
 from .modelfile import ChargeAirFallback, ModelFile, NoiseStats
-from .plausible import implausible
+from .plausible import backwards
 from .uncertainty import Uncertainty, measure, shaped, total_correlation
 
 FOLDS = 5
@@ -251,6 +251,7 @@ def _corrected(st: _Stage, h: HealthyData) -> dict[str, np.ndarray]:
     return out
 
 
+BACKWARDS_SHARE = 0.5    # a check failing at this share of the data's points: the model is wrong
 UNITS_SHARE = 0.5        # the share of rows a units mistake must fit for identify to refuse
 CHARGE_AIR_TEMP_MAX_C = 150.0     # a charge-air temperature above this is not in °C
 CHARGE_AIR_PRESSURE_MAX_BAR = 10.0
@@ -429,13 +430,18 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
                         "is the conservative default (2.4 K; identify a longer healthy run "
                         "to measure it)")
 
-    backwards = implausible(model.physical, h.d["engine_speed"][usable],
-                            h.d["rack_position"][usable])
-    if backwards:
-        warnings.append("the model gets the physics backwards: " + "; ".join(backwards)
-                        + " (these data do not pin its constants, and its signature table "
-                        "and the diagnoses read from it are wrong there; hold more points at "
-                        "other loads for a speed)")
+    wrong = backwards(model.physical, h.d["engine_speed"][usable], h.d["rack_position"][usable])
+    if wrong:
+        text = "; ".join(t for t, _share in wrong)
+        if max(share for _t, share in wrong) >= BACKWARDS_SHARE:
+            warnings.append("the model gets the physics backwards: " + text + " (these data "
+                            "do not pin its constants, and its signature table and the "
+                            "diagnoses read from it are wrong; hold more points at other loads "
+                            "for a speed)")
+        else:
+            warnings.append("the model's response is backwards in places: " + text + " (the "
+                            "fault signatures there are unreliable; more points near them would "
+                            "pin it)")
 
     fits = []
     for ch in RESIDUAL_CHANNELS:

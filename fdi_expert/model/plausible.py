@@ -44,8 +44,14 @@ def _points(speed: np.ndarray, rack: np.ndarray) -> tuple[np.ndarray, np.ndarray
 def implausible(model: ModelFile, engine_speed: np.ndarray, rack_position: np.ndarray
                 ) -> list[str]:
     """What the model gets backwards at the operating points of the rows given (edge units):
-    one sentence per check that fails somewhere, with the share of points; empty when all
-    hold."""
+    one phrase per check that fails somewhere, with the number of points and where they are;
+    empty when all hold."""
+    return [text for text, _share in backwards(model, engine_speed, rack_position)]
+
+
+def backwards(model: ModelFile, engine_speed: np.ndarray, rack_position: np.ndarray
+              ) -> list[tuple[str, float]]:
+    """(phrase, share of the data's operating points) for each check that fails somewhere."""
     n, x = _points(np.asarray(engine_speed, dtype=float), np.asarray(rack_position,
                                                                      dtype=float))
     if n.size == 0:
@@ -53,18 +59,12 @@ def implausible(model: ModelFile, engine_speed: np.ndarray, rack_position: np.nd
     em = EngineModel(model)
     ca, _fb = em.charge_air({"engine_speed": n, "rack_position": x})
 
-    def est(speed: np.ndarray = n, rack: np.ndarray = x, v: Variation | None = None
-            ) -> dict[str, np.ndarray]:
-        return em.estimate(engine_speed=speed, rack_position=rack, charge_air=ca,
+    def est(rack: np.ndarray = x, v: Variation | None = None) -> dict[str, np.ndarray]:
+        return em.estimate(engine_speed=n, rack_position=rack, charge_air=ca,
                            **({"variation": v} if v is not None else {}))
 
     base = est()
-    out = []
     more_rack = est(rack=x + RACK_STEP)
-    bad = ~(more_rack["engine_power"] > base["engine_power"])
-    if bad.any():
-        out.append(f"more rack lowers the power at {int(bad.sum())} of {n.size} operating "
-                   "points of the data")
     power_bad = np.zeros(n.size, dtype=bool)
     temp_bad = np.zeros(n.size, dtype=bool)
     for k, ch in enumerate(EXHAUST):
@@ -73,13 +73,17 @@ def implausible(model: ModelFile, engine_speed: np.ndarray, rack_position: np.nd
         up = est(v=Variation(m_fi=m_fi))
         power_bad |= ~(up["engine_power"] > base["engine_power"])
         temp_bad |= ~(up[ch] > base[ch])
-    if power_bad.any():
-        out.append(f"more fuel in a cylinder lowers the power at {int(power_bad.sum())} of "
-                   f"{n.size} operating points of the data")
-    if temp_bad.any():
-        out.append(f"more fuel in a cylinder cools its exhaust at {int(temp_bad.sum())} of "
-                   f"{n.size} operating points of the data")
+    out = []
+    for bad, what in ((~(more_rack["engine_power"] > base["engine_power"]),
+                       "more rack lowers the power"),
+                      (power_bad, "more fuel in a cylinder lowers the power"),
+                      (temp_bad, "more fuel in a cylinder cools its exhaust")):
+        if bad.any():
+            where = (f"{n[bad].min():.0f}-{n[bad].max():.0f} rpm, rack "
+                     f"{x[bad].min():.0f}-{x[bad].max():.0f} %")
+            out.append((f"{what} at {int(bad.sum())} of {n.size} operating points of the data "
+                        f"({where})", float(bad.mean())))
     return out
 
 
-__all__ = ["implausible"]
+__all__ = ["backwards", "implausible"]
