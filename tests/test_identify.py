@@ -225,17 +225,89 @@ def test_a_model_that_gets_the_physics_backwards_is_warned_of_and_no_knowledge_i
     assert code == 0, err
     code, _, err = run_cli("identify", csv, "--out", out)
     assert code == 0, err
-    assert "the model gets the physics backwards: more fuel in a cylinder lowers the power" \
-        in err and "cools its exhaust" in err, err
+    assert "the model gets the physics backwards: " in err, err
     code, _, err = run_cli("kb", "build", "--model", out, "--out", tmp_path / "kb.yaml")
     assert code == 2 and err.count("\n") == 1, err
-    assert "F1.cyl1.increase and F1.cyl1.decrease both move engine_power" in err, err
+    assert " both move " in err and "the model is implausible" in err, err
     assert not (tmp_path / "kb.yaml").exists()
     ref = load_default_model()
     r = ref.file.operating_range
     speed = np.array(r.envelope_speed)
     rack = 0.5 * (np.array(r.envelope_rack_min) + np.array(r.envelope_rack_max))
     assert implausible(ref.file, speed, rack) == []
+
+
+def test_the_knowledge_build_refuses_opposite_variants_that_move_a_channel_clearly_one_way(
+        model):
+    """On the shipped model's signature table every pair of opposite variants moves each
+    channel opposite ways; a pair made to move the power the same way, clearly, is refused; one
+    moved the same way at second order only (a hair above the significance) is not."""
+    from dataclasses import replace as rep
+
+    from fdi_expert.channels import ESTIMATED
+    from fdi_expert.faults import CATALOGUE
+    from fdi_expert.knowledge.build import CLEARLY, _same_both_ways
+    from fdi_expert.signatures import SIGNIFICANCE, signature_table
+    channels = ESTIMATED + ("fuel_filter_dp",)
+    rows = signature_table(model)
+    assert _same_both_ways(rows, channels, CATALOGUE) == ""
+    i = next(k for k, r in enumerate(rows) if r.spec.fault == "F1" and r.spec.cylinder == 2
+             and r.spec.direction == "decrease")
+    up = next(r for r in rows if r.spec.fault == "F1" and r.spec.cylinder == 2
+              and r.spec.direction == "increase")
+
+    def like_up(scale: float) -> list:
+        s = up.sensitivity["engine_power"] * scale
+        bad = rep(rows[i], symptoms={**rows[i].symptoms, "engine_power": "+"},
+                  sensitivity={**rows[i].sensitivity, "engine_power": s})
+        return [bad if k == i else r for k, r in enumerate(rows)]
+
+    assert up.sensitivity["engine_power"] > CLEARLY * SIGNIFICANCE
+    assert _same_both_ways(like_up(1.0), channels, CATALOGUE) == (
+        "fault variants F1.cyl2.increase and F1.cyl2.decrease both move engine_power the same "
+        "way")
+    hair = 2 * SIGNIFICANCE / up.sensitivity["engine_power"]
+    assert _same_both_ways(like_up(hair), channels, CATALOGUE) == ""
+
+
+def test_a_lag_over_missing_rows_decays_by_each_steps_own_length():
+    """The lag against a plain per-row recursion: a step of k periods (rows missing) decays by
+    (1 - a)^k with the new row's value as input, k its length rounded to whole periods; steps
+    within half a period of one (a jittered clock) one period; a gap of more than five periods
+    restarts from the row's value."""
+    from fdi_expert.model.fit import _Lag
+    rng = np.random.default_rng(8)
+    t = np.arange(0.0, 4000.0)
+    t = t[rng.random(t.size) > 0.15] + rng.uniform(-0.2, 0.2, 1)[0]
+    t = t + rng.uniform(-0.03, 0.03, t.size)
+    t[2000:] += 50.0                                  # a gap: a new stretch
+    X = rng.normal(size=(t.size, 2)).cumsum(axis=0)
+    tau = 7.0
+    dt = np.diff(t)
+    p = float(np.median(dt))
+    a = 1.0 - np.exp(-p / tau)
+    want = np.empty_like(X)
+    for i in range(t.size):
+        if i == 0 or dt[i - 1] > 5 * p:
+            want[i] = X[i]
+            continue
+        step = dt[i - 1] / p
+        k = 1 if abs(step - 1) <= 0.5 else max(1, round(step))
+        want[i] = (1 - a) ** k * want[i - 1] + (1 - (1 - a) ** k) * X[i]
+    got = _Lag(t, t.size, 10.0)(X, tau)
+    assert np.max(np.abs(got - want)) < 1e-9
+
+
+def test_a_charge_air_in_another_unit_is_refused(model):
+    d = {k: np.asarray(v, dtype=float) for k, v in _bench(model).items()
+         if k in MEASURED or k == "time"}
+    n = d["time"].size
+    for ch, value, match in (("charge_air_temp", 318.0, "charge_air_temp reads 318"),
+                             ("charge_air_pressure", 140.0, "charge_air_pressure reads 140")):
+        ca = {"charge_air_temp": np.full(n, 45.0), "charge_air_pressure": np.full(n, 1.4)}
+        ca[ch] = np.full(n, value)
+        with pytest.raises(ModelError, match=rf"likely units mistake: {match} \(median\)"):
+            identify({**d, **ca}, prior=model.file, source="x.csv", sha256="")
 
 
 def test_a_model_backwards_at_a_few_points_is_told_so_in_places(model):

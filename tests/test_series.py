@@ -199,3 +199,30 @@ def test_text_columns_are_written_as_their_text(tmp_path):
     plain = tmp_path / "plain.csv"
     write_csv(plain, {"time": np.array([0.0]), "a": np.array(["x"], dtype=object)})
     assert plain.read_text() == "time,a\n0,x\n"
+
+
+@pytest.mark.parametrize("chunk_rows", [2, 3, 1000])
+def test_rows_repeating_the_one_before_are_dropped_across_chunks_in_one_warning(tmp_path,
+                                                                              chunk_rows):
+    """``drop_repeats`` (what identify reads with): a row equal to the one before it (time,
+    readings, empty cells and error flags alike) is dropped, across the chunks of the reader
+    too, and one warning counts them with the line of the first; a row at the same time with
+    another reading stays, and is then a time that does not increase."""
+    from fdi_expert.io.series import CsvReader, concat_series, repeats_warning
+    p = tmp_path / "s.csv"
+    p.write_text("time,engine_speed,rack_position,engine_power_status\n"
+                 "0,1500,70,\n1,1501,,\n1,1501,,\n2,1502,71,\n3,1503,71,error\n3,1503,71,error\n"
+                 "3,1503,71,error\n4,1504,72,\n4,1504,72,\n5,1505,72,\n", encoding="utf-8")
+    reader = CsvReader(p, chunk_rows=chunk_rows, require_monotonic=True)
+    reader.converter.drop_repeats = True
+    s = repeats_warning(concat_series(list(reader), reader.source), reader.converter)
+    assert s.time.tolist() == [0, 1, 2, 3, 4, 5]
+    assert np.isnan(s.channels["rack_position"][1]) and s.errors["engine_power"].tolist() == [
+        False, False, False, True, False, False]
+    (w,) = [w for w in s.warnings if "repeating" in w]
+    assert w.startswith(f"{p}:4: 4 row(s) repeating the row before them"), w
+    assert read_series(p, require_monotonic=True, drop_repeats=True).time.tolist() == [
+        0, 1, 2, 3, 4, 5]
+    p.write_text("time,engine_speed\n0,1500\n1,1501\n1,1502\n", encoding="utf-8")
+    with pytest.raises(InputError, match=r"s\.csv:4: time 1 does not increase"):
+        read_series(p, require_monotonic=True, drop_repeats=True)

@@ -39,6 +39,7 @@ from .series import (
     SeriesHeader,
     column_name,
     concat_series,
+    repeats_warning,
 )
 
 UNITS_KEY = b"fdi_expert.units"
@@ -211,7 +212,7 @@ def read_parquet_series(path: str | os.PathLike[str], *, require_monotonic: bool
     """A whole Parquet series in memory (``drop_repeats``: as :func:`.series.read_series`)."""
     reader = ParquetReader(path, require_monotonic=require_monotonic, time_origin=time_origin)
     reader.converter.drop_repeats = drop_repeats
-    return concat_series(list(reader), reader.source)
+    return repeats_warning(concat_series(list(reader), reader.source), reader.converter)
 
 
 def write_series(path: str | os.PathLike[str], columns: Mapping[str, Any]) -> None:

@@ -24,7 +24,7 @@ import itertools
 import os
 import re
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
@@ -124,6 +124,8 @@ class ChunkConverter:
         # dropped with a warning instead of refused
         self.drop_repeats = drop_repeats
         self.last_row: np.ndarray | None = None
+        self.repeats = 0                          # rows dropped so, and the first one's line
+        self.first_repeat = 0
         self.rows_before = 0
         # the first ISO time (seconds count from it); a resumed run gives the original one
         self.t0: Any = _origin(time_origin, header.source) if time_origin else None
@@ -182,7 +184,7 @@ class ChunkConverter:
                 k = int(np.argmax(short | huge))
                 raise InputError(
                     f"{src}:{lines[k]}: time {time[k]:g}: " + (
-                        f"a step of {time[k] - prev[k]:g} s; the monitor takes at most "
+                        f"a step of {time[k] - prev[k]:g} s; fdi-expert takes at most "
                         f"{1 / MIN_STEP_S:g} samples per second (resample faster data first)"
                         if short[k] else f"beyond +-{MAX_TIME_S:g} s"))
         self.rows_before += len(df)
@@ -201,7 +203,8 @@ class ChunkConverter:
                                                   dict[str, np.ndarray], np.ndarray | None,
                                                   np.ndarray]:
         """The rows without those that repeat the row before them: the same time, the same
-        readings (empty cells alike) and the same error flags; a warning counts them."""
+        readings (empty cells alike) and the same error flags; counted for
+        :func:`repeats_warning`."""
         names = sorted(channels)
         rows = np.column_stack([time] + [channels[c] for c in names]
                                + [errors[c].astype(float) for c in sorted(errors)])
@@ -213,9 +216,9 @@ class ChunkConverter:
         if not same.any():
             return time, channels, errors, time_text, lines
         keep = ~same
-        self.warned.append(f"{self.h.source}:{lines[same][0]}: {int(same.sum())} row(s) "
-                           "repeating the row before them (the same time and readings) "
-                           "dropped")
+        if not self.repeats:
+            self.first_repeat = int(lines[same][0])
+        self.repeats += int(same.sum())
         return (time[keep], {c: v[keep] for c, v in channels.items()},
                 {c: v[keep] for c, v in errors.items()},
                 time_text[keep] if time_text is not None else None, lines[keep])
@@ -455,6 +458,15 @@ class LineParser(CheckedReader):
         return self.converter.convert(df, np.array(where, dtype=np.int64))
 
 
+def repeats_warning(series: Series, converter: ChunkConverter) -> Series:
+    """The series with one warning for the rows its reader dropped as repeats, if any."""
+    if not converter.repeats:
+        return series
+    return replace(series, warnings=series.warnings + (
+        f"{converter.h.source}:{converter.first_repeat}: {converter.repeats} row(s) repeating "
+        "the row before them (the same time and readings) dropped, the first at this line",))
+
+
 def read_series(path: str | os.PathLike[str], *, require_monotonic: bool = False,
                 drop_repeats: bool = False) -> Series:
     """A whole series in memory (CSV, or Parquet for a ``.parquet`` file). ``drop_repeats``
@@ -466,7 +478,7 @@ def read_series(path: str | os.PathLike[str], *, require_monotonic: bool = False
                                    drop_repeats=drop_repeats)
     reader = CsvReader(path, require_monotonic=require_monotonic)
     reader.converter.drop_repeats = drop_repeats
-    return concat_series(list(reader), reader.source)
+    return repeats_warning(concat_series(list(reader), reader.source), reader.converter)
 
 
 def concat_series(parts: list[Series], source: str) -> Series:

@@ -16,10 +16,13 @@ from ..core.yamlio import LineDict, LineList, dump_yaml, load_yaml
 from ..errors import KnowledgeBaseError
 from ..faults import CATALOGUE, Catalogue, FaultSpec
 from ..model.engine import EngineModel
-from ..signatures import signature_table
+from ..signatures import SIGNIFICANCE, signature_table
 from .base import KIND, SCHEMA_VERSION, KnowledgeBase, check_expert, kb_from_data
 
 DEFAULT_FALSE_ALARM = 0.01
+CLEARLY = 10.0
+"""Opposite variants moving a channel the same way by at least this many times the
+significance of a symptom (signatures.SIGNIFICANCE) make the model implausible."""
 
 
 def variant_id(s: FaultSpec, *, catalogue: Catalogue = CATALOGUE) -> str:
@@ -94,17 +97,23 @@ def simulated_layer(model: EngineModel, channels: tuple[str, ...], *,
 
 def _same_both_ways(rows: list, channels: tuple[str, ...], catalogue: Catalogue) -> str:
     """The first pair of opposite variants (more and less fuel in a cylinder, viscosity up and
-    down) whose signatures move a channel the same way, as a phrase; empty when none does."""
+    down) whose signatures move a channel clearly the same way (each by at least
+    :data:`CLEARLY` times the significance of a symptom), as a phrase; empty when none does.
+    A variant without an opposite (the heating value lower, F3-F6) is compared with none."""
     seen: dict[tuple, Any] = {}
     for sig in rows:
         base, _, way = (sig.spec.mode or "").rpartition("_")
         if sig.spec.direction is None and way not in ("up", "down"):
-            continue                # a variant without an opposite (LHV lower, F3-F6)
+            continue
         key = (sig.spec.fault, sig.spec.cylinder, base if way in ("up", "down")
                else sig.spec.mode)
         other = seen.setdefault(key, sig)
+        # a channel moved only at second order (a hair above the significance either way)
+        # may keep its sign; one moved clearly both ways the same way is wrong
         same = [ch for ch in channels if other is not sig
-                and sig.symptoms[ch] != "0" and sig.symptoms[ch] == other.symptoms[ch]]
+                and sig.symptoms[ch] != "0" and sig.symptoms[ch] == other.symptoms[ch]
+                and min(abs(sig.sensitivity[ch]), abs(other.sensitivity[ch]))
+                >= CLEARLY * SIGNIFICANCE]
         if same:
             return (f"fault variants {catalogue.variant_id(other.spec)} and "
                     f"{catalogue.variant_id(sig.spec)} both move {', '.join(same)} the same "

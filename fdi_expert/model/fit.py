@@ -217,7 +217,7 @@ def _fit_pipe(prior: Pipe, w: np.ndarray, x: np.ndarray, target: np.ndarray, rho
 
 ODD_STEP = 0.5
 """A step further than this share from the rows' period is not one sample (rows missing, left
-out for an empty reading, or a sample in between): the lag steps over it with its own length."""
+out for an empty reading): the lag steps over it with its own length."""
 
 
 class _Lag:
@@ -225,40 +225,40 @@ class _Lag:
     from its first value, as if steady): applied to columns, it is linear, so a linear fit of
     lagged columns is a fit through the lag.
 
-    Within a stretch the filter steps one period per row; over a step of another length (a
-    row or a few missing) it decays by exp(-dt / tau), the input held at the new row's value,
-    instead of taking the step for one period (which biased the time constants fitted and the
-    temperatures' fit when rows were missing here and there)."""
+    Within a stretch the filter steps one period per row. A stretch with a step of another
+    length (a row or a few missing) is put on its regular grid, each step rounded on its own to
+    a whole number of periods (at least one) and the missing rows holding the next row's value:
+    one filter over the grid, the rows read back from it. Over a missing row the lag so decays
+    by exp(-dt / tau) instead of taking the step for one period (which biased the time
+    constants fitted and the temperatures' fit when rows were missing here and there). A
+    stretch without such a step is filtered as before, to the same bits (a jittered clock
+    within half a period per step included)."""
 
     def __init__(self, t: np.ndarray | None, n: int, tau: float):
         self.tau = tau
-        odd: list[tuple[int, float]] = []
         if t is None or n < 2:
             self.period, self.starts = 1.0, np.array([0])
+            dt = None
         else:
             dt = np.diff(t)
             self.period = float(np.median(dt))
             self.starts = np.flatnonzero(np.r_[True, dt > 5.0 * self.period])
-            rows = np.flatnonzero(np.abs(dt / self.period - 1.0) > ODD_STEP) + 1
-            odd = [(int(j), float(dt[j - 1])) for j in rows if j not in set(self.starts)]
         self.n = n
         ends = self.starts[1:].tolist() + [n]
         self._stretches = list(zip(self.starts.tolist(), ends))
-        # the odd steps inside each stretch: (row after the step, its length in s); where each
-        # is a whole number of periods (rows missing), the stretch is put on its regular grid
-        # instead, the missing rows holding the next row's value: one filter over the grid,
-        # the same recursion
-        self._odd = [[(j, d) for j, d in odd if s0 < j < s1]
-                     for s0, s1 in self._stretches]
-        self._grid: list[tuple[np.ndarray, np.ndarray] | None] = []
-        for (s0, s1), o in zip(self._stretches, self._odd):
-            grid = None
-            if o and t is not None:
-                k = (t[s0:s1] - t[s0]) / self.period
-                pos = np.rint(k).astype(np.int64)
-                if np.all(np.diff(pos) >= 1) and np.all(np.abs(k - pos) <= 0.25):
-                    grid = (np.searchsorted(pos, np.arange(pos[-1] + 1)), pos)
-            self._grid.append(grid)
+        # per stretch: None (every step one period), or (row of each grid point, grid point of
+        # each row)
+        self._grid: list[tuple[np.ndarray, np.ndarray] | None] = [None] * len(self._stretches)
+        if dt is not None:
+            steps = dt / self.period
+            odd = np.abs(steps - 1.0) > ODD_STEP
+            odd[self.starts[1:] - 1] = False          # a gap: the stretch restarts there
+            which = np.searchsorted(self.starts, np.flatnonzero(odd) + 1, side="right") - 1
+            for i in np.unique(which).tolist():
+                s0, s1 = self._stretches[i]
+                k = np.maximum(np.rint(steps[s0:s1 - 1]), 1.0).astype(np.int64)
+                pos = np.r_[0, np.cumsum(k)]
+                self._grid[i] = (np.searchsorted(pos, np.arange(pos[-1] + 1)), pos)
         self._timed = t is not None
         self.active = t is not None and tau > 0
 
@@ -273,22 +273,14 @@ class _Lag:
         out = np.empty_like(flat)
         a_ = 1.0 - np.exp(-self.period / tau)
         b, a = np.array([a_]), np.array([1.0, a_ - 1.0])
-        for (s0, s1), odd, grid in zip(self._stretches, self._odd, self._grid):
+        for (s0, s1), grid in zip(self._stretches, self._grid):
             # y_t = (1 - a) y_(t-1) + a x_t from y_(s0-1) = x_s0 (steady at the stretch's start)
             zi = (1.0 - a_) * flat[s0][None, :]
-            if grid is not None:
+            if grid is None:
+                out[s0:s1], _ = lfilter(b, a, flat[s0:s1], axis=0, zi=zi)
+            else:
                 src, pos = grid
                 out[s0:s1] = lfilter(b, a, flat[s0:s1][src], axis=0, zi=zi)[0][pos]
-                continue
-            j0 = s0
-            for j, step in odd:
-                out[j0:j], _ = lfilter(b, a, flat[j0:j], axis=0, zi=zi)
-                keep = np.exp(-step / tau)
-                out[j] = keep * out[j - 1] + (1.0 - keep) * flat[j]
-                zi = (1.0 - a_) * out[j][None, :]
-                j0 = j + 1
-            if j0 < s1:
-                out[j0:s1], _ = lfilter(b, a, flat[j0:s1], axis=0, zi=zi)
         return out.reshape(X.shape)
 
 

@@ -196,10 +196,11 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
         with_ca = False
         ok = np.all([np.isfinite(data[c]) for c in PAPER_SENSORS], axis=0)
     if not ok.all():
-        empty = {ch: int(np.sum(~np.isfinite(data[ch]))) for ch in need}
+        need = PAPER_SENSORS + (CHARGE_AIR if with_ca else ())   # the channels used now
+        empty = {ch: int(np.sum(~ok & ~np.isfinite(data[ch]))) for ch in need}
         worst = sorted((k for k, v in empty.items() if v), key=lambda k: -empty[k])
         warnings.append(f"{int(np.sum(~ok))} of {ok.size} rows left out for an empty reading "
-                        "(identification needs every channel on a row): "
+                        "(a row needs every channel): "
                         + ", ".join(f"{k} {empty[k]}" for k in worst[:4])
                         + (f" and {len(worst) - 4} more channel(s)" if len(worst) > 4 else ""))
     running = data["engine_speed"] >= 0.9 * idle_speed
