@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -226,3 +228,20 @@ def test_rows_repeating_the_one_before_are_dropped_across_chunks_in_one_warning(
     p.write_text("time,engine_speed\n0,1500\n1,1501\n1,1502\n", encoding="utf-8")
     with pytest.raises(InputError, match=r"s\.csv:4: time 1 does not increase"):
         read_series(p, require_monotonic=True, drop_repeats=True)
+
+
+@pytest.mark.parametrize("cell", ["garbage", "01/03/2026 00:08:20", "500"])
+def test_a_bad_cell_in_an_iso_time_column_is_named_on_its_own_line(tmp_path, cell):
+    """Not the first row's good ISO time: the cell that is not one, on its line."""
+    rows = [f"2026-03-01T00:{k // 60:02d}:{k % 60:02d}+00:00,1500" for k in range(6)]
+    rows[3] = f"{cell},1500"
+    p = csv(tmp_path, "time,engine_speed\n" + "\n".join(rows) + "\n")
+    with pytest.raises(InputError, match=rf"\.csv:5: column time: '{re.escape(cell)}' is "
+                                         "neither seconds nor an ISO 8601 time"):
+        read_series(p)
+
+
+def test_a_bad_cell_in_a_seconds_time_column_is_named_on_its_own_line(tmp_path):
+    p = csv(tmp_path, "time,engine_speed\n0,1500\n1,1500\nx,1500\n3,1500\n")
+    with pytest.raises(InputError, match=r"\.csv:4: column time: 'x' is neither seconds"):
+        read_series(p)

@@ -254,8 +254,13 @@ class ChunkConverter:
         try:
             ts = pd.to_datetime(s, utc=True, format="ISO8601")
         except (ValueError, TypeError):
-            bad = num.isna().to_numpy() if self.t0 is None else np.ones(len(s), dtype=bool)
-            i = int(np.argmax(bad))
+            # the first cell that is not what most of the column is (seconds or ISO times)
+            if self.t0 is None and num.notna().mean() > 0.5:
+                bad = num.isna().to_numpy()
+            else:
+                bad = pd.to_datetime(s, utc=True, format="ISO8601",
+                                     errors="coerce").isna().to_numpy()
+            i = int(np.argmax(bad)) if bad.any() else 0
             raise InputError(f"{src}:{lines[i]}: column time: {s.iloc[i]!r} is neither "
                              "seconds nor an ISO 8601 time") from None
         if ts.isna().any():
