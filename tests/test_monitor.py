@@ -328,6 +328,29 @@ def test_bad_input_to_the_library_is_an_input_error(dx, time, samples, match):
         Monitor(dx).run(time, samples)
 
 
+def test_a_channel_without_readings_is_told_never_a_silent_normal(dx, model):
+    """A channel absent from the data, or one whose readings stop (empty cells from 120 s): the
+    diagnosis goes on without it, and a warning says which channel, on how many decided rows,
+    from when, and which faults show on it; chunked and streamed alike. A run with every
+    channel read says nothing of the kind."""
+    t, data = hold(model, seconds=300)
+    full = Monitor(dx).run(t, data)
+    assert not any("no reading" in w for w in full.warnings), full.warnings
+    without = Monitor(dx).run(t, {k: v for k, v in data.items() if k != "engine_power"})
+    (w,) = [w for w in without.warnings if "no reading" in w]
+    assert w.startswith("engine_power: no reading on ") and "diagnosed without it" in w, w
+    assert "F1" in w and "F4" in w and "are harder to see there" in w, w
+    dies = dict(data, pump_inlet_pressure=np.where(t >= t[0] + 120, np.nan,
+                                                   data["pump_inlet_pressure"]))
+    whole = Monitor(dx).run(t, dies)
+    (w,) = [w for w in whole.warnings if "no reading" in w]
+    assert w.startswith(f"pump_inlet_pressure: no reading on {int(np.sum(t >= t[0] + 120))} "
+                        "decided row(s) from "), w
+    mon = Monitor(dx)
+    rows = [mon.update(t[i], {ch: v[i] for ch, v in dies.items()}) for i in range(t.size)]
+    assert MonitorResult.concat(rows).warnings == whole.warnings
+
+
 def test_a_source_error_mask_is_a_sensor_problem_never_a_value(dx, model):
     """The J1939 decoder's "error" status reaches the monitor as a mask: those rows of the
     channel are a sensor problem (reason j1939_error) whatever value is beside them, chunked

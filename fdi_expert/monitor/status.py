@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..arrays import nan0, prepend
-from ..channels import CHANNELS, describe_known
+from ..channels import CHANNEL_INDEX, CHANNELS, describe_known
 from ..diagnosis import ANOMALY
 from ..diagnosis import NORMAL as NORMAL_CODE
 from ..units import MISTAKES
@@ -279,6 +279,16 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
     add("warming", usable & ~determinate)
     add("charge_air_fallback", v.prediction.charge_air_fallback & usable)
     add("beyond_envelope", (v.prediction.distance > 0.05) & usable)
+    # a channel of the knowledge base with no reading (absent, or an empty cell) on a decided
+    # row: the diagnosis goes on without it, and the engineer is told (an invalid reading is
+    # counted with its reason below)
+    for ch in ctx.channels:
+        x = v.clean.get(ch)
+        if x is None:
+            add(f"unobserved:{ch}", determinate)
+        else:
+            add(f"unobserved:{ch}", determinate & ~np.isfinite(x)
+                & (codes[:, CHANNEL_INDEX[ch]] == 0))
     names = tuple(CHANNELS)
     for j in np.flatnonzero(codes.any(axis=0)):           # channels with a code at all
         col = codes[:, j]
@@ -359,6 +369,13 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
                          f"{CHANNELS[ch].unit}" for ch in live)
         out.append(f"the model was identified {why}: the fast noise of each channel is "
                    f"measured live ({what}) and used, before that the sensors' figures")
+    for key in sorted(k for k in c if k.startswith("unobserved:")):
+        ch = key.split(":")[1]
+        shown = sorted({v.fault for v in dx.kb.variants
+                        if any(s.channel == ch for s in v.symptoms)})
+        out.append(f"{ch}: no reading on {c[key]} decided row(s) from {format_time(first[key])}"
+                   ": diagnosed without it" + (f"; {', '.join(shown)} show on it and are harder "
+                                                "to see there" if shown else ""))
     for key in sorted(k for k in c if k.startswith("invalid:")):
         _, ch, reason = key.split(":")
         out.append(f"{ch}: {c[key]} row(s) {TEXT[reason]}: sensor problem, excluded")
