@@ -173,6 +173,19 @@ def test_identification_data_with_pressures_in_another_unit_are_refused(model, m
         identify(convert(d), prior=model.file, source="x.csv", sha256="")
 
 
+@pytest.mark.parametrize(("convert", "match"), [
+    (lambda v: v + 273.15, r"likely units mistake \(kelvin\): exhaust_temp_cyl3 reads \+2\d\d K "
+                           "from the other temperatures"),
+    (lambda v: 1.8 * v + 32.0, r"likely units mistake \(°F\): exhaust_temp_cyl3 reads "),
+])
+def test_one_temperature_in_another_unit_is_refused(model, convert, match):
+    d = {k: np.asarray(v, dtype=float) for k, v in _bench(model).items()
+         if k in MEASURED or k == "time"}
+    with pytest.raises(ModelError, match=match):
+        identify({**d, "exhaust_temp_cyl3": convert(d["exhaust_temp_cyl3"])},
+                 prior=model.file, source="x.csv", sha256="")
+
+
 def test_identification_data_in_kelvin_are_warned_of_and_in_celsius_are_not(model):
     """The exhaust temperatures of engines of other physics differ too much from the prior's
     for its pattern to decide (the prior extrapolated to another engine's rack reads below
@@ -298,15 +311,41 @@ def test_a_lag_over_missing_rows_decays_by_each_steps_own_length():
     assert np.max(np.abs(got - want)) < 1e-9
 
 
+def test_invalid_readings_are_left_out_with_a_warning_and_a_channel_invalid_throughout_refused(
+        model):
+    """The monitor's validation of a row before fitting: a J1939 "not available" value read as
+    a number (1774.97 °C), a power spike, a dead thermocouple for 31 s are left out, each
+    channel counted in a warning (they would otherwise be fitted: 49 K of RMS on that probe);
+    the power logged in W is refused, naming the range."""
+    d = {k: np.asarray(v, dtype=float).copy() for k, v in _bench(model).items()
+         if k in MEASURED or k == "time"}
+    d["exhaust_temp_cyl1"][10] = 1774.97
+    d["engine_power"][20] = 1e6
+    d["exhaust_temp_cyl2"][100:131] = 20.0
+    res = identify(d, prior=model.file, source="x.csv", sha256="")
+    assert "exhaust_temp_cyl1: 1 reading(s) outside the plausible range, their rows left out " \
+        "(a sensor problem, not the engine)" in res.warnings, res.warnings
+    assert any(w.startswith("engine_power: 1 reading(s) outside") for w in res.warnings)
+    assert any(w.startswith("exhaust_temp_cyl2: 31 reading(s) an ambient reading")
+               for w in res.warnings), res.warnings
+    cyl1 = next(f for f in res.fits if f.channel == "exhaust_temp_cyl1")
+    assert cyl1.rms_fit < 5.0, cyl1
+    with pytest.raises(ModelError, match=r"column engine_power: 100 % of its readings outside "
+                       r"the plausible range \(median .* kW; plausible -50 to 600 kW\): another "
+                       "unit"):
+        identify({**d, "engine_power": d["engine_power"] * 1000.0}, prior=model.file,
+                 source="x.csv", sha256="")
+
+
 def test_a_charge_air_in_another_unit_is_refused(model):
     d = {k: np.asarray(v, dtype=float) for k, v in _bench(model).items()
          if k in MEASURED or k == "time"}
     n = d["time"].size
-    for ch, value, match in (("charge_air_temp", 318.0, "charge_air_temp reads 318"),
-                             ("charge_air_pressure", 140.0, "charge_air_pressure reads 140")):
+    for ch, value in (("charge_air_temp", 318.15), ("charge_air_pressure", 140.0)):
         ca = {"charge_air_temp": np.full(n, 45.0), "charge_air_pressure": np.full(n, 1.4)}
         ca[ch] = np.full(n, value)
-        with pytest.raises(ModelError, match=rf"likely units mistake: {match} \(median\)"):
+        with pytest.raises(ModelError, match=rf"column {ch}: 100 % of its readings outside the "
+                           rf"plausible range \(median {value:g} .*\): another unit"):
             identify({**d, **ca}, prior=model.file, source="x.csv", sha256="")
 
 

@@ -203,6 +203,8 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
                         "(a row needs every channel): "
                         + ", ".join(f"{k} {empty[k]}" for k in worst[:4])
                         + (f" and {len(worst) - 4} more channel(s)" if len(worst) > 4 else ""))
+    ok &= _valid_rows(data, PAPER_SENSORS + (CHARGE_AIR if with_ca else ()), source,
+                      idle_speed, warnings)
     running = data["engine_speed"] >= 0.9 * idle_speed
     if np.any(ok & ~running):
         warnings.append(f"{int(np.sum(ok & ~running))} rows below idle speed ignored")
@@ -227,6 +229,48 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
             "cannot be told apart, and the knowledge-base build may refuse the model; hold some "
             "points at another load for the same speed")
     return ok, warnings, with_ca
+
+
+INVALID_SHARE = 0.5      # a channel invalid on this share of its readings is refused
+DEAD_BELOW_C = 60.0
+"""A thermocouple below this on a running engine reads ambient (open or shorted); lower than
+the monitor's 120 °C, since a light-load point of a bench run reads 80-120 °C at the turbine
+inlets (the shipped model at 700 rpm), and identification must keep those rows."""
+
+
+def _valid_rows(data: Mapping[str, np.ndarray], chans: tuple[str, ...], source: str,
+                idle_speed: float, warnings: list[str]) -> np.ndarray:
+    """The rows whose readings pass the sensor validation the monitor applies to a row
+    (:mod:`fdi_expert.validation`: the plausible range, a dead thermocouple on a running
+    engine); each channel's invalid readings counted in a warning, the rows left out. A channel
+    invalid on most of its readings is refused: another unit (W for kW), or a dead sensor,
+    which a fit would take in."""
+    from ..channels import CHANNELS
+    from ..validation import REASONS, TEXT, ValidationSettings, reason_matrix
+
+    running = np.asarray(data["engine_speed"], dtype=float) >= 0.9 * idle_speed
+    names, V, code = reason_matrix({ch: np.asarray(data[ch], dtype=float) for ch in chans},
+                                   running=running,
+                                   settings=ValidationSettings(dead_below_C=DEAD_BELOW_C))
+    for j, ch in enumerate(names):
+        bad = code[:, j] > 0
+        if not bad.any():
+            continue
+        why = REASONS[int(np.bincount(code[bad, j]).argmax())]
+        lo, hi = CHANNELS[ch].valid_range
+        unit = CHANNELS[ch].unit
+        seen = int(np.isfinite(V[:, j]).sum())
+        if bad.sum() >= INVALID_SHARE * max(seen, 1):
+            raise ModelError(
+                f"{source}: column {ch}: {100 * bad.sum() / seen:.0f} % of its readings "
+                f"{TEXT[why]} (median {np.nanmedian(V[:, j]):g} {unit}"
+                + (f"; plausible {lo:g} to {hi:g} {unit}" if why == "range" else "")
+                + "): another unit, or a dead sensor? identification needs it valid")
+        warnings.append(f"{ch}: {int(bad.sum())} reading(s) {TEXT[why]}, their rows left out "
+                        "(a sensor problem, not the engine)")
+    if not names:
+        return np.ones(len(data["engine_speed"]), dtype=bool)
+    return np.asarray(~(code > 0).any(axis=1))
 
 
 ONE_LINE_RACK = 2.0     # % rack: points closer than this to one curve rack(speed) are one line

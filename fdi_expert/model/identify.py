@@ -253,27 +253,40 @@ def _corrected(st: _Stage, h: HealthyData) -> dict[str, np.ndarray]:
 
 BACKWARDS_SHARE = 0.5    # a check failing at this share of the data's points: the model is wrong
 UNITS_SHARE = 0.5        # the share of rows a units mistake must fit for identify to refuse
-CHARGE_AIR_TEMP_MAX_C = 150.0     # a charge-air temperature above this is not in °C
-CHARGE_AIR_PRESSURE_MAX_BAR = 10.0
 EXHAUST_MEDIAN_MAX_C = 600.0
 """Above this median over the rows, exhaust temperatures are likely not in °C. Measured on the
 campaign engines' healthy data (five engine kinds, five seeds, holds and logbooks): medians
 361-493 °C; the same data in kelvin 634-766, in °F 682-919."""
 
 
-def _units_mistakes(h: HealthyData, prior: ModelFile, source: str) -> list[str]:
+def _units_mistakes(data: Mapping[str, np.ndarray], prior: ModelFile, source: str
+                    ) -> list[str]:
     """A ModelError when the pressures are in another unit than the model's (bar): identified
     as they are, the constants would absorb the unit and every later reading in bar would be a
     fault. The fuel pressures are set by the overflow valve on every engine of the kind (within
     some 15 % of the prior model's), so kPa and psi are the monitor's patterns against the prior
-    (:mod:`fdi_expert.units`) on most rows; a charge air above any bar or °C it can read is
-    refused too. The exhaust temperatures differ too much between engines for that (the prior
+    (:mod:`fdi_expert.units`) on most rows (a channel outside its plausible range on most
+    rows, a charge air in kelvin or kPa among them, is refused before, by the healthy data's
+    validation). The exhaust temperatures differ too much between engines for that (the prior
     extrapolated to another engine's rack is no reference): a median above any exhaust's is a
     warning, returned."""
     from ..units import MISTAKES, PRESSURES, channels_of, units_mistakes
 
-    est = EngineModel(prior).predict(h.d).values
-    code, _shift, temps = units_mistakes({ch: h.d[ch] for ch in PRESSURES}, est)
+    # the rows with the engine running and the inputs read, before any other check (a range
+    # check would refuse the pressures without naming the unit)
+    if "engine_speed" not in data or "rack_position" not in data:
+        return []                     # refused by the healthy data's checks, naming them
+    speed = np.asarray(data["engine_speed"], dtype=float)
+    rack = np.asarray(data["rack_position"], dtype=float)
+    with np.errstate(invalid="ignore"):
+        rows = np.isfinite(speed) & np.isfinite(rack) & (
+            speed >= 0.9 * prior.operating_range.idle_speed)
+    if not rows.any() or any(ch not in data for ch in PRESSURES):
+        return []
+    d = {ch: np.asarray(data[ch], dtype=float)[rows] for ch in ("engine_speed", "rack_position",
+                                                                  *PRESSURES)}
+    est = EngineModel(prior).predict(d).values
+    code, _shift, temps = units_mistakes({ch: d[ch] for ch in PRESSURES}, est)
     for c, what in enumerate(MISTAKES):
         if what in ("kPa", "psi") and np.mean(code == c) >= UNITS_SHARE:
             raise ModelError(
@@ -282,21 +295,41 @@ def _units_mistakes(h: HealthyData, prior: ModelFile, source: str) -> list[str]:
                 f"{'100' if what == 'kPa' else '14.5'} x the prior model's on "
                 f"{100 * np.mean(code == c):.0f} % of the rows: they look like {what}, not bar; "
                 "identify takes bar (convert them first)")
-    if h.with_ca:
-        for ch, top, unit in (("charge_air_temp", CHARGE_AIR_TEMP_MAX_C, "°C (kelvin?)"),
-                              ("charge_air_pressure", CHARGE_AIR_PRESSURE_MAX_BAR,
-                               "bar gauge (kPa or psi?)")):
-            med = float(np.nanmedian(h.d[ch]))
-            if med > top:
-                raise ModelError(f"{source}: likely units mistake: {ch} reads {med:g} (median), "
-                                 f"above anything it can read in {unit}; identify takes °C "
-                                 "and bar (convert it first)")
-    med = float(np.nanmedian(np.stack([h.d[ch] for ch in EXHAUST])))
-    if med > EXHAUST_MEDIAN_MAX_C:
+    _one_temperature_in_another_unit(data, rows, source)
+    if not all(ch in data for ch in EXHAUST):
+        return []
+    T = np.stack([np.asarray(data[ch], dtype=float)[rows] for ch in EXHAUST])
+    T = T[np.isfinite(T)]
+    if T.size and (med := float(np.median(T))) > EXHAUST_MEDIAN_MAX_C:
         return [f"the exhaust temperatures read {med:.0f} °C (median over the rows), hotter "
                 "than an exhaust runs: if they are in kelvin or °F, convert them first (the "
                 "model would take the unit in, and every reading in °C would then be a fault)"]
     return []
+
+
+def _one_temperature_in_another_unit(data: Mapping[str, np.ndarray], rows: np.ndarray,
+                                     source: str) -> None:
+    """A ModelError when one temperature reads like the others in kelvin or °F (its median
+    over the rows within 60 K of the others' median + 273.15, or of 1.8 x it + 32): no
+    cylinder runs 273 K hotter than its neighbours, and a fit would take the unit in."""
+    temps = [ch for ch in TEMPERATURES if ch in data]
+    if len(temps) < 4:
+        return
+    T = np.stack([np.asarray(data[ch], dtype=float)[rows] for ch in temps], axis=1)
+    for j, ch in enumerate(temps):
+        others = np.delete(T, j, axis=1)
+        ok = np.isfinite(T[:, j]) & (np.isfinite(others).sum(axis=1) >= 3)
+        if ok.sum() < 10:
+            continue
+        ref = np.nanmedian(others[ok], axis=1)
+        x = float(np.median(T[ok, j] - ref))
+        f = float(np.median(T[ok, j] - (1.8 * ref + 32.0)))
+        what = ("kelvin" if abs(x - 273.15) <= 60.0 else
+                "°F" if abs(f) <= 60.0 and abs(x) > 100.0 else None)
+        if what:
+            raise ModelError(f"{source}: likely units mistake ({what}): {ch} reads "
+                             f"{x:+.0f} K from the other temperatures (median over the rows); "
+                             "identify takes °C (convert it first)")
 
 
 def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, sha256: str,
@@ -311,9 +344,10 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
     the grey-box correction out. ``shape`` (samples, logbook, means) and ``averaging_s`` say
     what the rows are when they cannot tell (:func:`~fdi_expert.model.healthy.detect_shape`).
     """
+    units = _units_mistakes(data, prior, source)
     h = healthy_data(data, idle_speed=prior.operating_range.idle_speed, source=source,
                      shape=shape, averaging_s=averaging_s)
-    warnings = list(h.warnings) + _units_mistakes(h, prior, source)
+    warnings = list(h.warnings) + units
     usable = h.usable
     feats_u = {k: v[usable] for k, v in h.features.items()}
     groups_u = (operating_groups(feats_u) if h.shape.kind == "samples" and h.t is not None
