@@ -176,7 +176,31 @@ def test_blank_input_cells_restart_like_a_gap(mon, model):
     # the stretch after the blank cells warms up again, like the start
     assert np.all(res.status[705:735] == "indeterminate")
     assert set(res.note[705:735]) == {"warming up after a start or a gap"}
-    assert any("restarts the memories" in w for w in res.warnings)
+    assert any("restarts the memories" in w for w in res.warnings), res.warnings
+
+
+def test_a_blank_input_cell_now_and_then_is_a_row_missing_not_a_restart(mon, model):
+    """A blank engine_speed cell every 50 rows during a clog: each such row is indeterminate,
+    and the others are decided as if those rows were not in the file (they restarted the
+    memories each time, and 30 rows warmed up again after every one); chunked and streamed
+    alike, and the warning no longer says the rack was blank too."""
+    t, data = hold(model, seconds=1500, faults=(FaultEvent(FaultSpec("F3"), 600.0, None,
+                                                           0.08),))
+    blank = np.zeros(t.size, dtype=bool)
+    blank[100::50] = True
+    cut = dict(data, engine_speed=np.where(blank, np.nan, data["engine_speed"]))
+    res = mon.run(t, cut)
+    dropped = mon.run(t[~blank], {k: v[~blank] for k, v in data.items()})
+    assert np.all(res.status[blank] == "indeterminate")
+    assert list(res.status[~blank]) == list(dropped.status)
+    np.testing.assert_allclose(res.p_no_fault[~blank], dropped.p_no_fault, rtol=0, atol=1e-12)
+    assert [(e.start, e.fault) for e in res.episodes] == [(e.start, e.fault)
+                                                          for e in dropped.episodes]
+    assert any(w.startswith(f"{int(blank.sum())} row(s) without a valid engine_speed or "
+                            "rack_position") for w in res.warnings), res.warnings
+    m = Monitor(mon.dx)
+    rows = [m.update(t[i], {ch: v[i] for ch, v in cut.items()}) for i in range(t.size)]
+    assert list(MonitorResult.concat(rows).status) == list(res.status)
 
 
 def test_a_series_too_short_to_decide_says_so(mon, model):

@@ -530,7 +530,7 @@ def front(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.n
     if not data:
         data = {"engine_speed": nan}
     series, sen = S_.sensors(ctx, st.series, time, data, errors)
-    clock, clk = S_.clock(ctx, st.clock, time, sen.usable)
+    clock, clk = S_.clock(ctx, st.clock, time, sen.usable, sen.ok_inputs)
     usable = sen.usable
     E = columns([sen.est[ch] for ch in ctx.channels], n)
     lag, E = S_.lag(ctx, st.lag, E, clk.segments, S_.measured(ctx, sen, data))

@@ -96,12 +96,16 @@ def sensors(ctx: Context, series: dict[str, SeriesMemory], time: np.ndarray,
     return series, Sensors(v, codes, est, ok_inputs, usable0 & ok_inputs)
 
 
-def clock(ctx: Context, st: ClockState, time: np.ndarray, usable: np.ndarray
-          ) -> tuple[ClockState, Clock]:
+def clock(ctx: Context, st: ClockState, time: np.ndarray, usable: np.ndarray,
+          ok_inputs: np.ndarray | None = None) -> tuple[ClockState, Clock]:
     """The sampling period (the setting, or the median of the first PERIOD_SAMPLES steps seen,
     fixed once that many have been seen, and kept while the median stays within
     PERIOD_TOLERANCE of it: :func:`period_of`) and the restarts: a step of more than
-    ``gap_factor`` periods, or the first usable row after unusable ones."""
+    ``gap_factor`` periods, or the first usable row after unusable ones when the engine was
+    stopped or outside the range in between (``ok_inputs``: rows with speed and rack read), or
+    more than ``gap_factor`` periods passed since the last usable row. Rows without a speed or
+    rack reading for less than that are rows missing, as in a short gap: the memories go on
+    (a blank cell every minute restarted them each time, and the rows warmed up again)."""
     S = ctx.settings
     n = time.size
     t_prev = prepend(st.last_time if st.last_time is not None else np.nan, time[:-1])
@@ -121,18 +125,24 @@ def clock(ctx: Context, st: ClockState, time: np.ndarray, usable: np.ndarray
             period[i:] = period_of(dts)
     usable_prev = prepend(st.usable_prev, usable[:-1])
     gap = nan0(dt) > S.gap_factor * period
-    restart = usable & (~usable_prev | gap)
-    rt0 = st.restart_time if st.restart_time is not None else -np.inf
-    restart_time = np.maximum.accumulate(prepend(rt0, np.where(restart, time, -np.inf)))[1:]
     lu0 = st.last_usable if st.last_usable is not None else -np.inf
     last_usable = np.maximum.accumulate(prepend(lu0, np.where(usable, time, -np.inf)))
     since_usable = time - last_usable[:-1]               # inf before any usable row
+    blocked = ~usable if ok_inputs is None else (np.asarray(ok_inputs, dtype=bool) & ~usable)
+    lb0 = st.last_blocked if st.last_blocked is not None else -np.inf
+    last_blocked = np.maximum.accumulate(prepend(lb0, np.where(blocked, time, -np.inf)))
+    interrupted = (last_blocked[:-1] > last_usable[:-1]) | (since_usable > S.gap_factor * period)
+    restart = usable & ((~usable_prev & interrupted) | gap)
+    rt0 = st.restart_time if st.restart_time is not None else -np.inf
+    restart_time = np.maximum.accumulate(prepend(rt0, np.where(restart, time, -np.inf)))[1:]
     new = ClockState(n_rows=st.n_rows + n, last_time=float(time[-1]), dts=tuple(dts),
                      usable_prev=bool(usable[-1]),
                      restart_time=(float(restart_time[-1]) if np.isfinite(restart_time[-1])
                                    else None),
                      last_usable=(float(last_usable[-1]) if np.isfinite(last_usable[-1])
-                                  else None))
+                                  else None),
+                     last_blocked=(float(last_blocked[-1]) if np.isfinite(last_blocked[-1])
+                                   else None))
     return new, Clock(period, restart, restart_time, since_usable,
                       _segments(usable, restart, period))
 

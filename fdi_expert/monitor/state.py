@@ -89,6 +89,8 @@ class ClockState:
     usable_prev: bool = False
     restart_time: float | None = None
     last_usable: float | None = None     # the last usable row's time
+    # the last row with valid speed and rack that was not usable (stopped, outside the range)
+    last_blocked: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -202,7 +204,7 @@ class MonitorState:
             "anchor": [_f(v) for v in ch.anchor], "anchor_time": _f(ch.anchor_time),
             "reference": [_f(v) for v in ch.reference],
             "ref_sum": [_f(v) for v in ch.ref_sum], "ref_n": list(ch.ref_n),
-            "last_usable": _f(c.last_usable),
+            "last_usable": _f(c.last_usable), "last_blocked": _f(c.last_blocked),
             "series": {name: [_f(x.value), _f(x.time), _f(x.run_start), _f(x.run_estimate)]
                        for name, x in self.series.items()},
             "mode": s.mode, "run_on": s.run_on, "run_off": s.run_off,
@@ -235,7 +237,8 @@ class MonitorState:
             return cls(
                 clock=ClockState(int(d["n_rows"]), _opt(d["last_time"]),
                                  tuple(float(x) for x in d["dts"]), bool(d["usable_prev"]),
-                                 _opt(d["restart_time"]), _opt(d["last_usable"])),
+                                 _opt(d["restart_time"]), _opt(d["last_usable"]),
+                                 _opt(d.get("last_blocked"))),
                 series={str(name): SeriesMemory(*(_back(x) for x in m))
                         for name, m in d["series"].items()},
                 lag=LagState([_back(v) for v in d["lag"]]),

@@ -328,8 +328,9 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
     dx = ctx.dx
     out = []
     if c.get("no_inputs"):
-        out.append(f"{c['no_inputs']} row(s) without a valid engine_speed and rack_position: "
-                   "indeterminate (each such stretch restarts the memories)")
+        out.append(f"{c['no_inputs']} row(s) without a valid engine_speed or rack_position: "
+                   "indeterminate (a stretch longer than a gap restarts the memories; a "
+                   "shorter one is rows missing)")
     if c.get("outside"):
         out.append(f"{c['outside']} row(s) outside the model's identified range or below "
                    "idle: indeterminate")
