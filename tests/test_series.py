@@ -245,3 +245,20 @@ def test_a_bad_cell_in_a_seconds_time_column_is_named_on_its_own_line(tmp_path):
     p = csv(tmp_path, "time,engine_speed\n0,1500\n1,1500\nx,1500\n3,1500\n")
     with pytest.raises(InputError, match=r"\.csv:4: column time: 'x' is neither seconds"):
         read_series(p)
+
+
+def test_a_tab_separated_file_and_headers_with_units_or_capitals_are_named(tmp_path):
+    """A tab-separated file is an error that says so; a header whose names carry a unit or
+    capitals ('engine_speed [rpm]', 'ENGINE_POWER') names the channel each looks like: an
+    error when no column is the channel table's, else in the ignored-columns warning."""
+    p = csv(tmp_path, "time\tengine_speed\n0\t1500\n")
+    with pytest.raises(InputError, match=r"s\.csv:1: the header uses a tab as separator"):
+        read_series(p)
+    p = csv(tmp_path, "time,ENGINE_SPEED,Rack Position (%)\n0,1500,70\n")
+    with pytest.raises(InputError, match=r"s\.csv:1: no column of the channel table; "
+                       r"'ENGINE_SPEED' looks like engine_speed, 'Rack Position \(%\)' looks "
+                       r"like rack_position \(name the columns"):
+        read_series(p)
+    p = csv(tmp_path, "time,engine_speed [rpm],rack_position\n0,1500,70\n")
+    (w,) = [w for w in read_series(p).warnings if "ignored" in w]
+    assert "'engine_speed [rpm]' looks like engine_speed" in w, w

@@ -87,9 +87,10 @@ def _check_header(header: str, src: str) -> SeriesHeader:
     if not header.strip():
         raise InputError(f"{src}:1: empty header row, expected column names")
     cols = next(csv.reader(io.StringIO(header)))
-    if len(cols) == 1 and ";" in header:
-        raise InputError(f"{src}:1: the header uses ';' as separator; expected a comma-separated "
-                         "file (time,engine_speed,...)")
+    for sep, name in ((";", "';'"), ("\t", "a tab")):
+        if len(cols) == 1 and sep in header:
+            raise InputError(f"{src}:1: the header uses {name} as separator; expected a "
+                             "comma-separated file (time,engine_speed,...)")
     cols = [c.strip() for c in cols]
     named = [c for c in cols if c]
     if named and all(_is_number(c) for c in named):
@@ -103,12 +104,27 @@ def _check_header(header: str, src: str) -> SeriesHeader:
     h = SeriesHeader(src, cols, "time" in cols)
     unknown = [column_name(c, j) for j, c in enumerate(cols)
                if c != "time" and c not in CHANNELS and not status_channel(c)]
+    like = [(c, m) for c in cols if c not in CHANNELS and (m := _looks_like(c))]
+    hint = ("; " + ", ".join(f"{c!r} looks like {m}" for c, m in like[:3])
+            + (f" and {len(like) - 3} more" if len(like) > 3 else "")
+            + " (name the columns as the channel table does: its units apply)") if like else ""
+    if not any(c in CHANNELS for c in cols):
+        raise InputError(f"{src}:1: no column of the channel table{hint or ''}; expected "
+                         f"time,engine_speed,... (known: {describe_known()})")
     if unknown:
         h.warnings.append(f"{src}: ignored column(s) not in the channel table: "
-                          f"{', '.join(unknown)} (known: {describe_known()})")
+                          f"{', '.join(unknown)}{hint} (known: {describe_known()})")
     if not h.has_time:
         h.warnings.append(f"{src}: no 'time' column; rows taken 1 s apart from 0")
     return h
+
+
+def _looks_like(column: str) -> str | None:
+    """The channel id a column name means once its case, a unit in brackets and spaces are set
+    aside ('Engine Speed [rpm]' -> engine_speed); None when none."""
+    base = re.sub(r"\s*[\[(].*?[\])]\s*$", "", column).strip().lower()
+    base = re.sub(r"[\s\-]+", "_", base)
+    return base if base in CHANNELS and base != column else None
 
 
 class ChunkConverter:
