@@ -81,6 +81,12 @@ def test_identify_calibration_on_the_command_line(run_cli, tmp_path, engine, mod
     assert code == 0, err
     assert "calibration: the fast noise of each channel measured on" in err
     assert "wander measured" in err
+    # the table printed is the file written: the wander the run measured, not the default
+    from fdi_expert.model import load_model
+    written = load_model(tmp_path / "m.yaml").uncertainty
+    row = next(ln for ln in out.splitlines() if ln.startswith("exhaust_temp_cyl1 "))
+    assert row.endswith("wander: calibration run"), row
+    assert f"{written.channels['exhaust_temp_cyl1'].wander:.4g}" in row.split(), row
     code, out, err = run_cli("identify", tmp_path / "log.csv", "--calibration",
                              tmp_path / "log.csv", "--out", tmp_path / "m2.yaml")
     assert code == 2 and "samples a few seconds apart" in err and err.count("\n") == 1

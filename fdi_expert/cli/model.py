@@ -38,7 +38,7 @@ def cmd_identify(a: Any) -> int:
         from ..model.calibrate import calibrate
         model, notes = calibrate(res.model, {"time": cal.time, **cal.channels},
                                  source=str(cal_path))
-        res = replace(res, model=model)
+        res = replace(res, model=model, fits=_calibrated_fits(res.fits, model))
     for w in [*s.warnings, *(cal.warnings if cal else ())]:   # after the work: an error
         warn(w)                                               # stays the only line
     for w in res.warnings:
@@ -56,6 +56,27 @@ def cmd_identify(a: Any) -> int:
         print_out(res.format())
         print_out(f"wrote {a.out}")
     return 0
+
+
+def _calibrated_fits(fits: Any, model: Any) -> tuple[Any, ...]:
+    """The table's rows with the noise, model error and wander the calibration run left in the
+    model (the table printed is the file written)."""
+    from dataclasses import replace
+
+    u = model.uncertainty
+    out = []
+    for f in fits:
+        c = u.channels.get(f.channel) if u is not None else None
+        if c is None:
+            out.append(f)
+            continue
+        told = f.told_apart.replace("; wander: default", "")
+        if c.wander_measured:
+            told += "; wander: calibration run"
+        elif "wander" not in told:
+            told += "; wander: default"
+        out.append(replace(f, fast=c.fast, slow=c.slow, wander=c.wander, told_apart=told))
+    return tuple(out)
 
 
 def cmd_simulate(a: Any) -> int:
