@@ -262,3 +262,16 @@ def test_a_tab_separated_file_and_headers_with_units_or_capitals_are_named(tmp_p
     p = csv(tmp_path, "time,engine_speed [rpm],rack_position\n0,1500,70\n")
     (w,) = [w for w in read_series(p).warnings if "ignored" in w]
     assert "'engine_speed [rpm]' looks like engine_speed" in w, w
+
+
+def test_time_errors_quote_the_time_as_written(tmp_path):
+    """A clock set back at the end of summer time: the ISO times as the file wrote them, not
+    seconds from the first row; Unix milliseconds get the hint they are milliseconds."""
+    p = csv(tmp_path, "time,engine_speed\n2026-10-25T02:59:59,1500\n2026-10-25T02:00:00,1500\n")
+    with pytest.raises(InputError, match=r"s\.csv:3: time 2026-10-25T02:00:00 does not increase "
+                                         r"\(previous 2026-10-25T02:59:59\)"):
+        read_series(p, require_monotonic=True)
+    p = csv(tmp_path, "time,engine_speed\n1770000000000,1500\n1770000001000,1500\n")
+    with pytest.raises(InputError, match=r"s\.csv:2: time 1\.77e\+12: beyond \+-1e\+11 s; "
+                                         r"expected seconds \(milliseconds since 1970\?"):
+        read_series(p, require_monotonic=True)

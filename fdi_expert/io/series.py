@@ -183,8 +183,13 @@ class ChunkConverter:
         if bad.any():
             k = int(np.argmax(bad))
             before = prev[k]
-            msg = (f"{src}:{lines[k]}: time {time[k]:g} does not increase"
-                   + (f" (previous {before:g})" if np.isfinite(before) else "")
+            # the times as the file wrote them, when it wrote ISO times (a clock set back at
+            # the end of summer time reads 02:00 twice, not -3000 s)
+            shown = str(time_text[k]) if time_text is not None else f"{time[k]:g}"
+            was = (str(time_text[k - 1]) if time_text is not None and k > 0
+                   else f"{before:g}")
+            msg = (f"{src}:{lines[k]}: time {shown} does not increase"
+                   + (f" (previous {was})" if np.isfinite(before) else "")
                    + "; expected strictly increasing time")
             if self.require_monotonic:
                 raise InputError(msg)
@@ -202,7 +207,9 @@ class ChunkConverter:
                     f"{src}:{lines[k]}: time {time[k]:g}: " + (
                         f"a step of {time[k] - prev[k]:g} s; fdi-expert takes at most "
                         f"{1 / MIN_STEP_S:g} samples per second (resample faster data first)"
-                        if short[k] else f"beyond +-{MAX_TIME_S:g} s"))
+                        if short[k] else f"beyond +-{MAX_TIME_S:g} s; expected seconds"
+                        + (" (milliseconds since 1970? divide by 1000)"
+                           if 1e11 < abs(time[k]) < 1e14 else "")))
         self.rows_before += len(df)
         if n:
             self.last_time = float(time[-1])
