@@ -42,11 +42,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .arrays import columns
+from .arrays import columns, row_nanmedian
 from .channels import BANKS, CHANNEL_INDEX, CHANNELS, TEMPERATURES
 
 REASONS = ("ok", "range", "j1939_error", "dead", "cross_check", "frozen", "spike",
-           "implausible", "units")
+           "implausible", "units", "channel_unit")
 TEXT = {          # each follows "<channel>: value ... is"
     "range": "outside the plausible range",
     "j1939_error": "the J1939 'error' indicator (the sensor or its ECU reports a fault)",
@@ -56,7 +56,12 @@ TEXT = {          # each follows "<channel>: value ... is"
     "spike": "a jump faster than physically possible",
     "implausible": "impossible at this operating point (a dead or disconnected transmitter)",
     "units": "in another unit than the channel's (a units mistake)",
+    "channel_unit": "about the other temperatures in kelvin or °F (this channel's unit is "
+                    "wrong)",
 }
+ONE_UNIT_K = 60.0
+"""A temperature within this of the others' median + 273.15 (or 1.8 x it + 32, and more than
+100 K from it) reads in kelvin (°F) while they read °C: its own units mistake."""
 CODE = {r: i for i, r in enumerate(REASONS)}
 SOURCE_CODES = (CODE["j1939_error"],)   # what the source (a decoder) decided: never overwritten
 
@@ -118,7 +123,37 @@ def reason_matrix(data: dict[str, np.ndarray], *, running: np.ndarray,
         dead = (code == 0) & (tab["temp"] > 0) & (V < s.dead_below_C) \
             & np.asarray(running, dtype=bool)[..., None]
         code[dead] = CODE["dead"]
+        _one_in_another_unit(V, code, tab["temp"] > 0)
     return chans, V, code
+
+
+def _one_in_another_unit(V: np.ndarray, code: np.ndarray, temp: np.ndarray) -> None:
+    """Mark ``channel_unit`` (in place) on a temperature that reads like the others (at least
+    four valid ones on the row, their median) in kelvin or °F."""
+    cols = np.flatnonzero(temp)
+    if cols.size < MIN_OTHERS + 1:
+        return
+    VT = V[..., cols].reshape(-1, cols.size)
+    c0 = code[..., cols].reshape(-1, cols.size)
+    ok = np.isfinite(VT) & (c0 == 0)
+    enough = ok.sum(axis=1) >= MIN_OTHERS + 1
+    if not enough.any():
+        return
+    M = np.full(VT.shape[0], np.nan)
+    M[enough] = row_nanmedian(np.where(ok, VT, np.nan)[enough])
+    d = VT - M[:, None]
+    # a reading beyond the range that the unit explains is named for its unit (°F at full
+    # load reads above any exhaust)
+    cand = np.isfinite(VT) & ((c0 == 0) | (c0 == CODE["range"]))
+    wrong = cand & enough[:, None] & ((np.abs(d - 273.15) <= ONE_UNIT_K) | (
+        (np.abs(VT - (1.8 * M[:, None] + 32.0)) <= ONE_UNIT_K) & (np.abs(d) > 100.0)))
+    if wrong.any():
+        sub = code[..., cols].reshape(-1, cols.size)
+        sub[wrong] = CODE["channel_unit"]
+        code[..., cols] = sub.reshape(code[..., cols].shape)
+
+
+MIN_OTHERS = 3
 
 
 def mark_source_errors(codes: np.ndarray, errors: Mapping[str, np.ndarray]) -> None:

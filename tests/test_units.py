@@ -66,6 +66,36 @@ def test_a_units_mistake_is_never_normal_and_is_named(dx, model, mistake):
         assert not any("operating conditions differ" in w for w in d.warnings), d.warnings
 
 
+@pytest.mark.parametrize(("convert", "channel"), [
+    (lambda v: v + 273.15, "exhaust_temp_cyl3"), (lambda v: 1.8 * v + 32.0, "exhaust_temp_cyl5"),
+    (lambda v: v + 273.15, "turbine_inlet_temp_gear")])
+def test_one_temperature_in_another_unit_is_excluded_and_named(dx, model, convert, channel):
+    """One probe logged in kelvin or °F while the others read °C: over the operating range
+    that channel is invalid (``channel_unit``: it reads about the others in that unit), named
+    in a warning and excluded, never a reading of the engine; a snapshot in °C has no such
+    code; the monitor counts it in its warnings."""
+    from fdi_expert.model.simulate import propeller_rack
+    rng = np.random.default_rng(6)
+    speeds = np.linspace(700.0, 1800.0, 12)
+    for n, x in zip(speeds, propeller_rack(model, speeds)):
+        m = _healthy(model, float(n), float(x), rng=rng)
+        assert dx.diagnose(m).invalid == {}
+        d = dx.diagnose({**m, channel: convert(m[channel])})
+        assert d.invalid.get(channel) == "channel_unit", (n, d.invalid)
+        assert channel in d.unobserved
+        assert any(w.startswith(f"{channel}: value") and "this channel's unit is wrong" in w
+                   for w in d.warnings), d.warnings
+    t = np.arange(120.0)
+    m = _healthy(model, 1500.0, float(propeller_rack(model, [1500.0])[0]))
+    data = {ch: np.full(t.size, v) + (rng.normal(0, 1.0, t.size) if ch != "engine_speed"
+                                      and ch != "rack_position" else 0.0)
+            for ch, v in m.items()}
+    data[channel] = convert(data[channel])
+    res = Monitor(dx).run(t, data)
+    assert any(w.startswith(f"{channel}: ") and "this channel's unit is wrong" in w
+               for w in res.warnings), res.warnings
+
+
 def test_a_change_of_intake_air_within_its_bound_is_a_condition(dx, model):
     m = _healthy(model, 1500.0, 70.0)
     warm = {ch: (v + 0.6 * CONDITION_BOUND_K if ch in TEMPERATURES else v) for ch, v in m.items()}
