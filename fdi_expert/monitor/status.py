@@ -246,6 +246,10 @@ def labels(ctx: Context, sen: Any, determinate: np.ndarray, status: np.ndarray,
         note[i] = "unexplained: " + ", ".join(
             f"{ctx.channels[c]} {'increase' if inf['unexplained'][i, c] > 0 else 'decrease'}"
             for c in np.flatnonzero(inf["unexplained"][i]))
+    # a row anomalous for a units mistake says so (its results row had no reason)
+    mistaken = (v.units > 0) & determinate & (note == "")
+    for u in np.unique(v.units[mistaken]) if mistaken.any() else ():
+        note[mistaken & (v.units == u)] = f"likely units mistake ({MISTAKES[u]})"
     pf = inf["p_fault"]
     top = np.full(n, "", dtype=object)
     group = np.full(n, "", dtype=object)
