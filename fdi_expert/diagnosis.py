@@ -76,6 +76,7 @@ from .validation import (
     describe,
     implausible,
     reason_matrix,
+    revisit_dead,
 )
 
 if TYPE_CHECKING:
@@ -428,6 +429,7 @@ class Diagnoser:
                                    "rack_position": np.where(inside, rack, 50.0),
                                    **{ch: np.where(inside, v, np.nan) for ch, v in ca.items()}})
         est = pred.values
+        revisit_dead(data, est, codes, rows=inside)
         cross_check(data, est, codes)
         implausible(data, est, codes, running=running)
         if units:                           # a units mistake: those readings are excluded

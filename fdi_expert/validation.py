@@ -11,7 +11,9 @@ Checks, each with a reason code that reports name:
   available" value comes as NaN (unobserved). Nothing here knows J1939 codes: the DBC is their
   single source;
 * ``dead``: an exhaust or turbine-inlet thermocouple reading below 120 °C on a running engine
-  (an open or shorted thermocouple reads ambient);
+  (an open or shorted thermocouple reads ambient), and, where the model's estimate holds (the
+  diagnoser's :func:`revisit_dead`), more than :data:`DEAD_MARGIN_K` below it (an engine idling
+  declutched reads 75-120 °C);
 * ``cross_check``: a turbine inlet that disagrees with the median of its bank's cylinders by
   more than ``cross_check_K`` beyond what the model expects (cylinders 1-3 feed the flywheel
   side, 4-6 the gear side);
@@ -62,6 +64,10 @@ TEXT = {          # each follows "<channel>: value ... is"
 ONE_UNIT_K = 60.0
 """A temperature within this of the others' median + 273.15 (or 1.8 x it + 32, and more than
 100 K from it) reads in kelvin (°F) while they read °C: its own units mistake."""
+DEAD_MARGIN_K = 40.0
+"""A reading below ``dead_below_C`` is dead only where it is also this far below the model's
+estimate: an engine idling declutched reads 70-120 °C at its turbine inlets, and so does its
+model (the shipped one at 700 rpm and 25 % rack); a dead probe reads ambient."""
 CODE = {r: i for i, r in enumerate(REASONS)}
 SOURCE_CODES = (CODE["j1939_error"],)   # what the source (a decoder) decided: never overwritten
 
@@ -201,6 +207,22 @@ def cross_check(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
     if bad.any():
         for j in np.flatnonzero(bad.any(axis=0)):
             codes[turbs[j]][bad[:, j]] = CODE["cross_check"]
+
+
+def revisit_dead(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
+                 codes: dict[str, np.ndarray], *, rows: np.ndarray) -> None:
+    """Clear ``dead`` (in place) on ``rows`` (where the estimates hold) where the reading is
+    within :data:`DEAD_MARGIN_K` of the model's estimate: a cold exhaust the engine's operating
+    point explains is a reading, not an open thermocouple."""
+    for ch in TEMPERATURES:
+        if ch not in codes or ch not in estimates:
+            continue
+        c = codes[ch]
+        with np.errstate(invalid="ignore"):
+            fine = (c == CODE["dead"]) & rows & (
+                np.asarray(estimates[ch], dtype=float) - np.asarray(data[ch], dtype=float)
+                < DEAD_MARGIN_K)
+        c[fine] = 0
 
 
 _BANK_CYLS = {turb: tuple(f"exhaust_temp_cyl{k}" for k in bank) for turb, bank in BANKS.items()}

@@ -40,6 +40,19 @@ def test_invalid_channel_is_excluded_and_reported_never_a_fault(dx, model, chann
                and "sensor problem" in w for w in d.warnings), d.warnings
 
 
+def test_an_engine_idling_declutched_reads_cold_exhausts_not_dead_thermocouples(dx, model):
+    """At 700 rpm and 25-26 % rack (idling, no propeller load) the shipped model's exhausts read
+    75-120 °C: those readings are the engine's, not open thermocouples (every probe was flagged
+    dead on such a hold); a probe reading ambient there still is."""
+    for x in (25.0, 26.0):
+        s = snapshot(model, n=700.0, x=x)
+        assert min(s[ch] for ch in s if "temp" in ch) < 120.0
+        d = dx.diagnose(s)
+        assert d.invalid == {} and d.status == "normal", (x, d.invalid, d.status)
+        d = dx.diagnose({**s, "exhaust_temp_cyl2": 25.0})
+        assert d.invalid == {"exhaust_temp_cyl2": "dead"}, d.invalid
+
+
 @pytest.mark.parametrize(("channel", "value"), [
     ("engine_speed", 8191.875), ("engine_speed", -5.0), ("rack_position", 140.0),
     ("engine_speed", 300.0)], ids=["speed-na", "speed-negative", "rack-over", "below-idle"])
