@@ -95,7 +95,9 @@ def _bench(model, n_points=30):
      r"missing column\(s\) pump_inlet_pressure"),
     (lambda d: {k: (np.full(v.shape, np.nan) if k == "engine_power" else v) for k, v in d.items()},
      r"column engine_power: no numeric value"),
-], ids=["too-few-rows", "single-point", "missing-channel", "nan-everywhere"])
+    (lambda d: {k: (v / 100.0 if k == "rack_position" else v) for k, v in d.items()},
+     r"rack range 0\.\d %\) \(rack_position reads at most 0\.\d+: a fraction of travel\?"),
+], ids=["too-few-rows", "single-point", "missing-channel", "nan-everywhere", "rack-fraction"])
 def test_data_that_cannot_identify_is_refused(model, mutate, match):
     d = {k: np.asarray(v, dtype=float) for k, v in _bench(model).items() if k in MEASURED}
     with pytest.raises(ModelError, match=match):

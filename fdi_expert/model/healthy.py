@@ -218,9 +218,14 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
     spd = np.ptp(data["engine_speed"][ok])
     rk = np.ptp(data["rack_position"][ok])
     if coverage and (len(pts) < MIN_POINTS or spd < 100.0 or rk < 5.0):
+        top = float(np.max(data["rack_position"][ok])) if n else 0.0
+        frac = (" (rack_position reads at most "
+                f"{top:g}: a fraction of travel? it is in % of travel, 0-100)"
+                if 0.0 < top <= 1.0 else "")
         raise ModelError(f"{source}: the data cover {len(pts)} operating point(s) "
-                         f"(speed range {spd:.0f} rpm, rack range {rk:.1f} %); identification "
-                         f"needs at least {MIN_POINTS} points spanning >= 100 rpm and >= 5 % rack")
+                         f"(speed range {spd:.0f} rpm, rack range {rk:.1f} %){frac}; "
+                         f"identification needs at least {MIN_POINTS} points spanning >= 100 rpm "
+                         "and >= 5 % rack")
     one_line = _one_load_line(data["engine_speed"][ok], data["rack_position"][ok])
     if one_line is not None:
         warnings.append(
