@@ -144,6 +144,12 @@ def test_the_monitor_reports_a_units_mistake_as_an_anomaly_episode(dx, model, mi
     # another mistake: the probes lag the model there)
     notes = res.note[res.status == "anomaly"].tolist()
     assert all(n.startswith("likely units mistake (") for n in notes), set(notes)
+    # ... and the warnings give one line for the mistake made (a temperature mistake: one
+    # line for all the rows, naming the one most rows show)
+    (line,) = [w for w in res.warnings if f"likely units mistake ({mistake})" in w]
+    if mistake == "kelvin":
+        assert line.startswith(f"{len(notes)} row(s) from "), line
+        assert len([w for w in res.warnings if "likely units mistake" in w]) == 1
     assert notes.count(f"likely units mistake ({mistake})") > 0.8 * len(notes)
 
 

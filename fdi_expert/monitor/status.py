@@ -353,11 +353,22 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
     if unknown:
         out.append(f"unknown channel(s) {', '.join(map(repr, unknown))} ignored (not in the "
                    f"channel table; known: {describe_known()})")
-    for key in sorted(k for k in c if k.startswith("units:")):
+    # the temperatures' mistakes in one line, the most frequent named: during a change of
+    # load the probes lag the model, and a row of a kelvin log may read as °F or an offset
+    temp = sorted((k for k in c if k.startswith("units:")
+                   and k.split(":")[1] not in ("kPa", "psi")), key=lambda k: (-c[k], k))
+    for key in temp[:1] + sorted(k for k in c if k.startswith("units:")
+                                 and k.split(":")[1] in ("kPa", "psi")):
         what = key.split(":")[1]
         kind = "fuel pressures" if what in ("kPa", "psi") else "temperatures"
-        out.append(f"{c[key]} row(s) from {format_time(first[key])} with a likely units "
-                   f"mistake ({what}): the {kind} {UNITS_TEXT[what]}; excluded, the rows "
+        others = temp[1:] if temp and key == temp[0] else []
+        total = c[key] + sum(c[k] for k in others)
+        since = min([first[key]] + [first[k] for k in others])
+        parts = [f"{c[k]} of them read as {k.split(':')[1]}" for k in others]
+        also = (" (" + ", ".join(parts) + ", during changes of load where the probes lag)"
+                if parts else "")
+        out.append(f"{total} row(s) from {format_time(since)} with a likely units "
+                   f"mistake ({what}){also}: the {kind} {UNITS_TEXT[what]}; excluded, the rows "
                    "anomalous (check the logger's units and offsets)")
     wider = [k.split(":")[1] for k in sorted(c) if k.startswith("noise:") and
              k.endswith(":wider")]
