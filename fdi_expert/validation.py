@@ -13,7 +13,7 @@ Checks, each with a reason code that reports name:
 * ``dead``: an exhaust or turbine-inlet thermocouple reading below 120 °C on a running engine
   (an open or shorted thermocouple reads ambient), and, where the model's estimate holds (the
   diagnoser's :func:`revisit_dead`), more than :data:`DEAD_MARGIN_K` below it (an engine idling
-  declutched reads 75-120 °C);
+  declutched reads 70-120 °C);
 * ``cross_check``: a turbine inlet that disagrees with the median of its bank's cylinders by
   more than ``cross_check_K`` beyond what the model expects (cylinders 1-3 feed the flywheel
   side, 4-6 the gear side);
@@ -218,8 +218,11 @@ def revisit_dead(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
         if ch not in codes or ch not in estimates:
             continue
         c = codes[ch]
+        dead = c == CODE["dead"]
+        if not dead.any():                  # the usual case: nothing to revisit
+            continue
         with np.errstate(invalid="ignore"):
-            fine = (c == CODE["dead"]) & rows & (
+            fine = dead & rows & (
                 np.asarray(estimates[ch], dtype=float) - np.asarray(data[ch], dtype=float)
                 < DEAD_MARGIN_K)
         c[fine] = 0

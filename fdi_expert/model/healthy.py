@@ -213,16 +213,16 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
     if n < MIN_ROWS:
         raise ModelError(f"{source}: only {n} complete rows with the engine running; "
                          f"identification needs at least {MIN_ROWS}")
-    pts = {(round(float(s) / 25.0), round(float(x) / 2.0))
-           for s, x in zip(data["engine_speed"][ok], data["rack_position"][ok])}
+    cells = operating_cells(data["engine_speed"][ok], data["rack_position"][ok])
+    n_points = int(cells.max()) + 1 if cells.size else 0
     spd = np.ptp(data["engine_speed"][ok])
     rk = np.ptp(data["rack_position"][ok])
-    if coverage and (len(pts) < MIN_POINTS or spd < 100.0 or rk < 5.0):
+    if coverage and (n_points < MIN_POINTS or spd < 100.0 or rk < 5.0):
         top = float(np.max(data["rack_position"][ok])) if n else 0.0
         frac = (" (rack_position reads at most "
                 f"{top:g}: a fraction of travel? it is in % of travel, 0-100)"
                 if 0.0 < top <= 1.0 else "")
-        raise ModelError(f"{source}: the data cover {len(pts)} operating point(s) "
+        raise ModelError(f"{source}: the data cover {n_points} operating point(s) "
                          f"(speed range {spd:.0f} rpm, rack range {rk:.1f} %){frac}; "
                          f"identification needs at least {MIN_POINTS} points spanning >= 100 rpm "
                          "and >= 5 % rack")
@@ -266,6 +266,8 @@ def _valid_rows(data: Mapping[str, np.ndarray], chans: tuple[str, ...], source: 
         unit = CHANNELS[ch].unit
         seen = int(np.isfinite(V[:, j]).sum())
         if bad.sum() >= INVALID_SHARE * max(seen, 1):
+            if why == "channel_unit":
+                raise ModelError(_unit_refusal(source, ch, V, j, names))
             raise ModelError(
                 f"{source}: column {ch}: {100 * bad.sum() / seen:.0f} % of its readings "
                 f"{TEXT[why]} (median {np.nanmedian(V[:, j]):g} {unit}"
@@ -278,14 +280,40 @@ def _valid_rows(data: Mapping[str, np.ndarray], chans: tuple[str, ...], source: 
     return np.asarray(~(code > 0).any(axis=1))
 
 
+def _unit_refusal(source: str, ch: str, V: np.ndarray, j: int, names: tuple[str, ...]) -> str:
+    """The refusal of a temperature that reads like the others in kelvin or °F (validation's
+    ``channel_unit`` on most of its rows): the unit, and its median offset from the others'
+    median (no cylinder runs 273 K hotter than its neighbours, and a fit would take it in)."""
+    from ..arrays import row_nanmedian
+    from ..channels import TEMPERATURES
+    from ..validation import ONE_UNIT_K
+
+    others = [k for k, n in enumerate(names) if n in TEMPERATURES and k != j]
+    ok = np.isfinite(V[:, j]) & (np.isfinite(V[:, others]).sum(axis=1) >= 1)
+    d = float(np.median(V[ok, j] - row_nanmedian(V[ok][:, others])))
+    what = "kelvin" if abs(d - 273.15) <= ONE_UNIT_K else "°F"
+    return (f"{source}: likely units mistake ({what}): {ch} reads {d:+.0f} K from the other "
+            "temperatures (median over the rows); identify takes °C (convert it first)")
+
+
+CELL_SPEED = 25.0        # rpm  } an operating point: the rows in one cell of
+CELL_RACK = 2.0          # % rack } CELL_SPEED by CELL_RACK
+
+
+def operating_cells(speed: np.ndarray, rack: np.ndarray) -> np.ndarray:
+    """Each row's operating point: the label (0 to k - 1, in the order of the cells) of its
+    cell of :data:`CELL_SPEED` by :data:`CELL_RACK` (finite values)."""
+    keys = np.round(speed / CELL_SPEED) * 1000 + np.round(rack / CELL_RACK)
+    return np.unique(keys, return_inverse=True)[1].reshape(-1)
+
+
 ONE_LINE_RACK = 2.0     # % rack: points closer than this to one curve rack(speed) are one line
 
 
 def _one_load_line(speed: np.ndarray, rack: np.ndarray) -> float | None:
     """The largest distance (% rack) of an operating point from one quadratic rack(speed)
     through them all, when every point is within :data:`ONE_LINE_RACK` of it; else None."""
-    keys = np.round(speed / 25.0) * 1000 + np.round(rack / 2.0)
-    _u, inv = np.unique(keys, return_inverse=True)
+    inv = operating_cells(speed, rack)
     n = int(inv.max()) + 1
     if n < 4:
         return None

@@ -23,8 +23,11 @@ fold starts from the whole data's solution and keeps its thermocouple time const
 property of the probes, not of the operating point).
 
 Checks on the data and on what was fitted: a fuel pressure in kPa or psi (against the prior,
-which the overflow valve makes a fair reference), a charge air beyond any °C or bar are
-refused; exhaust temperatures hotter than any exhaust's (kelvin or °F?) are warned of; and the
+which the overflow valve makes a fair reference), a channel invalid on most of its readings (out
+of its plausible range: a charge air in kelvin or kPa, a power in W; a dead thermocouple; one
+temperature reading like the others in kelvin or °F: :mod:`fdi_expert.validation`, as the
+monitor checks a row) are refused, fewer invalid readings left out with a warning; exhaust
+temperatures hotter than any exhaust's (kelvin or °F?) are warned of; and the
 fitted model's response at the data's own operating points (more rack, more fuel in a
 cylinder: more power, a hotter exhaust there, :mod:`.plausible`) is warned of where backwards.
 
@@ -267,9 +270,9 @@ def _units_mistakes(data: Mapping[str, np.ndarray], prior: ModelFile, source: st
     some 15 % of the prior model's), so kPa and psi are the monitor's patterns against the prior
     (:mod:`fdi_expert.units`) on most rows (a channel outside its plausible range on most
     rows, a charge air in kelvin or kPa among them, is refused before, by the healthy data's
-    validation). The exhaust temperatures differ too much between engines for that (the prior
-    extrapolated to another engine's rack is no reference): a median above any exhaust's is a
-    warning, returned."""
+    validation, as is one temperature reading like the others in kelvin or °F). The exhaust
+    temperatures differ too much between engines for that (the prior extrapolated to another
+    engine's rack is no reference): a median above any exhaust's is a warning, returned."""
     from ..units import MISTAKES, PRESSURES, channels_of, units_mistakes
 
     # the rows with the engine running and the inputs read, before any other check (a range
@@ -295,7 +298,6 @@ def _units_mistakes(data: Mapping[str, np.ndarray], prior: ModelFile, source: st
                 f"{'100' if what == 'kPa' else '14.5'} x the prior model's on "
                 f"{100 * np.mean(code == c):.0f} % of the rows: they look like {what}, not bar; "
                 "identify takes bar (convert them first)")
-    _one_temperature_in_another_unit(data, rows, source)
     if not all(ch in data for ch in EXHAUST):
         return []
     T = np.stack([np.asarray(data[ch], dtype=float)[rows] for ch in EXHAUST])
@@ -305,31 +307,6 @@ def _units_mistakes(data: Mapping[str, np.ndarray], prior: ModelFile, source: st
                 "than an exhaust runs: if they are in kelvin or °F, convert them first (the "
                 "model would take the unit in, and every reading in °C would then be a fault)"]
     return []
-
-
-def _one_temperature_in_another_unit(data: Mapping[str, np.ndarray], rows: np.ndarray,
-                                     source: str) -> None:
-    """A ModelError when one temperature reads like the others in kelvin or °F (its median
-    over the rows within 60 K of the others' median + 273.15, or of 1.8 x it + 32): no
-    cylinder runs 273 K hotter than its neighbours, and a fit would take the unit in."""
-    temps = [ch for ch in TEMPERATURES if ch in data]
-    if len(temps) < 4:
-        return
-    T = np.stack([np.asarray(data[ch], dtype=float)[rows] for ch in temps], axis=1)
-    for j, ch in enumerate(temps):
-        others = np.delete(T, j, axis=1)
-        ok = np.isfinite(T[:, j]) & (np.isfinite(others).sum(axis=1) >= 3)
-        if ok.sum() < 10:
-            continue
-        ref = np.nanmedian(others[ok], axis=1)
-        x = float(np.median(T[ok, j] - ref))
-        f = float(np.median(T[ok, j] - (1.8 * ref + 32.0)))
-        what = ("kelvin" if abs(x - 273.15) <= 60.0 else
-                "°F" if abs(f) <= 60.0 and abs(x) > 100.0 else None)
-        if what:
-            raise ModelError(f"{source}: likely units mistake ({what}): {ch} reads "
-                             f"{x:+.0f} K from the other temperatures (median over the rows); "
-                             "identify takes °C (convert it first)")
 
 
 def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, sha256: str,

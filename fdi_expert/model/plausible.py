@@ -25,6 +25,7 @@ import numpy as np
 from ..channels import EXHAUST
 from .engine import EngineModel
 from .equations import Variation
+from .healthy import operating_cells
 from .modelfile import ModelFile
 
 STEP = 0.01        # the variation each check applies: the paper's 1 %
@@ -32,11 +33,11 @@ RACK_STEP = 0.5    # % rack
 
 
 def _points(speed: np.ndarray, rack: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The data's operating points: the mean of the rows in each cell of 25 rpm by 2 % rack."""
+    """The data's operating points: the mean of the rows in each cell of 25 rpm by 2 % rack
+    (:func:`~fdi_expert.model.healthy.operating_cells`)."""
     ok = np.isfinite(speed) & np.isfinite(rack)
     s, x = speed[ok], rack[ok]
-    keys = np.round(s / 25.0) * 1000 + np.round(x / 2.0)
-    _u, inv = np.unique(keys, return_inverse=True)
+    inv = operating_cells(s, x)
     w = np.bincount(inv)
     return np.bincount(inv, s) / w, np.bincount(inv, x) / w
 
