@@ -289,6 +289,8 @@ def bench(model, mon):
     t[3000:] += 20.0                                    # a gap
     data = {k: v.copy() for k, v in data.items()}
     data["rack_position"][1500:1503] = np.nan           # invalid inputs
+    data["pump_inlet_pressure"][2300:2340] = np.nan     # one channel's outage, then back
+    data["exhaust_temp_cyl4"][2500:2502] = np.nan       # and a shorter one
     return t, data, mon.run(t, data)
 
 
@@ -373,6 +375,44 @@ def test_a_channel_without_readings_is_told_never_a_silent_normal(dx, model):
     mon = Monitor(dx)
     rows = [mon.update(t[i], {ch: v[i] for ch, v in dies.items()}) for i in range(t.size)]
     assert MonitorResult.concat(rows).warnings == whole.warnings
+
+
+def test_a_channel_whose_readings_stop_is_no_evidence_after_a_gap_of_its_own(dx, model):
+    """The paper's bench test with every temperature blank from 600 s (a logger losing a
+    card): after ``gap_factor`` sampling periods without a reading a channel's memories are no
+    evidence (its evidence column empty, not its last value), so the rows from then on, the
+    episodes and the faults named are those of the run without the temperatures at all, which
+    names the leak's group (F4, F5, F6), not contaminated fuel. A channel back after an outage
+    of its own starts its memories again; one missing for fewer periods goes on."""
+    from fdi_expert.channels import TEMPERATURES
+    t, data = _bench(model)
+    gone = dict(data, **{ch: np.where(t >= 600, np.nan, data[ch]) for ch in TEMPERATURES})
+    none = {k: v for k, v in data.items() if k not in TEMPERATURES}
+    a, b = Monitor(dx).run(t, gone), Monitor(dx).run(t, none)
+    cols = [a.channels.index(ch) for ch in TEMPERATURES]
+    late = t >= 600 + 5.0 * 1.0 + 1.0                  # 5 periods of 1 s, then the next row
+    assert np.isnan(a.evidence[np.ix_(late, cols)]).all()
+    assert not np.isnan(a.evidence[np.ix_((t > 100) & (t < 590), cols)]).any()
+    # the leak's episode (from about 2650 s): named as without the temperatures
+    (ea,), (eb,) = ([e for e in r.episodes if e.start > 2500] for r in (a, b))
+    assert ea.start == eb.start and ea.fault == eb.fault and ea.group == eb.group, (ea, eb)
+    assert "F6" in (ea.group or ()) or ea.fault in ("F4", "F5", "F6"), ea
+    assert np.array_equal(a.status[t >= 1000], b.status[t >= 1000])
+    # back after an outage: the channel's memories start again (its first evidence is one
+    # sample's); a two-row hole is carried over
+    out = dict(data, pump_inlet_pressure=np.where((t >= 300) & (t < 320), np.nan,
+                                                  data["pump_inlet_pressure"]),
+               exhaust_temp_cyl2=np.where((t >= 300) & (t < 302), np.nan,
+                                          data["exhaust_temp_cyl2"]))
+    r = Monitor(dx).run(t, out)
+    jp, j2 = r.channels.index("pump_inlet_pressure"), r.channels.index("exhaust_temp_cyl2")
+    assert np.isnan(r.evidence[(t >= 306) & (t < 320), jp]).all()
+    assert np.isfinite(r.evidence[(t >= 300) & (t < 302), j2]).all()
+    first = Monitor(dx).run(t[:700], {ch: v[:700] for ch, v in out.items()})
+    mon = Monitor(dx)
+    rows = [mon.update(t[i:i + 7], {ch: v[i:i + 7] for ch, v in out.items()})
+            for i in range(0, 700, 7)]
+    _equal(MonitorResult.concat(rows), first)
 
 
 def test_a_source_error_mask_is_a_sensor_problem_never_a_value(dx, model):

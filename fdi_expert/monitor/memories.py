@@ -65,11 +65,20 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
     y = [np.array(st.y[0], dtype=float), np.array(st.y[1], dtype=float)]
     k = [np.array(st.k[0], dtype=np.int64), np.array(st.k[1], dtype=np.int64)]
     since = np.array(st.normal_since, dtype=float)
-    for a, b, restarted, p in segments:
-        if restarted:
-            y = [np.zeros(C), np.zeros(C)]
-            k = [np.zeros(C, dtype=np.int64), np.zeros(C, dtype=np.int64)]
-            since = np.full(C, np.nan)
+    seen = np.array(st.seen, dtype=float) if len(st.seen) == C else \
+        np.full(C, time[0] if n else np.nan)
+    stale = np.zeros((n, C), dtype=bool)
+    for a, b, restarted, p in _returns(segments, z, time, seen, S.gap_factor):
+        if restarted is not False:
+            if restarted is True:
+                y = [np.zeros(C), np.zeros(C)]
+                k = [np.zeros(C, dtype=np.int64), np.zeros(C, dtype=np.int64)]
+                since = np.full(C, np.nan)
+            else:               # channels back after going without readings: they restart
+                for m_ in (y[0], y[1], k[0], k[1]):
+                    m_[restarted] = 0
+                since[restarted] = np.nan
+        seen, stale[a:b] = _stale(seen, z[a:b], time[a:b], S.gap_factor * p)
         fast_cal, slow_cal = ctx.calibration(p)
         lam_f, lam_s = fast_cal.lam, slow_cal.lam
         u = upd[a:b, None] & np.isfinite(z[a:b])
@@ -90,12 +99,55 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
         vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
         whole[0, a:b], whole[1, a:b], removed[a:b] = wf, ws, rf | rs
         x_slow[a:b], sf_slow[a:b] = xs_, sf_s
+        # a channel without a reading for longer than a gap: its memories are no evidence
+        gone = stale[a:b]
+        if gone.any():
+            for arr in (vals, whole):
+                arr[0, a:b][gone] = np.nan
+                arr[1, a:b][gone] = np.nan
+            x_slow[a:b][gone] = np.nan
         y = [yf[-1].copy(), ys_[-1].copy()]
         k = [kf[-1].copy(), ks_[-1].copy()]
         since = sn[-1].copy()
     new = MemoryState([y[0].tolist(), y[1].tolist()],          # plain floats and ints (JSON)
-                      [k[0].tolist(), k[1].tolist()], since.tolist())
+                      [k[0].tolist(), k[1].tolist()], since.tolist(), seen.tolist())
     return new, Readings(vals, q2s, x_slow, sf_slow, whole, removed)
+
+
+def _stale(seen0: np.ndarray, z: np.ndarray, t: np.ndarray, limit: float
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """The last reading of each channel after these rows (C,), and, per row and channel,
+    whether the channel has gone more than ``limit`` seconds without one (m, C)."""
+    last = np.where(np.isfinite(z), t[:, None], -np.inf)
+    last = np.maximum.accumulate(np.vstack([np.where(np.isfinite(seen0), seen0, -np.inf),
+                                            last]), axis=0)[1:]
+    out = np.where(np.isfinite(last[-1]), last[-1], seen0) if t.size else seen0
+    return out, (t[:, None] - last) > limit
+
+
+def _returns(segments: Segments, z: np.ndarray, time: np.ndarray, seen0: np.ndarray,
+             gap_factor: float) -> list[tuple[int, int, bool | np.ndarray, float]]:
+    """The segments cut where a channel reads again after more than ``gap_factor`` sampling
+    periods without a reading (a gap of its own): (start, end, True for a restart of every
+    channel, the channels that restart there (bool (C,)), or False, period)."""
+    out: list[tuple[int, int, bool | np.ndarray, float]] = []
+    seen = seen0.copy()
+    for a, b, restarted, p in segments:
+        fin = np.isfinite(z[a:b])
+        prev = np.vstack([np.where(np.isfinite(seen), seen, -np.inf),
+                          np.where(fin, time[a:b, None], -np.inf)])
+        prev = np.maximum.accumulate(prev, axis=0)[:-1]          # last reading before each row
+        back = fin & (time[a:b, None] - prev > gap_factor * p) & np.isfinite(prev)
+        cuts = [r for r in np.flatnonzero(back.any(axis=1)) if not (r == 0 and restarted)]
+        starts = [0] + [int(r) for r in cuts if r > 0]
+        for j, r0 in enumerate(starts):
+            r1 = starts[j + 1] if j + 1 < len(starts) else b - a
+            flag: bool | np.ndarray = bool(restarted) if r0 == 0 else back[r0]
+            if r0 == 0 and not restarted and back[0].any():
+                flag = back[0]
+            out.append((a + r0, a + r1, flag, p))
+        seen, _ = _stale(seen, z[a:b], time[a:b], np.inf)
+    return out
 
 
 def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.ndarray,

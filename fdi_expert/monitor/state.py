@@ -9,7 +9,7 @@ Everything the monitor remembers of the past lives here, each stage's own part a
 * :class:`LagState`: the thermocouple lag of each temperature estimate;
 * :class:`TransientState`: the recent speed and rack, and the last fast change;
 * :class:`MemoryState`: the two memories of every channel, how many samples each has seen, how
-  long each fast memory has been back to normal;
+  long each fast memory has been back to normal, when each channel last had a reading;
 * :class:`NoiseState`: the live noise of every channel (:mod:`.noise`);
 * :class:`ChangeState`: the change detector's operating point and its reference;
 * :class:`StatusState`: the status, its hysteresis timers and the episode in progress;
@@ -111,6 +111,9 @@ class MemoryState:
     y: list[list[float]] = field(default_factory=list)      # [fast, slow] x channels
     k: list[list[int]] = field(default_factory=list)
     normal_since: list[float] = field(default_factory=list)  # fast memory normal since (NaN: not)
+    # the last time each channel had a reading (a finite residual); NaN: none yet. Empty in a
+    # state saved before it was kept: the first row fed counts as the last reading
+    seen: list[float] = field(default_factory=list)
 
 
 @dataclass(frozen=True, slots=True)
@@ -179,7 +182,7 @@ class MonitorState:
         C = n_channels
         return cls(lag=LagState([math.nan] * n_temperatures),
                    memory=MemoryState([[0.0] * C, [0.0] * C], [[0] * C, [0] * C],
-                                      [math.nan] * C))
+                                      [math.nan] * C, [math.nan] * C))
 
     def to_dict(self, identity: dict[str, Any]) -> dict[str, Any]:
         c, t, m, ch, s, n = (self.clock, self.transient, self.memory, self.change, self.status,
@@ -193,6 +196,7 @@ class MonitorState:
             "last_fast": _f(t.last_fast),
             "y": [[_f(v) for v in row] for row in m.y], "k": m.k,
             "normal_since": [_f(v) for v in m.normal_since],
+            "seen": [_f(v) for v in m.seen],
             "noise": {"y": [_f(v) for v in self.noise.y], "k": list(self.noise.k),
                       "prev": [_f(v) for v in self.noise.prev],
                       "prev_time": _f(self.noise.prev_time),
@@ -248,7 +252,8 @@ class MonitorState:
                                          _opt(d["last_fast"])),
                 memory=MemoryState([[_back(v) for v in row] for row in d["y"]],
                                    [[int(v) for v in row] for row in d["k"]],
-                                   [_back(v) for v in d["normal_since"]]),
+                                   [_back(v) for v in d["normal_since"]],
+                                   [_back(v) for v in d.get("seen", [])]),
                 noise=NoiseState([_back(v) for v in d["noise"]["y"]],
                                  [int(v) for v in d["noise"]["k"]],
                                  [_back(v) for v in d["noise"]["prev"]],
