@@ -33,7 +33,13 @@ from .arrays import nan0
 from .channels import CHANNEL_INDEX, CHANNELS, CHARGE_AIR, INPUTS
 from .core.values import frame_columns
 from .errors import InputError
-from .explain import explanation, hypothesis_warnings, input_warnings, why_fault
+from .explain import (
+    explanation,
+    hypothesis_warnings,
+    input_warnings,
+    unobserved_text,
+    why_fault,
+)
 from .faults import CATALOGUE, FaultSpec
 from .io.snapshot import Snapshot, snapshot_from_mapping, snapshot_from_obj
 from .knowledge.base import KnowledgeBase, load_kb
@@ -911,6 +917,10 @@ class Diagnoser:
                                                  else set())
         unobserved = [ch for ch in snap.unobserved if ch in used] + invalid
         warnings += input_warnings(out, i, snap, self.model.file)
+        if out.determinate[i]:
+            # a channel the knowledge base reads with no reading: never a silent normal
+            warnings += [f"{ch}: no reading: diagnosed without it" + unobserved_text(kb, ch)
+                         for ch in snap.unobserved if ch in kb.channels]
         determinate = bool(out.determinate[i])
         status = STATUSES[int(out.status[i])]
         post = out.posterior[i]

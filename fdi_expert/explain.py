@@ -93,6 +93,14 @@ def input_warnings(out: Evaluation, i: int, snap: Snapshot, model: ModelFile) ->
     return notes
 
 
+def unobserved_text(kb: KnowledgeBase, channel: str) -> str:
+    """What a channel without a reading costs the diagnosis, after "diagnosed without it": the
+    faults of the knowledge base that show on it ("; F2, F3 show on it and are harder to see
+    there"), or nothing when none does."""
+    shown = sorted({v.fault for v in kb.variants if any(s.channel == channel for s in v.symptoms)})
+    return f"; {', '.join(shown)} show on it and are harder to see there" if shown else ""
+
+
 def unexplained_text(unexplained: Sequence[Unexplained]) -> str:
     """The unexplained channels in a phrase: ``'engine_power decrease (z = -32.3), ...'``."""
     return ", ".join(f"{u.channel} {u.direction} (z = {u.z:+.1f})" for u in unexplained)

@@ -260,3 +260,20 @@ def test_a_knowledge_base_built_from_another_model_is_warned_of(run_cli, tmp_pat
     assert any(re.search(want, w) for w in json.loads(out)["warnings"]), out
     assert re.search("fdi-expert: warning: .*" + want, err), err
 
+
+
+def test_a_missing_channel_is_never_a_silent_normal(dx):
+    """The clogged-filter example without its filter inlet pressure: the clog is not seen
+    (the pump inlet alone does not tell it), and the diagnosis says which channel it went
+    without and which faults show on it, as the monitor does; with every channel, no such
+    warning."""
+    from fdi_expert.resources import shipped
+    snap = json.loads(shipped("examples/clogged-filter.json").read_text())
+    full = dx.diagnose(snap["measurements"])
+    assert not any("no reading" in w for w in full.warnings), full.warnings
+    m = {k: v for k, v in snap["measurements"].items() if k != "fuel_filter_inlet_pressure"}
+    d = dx.diagnose(m)
+    (w,) = [w for w in d.warnings if "no reading" in w]
+    assert w.startswith("fuel_filter_inlet_pressure: no reading: diagnosed without it; ") and \
+        "F3" in w and "harder to see" in w, w
+    assert "fuel_filter_inlet_pressure" in d.unobserved

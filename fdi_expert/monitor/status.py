@@ -17,6 +17,7 @@ from ..arrays import nan0, prepend
 from ..channels import CHANNEL_INDEX, CHANNELS, describe_known
 from ..diagnosis import ANOMALY
 from ..diagnosis import NORMAL as NORMAL_CODE
+from ..explain import unobserved_text
 from ..units import MISTAKES
 from ..units import TEXT as UNITS_TEXT
 from ..validation import REASONS, TEXT
@@ -387,11 +388,8 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
                    f"measured live ({what}) and used, before that the sensors' figures")
     for key in sorted(k for k in c if k.startswith("unobserved:")):
         ch = key.split(":")[1]
-        shown = sorted({v.fault for v in dx.kb.variants
-                        if any(s.channel == ch for s in v.symptoms)})
         out.append(f"{ch}: no reading on {c[key]} decided row(s) from {format_time(first[key])}"
-                   ": diagnosed without it" + (f"; {', '.join(shown)} show on it and are harder "
-                                                "to see there" if shown else ""))
+                   ": diagnosed without it" + unobserved_text(dx.kb, ch))
     for key in sorted(k for k in c if k.startswith("invalid:")):
         _, ch, reason = key.split(":")
         out.append(f"{ch}: {c[key]} row(s) {TEXT[reason]}: sensor problem, excluded")
