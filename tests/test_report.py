@@ -157,6 +157,28 @@ def test_iso_times_are_shown_as_iso(run_cli_module, tmp_path):
     assert "2026-12-01T00:00:01+00:00" in text
 
 
+def test_a_units_mistake_is_named_as_the_monitor_named_it(model, run_cli_module, tmp_path):
+    """The bench test logged with every temperature in kelvin: the monitor names the units
+    mistake on its rows and episodes, and so do the episodes the report reads back from the
+    results (it said 'unexplained anomaly ()')."""
+    from fdi_expert.channels import TEMPERATURES
+    run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
+    data = {ch: run[ch] + (273.15 if ch in TEMPERATURES else 0.0) for ch in PAPER_SENSORS}
+    res = Monitor(load_diagnoser()).run(run["time"], data)
+    assert any(e.units == "kelvin" for e in res.episodes)
+    src = tmp_path / "results.csv"
+    write_csv(src, res.columns())
+    back = read_results(src).result
+    assert [(e.kind, e.units) for e in back.episodes if e.kind == "anomaly"] == \
+        [(e.kind, e.units) for e in res.episodes if e.kind == "anomaly"]
+    out = tmp_path / "r.html"
+    code, _o, err = run_cli_module("report", src, "--html", out)
+    assert code == 0, err
+    text = out.read_text(encoding="utf-8")
+    assert "likely units mistake (kelvin)</span>: those readings excluded" in text
+    assert "unexplained anomaly</span> ()" not in text
+
+
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Chromium not installed "
                     "(Debian: apt-get install chromium)")
 def test_the_bench_report_renders_in_headless_chromium(tmp_path):

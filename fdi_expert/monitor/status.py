@@ -26,6 +26,8 @@ from .noise import WIDER, comparable
 from .result import Episode, StatusChange, format_time
 from .state import CountState, Episode_, StatusState
 
+UNITS_NOTE = "likely units mistake ("
+"""A row's note on a likely units mistake: this, the mistake (units.MISTAKES), ")"."""
 NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below idle",
          "outside the model's identified range", "warming up after a start or a gap")
 
@@ -250,7 +252,7 @@ def labels(ctx: Context, sen: Any, determinate: np.ndarray, status: np.ndarray,
     # a row anomalous for a units mistake says so (its results row had no reason)
     mistaken = (v.units > 0) & determinate & (note == "")
     for u in np.unique(v.units[mistaken]) if mistaken.any() else ():
-        note[mistaken & (v.units == u)] = f"likely units mistake ({MISTAKES[u]})"
+        note[mistaken & (v.units == u)] = f"{UNITS_NOTE}{MISTAKES[u]})"
     pf = inf["p_fault"]
     top = np.full(n, "", dtype=object)
     group = np.full(n, "", dtype=object)

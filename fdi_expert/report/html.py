@@ -26,6 +26,7 @@ from ..arrays import labels, nan0
 from ..errors import InputError
 from ..indicators import MEASURED
 from ..monitor.result import Episode, MonitorResult, format_time
+from ..monitor.status import UNITS_NOTE
 from ..prognosis import SECOND
 from .text import already_settled
 
@@ -376,12 +377,20 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
                                                                     axis=1)), 1.0))))
         else:
             chans: dict[str, str] = {}
+            units: dict[str, int] = {}
             for note in r.note[rows]:
-                if str(note).startswith("unexplained: "):
-                    for part in str(note)[len("unexplained: "):].split(", "):
+                text = str(note)
+                if text.startswith("unexplained: "):
+                    for part in text[len("unexplained: "):].split(", "):
                         ch, _, d = part.rpartition(" ")
                         chans.setdefault(ch, d)
-            eps.append(Episode(float(r.time[i]), end, "anomaly", channels=chans))
+                elif text.startswith(UNITS_NOTE) and text.endswith(")"):
+                    what = text[len(UNITS_NOTE):-1]
+                    units[what] = units.get(what, 0) + 1
+            # a units mistake on most of the episode's rows names it, as the monitor did
+            mistake = max(units, key=lambda u: units[u]) if units else ""
+            eps.append(Episode(float(r.time[i]), end, "anomaly", channels=chans,
+                               units=mistake if units.get(mistake, 0) * 2 >= j + 1 - i else ""))
         i = j + 1
     return dataclasses.replace(r, episodes=tuple(eps), fault_episodes=_group_episodes(r))
 
@@ -640,6 +649,9 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
                 else:
                     what = (f'<span class="fault">{esc(e.fault)} {esc(names.get(e.fault, ""))}'
                             f"</span>, peak p = {e.peak_probability:.2f}")
+            elif e.units:
+                what = (f'<span class="anomaly">likely units mistake ({esc(e.units)})</span>: '
+                        "those readings excluded (check the logger's units and offsets)")
             else:
                 chans = ", ".join(f"{c} {d}" for c, d in e.channels.items())
                 what = (f'<span class="anomaly">unexplained anomaly</span> ({esc(chans)}): no '
