@@ -153,6 +153,37 @@ def test_the_monitor_reports_a_units_mistake_as_an_anomaly_episode(dx, model, mi
     assert notes.count(f"likely units mistake ({mistake})") > 0.8 * len(notes)
 
 
+@pytest.mark.parametrize("mistake", ["fahrenheit", "kPa"])
+def test_a_units_mistake_is_never_a_sensor_problem_not_even_warming_up(model, mistake,
+                                                                       tmp_path, run_cli):
+    """A whole log in °F or with the pressures in kPa: the rows warming up after the start read
+    out of the plausible range before the mistake can be told (a pressure's is told there too:
+    pressures lag nothing); those are the logger's units, not a sensor problem: no "sensor
+    problem" line, and --fail-on sensor does not fire."""
+    from fdi_expert.io.series import write_csv
+    from fdi_expert.model.simulate import load_scenario, simulate
+    from fdi_expert.resources import shipped
+    run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
+    pressures = ("fuel_filter_inlet_pressure", "pump_inlet_pressure")
+
+    def wrong(ch, v):
+        if mistake == "fahrenheit":
+            return 1.8 * v + 32.0 if ch in TEMPERATURES else v
+        return v * 100.0 if ch in pressures else v
+    src = tmp_path / "log.csv"
+    write_csv(src, {"time": run["time"], **{ch: wrong(ch, run[ch]) for ch in
+                                              ("engine_speed", "rack_position", *ESTIMATED)}})
+    code, _out, err = run_cli("monitor", src, "--out", tmp_path / "r.csv", "--fail-on",
+                              "sensor", "--no-progress")
+    assert code == 0, err
+    assert f"likely units mistake ({mistake})" in err
+    assert "sensor problem" not in err, err
+    if mistake == "kPa":
+        assert "row(s) from 0 s with a likely units mistake (kPa)" in err, err
+    else:
+        assert "before it was told, " in err and "read out of the plausible range" in err, err
+
+
 @pytest.fixture(scope="module")
 def charge_air_engine():
     """A model identified with the charge air logged (its identified range holds the intake

@@ -40,6 +40,7 @@ from ..core.values import Series
 from ..errors import InputError
 from .core import Monitor, two_threads
 from .result import Episode, MonitorResult, StatusChange, format_time
+from .status import explained_by_units
 
 RUN_KIND = "fdi-expert-monitor-run"
 RUN_VERSION = 1
@@ -256,8 +257,9 @@ class MonitorRun:
         out = {e.kind for e in self.episodes()}
         if self.summary.indeterminate_rows:
             out.add("indeterminate")
+        by_units = explained_by_units(self.mon.counts)      # the logger's units, not a sensor
         for key, n in self.mon.counts.items():
-            if n and key.startswith(("sensor:", "invalid:")):
+            if n and key.startswith(("sensor:", "invalid:")) and key not in by_units:
                 out.add("sensor")
             if n and key.startswith("condition:"):
                 out.add("condition")

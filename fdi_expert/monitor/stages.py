@@ -22,7 +22,7 @@ import numpy as np
 from ..arrays import columns, nan0, prepend
 from ..channels import CHANNEL_INDEX, CHANNELS, ESTIMATED, TEMPERATURES
 from ..filters import recursion
-from ..units import channels_of, units_mistakes
+from ..units import MISTAKES, PRESSURES, channels_of, units_mistakes
 from ..validation import CODE, SOURCE_CODES, SeriesMemory, mark_source_errors, series_codes
 from .context import Context
 from .state import ClockState, LagState, TransientState, UnitsState
@@ -30,6 +30,8 @@ from .state import ClockState, LagState, TransientState, UnitsState
 PERIOD_SAMPLES = 31          # the sampling period is the median of the first steps
 PERIOD_TOLERANCE = 0.02      # a median within 2 % of the period in use keeps it (jitter)
 
+PRESSURE_CODES = tuple(MISTAKES.index(m) for m in ("kPa", "psi"))
+"""The units mistakes of the fuel pressures, which the monitor tells on every usable row."""
 Segments = list[tuple[int, int, bool, float]]
 """Runs of usable rows of one sampling period: (start, end, starts with a restart, period)."""
 
@@ -236,9 +238,20 @@ def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndar
     est = {ch: E[:, c] for c, ch in enumerate(ctx.channels)}
     found, shift = units_mistakes(data, {ch: np.where(steady, e, np.nan)
                                           for ch, e in est.items()})[:2]
-    # the verdict of the last steady row holds on the rows that are not steady
     usable = sen.usable
-    idx = np.where(steady, np.arange(found.size), -1)
+    decided = steady
+    other = usable & ~steady
+    if other.any() and all(ch in data and ch in est for ch in PRESSURES):
+        # the fuel pressures lag nothing: a pressure in kPa or psi is told on every usable
+        # row (warming up after a start, a change of load), not only on steady ones
+        p_found = units_mistakes({ch: data[ch] for ch in PRESSURES},
+                                 {ch: est[ch] for ch in PRESSURES})[0]
+        told = other & np.isin(p_found, PRESSURE_CODES)
+        if told.any():
+            found = np.where(told, p_found, found).astype(np.int8)
+            decided = steady | told
+    # the verdict of the last decided row holds on the rows that are not
+    idx = np.where(decided, np.arange(found.size), -1)
     last = np.maximum.accumulate(idx)
     carried = np.where(last >= 0, found[np.maximum(last, 0)], st.code)
     carried_shift = np.where(last >= 0, shift[np.maximum(last, 0)], st.shift)

@@ -14,11 +14,11 @@ from typing import Any
 import numpy as np
 
 from ..arrays import nan0, prepend
-from ..channels import CHANNEL_INDEX, CHANNELS, describe_known
+from ..channels import CHANNEL_INDEX, CHANNELS, TEMPERATURES, describe_known
 from ..diagnosis import ANOMALY
 from ..diagnosis import NORMAL as NORMAL_CODE
 from ..explain import unobserved_text
-from ..units import MISTAKES
+from ..units import MISTAKES, PRESSURES
 from ..units import TEXT as UNITS_TEXT
 from ..validation import REASONS, TEXT
 from .context import Context
@@ -329,11 +329,25 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
     return CountState(c, first, peaks)
 
 
+def explained_by_units(counts: dict[str, int]) -> set[str]:
+    """The counts of readings out of their plausible range that a units mistake the run found
+    explains: a temperature's where the temperatures' unit was found wrong, a fuel pressure's
+    where the pressures' was (before the mistake is told, on the rows warming up after a
+    start, the readings are only out of range). Not a sensor problem: the logger's units."""
+    temps = any(k.startswith("units:") and k.split(":")[1] not in ("kPa", "psi")
+                for k in counts)
+    press = any(k in counts for k in ("units:kPa", "units:psi"))
+    return {k for k in counts if k.startswith("invalid:") and k.endswith(":range")
+            and ((temps and k.split(":")[1] in TEMPERATURES)
+                 or (press and k.split(":")[1] in PRESSURES))}
+
+
 def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
     """What the monitor has seen that the engineer should know (counts so far)."""
     c, first = st.counts, st.first_seen
     dx = ctx.dx
     out = []
+    by_units = explained_by_units(c)
     if c.get("no_inputs"):
         out.append(f"{c['no_inputs']} row(s) without a valid engine_speed or rack_position: "
                    "indeterminate (a stretch longer than a gap restarts the memories; a "
@@ -370,9 +384,13 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
         parts = [f"{c[k]} of them read as {k.split(':')[1]}" for k in others]
         also = (" (" + ", ".join(parts) + ", during changes of load where the probes lag)"
                 if parts else "")
+        before = max([c[k] for k in by_units if (k.split(":")[1] in PRESSURES)
+                      == (what in ("kPa", "psi"))], default=0)
         out.append(f"{total} row(s) from {format_time(since)} with a likely units "
                    f"mistake ({what}){also}: the {kind} {UNITS_TEXT[what]}; excluded, the rows "
-                   "anomalous (check the logger's units and offsets)")
+                   "anomalous (check the logger's units and offsets)"
+                   + (f"; before it was told, {before} row(s) read out of the plausible range"
+                      if before else ""))
     wider = [k.split(":")[1] for k in sorted(c) if k.startswith("noise:") and
              k.endswith(":wider")]
     if wider:
@@ -392,7 +410,7 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
         ch = key.split(":")[1]
         out.append(f"{ch}: no reading on {c[key]} decided row(s) from {format_time(first[key])}"
                    ": diagnosed without it" + unobserved_text(dx.kb, ch))
-    for key in sorted(k for k in c if k.startswith("invalid:")):
+    for key in sorted(k for k in c if k.startswith("invalid:") and k not in by_units):
         _, ch, reason = key.split(":")
         out.append(f"{ch}: {c[key]} row(s) {TEXT[reason]}: sensor problem, excluded")
     for key in sorted(k for k in c if k.startswith(("sensor:", "condition:"))):
