@@ -376,10 +376,15 @@ def test_troubleshoot_opens_on_the_strongest_row_of_an_episode_of_a_results_file
 
 @pytest.mark.parametrize(("args", "match"), [
     (["--at", "-5"], r"--at: -5 is before the first row of \S+r\.csv \(0 s\)"),
+    (["--at", "99999"], r"--at: 99999 is after the last row of \S+r\.csv \(3799 s\)"),
+    (["--at", "2026-12-01T08:00:00Z"], r"--at: '2026-12-01T08:00:00Z' is an ISO 8601 time, but "
+                                       r"the times of \S+r\.csv are seconds: give --at in "
+                                       r"seconds \(0 s to 3799 s\)"),
     (["--at", "soon"], r"--at: 'soon' is neither seconds nor an ISO 8601 time"),
+    (["--at", "nan"], r"--at: 'nan' is not a time"),
     (["shipped:examples/snapshot.json"], r"troubleshoot: give a snapshot .* or --results "
                                          r"RESULTS\.csv, not both"),
-], ids=["before", "not-a-time", "both"])
+], ids=["before", "after", "iso-on-seconds", "not-a-time", "nan", "both"])
 def test_troubleshoot_on_results_refuses_what_it_cannot_open(run_cli, bench_results, args,
                                                               match):
     code, out, err = run_cli("troubleshoot", "--results", bench_results, *args, input="")

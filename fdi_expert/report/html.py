@@ -532,6 +532,16 @@ def row_at(results: Results, at: str | None) -> tuple[int, Episode | None]:
     try:
         x = float(text)
     except ValueError:
+        if not results.origin:
+            try:
+                pd.Timestamp(text)
+            except (ValueError, TypeError):
+                pass
+            else:
+                raise InputError(f"--at: {at!r} is an ISO 8601 time, but the times of "
+                                 f"{results.source} are seconds: give --at in seconds "
+                                 f"({format_time(float(t[0]))} to {format_time(float(t[-1]))})"
+                                 ) from None
         try:
             stamp = pd.Timestamp(text)
             if stamp.tzinfo is None:
@@ -540,6 +550,11 @@ def row_at(results: Results, at: str | None) -> tuple[int, Episode | None]:
                 else stamp.timestamp()
         except (ValueError, TypeError):
             raise InputError(f"--at: {at!r} is neither seconds nor an ISO 8601 time") from None
+    if not math.isfinite(x):
+        raise InputError(f"--at: {at!r} is not a time")
+    if x > float(t[-1]):
+        raise InputError(f"--at: {at} is after the last row of {results.source} "
+                         f"({format_time(float(t[-1]), results.origin)})")
     for e in r.episodes:
         if e.start <= x and (e.end is None or x < e.end):
             return episode_evidence(r, within(e, x), 0.0)[0], e
