@@ -125,8 +125,14 @@ def history_from_frame(df: Any, *, source: str = "<results>", ordered: bool = Fa
     need = ("time", "status", "top_fault", "severity", "severity_low", "severity_high")
     missing = [c for c in need if c not in df.columns]
     if missing:
-        hint = (" (results of an older fdi-expert: run 'fdi-expert monitor' again)"
-                if "time" in df.columns and "severity" in missing else "")
+        from .channels import CHANNELS
+        if "status" in missing and any(c in CHANNELS for c in df.columns):
+            hint = (" (this is a series of readings: run 'fdi-expert monitor' on it with "
+                    "--out RESULTS.csv, then prognose RESULTS.csv)")
+        elif "time" in df.columns and "status" in df.columns and "severity" in missing:
+            hint = " (results of an older fdi-expert: run 'fdi-expert monitor' again)"
+        else:
+            hint = ""
         raise InputError(f"{source}: no column {', '.join(missing)}; expected the results of "
                          f"'fdi-expert monitor'{hint}")
     seconds = _seconds(df["time"], source)
@@ -286,7 +292,8 @@ TEXT = {c: "category" for c in ("status", "top_fault", "group", "severity_varian
 
 
 def _wanted(column: str) -> bool:
-    return column in COLUMNS
+    # engine_speed: a series of readings given for results is told as such
+    return column in COLUMNS or column == "engine_speed"
 
 
 def read_history(path: str | Path) -> History:

@@ -621,3 +621,18 @@ def test_results_files_a_parser_would_take_are_refused_naming_the_line(tmp_path,
         assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
     code, out, err = run_cli("prognose", str(good))
     assert code == 0, err
+
+
+def test_a_series_of_readings_given_for_results_is_told_as_such(run_cli, tmp_path, model):
+    """prognose on the readings monitor reads (not its results): one line saying so and what
+    to run, not 'results of an older fdi-expert'."""
+    from fdi_expert.io.series import write_csv
+    from fdi_expert.model.simulate import load_scenario, simulate
+    from fdi_expert.resources import shipped
+    run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
+    src = tmp_path / "bench.csv"
+    write_csv(src, {k: v for k, v in run.items() if k != "true_fault"})
+    code, out, err = run_cli("prognose", src)
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert "this is a series of readings: run 'fdi-expert monitor' on it" in err, err
+    assert "older" not in err, err
