@@ -15,6 +15,7 @@ knowledge base. Units at the edge are fixed (rpm, %, kW, bar gauge, °C); the mo
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import Literal
 
@@ -136,6 +137,18 @@ def from_si(channel: str, value):
     """Convert a value (scalar or array) from SI to the channel's edge unit."""
     scale, offset = _factor(CHANNELS[channel].unit)
     return (value - offset) / scale
+
+
+def looks_like(name: str) -> str | None:
+    """The channel id a column or key name means once its case, a unit in brackets and spaces
+    are set aside ('Engine Speed [rpm]' -> engine_speed); None when none.
+
+    >>> looks_like("Exhaust Temp Cyl1 (°C)"), looks_like("engine_speed"), looks_like("rpm")
+    ('exhaust_temp_cyl1', None, None)
+    """
+    base = re.sub(r"\s*[\[(].*?[\])]\s*$", "", name).strip().lower()
+    base = re.sub(r"[\s\-]+", "_", base)
+    return base if base in CHANNELS and base != name else None
 
 
 def describe_known(ids: tuple[str, ...] = MEASURED) -> str:

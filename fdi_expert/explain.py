@@ -74,7 +74,9 @@ def input_warnings(out: Evaluation, i: int, snap: Snapshot, model: ModelFile) ->
                 + (f", {ca}" if ca else "") + " is outside the model's identified range ("
                 + rng.describe(m["engine_speed"])
                 + "".join(f", {ch} {a:g}..{b:g} {CHANNELS[ch].unit}"
-                          for ch, (a, b) in rng.charge_air.items()) + "): no diagnosis"]
+                          for ch, (a, b) in rng.charge_air.items()) + "): no diagnosis"
+                + (" (rack_position reads at most 1: a fraction of travel? it is in % of "
+                   "travel, 0-100)" if 0.0 < m["rack_position"] <= 1.0 else "")]
     notes = []
     if out.charge_air_fallback[i]:
         fb = model.charge_air

@@ -38,6 +38,7 @@ Each check works on whole arrays, shape (n,) per channel.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -344,6 +345,25 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
     return out
 
 
+_OTHER_UNITS = {"kW": (("W", 1e-3), ("MW", 1e3)), "bar": (("kPa", 1e-2), ("psi", 1.0 / 14.5038),
+                                                    ("Pa", 1e-5)),
+                "rpm": (("rad/s", 60.0 / (2.0 * math.pi)),), "%": (("a fraction", 100.0),)}
+"""Units a reading of a channel in this unit is often logged in, and the factor to it."""
+
+
+def _unit_hint(ch: str, value: float | None) -> str:
+    """'; in W?' where the reading out of range is in range once read in a unit the channel's
+    is often confused with; else ''."""
+    if value is None or not np.isfinite(value) or value == 0.0:
+        return ""
+    lo, hi = CHANNELS[ch].valid_range
+    unit = CHANNELS[ch].unit
+    for other, factor in _OTHER_UNITS.get(unit, ()):
+        if lo < value * factor <= hi:
+            return f"; in {other}? this channel is in {unit}"
+    return ""
+
+
 def describe(ch: str, code: int, value: float | None = None,
              expected: float | None = None) -> str:
     """One line for a report: what is wrong with this channel.
@@ -357,7 +377,7 @@ def describe(ch: str, code: int, value: float | None = None,
     text = TEXT[r]
     if r == "range":
         lo, hi = CHANNELS[ch].valid_range
-        text += f" (valid {lo:g}..{hi:g} {unit})"
+        text += f" (valid {lo:g}..{hi:g} {unit}{_unit_hint(ch, value)})"
     elif expected is not None and np.isfinite(expected) and r in ("implausible", "dead"):
         text = text[:-1] + f"; about {expected:.3g} {unit} expected)"
     return f"{ch}: {val}is {text}: sensor problem, channel excluded"

@@ -277,3 +277,21 @@ def test_a_missing_channel_is_never_a_silent_normal(dx):
     assert w.startswith("fuel_filter_inlet_pressure: no reading: diagnosed without it; ") and \
         "F3" in w and "harder to see" in w, w
     assert "fuel_filter_inlet_pressure" in d.unobserved
+
+
+@pytest.mark.parametrize(("change", "hint"), [
+    (lambda m: dict(m, engine_power=m["engine_power"] * 1000.0),
+     "(valid -50..600 kW; in W? this channel is in kW)"),
+    (lambda m: dict(m, rack_position=m["rack_position"] / 100.0),
+     "(rack_position reads at most 1: a fraction of travel? it is in % of travel, 0-100)"),
+    (lambda m: {(f"{k} [°C]" if k.startswith("exhaust") else k): v for k, v in m.items()},
+     "'exhaust_temp_cyl1 [°C]' looks like exhaust_temp_cyl1: name it as the channel table "
+     "does, in its unit"),
+], ids=["power-in-W", "rack-fraction", "unit-in-key"])
+def test_common_unit_mistakes_of_one_channel_are_hinted(dx, change, hint):
+    """A power in W, a rack as a fraction of travel, a key with its unit: the warning says
+    what was likely meant, as identify and the CSV reader do."""
+    from fdi_expert.resources import shipped
+    snap = json.loads(shipped("examples/snapshot.json").read_text())
+    d = dx.diagnose(change(snap["measurements"]))
+    assert any(hint in w for w in d.warnings), d.warnings

@@ -415,6 +415,16 @@ def test_a_channel_whose_readings_stop_is_no_evidence_after_a_gap_of_its_own(dx,
     _equal(MonitorResult.concat(rows), first)
 
 
+def test_a_rack_logged_as_a_fraction_is_hinted(dx, model):
+    """Every row outside the identified range because the rack is logged 0-1: the warning
+    says so (as identify and diagnose do)."""
+    t, data = hold(model, seconds=60)
+    res = Monitor(dx).run(t, dict(data, rack_position=data["rack_position"] / 100.0))
+    (w,) = [w for w in res.warnings if "outside the model's identified range" in w]
+    assert f"({t.size} of them with rack_position at most 1: a fraction of travel? it is in % " \
+        "of travel, 0-100)" in w, w
+
+
 def test_a_source_error_mask_is_a_sensor_problem_never_a_value(dx, model):
     """The J1939 decoder's "error" status reaches the monitor as a mask: those rows of the
     channel are a sensor problem (reason j1939_error) whatever value is beside them, chunked

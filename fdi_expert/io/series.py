@@ -30,7 +30,7 @@ from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..channels import CHANNELS, MEASURED, describe_known
+from ..channels import CHANNELS, MEASURED, describe_known, looks_like
 from ..core.files import atomic_path
 from ..core.values import (
     ERROR_STATUS,
@@ -104,7 +104,7 @@ def _check_header(header: str, src: str) -> SeriesHeader:
     h = SeriesHeader(src, cols, "time" in cols)
     unknown = [column_name(c, j) for j, c in enumerate(cols)
                if c != "time" and c not in CHANNELS and not status_channel(c)]
-    like = [(c, m) for c in cols if c not in CHANNELS and (m := _looks_like(c))]
+    like = [(c, m) for c in cols if c not in CHANNELS and (m := looks_like(c))]
     hint = ("; " + ", ".join(f"{c!r} looks like {m}" for c, m in like[:3])
             + (f" and {len(like) - 3} more" if len(like) > 3 else "")
             + " (name the columns as the channel table does: its units apply)") if like else ""
@@ -117,14 +117,6 @@ def _check_header(header: str, src: str) -> SeriesHeader:
     if not h.has_time:
         h.warnings.append(f"{src}: no 'time' column; rows taken 1 s apart from 0")
     return h
-
-
-def _looks_like(column: str) -> str | None:
-    """The channel id a column name means once its case, a unit in brackets and spaces are set
-    aside ('Engine Speed [rpm]' -> engine_speed); None when none."""
-    base = re.sub(r"\s*[\[(].*?[\])]\s*$", "", column).strip().lower()
-    base = re.sub(r"[\s\-]+", "_", base)
-    return base if base in CHANNELS and base != column else None
 
 
 class ChunkConverter:

@@ -283,6 +283,10 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
             first.setdefault(key, float(time[np.argmax(mask)]))
     add("no_inputs", ~ok_inputs)
     add("outside", ok_inputs & ~v.inside)
+    rack = v.clean.get("rack_position")
+    if rack is not None:
+        with np.errstate(invalid="ignore"):
+            add("rack_fraction", ok_inputs & ~v.inside & (rack > 0.0) & (rack <= 1.0))
     add("warming", usable & ~determinate)
     add("charge_air_fallback", v.prediction.charge_air_fallback & usable)
     add("beyond_envelope", (v.prediction.distance > 0.05) & usable)
@@ -354,7 +358,10 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
                    "shorter one is rows missing)")
     if c.get("outside"):
         out.append(f"{c['outside']} row(s) outside the model's identified range or below "
-                   "idle: indeterminate")
+                   "idle: indeterminate"
+                   + (f" ({c['rack_fraction']} of them with rack_position at most 1: a "
+                      "fraction of travel? it is in % of travel, 0-100)"
+                      if c.get("rack_fraction") else ""))
     if c.get("warming"):
         out.append(f"{c['warming']} row(s) warming up: after a start or a gap the monitor "
                    f"waits {ctx.settings.hold_off_s:g} s of steady data before it decides "
