@@ -5,6 +5,7 @@ on each engine's concatenated history (a LocalCluster of 2 workers started here)
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -575,3 +576,26 @@ def test_a_fleet_on_a_knowledge_base_of_two_faults_at_once_lists_each_faults_epi
     assert "fault_episodes" in by["ME-002"], by["ME-002"].keys()
     assert any(e["fault"] == "F3" and e["start_time"] for e in by["ME-002"]["fault_episodes"])
     assert "fault_episodes" not in by["ME-001"]
+
+
+def test_a_day_that_goes_back_in_time_is_named_in_the_historys_own_times(model, tmp_path):
+    """The second day's file starts before the first ended: the engine's error names the
+    file and both times as the history gives them (ISO), not the monitor's seconds."""
+    from fdi_expert.fleet.dataset import discover
+    from fdi_expert.fleet.engine import EngineJob, run_engine
+    from fdi_expert.model.simulate import load_scenario, simulate
+
+    run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
+    df = pd.DataFrame({k: v[:120] for k, v in run.items() if k != "true_fault"})
+    for day, start in (("2026-12-01", "2026-12-01T06:00:00Z"),
+                       ("2026-12-02", "2026-12-01T06:01:00Z")):
+        d = tmp_path / "history" / "engine_id=ME" / f"day={day}"
+        d.mkdir(parents=True)
+        df.assign(time=pd.date_range(start, periods=120, freq="s")).to_parquet(d / "a.parquet")
+    job = EngineJob("ME", discover(tmp_path / "history")["ME"],
+                    str(shipped("models/reference-engine.yaml")),
+                    (str(shipped("knowledge/injection.yaml")),), out=None)
+    err = run_engine(job)["error"]
+    assert re.search(r"day=2026-12-02/a\.parquet:\d+: time 2026-12-01T06:01:00\+00:00 is not "
+                     r"after the last time of the files before it \(2026-12-01T06:01:59\+00:00"
+                     r"\); expected the engine's files in time order", err), err

@@ -231,6 +231,18 @@ def _run(job: EngineJob, t0: float) -> dict[str, Any]:
                     if origin is None and reader.time_origin is not None:
                         origin = reader.time_origin
                     for i, tr in enumerate(tracks):
+                        last = tr.monitor.last_time
+                        if last is not None and len(chunk.time) and chunk.time[0] <= last:
+                            # said in the history's own times, not the monitor's seconds
+                            import pandas as pd
+                            o = pd.Timestamp(origin) if origin else None
+                            a, b = float(chunk.time[0]), float(last)
+                            ta, tb = ((_iso(o, a), _iso(o, b)) if o is not None
+                                      else (f"{a:g} s", f"{b:g} s"))
+                            raise InputError(
+                                f"{path}:{chunk.first_line}: time {ta} is not after the last "
+                                f"time of the files before it ({tb}); expected the engine's "
+                                "files in time order, each after the one before")
                         try:
                             res = tr.monitor.update(chunk.time, chunk.channels)
                         except InputError as exc:
