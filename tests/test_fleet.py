@@ -64,6 +64,15 @@ def test_a_parquet_file_in_other_units_is_refused(tmp_path):
     (tmp_path / "bad.parquet").write_bytes(b"not parquet at all")
     with pytest.raises(InputError, match=r"bad\.parquet: not a Parquet file"):
         read_parquet_series(tmp_path / "bad.parquet")
+    # the table's own units in other spellings are the same units
+    table = pa.table({"time": [0.0, 1.0], "exhaust_temp_cyl1": [400.0, 401.0],
+                      "engine_speed": [1500.0, 1500.0], "pump_inlet_pressure": [1.6, 1.6]})
+    table = table.replace_schema_metadata({b"fdi_expert.units": json.dumps(
+        {"exhaust_temp_cyl1": "degC", "engine_speed": "r/min",
+         "pump_inlet_pressure": "bar(g)"}).encode()})
+    pq.write_table(table, tmp_path / "spelled.parquet")
+    assert read_parquet_series(tmp_path / "spelled.parquet").channels["exhaust_temp_cyl1"][1] \
+        == 401.0
 
 
 def test_a_parquet_file_of_one_row_group_is_read_in_bounded_memory(tmp_path):

@@ -126,6 +126,18 @@ class ParquetAppender:
             self._ctx.__exit__(Exception, Exception(), None)
 
 
+SPELLINGS = {"degc": "°c", "deg c": "°c", "deg_c": "°c", "celsius": "°c", "c": "°c",
+             "percent": "%", "pct": "%", "r/min": "rpm", "1/min": "rpm", "kilowatt": "kw",
+             "barg": "bar", "bar(g)": "bar", "bar g": "bar"}
+"""Other spellings of the channel table's units that the same unit is written in."""
+
+
+def _spelled(unit: Any) -> str:
+    """A unit as compared: case and spaces aside, its other spellings as the table's."""
+    u = " ".join(str(unit).split()).lower()
+    return SPELLINGS.get(u, u)
+
+
 def _check_units(schema: Any, src: str) -> None:
     meta = schema.metadata or {}
     if UNITS_KEY not in meta:
@@ -139,7 +151,7 @@ def _check_units(schema: Any, src: str) -> None:
         raise InputError(f"{src}: the schema metadata '{UNITS_KEY.decode()}' is not an object "
                          "of channel units")
     for ch, unit in units.items():
-        if ch in CHANNELS and unit != CHANNELS[ch].unit:
+        if ch in CHANNELS and _spelled(unit) != _spelled(CHANNELS[ch].unit):
             raise InputError(f"{src}: column {ch} is in {unit!r} (schema metadata); expected "
                              f"{CHANNELS[ch].unit!r} (convert it before)")
 
