@@ -379,40 +379,70 @@ def test_a_channel_without_readings_is_told_never_a_silent_normal(dx, model):
 
 def test_a_channel_whose_readings_stop_is_no_evidence_after_a_gap_of_its_own(dx, model):
     """The paper's bench test with every temperature blank from 600 s (a logger losing a
-    card): after ``gap_factor`` sampling periods without a reading a channel's memories are no
-    evidence (its evidence column empty, not its last value), so the rows from then on, the
-    episodes and the faults named are those of the run without the temperatures at all, which
-    names the leak's group (F4, F5, F6), not contaminated fuel. A channel back after an outage
-    of its own starts its memories again; one missing for fewer periods goes on."""
+    card): after its own gap (``gap_factor`` sampling periods, at least ``hold_off_s``) without
+    a reading a channel's memories are no evidence (its evidence column empty, not its last
+    value), so the rows from then on, the episodes and the faults named are those of the run
+    without the temperatures at all, which names the leak's group (F4, F5, F6), not
+    contaminated fuel. A channel missing for less than that (a slower logger) goes on."""
     from fdi_expert.channels import TEMPERATURES
     t, data = _bench(model)
     gone = dict(data, **{ch: np.where(t >= 600, np.nan, data[ch]) for ch in TEMPERATURES})
     none = {k: v for k, v in data.items() if k not in TEMPERATURES}
     a, b = Monitor(dx).run(t, gone), Monitor(dx).run(t, none)
     cols = [a.channels.index(ch) for ch in TEMPERATURES]
-    late = t >= 600 + 5.0 * 1.0 + 1.0                  # 5 periods of 1 s, then the next row
+    late = t > 600 + 30.0                               # hold_off_s: 30 s at 1 Hz
     assert np.isnan(a.evidence[np.ix_(late, cols)]).all()
-    assert not np.isnan(a.evidence[np.ix_((t > 100) & (t < 590), cols)]).any()
+    assert not np.isnan(a.evidence[np.ix_((t > 100) & (t <= 629), cols)]).any()
     # the leak's episode (from about 2650 s): named as without the temperatures
     (ea,), (eb,) = ([e for e in r.episodes if e.start > 2500] for r in (a, b))
     assert ea.start == eb.start and ea.fault == eb.fault and ea.group == eb.group, (ea, eb)
     assert "F6" in (ea.group or ()) or ea.fault in ("F4", "F5", "F6"), ea
     assert np.array_equal(a.status[t >= 1000], b.status[t >= 1000])
-    # back after an outage: the channel's memories start again (its first evidence is one
-    # sample's); a two-row hole is carried over
-    out = dict(data, pump_inlet_pressure=np.where((t >= 300) & (t < 320), np.nan,
+    # a 20 s hole is carried over; a 60 s outage is a gap of the channel's own (chunked and
+    # streamed alike)
+    out = dict(data, pump_inlet_pressure=np.where((t >= 300) & (t < 360), np.nan,
                                                   data["pump_inlet_pressure"]),
-               exhaust_temp_cyl2=np.where((t >= 300) & (t < 302), np.nan,
+               exhaust_temp_cyl2=np.where((t >= 300) & (t < 320), np.nan,
                                           data["exhaust_temp_cyl2"]))
     r = Monitor(dx).run(t, out)
     jp, j2 = r.channels.index("pump_inlet_pressure"), r.channels.index("exhaust_temp_cyl2")
-    assert np.isnan(r.evidence[(t >= 306) & (t < 320), jp]).all()
-    assert np.isfinite(r.evidence[(t >= 300) & (t < 302), j2]).all()
+    assert np.isnan(r.evidence[(t > 330) & (t < 360), jp]).all()
+    assert np.isfinite(r.evidence[(t >= 300) & (t < 320), j2]).all()
     first = Monitor(dx).run(t[:700], {ch: v[:700] for ch, v in out.items()})
     mon = Monitor(dx)
     rows = [mon.update(t[i:i + 7], {ch: v[i:i + 7] for ch, v in out.items()})
             for i in range(0, 700, 7)]
     _equal(MonitorResult.concat(rows), first)
+
+
+def test_a_channel_back_after_its_own_gap_starts_its_memories_again(dx, model):
+    """A filter clogged 8 % from 100 s and changed at 380 s, while both fuel pressures were
+    not logged (300-400 s): when they read again their memories start from the readings, not
+    from the clog they last saw, so the filter pressure's evidence is back inside the symptom
+    threshold within seconds (carried over, the slow memory held the clog for minutes)."""
+    t, data = hold(model, seconds=700, faults=(FaultEvent(FaultSpec("F3"), 100.0, 380.0, 0.08),))
+    P = ("fuel_filter_inlet_pressure", "pump_inlet_pressure")
+    out = dict(data, **{ch: np.where((t >= 300) & (t < 400), np.nan, data[ch]) for ch in P})
+    r = Monitor(dx).run(t, out)
+    j = r.channels.index("fuel_filter_inlet_pressure")
+    thr = dx.kb.membership["threshold_z"]
+    assert np.nanmax(r.evidence[(t > 250) & (t < 300), j]) > 3 * thr      # the clog, seen
+    back = (t >= t[0] + 400) & (t < t[0] + 420)
+    assert np.all(np.abs(r.evidence[back, j][5:]) < thr), r.evidence[back, j]
+
+
+@pytest.mark.parametrize("every", [6, 10])
+def test_a_channel_logged_more_slowly_than_the_rows_keeps_its_memories(dx, model, every):
+    """Both fuel pressures read on one row in 6 (or 10) of a 1 Hz log, a slower logger: a
+    filter clogging 3 % from 300 s is still found (the gaps between readings are shorter than
+    the channel's own gap: the memories are kept between them, never restarted)."""
+    t, data = hold(model, seconds=900, faults=(FaultEvent(FaultSpec("F3"), 300.0, None, 0.03),))
+    skip = (np.arange(t.size) % every) != 0
+    for ch in ("fuel_filter_inlet_pressure", "pump_inlet_pressure"):
+        data[ch] = np.where(skip, np.nan, data[ch])
+    r = Monitor(dx).run(t, data)
+    assert np.mean(r.status[t >= 700] == "fault") == 1.0
+    assert set(r.top_fault[t >= 700]) == {"F3"}
 
 
 def test_a_rack_logged_as_a_fraction_is_hinted(dx, model):

@@ -68,7 +68,7 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
     seen = np.array(st.seen, dtype=float) if len(st.seen) == C else \
         np.full(C, time[0] if n else np.nan)
     stale = np.zeros((n, C), dtype=bool)
-    for a, b, restarted, p in _returns(segments, z, time, seen, S.gap_factor):
+    for a, b, restarted, p in _returns(segments, z, time, seen, S):
         if restarted is not False:
             if restarted is True:
                 y = [np.zeros(C), np.zeros(C)]
@@ -78,7 +78,8 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
                 for m_ in (y[0], y[1], k[0], k[1]):
                     m_[restarted] = 0
                 since[restarted] = np.nan
-        seen, stale[a:b] = _stale(seen, z[a:b], time[a:b], S.gap_factor * p)
+        seen, stale[a:b] = _stale(seen, z[a:b], time[a:b], channel_gap_s(S, p))
+        gone = stale[a:b]
         fast_cal, slow_cal = ctx.calibration(p)
         lam_f, lam_s = fast_cal.lam, slow_cal.lam
         u = upd[a:b, None] & np.isfinite(z[a:b])
@@ -87,7 +88,7 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
         yf, kf = ewma_frozen(y[0], k[0], zz, u, lam_f)
         # the fast memory's normalised reading, and how long it has been normal
         xf, sf_f, q2_f, vf, wf, rf = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b], fs,
-                                              ctx)
+                                              ctx, gone)
         nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over its whole healthy spread
         nf[kf == 0] = np.nan
         normal = np.abs(nf) < S.reset_band
@@ -95,12 +96,11 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
         ys_, ks_ = _slow_with_resets(y[1], k[1], zz, u, lam_s, xf, sn, time[a:b],
                                      slow_cal, sigma[a:b], slow_d[a:b], S, fs)
         xs_, sf_s, q2_s, vs, ws, rs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b], fs,
-                                               ctx)
+                                               ctx, gone)
         vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
         whole[0, a:b], whole[1, a:b], removed[a:b] = wf, ws, rf | rs
         x_slow[a:b], sf_slow[a:b] = xs_, sf_s
-        # a channel without a reading for longer than a gap: its memories are no evidence
-        gone = stale[a:b]
+        # a channel without a reading for longer than its gap: its memories are no evidence
         if gone.any():
             for arr in (vals, whole):
                 arr[0, a:b][gone] = np.nan
@@ -125,11 +125,19 @@ def _stale(seen0: np.ndarray, z: np.ndarray, t: np.ndarray, limit: float
     return out, (t[:, None] - last) > limit
 
 
+def channel_gap_s(S: MonitorSettings, period: float) -> float:
+    """How long a channel may go without a reading before its memories stop standing for it
+    (s): ``gap_factor`` sampling periods, and at least ``hold_off_s`` (a channel logged or
+    broadcast more slowly than the rows, a thermocouple scanner or a slower J1939 message,
+    keeps its memories between its readings)."""
+    return max(S.gap_factor * period, S.hold_off_s)
+
+
 def _returns(segments: Segments, z: np.ndarray, time: np.ndarray, seen0: np.ndarray,
-             gap_factor: float) -> list[tuple[int, int, bool | np.ndarray, float]]:
-    """The segments cut where a channel reads again after more than ``gap_factor`` sampling
-    periods without a reading (a gap of its own): (start, end, True for a restart of every
-    channel, the channels that restart there (bool (C,)), or False, period)."""
+             S: MonitorSettings) -> list[tuple[int, int, bool | np.ndarray, float]]:
+    """The segments cut where a channel reads again after more than :func:`channel_gap_s`
+    without a reading (a gap of its own): (start, end, True for a restart of every channel,
+    the channels that restart there (bool (C,)), or False, period)."""
     out: list[tuple[int, int, bool | np.ndarray, float]] = []
     seen = seen0.copy()
     for a, b, restarted, p in segments:
@@ -137,7 +145,7 @@ def _returns(segments: Segments, z: np.ndarray, time: np.ndarray, seen0: np.ndar
         prev = np.vstack([np.where(np.isfinite(seen), seen, -np.inf),
                           np.where(fin, time[a:b, None], -np.inf)])
         prev = np.maximum.accumulate(prev, axis=0)[:-1]          # last reading before each row
-        back = fin & (time[a:b, None] - prev > gap_factor * p) & np.isfinite(prev)
+        back = fin & (time[a:b, None] - prev > channel_gap_s(S, p)) & np.isfinite(prev)
         cuts = [r for r in np.flatnonzero(back.any(axis=1)) if not (r == 0 and restarted)]
         starts = [0] + [int(r) for r in cuts if r > 0]
         for j, r0 in enumerate(starts):
@@ -375,13 +383,16 @@ def shared_removed(ctx: Context, x: np.ndarray, sigma: np.ndarray
 
 
 def _reading(y: np.ndarray, k: np.ndarray, cal: MemoryCalibration, sigma: np.ndarray,
-             slow_d: np.ndarray, fast_scale: np.ndarray, ctx: Context | None = None
-             ) -> tuple[np.ndarray, ...]:
+             slow_d: np.ndarray, fast_scale: np.ndarray, ctx: Context | None = None,
+             gone: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """A memory as read: (debiased value x, its fast spread sf, (model error / sf)^2, x / sf
     with NaN before a first update, x / sf with the shared part kept, per row whether a
     shared part was taken off); with ``ctx``, the temperatures' shared part removed as far as
-    the shared wander explains it (:func:`shared_removed`)."""
+    the shared wander explains it (:func:`shared_removed`); ``gone`` (m, C): the channels
+    without a reading for longer than their gap, left out of it (NaN)."""
     x0 = y / (1.0 - (1.0 - cal.lam) ** k)
+    if gone is not None and gone.any():
+        x0 = np.where(gone, np.nan, x0)
     x, removed = shared_removed(ctx, x0, sigma) if ctx is not None else \
         (x0, np.zeros(x0.shape[0], dtype=bool))
     sf, q2 = cal.parts(np.maximum(k, 1), sigma, slow_d, fast_scale=fast_scale)
