@@ -917,8 +917,9 @@ class Diagnoser:
                                                  else set())
         unobserved = [ch for ch in snap.unobserved if ch in used] + invalid
         warnings += input_warnings(out, i, snap, self.model.file)
-        if out.determinate[i]:
-            # a channel the knowledge base reads with no reading: never a silent normal
+        if out.determinate[i] and snap.measurements:
+            # a channel the knowledge base reads with no reading: never a silent normal (a
+            # diagnosis from a monitor's evidence has no readings: its unobserved list says it)
             warnings += [f"{ch}: no reading: diagnosed without it" + unobserved_text(kb, ch)
                          for ch in snap.unobserved if ch in kb.channels]
         determinate = bool(out.determinate[i])

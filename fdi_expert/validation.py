@@ -38,7 +38,6 @@ Each check works on whole arrays, shape (n,) per channel.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -345,21 +344,22 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
     return out
 
 
-_OTHER_UNITS = {"kW": (("W", 1e-3), ("MW", 1e3)), "bar": (("kPa", 1e-2), ("psi", 1.0 / 14.5038),
-                                                    ("Pa", 1e-5)),
-                "rpm": (("rad/s", 60.0 / (2.0 * math.pi)),), "%": (("a fraction", 100.0),)}
-"""Units a reading of a channel in this unit is often logged in, and the factor to it."""
+_OTHER_UNITS = {"kW": (("W", (1e-3,)),), "bar": (("kPa or psi", (1e-2, 1.0 / 14.5038)),)}
+"""Smaller units a reading of a channel in this unit is often logged in, and their factors to
+it (a reading above the range that one of them brings into it)."""
 
 
 def _unit_hint(ch: str, value: float | None) -> str:
-    """'; in W?' where the reading out of range is in range once read in a unit the channel's
-    is often confused with; else ''."""
-    if value is None or not np.isfinite(value) or value == 0.0:
+    """'; in W? this channel is in kW' where a reading above the plausible range is inside it
+    once read in a smaller unit the channel's is often confused with; else ''."""
+    if value is None or not np.isfinite(value):
         return ""
     lo, hi = CHANNELS[ch].valid_range
     unit = CHANNELS[ch].unit
-    for other, factor in _OTHER_UNITS.get(unit, ()):
-        if lo < value * factor <= hi:
+    if value <= hi:
+        return ""
+    for other, factors in _OTHER_UNITS.get(unit, ()):
+        if any(lo < value * f <= hi for f in factors):
             return f"; in {other}? this channel is in {unit}"
     return ""
 

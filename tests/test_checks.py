@@ -456,3 +456,25 @@ def test_rank_checks_excludes_done_checks(dx, leak):
     ranked = rank_checks(dx.checks, s.joint, exclude=("leak_inspection",))
     assert "leak_inspection" not in {a.id for a in ranked}
     assert load_kb(shipped("knowledge/injection.yaml")).checks == dx.kb.checks
+
+
+def test_troubleshoot_at_takes_an_iso_time_on_results_timed_in_unix_seconds(tmp_path):
+    """Results of a CAN bus or a decoded log are timed in Unix seconds: --at as ISO 8601 finds
+    the same row as the seconds do (refused only where the times are seconds from a start)."""
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.io.series import write_csv
+    from fdi_expert.model import load_default_model
+    from fdi_expert.model.simulate import Scenario, propeller_rack, simulate
+    from fdi_expert.monitor import Monitor
+    from fdi_expert.report.html import read_results, row_at
+    model = load_default_model()
+    x = float(propeller_rack(model, [1500.0])[0])
+    t = np.arange(120.0)
+    run = simulate(model, Scenario(name="h", seed=3, dt_s=1.0, time=t,
+                                   engine_speed=np.full(t.size, 1500.0),
+                                   rack_position=np.full(t.size, x), faults=()))
+    res = Monitor(load_diagnoser()).run(t + 1764568800.0, {k: v for k, v in run.items()
+                                                           if k not in ("time", "true_fault")})
+    write_csv(tmp_path / "unix.csv", res.columns())
+    back = read_results(tmp_path / "unix.csv")
+    assert row_at(back, "2025-12-01T06:01:00Z") == row_at(back, "1764568860") == (60, None)

@@ -175,17 +175,19 @@ def test_identification_data_with_pressures_in_another_unit_are_refused(model, m
         identify(convert(d), prior=model.file, source="x.csv", sha256="")
 
 
-@pytest.mark.parametrize(("convert", "match"), [
-    (lambda v: v + 273.15, r"likely units mistake \(kelvin\): exhaust_temp_cyl3 reads \+2\d\d K "
-                           "from the other temperatures"),
-    (lambda v: 1.8 * v + 32.0, r"likely units mistake \(°F\): exhaust_temp_cyl3 reads "),
-])
-def test_one_temperature_in_another_unit_is_refused(model, convert, match):
+@pytest.mark.parametrize("ch", ["exhaust_temp_cyl2", "exhaust_temp_cyl3",
+                                "turbine_inlet_temp_gear"])
+@pytest.mark.parametrize(("convert", "unit"), [(lambda v: v + 273.15, "kelvin"),
+                                               (lambda v: 1.8 * v + 32.0, "°F")],
+                         ids=["kelvin", "fahrenheit"])
+def test_one_temperature_in_another_unit_is_refused(model, convert, unit, ch):
+    """Named for its unit on any channel (at about 300 °C, 1.8 T + 32 is T + 273 too: the
+    closer of the two names it)."""
     d = {k: np.asarray(v, dtype=float) for k, v in _bench(model).items()
          if k in MEASURED or k == "time"}
-    with pytest.raises(ModelError, match=match):
-        identify({**d, "exhaust_temp_cyl3": convert(d["exhaust_temp_cyl3"])},
-                 prior=model.file, source="x.csv", sha256="")
+    with pytest.raises(ModelError, match=rf"likely units mistake \({unit}\): {ch} reads "
+                                         r"\+\d+ K from the other temperatures"):
+        identify({**d, ch: convert(d[ch])}, prior=model.file, source="x.csv", sha256="")
 
 
 def test_identification_data_in_kelvin_are_warned_of_and_in_celsius_are_not(model):

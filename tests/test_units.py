@@ -231,3 +231,19 @@ def test_a_charge_air_temperature_in_the_same_wrong_unit_is_named_too(charge_air
     assert d.status != "normal"
     assert not any("charge_air_temp" in u.channels for u in d.units), d.units
     assert "charge_air_temp" in d.invalid and d.invalid["charge_air_temp"] != "units"
+
+
+def test_only_readings_out_of_range_while_warming_up_are_the_units_mistakes():
+    """The exemption from 'sensor problem' covers the rows warming up before a units mistake
+    could be told, of the channels the mistake concerns: a probe out of range at another time
+    stays a sensor problem, and a pressure out of range under a temperature mistake too."""
+    from fdi_expert.monitor.status import explained_by_units, sensor_counts
+    c = {"units:fahrenheit": 3769, "invalid:exhaust_temp_cyl2:range": 31 + 200,
+         "warming_range:exhaust_temp_cyl2": 31, "invalid:pump_inlet_pressure:range": 5,
+         "warming_range:pump_inlet_pressure": 5, "invalid:exhaust_temp_cyl3:dead": 7}
+    assert explained_by_units(c) == {"invalid:exhaust_temp_cyl2:range": 31}
+    assert sensor_counts(c) == {"invalid:exhaust_temp_cyl2:range": 200,
+                                "invalid:pump_inlet_pressure:range": 5,
+                                "invalid:exhaust_temp_cyl3:dead": 7}
+    assert sensor_counts({"units:kPa": 10, "invalid:pump_inlet_pressure:range": 31,
+                          "warming_range:pump_inlet_pressure": 31}) == {}

@@ -286,12 +286,13 @@ def _unit_refusal(source: str, ch: str, V: np.ndarray, j: int, names: tuple[str,
     median (no cylinder runs 273 K hotter than its neighbours, and a fit would take it in)."""
     from ..arrays import row_nanmedian
     from ..channels import TEMPERATURES
-    from ..validation import ONE_UNIT_K
-
     others = [k for k, n in enumerate(names) if n in TEMPERATURES and k != j]
     ok = np.isfinite(V[:, j]) & (np.isfinite(V[:, others]).sum(axis=1) >= 1)
-    d = float(np.median(V[ok, j] - row_nanmedian(V[ok][:, others])))
-    what = "kelvin" if abs(d - 273.15) <= ONE_UNIT_K else "°F"
+    ref = row_nanmedian(V[ok][:, others])
+    d = float(np.median(V[ok, j] - ref))
+    f = float(np.median(V[ok, j] - (1.8 * ref + 32.0)))
+    # at about 300 °C, 1.8 T + 32 is T + 273 too: the closer of the two names it
+    what = "kelvin" if abs(d - 273.15) <= abs(f) else "°F"
     return (f"{source}: likely units mistake ({what}): {ch} reads {d:+.0f} K from the other "
             "temperatures (median over the rows); identify takes °C (convert it first)")
 

@@ -40,7 +40,7 @@ from ..core.values import Series
 from ..errors import InputError
 from .core import Monitor, two_threads
 from .result import Episode, MonitorResult, StatusChange, format_time
-from .status import explained_by_units
+from .status import sensor_counts
 
 RUN_KIND = "fdi-expert-monitor-run"
 RUN_VERSION = 1
@@ -257,10 +257,9 @@ class MonitorRun:
         out = {e.kind for e in self.episodes()}
         if self.summary.indeterminate_rows:
             out.add("indeterminate")
-        by_units = explained_by_units(self.mon.counts)      # the logger's units, not a sensor
+        if sensor_counts(self.mon.counts):           # the logger's units are not a sensor's
+            out.add("sensor")
         for key, n in self.mon.counts.items():
-            if n and key.startswith(("sensor:", "invalid:")) and key not in by_units:
-                out.add("sensor")
             if n and key.startswith("condition:"):
                 out.add("condition")
         return out

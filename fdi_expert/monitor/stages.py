@@ -239,23 +239,23 @@ def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndar
     found, shift = units_mistakes(data, {ch: np.where(steady, e, np.nan)
                                           for ch, e in est.items()})[:2]
     usable = sen.usable
-    decided = steady
-    other = usable & ~steady
-    if other.any() and all(ch in data and ch in est for ch in PRESSURES):
-        # the fuel pressures lag nothing: a pressure in kPa or psi is told on every usable
-        # row (warming up after a start, a change of load), not only on steady ones
-        p_found = units_mistakes({ch: data[ch] for ch in PRESSURES},
-                                 {ch: est[ch] for ch in PRESSURES})[0]
-        told = other & np.isin(p_found, PRESSURE_CODES)
-        if told.any():
-            found = np.where(told, p_found, found).astype(np.int8)
-            decided = steady | told
-    # the verdict of the last decided row holds on the rows that are not
-    idx = np.where(decided, np.arange(found.size), -1)
+    # the verdict of the last steady row holds on the rows that are not steady
+    idx = np.where(steady, np.arange(found.size), -1)
     last = np.maximum.accumulate(idx)
     carried = np.where(last >= 0, found[np.maximum(last, 0)], st.code)
     carried_shift = np.where(last >= 0, shift[np.maximum(last, 0)], st.shift)
     found = np.where(usable, carried, 0).astype(np.int8)
+    other = usable & ~steady
+    if other.any() and all(ch in data and ch in est for ch in PRESSURES):
+        # the fuel pressures lag nothing: a pressure in kPa or psi is told on every usable
+        # row (warming up after a start, a change of load), where no temperature mistake is
+        # carried (one mistake a row: the temperatures' stands)
+        p_found = units_mistakes({ch: data[ch] for ch in PRESSURES},
+                                 {ch: est[ch] for ch in PRESSURES})[0]
+        told = other & np.isin(p_found, PRESSURE_CODES) & (
+            (found == 0) | np.isin(found, PRESSURE_CODES))
+        if told.any():
+            found = np.where(told, p_found, found).astype(np.int8)
     shift = np.where(usable, carried_shift, np.nan)
     temps = tuple(ch for ch in TEMPERATURES if ch in data)
     for code in np.unique(found[found > 0]):

@@ -286,7 +286,7 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
     rack = v.clean.get("rack_position")
     if rack is not None:
         with np.errstate(invalid="ignore"):
-            add("rack_fraction", ok_inputs & ~v.inside & (rack > 0.0) & (rack <= 1.0))
+            add("rack_fraction", v.running & ~v.inside & (rack > 0.0) & (rack <= 1.0))
     add("warming", usable & ~determinate)
     add("charge_air_fallback", v.prediction.charge_air_fallback & usable)
     add("beyond_envelope", (v.prediction.distance > 0.05) & usable)
@@ -301,11 +301,15 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
             add(f"unobserved:{ch}", determinate & ~np.isfinite(x)
                 & (codes[:, CHANNEL_INDEX[ch]] == 0))
     names = tuple(CHANNELS)
+    warming = usable & ~determinate
     for j in np.flatnonzero(codes.any(axis=0)):           # channels with a code at all
         col = codes[:, j]
         for r in np.unique(col[col > 0]):
             if REASONS[r] != "units":                     # counted per mistake, below
                 add(f"invalid:{names[j]}:{REASONS[r]}", col == r)
+            if REASONS[r] == "range" and (names[j] in TEMPERATURES or names[j] in PRESSURES):
+                # out of range while warming up: before a units mistake can be told
+                add(f"warming_range:{names[j]}", (col == r) & warming)
     if v.units.any():
         for u in np.unique(v.units[v.units > 0]):
             add(f"units:{MISTAKES[u]}", (v.units == u) & usable)
@@ -333,17 +337,34 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
     return CountState(c, first, peaks)
 
 
-def explained_by_units(counts: dict[str, int]) -> set[str]:
-    """The counts of readings out of their plausible range that a units mistake the run found
-    explains: a temperature's where the temperatures' unit was found wrong, a fuel pressure's
-    where the pressures' was (before the mistake is told, on the rows warming up after a
-    start, the readings are only out of range). Not a sensor problem: the logger's units."""
+def explained_by_units(counts: dict[str, int]) -> dict[str, int]:
+    """Of the counts of readings out of their plausible range, how many a units mistake the
+    run found explains (count key -> rows): those on the rows warming up after a start or a
+    gap, before the mistake can be told there (``warming_range:<channel>``), of a temperature
+    where the temperatures' unit was found wrong, of a fuel pressure where the pressures'
+    was. Not a sensor problem: the logger's units. A reading out of range at another time
+    stays a sensor problem."""
     temps = any(k.startswith("units:") and k.split(":")[1] not in ("kPa", "psi")
                 for k in counts)
     press = any(k in counts for k in ("units:kPa", "units:psi"))
-    return {k for k in counts if k.startswith("invalid:") and k.endswith(":range")
-            and ((temps and k.split(":")[1] in TEMPERATURES)
-                 or (press and k.split(":")[1] in PRESSURES))}
+    out = {}
+    for k in counts:
+        if k.startswith("invalid:") and k.endswith(":range"):
+            ch = k.split(":")[1]
+            if (temps and ch in TEMPERATURES) or (press and ch in PRESSURES):
+                n = min(counts.get(f"warming_range:{ch}", 0), counts[k])
+                if n:
+                    out[k] = n
+    return out
+
+
+def sensor_counts(counts: dict[str, int]) -> dict[str, int]:
+    """The counts that are sensor problems (``invalid:`` and ``sensor:`` keys), less the
+    readings a units mistake explains (:func:`explained_by_units`); zero counts left out."""
+    by_units = explained_by_units(counts)
+    out = {k: n - by_units.get(k, 0) for k, n in counts.items()
+           if k.startswith(("invalid:", "sensor:"))}
+    return {k: n for k, n in out.items() if n > 0}
 
 
 def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
@@ -391,7 +412,7 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
         parts = [f"{c[k]} of them read as {k.split(':')[1]}" for k in others]
         also = (" (" + ", ".join(parts) + ", during changes of load where the probes lag)"
                 if parts else "")
-        before = max([c[k] for k in by_units if (k.split(":")[1] in PRESSURES)
+        before = max([n for k, n in by_units.items() if (k.split(":")[1] in PRESSURES)
                       == (what in ("kPa", "psi"))], default=0)
         out.append(f"{total} row(s) from {format_time(since)} with a likely units "
                    f"mistake ({what}){also}: the {kind} {UNITS_TEXT[what]}; excluded, the rows "
@@ -417,9 +438,10 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
         ch = key.split(":")[1]
         out.append(f"{ch}: no reading on {c[key]} decided row(s) from {format_time(first[key])}"
                    ": diagnosed without it" + unobserved_text(dx.kb, ch))
-    for key in sorted(k for k in c if k.startswith("invalid:") and k not in by_units):
+    sensor = sensor_counts(c)
+    for key in sorted(k for k in sensor if k.startswith("invalid:")):
         _, ch, reason = key.split(":")
-        out.append(f"{ch}: {c[key]} row(s) {TEXT[reason]}: sensor problem, excluded")
+        out.append(f"{ch}: {sensor[key]} row(s) {TEXT[reason]}: sensor problem, excluded")
     for key in sorted(k for k in c if k.startswith(("sensor:", "condition:"))):
         kind, f = key.split(":")
         what = ("not an engine fault" if kind == "sensor" else

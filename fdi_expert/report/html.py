@@ -25,7 +25,7 @@ import numpy as np
 from ..arrays import labels, nan0
 from ..errors import InputError
 from ..indicators import MEASURED
-from ..monitor.result import Episode, MonitorResult, format_time
+from ..monitor.result import EPOCH_MIN_S, Episode, MonitorResult, format_time
 from ..monitor.status import UNITS_NOTE
 from ..prognosis import SECOND
 from .text import already_settled
@@ -387,10 +387,11 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
                 elif text.startswith(UNITS_NOTE) and text.endswith(")"):
                     what = text[len(UNITS_NOTE):-1]
                     units[what] = units.get(what, 0) + 1
-            # a units mistake on most of the episode's rows names it, as the monitor did
+            # units mistakes on most of the episode's rows: the one most of them note names it
+            # (during a change of load a row of a kelvin log may read as °F or an offset)
             mistake = max(units, key=lambda u: units[u]) if units else ""
             eps.append(Episode(float(r.time[i]), end, "anomaly", channels=chans,
-                               units=mistake if units.get(mistake, 0) * 2 >= j + 1 - i else ""))
+                               units=mistake if sum(units.values()) * 2 >= j + 1 - i else ""))
         i = j + 1
     return dataclasses.replace(r, episodes=tuple(eps), fault_episodes=_group_episodes(r))
 
@@ -532,7 +533,7 @@ def row_at(results: Results, at: str | None) -> tuple[int, Episode | None]:
     try:
         x = float(text)
     except ValueError:
-        if not results.origin:
+        if not results.origin and float(t[0]) < EPOCH_MIN_S:
             try:
                 pd.Timestamp(text)
             except (ValueError, TypeError):
