@@ -510,3 +510,20 @@ def test_combustion_cost_is_the_plain_computation_bit_for_bit(model, terms, char
         assert _plain_combustion_cost(c, w, x, Po, T, weights, bad, 2.3e-8, w_ref, p_a, T_a,
                                       fit, lag, taus, terms) is None
         assert problem(bad, weights) is None and problem.cost(bad, weights) == 1e30
+
+
+def test_a_charge_air_column_without_a_number_is_not_logged(model):
+    """An empty charge-air column beside no other: said as not logged (it said 'only one of
+    charge_air_pressure and charge_air_temp is logged'); one logged alone is named."""
+    from fdi_expert.model.healthy import healthy_data
+    d = {k: np.asarray(v, dtype=float) for k, v in _bench(model).items()
+         if k in MEASURED or k == "time"}
+    idle = model.file.operating_range.idle_speed
+    h = healthy_data({**d, "charge_air_temp": np.full(d["time"].size, np.nan)},
+                     idle_speed=idle, source="x.csv")
+    assert "charge_air_pressure and charge_air_temp are not logged (charge_air_temp: a column " \
+        "without a number): the model is identified without them" in h.warnings, h.warnings
+    h = healthy_data({**d, "charge_air_temp": np.full(d["time"].size, 40.0)}, idle_speed=idle,
+                     source="x.csv")
+    assert any(w.startswith("only charge_air_temp of charge_air_pressure and charge_air_temp is "
+                            "logged") for w in h.warnings), h.warnings

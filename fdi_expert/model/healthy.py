@@ -181,10 +181,16 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
             raise ModelError(f"{source}: column {ch}: no numeric value in any row; "
                              "identification needs measured values")
     warnings = []
-    with_ca = all(ch in data for ch in CHARGE_AIR)
-    if any(ch in data for ch in CHARGE_AIR) and not with_ca:
-        warnings.append("only one of charge_air_pressure and charge_air_temp is logged: the "
-                        "model is identified without them")
+    # a charge-air column without a number in it is not logged
+    read = [ch for ch in CHARGE_AIR if ch in data and np.any(np.isfinite(data[ch]))]
+    empty = [ch for ch in CHARGE_AIR if ch in data and ch not in read]
+    with_ca = len(read) == len(CHARGE_AIR)
+    if (read or empty) and not with_ca:
+        warnings.append(
+            (f"only {read[0]} of charge_air_pressure and charge_air_temp is logged"
+             if read else "charge_air_pressure and charge_air_temp are not logged")
+            + (f" ({', '.join(empty)}: a column without a number)" if empty else "")
+            + ": the model is identified without them")
     need = PAPER_SENSORS + (CHARGE_AIR if with_ca else ())
     ok = np.ones(len(data["engine_speed"]), dtype=bool)
     for ch in need:
