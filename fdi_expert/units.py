@@ -99,6 +99,9 @@ def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, n
                 both = kelvin & fahr
                 kelvin &= ~both | (np.abs(med - 273.15) <= np.abs(medf) / 1.8)
                 fahr &= ~kelvin
+                # readings that fit the model in °C better than in °F are in °C (where the
+                # model's exhaust is about 40 °C, 1.8 E + 32 is within the °F tolerance of E)
+                fahr &= np.abs(medf) < np.abs(med)
                 rise = np.full(n, np.nan)
                 rise[enough] = row_nanmedian(E[enough]) - INTAKE_C
                 power_ok = _power_not_following(measured, estimates, med / np.maximum(rise, 1.0))

@@ -547,3 +547,23 @@ def test_iso_times_come_back_as_given(run_cli, tmp_path, model):
     assert code == 0, err
     back = pd.read_csv(out)
     assert list(back["time"]) == list(iso)
+
+
+def test_a_load_step_at_light_load_is_no_dead_thermocouple(dx, model, tmp_path):
+    """900 rpm at 30 % rack, then 42 % within 10 s: the probes lag the estimate, which jumps
+    above them by more than the dead check's margin while they still read below 120 °C; read
+    against the estimate through the lag they are lagging, not open: no sensor problem."""
+    from fdi_expert.model.simulate import load_scenario
+    sc = tmp_path / "step.yaml"
+    sc.write_text("schema_version: 1\nkind: fdi-expert-scenario\nname: step\nseed: 3\n"
+                  "dt_s: 1.0\nprofile:\n"
+                  "  - {hold: 200, engine_speed: 900, rack_position: 30}\n"
+                  "  - {ramp: 10, engine_speed: 900, rack_position: 42}\n"
+                  "  - {hold: 200, engine_speed: 900, rack_position: 42}\n"
+                  "noise: true\nlag: true\n")
+    run = simulate(model, load_scenario(sc, model))
+    res = Monitor(dx).run(run["time"], {k: v for k, v in run.items()
+                                        if k not in ("time", "true_fault")})
+    assert not any("ambient reading" in w or "sensor problem" in w for w in res.warnings), \
+        res.warnings
+    assert not any("no reading" in w for w in res.warnings), res.warnings

@@ -247,3 +247,14 @@ def test_only_readings_out_of_range_while_warming_up_are_the_units_mistakes():
                                 "invalid:exhaust_temp_cyl3:dead": 7}
     assert sensor_counts({"units:kPa": 10, "invalid:pump_inlet_pressure:range": 31,
                           "warming_range:pump_inlet_pressure": 31}) == {}
+
+
+def test_readings_equal_to_the_model_at_light_load_are_not_fahrenheit(dx, model):
+    """At the bottom of the shipped model's envelope (800 rpm, 24.5 % rack) its exhaust is
+    about 40 °C, where 1.8 E + 32 lies within the °F tolerance of E: readings that are the
+    model's own (they fit °C better than °F) are normal, not a units mistake."""
+    lo, _hi = model.file.operating_range.rack_limits(np.array([800.0]))
+    est = model.estimate(engine_speed=np.array([800.0]), rack_position=lo)
+    snap = {ch: float(v[0]) for ch, v in est.items() if ch in ESTIMATED}
+    d = dx.diagnose({"engine_speed": 800.0, "rack_position": float(lo[0]), **snap})
+    assert d.status == "normal" and not d.units, (d.status, d.units)

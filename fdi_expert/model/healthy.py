@@ -183,13 +183,13 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
     warnings = []
     # a charge-air column without a number in it is not logged
     read = [ch for ch in CHARGE_AIR if ch in data and np.any(np.isfinite(data[ch]))]
-    empty = [ch for ch in CHARGE_AIR if ch in data and ch not in read]
+    blank = [ch for ch in CHARGE_AIR if ch in data and ch not in read]
     with_ca = len(read) == len(CHARGE_AIR)
-    if (read or empty) and not with_ca:
+    if (read or blank) and not with_ca:
         warnings.append(
             (f"only {read[0]} of charge_air_pressure and charge_air_temp is logged"
              if read else "charge_air_pressure and charge_air_temp are not logged")
-            + (f" ({', '.join(empty)}: a column without a number)" if empty else "")
+            + (f" ({', '.join(blank)}: a column without a number)" if blank else "")
             + ": the model is identified without them")
     need = PAPER_SENSORS + (CHARGE_AIR if with_ca else ())
     ok = np.ones(len(data["engine_speed"]), dtype=bool)

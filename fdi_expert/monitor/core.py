@@ -534,6 +534,7 @@ def front(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.n
     usable = sen.usable
     E = columns([sen.est[ch] for ch in ctx.channels], n)
     lag, E = S_.lag(ctx, st.lag, E, clk.segments, S_.measured(ctx, sen, data))
+    S_.revisit_dead_lagged(ctx, sen, data, E)
     speed = np.where(usable, data.get("engine_speed", nan), np.nan)
     rack = np.where(usable, data.get("rack_position", nan), np.nan)
     transient_st, transient = S_.transients(ctx, st.transient, time, speed, rack, usable, clk)

@@ -23,7 +23,14 @@ from ..arrays import columns, nan0, prepend
 from ..channels import CHANNEL_INDEX, CHANNELS, ESTIMATED, TEMPERATURES
 from ..filters import recursion
 from ..units import MISTAKES, PRESSURES, channels_of, units_mistakes
-from ..validation import CODE, SOURCE_CODES, SeriesMemory, mark_source_errors, series_codes
+from ..validation import (
+    CODE,
+    SOURCE_CODES,
+    SeriesMemory,
+    mark_source_errors,
+    revisit_dead,
+    series_codes,
+)
 from .context import Context
 from .state import ClockState, LagState, TransientState, UnitsState
 
@@ -194,6 +201,26 @@ def measured(ctx: Context, sen: Sensors, data: Mapping[str, np.ndarray]) -> np.n
     X = np.where(sen.codes[:, ctx.channel_codes] == 0, X, np.nan)
     X[~sen.usable] = np.nan
     return X
+
+
+def revisit_dead_lagged(ctx: Context, sen: Sensors, data: Mapping[str, np.ndarray],
+                        E: np.ndarray) -> None:
+    """Clear ``dead`` (in place, on ``sen.codes``) where the reading is within the validation's
+    margin of the temperature estimate through the thermocouple lag (``E`` (n, C)): after a
+    step of load the probe lags an estimate that jumped, and a probe of an engine at light
+    load reading 117 °C while the steady estimate is already 40 K above is lagging, not
+    open."""
+    if not (sen.codes == CODE["dead"]).any():
+        return
+    temps = [(c, ch) for c, ch in enumerate(ctx.channels) if ch in TEMPERATURES and ch in data]
+    raw = {ch: np.asarray(data[ch], dtype=float) for _c, ch in temps}
+    views = {ch: sen.codes[:, CHANNEL_INDEX[ch]] for _c, ch in temps}
+    was = {ch: v == CODE["dead"] for ch, v in views.items()}
+    revisit_dead(raw, {ch: E[:, c] for c, ch in temps}, views, rows=sen.usable)
+    for ch, v in views.items():
+        back = was[ch] & (v == 0)
+        if back.any() and ch in sen.v.clean:       # the reading is a reading again
+            sen.v.clean[ch][back] = raw[ch][back]
 
 
 def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.ndarray
