@@ -759,11 +759,27 @@ class Diagnoser:
         ambiguity ``group`` (where the status is fault), then ``p_<id>`` of the sensor and
         condition hypotheses, and ``note``: why a row is indeterminate (:data:`FRAME_NOTES`;
         ``""`` on the other rows). Probabilities are NaN on indeterminate rows.
+
+        ``attrs["warnings"]`` lists, once for the table, the channels the knowledge base reads
+        that no row has (absent, or no number in any row: the rows are diagnosed without them,
+        never a silent normal) and the columns ignored as not channels (with what they look
+        like: ``'pump_inlet_pressure [bar]' looks like pump_inlet_pressure``).
         """
+        from .channels import looks_like
         data, index = frame_columns(frame)
+        given = [str(c) for c in (frame.columns if hasattr(frame, "columns") else frame)]
         if not data:                      # no channel at all: every row is indeterminate
             data = {"engine_speed": np.full(len(index), np.nan)}
-        return self._frame(self._evaluate_fields(data, FRAME_FIELDS, threads=threads), index)
+        out = self._frame(self._evaluate_fields(data, FRAME_FIELDS, threads=threads), index)
+        warnings = [f"{ch}: no reading in any row: diagnosed without it"
+                    + unobserved_text(self.kb, ch) for ch in self.kb.channels
+                    if ch not in data or not np.isfinite(data[ch]).any()]
+        warnings += [f"column {c!r} ignored: not a channel"
+                     + (f" ({c!r} looks like {m}: name it as the channel table does, in its "
+                        "unit)" if (m := looks_like(c)) else "")
+                     for c in given if c not in CHANNELS and c not in ("time", "engine_id")]
+        out.attrs["warnings"] = warnings
+        return out
 
     def _frame(self, out: Mapping[str, np.ndarray], index: Any) -> pd.DataFrame:
         import pandas as pd

@@ -478,3 +478,16 @@ def test_troubleshoot_at_takes_an_iso_time_on_results_timed_in_unix_seconds(tmp_
     write_csv(tmp_path / "unix.csv", res.columns())
     back = read_results(tmp_path / "unix.csv")
     assert row_at(back, "2025-12-01T06:01:00Z") == row_at(back, "1764568860") == (60, None)
+
+
+def test_outcomes_skip_and_quit_are_taken_in_any_case(run_cli, dx):
+    """Answers match outcomes in any case, skip and quit too, and --observe as well; a check
+    id misspelled in the library's Session.skip is the tool's own error naming the known."""
+    code, out, err = run_cli("troubleshoot", LEAK, input="SKIP\nQUIT\n")
+    assert code == 0 and "is not an outcome" not in err and "Session ended (quit)" in out + err
+    code, out, err = run_cli("diagnose", LEAK, "--observe", "leak_inspection=NOT_FOUND")
+    assert code == 0, err
+    s = Session(dx, json.loads(LEAK.read_text())["measurements"])
+    with pytest.raises(InputError, match=r"unknown check 'leak_inspecton'; known: .*"
+                                         r"leak_inspection"):
+        s.skip("leak_inspecton")

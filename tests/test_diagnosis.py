@@ -295,3 +295,27 @@ def test_common_unit_mistakes_of_one_channel_are_hinted(dx, change, hint):
     snap = json.loads(shipped("examples/snapshot.json").read_text())
     d = dx.diagnose(change(snap["measurements"]))
     assert any(hint in w for w in d.warnings), d.warnings
+
+
+def test_diagnose_frame_says_which_channels_it_went_without(dx):
+    """A table without the filter inlet pressure and with the pump pressure's column named with
+    its unit: diagnosed as without them, and attrs['warnings'] says so once for the table, as
+    diagnose does for a snapshot (it was a silent normal); pandas' NA is not measured."""
+    import pandas as pd
+
+    from fdi_expert.resources import shipped
+    m = json.loads(shipped("examples/clogged-filter.json").read_text())["measurements"]
+    df = pd.DataFrame([m] * 3).drop(columns=["fuel_filter_inlet_pressure"]).rename(
+        columns={"pump_inlet_pressure": "pump_inlet_pressure [bar]"}).assign(time=[0, 1, 2])
+    out = dx.diagnose_frame(df)
+    w = out.attrs["warnings"]
+    assert any(x.startswith("fuel_filter_inlet_pressure: no reading in any row: diagnosed "
+                            "without it; F2, F3") for x in w), w
+    assert "column 'pump_inlet_pressure [bar]' ignored: not a channel ('pump_inlet_pressure " \
+        "[bar]' looks like pump_inlet_pressure: name it as the channel table does, in its " \
+        "unit)" in w, w
+    assert not any("'time'" in x for x in w), w
+    assert dx.diagnose_frame(pd.DataFrame([m])).attrs["warnings"] == []
+    na = pd.DataFrame([m]).astype("Float64")
+    na.loc[0, "engine_power"] = pd.NA
+    assert "engine_power" in dx.diagnose(na.iloc[0]).unobserved

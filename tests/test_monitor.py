@@ -567,3 +567,11 @@ def test_a_load_step_at_light_load_is_no_dead_thermocouple(dx, model, tmp_path):
     assert not any("ambient reading" in w or "sensor problem" in w for w in res.warnings), \
         res.warnings
     assert not any("no reading" in w for w in res.warnings), res.warnings
+
+
+@pytest.mark.parametrize("name", ["alarm_sigma", "clip_z", "change_alarm_sigma"])
+def test_a_setting_the_monitor_divides_by_must_be_above_zero(name):
+    """0 was accepted ('expected >= 0') and the first run divided by it."""
+    from fdi_expert.errors import InputError
+    with pytest.raises(InputError, match=rf"MonitorSettings\.{name}: expected a number > 0"):
+        MonitorSettings(**{name: 0})

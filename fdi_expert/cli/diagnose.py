@@ -125,6 +125,8 @@ def cmd_troubleshoot(a: Any) -> int:
                 emit(line)
         chk = ranked[0].check
         answer = _ask(f"Outcome of {chk.id} ({' / '.join(chk.outcomes)} / skip / quit): ", say)
+        if answer is not None and answer.lower() in ("quit", "skip"):
+            answer = answer.lower()                          # QUIT is quit
         if answer is None or answer == "quit":
             ended = "answers ended" if answer is None else "quit"
             break

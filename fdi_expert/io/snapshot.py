@@ -229,6 +229,9 @@ def snapshot_from_mapping(m: Any, *, src: str = "<input>", where: str = "measure
             continue
         if hasattr(v, "shape") and getattr(v, "shape", None) == () and hasattr(v, "item"):
             v = v.item()                       # a 0-d numpy array
+        if type(v).__name__ in ("NAType", "NaTType"):
+            missing.append(k)                  # pandas' missing value: not measured
+            continue
         if not _is_number(v):
             raise InputError(f"{src}:{where}.{k}: expected a number or null, got "
                              f"{type(v).__name__} {reprlib.repr(v)}")

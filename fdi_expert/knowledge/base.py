@@ -118,7 +118,14 @@ class KnowledgeBase:
         return tuple(f.id for f in self.faults if f.kind == kind)
 
     def check(self, cid: str) -> Check:
-        return next(c for c in self.checks if c.id == cid)
+        """The check ``cid`` (an :class:`~fdi_expert.errors.InputError` naming the known ones
+        when the knowledge base has none of that id)."""
+        for c in self.checks:
+            if c.id == cid:
+                return c
+        from ..errors import InputError
+        known = ", ".join(c.id for c in self.checks) or "none in this knowledge base"
+        raise InputError(f"unknown check {cid!r}; known: {known}")
 
 
 _TOP = {"schema_version", "kind", "name", "description", "channels", "false_alarm",
@@ -330,7 +337,7 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
         if abs(total - 1.0) > 1e-6:
             raise f.fail(f"variant weights of '{fid}' sum to {total:g}; expected 1", "variants")
         faults.append(Fault(fid, f.text("name"), f.text("description", default=""),
-                            f.number("prior", lo=0.0, hi=1.0),
+                            f.number("prior", lo=0.0, hi=1.0, positive=True),
                             f.text("check_first", default=""), tuple(variants), kind,
                             read_provenance(f, required=False), read_limit(f, fid)))
     total = sum(f.prior for f in faults)
@@ -410,7 +417,7 @@ def check_expert(data: Any, *, path: str, known_faults: dict[str, set[str]] | No
             if f.has(k):
                 f.text(k)
         if f.has("prior"):
-            f.number("prior", lo=0.0, hi=1.0)
+            f.number("prior", lo=0.0, hi=1.0, positive=True)
         if f.has("kind"):
             f.choice("kind", FAULT_KINDS)
         read_provenance(f, required=False)

@@ -9,6 +9,11 @@ from typing import Any
 
 from ..errors import InputError
 
+POSITIVE = ("alarm_sigma", "clip_z", "change_alarm_sigma", "change_quiet_sigma", "gap_factor",
+            "rate_window_s", "change_radius", "noise_memory_s")
+"""The settings that must be above 0 (the monitor divides by them, or a window of 0 holds
+nothing)."""
+
 
 @dataclass(frozen=True, slots=True)
 class MonitorSettings:
@@ -76,6 +81,10 @@ class MonitorSettings:
                         or x in (float("inf"), float("-inf")) or x < 0:
                     raise InputError(f"MonitorSettings.{f.name}: expected a finite number >= 0, "
                                      f"got {v!r}")
+        for name in POSITIVE:
+            if not getattr(self, name) > 0:
+                raise InputError(f"MonitorSettings.{name}: expected a number > 0 (a spread or "
+                                 f"a scale divides by it), got {getattr(self, name)!r}")
         if len(self.memories_s) != 2 or not 0 < self.memories_s[0] < self.memories_s[1]:
             raise InputError("MonitorSettings.memories_s: expected (fast, slow) with "
                              f"0 < fast < slow, got {self.memories_s!r}")

@@ -116,6 +116,8 @@ def log_evidence(cc: CompiledChecks, observations: Mapping[str, str] | None,
             known = ", ".join(c.id for c in cc.checks) or "none in this knowledge base"
             raise InputError(f"{where}: unknown check {cid!r}; known: {known}") from None
         check = cc.checks[j]
+        # answers match outcomes in any case (NOT_FOUND is not_found)
+        outcome = {o.lower(): o for o in check.outcomes}.get(str(outcome).lower(), outcome)
         if outcome not in check.outcomes:
             raise InputError(f"{where}: {cid}: unknown outcome {outcome!r}; expected one of "
                              f"{', '.join(check.outcomes)}")
