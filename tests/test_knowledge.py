@@ -420,3 +420,22 @@ def test_the_closed_forms_of_a_cpd_row_are_the_combination_rule_for_any_number_o
         hyp = causes[:-1] if cond is not None else causes
         np.testing.assert_allclose(_cpd_row(hyp, cond, a), _enumerated_row(causes, a),
                                    atol=1e-12)
+
+
+def test_yaml_hints_for_a_quoted_number_and_a_yes_key(tmp_path, run_cli):
+    """A prior quoted as text is told to lose its quotes (the hint said 'write 0.02 or 0.02'),
+    and a yes/no mapping key is told to be quoted."""
+    from fdi_expert.resources import shipped
+    text = shipped("knowledge/expert.yaml").read_text()
+    quoted = tmp_path / "q.yaml"
+    quoted.write_text(text.replace("prior: 0.02", 'prior: "0.02"', 1))
+    code, _out, err = run_cli("kb", "check", quoted)
+    assert code == 2 and "(quoted, it is text: write it without the quotes, 0.02)" in err, err
+    key = tmp_path / "k.yaml"
+    key.write_text("yes: 1\n")
+    from fdi_expert.core.yamlio import load_yaml
+    from fdi_expert.errors import FdiError, KnowledgeBaseError
+    with pytest.raises(FdiError, match=r"a mapping key must be a string, got True \(YAML reads "
+                                       r"yes, no, on, off, true and false as true/false: quote "
+                                       r"the key, 'yes', to mean text\)"):
+        load_yaml(key, error=KnowledgeBaseError)

@@ -67,6 +67,7 @@ def _number(cast: Any, ok: Any, expected: str, name: str) -> Any:
 
 _count = _number(int, lambda v: v >= 1, "a whole number of at least 1", "count")
 _probability = _number(float, lambda v: 0.0 < v < 1.0, "a number in (0, 1)", "probability")
+_stop_at = _number(float, lambda v: 0.5 <= v < 1.0, "a probability in [0.5, 1)", "probability")
 _percent_severity = _number(float, lambda v: 0.0 < v <= 50.0, "a percentage in (0, 50]",
                             "percentage")
 _positive = _number(float, lambda v: 0.0 < v < float("inf"), "a positive number", "positive")
@@ -191,7 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "session ends without a conclusion (inconclusive)", TROUBLESHOOT_FAIL_ON)
     q.add_argument("--observe", action="append", default=[], metavar="CHECK=OUTCOME",
                    help="outcomes already known (repeatable)")
-    q.add_argument("--stop-at", type=_probability, default=0.95, metavar="P",
+    q.add_argument("--stop-at", type=_stop_at, default=0.95, metavar="P",
                    help="stop when one hypothesis passes this probability (default 0.95)")
     _fmt(q)
 

@@ -159,7 +159,8 @@ def _construct(loader: Any, node: yaml.Node, source: str, error: type[FdiError])
             key = _construct(loader, k_node, source, error)
             line = k_node.start_mark.line + 1
             if not isinstance(key, (str, int, float)) or isinstance(key, bool):
-                raise error(f"{source}:{line}: a mapping key must be a string, got {key!r}")
+                raise error(f"{source}:{line}: a mapping key must be a string, got {key!r}"
+                            + yaml11_hint(key, expected="text").replace("the word", "the key"))
             key = str(key)
             if key in out:
                 raise error(f"{source}:{line}: duplicate key '{key}' (first at line "
@@ -243,8 +244,11 @@ def yaml11_hint(value: Any, *, expected: str) -> str:
                 float(value)
             except ValueError:
                 return ""
-            return (f" (YAML 1.1 reads {value.strip()}, without a dot, as text: write "
-                    f"{_with_dot(value.strip())} or {float(value):g})")
+            text = value.strip()
+            if "e" in text.lower() and "." not in text.lower().partition("e")[0]:
+                return (f" (YAML 1.1 reads {text}, without a dot, as text: write "
+                        f"{_with_dot(text)} or {float(value):g})")
+            return f" (quoted, it is text: write it without the quotes, {float(value):g})"
         return ""
     if isinstance(value, bool):
         return (" (YAML reads yes, no, on, off, true and false as true/false: quote the word, "

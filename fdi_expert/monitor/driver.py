@@ -73,8 +73,12 @@ def load_run_state(path: str | Path, mon: Monitor
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError(f"{p}: not a monitor state file ({exc})") from None
     if not isinstance(d, dict) or d.get("kind") != RUN_KIND or d.get("version") != RUN_VERSION:
+        lib = isinstance(d, dict) and d.get("kind") == "fdi-expert-monitor-state"
         raise InputError(f"{p}: not a monitor state file (expected kind '{RUN_KIND}', version "
-                         f"{RUN_VERSION})")
+                         f"{RUN_VERSION})" + (": this is a library Monitor's state_dict(); "
+                                              "--state takes the file monitor --state writes, "
+                                              "whose 'monitor' part is such a state"
+                                              if lib else ""))
     out = d.get("out_bytes")
     origin = d.get("time_origin")
     if out is not None and (isinstance(out, bool) or not isinstance(out, int) or out < 0):

@@ -223,7 +223,11 @@ class MonitorState:
     @classmethod
     def from_dict(cls, d: Any, *, identity: dict[str, Any], source: str = "state") -> MonitorState:
         if not isinstance(d, dict) or d.get("kind") != KIND:
-            raise InputError(f"{source}: not a monitor state (expected kind '{KIND}')")
+            run = isinstance(d, dict) and d.get("kind") == "fdi-expert-monitor-run"
+            raise InputError(f"{source}: not a monitor state (expected kind '{KIND}')" + (
+                ": this is the state file of 'fdi-expert monitor --state'; the monitor's state "
+                "is its 'monitor' part (its times shifted by the file's time_origin where the "
+                "run had ISO times)" if run else ""))
         if d.get("version") != STATE_VERSION:
             raise InputError(f"{source}: state version {d.get('version')!r} is not supported; "
                              f"expected {STATE_VERSION}")
