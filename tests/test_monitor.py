@@ -413,6 +413,11 @@ def test_a_channel_whose_readings_stop_is_no_evidence_after_a_gap_of_its_own(dx,
     rows = [mon.update(t[i:i + 7], {ch: v[i:i + 7] for ch, v in out.items()})
             for i in range(0, 700, 7)]
     _equal(MonitorResult.concat(rows), first)
+    few = Monitor(dx).run(t[:420], {ch: v[:420] for ch, v in out.items()})
+    mon = Monitor(dx)
+    rows = [mon.update(float(t[i]), {ch: float(v[i]) for ch, v in out.items()})
+            for i in range(420)]
+    _equal(MonitorResult.concat(rows), few)                 # one sample at a time
 
 
 def test_a_channel_back_after_its_own_gap_starts_its_memories_again(dx, model):

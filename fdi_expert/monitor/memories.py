@@ -118,9 +118,12 @@ def _stale(seen0: np.ndarray, z: np.ndarray, t: np.ndarray, limit: float
            ) -> tuple[np.ndarray, np.ndarray]:
     """The last reading of each channel after these rows (C,), and, per row and channel,
     whether the channel has gone more than ``limit`` seconds without one (m, C)."""
+    s0 = np.where(np.isfinite(seen0), seen0, -np.inf)
+    if t.size == 1:                         # one row (a stream): the same, without the stack
+        one = np.where(np.isfinite(z[0]), t[0], s0)
+        return np.where(np.isfinite(one), one, seen0), ((t[0] - one) > limit)[None, :]
     last = np.where(np.isfinite(z), t[:, None], -np.inf)
-    last = np.maximum.accumulate(np.vstack([np.where(np.isfinite(seen0), seen0, -np.inf),
-                                            last]), axis=0)[1:]
+    last = np.maximum.accumulate(np.vstack([s0, last]), axis=0)[1:]
     out = np.where(np.isfinite(last[-1]), last[-1], seen0) if t.size else seen0
     return out, (t[:, None] - last) > limit
 
@@ -141,6 +144,13 @@ def _returns(segments: Segments, z: np.ndarray, time: np.ndarray, seen0: np.ndar
     out: list[tuple[int, int, bool | np.ndarray, float]] = []
     seen = seen0.copy()
     for a, b, restarted, p in segments:
+        if b - a == 1:                      # one row (a stream): the same, without the stack
+            fin1 = np.isfinite(z[a])
+            prev1 = np.where(np.isfinite(seen), seen, -np.inf)
+            back1 = fin1 & (time[a] - prev1 > channel_gap_s(S, p)) & np.isfinite(prev1)
+            out.append((a, b, True if restarted else (back1 if back1.any() else False), p))
+            seen = np.where(fin1, time[a], seen)
+            continue
         fin = np.isfinite(z[a:b])
         prev = np.vstack([np.where(np.isfinite(seen), seen, -np.inf),
                           np.where(fin, time[a:b, None], -np.inf)])

@@ -273,7 +273,8 @@ def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndar
     carried_shift = np.where(last >= 0, shift[np.maximum(last, 0)], st.shift)
     found = np.where(usable, carried, 0).astype(np.int8)
     other = usable & ~steady
-    if other.any() and all(ch in data and ch in est for ch in PRESSURES):
+    if other.any() and all(ch in data and ch in est for ch in PRESSURES) and \
+            _pressures_high(data, est, other):
         # the fuel pressures lag nothing: a pressure in kPa or psi is told on every usable
         # row (warming up after a start, a change of load), where no temperature mistake is
         # carried (one mistake a row: the temperatures' stands)
@@ -295,6 +296,19 @@ def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndar
     if not found.any():
         return new, sen
     return new, sen._replace(v=replace(sen.v, units=found, units_shift=shift))
+
+
+PRESSURE_SCREEN = 10.0
+"""A fuel pressure at least this many times the model's on a row: kPa (100 x) or psi (14.5 x)
+may be what it is in, and the units check looks (a cheap test first)."""
+
+
+def _pressures_high(data: Mapping[str, np.ndarray], est: Mapping[str, np.ndarray],
+                    rows: np.ndarray) -> bool:
+    ch = PRESSURES[0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return bool(np.any(np.asarray(data[ch], dtype=float)[rows]
+                           > PRESSURE_SCREEN * np.asarray(est[ch], dtype=float)[rows]))
 
 
 def residuals(ctx: Context, sen: Sensors, E: np.ndarray, X: np.ndarray) -> Residuals:

@@ -284,9 +284,10 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
     add("no_inputs", ~ok_inputs)
     add("outside", ok_inputs & ~v.inside)
     rack = v.clean.get("rack_position")
-    if rack is not None:
+    out_rows = v.running & ~v.inside
+    if rack is not None and out_rows.any():
         with np.errstate(invalid="ignore"):
-            add("rack_fraction", v.running & ~v.inside & (rack > 0.0) & (rack <= 1.0))
+            add("rack_fraction", out_rows & (rack > 0.0) & (rack <= 1.0))
     add("warming", usable & ~determinate)
     add("charge_air_fallback", v.prediction.charge_air_fallback & usable)
     add("beyond_envelope", (v.prediction.distance > 0.05) & usable)
@@ -307,7 +308,8 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
         for r in np.unique(col[col > 0]):
             if REASONS[r] != "units":                     # counted per mistake, below
                 add(f"invalid:{names[j]}:{REASONS[r]}", col == r)
-            if REASONS[r] == "range" and (names[j] in TEMPERATURES or names[j] in PRESSURES):
+            if REASONS[r] == "range" and warming.any() and (names[j] in TEMPERATURES
+                                                              or names[j] in PRESSURES):
                 # out of range while warming up: before a units mistake can be told
                 add(f"warming_range:{names[j]}", (col == r) & warming)
     if v.units.any():
