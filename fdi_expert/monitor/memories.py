@@ -65,10 +65,10 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
     y = [np.array(st.y[0], dtype=float), np.array(st.y[1], dtype=float)]
     k = [np.array(st.k[0], dtype=np.int64), np.array(st.k[1], dtype=np.int64)]
     since = np.array(st.normal_since, dtype=float)
-    seen = np.array(st.seen, dtype=float) if len(st.seen) == C else \
+    seen0 = np.array(st.seen, dtype=float) if len(st.seen) == C else \
         np.full(C, time[0] if n else np.nan)
-    stale = np.zeros((n, C), dtype=bool)
-    for a, b, restarted, p in _returns(segments, z, time, seen, S):
+    cut, stale, seen = _returns(segments, z, time, seen0, S)
+    for a, b, restarted, p in cut:
         if restarted is not False:
             if restarted is True:
                 y = [np.zeros(C), np.zeros(C)]
@@ -78,7 +78,6 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
                 for m_ in (y[0], y[1], k[0], k[1]):
                     m_[restarted] = 0
                 since[restarted] = np.nan
-        seen, stale[a:b] = _stale(seen, z[a:b], time[a:b], channel_gap_s(S, p))
         gone = stale[a:b]
         fast_cal, slow_cal = ctx.calibration(p)
         lam_f, lam_s = fast_cal.lam, slow_cal.lam
@@ -114,20 +113,6 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
     return new, Readings(vals, q2s, x_slow, sf_slow, whole, removed)
 
 
-def _stale(seen0: np.ndarray, z: np.ndarray, t: np.ndarray, limit: float
-           ) -> tuple[np.ndarray, np.ndarray]:
-    """The last reading of each channel after these rows (C,), and, per row and channel,
-    whether the channel has gone more than ``limit`` seconds without one (m, C)."""
-    s0 = np.where(np.isfinite(seen0), seen0, -np.inf)
-    if t.size == 1:                         # one row (a stream): the same, without the stack
-        one = np.where(np.isfinite(z[0]), t[0], s0)
-        return np.where(np.isfinite(one), one, seen0), ((t[0] - one) > limit)[None, :]
-    last = np.where(np.isfinite(z), t[:, None], -np.inf)
-    last = np.maximum.accumulate(np.vstack([s0, last]), axis=0)[1:]
-    out = np.where(np.isfinite(last[-1]), last[-1], seen0) if t.size else seen0
-    return out, (t[:, None] - last) > limit
-
-
 def channel_gap_s(S: MonitorSettings, period: float) -> float:
     """How long a channel may go without a reading before its memories stop standing for it
     (s): ``gap_factor`` sampling periods, and at least ``hold_off_s`` (a channel logged or
@@ -137,35 +122,37 @@ def channel_gap_s(S: MonitorSettings, period: float) -> float:
 
 
 def _returns(segments: Segments, z: np.ndarray, time: np.ndarray, seen0: np.ndarray,
-             S: MonitorSettings) -> list[tuple[int, int, bool | np.ndarray, float]]:
+             S: MonitorSettings
+             ) -> tuple[list[tuple[int, int, bool | np.ndarray, float]], np.ndarray, np.ndarray]:
     """The segments cut where a channel reads again after more than :func:`channel_gap_s`
     without a reading (a gap of its own): (start, end, True for a restart of every channel,
-    the channels that restart there (bool (C,)), or False, period)."""
+    the channels that restart there (bool (C,)), or False, period); per row and channel
+    whether the channel has gone longer than that without a reading (n, C); and the last
+    reading of each channel after the rows (C,; NaN: none yet), from ``seen0`` before them."""
     out: list[tuple[int, int, bool | np.ndarray, float]] = []
-    seen = seen0.copy()
+    stale = np.zeros(z.shape, dtype=bool)
+    last = np.where(np.isfinite(seen0), seen0, -np.inf)         # the last reading so far
     for a, b, restarted, p in segments:
-        if b - a == 1:                      # one row (a stream): the same, without the stack
-            fin1 = np.isfinite(z[a])
-            prev1 = np.where(np.isfinite(seen), seen, -np.inf)
-            back1 = fin1 & (time[a] - prev1 > channel_gap_s(S, p)) & np.isfinite(prev1)
-            out.append((a, b, True if restarted else (back1 if back1.any() else False), p))
-            seen = np.where(fin1, time[a], seen)
-            continue
+        gap = channel_gap_s(S, p)
         fin = np.isfinite(z[a:b])
-        prev = np.vstack([np.where(np.isfinite(seen), seen, -np.inf),
-                          np.where(fin, time[a:b, None], -np.inf)])
-        prev = np.maximum.accumulate(prev, axis=0)[:-1]          # last reading before each row
-        back = fin & (time[a:b, None] - prev > channel_gap_s(S, p)) & np.isfinite(prev)
-        cuts = [r for r in np.flatnonzero(back.any(axis=1)) if not (r == 0 and restarted)]
-        starts = [0] + [int(r) for r in cuts if r > 0]
-        for j, r0 in enumerate(starts):
-            r1 = starts[j + 1] if j + 1 < len(starts) else b - a
+        if b - a == 1:                      # one row (a stream): the same, without the stack
+            prev = last[None, :]
+        else:                               # the last reading before each row
+            prev = np.maximum.accumulate(
+                np.vstack([last, np.where(fin, time[a:b, None], -np.inf)]), axis=0)[:-1]
+        t = time[a:b, None]
+        back = fin & (t - prev > gap) & np.isfinite(prev)
+        here = np.where(fin, t, prev)                            # ... up to each row
+        stale[a:b] = (t - here) > gap
+        last = here[-1]
+        cuts = [int(r) for r in np.flatnonzero(back.any(axis=1)) if r > 0]
+        for j, r0 in enumerate([0] + cuts):
+            r1 = cuts[j] if j < len(cuts) else b - a
             flag: bool | np.ndarray = bool(restarted) if r0 == 0 else back[r0]
             if r0 == 0 and not restarted and back[0].any():
                 flag = back[0]
             out.append((a + r0, a + r1, flag, p))
-        seen, _ = _stale(seen, z[a:b], time[a:b], np.inf)
-    return out
+    return out, stale, np.where(np.isfinite(last), last, seen0)
 
 
 def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.ndarray,
