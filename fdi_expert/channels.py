@@ -151,6 +151,18 @@ def looks_like(name: str) -> str | None:
     return base if base in CHANNELS and base != name else None
 
 
+def looks_like_hint(name: str) -> str:
+    """" ('x [°C]' looks like x: name it as the channel table does, in its unit)" for a name
+    that :func:`looks_like` a channel id once its unit is set aside; else ""."""
+    like = looks_like(name)
+    return (f" ({name!r} looks like {like}: name it as the channel table does, in its unit)"
+            if like else "")
+
+
+RACK_FRACTION = "a fraction of travel? it is in % of travel, 0-100"
+"""What a rack that reads at most 1 is likely logged as (the hint's words, wherever given)."""
+
+
 def describe_known(ids: tuple[str, ...] = MEASURED) -> str:
     """A short list of known channel ids for error messages.
 

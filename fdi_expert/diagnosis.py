@@ -71,7 +71,7 @@ from .reasoning.rules import CompiledRules, activations, compile_rules
 from .residuals import CommonMode, common_mode_of
 from .resources import shipped
 from .severity import Severity, severities_together, severity_of, sized_apart
-from .units import MISTAKES, charge_air_candidates, units_mistakes
+from .units import MISTAKES, PRESSURE_MISTAKES, charge_air_candidates, units_mistakes
 from .units import describe as describe_units
 from .units import mark as mark_units
 from .validation import (
@@ -765,7 +765,7 @@ class Diagnoser:
         never a silent normal) and the columns ignored as not channels (with what they look
         like: ``'pump_inlet_pressure [bar]' looks like pump_inlet_pressure``).
         """
-        from .channels import looks_like
+        from .channels import looks_like_hint
         data, index = frame_columns(frame)
         given = [str(c) for c in (frame.columns if hasattr(frame, "columns") else frame)]
         if not data:                      # no channel at all: every row is indeterminate
@@ -774,9 +774,7 @@ class Diagnoser:
         warnings = [f"{ch}: no reading in any row: diagnosed without it"
                     + unobserved_text(self.kb, ch) for ch in self.kb.channels
                     if ch not in data or not np.isfinite(data[ch]).any()]
-        warnings += [f"column {c!r} ignored: not a channel"
-                     + (f" ({c!r} looks like {m}: name it as the channel table does, in its "
-                        "unit)" if (m := looks_like(c)) else "")
+        warnings += [f"column {c!r} ignored: not a channel" + looks_like_hint(c)
                      for c in given if c not in CHANNELS and c not in ("time", "engine_id")]
         out.attrs["warnings"] = warnings
         return out
@@ -920,7 +918,7 @@ class Diagnoser:
         if out.units[i]:
             u = int(out.units[i])
             chans = tuple(ch for ch in invalid if out.codes[i, CHANNEL_INDEX[ch]] == CODE["units"])
-            shift = float(out.units_shift[i]) if MISTAKES[u] not in ("kPa", "psi") else math.nan
+            shift = float(out.units_shift[i]) if MISTAKES[u] not in PRESSURE_MISTAKES else math.nan
             units = (UnitsMistake(MISTAKES[u], chans, shift),)
             warnings.append(describe_units(u, float(out.units_shift[i]), chans))
         for ch in invalid:

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .channels import CHANNEL_INDEX, CHANNELS, CHARGE_AIR, INPUTS
+from .channels import CHANNEL_INDEX, CHANNELS, CHARGE_AIR, INPUTS, RACK_FRACTION
 
 if TYPE_CHECKING:
     from .diagnosis import Evaluation, RankedFault, Unexplained
@@ -75,8 +75,8 @@ def input_warnings(out: Evaluation, i: int, snap: Snapshot, model: ModelFile) ->
                 + rng.describe(m["engine_speed"])
                 + "".join(f", {ch} {a:g}..{b:g} {CHANNELS[ch].unit}"
                           for ch, (a, b) in rng.charge_air.items()) + "): no diagnosis"
-                + (" (rack_position reads at most 1: a fraction of travel? it is in % of "
-                   "travel, 0-100)" if 0.0 < m["rack_position"] <= 1.0 else "")]
+                + (f" (rack_position reads at most 1: {RACK_FRACTION})"
+                   if 0.0 < m["rack_position"] <= 1.0 else "")]
     notes = []
     if out.charge_air_fallback[i]:
         fb = model.charge_air

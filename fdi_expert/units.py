@@ -48,7 +48,10 @@ MIN_TEMPERATURES = 4
 PRESSURES: tuple[str, ...] = ("fuel_filter_inlet_pressure", "pump_inlet_pressure")
 INTAKE_C = 40.0          # about where the exhaust temperatures rise from
 POWER_SHARE = 0.3        # a power moving by this share of the temperatures' move follows them
-_PRESSURE_FACTORS = ((4, 100.0), (5, 14.5038))
+PRESSURE_MISTAKES: tuple[str, ...] = ("kPa", "psi")
+"""The mistakes of the fuel pressures (the others are the temperatures')."""
+PRESSURE_FACTORS = ((MISTAKES.index("kPa"), 100.0), (MISTAKES.index("psi"), 14.5038))
+"""Each pressure mistake's code and how many times bar it reads."""
 
 TEXT = {
     "kelvin": "read about 273 K above the model: they look like kelvin, not °C",
@@ -117,7 +120,7 @@ def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, n
                              axis=1)
             est_ok = np.all(np.stack([np.asarray(estimates[ch], dtype=float) > 0.3
                                       for ch in PRESSURES], axis=1), axis=1)
-            for c, factor in _PRESSURE_FACTORS:
+            for c, factor in PRESSURE_FACTORS:
                 hit = est_ok & np.all(np.abs(ratio / factor - 1.0) <= 0.2, axis=1) & (code == 0)
                 code[hit] = c
     return code, shift, tuple(temps)
@@ -157,13 +160,13 @@ def charge_air_candidates(temp: np.ndarray, lo: float, hi: float) -> np.ndarray:
 
 def channels_of(code: int, temps: tuple[str, ...]) -> tuple[str, ...]:
     """The channels a mistake concerns."""
-    return PRESSURES if MISTAKES[code] in ("kPa", "psi") else temps
+    return PRESSURES if MISTAKES[code] in PRESSURE_MISTAKES else temps
 
 
 def describe(code: int, shift: float, channels: tuple[str, ...]) -> str:
     """One line for the engineer."""
     what = MISTAKES[code]
-    kind = "fuel pressures" if what in ("kPa", "psi") else "temperatures"
+    kind = "fuel pressures" if what in PRESSURE_MISTAKES else "temperatures"
     size = f" ({shift:+.0f} K)" if what == "offset" else ""
     return (f"likely units mistake ({what}): the {kind} ({', '.join(channels)}) "
             f"{TEXT[what]}{size}; excluded from the diagnosis (check the logger's units and "

@@ -46,6 +46,7 @@ import numpy as np
 
 from .arrays import columns, row_nanmedian
 from .channels import BANKS, CHANNEL_INDEX, CHANNELS, TEMPERATURES
+from .units import PRESSURE_FACTORS, PRESSURE_MISTAKES
 
 REASONS = ("ok", "range", "j1939_error", "dead", "cross_check", "frozen", "spike",
            "implausible", "units", "channel_unit")
@@ -344,7 +345,8 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
     return out
 
 
-_OTHER_UNITS = {"kW": (("W", (1e-3,)),), "bar": (("kPa or psi", (1e-2, 1.0 / 14.5038)),)}
+_OTHER_UNITS = {"kW": (("W", (1e-3,)),),
+                "bar": ((" or ".join(PRESSURE_MISTAKES), tuple(1.0 / f for _c, f in PRESSURE_FACTORS)),)}
 """Smaller units a reading of a channel in this unit is often logged in, and their factors to
 it (a reading above the range that one of them brings into it)."""
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..channels import CHANNELS, MEASURED, looks_like
+from ..channels import CHANNELS, MEASURED, looks_like_hint
 from ..core.values import INFINITE
 from ..errors import InputError
 
@@ -217,10 +217,7 @@ def snapshot_from_mapping(m: Any, *, src: str = "<input>", where: str = "measure
     for k, v in items:
         k = str(k)
         if k not in CHANNELS or k not in MEASURED:
-            like = looks_like(k)
-            notes.append(f"unknown channel '{k}' ignored" + (
-                f" ('{k}' looks like {like}: name it as the channel table does, in its unit)"
-                if like else ""))
+            notes.append(f"unknown channel '{k}' ignored" + looks_like_hint(k))
             continue
         if k in values:
             raise InputError(f"{src}:{where}.{k}: given twice")

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..channels import CHARGE_AIR, PAPER_SENSORS
+from ..channels import CHARGE_AIR, PAPER_SENSORS, RACK_FRACTION
 from ..errors import ModelError
 from ..filters import transient_rows
 from .modelfile import OperatingRange
@@ -225,8 +225,7 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
     rk = np.ptp(data["rack_position"][ok])
     if coverage and (n_points < MIN_POINTS or spd < 100.0 or rk < 5.0):
         top = float(np.max(data["rack_position"][ok])) if n else 0.0
-        frac = (" (rack_position reads at most "
-                f"{top:g}: a fraction of travel? it is in % of travel, 0-100)"
+        frac = (f" (rack_position reads at most {top:g}: {RACK_FRACTION})"
                 if 0.0 < top <= 1.0 else "")
         raise ModelError(f"{source}: the data cover {n_points} operating point(s) "
                          f"(speed range {spd:.0f} rpm, rack range {rk:.1f} %){frac}; "

@@ -273,7 +273,7 @@ def _units_mistakes(data: Mapping[str, np.ndarray], prior: ModelFile, source: st
     validation, as is one temperature reading like the others in kelvin or °F). The exhaust
     temperatures differ too much between engines for that (the prior extrapolated to another
     engine's rack is no reference): a median above any exhaust's is a warning, returned."""
-    from ..units import MISTAKES, PRESSURES, channels_of, units_mistakes
+    from ..units import MISTAKES, PRESSURE_MISTAKES, PRESSURES, channels_of, units_mistakes
 
     # the rows with the engine running and the inputs read, before any other check (a range
     # check would refuse the pressures without naming the unit)
@@ -291,7 +291,7 @@ def _units_mistakes(data: Mapping[str, np.ndarray], prior: ModelFile, source: st
     est = EngineModel(prior).predict(d).values
     code, _shift, temps = units_mistakes({ch: d[ch] for ch in PRESSURES}, est)
     for c, what in enumerate(MISTAKES):
-        if what in ("kPa", "psi") and np.mean(code == c) >= UNITS_SHARE:
+        if what in PRESSURE_MISTAKES and np.mean(code == c) >= UNITS_SHARE:
             raise ModelError(
                 f"{source}: likely units mistake ({what}): the fuel pressures "
                 f"({', '.join(channels_of(c, temps))}) read about "

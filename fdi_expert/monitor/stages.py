@@ -22,7 +22,7 @@ import numpy as np
 from ..arrays import columns, nan0, prepend
 from ..channels import CHANNEL_INDEX, CHANNELS, ESTIMATED, TEMPERATURES
 from ..filters import recursion
-from ..units import MISTAKES, PRESSURES, channels_of, units_mistakes
+from ..units import MISTAKES, PRESSURE_MISTAKES, PRESSURES, channels_of, units_mistakes
 from ..validation import (
     CODE,
     SOURCE_CODES,
@@ -37,7 +37,7 @@ from .state import ClockState, LagState, TransientState, UnitsState
 PERIOD_SAMPLES = 31          # the sampling period is the median of the first steps
 PERIOD_TOLERANCE = 0.02      # a median within 2 % of the period in use keeps it (jitter)
 
-PRESSURE_CODES = tuple(MISTAKES.index(m) for m in ("kPa", "psi"))
+PRESSURE_CODES = tuple(MISTAKES.index(m) for m in PRESSURE_MISTAKES)
 """The units mistakes of the fuel pressures, which the monitor tells on every usable row."""
 Segments = list[tuple[int, int, bool, float]]
 """Runs of usable rows of one sampling period: (start, end, starts with a restart, period)."""

@@ -14,11 +14,11 @@ from typing import Any
 import numpy as np
 
 from ..arrays import nan0, prepend
-from ..channels import CHANNEL_INDEX, CHANNELS, TEMPERATURES, describe_known
+from ..channels import CHANNEL_INDEX, CHANNELS, RACK_FRACTION, TEMPERATURES, describe_known
 from ..diagnosis import ANOMALY
 from ..diagnosis import NORMAL as NORMAL_CODE
 from ..explain import unobserved_text
-from ..units import MISTAKES, PRESSURES
+from ..units import MISTAKES, PRESSURE_MISTAKES, PRESSURES
 from ..units import TEXT as UNITS_TEXT
 from ..validation import REASONS, TEXT
 from .context import Context
@@ -346,9 +346,9 @@ def explained_by_units(counts: dict[str, int]) -> dict[str, int]:
     where the temperatures' unit was found wrong, of a fuel pressure where the pressures'
     was. Not a sensor problem: the logger's units. A reading out of range at another time
     stays a sensor problem."""
-    temps = any(k.startswith("units:") and k.split(":")[1] not in ("kPa", "psi")
+    temps = any(k.startswith("units:") and k.split(":")[1] not in PRESSURE_MISTAKES
                 for k in counts)
-    press = any(k in counts for k in ("units:kPa", "units:psi"))
+    press = any(f"units:{m}" in counts for m in PRESSURE_MISTAKES)
     out = {}
     for k in counts:
         if k.startswith("invalid:") and k.endswith(":range"):
@@ -382,9 +382,8 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
     if c.get("outside"):
         out.append(f"{c['outside']} row(s) outside the model's identified range or below "
                    "idle: indeterminate"
-                   + (f" ({c['rack_fraction']} of them with rack_position at most 1: a "
-                      "fraction of travel? it is in % of travel, 0-100)"
-                      if c.get("rack_fraction") else ""))
+                   + (f" ({c['rack_fraction']} of them with rack_position at most 1: "
+                      f"{RACK_FRACTION})" if c.get("rack_fraction") else ""))
     if c.get("warming"):
         out.append(f"{c['warming']} row(s) warming up: after a start or a gap the monitor "
                    f"waits {ctx.settings.hold_off_s:g} s of steady data before it decides "
@@ -403,11 +402,11 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
     # the temperatures' mistakes in one line, the most frequent named: during a change of
     # load the probes lag the model, and a row of a kelvin log may read as °F or an offset
     temp = sorted((k for k in c if k.startswith("units:")
-                   and k.split(":")[1] not in ("kPa", "psi")), key=lambda k: (-c[k], k))
+                   and k.split(":")[1] not in PRESSURE_MISTAKES), key=lambda k: (-c[k], k))
     for key in temp[:1] + sorted(k for k in c if k.startswith("units:")
-                                 and k.split(":")[1] in ("kPa", "psi")):
+                                 and k.split(":")[1] in PRESSURE_MISTAKES):
         what = key.split(":")[1]
-        kind = "fuel pressures" if what in ("kPa", "psi") else "temperatures"
+        kind = "fuel pressures" if what in PRESSURE_MISTAKES else "temperatures"
         others = temp[1:] if temp and key == temp[0] else []
         total = c[key] + sum(c[k] for k in others)
         since = min([first[key]] + [first[k] for k in others])
@@ -415,7 +414,7 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
         also = (" (" + ", ".join(parts) + ", during changes of load where the probes lag)"
                 if parts else "")
         before = max([n for k, n in by_units.items() if (k.split(":")[1] in PRESSURES)
-                      == (what in ("kPa", "psi"))], default=0)
+                      == (what in PRESSURE_MISTAKES)], default=0)
         out.append(f"{total} row(s) from {format_time(since)} with a likely units "
                    f"mistake ({what}){also}: the {kind} {UNITS_TEXT[what]}; excluded, the rows "
                    "anomalous (check the logger's units and offsets)"
