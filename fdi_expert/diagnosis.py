@@ -34,6 +34,7 @@ from .channels import CHANNEL_INDEX, CHANNELS, CHARGE_AIR, INPUTS
 from .core.values import frame_columns
 from .errors import InputError
 from .explain import (
+    MISMATCH_AT,
     explanation,
     hypothesis_warnings,
     input_warnings,
@@ -174,6 +175,8 @@ class Diagnosis:
     # each ambiguity group of the engine faults and the probability that any of its faults is
     # present, most probable first
     groups: tuple[tuple[tuple[str, ...], float], ...] = ()
+    # P(no hypothesis of the knowledge base describes the readings): the mismatch node
+    p_mismatch: float = float("nan")
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of the contract (docs/interfaces.md §4): strict JSON, a value that is
@@ -194,7 +197,8 @@ class Diagnosis:
                 "next_checks": [a.to_dict() for a in self.next_checks],
                 "check_order": [dict(r) for r in self.check_order],
                 "units": [u.to_dict() for u in self.units], "invalid": dict(self.invalid),
-                "groups": [{"faults": list(g), "probability": _num(p)} for g, p in self.groups]}
+                "groups": [{"faults": list(g), "probability": _num(p)} for g, p in self.groups],
+                "p_mismatch": _num(self.p_mismatch)}
 
 
 @dataclass(frozen=True, slots=True)
@@ -240,6 +244,7 @@ class Evaluation:
     p_condition: np.ndarray             # (n, K) changed conditions
     unexplained: np.ndarray             # (n, C) int8
     status: np.ndarray                  # (n,) int8 index into STATUSES
+    p_mismatch: np.ndarray              # (n,) no hypothesis describes the readings
     determinate: np.ndarray             # (n,) bool
     ok_inputs: np.ndarray
     running: np.ndarray
@@ -534,27 +539,29 @@ class Diagnoser:
         if lean and self.net.max_faults > 1:
             # a table's columns only (``lean``): with two faults at once the posterior over
             # every hypothesis is wide, and the faults' marginals come without it
-            p_healthy, pf, p_cond, scaled = fault_marginals(self.net, mu, extra_log)
+            p_healthy, pf, p_cond, scaled, p_mis = fault_marginals(self.net, mu, extra_log)
             post = cpost = np.empty((mu.shape[0], 0))
         else:
-            post, cpost, scaled = posterior_marginals(self.net, mu, extra_log)
+            post, cpost, scaled, p_mis = posterior_marginals(self.net, mu, extra_log)
             p_healthy, pf = post[:, 0], post @ self.net.to_fault
             p_cond = cpost @ self.net.to_condition
         p_sensor = pf[:, self._sensor_cols]
         p0 = p_healthy + p_sensor.sum(axis=1)
         unexplained = self.unexplained(z_star, scaled)
-        odd = unexplained.any(axis=1)
+        # readings no hypothesis describes are an anomaly (the faults' probabilities have
+        # fallen back towards their priors: not a fault, never normal)
+        odd = unexplained.any(axis=1) | (p_mis >= MISMATCH_AT)
         if units is not None:
             odd = odd | (units > 0)
         status = np.where(~determinate, INDETERMINATE,
                           np.where(p0 < self.threshold, FAULT, np.where(odd, ANOMALY, NORMAL)))
         nan = ~determinate
-        for a in (post, cpost, p0, pf, p_sensor, p_cond):
+        for a in (post, cpost, p0, pf, p_sensor, p_cond, p_mis):
             a[nan] = np.nan
         return {"mu": mu, "posterior": post, "condition_posterior": cpost, "p_no_fault": p0,
                 "p_fault": pf[:, self._engine_cols], "p_sensor": p_sensor,
                 "p_condition": p_cond, "unexplained": unexplained,
-                "status": status.astype(np.int8)}
+                "status": status.astype(np.int8), "p_mismatch": p_mis}
 
     def memberships(self, z_star: np.ndarray,
                     alternative: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
@@ -956,7 +963,10 @@ class Diagnoser:
             Unexplained(ch, "increase" if out.unexplained[i, c] > 0 else "decrease",
                         round(float(out.z[i, c]), 2))
             for c, ch in enumerate(kb.channels) if out.unexplained[i, c])
-        warnings += hypothesis_warnings(sensors, conditions, unexplained)
+        p_mis = float(out.p_mismatch[i])
+        one = self.net.max_faults == 1
+        warnings += hypothesis_warnings(sensors, conditions, unexplained, mismatch=p_mis,
+                                        one_fault=one)
         fault_lines: list[str] = []
         if status == "fault":
             act = activations(self.rules, out.mu[i][None])[0]
@@ -970,7 +980,7 @@ class Diagnoser:
             advice, order = self.advise(joint, done=tuple(observed or ()), settle_at=settle_at)
         expl = explanation(status, fault_lines, unexplained,
                            common_mode=float(out.common_mode[i]) if determinate else 0.0,
-                           limit=self.common_mode.limit)
+                           limit=self.common_mode.limit, mismatch=p_mis, one_fault=one)
         groups = self._group_probabilities(post, determinate)
         return Diagnosis(status=status, p_no_fault=float(out.p_no_fault[i]),
                          ranking=tuple(ranking), residuals=residuals, normalized=normalized,
@@ -984,7 +994,7 @@ class Diagnoser:
                          unexplained=unexplained, observed=dict(observed or {}),
                          next_checks=advice, check_order=order, units=units,
                          invalid={ch: REASONS[out.codes[i, CHANNEL_INDEX[ch]]] for ch in invalid},
-                         groups=groups)
+                         groups=groups, p_mismatch=p_mis)
 
     def second_fault(self, top: str, post: np.ndarray) -> str | None:
         """With two faults at once in the network, the engine fault to size beside the leading

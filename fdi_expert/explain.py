@@ -108,8 +108,23 @@ def unexplained_text(unexplained: Sequence[Unexplained]) -> str:
     return ", ".join(f"{u.channel} {u.direction} (z = {u.z:+.1f})" for u in unexplained)
 
 
+MISMATCH_AT = 0.5      # as fdi_expert.diagnosis.MISMATCH_AT: the readings fit no hypothesis
+
+
+def mismatch_text(p: float, *, one_fault: bool = False) -> str:
+    """What a probable mismatch says: no hypothesis describes the readings (``one_fault``: the
+    network holds one engine fault at a time, so two at once are one more reason)."""
+    return (f"the readings fit no hypothesis of the knowledge base ({p:.2f}): the faults' "
+            "probabilities fall back towards their priors; the model may not describe this "
+            "engine here (identify it on this engine's healthy data), "
+            + ("two faults may be present at once (the network holds one at a time; "
+               "network: {max_faults: 2} holds two), " if one_fault else "")
+            + "or the fault is not in the knowledge base")
+
+
 def hypothesis_warnings(sensors: Sequence[RankedFault], conditions: Sequence[RankedFault],
-                        unexplained: Sequence[Unexplained]) -> list[str]:
+                        unexplained: Sequence[Unexplained], *,
+                        mismatch: float = 0.0, one_fault: bool = False) -> list[str]:
     """The warnings of what is not an engine fault.
 
     Parameters
@@ -119,11 +134,16 @@ def hypothesis_warnings(sensors: Sequence[RankedFault], conditions: Sequence[Ran
         probability 0.5 or more are named.
     unexplained : sequence of Unexplained
         Strong residuals the leading hypothesis does not explain.
+    mismatch : float
+        P(no hypothesis describes the readings); named from :data:`MISMATCH_AT`.
+    one_fault : bool
+        The network holds one engine fault at a time (:func:`mismatch_text`).
 
     Returns
     -------
     list of str
-        The sensor problems, the changed conditions, then the unexplained anomaly.
+        The sensor problems, the changed conditions, the unexplained anomaly, then the
+        mismatch.
     """
     warnings = []
     for r in sensors:
@@ -139,6 +159,8 @@ def hypothesis_warnings(sensors: Sequence[RankedFault], conditions: Sequence[Ran
                                else "") + "; not an engine fault")
     if unexplained:
         warnings.append(f"unexplained anomaly: {unexplained_text(unexplained)}")
+    if mismatch >= MISMATCH_AT:
+        warnings.append(mismatch_text(mismatch, one_fault=one_fault))
     return warnings
 
 
@@ -191,7 +213,8 @@ def why_fault(top: Sequence[RankedFault], kb: KnowledgeBase, activation: Mapping
 
 
 def explanation(status: str, fault_lines: Sequence[str], unexplained: Sequence[Unexplained], *,
-                common_mode: float, limit: float) -> tuple[str, ...]:
+                common_mode: float, limit: float, mismatch: float = 0.0,
+                one_fault: bool = False) -> tuple[str, ...]:
     """The explanation of a diagnosis, by status.
 
     Parameters
@@ -206,12 +229,16 @@ def explanation(status: str, fault_lines: Sequence[str], unexplained: Sequence[U
         How far power and temperatures moved together, in sigma (0 when indeterminate).
     limit : float
         The common mode that input noise explains, in sigma.
+    mismatch : float
+        P(no hypothesis describes the readings).
+    one_fault : bool
+        The network holds one engine fault at a time (:func:`mismatch_text`).
 
     Returns
     -------
     tuple of str
-        The fault lines (or the no-fault line), the unexplained channels, then what the
-        common mode was read as (when it is 1 sigma or more).
+        The fault lines (or the no-fault line), the unexplained channels, the mismatch (when
+        probable), then what the common mode was read as (when it is 1 sigma or more).
     """
     expl: list[str] = []
     if status == "fault":
@@ -221,6 +248,8 @@ def explanation(status: str, fault_lines: Sequence[str], unexplained: Sequence[U
     if unexplained:
         expl.append(f"unexplained: {unexplained_text(unexplained)}; no fault, sensor problem or "
                     "change of conditions of the knowledge base produces this")
+    if mismatch >= MISMATCH_AT:
+        expl.append(mismatch_text(mismatch, one_fault=one_fault))
     if abs(common_mode) >= 1.0:
         expl.append(f"power and temperatures moved together by {common_mode:+.1f} sigma: "
                     + ("read as speed/rack sensor noise and removed" if abs(common_mode) <= limit

@@ -28,7 +28,10 @@ def kb():
 
 @pytest.fixture(scope="module")
 def kb2(kb):
-    return dataclasses.replace(kb, max_faults=2)
+    # without the mismatch node: with it every channel has one more parent, and pgmpy's
+    # variable elimination on this network takes minutes a query (tests/test_mismatch.py
+    # checks the node on this network with M observed)
+    return dataclasses.replace(kb, max_faults=2, mismatch_prior=0.0)
 
 
 @pytest.fixture(scope="module")

@@ -133,6 +133,8 @@ def run_configuration(c: Campaign, truth: Truth, reference: EngineModel, *, char
         knowledge = knowledge_for(c, model, kb, expert)
         if c.max_faults is not None:
             knowledge = dataclasses.replace(knowledge, max_faults=c.max_faults)
+        if c.mismatch_prior is not None:
+            knowledge = dataclasses.replace(knowledge, mismatch_prior=c.mismatch_prior)
     except FdiError as e:
         # identification (or the knowledge base built on its model) failed on this engine's
         # data: a result of the campaign, not an error of its files (the expert layer was

@@ -18,6 +18,8 @@ A campaign::
                               #   shipped expert layer (kb build --model), as on board
     max_faults: 2             # engine faults the network holds at once (default: the
                               #   knowledge base's network.max_faults)
+    mismatch_prior: 0         # the prior that no hypothesis describes the readings (default:
+                              #   the knowledge base's network.mismatch_prior; 0: off)
     charge_air: [true, false] # identify and diagnose with / without the charge-air channels
     fluctuation: true         # the exhaust temperatures of the engines of other physics wander
                               #   (coloured, part shared by all eight; default true)
@@ -228,6 +230,7 @@ class Campaign:
     units: UnitsPlan | None = None
     prognosis: PrognosisPlan | None = None
     max_faults: int | None = None       # overrides the knowledge base's network.max_faults
+    mismatch_prior: float | None = None  # ... and its network.mismatch_prior
 
     @property
     def seed(self) -> int:
@@ -417,7 +420,7 @@ def load_campaign(path: str | Path) -> Campaign:
     root.mapping({"schema_version", "kind", "name", "description", "seed", "seeds", "truth",
                   "identify", "kb_from_model", "charge_air", "fluctuation", "identification",
                   "snapshots", "series", "long_runs", "troubleshooting", "units",
-                  "prognosis", "max_faults"},
+                  "prognosis", "max_faults", "mismatch_prior"},
                  required=("kind",))
     root.kind(KIND, what="a campaign")
     if root.has("schema_version"):
@@ -467,7 +470,9 @@ def load_campaign(path: str | Path) -> Campaign:
         fluctuation=root.flag("fluctuation", default=True), units=_units(root),
         prognosis=_prognosis(root.child("prognosis")) if root.has("prognosis") else None,
         max_faults=(root.integer("max_faults", lo=1, hi=MAX_FAULTS) if root.has("max_faults")
-                    else None))
+                    else None),
+        mismatch_prior=(root.number("mismatch_prior", lo=0.0, hi=0.5)
+                        if root.has("mismatch_prior") else None))
     if not root.flag("identify", default=False):
         for key in ("charge_air", "kb_from_model"):
             if root.has(key):

@@ -105,6 +105,7 @@ class KnowledgeBase:
     model: str = ""                    # the model it was built from (provenance), if it says
     model_sha256: str = ""
     max_faults: int = 1                # engine faults present at once in the network (1 or 2)
+    mismatch_prior: float = 0.0        # P(no hypothesis describes the readings): see _mismatch
 
     @property
     def variants(self) -> tuple[Variant, ...]:
@@ -315,6 +316,7 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
     channels = tuple(chans)
     false_alarm, membership = _false_alarm(root, channels), _membership(root)
     max_faults = _max_faults(root)
+    mismatch_prior = _mismatch(root)
     faults_n = root.list("faults", min_items=1)
     check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}
@@ -356,7 +358,7 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
                          candidate_sensors=cands, checks=checks, path=path, sha256=sha256,
                          model=str(built.get("model") or ""),
                          model_sha256=str(built.get("model_sha256") or ""),
-                         max_faults=max_faults)
+                         max_faults=max_faults, mismatch_prior=mismatch_prior)
 
 
 def _false_alarm(root: Node, channels: tuple[str, ...]) -> dict[str, float]:
@@ -369,8 +371,24 @@ def _max_faults(root: Node) -> int:
     """``network: {max_faults: N}``: how many engine faults the network holds at once (1, the
     paper's single-fault assumption, by default; 2: every pair of engine fault variants is a
     state of its own, see :mod:`fdi_expert.reasoning.compiled`)."""
-    net = root.child("network", default={}).mapping({"max_faults"})
+    net = root.child("network", default={}).mapping(NETWORK_KEYS)
     return net.integer("max_faults", lo=1, hi=MAX_FAULTS, default=1)
+
+
+NETWORK_KEYS = {"max_faults", "mismatch_prior"}
+DEFAULT_MISMATCH_PRIOR = 0.001
+
+
+def _mismatch(root: Node) -> float:
+    """``network: {mismatch_prior: p}``: the prior probability that the readings come from
+    something the knowledge base does not describe (a model that does not fit the engine
+    there, two faults in a network of one, a fault it does not hold). Under that hypothesis
+    the channels deviate whatever the faults, so it takes the posterior only where most
+    channels deviate in directions no hypothesis gives together, and the faults'
+    probabilities then fall back towards their priors instead of being pinned at 0 or 1
+    (:mod:`fdi_expert.reasoning.compiled`). 0 turns it off."""
+    net = root.child("network", default={}).mapping(NETWORK_KEYS)
+    return net.number("mismatch_prior", lo=0.0, hi=0.5, default=DEFAULT_MISMATCH_PRIOR)
 
 
 def _membership(root: Node) -> dict[str, float]:
@@ -399,6 +417,7 @@ def check_expert(data: Any, *, path: str, known_faults: dict[str, set[str]] | No
     _false_alarm(root, channels)
     _membership(root)
     _max_faults(root)
+    _mismatch(root)
     faults_n = root.list("faults", default=[])
     check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}

@@ -115,7 +115,10 @@ def _common(p: dict[str, Any]) -> dict[str, Any]:
         "network": {"type": "object", "additionalProperties": False, "properties": {
             "max_faults": {"type": "integer", "minimum": 1, "maximum": 2,
                            "description": "engine faults the network holds at once (1: one "
-                                          "at a time, the default; 2: pairs too)"}}},
+                                          "at a time, the default; 2: pairs too)"},
+            "mismatch_prior": {"type": "number", "minimum": 0, "maximum": 0.5,
+                               "description": "prior probability that no hypothesis describes "
+                                              "the readings (0.001 by default; 0: off)"}}},
     }
 
 

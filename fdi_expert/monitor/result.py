@@ -59,6 +59,10 @@ class Episode:
         if self.kind == "anomaly" and self.units:
             return f"  {span}: likely units mistake ({self.units}): those readings excluded " \
                    "(check the logger's units and offsets)"
+        if self.kind == "anomaly" and not self.channels:
+            return f"  {span}: readings that fit no hypothesis of the knowledge base (the " \
+                   "model may not describe this engine here, or the fault is not in the " \
+                   "knowledge base)"
         if self.kind == "anomaly":
             chans = ", ".join(f"{c} {d}" for c, d in self.channels.items())
             return f"  {span}: unexplained anomaly ({chans}): no fault of the knowledge base " \

@@ -17,7 +17,7 @@ from ..arrays import nan0, prepend
 from ..channels import CHANNEL_INDEX, CHANNELS, RACK_FRACTION, TEMPERATURES, describe_known
 from ..diagnosis import ANOMALY
 from ..diagnosis import NORMAL as NORMAL_CODE
-from ..explain import unobserved_text
+from ..explain import MISMATCH_AT, unobserved_text
 from ..units import MISTAKES, PRESSURE_MISTAKES, PRESSURES
 from ..units import TEXT as UNITS_TEXT
 from ..validation import REASONS, TEXT
@@ -30,6 +30,7 @@ UNITS_NOTE = "likely units mistake ("
 """A row's note on a likely units mistake: this, the mistake (units.MISTAKES), ")"."""
 NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below idle",
          "outside the model's identified range", "warming up after a start or a gap")
+MISMATCH_NOTE = "fits no hypothesis"     # P(M = mismatch) >= MISMATCH_AT on the row
 
 
 def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, clk: Any,
@@ -249,6 +250,9 @@ def labels(ctx: Context, sen: Any, determinate: np.ndarray, status: np.ndarray,
         note[i] = "unexplained: " + ", ".join(
             f"{ctx.channels[c]} {'increase' if inf['unexplained'][i, c] > 0 else 'decrease'}"
             for c in np.flatnonzero(inf["unexplained"][i]))
+    # a row no hypothesis fits says so (its results row had no reason)
+    misfit = (nan0(inf["p_mismatch"]) >= MISMATCH_AT) & determinate & (note == "")
+    note[misfit] = MISMATCH_NOTE
     # a row anomalous for a units mistake says so (its results row had no reason)
     mistaken = (v.units > 0) & determinate & (note == "")
     for u in np.unique(v.units[mistaken]) if mistaken.any() else ():

@@ -28,6 +28,26 @@ Fuzzy memberships enter as virtual (soft) evidence: the likelihood of channel c 
 sum_s P(c = s | H, C) mu_c(s). An unobserved channel contributes a likelihood of 1. The engine
 enumerates the joint states (H, C) and sums them out: :func:`posterior` gives the joint, (n,
 n_H, n_C).
+
+Model mismatch. A third root node M (``fits``, ``mismatch``; prior ``network.mismatch_prior``
+of the knowledge base, 0.001 by default) is a parent of every channel: under ``mismatch`` the
+readings come from something the knowledge base does not describe (a model that does not fit
+the engine there, two faults in a network of one, a fault it does not hold), and each channel
+deviates whatever H and C: decrease and increase with probability 0.45 each, normal 0.1
+(:data:`MISMATCH_ROW`). So
+
+    P(M = mismatch | e) = w = m Z1 / (m Z1 + (1 - m) Z0),
+
+with Z0 = P(e | fits) the network's own evidence and Z1 = P(e | mismatch), the product over
+the observed channels of their memberships weighed by MISMATCH_ROW (times the checks'
+outcomes averaged over the prior); and the posterior of (H, C) is (1 - w) times the network's
+plus w times the prior (updated by the checks' outcomes alone). Where a hypothesis explains the
+readings, Z0 is many orders above Z1 and nothing changes (a healthy row: w below 10^-8, each
+channel read normal weighs 10 to 1 against M); where most channels deviate in directions no
+hypothesis gives together, w takes the posterior, the faults fall back towards their priors
+instead of being pinned at 0 or 1, and the outcome of a check still moves them (issue #20). A
+uniform row (1/3 each) took the posterior from two faults in a network of one too often
+(docs/knowledge-and-model.md). pgmpy's network (:mod:`.network`) has the node M too.
 """
 
 from __future__ import annotations
@@ -42,6 +62,7 @@ from ..knowledge.base import KnowledgeBase, Variant
 
 STATES = ("decrease", "normal", "increase")
 CANCEL_SHARE = 1.0 / 3.0      # two opposite effects that both show cancel this often
+MISMATCH_ROW = (0.45, 0.10, 0.45)   # P(decrease, normal, increase) of a channel under M = mismatch
 CHUNK = 8192                  # rows per block: bounded temporaries, cache-friendly
 NO_FAULT = "no_fault"
 NO_CONDITION = "none"
@@ -79,6 +100,7 @@ class CompiledNetwork:
     variant_causes: tuple[dict[int, tuple[int, float]], ...] = ()
     condition_causes: tuple[dict[int, tuple[int, float]], ...] = ()
     fault_kinds: tuple[str, ...] = ()   # the kind (engine, sensor) of each fault of ``faults``
+    mismatch_prior: float = 0.0         # P(M = mismatch): no hypothesis describes the readings
     # derived: ``rows`` transposed and contiguous (one likelihood product for all channels)
     rows_t: np.ndarray = field(init=False, repr=False, compare=False)
     # derived: joint state -> [no fault (healthy), each fault of H, each condition, total]
@@ -221,7 +243,8 @@ def compile_network(kb: KnowledgeBase, max_faults: int | None = None) -> Compile
                            marginal, tuple(spans), m, tuple(h.members for h in states),
                            variant_ids, to_variant,
                            tuple(_signature(v, chans) for f in hyp_faults for v in f.variants),
-                           tuple(c_sig), tuple(f.kind for f in hyp_faults))
+                           tuple(c_sig), tuple(f.kind for f in hyp_faults),
+                           float(kb.mismatch_prior))
 
 
 def _cpd_row(hyp: list[tuple[int, float]], k: tuple[int, float] | None,
@@ -268,12 +291,27 @@ def _cpd_row(hyp: list[tuple[int, float]], k: tuple[int, float] | None,
 UNDERFLOW_LOG = -700.0
 
 
+def _log_lik(net: CompiledNetwork, m: np.ndarray, rows_t: np.ndarray,
+             extra_log: np.ndarray | None) -> np.ndarray:
+    """log P(h, k, evidence) per joint state (n, n_H * n_C) with the distinct CPT rows
+    ``rows_t`` (the network's own, or those under M = mismatch)."""
+    # the likelihood of each distinct CPT row (a row touches one channel's three memberships)
+    lik = m @ rows_t
+    if lik.size and lik.min() <= 1e-300:     # a zero probability met a zero membership
+        np.maximum(lik, 1e-300, out=lik)
+    np.log(lik, out=lik)
+    logp = lik @ net.scatter
+    logp += net.log_prior if extra_log is None else net.log_prior + extra_log
+    return logp
+
+
 def _scaled_joint(net: CompiledNetwork, m: np.ndarray,
-                  extra_log: np.ndarray | None = None) -> np.ndarray:
-    """exp(log P(h, k, evidence)), shifted per row where it would underflow, shape
-    (n, n_H * n_C): the joint posterior up to a factor per row. ``m`` is (n, n_channels * 3)
-    memberships, NaN where unobserved; ``extra_log`` (n_H * n_C,) is added to the log prior
-    (the outcomes of checks)."""
+                  extra_log: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(P(h, k, evidence) with the mismatch node M summed out, shifted per row where it would
+    underflow, (n, n_H * n_C): the joint posterior up to a factor per row; P(M = mismatch |
+    evidence) (n,), zeros without the node). ``m`` is (n, n_channels * 3) memberships, NaN
+    where unobserved; ``extra_log`` (n_H * n_C,) is added to the log prior (the outcomes of
+    checks)."""
     # an unobserved channel gets memberships (1, 1, 1): its likelihood is 1 for every state
     m = np.where(np.isnan(m), 1.0, m)
     # the likelihood of each distinct CPT row (a row touches one channel's three memberships)
@@ -282,20 +320,44 @@ def _scaled_joint(net: CompiledNetwork, m: np.ndarray,
         np.maximum(lik, 1e-300, out=lik)
     np.log(lik, out=lik)
     logp = lik @ net.scatter
-    logp += net.log_prior if extra_log is None else net.log_prior + extra_log
-    # log P <= 0 (memberships and rows sum to 1): exp only underflows far below; only the rows
-    # that reach there are shifted by their maximum (a row's values do not depend on the
-    # others in its block, so a stream and a batch give the same bits)
-    if logp.size and logp.min() < UNDERFLOW_LOG:
-        low = np.flatnonzero(logp.min(axis=1) < UNDERFLOW_LOG)
-        logp[low] -= logp[low].max(axis=1, keepdims=True)
+    lq = net.log_prior if extra_log is None else net.log_prior + extra_log
+    logp += lq
+    n = logp.shape[0]
+    pm = net.mismatch_prior
+    if pm <= 0.0 or n == 0:
+        # log P <= 0 (memberships and rows sum to 1): exp only underflows far below; only the
+        # rows that reach there are shifted by their maximum (a row's values do not depend on
+        # the others in its block, so a stream and a batch give the same bits)
+        if logp.size and logp.min() < UNDERFLOW_LOG:
+            low = np.flatnonzero(logp.min(axis=1) < UNDERFLOW_LOG)
+            logp[low] -= logp[low].max(axis=1, keepdims=True)
+        np.exp(logp, out=logp)
+        return logp, np.zeros(n)
+    # under M = mismatch each observed channel reads MISMATCH_ROW whatever the joint state:
+    # log P(h, k, e, mismatch) = log pm + log P(h, k) (+ checks) + lu
+    m3 = m.reshape(n, -1, 3)
+    u = MISMATCH_ROW[0] * (m3[:, :, 0] + m3[:, :, 2]) + MISMATCH_ROW[1] * m3[:, :, 1]
+    # (an unobserved channel's memberships (1, 1, 1) give it 1, as in the network's own rows)
+    lu = np.log(np.maximum(u, 1e-300)).sum(axis=1) + np.log(pm)
+    logp += np.log1p(-pm)
+    shift = np.zeros(n)
+    low = (logp.min(axis=1) < UNDERFLOW_LOG) | (lu + lq.min() < UNDERFLOW_LOG)
+    if low.any():
+        shift[low] = np.maximum(logp[low].max(axis=1), lu[low] + lq.max())
+        logp -= shift[:, None]
     np.exp(logp, out=logp)
-    return logp
+    zf = logp.sum(axis=1)
+    q = np.exp(lq)                          # P(h, k) (x the checks' outcomes)
+    um = np.exp(lu - shift)
+    logp += um[:, None] * q
+    zm = um * q.sum()
+    return logp, zm / (zf + zm)
 
 
 def posterior(net: CompiledNetwork, mu: np.ndarray,
               extra_log: np.ndarray | None = None) -> np.ndarray:
-    """Joint posterior over (hypothesis, condition) given memberships.
+    """Joint posterior over (hypothesis, condition) given memberships (the mismatch node M
+    summed out: see the module docstring).
 
     Parameters
     ----------
@@ -314,7 +376,8 @@ def posterior(net: CompiledNetwork, mu: np.ndarray,
     H, K = len(net.hypotheses), len(net.conditions)
     out = np.empty((n, H * K))
     for a in range(0, n, CHUNK):                          # bounded memory for any batch
-        p = _scaled_joint(net, mu[a:a + CHUNK].reshape(-1, len(net.channels) * 3), extra_log)
+        p, _w = _scaled_joint(net, mu[a:a + CHUNK].reshape(-1, len(net.channels) * 3),
+                              extra_log)
         p /= p.sum(axis=1, keepdims=True)
         out[a:a + CHUNK] = p
     return out.reshape(n, H, K)
@@ -322,33 +385,34 @@ def posterior(net: CompiledNetwork, mu: np.ndarray,
 
 def posterior_marginals(net: CompiledNetwork, mu: np.ndarray,
                         extra_log: np.ndarray | None = None
-                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(posterior over H (n, n_H), over C (n, n_C), the joint up to a factor per row
-    (n, n_H * n_C), for the most probable joint state): the marginals of :func:`posterior`
-    without normalising the whole joint (one matrix product gives both marginals)."""
+    (n, n_H * n_C), for the most probable joint state, P(M = mismatch) (n,)): the marginals of
+    :func:`posterior` without normalising the whole joint (one matrix product gives both
+    marginals)."""
     mu = np.asarray(mu, dtype=float)
     n = mu.shape[0]
     H = len(net.hypotheses)
-    p = _scaled_joint(net, mu.reshape(n, len(net.channels) * 3), extra_log)
+    p, w = _scaled_joint(net, mu.reshape(n, len(net.channels) * 3), extra_log)
     both = p @ net.marginal
     both /= both[:, :H].sum(axis=1, keepdims=True)
-    return both[:, :H], both[:, H:], p
+    return both[:, :H], both[:, H:], p, w
 
 
 def fault_marginals(net: CompiledNetwork, mu: np.ndarray,
                     extra_log: np.ndarray | None = None
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(P(healthy) (n,), each fault of H (n, n_faults), each condition (n, n_condition_faults),
-    the joint up to a factor per row (n, n_H * n_C)): what a table of results needs, without
-    the posterior over every hypothesis (one small matrix product; with two faults at once the
-    hypotheses are many)."""
+    the joint up to a factor per row (n, n_H * n_C), P(M = mismatch) (n,)): what a table of
+    results needs, without the posterior over every hypothesis (one small matrix product;
+    with two faults at once the hypotheses are many)."""
     mu = np.asarray(mu, dtype=float)
     n = mu.shape[0]
-    p = _scaled_joint(net, mu.reshape(n, len(net.channels) * 3), extra_log)
+    p, w = _scaled_joint(net, mu.reshape(n, len(net.channels) * 3), extra_log)
     f = p @ net.fused
     f /= f[:, -1:]
     F = len(net.faults)
-    return f[:, 0], f[:, 1:1 + F], f[:, 1 + F:-1], p
+    return f[:, 0], f[:, 1:1 + F], f[:, 1 + F:-1], p, w
 
 
 def marginals(net: CompiledNetwork, joint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -6,7 +6,10 @@ The network is the one the compiled engine (:mod:`fdi_expert.reasoning.compiled`
 a hypothesis node ``H`` (``no_fault`` and every fault variant, single-fault assumption), a
 conditions node ``C`` (``none`` and every condition variant, when the knowledge base has
 conditions), one child per symptom channel, states ``decrease``, ``normal``, ``increase``,
-noisy-OR CPDs with a leak; a channel some condition moves has both H and C as parents.
+noisy-OR CPDs with a leak; a channel some condition moves has both H and C as parents; with a
+mismatch prior (``network.mismatch_prior`` of the knowledge base, above 0) a node ``M``
+(``fits``, ``mismatch``) is a parent of every channel, whose CPD under ``mismatch`` is
+:data:`~fdi_expert.reasoning.compiled.MISMATCH_ROW` whatever the other parents.
 
 Hypothesis states are the variant ids with ``.`` replaced by ``_`` (BIF identifiers cannot
 hold dots); :func:`state_name` gives the mapping.
@@ -27,6 +30,8 @@ from .compiled import STATES, CompiledNetwork
 
 HYPOTHESIS = "H"
 CONDITIONS = "C"
+MISMATCH = "M"
+MISMATCH_STATES = ("fits", "mismatch")
 
 
 def state_name(hypothesis: str) -> str:
@@ -74,19 +79,21 @@ def to_pgmpy(net: CompiledNetwork, checks: Any = None):
     if with_c:
         cpds.append(TabularCPD(CONDITIONS, len(cond_states), net.condition_prior.reshape(-1, 1),
                                state_names={CONDITIONS: cond_states}))
+    m_parent = _mismatch_node(net, bn, cpds, TabularCPD)
     for c, ch in enumerate(net.channels):
         if with_c and ch in net.conditioned:
             # columns: H major, C minor (pgmpy's order for evidence [H, C])
             values = net.joint_cpt[:, :, c, :].reshape(-1, 3).T
-            cpds.append(TabularCPD(ch, 3, values, evidence=[HYPOTHESIS, CONDITIONS],
-                                   evidence_card=[len(hyp_states), len(cond_states)],
-                                   state_names={ch: list(STATES), HYPOTHESIS: hyp_states,
-                                                CONDITIONS: cond_states}))
+            ev = {HYPOTHESIS: hyp_states, CONDITIONS: cond_states}
         else:
             values = net.cpt[:, c, :].T                      # (3 states, n_hypotheses)
-            cpds.append(TabularCPD(ch, 3, values, evidence=[HYPOTHESIS],
-                                   evidence_card=[len(hyp_states)],
-                                   state_names={ch: list(STATES), HYPOTHESIS: hyp_states}))
+            ev = {HYPOTHESIS: hyp_states}
+        if m_parent:
+            bn.add_edge(MISMATCH, ch)
+            values, ev = _with_mismatch(values), {**ev, MISMATCH: list(MISMATCH_STATES)}
+        cpds.append(TabularCPD(ch, 3, values, evidence=list(ev),
+                               evidence_card=[len(v) for v in ev.values()],
+                               state_names={ch: list(STATES), **ev}))
     from .checks import compile_checks
     cc = compile_checks(tuple(checks or ()), net)
     for chk, lik in zip(cc.checks, cc.lik):
@@ -104,6 +111,27 @@ def to_pgmpy(net: CompiledNetwork, checks: Any = None):
                                state_names={node: list(chk.outcomes), parent: states}))
     bn.add_cpds(*cpds)
     return _checked(bn)
+
+
+def _mismatch_node(net: CompiledNetwork, bn: Any, cpds: list, TabularCPD: Any) -> bool:
+    """Add the root node M (fits, mismatch) with the network's mismatch prior to ``bn`` and
+    its CPD to ``cpds`` (nothing when the prior is 0); whether it was added."""
+    pm = float(net.mismatch_prior)
+    if pm <= 0.0:
+        return False
+    bn.add_node(MISMATCH)
+    cpds.append(TabularCPD(MISMATCH, 2, np.array([[1.0 - pm], [pm]]),
+                           state_names={MISMATCH: list(MISMATCH_STATES)}))
+    return True
+
+
+def _with_mismatch(values: np.ndarray) -> np.ndarray:
+    """A channel's CPD columns (3, n) with M as its last parent: each column under ``fits``,
+    then the same parents under ``mismatch`` (MISMATCH_ROW): (3, 2 n)."""
+    from .compiled import MISMATCH_ROW
+    values = np.asarray(values, dtype=float)
+    under = np.broadcast_to(np.array(MISMATCH_ROW)[:, None], values.shape)
+    return np.stack([values, under], axis=2).reshape(3, -1)
 
 
 def _checked(bn):
@@ -218,6 +246,7 @@ def _per_fault(net: CompiledNetwork, checks: Any, TabularCPD: Any, Network: Any)
         cpds.append(TabularCPD(CONDITIONS, len(cond_states), net.condition_prior.reshape(-1, 1),
                                state_names={CONDITIONS: cond_states}))
     effect_states = ["none", "decrease", "increase"]
+    m_parent = _mismatch_node(net, bn, cpds, TabularCPD)
     for c, ch in enumerate(net.channels):
         a = float(net.cpt[0, c, 0])                          # the channel's leak
         causes: dict[str, list[dict[int, tuple[int, float]]]] = {
@@ -255,10 +284,14 @@ def _per_fault(net: CompiledNetwork, checks: Any, TabularCPD: Any, Network: Any)
                              (1.0 - CANCEL_SHARE) / 2.0])
         bn.add_node(ch)
         bn.add_edges_from((e, ch) for e in parents)
-        cpds.append(TabularCPD(ch, 3, np.array(cols).T, evidence=parents or None,
-                               evidence_card=[3] * len(parents) or None,
-                               state_names={ch: list(STATES),
-                                            **{e: effect_states for e in parents}}))
+        values = np.array(cols).T
+        given = {e: effect_states for e in parents}
+        if m_parent:
+            bn.add_edge(MISMATCH, ch)
+            values, given = _with_mismatch(values), {**given, MISMATCH: list(MISMATCH_STATES)}
+        cpds.append(TabularCPD(ch, 3, values, evidence=list(given) or None,
+                               evidence_card=[len(v) for v in given.values()] or None,
+                               state_names={ch: list(STATES), **given}))
     # how many engine faults and sensor problems are present: a chain of counting nodes
     kinds = {f: ("sensor" if k == "sensor" else "engine")
              for f, k in zip(net.faults, net.fault_kinds)}

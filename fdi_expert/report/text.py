@@ -6,6 +6,7 @@ import textwrap
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from ..explain import MISMATCH_AT
 from ..knowledge.base import KnowledgeBase
 
 
@@ -69,6 +70,14 @@ def format_diagnosis(d: Any, kb: KnowledgeBase, *, splits: Mapping[Any, Any] | N
         head.append("  no fault, sensor problem or change of conditions of the knowledge base "
                     "produces this: check the sensor first, then the engine")
         shown.add("unexplained anomaly")
+    if d.p_mismatch >= MISMATCH_AT:
+        head.append(f"NO HYPOTHESIS FITS ({d.p_mismatch:.2f}): the readings fit no fault, sensor "
+                    "problem or change of conditions of the knowledge base; the probabilities "
+                    "below fall back towards their priors")
+        head.append("  the model may not describe this engine here: identify it on this "
+                    "engine's healthy data (or two faults are present at once, or the fault "
+                    "is not in the knowledge base)")
+        shown.add("the readings fit no hypothesis")
     lines = head + ["", "Most probable faults:"]
     for r in d.ranking[:3]:
         lines.append(f"  {r.probability:5.2f}  {r.fault} {r.name}{detail_text(r.detail)}")
