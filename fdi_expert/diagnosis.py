@@ -274,8 +274,8 @@ class Evaluation:
 
 
 EVALUATION_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Evaluation))
-FRAME_FIELDS = ("status", "p_no_fault", "p_fault", "p_sensor", "p_condition", "ok_inputs",
-                "running", "inside")
+FRAME_FIELDS = ("status", "p_no_fault", "p_fault", "p_sensor", "p_condition", "p_mismatch",
+                "ok_inputs", "running", "inside")
 FRAME_NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below idle",
                "outside the model's identified range",
                "nothing to compare: no channel the model estimates was measured (or valid)")
@@ -764,8 +764,9 @@ class Diagnoser:
         ``frame`` is a pandas DataFrame or a mapping of column name -> sequence. Columns:
         ``status``, ``p_no_fault``, ``p_<fault>`` for every engine fault, ``top_fault`` and its
         ambiguity ``group`` (where the status is fault), then ``p_<id>`` of the sensor and
-        condition hypotheses, and ``note``: why a row is indeterminate (:data:`FRAME_NOTES`;
-        ``""`` on the other rows). Probabilities are NaN on indeterminate rows.
+        condition hypotheses, ``p_mismatch`` (the readings fit no hypothesis), and ``note``: why
+        a row is indeterminate (:data:`FRAME_NOTES`; ``""`` on the other rows). Probabilities
+        are NaN on indeterminate rows.
 
         ``attrs["warnings"]`` lists, once for the table, the channels the knowledge base reads
         that no row has (absent, or no number in any row: the rows are diagnosed without them,
@@ -809,6 +810,7 @@ class Diagnoser:
             cols[f"p_{f}"] = out["p_sensor"][:, k]
         for k, f in enumerate(self.condition_faults):
             cols[f"p_{f}"] = out["p_condition"][:, k]
+        cols["p_mismatch"] = out["p_mismatch"]
         # why a row is indeterminate: the first input mask it fails (as the monitor's notes)
         why = np.where(~out["ok_inputs"], 1, np.where(~out["running"], 2, np.where(
             ~out["inside"], 3, 4))).astype(np.int8) * (st == INDETERMINATE)

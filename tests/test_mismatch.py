@@ -238,3 +238,16 @@ def test_the_report_and_json_say_no_hypothesis_fits(foreign, tmp_path, run_cli):
     code, out, err = run_cli("diagnose", snap, "--model", mpath, "--kb", kpath)
     assert code == 0, err
     assert "NO HYPOTHESIS FITS" in out and "identify it on this engine" in out
+
+
+def test_the_batch_call_gives_p_mismatch_as_one_snapshot_does(foreign):
+    import pandas as pd
+
+    from fdi_expert.diagnosis import Diagnoser
+    model, kb, rows = foreign
+    dx = Diagnoser(model, kb)
+    frame = dx.diagnose_frame(pd.DataFrame(rows))
+    assert list(frame.columns[-2:]) == ["p_mismatch", "note"]
+    one = np.array([dx.diagnose(r).p_mismatch for r in rows])
+    np.testing.assert_allclose(frame["p_mismatch"].to_numpy(), one, atol=1e-12, rtol=0)
+    assert (frame["status"].astype(str)[one >= 0.5] == "anomaly").all()
