@@ -18,6 +18,8 @@ import numpy as np
 
 from .diagnosis import Diagnoser, Diagnosis
 from .errors import InputError
+from .explain import MISMATCH_AT
+from .knowledge.checks import NO_FAULT_KEY
 from .reasoning.checks import CheckAdvice, fault_probabilities, set_probabilities, update
 
 STOP_AT = 0.95
@@ -84,12 +86,22 @@ class Session:
     def conclusion(self) -> tuple[str, float] | None:
         """(hypothesis, probability) once one passes ``stop_at``: a fault, ``no_fault``, or
         with two faults at once the pair (``F1+F3``); confirming one of two faults is not a
-        conclusion, the session goes on with the other."""
+        conclusion, the session goes on with the other. While the readings fit no hypothesis
+        (the diagnosis' ``p_mismatch`` at :data:`~fdi_expert.explain.MISMATCH_AT` or more),
+        ``no_fault`` is its prior, not a finding, and is never concluded."""
         p = set_probabilities(self.dx.checks, self.joint) if self.joint is not None else {}
         if not p:
             return None
         best = max(p, key=lambda k: p[k])
+        if best == NO_FAULT_KEY and self.misfit:
+            return None
         return (best, p[best]) if p[best] >= self.stop_at else None
+
+    @property
+    def misfit(self) -> bool:
+        """The readings fit no hypothesis of the knowledge base (the mismatch node)."""
+        d = self.diagnosis
+        return d is not None and bool(np.nan_to_num(d.p_mismatch) >= MISMATCH_AT)
 
     def advice(self) -> tuple[CheckAdvice, ...]:
         if self.joint is None:

@@ -142,7 +142,54 @@ def test_the_node_takes_the_posterior_where_every_hypothesis_is_contradicted(kb)
         mu[0, c] = [1.0, 0.0, 0.0] if c % 2 else [0.0, 0.0, 1.0]
     post, _c, _p, w = posterior_marginals(net, mu)
     assert w[0] > 0.99
-    np.testing.assert_allclose(post[0], net.prior, atol=0.01)
+    # the posterior is (1 - w) times the network's without the node plus w times the prior
+    off = compile_network(dataclasses.replace(kb, mismatch_prior=0.0))
+    post_off = posterior(off, mu)[0].sum(axis=1)
+    np.testing.assert_allclose(post[0], (1.0 - w[0]) * post_off + w[0] * net.prior,
+                               atol=1e-12, rtol=0)
+
+
+@pytest.mark.parametrize("max_faults", [1, 2])
+def test_far_below_underflow_and_impossible_outcomes_stay_finite_and_consistent(kb, max_faults):
+    """Rows whose log-likelihoods reach far below exp's range (memberships of 0 on every
+    channel's likely states), checks' outcomes of probability 0 (log -inf) for some states:
+    the closed form stays finite, its three entry points agree, and a brute-force sum over M
+    in logs gives the same posterior and P(M)."""
+    from scipy.special import logsumexp
+
+    from fdi_expert.reasoning.compiled import fault_marginals
+    net = compile_network(dataclasses.replace(kb, max_faults=max_faults, mismatch_prior=0.05))
+    rng = np.random.default_rng(8)
+    mu = _contradicting(net, 6, rng)
+    mu[2] = np.tile([1.0, 0.0, 0.0], (len(net.channels), 1))
+    mu[3] = np.tile([0.0, 1e-200, 1.0], (len(net.channels), 1))
+    mu[4, :4] = 0.0
+    J = len(net.hypotheses) * len(net.conditions)
+    for extra in (None, np.where(rng.random(J) < 0.3, -np.inf, rng.normal(0, 30, J))):
+        ev = None if extra is None else extra.copy()
+        joint = posterior(net, mu, ev).reshape(len(mu), -1)
+        post, _c, _fit, w = posterior_marginals(net, mu, ev)
+        ph, pf, _pc, _fit2, w2 = fault_marginals(net, mu, ev)
+        assert np.all(np.isfinite(joint)) and np.all(np.isfinite(w))
+        np.testing.assert_allclose(post, joint.reshape(len(mu), len(net.hypotheses), -1)
+                                   .sum(axis=2), atol=1e-12)
+        np.testing.assert_allclose(ph, post[:, 0], atol=1e-12)
+        np.testing.assert_allclose(pf, post @ net.to_fault, atol=1e-12)
+        np.testing.assert_allclose(w, w2, atol=0)
+        # brute force: log P(h, k, e, fits) and log P(h, k, e, mismatch), summed in logs
+        m = np.where(np.isnan(mu), 1.0, mu)
+        lik = np.zeros((len(mu), J))
+        for c in range(len(net.channels)):
+            rows = net.joint_cpt[:, :, c, :].reshape(J, 3)
+            lik += np.log(np.maximum(m[:, c] @ rows.T, 1e-300))
+        lp = lik + net.log_prior + (0.0 if ev is None else ev)
+        lm = (np.log(np.maximum(m @ np.array([0.45, 0.10, 0.45]), 1e-300)).sum(axis=1)[:, None]
+              + net.log_prior + (0.0 if ev is None else ev))
+        a, b = np.log1p(-0.05) + lp, np.log(0.05) + lm
+        total = np.logaddexp(logsumexp(a, axis=1), logsumexp(b, axis=1))
+        np.testing.assert_allclose(w, np.exp(logsumexp(b, axis=1) - total), atol=1e-9)
+        np.testing.assert_allclose(joint, np.exp(np.logaddexp(a, b) - total[:, None]),
+                                   atol=1e-9)
 
 
 @pytest.mark.parametrize("value", [-0.1, 0.6, "yes"])

@@ -150,6 +150,10 @@ def cmd_troubleshoot(a: Any) -> int:
         emit(f"Session ended ({ended}) without a conclusion at {a.stop_at:g}; checks made: "
              + (", ".join(made) or "none") + (f"; skipped: {', '.join(skipped)}" if skipped
                                               else ""))
+        if session.misfit:
+            emit("  the readings fit no hypothesis of the knowledge base: 'no fault' is then "
+                 "only its prior and is not concluded; identify the model on this engine's "
+                 "healthy data")
     if a.format == "json":
         doc = session.to_dict()
         doc["ended"] = ended or "conclusion"

@@ -86,6 +86,8 @@ def _kb_compile(a: Any) -> int:
             print(f"{PROG}: wrote {out} ({fmt}, read back by pgmpy)", file=sys.stderr)
     cond = (f", a condition node with {len(net.conditions)} states"
             if len(net.conditions) > 1 else "")
+    if net.mismatch_prior > 0:
+        cond += f", a mismatch node (prior {net.mismatch_prior:g})"
     if net.max_faults > 1:
         print_out(f"{path}: network checked by pgmpy: one node per fault ({len(net.faults)}, "
                   f"up to {net.max_faults} engine faults at once: {len(net.hypotheses)} states "

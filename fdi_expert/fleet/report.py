@@ -21,7 +21,8 @@ def _when(e: dict[str, Any], key: str) -> str:
 
 
 def _episode(e: dict[str, Any]) -> str:
-    what = (f"unexplained anomaly ({', '.join(f'{c} {d}' for c, d in e['channels'].items())})"
+    what = ("readings that fit no hypothesis" if e["kind"] == "anomaly" and e.get("mismatch") else
+            f"unexplained anomaly ({', '.join(f'{c} {d}' for c, d in e['channels'].items())})"
             if e["kind"] == "anomaly" else
             (", ".join(e["group"]) + f" (most probable {e['fault']})" if len(e["group"]) > 1
              else str(e["fault"])))

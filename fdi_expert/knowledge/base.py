@@ -90,6 +90,9 @@ class CandidateSensor:
     provenance: dict[str, Any]
 
 
+DEFAULT_MISMATCH_PRIOR = 0.001   # network.mismatch_prior: see _mismatch
+
+
 @dataclass(frozen=True, slots=True)
 class KnowledgeBase:
     name: str
@@ -105,7 +108,7 @@ class KnowledgeBase:
     model: str = ""                    # the model it was built from (provenance), if it says
     model_sha256: str = ""
     max_faults: int = 1                # engine faults present at once in the network (1 or 2)
-    mismatch_prior: float = 0.0        # P(no hypothesis describes the readings): see _mismatch
+    mismatch_prior: float = DEFAULT_MISMATCH_PRIOR   # P(the readings fit no hypothesis)
 
     @property
     def variants(self) -> tuple[Variant, ...]:
@@ -376,7 +379,6 @@ def _max_faults(root: Node) -> int:
 
 
 NETWORK_KEYS = {"max_faults", "mismatch_prior"}
-DEFAULT_MISMATCH_PRIOR = 0.001
 
 
 def _mismatch(root: Node) -> float:

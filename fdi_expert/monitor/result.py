@@ -27,7 +27,8 @@ class Episode:
     probability, ``peak_group_probability`` the peak of the group's (the same for a fault
     alone). When the group has several faults, the sensors cannot tell them apart: say the
     group, and read ``peak_group_probability``. An anomaly episode names the ``channels`` whose
-    residuals no hypothesis explained.
+    residuals no hypothesis explained; ``mismatch`` says its readings fit no hypothesis (the
+    network's mismatch node: no channel or units mistake named).
     """
 
     start: float
@@ -40,13 +41,14 @@ class Episode:
     detail: dict[str, Any] = field(default_factory=dict)
     channels: dict[str, str] = field(default_factory=dict)     # anomaly: channel -> direction
     units: str = ""                    # anomaly: a likely units mistake (fdi_expert.units)
+    mismatch: bool = False             # anomaly: the readings fit no hypothesis
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "start": self.start, "end": self.end, "fault": self.fault or None,
                 "group": list(self.group), "peak_probability": _num(self.peak_probability),
                 "peak_group_probability": _num(self.peak_group_probability),
                 "detail": dict(self.detail), "channels": dict(self.channels),
-                "units": self.units or None}
+                "units": self.units or None, "mismatch": self.mismatch}
 
     def describe(self, names: dict[str, str], time_text: Any = None) -> str:
         """One line for the engineer; ``time_text(t)`` formats a time (default
@@ -59,10 +61,8 @@ class Episode:
         if self.kind == "anomaly" and self.units:
             return f"  {span}: likely units mistake ({self.units}): those readings excluded " \
                    "(check the logger's units and offsets)"
-        if self.kind == "anomaly" and not self.channels:
-            return f"  {span}: readings that fit no hypothesis of the knowledge base (the " \
-                   "model may not describe this engine here, or the fault is not in the " \
-                   "knowledge base)"
+        if self.kind == "anomaly" and self.mismatch:
+            return f"  {span}: {MISMATCH_EPISODE}"
         if self.kind == "anomaly":
             chans = ", ".join(f"{c} {d}" for c, d in self.channels.items())
             return f"  {span}: unexplained anomaly ({chans}): no fault of the knowledge base " \
@@ -76,6 +76,9 @@ class Episode:
                f"{self.peak_probability:.2f}"
 
 
+MISMATCH_EPISODE = ("readings that fit no hypothesis of the knowledge base (the model may not "
+                    "describe this engine here, two faults may be present at once, or the "
+                    "fault is not in the knowledge base)")
 EPOCH_MIN_S = 1e8      # a time above this (1973-03-03) is read as Unix time
 
 

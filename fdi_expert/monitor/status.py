@@ -221,7 +221,10 @@ def episode_of(ctx: Context, ep: Episode_, end: float | None) -> Episode:
     alone), and in it the fault of the highest mean probability."""
     dx = ctx.dx
     if ep.kind == "anomaly" or not dx.faults:
-        return Episode(ep.start, end, ep.kind, channels=dict(ep.channels), units=ep.units)
+        # an anomaly with no channel and no units mistake is the mismatch node's (the third
+        # reason a row is an anomaly: Diagnoser.infer)
+        return Episode(ep.start, end, ep.kind, channels=dict(ep.channels), units=ep.units,
+                       mismatch=ep.kind == "anomaly" and not ep.channels and not ep.units)
     p_sum = np.asarray(ep.p_sum)
     g_sum = ctx.groups @ p_sum                   # per fault: the mean of its group, times rows
     members = np.flatnonzero(ctx.groups[int(np.argmax(g_sum))] > 0)
@@ -250,13 +253,13 @@ def labels(ctx: Context, sen: Any, determinate: np.ndarray, status: np.ndarray,
         note[i] = "unexplained: " + ", ".join(
             f"{ctx.channels[c]} {'increase' if inf['unexplained'][i, c] > 0 else 'decrease'}"
             for c in np.flatnonzero(inf["unexplained"][i]))
-    # a row no hypothesis fits says so (its results row had no reason)
-    misfit = (nan0(inf["p_mismatch"]) >= MISMATCH_AT) & determinate & (note == "")
-    note[misfit] = MISMATCH_NOTE
     # a row anomalous for a units mistake says so (its results row had no reason)
     mistaken = (v.units > 0) & determinate & (note == "")
     for u in np.unique(v.units[mistaken]) if mistaken.any() else ():
         note[mistaken & (v.units == u)] = f"{UNITS_NOTE}{MISTAKES[u]})"
+    # a row no hypothesis fits says so (after a units mistake, which names what to mend)
+    misfit = (nan0(inf["p_mismatch"]) >= MISMATCH_AT) & determinate & (note == "")
+    note[misfit] = MISMATCH_NOTE
     pf = inf["p_fault"]
     top = np.full(n, "", dtype=object)
     group = np.full(n, "", dtype=object)

@@ -291,27 +291,14 @@ def _cpd_row(hyp: list[tuple[int, float]], k: tuple[int, float] | None,
 UNDERFLOW_LOG = -700.0
 
 
-def _log_lik(net: CompiledNetwork, m: np.ndarray, rows_t: np.ndarray,
-             extra_log: np.ndarray | None) -> np.ndarray:
-    """log P(h, k, evidence) per joint state (n, n_H * n_C) with the distinct CPT rows
-    ``rows_t`` (the network's own, or those under M = mismatch)."""
-    # the likelihood of each distinct CPT row (a row touches one channel's three memberships)
-    lik = m @ rows_t
-    if lik.size and lik.min() <= 1e-300:     # a zero probability met a zero membership
-        np.maximum(lik, 1e-300, out=lik)
-    np.log(lik, out=lik)
-    logp = lik @ net.scatter
-    logp += net.log_prior if extra_log is None else net.log_prior + extra_log
-    return logp
-
-
-def _scaled_joint(net: CompiledNetwork, m: np.ndarray,
-                  extra_log: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _scaled_joint(net: CompiledNetwork, m: np.ndarray, extra_log: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(P(h, k, evidence) with the mismatch node M summed out, shifted per row where it would
     underflow, (n, n_H * n_C): the joint posterior up to a factor per row; P(M = mismatch |
-    evidence) (n,), zeros without the node). ``m`` is (n, n_channels * 3) memberships, NaN
-    where unobserved; ``extra_log`` (n_H * n_C,) is added to the log prior (the outcomes of
-    checks)."""
+    evidence) (n,), zeros without the node; the network's own joint P(h, k, evidence, fits)
+    up to the same factor, for its most probable state (the same array without the node)).
+    ``m`` is (n, n_channels * 3) memberships, NaN where unobserved; ``extra_log``
+    (n_H * n_C,) is added to the log prior (the outcomes of checks)."""
     # an unobserved channel gets memberships (1, 1, 1): its likelihood is 1 for every state
     m = np.where(np.isnan(m), 1.0, m)
     # the likelihood of each distinct CPT row (a row touches one channel's three memberships)
@@ -332,26 +319,25 @@ def _scaled_joint(net: CompiledNetwork, m: np.ndarray,
             low = np.flatnonzero(logp.min(axis=1) < UNDERFLOW_LOG)
             logp[low] -= logp[low].max(axis=1, keepdims=True)
         np.exp(logp, out=logp)
-        return logp, np.zeros(n)
+        return logp, np.zeros(n), logp
     # under M = mismatch each observed channel reads MISMATCH_ROW whatever the joint state:
-    # log P(h, k, e, mismatch) = log pm + log P(h, k) (+ checks) + lu
-    m3 = m.reshape(n, -1, 3)
-    u = MISMATCH_ROW[0] * (m3[:, :, 0] + m3[:, :, 2]) + MISMATCH_ROW[1] * m3[:, :, 1]
-    # (an unobserved channel's memberships (1, 1, 1) give it 1, as in the network's own rows)
+    # log P(h, k, e, mismatch) = log pm + log P(h, k) (+ checks) + lu; an unobserved
+    # channel's memberships (1, 1, 1) give it 1, as in the network's own rows
+    u = m.reshape(n, -1, 3) @ np.asarray(MISMATCH_ROW)
     lu = np.log(np.maximum(u, 1e-300)).sum(axis=1) + np.log(pm)
+    top_q = float(lq.max())
     logp += np.log1p(-pm)
     shift = np.zeros(n)
     low = (logp.min(axis=1) < UNDERFLOW_LOG) | (lu + lq.min() < UNDERFLOW_LOG)
     if low.any():
-        shift[low] = np.maximum(logp[low].max(axis=1), lu[low] + lq.max())
+        shift[low] = np.maximum(logp[low].max(axis=1), lu[low] + top_q)
         logp -= shift[:, None]
     np.exp(logp, out=logp)
     zf = logp.sum(axis=1)
-    q = np.exp(lq)                          # P(h, k) (x the checks' outcomes)
-    um = np.exp(lu - shift)
-    logp += um[:, None] * q
+    q = np.exp(lq - top_q)                  # P(h, k) (x the checks' outcomes), up to a factor
+    um = np.exp(lu + top_q - shift)
     zm = um * q.sum()
-    return logp, zm / (zf + zm)
+    return logp + um[:, None] * q, zm / (zf + zm), logp
 
 
 def posterior(net: CompiledNetwork, mu: np.ndarray,
@@ -376,8 +362,8 @@ def posterior(net: CompiledNetwork, mu: np.ndarray,
     H, K = len(net.hypotheses), len(net.conditions)
     out = np.empty((n, H * K))
     for a in range(0, n, CHUNK):                          # bounded memory for any batch
-        p, _w = _scaled_joint(net, mu[a:a + CHUNK].reshape(-1, len(net.channels) * 3),
-                              extra_log)
+        p, _w, _fit = _scaled_joint(net, mu[a:a + CHUNK].reshape(-1, len(net.channels) * 3),
+                                    extra_log)
         p /= p.sum(axis=1, keepdims=True)
         out[a:a + CHUNK] = p
     return out.reshape(n, H, K)
@@ -386,33 +372,33 @@ def posterior(net: CompiledNetwork, mu: np.ndarray,
 def posterior_marginals(net: CompiledNetwork, mu: np.ndarray,
                         extra_log: np.ndarray | None = None
                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(posterior over H (n, n_H), over C (n, n_C), the joint up to a factor per row
-    (n, n_H * n_C), for the most probable joint state, P(M = mismatch) (n,)): the marginals of
-    :func:`posterior` without normalising the whole joint (one matrix product gives both
-    marginals)."""
+    """(posterior over H (n, n_H), over C (n, n_C), the network's joint without the mismatch
+    node up to a factor per row (n, n_H * n_C), for its most probable state, P(M = mismatch)
+    (n,)): the marginals of :func:`posterior` without normalising the whole joint (one matrix
+    product gives both marginals)."""
     mu = np.asarray(mu, dtype=float)
     n = mu.shape[0]
     H = len(net.hypotheses)
-    p, w = _scaled_joint(net, mu.reshape(n, len(net.channels) * 3), extra_log)
+    p, w, fit = _scaled_joint(net, mu.reshape(n, len(net.channels) * 3), extra_log)
     both = p @ net.marginal
     both /= both[:, :H].sum(axis=1, keepdims=True)
-    return both[:, :H], both[:, H:], p, w
+    return both[:, :H], both[:, H:], fit, w
 
 
 def fault_marginals(net: CompiledNetwork, mu: np.ndarray,
                     extra_log: np.ndarray | None = None
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(P(healthy) (n,), each fault of H (n, n_faults), each condition (n, n_condition_faults),
-    the joint up to a factor per row (n, n_H * n_C), P(M = mismatch) (n,)): what a table of
-    results needs, without the posterior over every hypothesis (one small matrix product;
-    with two faults at once the hypotheses are many)."""
+    the network's joint without the mismatch node up to a factor per row (n, n_H * n_C),
+    P(M = mismatch) (n,)): what a table of results needs, without the posterior over every
+    hypothesis (one small matrix product; with two faults at once the hypotheses are many)."""
     mu = np.asarray(mu, dtype=float)
     n = mu.shape[0]
-    p, w = _scaled_joint(net, mu.reshape(n, len(net.channels) * 3), extra_log)
+    p, w, fit = _scaled_joint(net, mu.reshape(n, len(net.channels) * 3), extra_log)
     f = p @ net.fused
     f /= f[:, -1:]
     F = len(net.faults)
-    return f[:, 0], f[:, 1:1 + F], f[:, 1 + F:-1], p, w
+    return f[:, 0], f[:, 1:1 + F], f[:, 1 + F:-1], fit, w
 
 
 def marginals(net: CompiledNetwork, joint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -25,8 +25,14 @@ import numpy as np
 from ..arrays import labels, nan0
 from ..errors import InputError
 from ..indicators import MEASURED
-from ..monitor.result import EPOCH_MIN_S, Episode, MonitorResult, format_time
-from ..monitor.status import UNITS_NOTE
+from ..monitor.result import (
+    EPOCH_MIN_S,
+    MISMATCH_EPISODE,
+    Episode,
+    MonitorResult,
+    format_time,
+)
+from ..monitor.status import MISMATCH_NOTE, UNITS_NOTE
 from ..prognosis import SECOND
 from .text import already_settled
 
@@ -378,9 +384,12 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
         else:
             chans: dict[str, str] = {}
             units: dict[str, int] = {}
+            misfit = False
             for note in r.note[rows]:
                 text = str(note)
-                if text.startswith("unexplained: "):
+                if text == MISMATCH_NOTE:
+                    misfit = True
+                elif text.startswith("unexplained: "):
                     for part in text[len("unexplained: "):].split(", "):
                         ch, _, d = part.rpartition(" ")
                         chans.setdefault(ch, d)
@@ -390,8 +399,9 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
             # units mistakes on most of the episode's rows: the one most of them note names it
             # (during a change of load a row of a kelvin log may read as °F or an offset)
             mistake = max(units, key=lambda u: units[u]) if units else ""
-            eps.append(Episode(float(r.time[i]), end, "anomaly", channels=chans,
-                               units=mistake if sum(units.values()) * 2 >= j + 1 - i else ""))
+            mistake = mistake if sum(units.values()) * 2 >= j + 1 - i else ""
+            eps.append(Episode(float(r.time[i]), end, "anomaly", channels=chans, units=mistake,
+                               mismatch=misfit and not chans and not mistake))
         i = j + 1
     return dataclasses.replace(r, episodes=tuple(eps), fault_episodes=_group_episodes(r))
 
@@ -632,7 +642,7 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
     groups = {e.group for e in eps if e.kind == "fault" and len(e.group) > 1}
     out.append(f"<p>{len(eps)} episode(s): "
                f"{sum(e.kind == 'fault' for e in eps)} fault, "
-               f"{sum(e.kind == 'anomaly' for e in eps)} unexplained anomaly."
+               f"{sum(e.kind == 'anomaly' for e in eps)} anomaly."
                + "".join(f" Faults {esc(', '.join(g))} cannot be told apart by these sensors: "
                          "the report names the group, and the checks split it."
                          for g in sorted(groups)) + "</p>")
@@ -668,6 +678,8 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
             elif e.units:
                 what = (f'<span class="anomaly">likely units mistake ({esc(e.units)})</span>: '
                         "those readings excluded (check the logger's units and offsets)")
+            elif e.mismatch:
+                what = f'<span class="anomaly">{esc(MISMATCH_EPISODE)}</span>'
             else:
                 chans = ", ".join(f"{c} {d}" for c, d in e.channels.items())
                 what = (f'<span class="anomaly">unexplained anomaly</span> ({esc(chans)}): no '

@@ -75,7 +75,8 @@ def monitor_figure(result: Any, *, threshold_z: float, title: str = "") -> Any:
             ax.axvspan(e.start, end, color=colour, alpha=0.25, lw=0)
         label = (f"{e.kind}: {', '.join(e.group)}" if e.kind == "fault" and len(e.group) > 1 else
                  f"{e.kind}: {e.fault}" if e.kind == "fault" else
-                 f"units mistake ({e.units})" if e.units else "unexplained anomaly")
+                 f"units mistake ({e.units})" if e.units else
+                 "fits no hypothesis" if e.mismatch else "unexplained anomaly")
         a2.text(e.start, 1.03, label, fontsize=7, va="bottom", ha="left", clip_on=False)
     indet = np.asarray(result.status) == "indeterminate"
     for a, b in _spans(indet, t):

@@ -75,8 +75,9 @@ def format_diagnosis(d: Any, kb: KnowledgeBase, *, splits: Mapping[Any, Any] | N
                     "problem or change of conditions of the knowledge base; the probabilities "
                     "below fall back towards their priors")
         head.append("  the model may not describe this engine here: identify it on this "
-                    "engine's healthy data (or two faults are present at once, or the fault "
-                    "is not in the knowledge base)")
+                    "engine's healthy data (or "
+                    + ("two faults are present at once, or " if kb.max_faults == 1 else "")
+                    + "the fault is not in the knowledge base)")
         shown.add("the readings fit no hypothesis")
     lines = head + ["", "Most probable faults:"]
     for r in d.ranking[:3]:
