@@ -298,3 +298,19 @@ def test_the_batch_call_gives_p_mismatch_as_one_snapshot_does(foreign):
     one = np.array([dx.diagnose(r).p_mismatch for r in rows])
     np.testing.assert_allclose(frame["p_mismatch"].to_numpy(), one, atol=1e-12, rtol=0)
     assert (frame["status"].astype(str)[one >= 0.5] == "anomaly").all()
+
+
+def test_unexplained_channels_are_judged_against_the_networks_own_reading(kb):
+    """The channels a row calls unexplained are those the network's most probable state does
+    not explain, as without the node (the mixture's prior would make that state no fault)."""
+    from fdi_expert.diagnosis import Diagnoser
+    from fdi_expert.model import load_default_model
+    model = load_default_model()
+    on = Diagnoser(model, dataclasses.replace(kb, mismatch_prior=0.3))
+    off = Diagnoser(model, dataclasses.replace(kb, mismatch_prior=0.0))
+    rng = np.random.default_rng(4)
+    z = rng.normal(0.0, 6.0, (400, len(kb.channels)))
+    det = np.ones(len(z), dtype=bool)
+    a, b = on.infer(z, det), off.infer(z, det)
+    assert a["p_mismatch"].max() > 0.5 and (a["unexplained"] != 0).any()
+    np.testing.assert_array_equal(a["unexplained"], b["unexplained"])
