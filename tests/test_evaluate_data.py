@@ -255,7 +255,10 @@ def test_checks_the_physics_decides():
 
 
 def test_troubleshooting_reads_the_physics_in_a_campaign(tmp_path):
-    body = ("seeds: [3]\ntruth: physics-a\nsnapshots: {healthy: 100, per_variant: 3, "
+    # the reference model on physics-a's data (no identification): with the mismatch node some
+    # faulty snapshots read as fitting no hypothesis (anomaly, not flagged as a fault), so five
+    # per variant, that 40 flagged ones remain to troubleshoot (three left 32)
+    body = ("seeds: [3]\ntruth: physics-a\nsnapshots: {healthy: 100, per_variant: 5, "
             "severities: [0.12], per_sensor: 1}\ntroubleshooting: {cases: 40, outcomes: %s}\n")
     r = {o: run_campaign(load_campaign(_campaign(tmp_path, body % o)))
          ["configurations"][0]["per_seed"]["3"]["troubleshooting"]
