@@ -351,7 +351,7 @@ _OTHER_UNITS = {"kW": (("W", (1e-3,)),),
 it (a reading above the range that one of them brings into it)."""
 
 
-def _unit_hint(ch: str, value: float | None) -> str:
+def unit_hint(ch: str, value: float | None) -> str:
     """'; in W? this channel is in kW' where a reading above the plausible range is inside it
     once read in a smaller unit the channel's is often confused with; else ''."""
     if value is None or not np.isfinite(value):
@@ -379,7 +379,7 @@ def describe(ch: str, code: int, value: float | None = None,
     text = TEXT[r]
     if r == "range":
         lo, hi = CHANNELS[ch].valid_range
-        text += f" (valid {lo:g}..{hi:g} {unit}{_unit_hint(ch, value)})"
+        text += f" (valid {lo:g}..{hi:g} {unit}{unit_hint(ch, value)})"
     elif expected is not None and np.isfinite(expected) and r in ("implausible", "dead"):
         text = text[:-1] + f"; about {expected:.3g} {unit} expected)"
     return f"{ch}: {val}is {text}: sensor problem, channel excluded"

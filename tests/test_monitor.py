@@ -580,3 +580,23 @@ def test_a_setting_the_monitor_divides_by_must_be_above_zero(name):
     from fdi_expert.errors import InputError
     with pytest.raises(InputError, match=rf"MonitorSettings\.{name}: expected a number > 0"):
         MonitorSettings(**{name: 0})
+
+
+@pytest.mark.parametrize("channel, factor, hint", [
+    ("engine_power", 1000.0, "in W? this channel is in kW"),
+    ("pump_inlet_pressure", 100.0, "in kPa"),
+])
+def test_a_reading_out_of_range_in_a_smaller_unit_is_named_so(model, dx, channel, factor, hint):
+    """A power logged in W (a pressure in kPa) is out of its plausible range on every row: the
+    warning gives the largest reading and the unit it looks like, as diagnose does."""
+    t, data = _bench(model)
+    t, data = t[:600], {k: v[:600].copy() for k, v in data.items()}
+    data[channel] = data[channel] * factor
+    res = Monitor(dx).run(t, data)
+    (w,) = [w for w in res.warnings if w.startswith(f"{channel}: ") and "plausible" in w]
+    assert hint in w and "up to" in w, w
+    # the same rows in chunks (the peak kept in the counts' state) say the same
+    mon = Monitor(dx)
+    for a in range(0, 600, 150):
+        mon.update(t[a:a + 150], {k: v[a:a + 150] for k, v in data.items()})
+    assert w in mon.warnings(), mon.warnings()

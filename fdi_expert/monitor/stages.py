@@ -46,13 +46,15 @@ Segments = list[tuple[int, int, bool, float]]
 class Sensors(NamedTuple):
     """The sensor stage's verdicts on a chunk: the diagnoser's validation ``v``, the reason
     codes (n, all channels), the model's estimates, rows with valid speed and rack, usable rows
-    (valid inputs, running, inside the identified range)."""
+    (valid inputs, running, inside the identified range), and the readings as given (channel
+    -> (n,): the largest out of its range tells a units mistake, validation.unit_hint)."""
 
     v: Any
     codes: np.ndarray
     est: dict[str, np.ndarray]
     ok_inputs: np.ndarray
     usable: np.ndarray
+    raw: dict[str, np.ndarray] = {}
 
 
 class Clock(NamedTuple):
@@ -102,7 +104,7 @@ def sensors(ctx: Context, series: dict[str, SeriesMemory], time: np.ndarray,
                           estimates={ch: est[ch] if every else np.where(usable0, est[ch], np.nan)
                                      for ch in raw if ch in ESTIMATED})
     ok_inputs = v.ok_inputs & np.all(codes[:, ctx.input_codes] == 0, axis=1)
-    return series, Sensors(v, codes, est, ok_inputs, usable0 & ok_inputs)
+    return series, Sensors(v, codes, est, ok_inputs, usable0 & ok_inputs, raw)
 
 
 def clock(ctx: Context, st: ClockState, time: np.ndarray, usable: np.ndarray,

@@ -20,7 +20,7 @@ from ..diagnosis import NORMAL as NORMAL_CODE
 from ..explain import MISMATCH_AT, unobserved_text
 from ..units import MISTAKES, PRESSURE_MISTAKES, PRESSURES
 from ..units import TEXT as UNITS_TEXT
-from ..validation import REASONS, TEXT
+from ..validation import REASONS, TEXT, unit_hint
 from .context import Context
 from .noise import WIDER, comparable
 from .result import Episode, StatusChange, format_time
@@ -315,6 +315,14 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
         for r in np.unique(col[col > 0]):
             if REASONS[r] != "units":                     # counted per mistake, below
                 add(f"invalid:{names[j]}:{REASONS[r]}", col == r)
+            x = sen.raw.get(names[j]) if REASONS[r] == "range" else None
+            if x is not None:
+                # the largest reading out of range: a power in W, a pressure in kPa says so
+                with np.errstate(invalid="ignore"):
+                    top = float(np.nanmax(np.where(col == r, x, np.nan), initial=-np.inf))
+                if np.isfinite(top):
+                    key = f"range:{names[j]}"
+                    peaks[key] = max(peaks.get(key, -np.inf), top)
             if REASONS[r] == "range" and warming.any() and (names[j] in TEMPERATURES
                                                               or names[j] in PRESSURES):
                 # out of range while warming up: before a units mistake can be told
@@ -449,7 +457,10 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
     sensor = sensor_counts(c)
     for key in sorted(k for k in sensor if k.startswith("invalid:")):
         _, ch, reason = key.split(":")
-        out.append(f"{ch}: {sensor[key]} row(s) {TEXT[reason]}: sensor problem, excluded")
+        hint = unit_hint(ch, st.peaks.get(f"range:{ch}")) if reason == "range" else ""
+        out.append(f"{ch}: {sensor[key]} row(s) {TEXT[reason]}"
+                   + (f" (up to {st.peaks[f'range:{ch}']:g} {CHANNELS[ch].unit}{hint})" if hint
+                      else "") + ": sensor problem, excluded")
     for key in sorted(k for k in c if k.startswith(("sensor:", "condition:"))):
         kind, f = key.split(":")
         what = ("not an engine fault" if kind == "sensor" else
