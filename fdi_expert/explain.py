@@ -108,7 +108,7 @@ def unexplained_text(unexplained: Sequence[Unexplained]) -> str:
     return ", ".join(f"{u.channel} {u.direction} (z = {u.z:+.1f})" for u in unexplained)
 
 
-MISMATCH_AT = 0.5      # as fdi_expert.diagnosis.MISMATCH_AT: the readings fit no hypothesis
+MISMATCH_AT = 0.5      # P(M = mismatch) from which a row's readings fit no hypothesis
 
 
 def mismatch_text(p: float, *, one_fault: bool = False) -> str:

@@ -90,7 +90,7 @@ class CandidateSensor:
     provenance: dict[str, Any]
 
 
-DEFAULT_MISMATCH_PRIOR = 0.001   # network.mismatch_prior: see _mismatch
+DEFAULT_MISMATCH_PRIOR = 0.001   # network.mismatch_prior: see _network
 
 
 @dataclass(frozen=True, slots=True)
@@ -318,8 +318,7 @@ def kb_from_data(data: Any, *, path: str, sha256: str = "") -> KnowledgeBase:
         chans.append(ch)
     channels = tuple(chans)
     false_alarm, membership = _false_alarm(root, channels), _membership(root)
-    max_faults = _max_faults(root)
-    mismatch_prior = _mismatch(root)
+    max_faults, mismatch_prior = _network(root)
     faults_n = root.list("faults", min_items=1)
     check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}
@@ -370,27 +369,22 @@ def _false_alarm(root: Node, channels: tuple[str, ...]) -> dict[str, float]:
     return {ch: fa.number(ch, lo=0.0, hi=0.49, default=default) for ch in channels}
 
 
-def _max_faults(root: Node) -> int:
-    """``network: {max_faults: N}``: how many engine faults the network holds at once (1, the
-    paper's single-fault assumption, by default; 2: every pair of engine fault variants is a
-    state of its own, see :mod:`fdi_expert.reasoning.compiled`)."""
-    net = root.child("network", default={}).mapping(NETWORK_KEYS)
-    return net.integer("max_faults", lo=1, hi=MAX_FAULTS, default=1)
+def _network(root: Node) -> tuple[int, float]:
+    """The ``network`` section: (``max_faults``, ``mismatch_prior``).
 
+    ``max_faults: N``: how many engine faults the network holds at once (1, the paper's
+    single-fault assumption, by default; 2: every pair of engine fault variants is a state of
+    its own, see :mod:`fdi_expert.reasoning.compiled`).
 
-NETWORK_KEYS = {"max_faults", "mismatch_prior"}
-
-
-def _mismatch(root: Node) -> float:
-    """``network: {mismatch_prior: p}``: the prior probability that the readings come from
-    something the knowledge base does not describe (a model that does not fit the engine
-    there, two faults in a network of one, a fault it does not hold). Under that hypothesis
-    the channels deviate whatever the faults, so it takes the posterior only where most
-    channels deviate in directions no hypothesis gives together, and the faults'
-    probabilities then fall back towards their priors instead of being pinned at 0 or 1
-    (:mod:`fdi_expert.reasoning.compiled`). 0 turns it off."""
-    net = root.child("network", default={}).mapping(NETWORK_KEYS)
-    return net.number("mismatch_prior", lo=0.0, hi=0.5, default=DEFAULT_MISMATCH_PRIOR)
+    ``mismatch_prior: p``: the prior probability that the readings come from something the
+    knowledge base does not describe (a model that does not fit the engine there, two faults
+    in a network of one, a fault it does not hold). Under that hypothesis the channels deviate
+    whatever the faults, so it takes the posterior only where most channels deviate in
+    directions no hypothesis gives together, and the faults' probabilities then fall back
+    towards their priors instead of being pinned at 0 or 1. 0 turns it off."""
+    net = root.child("network", default={}).mapping({"max_faults", "mismatch_prior"})
+    return (net.integer("max_faults", lo=1, hi=MAX_FAULTS, default=1),
+            net.number("mismatch_prior", lo=0.0, hi=0.5, default=DEFAULT_MISMATCH_PRIOR))
 
 
 def _membership(root: Node) -> dict[str, float]:
@@ -418,8 +412,7 @@ def check_expert(data: Any, *, path: str, known_faults: dict[str, set[str]] | No
     channels = ESTIMATED
     _false_alarm(root, channels)
     _membership(root)
-    _max_faults(root)
-    _mismatch(root)
+    _network(root)
     faults_n = root.list("faults", default=[])
     check_unique(faults_n, "fault")
     variant_ids: dict[str, Node] = {}

@@ -54,7 +54,7 @@ class Sensors(NamedTuple):
     est: dict[str, np.ndarray]
     ok_inputs: np.ndarray
     usable: np.ndarray
-    raw: dict[str, np.ndarray] = {}
+    raw: dict[str, np.ndarray]
 
 
 class Clock(NamedTuple):

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..core.files import atomic_write_text
 from ..errors import KnowledgeBaseError
-from .compiled import STATES, CompiledNetwork
+from .compiled import MISMATCH_ROW, STATES, CompiledNetwork
 
 HYPOTHESIS = "H"
 CONDITIONS = "C"
@@ -128,7 +128,6 @@ def _mismatch_node(net: CompiledNetwork, bn: Any, cpds: list, TabularCPD: Any) -
 def _with_mismatch(values: np.ndarray) -> np.ndarray:
     """A channel's CPD columns (3, n) with M as its last parent: each column under ``fits``,
     then the same parents under ``mismatch`` (MISMATCH_ROW): (3, 2 n)."""
-    from .compiled import MISMATCH_ROW
     values = np.asarray(values, dtype=float)
     under = np.broadcast_to(np.array(MISMATCH_ROW)[:, None], values.shape)
     return np.stack([values, under], axis=2).reshape(3, -1)
