@@ -3,6 +3,7 @@ benchmark: the time ``prognose`` takes is printed beside each figure).
 
     python benchmarks/prognosis.py unseen-physics      # about 4 minutes
     python benchmarks/prognosis.py physics-a
+    python benchmarks/prognosis.py physics-a --seeds 43,51,59,67,75   # other seeds
     python benchmarks/prognosis.py timing              # about 1 minute
 
 ``timing``: the "done when"'s time for ``prognose`` on 24 days of 10 s rows (18 h a day, a
@@ -82,7 +83,15 @@ def timing() -> None:
 
 
 def main() -> None:
-    tname = sys.argv[1] if len(sys.argv) > 1 else "unseen-physics"
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("engine", nargs="?", default="unseen-physics",
+                    help="physics-a, unseen-physics or timing")
+    ap.add_argument("--seeds", default="3,11,19,27,35",
+                    help="comma-separated seeds (default: the campaign's five)")
+    args = ap.parse_args()
+    tname = args.engine
+    seeds = [int(x) for x in args.seeds.split(",") if x.strip()]
     if tname == "timing":
         timing()
         return
@@ -90,7 +99,7 @@ def main() -> None:
     path = Path(tempfile.mkdtemp()) / "identify.yaml"
     path.write_text(IDENTIFY)
     c = load_campaign(path)
-    for seed in (3, 11, 19, 27, 35):
+    for seed in seeds:
         truth = truth_engine(tname, ref, seed=seed)
         m, _ = diagnosis_model(c, truth, ref, charge_air=True,
                                rng=np.random.default_rng(seed + 1), shape="holds")

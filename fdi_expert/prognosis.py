@@ -354,14 +354,18 @@ def peers(h: History, fault: str) -> tuple[str, ...]:
 
 
 def _segment_start(h: History, fault: str) -> int:
-    """The first row of the fault's current stretch: after the last stretch of at least
-    RESET_RUNNING_H running hours of ``normal`` rows (no engine fault at all: it was repaired)
-    between two of its rows. Rows where another fault leads do not end it: two faults can be
-    present at once, and the monitor sizes the leading one."""
+    """The first row of the fault's current stretch: after the last repair, a stretch of at
+    least RESET_RUNNING_H running hours of ``normal`` rows (no engine fault at all) between two
+    of its rows after which its sizes are lower than before (:func:`_dropped`: a new element
+    starts small). A quiet stretch the sizes go on across is the fault unseen for a while (a
+    slow clog is not seen at every operating point while it is small), not a repair; rows where
+    another fault leads do not end it either: two faults can be present at once, and the
+    monitor sizes the leading one."""
     with_fault = np.flatnonzero(np.isin(h.top_fault, peers(h, fault)))
     if not with_fault.size:
         return h.time.size
     start = int(with_fault[0])
+    sized = with_fault[np.isfinite(h.severity[with_fault, 0])]
     for a, b in zip(with_fault[:-1], with_fault[1:]):
         if b - a < 2 or h.running_h[b] - h.running_h[a] < RESET_RUNNING_H:
             continue
@@ -369,9 +373,23 @@ def _segment_start(h: History, fault: str) -> int:
         hrs = h.running_h[a + 1:b]
         edges = np.flatnonzero(np.diff(np.r_[0, nrm, 0]))
         if any(hrs[hi - 1] - hrs[lo] >= RESET_RUNNING_H
-               for lo, hi in zip(edges[::2], edges[1::2])):
+               for lo, hi in zip(edges[::2], edges[1::2])) and _dropped(h, sized, a, b):
             start = int(b)
     return start
+
+
+def _dropped(h: History, sized: np.ndarray, a: int, b: int) -> bool:
+    """Whether the fault's sizes after a quiet stretch (its sized rows in the BIN_RUNNING_H
+    from row ``b``) are lower than before it (those in the BIN_RUNNING_H up to row ``a``):
+    their median below the median of the lower ends of the sizes' intervals before. True
+    where either side has no size (nothing says the fault went on)."""
+    before = sized[sized <= a]
+    after = sized[sized >= b]
+    if not before.size or not after.size:
+        return True
+    before = before[h.running_h[before] > h.running_h[before[-1]] - BIN_RUNNING_H]
+    after = after[h.running_h[after] < h.running_h[after[0]] + BIN_RUNNING_H]
+    return bool(np.median(h.severity[after, 0]) < np.median(h.severity[before, 1]))
 
 
 def _fit(x: np.ndarray, y: np.ndarray, level: float) -> tuple[float, float, float, float]:

@@ -176,7 +176,7 @@ def test_mixed_or_empty_times_are_one_line_errors(run_cli, tmp_path):
     assert code == 2 and "column severity, row 6" in err and "np." not in err
 
 
-def test_another_fault_leading_does_not_reset_the_trend(model):
+def test_another_fault_leading_or_a_quiet_stretch_does_not_reset_the_trend(model):
     import pandas as pd
 
     from fdi_expert.diagnosis import load_diagnoser
@@ -191,9 +191,17 @@ def test_another_fault_leading_does_not_reset_the_trend(model):
     gap = later & (rep["time"] < 50 * 3600.0)
     rep.loc[gap, "status"] = "normal"
     rep.loc[gap, "top_fault"] = ""
+    # 10 h normal and the sizes going on after it as before: the fault unseen for a while
     p = prognose(history_from_frame(pd.DataFrame(rep)), model=model, kb=kb)
     f3 = next(r for r in p["faults"] if r["fault"] == "F3")
-    assert f3["since_running_hours"] >= 50.0 - 0.1          # 10 h normal: a repair
+    assert f3["since_running_hours"] == 0.0 and f3["trend"] == "rising"
+    # the same, the sizes starting small after it (a new element): a repair
+    new = rep["time"] >= 50 * 3600.0
+    for c in ("severity", "severity_low", "severity_high"):
+        rep.loc[new, c] -= 0.002 * 50.0
+    p = prognose(history_from_frame(pd.DataFrame(rep)), model=model, kb=kb)
+    f3 = next(r for r in p["faults"] if r["fault"] == "F3")
+    assert f3["since_running_hours"] >= 50.0 - 0.1
 
 
 def test_a_fault_past_its_limit_is_due_now(model, run_cli, tmp_path):
