@@ -314,3 +314,54 @@ def test_unexplained_channels_are_judged_against_the_networks_own_reading(kb):
     a, b = on.infer(z, det), off.infer(z, det)
     assert a["p_mismatch"].max() > 0.5 and (a["unexplained"] != 0).any()
     np.testing.assert_array_equal(a["unexplained"], b["unexplained"])
+
+
+def test_the_monitor_gives_p_mismatch_per_row_whole_and_in_chunks(tmp_path):
+    """A hold whose readings turn, at 600 s, to what no hypothesis gives together (every other
+    exhaust 25 K up and down, the power 10 % up, the pump inlet pressure 20 % down): the
+    results' p_mismatch column rises there and stays low before, the rows it puts at 0.5 or more
+    are never normal, the note says so where no channel is named, the same in chunks as whole,
+    and the report's reader reads the column back."""
+    from test_monitor import hold
+
+    from fdi_expert.arrays import nan0
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.io.series import write_csv
+    from fdi_expert.monitor import Monitor
+    from fdi_expert.monitor.status import MISMATCH_NOTE
+    from fdi_expert.report.html import read_results
+    dx = load_diagnoser()
+    t, d = hold(dx.model, seconds=1200)
+    late = t >= 600
+    exhausts = sorted(c for c in d if c.startswith("exhaust_temp"))
+    for i, ch in enumerate(exhausts):
+        d[ch] = np.where(late, d[ch] + (25.0 if i % 2 else -25.0), d[ch])
+    d["engine_power"] = np.where(late, d["engine_power"] * 1.10, d["engine_power"])
+    d["pump_inlet_pressure"] = np.where(late, d["pump_inlet_pressure"] * 0.8,
+                                        d["pump_inlet_pressure"])
+    res = Monitor(dx).run(t, d)
+    cols = res.columns()
+    names = list(cols)
+    assert names.index("p_mismatch") == names.index("note") - 1
+    pm = res.p_mismatch
+    det = res.status != "indeterminate"
+    assert np.isnan(pm[~det]).all() and np.isfinite(pm[det]).all()
+    assert ((pm[det] >= 0.0) & (pm[det] <= 1.0)).all()
+    early = det & (t >= 300) & ~late
+    assert early.any() and pm[early].max() < 0.05
+    assert np.mean(pm[late & det] >= 0.5) > 0.9
+    # never normal once it has lasted the monitor's on_s (the hysteresis every alarm has)
+    first = float(t[np.flatnonzero(nan0(pm) >= 0.5)[0]])
+    settled = t >= first + Monitor(dx).settings.on_s
+    assert not (res.status[(nan0(pm) >= 0.5) & settled] == "normal").any()
+    assert (pm[res.note == MISMATCH_NOTE] >= 0.5).all()
+    mon = Monitor(dx)
+    parts = [mon.update(t[a:a + 250], {k: v[a:a + 250] for k, v in d.items()})
+             for a in range(0, t.size, 250)]
+    np.testing.assert_allclose(np.concatenate([p.p_mismatch for p in parts]), pm, rtol=0,
+                               atol=1e-12)
+    out = tmp_path / "results.csv"
+    write_csv(out, cols)
+    back = read_results(out).result
+    # (written to 8 significant digits)
+    np.testing.assert_allclose(back.p_mismatch, pm, rtol=1e-7, atol=1e-12, equal_nan=True)

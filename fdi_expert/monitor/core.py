@@ -473,6 +473,7 @@ class Monitor:
                              severity=np.zeros((0, 3)),
                              severity_variant=np.zeros(0, dtype=object),
                              filter_dp_rated=np.zeros(0), supply_drop_rated=np.zeros(0),
+                             p_mismatch=np.zeros(0),
                              fault_groups=text if pairs else None,
                              second_fault=text if pairs else None,
                              second_severity=np.zeros((0, 3)) if pairs else None,
@@ -588,7 +589,8 @@ def back(ctx: Context, st: MonitorState, fr: Front) -> tuple[MonitorState, Monit
     return new, MonitorResult(
         time=time, status=status.astype(object), p_no_fault=inf["p_no_fault"],
         p_fault=inf["p_fault"], p_sensor=inf["p_sensor"], p_condition=inf["p_condition"],
-        faults=dx.faults, sensor_faults=dx.sensor_faults, condition_faults=dx.condition_faults,
+        p_mismatch=inf["p_mismatch"], faults=dx.faults, sensor_faults=dx.sensor_faults,
+        condition_faults=dx.condition_faults,
         top_fault=top, group=group, note=note, transient=transient, evidence=evidence,
         evidence_whole=read_whole, severity=sizes.severity, severity_variant=sizes.variant,
         filter_dp_rated=sizes.filter_dp_rated, supply_drop_rated=sizes.supply_drop_rated,

@@ -163,6 +163,9 @@ class MonitorResult:
     second_fault: np.ndarray | None = None
     second_severity: np.ndarray | None = None
     second_variant: np.ndarray | None = None
+    # (n,) P(no hypothesis of the knowledge base describes the row's readings): the network's
+    # mismatch node (NaN on indeterminate rows; None: results read without the column)
+    p_mismatch: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.time.size)
@@ -173,13 +176,14 @@ class MonitorResult:
         size and its 90 % interval, on the first row of each minute if a fault row) and
         severity_variant (the variant sized: cylinder and direction, F2's mode), filter_dp_rated
         and supply_drop_rated (on those rows the filter differential pressure measured and the
-        fall of the fuel supply pressure below its healthy value, at the rated point), with two faults
-        at once second_fault, second_severity, second_severity_low, second_severity_high and
-        second_severity_variant (the second probable fault sized with the leading one), the sensor and
-        condition hypotheses, note, transient, the evidence z_<channel>, and zw_<channel> for
-        each temperature: its evidence with the temperatures' shared part kept, where the
-        monitor read it too (NaN elsewhere), so that a row's evidence can be diagnosed again as
-        the monitor did (:meth:`~fdi_expert.diagnosis.Diagnoser.assess_evidence`)."""
+        fall of the fuel supply pressure below its healthy value, at the rated point), with two
+        faults at once second_fault, second_severity, second_severity_low,
+        second_severity_high and second_severity_variant (the second probable fault sized with
+        the leading one), the sensor and condition hypotheses, p_mismatch (the readings fit no
+        hypothesis), note, transient, the evidence z_<channel>, and zw_<channel> for each
+        temperature: its evidence with the temperatures' shared part kept, where the monitor
+        read it too (NaN elsewhere), so that a row's evidence can be diagnosed again as the
+        monitor did (:meth:`~fdi_expert.diagnosis.Diagnoser.assess_evidence`)."""
         cols: dict[str, np.ndarray] = {"time": self.time, "status": self.status,
                                        "p_no_fault": self.p_no_fault}
         for k, f in enumerate(self.faults):
@@ -209,6 +213,8 @@ class MonitorResult:
             cols[f"p_{f}"] = self.p_sensor[:, k]
         for k, f in enumerate(self.condition_faults):
             cols[f"p_{f}"] = self.p_condition[:, k]
+        cols["p_mismatch"] = (self.p_mismatch if self.p_mismatch is not None
+                              else np.full(self.time.size, np.nan))
         cols["note"] = self.note
         cols["transient"] = self.transient.astype(np.int8)
         for c, ch in enumerate(self.channels):
@@ -239,7 +245,7 @@ class MonitorResult:
         arrays["severity_variant"] = np.concatenate([
             p.severity_variant if p.severity_variant is not None
             else np.full(p.time.size, "", dtype=object) for p in parts])
-        for name in ("filter_dp_rated", "supply_drop_rated"):
+        for name in ("filter_dp_rated", "supply_drop_rated", "p_mismatch"):
             arrays[name] = np.concatenate([
                 getattr(p, name) if getattr(p, name) is not None else np.full(p.time.size, np.nan)
                 for p in parts])

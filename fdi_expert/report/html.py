@@ -304,6 +304,8 @@ def _arrays(df: Any, lines: np.ndarray, layout: dict[str, Any], src: str, t: np.
            "transient": nan0(numbers("transient") if "transient" in df.columns
                              else np.zeros(len(df))).astype(np.int8),
            "evidence": stack(layout["chans"], "z_")}
+    if "p_mismatch" in df.columns:              # results written before it: None
+        got["p_mismatch"] = numbers("p_mismatch")
     if "fault_groups" in df.columns:            # two faults at once in the network
         got["fault_groups"] = text("fault_groups")
     if layout["severity"]:
