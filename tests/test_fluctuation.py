@@ -88,3 +88,22 @@ def test_the_engines_of_other_physics_wander_in_every_run():
     assert abs(np.corrcoef(snap[ch][:-1], snap[ch][1:])[0, 1]) < 0.05
     clean = eng.measure(rng=np.random.default_rng(2), noise=False, **kw)
     assert np.ptp(clean[ch][100:]) < 1e-9
+
+
+def test_a_temperature_that_never_varies_is_left_out_of_the_shared_share():
+    """The wander measured from held-out residuals where one exhaust channel reads one value
+    the whole time (a held channel): its std is 0 and the share the others move by together
+    is measured from them, a number, not a NaN carried into the model file."""
+    from fdi_expert.model.uncertainty import measure_wander
+
+    t = np.arange(0.0, 4 * 3600.0, 1.0)
+    w = wander_series(t, Wander(1.75), np.random.default_rng(3))
+    rng = np.random.default_rng(4)
+    res = {ch: w[:, j] + rng.normal(0.0, 1.5, t.size) for j, ch in enumerate(TEMPERATURES[:4])}
+    res[TEMPERATURES[4]] = np.zeros(t.size)
+    with np.errstate(all="raise"):
+        got = measure_wander(res, time=t, groups=np.zeros(t.size, int))
+    assert got is not None
+    stds, shared = got
+    assert stds[TEMPERATURES[4]] == 0.0
+    assert np.isfinite(shared) and 0.0 < shared <= 0.95

@@ -332,9 +332,12 @@ def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
     if devs:
         D = np.vstack(devs)
         D = D[np.isfinite(D).all(axis=1)]
-        if D.shape[0] >= 10:
+        # a channel whose block means do not vary (held, or read at one value) has no
+        # correlation with the others: left out, not a NaN carried into the model file
+        D = D[:, np.std(D, axis=0) > 0] if D.shape[0] else D
+        if D.shape[0] >= 10 and D.shape[1] >= 2:
             Cm = np.corrcoef(D, rowvar=False)
-            shared = float(np.clip(np.mean(Cm[~np.eye(len(temps), dtype=bool)]), 0.0, 0.95))
+            shared = float(np.clip(np.mean(Cm[~np.eye(D.shape[1], dtype=bool)]), 0.0, 0.95))
     return {ch: float(np.sqrt(num[ch] / den)) for ch in residuals}, shared
 
 
