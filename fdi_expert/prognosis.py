@@ -9,9 +9,11 @@ and the knowledge base's limits (``faults[].limit``, ``fdi-expert kb limits``).
   counts when the row is not "engine stopped or below idle" (nor without valid speed) and the
   step is not a gap (more than :data:`GAP_FACTOR` times the median step). Gaps and stops cost
   nothing, so a history logged only while running, or with its stops, gives the same hours.
-* **A repair resets the trend**: a fault's points are taken since the last stretch of at least
-  :data:`RESET_RUNNING_H` running hours of ``normal`` rows (the filter changed, the injector
-  overhauled). Another fault leading for a while does not reset it (two faults at once), but
+* **A repair resets the trend**: a fault's points are taken since the last stretch without
+  it (no fault leading; its ``normal`` rows' running hours) of :data:`QUIET_RUNNING_H`, or of
+  :data:`RESET_RUNNING_H` after which its sizes are lower than its sizes before would give
+  (:func:`_dropped`: the filter changed, the injector overhauled, and the new one starts
+  small). Another fault leading for a while does not reset it (two faults at once), but
   the monitor sizes only the leading fault, so the first one is not sized meanwhile.
 * **One trend per variant**: the results' ``severity_variant`` says which variant the monitor
   sized (cylinder and direction of F1, F2's property); each has its own trend and limit
@@ -59,6 +61,7 @@ import warnings
 from dataclasses import dataclass
 from datetime import UTC
 from pathlib import Path
+from statistics import NormalDist
 from typing import Any
 
 import numpy as np
@@ -67,11 +70,13 @@ from .arrays import labels
 from .errors import InputError
 from .faults import CATALOGUE, FaultSpec
 from .indicators import MEASURED, indicator_name, indicator_value, severity_at_limit
+from .severity import LEVEL as SEVERITY_LEVEL
 from .severity import sized_apart
 
 SCHEMA_VERSION = 1
 GAP_FACTOR = 5.0            # a step of more than this many median steps is a gap
-RESET_RUNNING_H = 2.0       # running hours without the fault that reset its trend (a repair)
+RESET_RUNNING_H = 2.0       # running hours without the fault that reset it, its sizes lower
+QUIET_RUNNING_H = 24.0      # running hours without the fault that reset it, sizes or not
 BIN_RUNNING_H = 1.0         # running hours per bin of the trend
 MIN_BINS = 5                # bins needed for a trend
 STALE_MIN_RUNNING_H = 24.0  # a trend not sized for longer than this and than its own span is stale
@@ -305,6 +310,9 @@ def read_history(path: str | Path) -> History:
     p = Path(path)
     if str(path) == "-":
         path = "<stdin>"
+    elif p.is_dir():
+        raise InputError(f"{path}: a directory; expected one engine's results file (a fleet's "
+                         f"results directory: fdi-expert fleet prognose {path})")
     try:
         if p.suffix.lower() == ".parquet" and str(path) != "<stdin>":
             import pyarrow.parquet as pq
@@ -354,13 +362,14 @@ def peers(h: History, fault: str) -> tuple[str, ...]:
 
 
 def _segment_start(h: History, fault: str) -> int:
-    """The first row of the fault's current stretch: after the last repair, a stretch of at
-    least RESET_RUNNING_H running hours of ``normal`` rows (no engine fault at all) between two
-    of its rows after which its sizes are lower than before (:func:`_dropped`: a new element
-    starts small). A quiet stretch the sizes go on across is the fault unseen for a while (a
-    slow clog is not seen at every operating point while it is small), not a repair; rows where
-    another fault leads do not end it either: two faults can be present at once, and the
-    monitor sizes the leading one."""
+    """The first row of the fault's current stretch: after the last repair, a stretch of
+    ``normal`` rows (no engine fault at all) between two of its rows, of at least
+    QUIET_RUNNING_H running hours (a running day: every operating point of a day's service
+    without it), or of at least RESET_RUNNING_H after which its sizes are lower than before
+    would give (:func:`_dropped`: a new element starts small). A short quiet stretch the sizes
+    go on across is the fault unseen for a while (a slow clog is not seen at every operating
+    point while it is small), not a repair; rows where another fault leads do not end it
+    either: two faults can be present at once, and the monitor sizes the leading one."""
     with_fault = np.flatnonzero(np.isin(h.top_fault, peers(h, fault)))
     if not with_fault.size:
         return h.time.size
@@ -369,27 +378,62 @@ def _segment_start(h: History, fault: str) -> int:
     for a, b in zip(with_fault[:-1], with_fault[1:]):
         if b - a < 2 or h.running_h[b] - h.running_h[a] < RESET_RUNNING_H:
             continue
-        nrm = h.normal[a + 1:b].astype(np.int8)
-        hrs = h.running_h[a + 1:b]
-        edges = np.flatnonzero(np.diff(np.r_[0, nrm, 0]))
-        if any(hrs[hi - 1] - hrs[lo] >= RESET_RUNNING_H
-               for lo, hi in zip(edges[::2], edges[1::2])) and _dropped(h, sized, a, b):
+        quiet = _quiet(h, a, b)
+        if quiet >= QUIET_RUNNING_H or (quiet >= RESET_RUNNING_H
+                                        and _dropped(h, sized[sized >= start], a, b)):
             start = int(b)
     return start
 
 
+def _quiet(h: History, a: int, b: int) -> float:
+    """The longest stretch between rows ``a`` and ``b`` without any fault leading, in running
+    hours of its ``normal`` rows: the rows that say nothing (warming up after a start, a
+    sensor missing) neither end it nor count."""
+    inner = slice(a + 1, b)
+    step = np.diff(h.running_h[a:b])                   # each inner row's running time
+    seg = np.cumsum(h.top_fault[inner] != "")          # a fault leading starts a new stretch
+    hours = np.where(h.normal[inner] & (h.top_fault[inner] == ""), step, 0.0)
+    return float(np.bincount(seg, weights=hours).max()) if hours.size else 0.0
+
+
+DROP_SCATTERS = 3.0
+"""A quiet stretch is a repair when the sizes after it are below the line before it, carried
+across it at its slope's lower end, by more than this many times the bins' scatter about
+that line (:func:`_dropped`)."""
+
+
 def _dropped(h: History, sized: np.ndarray, a: int, b: int) -> bool:
-    """Whether the fault's sizes after a quiet stretch (its sized rows in the BIN_RUNNING_H
-    from row ``b``) are lower than before it (those in the BIN_RUNNING_H up to row ``a``):
-    their median below the median of the lower ends of the sizes' intervals before. True
-    where either side has no size (nothing says the fault went on)."""
+    """Whether the fault's sizes after a quiet stretch (``sized``: its sized rows since the
+    current trend's start; those in the BIN_RUNNING_H from row ``b``) are lower than the fault
+    before it (row ``a`` and before) would give, had it gone on: their median below
+
+    * the median of the lower ends of the sizes' intervals in the BIN_RUNNING_H up to ``a``
+      (a large element changed: the new one is sized below what the old one could be), or
+    * the line through the bins before (Theil-Sen, as the trend's), carried across the quiet
+      stretch at its slope's lower end, less :data:`DROP_SCATTERS` times the bins' scatter
+      about it (a robust standard deviation): an element changed while small is seen again
+      only when the new one reaches what the monitor can see, about what the old one was, but
+      well below where the old one would be by then. A slow fault unseen for a while at some
+      operating points comes back on its line.
+
+    True where either side has no size (nothing says the fault went on)."""
     before = sized[sized <= a]
     after = sized[sized >= b]
     if not before.size or not after.size:
         return True
-    before = before[h.running_h[before] > h.running_h[before[-1]] - BIN_RUNNING_H]
     after = after[h.running_h[after] < h.running_h[after[0]] + BIN_RUNNING_H]
-    return bool(np.median(h.severity[after, 0]) < np.median(h.severity[before, 1]))
+    got = float(np.median(h.severity[after, 0]))
+    last = before[h.running_h[before] > h.running_h[before[-1]] - BIN_RUNNING_H]
+    if got < float(np.median(h.severity[last, 1])):
+        return True
+    _bin, _ub, xb, yb = _bins(h, before)
+    if xb.size < MIN_BINS:
+        return False
+    slope, icpt, s_lo, _s_hi = _fit(xb, yb, LEVEL)
+    scatter = 1.4826 * float(np.median(np.abs(yb - (icpt + slope * xb))))
+    x_a, x_b = float(h.running_h[a]), float(h.running_h[after[0]])
+    carried = icpt + slope * x_a + max(s_lo, 0.0) * (x_b - x_a)
+    return got < carried - DROP_SCATTERS * scatter
 
 
 def _fit(x: np.ndarray, y: np.ndarray, level: float) -> tuple[float, float, float, float]:
@@ -515,7 +559,9 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
                      "unit": unit},
         "indicator": None, "rate_per_running_hour": None, "limit_in_running_hours": None,
         "due_time": None, "trend": "none", "points": int(pts.size), "bins": int(ub.size),
-        "since_running_hours": round(float(h.running_h[start]), 3)}
+        "since_running_hours": round(float(h.running_h[start]), 3),
+        # the fault led before a repair the history shows (its trend restarted after it)
+        "after_repair": bool(start > np.flatnonzero(np.isin(h.top_fault, shared))[0])}
     if variant:
         out["variant"] = variant
     if len(shared) > 1:
@@ -569,7 +615,7 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     # long as the hold, the temperatures wander for tens of minutes): the interval is widened
     # by the effective number of bins their lag-1 autocorrelation leaves
     e = yb - (icpt + slope * xb)
-    rho = float(np.corrcoef(e[:-1], e[1:])[0, 1]) if xb.size > 3 and np.std(e) > 0 else 0.0
+    rho = _lag1(e)
     widen = math.sqrt((1 + max(rho, 0.0)) / (1 - min(max(rho, 0.0), 0.95)))
     s_lo, s_hi = slope - widen * (slope - s_lo), slope + widen * (s_hi - slope)
     out["rate_per_running_hour"] = slope
@@ -601,7 +647,8 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     lo, hi = _interval(xb, yb, s_lim, x_now, level)
     if not trended:
         # the sizes' own uncertainty, which every bin shares (a line of readings has none)
-        lo, hi = _with_scale(left, lo, hi, s_lim, icpt + slope * x_now, slope, now)
+        lo, hi = _with_scale(left, lo, hi, s_lim, icpt + slope * x_now, slope,
+                             _at_level(now, level))
     high = max(hi, left, 0.0)
     out["limit_in_running_hours"] = {"estimate": round(max(left, 0.0), 1),
                                      "low": round(max(min(lo, left), 0.0), 1),
@@ -613,6 +660,16 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     if share > 0:
         out["due_time"] = float(h.time[-1] + max(left, 0.0) * 3600.0 / share)
     return out
+
+
+def _lag1(e: np.ndarray) -> float:
+    """The lag-1 autocorrelation of the bins' residuals; 0 with fewer than 4 bins or where
+    either the leading or the trailing ones do not vary (the sizes at one value of the
+    monitor's grid), where it is not defined (a NaN would have widened the interval to NaN and
+    taken the trend away)."""
+    if e.size < 4 or not (np.std(e[:-1]) > 0 and np.std(e[1:]) > 0):
+        return 0.0
+    return float(np.corrcoef(e[:-1], e[1:])[0, 1])
 
 
 def _trended(model: Any, indicator: str, spec: FaultSpec, readings: np.ndarray
@@ -672,6 +729,21 @@ def _measured_scale(model: Any, spec: FaultSpec, yb: np.ndarray, dpb: np.ndarray
         # scale (a transmitter's offset, another fault moving the flow): the model's mapping
         return None
     return float(SCALES[k])
+
+
+def _at_level(now: list[float], level: float) -> list[float]:
+    """The severity now with its interval moved from the monitor's level
+    (:data:`fdi_expert.severity.LEVEL`, at which the results' ``severity_low`` and
+    ``severity_high`` are given) to ``level``: each half-width times the ratio of the normal
+    quantiles (the profile-likelihood interval's ends move with the chi-square quantile, whose
+    square root is the normal one), so that a 50 % prognosis is not given a 90 % severity."""
+    r = _z(level) / _z(SEVERITY_LEVEL)
+    sized, s_low, s_high = now
+    return [sized, sized - r * (sized - s_low), sized + r * (s_high - sized)]
+
+
+def _z(level: float) -> float:
+    return NormalDist().inv_cdf(0.5 + level / 2.0)
 
 
 def _with_scale(left: float, lo: float, hi: float, s_lim: float, s_now: float, slope: float,
@@ -778,7 +850,10 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
             continue
         lines.append(f"  rising {100 * rate:.3g} % of {unit} per running hour"
                      + (f" (from the readings of the {r['indicator']['name']})"
-                        if r.get("trend_of") and r.get("indicator") else ""))
+                        if r.get("trend_of") and r.get("indicator") else "")
+                     + f", since {_hours(r['since_running_hours'])} running hours"
+                     + (" (after a repair: sizes from before it left out)"
+                        if r.get("after_repair") else ""))
         lim = r["limit_in_running_hours"]
         if lim is None:
             lines.append("  no limit in the knowledge base (fdi-expert kb limits)")

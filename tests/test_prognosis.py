@@ -63,13 +63,21 @@ def test_a_steady_clog_is_projected_to_its_limit(model, dx, seed):
     assert f3["due_time"] > _t[-1]
 
 
-def test_a_healthy_history_has_nothing_due(model, dx):
-    """12 healthy days: no fault is predicted to reach its limit within 2000 running hours."""
+def test_a_healthy_history_has_nothing_due(model, dx, run_cli, tmp_path):
+    """12 healthy days: no fault is predicted to reach its limit within 2000 running hours,
+    and the report says that nothing is due rather than leaving the section out."""
     truth = truth_engine("reference", model, seed=5)
     _t, _sev, res, p = _run(dx, truth, 5, 12)
     for r in p["faults"]:
         lim = r["limit_in_running_hours"]
         assert lim is None or lim["estimate"] > 2000, r
+    assert not any(r["trend"] == "rising" for r in p["faults"])
+    f = tmp_path / "healthy.csv"
+    res.to_frame().to_csv(f, index=False)
+    code, _o, err = run_cli("report", str(f), "--html", str(tmp_path / "h.html"))
+    assert code == 0, err
+    text = (tmp_path / "h.html").read_text(encoding="utf-8")
+    assert "Trends: how soon" in text and "nothing is due" in text
 
 
 def test_a_repair_resets_the_trend(model, dx):
@@ -84,6 +92,25 @@ def test_a_repair_resets_the_trend(model, dx):
     assert f3["rate_per_running_hour"] == pytest.approx(rate, rel=0.15)
     assert f3["over_limit"]          # the new element is at 27 % by the end: past 0.8 bar
 
+
+
+@pytest.mark.parametrize("seed", [5, 7])
+def test_a_filter_changed_while_small_resets_the_trend(model, dx, seed):
+    """The filter changed at 60 running hours of a slow clog (about 4 % lost, sized near what
+    the monitor can see): the new element is seen again a day or more later at about the old
+    one's size, well below where the old line would be by then (seed 5), or only after a
+    whole running day without the fault (seed 7: the sizes alone do not tell). The trend is
+    the new element's: the hours left within 10 % of the truth (measured 0.9 % and 0.6 %;
+    before, 21 % and 13 % late from a line across both elements) and inside the interval."""
+    truth = truth_engine("reference", model, seed=seed)
+    _t, sev, _res, p = _run(dx, truth, seed, 10, faults=((FaultSpec("F3"), RATE),),
+                            repaired_at_h=60.0)
+    f3 = next(r for r in p["faults"] if r["fault"] == "F3")
+    assert f3["since_running_hours"] > 60.0 and f3["trend"] == "rising"
+    lim = f3["limit_in_running_hours"]
+    true_left = _truth_left(truth, model, float(sev[-1, 0]))
+    assert abs(lim["estimate"] - true_left) <= 0.1 * true_left
+    assert lim["low"] <= true_left <= lim["high"]
 
 def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli, monkeypatch):
     truth = truth_engine("reference", model, seed=3)
@@ -103,6 +130,10 @@ def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli, monk
     assert code == 2 and "no column severity" in err and len(err.strip().splitlines()) == 1
     code, out, err = run_cli("prognose", str(tmp_path / "missing.csv"))
     assert code == 2 and "no such file" in err
+    # a fleet's results directory given to prognose: pointed to fleet prognose, one line
+    code, out, err = run_cli("prognose", str(tmp_path))
+    assert code == 2 and "a directory" in err and "fleet prognose" in err
+    assert len(err.strip().splitlines()) == 1
     code, out, err = run_cli("prognose", str(f), "--level", "1.5")
     assert code == 2
     # the HTML report shows the trend with its limit and forecast (well-formed XHTML)
@@ -277,6 +308,44 @@ def test_the_severity_interval_widens_the_hours_left(model):
     assert b["low"] < a["low"] and b["high"] > a["high"]
     assert b["high"] - b["low"] > 2 * (a["high"] - a["low"])
 
+
+
+def test_a_lower_level_gives_a_narrower_interval(model):
+    """The severity's interval (given at the monitor's 90 %) is moved to the prognosis's level
+    before it widens the hours left: a 50 % interval is inside the 90 % one, which is inside
+    the 99 % one, around one estimate."""
+    from fdi_expert.diagnosis import load_diagnoser
+    kb = load_diagnoser().kb
+    df = _frame(hours=60.0, rate=0.002, s0=0.05)
+    df = df.assign(severity_low=df["severity"] - 0.04, severity_high=df["severity"] + 0.04)
+    h = history_from_frame(df)
+    lims = [next(r for r in prognose(h, model=model, kb=kb, level=level)["faults"]
+                 if r["fault"] == "F3")["limit_in_running_hours"] for level in (0.5, 0.9, 0.99)]
+    assert lims[0]["estimate"] == lims[1]["estimate"] == lims[2]["estimate"]
+    for a, b in zip(lims[:-1], lims[1:]):
+        assert b["low"] < a["low"] <= a["estimate"] <= a["high"] < b["high"]
+    width = [x["high"] - x["low"] for x in lims]
+    # the severity's part dominates here: the widths go nearly as the normal quantiles
+    # (0.67, 1.64, 2.58)
+    assert width[0] < 0.55 * width[1] and width[2] > 1.3 * width[1]
+
+
+def test_sizes_at_one_value_of_the_grid_give_a_defined_interval(model):
+    """The monitor sizes on a grid, so the hourly medians can sit at one value but for the
+    last hour: the residuals' lag-1 correlation is not defined there, and it must not turn the
+    rate's interval into NaN (which strict JSON cannot carry) or warn."""
+    import pandas as pd
+
+    from fdi_expert.diagnosis import load_diagnoser
+    kb = load_diagnoser().kb
+    t = np.arange(0.0, 10 * 3600.0, 60.0)
+    s = np.where(t >= 9 * 3600.0, 0.0525, 0.05)
+    df = pd.DataFrame({"time": t, "status": "fault", "top_fault": "F3", "severity": s,
+                       "severity_low": s - 0.02, "severity_high": s + 0.02, "note": ""})
+    p = prognose(history_from_frame(df), model=model, kb=kb)
+    f3 = next(r for r in p["faults"] if r["fault"] == "F3")
+    assert f3["trend"] == "none" and np.all(np.isfinite(f3["rate_interval"]))
+    json.dumps(p, allow_nan=False)
 
 PROGNOSIS_CAMPAIGN = """schema_version: 1
 kind: fdi-expert-campaign

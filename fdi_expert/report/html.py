@@ -789,10 +789,12 @@ def _trends(results: Results, dx: Any) -> list[str]:
         return []                       # results written before the severity columns
     p = prognose(h, model=dx.model, kb=dx.kb)
     shown = [f for f in p["faults"] if f["trend"] == "rising" or f.get("over_limit")]
-    if not shown:
-        return []
     out = ["<h2>Trends: how soon</h2>",
            "<pre>" + html.escape(format_prognosis(p)) + "</pre>"]
+    if not shown:                       # said, not left out: nothing rises toward a limit
+        return out + ['<p class="small">No fault rises toward its limit in these results '
+                      "(the knowledge base's <code>limit</code>, <code>fdi-expert kb "
+                      "limits</code>): nothing is due.</p>"]
     for f in shown:
         xb, yb = trend_bins(h, f["fault"], f.get("variant"), model=dx.model, kb=dx.kb)
         out.append(_svg(trend_figure(xb, yb, f, running_h=p["running_hours"])))
