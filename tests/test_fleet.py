@@ -507,6 +507,18 @@ def test_fleet_prognose_lists_what_is_due_most_urgent_first(monitored, run_cli, 
                                                                  ("ME-010", False)]
     assert 0 < due[1]["limit_in_running_hours"]["estimate"] < 1000
     assert "over its limit now" in text and "ME-010" in text
+    # a window that holds the low end of ME-010's interval but not its estimate: may be due
+    lim = due[1]["limit_in_running_hours"]
+    assert lim["low"] < lim["estimate"]
+    w = f"{(lim['low'] + lim['estimate']) / 2:.1f}"
+    code, js, err = run_cli("fleet", "prognose", str(res), "--within", w, "--format", "json")
+    got = json.loads(js)
+    assert "ME-010" not in {d["engine_id"] for d in got["due"]}
+    assert [d["fault"] for d in got["may_be_due"] if d["engine_id"] == "ME-010"] == ["F3"]
+    assert all(d["limit_in_running_hours"]["low"] <= float(w) < d["limit_in_running_hours"]
+               ["estimate"] for d in got["may_be_due"])
+    code, text, err = run_cli("fleet", "prognose", str(res), "--within", w)
+    assert code == 0 and "may be due within" in text
     code, _o, err = run_cli("fleet", "prognose", str(tmp_path / "nowhere"))
     assert code == 2 and "no such directory" in err
 

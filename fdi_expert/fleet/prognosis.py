@@ -56,7 +56,7 @@ def fleet_prognose(results: str | Path, *, registry: str | Path | None = None,
         registry = named if named and Path(str(named)).is_file() else None
     reg = load_registry(registry)
     cache: dict[tuple[str, str], tuple[Any, Any]] = {}
-    engines, due = [], []
+    engines, due, maybe = [], [], []
     for eid in ids:
         entry = reg.entry(eid)
         key = (entry.model, entry.kb)
@@ -88,16 +88,20 @@ def fleet_prognose(results: str | Path, *, registry: str | Path | None = None,
         engines.append(p)
         for f in p["faults"]:
             lim = f["limit_in_running_hours"]
-            if lim is not None and lim["estimate"] <= within_h:
-                due.append({"engine_id": eid, "fault": f["fault"], "name": f["name"],
-                            "over_limit": bool(f.get("over_limit")),
-                            "limit_in_running_hours": lim, "due_time": f["due_time"],
-                            "severity": f["severity"], "indicator": f["indicator"]})
+            if lim is None or lim["low"] > within_h:
+                continue
+            # due: the estimate within the window; may be due: only the interval's low end
+            (due if lim["estimate"] <= within_h else maybe).append(
+                {"engine_id": eid, "fault": f["fault"], "name": f["name"],
+                 "over_limit": bool(f.get("over_limit")),
+                 "limit_in_running_hours": lim, "due_time": f["due_time"],
+                 "severity": f["severity"], "indicator": f["indicator"]})
     due.sort(key=lambda d: (not d["over_limit"], d["limit_in_running_hours"]["estimate"],
                             d["engine_id"]))
+    maybe.sort(key=lambda d: (d["limit_in_running_hours"]["low"], d["engine_id"]))
     return {"kind": KIND, "version": 1, "results": str(root),
             "registry": reg.source, "within_running_hours": within_h, "level": level,
-            "due": due, "engines": engines}
+            "due": due, "may_be_due": maybe, "engines": engines}
 
 
 def format_fleet_prognosis(r: dict[str, Any]) -> str:
@@ -106,21 +110,31 @@ def format_fleet_prognosis(r: dict[str, Any]) -> str:
     lines = [f"{r['results']}: {len(r['engines'])} engine(s); due within {n:g} running hours: "
              f"{len(r['due'])}"]
     if r["due"]:
-        lines.append(f"  {'engine':<14} {'fault':<6} {'running hours left':<24} name")
-        for d in r["due"]:
-            lim = d["limit_in_running_hours"]
-            if d["over_limit"]:
-                left = "over its limit now"
-            else:
-                hi = "or more" if lim["high"] is None else f"{lim['high']:.0f}"
-                left = f"{lim['estimate']:.0f} ({lim['low']:.0f}-{hi})"
-            lines.append(f"  {d['engine_id']:<14} {d['fault']:<6} {left:<24} {d['name']}")
+        lines += _table(r["due"])
+    maybe = r.get("may_be_due") or []
+    if maybe:
+        lines.append(f"may be due within {n:g} running hours (the {100 * r['level']:g} % "
+                     f"interval's low end inside, the estimate beyond): {len(maybe)}")
+        lines += _table(maybe)
     for p in r["engines"]:
         trending = [f"{f['fault']}" + (f" ({f['variant']})" if f.get("variant") else "")
                     + f" {f['trend']}" for f in p["faults"]]
         lines.append(f"  {p['engine_id']}: {p['running_hours']:.1f} running hours; "
                      + (", ".join(trending) if trending else "no fault led"))
     return "\n".join(lines)
+
+
+def _table(rows: list[dict[str, Any]]) -> list[str]:
+    lines = [f"  {'engine':<14} {'fault':<6} {'running hours left':<24} name"]
+    for d in rows:
+        lim = d["limit_in_running_hours"]
+        if d["over_limit"]:
+            left = "over its limit now"
+        else:
+            hi = "or more" if lim["high"] is None else f"{lim['high']:.0f}"
+            left = f"{lim['estimate']:.0f} ({lim['low']:.0f}-{hi})"
+        lines.append(f"  {d['engine_id']:<14} {d['fault']:<6} {left:<24} {d['name']}")
+    return lines
 
 
 __all__ = ["fleet_prognose", "format_fleet_prognosis"]
