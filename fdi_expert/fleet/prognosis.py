@@ -56,7 +56,9 @@ def fleet_prognose(results: str | Path, *, registry: str | Path | None = None,
         registry = named if named and Path(str(named)).is_file() else None
     reg = load_registry(registry)
     cache: dict[tuple[str, str], tuple[Any, Any]] = {}
-    engines, due, maybe = [], [], []
+    engines: list[dict[str, Any]] = []
+    due: list[dict[str, Any]] = []
+    maybe: list[dict[str, Any]] = []
     for eid in ids:
         entry = reg.entry(eid)
         key = (entry.model, entry.kb)
