@@ -67,6 +67,7 @@ from typing import Any
 import numpy as np
 
 from .arrays import labels
+from .diagnosis import STATUSES
 from .errors import InputError
 from .faults import CATALOGUE, FaultSpec
 from .indicators import MEASURED, indicator_name, indicator_value, severity_at_limit
@@ -146,10 +147,16 @@ def history_from_frame(df: Any, *, source: str = "<results>", ordered: bool = Fa
         raise InputError(f"{source}:{i + 2}: time goes back ({df['time'].iloc[i]} "
                          f"after {df['time'].iloc[i - 1]}); expected the rows in time "
                          "order, as 'fdi-expert monitor' writes them")
+    status = _text(df["status"])
+    if (bad := np.flatnonzero(~np.isin(status, STATUSES))).size:
+        i = int(bad[0])
+        where = f"{source}:{i + 2}" if ordered else f"{source}: row {i}"
+        raise InputError(f"{where}: status {status[i]!r}; expected one of {', '.join(STATUSES)} "
+                         "(a row cut short or edited?)")
     eng = None
     if "engine_id" in df.columns and df["engine_id"].notna().any():
         eng = str(df["engine_id"].dropna().iloc[-1])
-    return history(seconds, _text(df["status"]),
+    return history(seconds, status,
                    _text(df["note"]) if "note" in df.columns else None,
                    _text(df["top_fault"]),
                    np.column_stack([_numbers(df[c], source, c)
@@ -277,8 +284,10 @@ def _seconds(col: Any, source: str) -> np.ndarray:
         if v.notna().all():
             return v.to_numpy(dtype=float)
         ts = pd.to_datetime(col.where(v.isna()), errors="coerce", utc=True, format="ISO8601")
-        bad = (ts.isna().to_numpy() | v.notna().to_numpy()) if v.notna().any() \
-            else ts.isna().to_numpy()
+        numeric = v.notna().to_numpy()
+        # the column is what most of its cells are: in a column of seconds the cells that are
+        # no number are the bad ones; in one of ISO times, those that are none (numbers too)
+        bad = ~numeric if 2 * numeric.sum() >= numeric.size else ts.isna().to_numpy()
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             got = "an empty cell" if col.isna().iloc[i] else repr(str(col.iloc[i]))
@@ -362,6 +371,11 @@ def peers(h: History, fault: str) -> tuple[str, ...]:
 
 
 def _segment_start(h: History, fault: str) -> int:
+    """The first row of the fault's current stretch (:func:`_segment`)."""
+    return _segment(h, fault)[0]
+
+
+def _segment(h: History, fault: str) -> tuple[int, int | None]:
     """The first row of the fault's current stretch: after the last repair, a stretch of
     ``normal`` rows (no engine fault at all) between two of its rows, of at least
     QUIET_RUNNING_H running hours (a running day: every operating point of a day's service
@@ -369,11 +383,13 @@ def _segment_start(h: History, fault: str) -> int:
     would give (:func:`_dropped`: a new element starts small). A short quiet stretch the sizes
     go on across is the fault unseen for a while (a slow clog is not seen at every operating
     point while it is small), not a repair; rows where another fault leads do not end it
-    either: two faults can be present at once, and the monitor sizes the leading one."""
+    either: two faults can be present at once, and the monitor sizes the leading one.
+    Returns (that row, the fault's last row before the repair, or None without one)."""
     with_fault = np.flatnonzero(np.isin(h.top_fault, peers(h, fault)))
     if not with_fault.size:
-        return h.time.size
+        return h.time.size, None
     start = int(with_fault[0])
+    before: int | None = None
     sized = with_fault[np.isfinite(h.severity[with_fault, 0])]
     for a, b in zip(with_fault[:-1], with_fault[1:]):
         if b - a < 2 or h.running_h[b] - h.running_h[a] < RESET_RUNNING_H:
@@ -381,8 +397,8 @@ def _segment_start(h: History, fault: str) -> int:
         quiet = _quiet(h, a, b)
         if quiet >= QUIET_RUNNING_H or (quiet >= RESET_RUNNING_H
                                         and _dropped(h, sized[sized >= start], a, b)):
-            start = int(b)
-    return start
+            start, before = int(b), int(a)
+    return start, before
 
 
 def _quiet(h: History, a: int, b: int) -> float:
@@ -536,7 +552,7 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
                    variant: str | None = None) -> dict[str, Any] | None:
     """The prognosis of one fault of the history, of one of its variants when given (None when
     it never led)."""
-    start = _segment_start(h, fault)
+    start, repaired = _segment(h, fault)
     shared = peers(h, fault)
     pts = _points(h, fault, variant, start)
     if not pts.size:
@@ -561,7 +577,11 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
         "due_time": None, "trend": "none", "points": int(pts.size), "bins": int(ub.size),
         "since_running_hours": round(float(h.running_h[start]), 3),
         # the fault led before a repair the history shows (its trend restarted after it)
-        "after_repair": bool(start > np.flatnonzero(np.isin(h.top_fault, shared))[0])}
+        "after_repair": repaired is not None}
+    if repaired is not None:
+        # the repair is somewhere between the fault's last row before it and its first after
+        out["repair_between_running_hours"] = [round(float(h.running_h[repaired]), 3),
+                                               round(float(h.running_h[start]), 3)]
     if variant:
         out["variant"] = variant
     if len(shared) > 1:
@@ -629,7 +649,10 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
     # explanation took over; its line says nothing of now
     x_last = float(h.running_h[pts[-1]])
     quiet = float(h.running_h[-1]) - x_last
-    if quiet > max(STALE_MIN_RUNNING_H, x_last - float(h.running_h[pts[0]])):
+    # ... nor one the history has been without for a running day since (a repair, as between
+    # two of its rows: :func:`_segment`), however long its trend
+    if quiet > max(STALE_MIN_RUNNING_H, x_last - float(h.running_h[pts[0]])) \
+            or _quiet(h, int(pts[-1]), h.time.size) >= QUIET_RUNNING_H:
         out["trend"] = "stale"
         out["last_sized_running_hours"] = round(x_last, 3)
         return out
@@ -822,7 +845,8 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
         sev = r["severity"]
         unit = sev["unit"].removeprefix("fraction of ")
         lines.append(f"{r['fault']} {r['name']}: {100 * sev['now']:.1f} % "
-                     f"({100 * sev['low']:.1f}-{100 * sev['high']:.1f} %) of {unit}")
+                     f"({100 * sev['low']:.1f}-{100 * sev['high']:.1f} %, "
+                     f"{100 * SEVERITY_LEVEL:g} %) of {unit}")
         if r.get("shares_trend_with"):
             lines.append(f"  not told apart from {', '.join(r['shares_trend_with'])} by the "
                          "sensors: one trend, each fault's own limit")
@@ -839,7 +863,7 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
         if r["trend"] == "none":
             why = ("too short a history to trend" if r["bins"] < MIN_BINS
                    else "no significant trend")
-            lines.append(f"  trend: none ({why}); no limit predicted")
+            lines.append(f"  trend: none ({why}{_repair(r, ', since ')}); no limit predicted")
             continue
         rate = r["rate_per_running_hour"]
         if r["trend"] == "stale":
@@ -852,8 +876,7 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
                      + (f" (from the readings of the {r['indicator']['name']})"
                         if r.get("trend_of") and r.get("indicator") else "")
                      + f", since {_hours(r['since_running_hours'])} running hours"
-                     + (" (after a repair: sizes from before it left out)"
-                        if r.get("after_repair") else ""))
+                     + _repair(r, " (after ", ": sizes from before it left out)"))
         lim = r["limit_in_running_hours"]
         if lim is None:
             lines.append("  no limit in the knowledge base (fdi-expert kb limits)")
@@ -866,6 +889,14 @@ def format_prognosis(p: dict[str, Any], *, source: str = "") -> str:
         lines.append(f"  limit in {_hours(lim['estimate'])} running hours ({span}, "
                      f"{100 * lim['level']:g} %)" + _date(r["due_time"]))
     return "\n".join(lines)
+
+
+def _repair(r: dict[str, Any], head: str, tail: str = "") -> str:
+    """The repair the trend starts after, in words ('' without one)."""
+    at = r.get("repair_between_running_hours")
+    if not at:
+        return ""
+    return f"{head}a repair between {_hours(at[0])} and {_hours(at[1])} running hours{tail}"
 
 
 def _hours(h: float) -> str:

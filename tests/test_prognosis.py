@@ -130,6 +130,22 @@ def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli, monk
     assert code == 2 and "no column severity" in err and len(err.strip().splitlines()) == 1
     code, out, err = run_cli("prognose", str(tmp_path / "missing.csv"))
     assert code == 2 and "no such file" in err
+    # a status no monitor writes (a row cut short or edited) and a time cell that is no
+    # number among seconds: one line naming the file's line
+    import pandas as pd
+    df = pd.read_csv(f, dtype=str, keep_default_na=False)
+    bad = df.copy()
+    bad.loc[100, "status"] = "fa"
+    bad.to_csv(tmp_path / "bad-status.csv", index=False)
+    code, out, err = run_cli("prognose", str(tmp_path / "bad-status.csv"))
+    assert code == 2 and "bad-status.csv:102: status 'fa'" in err, err
+    bad = df.copy()
+    bad.loc[200, "time"] = "abc"
+    bad.to_csv(tmp_path / "bad-time.csv", index=False)
+    code, out, err = run_cli("prognose", str(tmp_path / "bad-time.csv"))
+    assert code == 2 and "row 202" in err and "'abc'" in err, err
+    code, out, err = run_cli("fleet", "prognose", str(f))
+    assert code == 2 and "a file" in err and "fdi-expert prognose" in err
     # a fleet's results directory given to prognose: pointed to fleet prognose, one line
     code, out, err = run_cli("prognose", str(tmp_path))
     assert code == 2 and "a directory" in err and "fleet prognose" in err
@@ -146,6 +162,14 @@ def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli, monk
     ET.fromstring(text.split("\n", 1)[1])
     code, _o, err = run_cli("report", str(old), "--html", str(tmp_path / "old.html"))
     assert code == 0 and "Trends" not in (tmp_path / "old.html").read_text(encoding="utf-8")
+    # a row with more fields than the header, in the middle of the file: one line, no page
+    lines = f.read_text(encoding="utf-8").splitlines(keepends=True)
+    lines[300] = lines[300].rstrip("\r\n") + ",1,2,3\n"
+    extra = tmp_path / "extra.csv"
+    extra.write_text("".join(lines), encoding="utf-8")
+    code, _o, err = run_cli("report", str(extra), "--html", str(tmp_path / "extra.html"))
+    assert code == 2 and "extra.csv" in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "extra.html").exists()
     # read in small chunks without the evidence (as the report does): the same document but
     # the figure as from the whole table, the trend section included
     import re
@@ -232,7 +256,30 @@ def test_another_fault_leading_or_a_quiet_stretch_does_not_reset_the_trend(model
         rep.loc[new, c] -= 0.002 * 50.0
     p = prognose(history_from_frame(pd.DataFrame(rep)), model=model, kb=kb)
     f3 = next(r for r in p["faults"] if r["fault"] == "F3")
-    assert f3["since_running_hours"] >= 50.0 - 0.1
+    assert f3["since_running_hours"] >= 50.0 - 0.1 and f3["after_repair"]
+    lo, hi = f3["repair_between_running_hours"]
+    assert 40.0 - 0.1 <= lo <= 40.0 and hi == f3["since_running_hours"]
+    from fdi_expert.prognosis import format_prognosis
+    assert "after a repair between 40 and 50 running hours" in format_prognosis(p)
+
+
+def test_a_running_day_without_the_fault_at_the_end_is_not_counted_down(model):
+    """A clog sized for 40 running hours, then 30 running hours of normal rows to the end (the
+    filter changed, the new one not seen yet): the old line says nothing of now (stale, no
+    limit), however long it was; with 10 h of normal rows it is still counted down."""
+    from fdi_expert.diagnosis import load_diagnoser
+    kb = load_diagnoser().kb
+    for quiet, trend in ((30.0, "stale"), (10.0, "rising")):
+        df = _frame(hours=40.0 + quiet)
+        after = df["time"] >= 40 * 3600.0
+        df.loc[after, "status"] = "normal"
+        df.loc[after, "top_fault"] = ""
+        for c in ("severity", "severity_low", "severity_high"):
+            df.loc[after, c] = np.nan
+        f3 = next(r for r in prognose(history_from_frame(df), model=model, kb=kb)["faults"]
+                  if r["fault"] == "F3")
+        assert f3["trend"] == trend, quiet
+        assert (f3["limit_in_running_hours"] is None) == (trend == "stale")
 
 
 def test_a_fault_past_its_limit_is_due_now(model, run_cli, tmp_path):

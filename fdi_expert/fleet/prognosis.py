@@ -27,6 +27,10 @@ cylinder's injector), as ``prognose`` reads them."""
 
 
 def _engines(results: Path) -> list[str]:
+    if results.is_file():
+        raise InputError(f"{results}: a file; expected a directory, the --out of 'fdi-expert "
+                         f"fleet monitor' (one engine's results file: fdi-expert prognose "
+                         f"{results})")
     if not results.is_dir():
         raise InputError(f"{results}: no such directory (expected the --out of 'fdi-expert "
                          "fleet monitor')")

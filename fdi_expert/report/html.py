@@ -94,7 +94,13 @@ def _chunks(p: Path, src: str, skip: Any = None) -> Any:
                 # a column of numbers with a bad cell: named by the one-line error of its
                 # reader (the filter only around each read, not while this generator waits)
                 warnings.simplefilter("ignore", pd.errors.DtypeWarning)
-                chunk = next(reader, None)
+                try:
+                    chunk = next(reader, None)
+                except pd.errors.ParserError as exc:
+                    # a row with more fields than the header, met when the rows are read again
+                    # with every column (the first pass may not read that far into a row)
+                    first = str(exc).strip().splitlines()[0] if str(exc).strip() else "a bad row"
+                    raise InputError(f"{src}: not a results table ({first})") from None
             if chunk is None:
                 return
             yield chunk
