@@ -105,6 +105,26 @@ def test_episodes_read_back_from_the_results_are_the_monitors(bench):
         assert a.peak_probability == pytest.approx(b.peak_probability, abs=1e-6)
 
 
+def test_an_episode_cut_by_a_stop_ends_where_the_monitor_ends_it(tmp_path):
+    """The bench test with 650 s of rows missing during the clog (a stop longer than the
+    monitor's 10 min): the report reads back the monitor's episodes, each ending at its own
+    end, not at the first row after the stop."""
+    dx = load_diagnoser()
+    run = simulate(dx.model, load_scenario(shipped("scenarios/paper-bench.yaml"), dx.model))
+    keep = (run["time"] < 1400.0) | (run["time"] >= 2050.0)
+    cut = Monitor(dx).run(run["time"][keep], {ch: run[ch][keep] for ch in PAPER_SENSORS})
+    path = tmp_path / "cut.csv"
+    write_csv(path, cut.columns())
+    back = read_results(path).result.episodes
+    assert [(e.kind, e.fault) for e in back] == [(e.kind, e.fault) for e in cut.episodes]
+    ends = [e.end for e in cut.episodes]
+    assert 1399.0 in ends             # the clog's first episode ends at the stop's last row
+    for a, b in zip(back, cut.episodes):
+        assert a.start == pytest.approx(b.start) and (a.end is None) == (b.end is None)
+        if a.end is not None:
+            assert a.end == pytest.approx(b.end)
+
+
 @pytest.mark.parametrize("content, match", [
     ("time,engine_speed\n0,1500\n", r"column\(s\) status, p_no_fault, top_fault, group missing"),
     ("time,status,p_no_fault,p_F1,top_fault,group\n0,broken,0.5,0.5,,\n",

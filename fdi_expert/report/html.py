@@ -32,6 +32,7 @@ from ..monitor.result import (
     MonitorResult,
     format_time,
 )
+from ..monitor.settings import MonitorSettings
 from ..monitor.status import MISMATCH_NOTE, UNITS_NOTE
 from ..prognosis import SECOND
 from .text import already_settled
@@ -359,11 +360,18 @@ def _layout(df: Any, src: str) -> dict[str, Any]:
                                                         "severity_high"))}
 
 
+GAP_FACTOR = MonitorSettings().gap_factor
+
+
 def _with_episodes(r: MonitorResult) -> MonitorResult:
     """Episodes as the status column shows them: each stretch of ``fault`` or ``anomaly``."""
     st = np.asarray(r.status)
     eps: list[Episode] = []
     n = st.size
+    # a step longer than the monitor's gap (gap_factor median steps) ends an episode at its
+    # last row, as the monitor ends it, not at the first row after the stop or the gap
+    steps = np.diff(np.asarray(r.time, dtype=float))
+    gap = GAP_FACTOR * float(np.median(steps)) if steps.size else math.inf
     i = 0
     while i < n:
         if st[i] not in ("fault", "anomaly"):
@@ -372,7 +380,8 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
         j = i
         while j + 1 < n and st[j + 1] == st[i]:
             j += 1
-        end = None if j == n - 1 else float(r.time[j + 1])
+        end = (None if j == n - 1 else float(r.time[j]) if steps[j] > gap
+               else float(r.time[j + 1]))
         rows = slice(i, j + 1)
         if st[i] == "fault":
             mean = np.nanmean(r.p_fault[rows], axis=0)
