@@ -126,7 +126,8 @@ def test_an_episode_cut_by_a_stop_ends_where_the_monitor_ends_it(tmp_path):
 
 
 @pytest.mark.parametrize("content, match", [
-    ("time,engine_speed\n0,1500\n", r"column\(s\) status, p_no_fault, top_fault, group missing"),
+    ("time,engine_speed\n0,1500\n", r"column\(s\) status, p_no_fault, top_fault, group missing"
+                                     r".*a series of readings: run 'fdi-expert monitor'"),
     ("time,status,p_no_fault,p_F1,top_fault,group\n0,broken,0.5,0.5,,\n",
      r"results\.csv:2: status 'broken'; expected one of normal, fault"),
     ("time,status,p_no_fault,p_F1,top_fault,group\n0,normal,high,0.5,,\n",

@@ -340,9 +340,13 @@ def _layout(df: Any, src: str) -> dict[str, Any]:
     need = ["time", "status", "p_no_fault", "top_fault", "group"]
     missing = [c for c in need if c not in df.columns]
     if missing:
+        from ..channels import CHANNELS
+        hint = (" (this is a series of readings: run 'fdi-expert monitor' on it with --out "
+                "RESULTS.csv, then report RESULTS.csv)"
+                if "status" in missing and any(c in CHANNELS for c in df.columns) else "")
         raise InputError(f"{src}: column(s) {', '.join(missing)} missing; expected the results "
                          "of 'fdi-expert monitor' (time, status, p_no_fault, p_<fault>, "
-                         "top_fault, group, z_<channel>)")
+                         f"top_fault, group, z_<channel>){hint}")
     pcols = [c for c in df.columns if c.startswith("p_") and c != "p_no_fault"]
     faults = tuple(c[2:] for c in pcols if re.fullmatch(r"p_F\d+", c))
     if not faults:
