@@ -170,6 +170,21 @@ def test_cli_prognose_text_json_and_bad_input(model, dx, tmp_path, run_cli, monk
     code, _o, err = run_cli("report", str(extra), "--html", str(tmp_path / "extra.html"))
     assert code == 2 and "extra.csv" in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "extra.html").exists()
+    # a row cut short in the middle of the file (its status kept), and one too long: both
+    # commands name the line, whatever the columns they read
+    lines = f.read_text(encoding="utf-8").splitlines(keepends=True)
+    n_fields = lines[0].count(",") + 1
+    for name, row in (("cut.csv", ",".join(lines[400].split(",")[:8]) + "\n"),
+                      ("long.csv", lines[400].rstrip("\r\n") + ",1,2\n")):
+        bad = lines.copy()
+        bad[400] = row
+        g = tmp_path / name
+        g.write_text("".join(bad), encoding="utf-8")
+        got = len(row.split(","))
+        for cmd in (("prognose", str(g)), ("report", str(g), "--html", str(tmp_path / "x.html"))):
+            code, _o, err = run_cli(*cmd)
+            assert code == 2 and f"{name}:401: {got} field(s) where the header has {n_fields}" \
+                in err and len(err.strip().splitlines()) == 1, (cmd, err)
     # read in small chunks without the evidence (as the report does): the same document but
     # the figure as from the whole table, the trend section included
     import re

@@ -116,11 +116,40 @@ def check_output(path: str | os.PathLike[str], *, option: str,
         raise InputError(f"{p}: {option}: cannot write in {parent}")
 
 
+def _check_every_row(src: str, header: str, n_header: int, expected: str) -> None:
+    """Refuse a row anywhere in the file with another number of fields than the header (a
+    row cut short, two files joined): pyarrow's streaming reader checks every row's count while
+    it converts one column only; the line is then found by counting, on that error only."""
+    import csv
+
+    import pyarrow as pa
+    import pyarrow.csv as pc
+    first = next(csv.reader([header]))[0]
+    try:
+        reader = pc.open_csv(src, read_options=pc.ReadOptions(block_size=1 << 24),
+                             convert_options=pc.ConvertOptions(
+                                 include_columns=[first], column_types={first: pa.string()}))
+        for _batch in reader:
+            pass
+    except pa.ArrowInvalid as exc:
+        if "columns" not in str(exc):
+            return                              # not a count: the table's reader words it
+        with open(src, encoding="utf-8", errors="replace", newline="") as fh:
+            for number, row in enumerate(csv.reader(fh), start=1):
+                if row and len(row) != n_header:
+                    what = ("is cut short (a file copied while it was being written, or "
+                            "truncated)" if len(row) < n_header else "has too many")
+                    raise InputError(f"{src}:{number}: {len(row)} field(s) where the header has "
+                                     f"{n_header}: the row {what}; expected {expected}"
+                                     ) from None
+
+
 def check_csv_table(path: str | os.PathLike[str], *, expected: str) -> None:
     """Refuse, before a CSV table is parsed, what a parser would read without complaint: a
-    header that is not UTF-8 text, one separated by ';', and a last row with another number of
-    fields than the header (a file copied while it was being written, or cut short), naming
-    the line. ``expected`` says what the file should be (for the messages)."""
+    header that is not UTF-8 text, one separated by ';', and a row with another number of
+    fields than the header (a file copied while it was being written, or cut short: the last
+    row first, then every row), naming the line. ``expected`` says what the file should be
+    (for the messages)."""
     import csv
 
     src = os.fspath(path)
@@ -145,6 +174,7 @@ def check_csv_table(path: str | os.PathLike[str], *, expected: str) -> None:
         n = len(next(csv.reader([text.rsplit(b"\n", 1)[-1].decode("utf-8", errors="replace")
                                  .rstrip("\r")])))
         if n == n_header:
+            _check_every_row(src, header, n_header, expected)
             return
         # the line number, only for the message (the whole file's newlines counted): one more
         # than the newlines before the last line with text
