@@ -61,7 +61,6 @@ import warnings
 from dataclasses import dataclass
 from datetime import UTC
 from pathlib import Path
-from statistics import NormalDist
 from typing import Any
 
 import numpy as np
@@ -72,7 +71,7 @@ from .errors import InputError
 from .faults import CATALOGUE, FaultSpec
 from .indicators import MEASURED, indicator_name, indicator_value, severity_at_limit
 from .severity import LEVEL as SEVERITY_LEVEL
-from .severity import sized_apart
+from .severity import interval_ratio, sized_apart
 
 SCHEMA_VERSION = 1
 GAP_FACTOR = 5.0            # a step of more than this many median steps is a gap
@@ -760,13 +759,9 @@ def _at_level(now: list[float], level: float) -> list[float]:
     ``severity_high`` are given) to ``level``: each half-width times the ratio of the normal
     quantiles (the profile-likelihood interval's ends move with the chi-square quantile, whose
     square root is the normal one), so that a 50 % prognosis is not given a 90 % severity."""
-    r = _z(level) / _z(SEVERITY_LEVEL)
+    r = interval_ratio(level, SEVERITY_LEVEL)
     sized, s_low, s_high = now
     return [sized, sized - r * (sized - s_low), sized + r * (s_high - sized)]
-
-
-def _z(level: float) -> float:
-    return NormalDist().inv_cdf(0.5 + level / 2.0)
 
 
 def _with_scale(left: float, lo: float, hi: float, s_lim: float, s_now: float, slope: float,

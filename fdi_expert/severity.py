@@ -30,6 +30,7 @@ than it should be (docs/usage.md gives the coverage measured).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from statistics import NormalDist
@@ -81,6 +82,13 @@ class Severity:
 def _quantile(level: float) -> float:
     z = NormalDist().inv_cdf(0.5 + level / 2.0)
     return z * z
+
+
+def interval_ratio(level: float, base: float = LEVEL) -> float:
+    """How much wider the interval at ``level`` is than at ``base``: its ends move with the
+    square root of the chi-square quantile :func:`estimate_severity` cuts at (the normal
+    quantile's ratio)."""
+    return math.sqrt(_quantile(level) / _quantile(base))
 
 
 def estimate_severity(model: Any, spec: FaultSpec, speed: Any, rack: Any,
@@ -253,5 +261,5 @@ def severities_together(model: Any, first: FaultSpec, second: FaultSpec, speed: 
 
 
 __all__ = ["BACKFIT_ROUNDS", "GRID", "LEVEL", "MONITOR_GRID", "Severity", "effect",
-           "estimate_severity", "estimate_together", "severities_together", "severity_of",
-           "sized_apart"]
+           "estimate_severity", "estimate_together", "interval_ratio", "severities_together",
+           "severity_of", "sized_apart"]

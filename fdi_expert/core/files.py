@@ -137,11 +137,17 @@ def _check_every_row(src: str, header: str, n_header: int, expected: str) -> Non
         with open(src, encoding="utf-8", errors="replace", newline="") as fh:
             for number, row in enumerate(csv.reader(fh), start=1):
                 if row and len(row) != n_header:
-                    what = ("is cut short (a file copied while it was being written, or "
-                            "truncated)" if len(row) < n_header else "has too many")
-                    raise InputError(f"{src}:{number}: {len(row)} field(s) where the header has "
-                                     f"{n_header}: the row {what}; expected {expected}"
-                                     ) from None
+                    raise _fields_error(src, number, len(row), n_header, expected) from None
+
+
+def _fields_error(src: str, number: int, n: int, n_header: int, expected: str) -> InputError:
+    """A row of ``n`` fields at line ``number`` where the header has ``n_header``."""
+    if n < n_header:
+        return InputError(f"{src}:{number}: {n} field(s) where the header has {n_header}: the "
+                          "row is cut short (a file copied while it was being written, or "
+                          f"truncated); expected {expected}")
+    return InputError(f"{src}:{number}: {n} field(s) where the header has {n_header}: the row "
+                      f"has too many; expected {expected}")
 
 
 def check_csv_table(path: str | os.PathLike[str], *, expected: str) -> None:
@@ -181,9 +187,4 @@ def check_csv_table(path: str | os.PathLike[str], *, expected: str) -> None:
         fh.seek(0)
         lines = sum(block.count(b"\n") for block in iter(lambda: fh.read(1 << 20), b""))
     number = lines - tail[len(text):].count(b"\n") + 1
-    if n < n_header:
-        raise InputError(f"{src}:{number}: {n} field(s) where the header has {n_header}: the row "
-                         "is cut short (a file copied while it was being written, or truncated); "
-                         f"expected {expected}")
-    raise InputError(f"{src}:{number}: {n} fields where the header has {n_header}; "
-                     f"expected {expected}")
+    raise _fields_error(src, number, n, n_header, expected)
