@@ -565,3 +565,37 @@ def test_the_blas_limit_is_lifted_by_the_last_monitor_to_leave():
     assert now() == [1] * len(before)
     a.__exit__(None, None, None)
     assert now() == before
+
+
+@pytest.mark.parametrize("lam", [1.0, 0.5, 0.1, 1 / 60, 1 - np.exp(-1 / 600), 1 - np.exp(-0.1 / 600),
+                                 1e-6])
+def test_the_debiasing_table_gives_the_power_bit_for_bit(lam):
+    """``debias`` (a table per lam once a chunk is about as long as it) is 1 - (1 - lam)^k to
+    the last bit: on one row, on a chunk, past the table's end, and for counts as floats."""
+    from fdi_expert.monitor.memories import debias
+
+    rng = np.random.default_rng(7)
+    for k in (rng.integers(0, 50, (1, 11)), rng.integers(0, 10 ** 6, (8192, 11)),
+              np.arange(300_000), rng.integers(0, 10 ** 6, (8192, 11)).astype(float)):
+        got, want = debias(lam, k), 1.0 - (1.0 - lam) ** k
+        assert got.dtype == want.dtype and got.shape == want.shape
+        assert np.array_equal(got, want)
+
+
+def test_text_columns_are_written_as_before():
+    """The results' text columns through pyarrow at once: None as an empty cell, a cell with a
+    comma or a quote quoted, numbers among the text as str() gives them."""
+    import io
+
+    from fdi_expert.io.series import write_rows
+
+    def written(col):
+        buf = io.BytesIO()
+        write_rows(buf, {"time": np.arange(len(col), dtype=float),
+                         "note": np.array(col, dtype=object)}, header=True)
+        return buf.getvalue().decode()
+
+    assert written(["a", None, "b"]) == "time,note\n0,a\n1,\n2,b\n"
+    assert written(["a, b", None]) == 'time,note\n0,"a, b"\n1,""\n'
+    assert written(['say "x"']) == 'time,note\n0,"say ""x"""\n'
+    assert written(["a", 3, None]) == "time,note\n0,a\n1,3\n2,\n"

@@ -558,6 +558,7 @@ def _arrays(columns: Mapping[str, Any]) -> tuple[Any, bool]:
     """pyarrow arrays of the columns (time in double precision, other floats as float32: about
     seven significant digits, more than any sensor here resolves; NaN as an empty cell)."""
     import pyarrow as pa
+    import pyarrow.compute as pc
 
     arrays = []
     for name, col in columns.items():
@@ -571,12 +572,23 @@ def _arrays(columns: Mapping[str, Any]) -> tuple[Any, bool]:
         elif a.dtype.kind in "biuM":
             arrays.append(pa.array(a))
         else:
-            arrays.append(pa.array([("" if v is None else str(v)) for v in a.tolist()],
-                                   type=pa.string()))
+            arrays.append(_strings(a))
     table = pa.Table.from_arrays(arrays, names=list(columns))
-    safe = all(not any(c in v for c in ',"\n\r') for a in arrays if a.type == pa.string()
-               for v in set(a.to_pylist()))
+    safe = not any(pc.any(pc.match_substring_regex(a, '[,"\n\r]')).as_py()
+                   for a in arrays if a.type == pa.string() and len(a))
     return table, safe
+
+
+def _strings(a: np.ndarray) -> Any:
+    """A column of text as a pyarrow string array, None as an empty string: pyarrow
+    converts an array of str at once; anything else (numbers among the text) as str()."""
+    import pyarrow as pa
+
+    try:
+        out = pa.array(a, type=pa.string())
+    except (pa.ArrowInvalid, pa.ArrowTypeError):
+        return pa.array([("" if v is None else str(v)) for v in a.tolist()], type=pa.string())
+    return out.fill_null("") if out.null_count else out
 
 
 def _header_bytes(names: list[str]) -> bytes:

@@ -18,6 +18,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -46,6 +47,40 @@ class Readings(NamedTuple):
     sf_slow: np.ndarray
     val_whole: np.ndarray           # (2, n, C) as ``val``, the temperatures' shared part kept
     removed: np.ndarray             # (n,) bool: a shared part was taken off the temperatures
+
+DEBIAS_TABLE_MAX = 1 << 22      # entries (32 MB) of the largest table :func:`debias` keeps
+_DEBIAS: dict[float, np.ndarray] = {}
+
+
+def _debias_length(lam: float) -> int:
+    """The first k from which 1 - (1 - lam)^k is 1.0 exactly (the power below 2^-56 rounds
+    away), or 0 when ``lam`` is outside (0, 1]."""
+    beta = 1.0 - lam
+    if not 0.0 < lam <= 1.0:
+        return 0
+    return 1 if beta == 0.0 else math.ceil(56.0 * math.log(2.0) / -math.log(beta)) + 2
+
+
+def debias(lam: float, k: np.ndarray) -> np.ndarray:
+    """1 - (1 - lam)^k elementwise, the debiasing factor of an EWMA after k updates: bit for
+    bit the power's, looked up in a table per ``lam`` once the elements asked for are about as
+    many as the table's (the power of every element of a chunk was a quarter of the monitor's
+    arithmetic); a few elements (one sample) or a ``lam`` met once get the power itself."""
+    k = np.asarray(k)
+    lam = float(lam)
+    t = _DEBIAS.get(lam)
+    if t is None and k.dtype.kind in "iu":
+        K = _debias_length(lam)
+        if 0 < K <= min(DEBIAS_TABLE_MAX, 4 * k.size):
+            d = 1.0 - (1.0 - lam) ** np.arange(K + 1)
+            if d[-1] == 1.0:
+                if len(_DEBIAS) >= 64:
+                    _DEBIAS.clear()
+                t = _DEBIAS[lam] = d
+    if t is None or k.dtype.kind not in "iu" or (k.size and int(k.min()) < 0):
+        return 1.0 - (1.0 - lam) ** k
+    return t[np.minimum(k, t.size - 1)]
+
 
 
 def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segments: Segments,
@@ -387,7 +422,7 @@ def _reading(y: np.ndarray, k: np.ndarray, cal: MemoryCalibration, sigma: np.nda
     shared part was taken off); with ``ctx``, the temperatures' shared part removed as far as
     the shared wander explains it (:func:`shared_removed`); ``gone`` (m, C): the channels
     without a reading for longer than their gap, left out of it (NaN)."""
-    x0 = y / (1.0 - (1.0 - cal.lam) ** k)
+    x0 = y / debias(cal.lam, k)
     if gone is not None and gone.any():
         x0 = np.where(gone, np.nan, x0)
     x, removed = shared_removed(ctx, x0, sigma) if ctx is not None else \
@@ -430,7 +465,7 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
     y, k = ewma_frozen(y0, k0, z, u, lam)
     # which channels could restart at all in this stretch (one vectorised test first: most
     # stretches have none, and only those channels are walked row by row)
-    val = y / (1.0 - (1.0 - lam) ** k) / cal.scale(np.maximum(k, 1), sigma, slow_d,
+    val = y / debias(lam, k) / cal.scale(np.maximum(k, 1), sigma, slow_d,
                                                    fast_scale=fast_scale)
     possible = u & (k > 0) & (np.abs(val) > S.alarm_sigma) & \
         ((t[:, None] - since) >= S.reset_s) & np.isfinite(x_fast)
@@ -438,7 +473,7 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
         start = 0
         while True:
             yc, kc = y[start:, c], k[start:, c]
-            val = yc / (1.0 - (1.0 - lam) ** kc) / cal.scale(
+            val = yc / debias(lam, kc) / cal.scale(
                 np.maximum(kc, 1)[:, None], sigma[start:, c:c + 1], slow_d[start:, c:c + 1],
                 cols=[int(c)], fast_scale=fast_scale[start:, c:c + 1])[:, 0]
             cand = u[start:, c] & (kc > 0) & (np.abs(nan0(val)) > S.alarm_sigma) & \

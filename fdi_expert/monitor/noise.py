@@ -35,7 +35,7 @@ import numpy as np
 
 from ..arrays import nan0
 from .context import Context
-from .memories import ewma_frozen
+from .memories import debias, ewma_frozen
 from .state import NoiseState
 
 SQRT_PI_12 = math.sqrt(math.pi / 12.0)     # s = E|second difference| sqrt(pi / 12), white
@@ -99,7 +99,7 @@ def noise(ctx: Context, st: NoiseState, R: np.ndarray, upd: np.ndarray, time: np
         y[a:b], k[a:b] = ewma_frozen(y0, k0, d[a:b], ok[a:b], lam)
         y0, k0 = y[b - 1], k[b - 1]
         with np.errstate(invalid="ignore", divide="ignore"):
-            mean_abs[a:b] = y[a:b] / (1.0 - (1.0 - lam) ** k[a:b])
+            mean_abs[a:b] = y[a:b] / debias(lam, k[a:b])
     live = np.where(k >= S.noise_min_samples, mean_abs * SQRT_PI_12, np.nan)
     scale = np.ones((n, C))
     for p in (period[:1] if n and (period == period[0]).all() else np.unique(period)):
