@@ -599,3 +599,76 @@ def test_text_columns_are_written_as_before():
     assert written(["a, b", None]) == 'time,note\n0,"a, b"\n1,""\n'
     assert written(['say "x"']) == 'time,note\n0,"say ""x"""\n'
     assert written(["a", 3, None]) == "time,note\n0,a\n1,3\n2,\n"
+
+
+def test_a_file_read_ahead_gives_its_chunks_in_order_and_its_error_where_it_was():
+    """``read_ahead`` (a file's chunks parsed on a thread of their own): every item in order,
+    the reader's exception raised where its item would have come, after the items before it;
+    closing the consumer stops the reader and closes its generator."""
+    from fdi_expert.monitor.driver import read_ahead
+
+    assert list(read_ahead(iter(range(50)))) == list(range(50))
+    assert list(read_ahead([])) == []
+
+    def failing():
+        yield from range(5)
+        raise ValueError("row 6 is bad")
+
+    got = []
+    with pytest.raises(ValueError, match="row 6 is bad"):
+        for x in read_ahead(failing()):
+            got.append(x)
+    assert got == list(range(5))
+
+    closed = []
+
+    def endless():
+        try:
+            i = 0
+            while True:
+                yield i
+                i += 1
+        finally:
+            closed.append(True)
+
+    it = read_ahead(endless(), depth=2)
+    assert [next(it) for _ in range(3)] == [0, 1, 2]
+    it.close()
+    assert closed == [True]
+
+
+def test_the_monitor_cli_on_a_bad_row_far_into_a_file_refuses_it_and_writes_nothing(tmp_path):
+    """A bad cell in the fifth chunk, read ahead of the monitor: the same one-line error naming
+    its line, exit 2, and no results file."""
+    import subprocess
+    import sys
+
+    from fdi_expert.channels import PAPER_SENSORS
+    from fdi_expert.io.series import CHUNK_ROWS, write_csv
+    from fdi_expert.model import load_default_model
+    from fdi_expert.model.simulate import Scenario, propeller_rack, simulate
+
+    model = load_default_model()
+    n = 4 * CHUNK_ROWS + 500
+    t = np.arange(n, dtype=float)
+    speed = np.full(n, 1500.0)
+    run = simulate(model, Scenario(name="hold", seed=3, dt_s=1.0, time=t, engine_speed=speed,
+                                   rack_position=propeller_rack(model, speed), faults=(),
+                                   noise=True, lag=True))
+    src = tmp_path / "hold.csv"
+    write_csv(src, {"time": t, **{ch: run[ch] for ch in PAPER_SENSORS}})
+    lines = src.read_text().splitlines()
+    bad = 4 * CHUNK_ROWS + 100                    # a data row of the fifth chunk
+    cells = lines[bad].split(",")
+    cells[3] = "abc"
+    lines[bad] = ",".join(cells)
+    src.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "res.csv"
+    p = subprocess.run([sys.executable, "-m", "fdi_expert.cli", "monitor", str(src), "--out",
+                        str(out), "--no-progress", "--threads", "2"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2
+    err = [ln for ln in p.stderr.splitlines() if "error" in ln]
+    assert len(err) == 1 and f"hold.csv:{bad + 1}:" in err[0] and "not a number" in err[0]
+    assert "Traceback" not in p.stderr
+    assert not out.exists()

@@ -27,7 +27,7 @@ import os
 import sys
 import time as _time
 import warnings
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -184,8 +184,14 @@ class MonitorRun:
                 warn(w)
             return self._kept(series, last)
 
-        for text, res in self.mon.update_chunks(chunks, prepare, overlap=overlap):
-            self.emit(res, text)
+        source = read_ahead(chunks) if overlap else chunks
+        try:
+            for text, res in self.mon.update_chunks(source, prepare, overlap=overlap):
+                self.emit(res, text)
+        finally:
+            close = getattr(source, "close", None)
+            if close is not None and source is not chunks:
+                close()
 
     def feed_rows(self, time: np.ndarray, data: Mapping[str, np.ndarray],
                   errors: Mapping[str, np.ndarray] | None = None) -> MonitorResult:
@@ -415,6 +421,61 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
     for w in pending:
         warn(w)
     return run
+
+READ_AHEAD = 2          # chunks a file's reader may be ahead of the monitor
+
+
+def read_ahead(chunks: Iterable[Any], depth: int = READ_AHEAD) -> Iterator[Any]:
+    """The items of ``chunks`` in order, read on a thread of their own up to ``depth`` ahead:
+    a file's parsing (pandas' and pyarrow's readers release the GIL) shares the cores with the
+    monitor's two threads as the machine allows, instead of running in turn with the first
+    stages. An exception of the reader reaches the consumer where its item would have; closing
+    the generator stops the reader (its file closed) before it returns."""
+    import queue
+    import threading
+
+    q: queue.Queue[tuple[int, Any]] = queue.Queue(maxsize=max(int(depth), 1))
+    stop = threading.Event()
+    ITEM, END, ERROR = 0, 1, 2
+
+    def put(kind: int, value: Any) -> bool:
+        while not stop.is_set():
+            try:
+                q.put((kind, value), timeout=0.1)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def work() -> None:
+        it = iter(chunks)
+        try:
+            for item in it:
+                if not put(ITEM, item):
+                    break
+            else:
+                put(END, None)
+        except BaseException as exc:          # handed to the consumer, raised there
+            put(ERROR, exc)
+        finally:
+            close = getattr(it, "close", None)
+            if close is not None:
+                close()
+
+    thread = threading.Thread(target=work, name="fdi-expert-reader", daemon=True)
+    thread.start()
+    try:
+        while True:
+            kind, value = q.get()
+            if kind == END:
+                return
+            if kind == ERROR:
+                raise value
+            yield value
+    finally:
+        stop.set()
+        thread.join()
+
 
 
 def _to_stderr(msg: str) -> None:
