@@ -599,7 +599,6 @@ def _header_bytes(names: list[str]) -> bytes:
 
 def write_rows(fh: IO[bytes], columns: Mapping[str, Any], *, header: bool) -> None:
     """Append the rows of ``columns`` to an open binary file (with the header row first)."""
-    import pyarrow as pa
     import pyarrow.csv as pacsv
 
     if header:
@@ -608,12 +607,8 @@ def write_rows(fh: IO[bytes], columns: Mapping[str, Any], *, header: bool) -> No
     if n == 0:
         return
     table, safe = _arrays(columns)
-    # rendered in memory (pyarrow formats without the GIL there; writing to a Python file it
-    # calls back into Python and holds it), then written at once
-    sink = pa.BufferOutputStream()
-    pacsv.write_csv(table, sink, write_options=pacsv.WriteOptions(
+    pacsv.write_csv(table, fh, write_options=pacsv.WriteOptions(
         include_header=False, quoting_style="none" if safe else "needed"))
-    fh.write(memoryview(sink.getvalue()))
 
 
 def write_csv(path: str | os.PathLike[str], columns: Mapping[str, Any]) -> None:

@@ -27,7 +27,7 @@ import os
 import sys
 import time as _time
 import warnings
-from collections.abc import Callable, Generator, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -184,41 +184,14 @@ class MonitorRun:
                 warn(w)
             return self._kept(series, last)
 
-        if not overlap:
-            for text, res in self.mon.update_chunks(chunks, prepare, overlap=False):
-                self.emit(res, text)
-            return
-        from concurrent.futures import Future, ThreadPoolExecutor
-
-        # the file read ahead on a thread of its own, and each chunk's rows written on another
-        # while the next chunk is decided: the same bytes in the same order, one write in
-        # flight. A chunk is counted and given to ``on_result`` as it is decided, before the
-        # next (a callback that raises leaves the monitor after that chunk, as emit does);
-        # the state a save covers moves on once its rows are written
-        source = read_ahead(chunks)
-        pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="fdi-expert-writer")
-        pending: tuple[Any, Future[Any]] | None = None
-
-        def written() -> None:
-            nonlocal pending
-            if pending is not None:
-                state, fut = pending
-                pending = None
-                self._covered = (state, *fut.result())
-
+        source = read_ahead(chunks) if overlap else chunks
         try:
-            for text, res in self.mon.update_chunks(source, prepare, overlap=True):
-                state = self.mon.current_state
-                cols = self._columns(res, text)
-                written()
-                pending = (state, pool.submit(self._write, cols))
-                self._account(res, text, written)
-            written()
+            for text, res in self.mon.update_chunks(source, prepare, overlap=overlap):
+                self.emit(res, text)
         finally:
-            if pending is not None and pending[1].exception() is None:
-                written()                         # the rows written before an error count
-            pool.shutdown(wait=True)
-            source.close()
+            close = getattr(source, "close", None)
+            if close is not None and source is not chunks:
+                close()
 
     def feed_rows(self, time: np.ndarray, data: Mapping[str, np.ndarray],
                   errors: Mapping[str, np.ndarray] | None = None) -> MonitorResult:
@@ -232,26 +205,12 @@ class MonitorRun:
     def emit(self, res: MonitorResult, text: Any) -> None:
         """Write and count decided rows; ``text`` is their time column as the input gave it
         (:meth:`Series.results_time`; None: the monitor's seconds)."""
-        length, digest = self._write(self._columns(res, text))
-        self._covered = (self.mon.current_state, length, digest)
-        self._account(res, text, lambda: None)
-
-    @staticmethod
-    def _columns(res: MonitorResult, text: Any) -> dict[str, Any]:
         cols = res.columns()
         if text is not None:
             cols["time"] = text
-        return cols
-
-    def _write(self, cols: Mapping[str, Any]) -> tuple[int | None, str | None]:
-        """Write a chunk's rows: the results' length and SHA-256 after them."""
         if self.writer is not None:
             self.writer.write(cols)
-        return self._written()
-
-    def _account(self, res: MonitorResult, text: Any, written: Callable[[], None]) -> None:
-        """Count a decided chunk, give it to ``on_result`` and save the state when one is due
-        (``written()`` first: the chunk's rows on disk and covered)."""
+        self._covered = (self.mon.current_state, *self._written())
         self.summary.rows_out += len(res)
         # a row warming up (the hold-off after a start or a gap) is a transient row
         undecided = res.status == "indeterminate"
@@ -262,7 +221,6 @@ class MonitorRun:
         if self.on_result:
             self.on_result(res, text)
         if self.state_path and _time.monotonic() - self._last_save >= self.state_every_s:
-            written()
             self.save()
 
     def _written(self) -> tuple[int | None, str | None]:
@@ -467,7 +425,7 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
 READ_AHEAD = 2          # chunks a file's reader may be ahead of the monitor
 
 
-def read_ahead(chunks: Iterable[Any], depth: int = READ_AHEAD) -> Generator[Any, None, None]:
+def read_ahead(chunks: Iterable[Any], depth: int = READ_AHEAD) -> Iterator[Any]:
     """The items of ``chunks`` in order, read on a thread of their own up to ``depth`` ahead:
     a file's parsing (pandas' and pyarrow's readers release the GIL) shares the cores with the
     monitor's two threads as the machine allows, instead of running in turn with the first
