@@ -576,16 +576,33 @@ def test_the_debiasing_table_gives_the_power_bit_for_bit(lam):
 
     rng = np.random.default_rng(7)
     for k in (rng.integers(0, 50, (1, 11)), rng.integers(0, 10 ** 6, (8192, 11)),
-              np.arange(300_000), rng.integers(0, 10 ** 6, (8192, 11)).astype(float)):
-        got, want = debias(lam, k), 1.0 - (1.0 - lam) ** k
-        assert got.dtype == want.dtype and got.shape == want.shape
+              np.arange(300_000), rng.integers(0, 10 ** 6, (8192, 11)).astype(float),
+              rng.integers(0, 100, 300_000).astype(np.int8),
+              rng.integers(0, 60_000, 300_000).astype(np.uint16),
+              rng.integers(0, 10 ** 6, 300_000).astype(np.uint64), np.array(7),
+              np.array([], dtype=np.int64), np.array([3, -1] * 50_000)):
+        with np.errstate(divide="ignore"):               # 0 ** -1, both ways
+            got, want = debias(lam, k), 1.0 - (1.0 - lam) ** k
+        assert np.asarray(got).dtype == np.asarray(want).dtype
+        assert np.shape(got) == np.shape(want)
         assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("lam", [2.0 ** -54, 1e-17, 0.0, -0.5, 1.5, float("nan")])
+def test_the_debiasing_factor_outside_a_table_is_the_power(lam):
+    from fdi_expert.monitor.memories import debias
+
+    k = np.arange(200_000)
+    with np.errstate(all="ignore"):
+        assert np.array_equal(debias(lam, k), 1.0 - (1.0 - lam) ** k, equal_nan=True)
 
 
 def test_text_columns_are_written_as_before():
     """The results' text columns through pyarrow at once: None as an empty cell, a cell with a
     comma or a quote quoted, numbers among the text as str() gives them."""
     import io
+
+    import pandas as pd
 
     from fdi_expert.io.series import write_rows
 
@@ -599,6 +616,9 @@ def test_text_columns_are_written_as_before():
     assert written(["a, b", None]) == 'time,note\n0,"a, b"\n1,""\n'
     assert written(['say "x"']) == 'time,note\n0,"say ""x"""\n'
     assert written(["a", 3, None]) == "time,note\n0,a\n1,3\n2,\n"
+    assert written([b"abc", "x"]) == "time,note\n0,b'abc'\n1,x\n"
+    assert written([float("nan"), None, "a"]) == "time,note\n0,nan\n1,\n2,a\n"
+    assert written([pd.NA, "a"]) == "time,note\n0,<NA>\n1,a\n"
 
 
 def test_a_file_read_ahead_gives_its_chunks_in_order_and_its_error_where_it_was():
@@ -635,6 +655,33 @@ def test_a_file_read_ahead_gives_its_chunks_in_order_and_its_error_where_it_was(
     assert [next(it) for _ in range(3)] == [0, 1, 2]
     it.close()
     assert closed == [True]
+    assert list(it) == []
+
+    class Refuses:
+        def __iter__(self):
+            raise ValueError("no such file")
+
+    with pytest.raises(ValueError, match="no such file"):
+        list(read_ahead(Refuses()))
+
+    def slow_then_bad_close():
+        try:
+            yield 1
+            import time
+            time.sleep(0.5)
+            yield 2
+        finally:
+            raise OSError("closing failed")
+
+    import threading
+    it = read_ahead(slow_then_bad_close())
+    assert next(it) == 1
+    waiting = threading.Thread(target=lambda: list(it))   # blocked on the next item
+    waiting.start()
+    it.close()                                           # from another thread: no hang
+    waiting.join(timeout=5)
+    assert not waiting.is_alive()
+    assert not [t for t in threading.enumerate() if t.name == "fdi-expert-reader"]
 
 
 def test_the_monitor_cli_on_a_bad_row_far_into_a_file_refuses_it_and_writes_nothing(tmp_path):

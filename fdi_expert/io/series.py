@@ -580,15 +580,24 @@ def _arrays(columns: Mapping[str, Any]) -> tuple[Any, bool]:
 
 
 def _strings(a: np.ndarray) -> Any:
-    """A column of text as a pyarrow string array, None as an empty string: pyarrow
-    converts an array of str at once; anything else (numbers among the text) as str()."""
+    """A column of text as a pyarrow string array, None as an empty string, anything else as
+    str() gives it: pyarrow converts an array of str (and None) at once; other columns (numbers
+    or bytes among the text, NaN, numpy bytes) element by element."""
     import pyarrow as pa
+    from pandas.api.types import infer_dtype
 
-    try:
-        out = pa.array(a, type=pa.string())
-    except (pa.ArrowInvalid, pa.ArrowTypeError):
-        return pa.array([("" if v is None else str(v)) for v in a.tolist()], type=pa.string())
-    return out.fill_null("") if out.null_count else out
+    if a.dtype.kind == "U":
+        return pa.array(a, type=pa.string())
+    values = a.tolist()
+    if a.dtype == object and a.ndim == 1 and infer_dtype(a, skipna=True) in ("string", "empty"):
+        try:
+            out = pa.array(a, type=pa.string(), from_pandas=False)
+        except (pa.ArrowInvalid, pa.ArrowTypeError):   # a NaN or pd.NA among the text
+            out = None
+        # only None may become a null (anything else is written as str() gives it)
+        if out is not None and out.null_count == values.count(None):
+            return out.fill_null("") if out.null_count else out
+    return pa.array([("" if v is None else str(v)) for v in values], type=pa.string())
 
 
 def _header_bytes(names: list[str]) -> bytes:

@@ -27,7 +27,7 @@ import os
 import sys
 import time as _time
 import warnings
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -184,14 +184,14 @@ class MonitorRun:
                 warn(w)
             return self._kept(series, last)
 
-        source = read_ahead(chunks) if overlap else chunks
+        source = read_ahead(chunks) if overlap else None
         try:
-            for text, res in self.mon.update_chunks(source, prepare, overlap=overlap):
+            for text, res in self.mon.update_chunks(source or chunks, prepare,
+                                                    overlap=overlap):
                 self.emit(res, text)
         finally:
-            close = getattr(source, "close", None)
-            if close is not None and source is not chunks:
-                close()
+            if source is not None:
+                source.close()
 
     def feed_rows(self, time: np.ndarray, data: Mapping[str, np.ndarray],
                   errors: Mapping[str, np.ndarray] | None = None) -> MonitorResult:
@@ -425,56 +425,92 @@ def run_monitor(mon: Monitor, *, source: str | None = None, can: str | None = No
 READ_AHEAD = 2          # chunks a file's reader may be ahead of the monitor
 
 
-def read_ahead(chunks: Iterable[Any], depth: int = READ_AHEAD) -> Iterator[Any]:
+class read_ahead:  # noqa: N801 - used as a function that returns an iterator
     """The items of ``chunks`` in order, read on a thread of their own up to ``depth`` ahead:
     a file's parsing (pandas' and pyarrow's readers release the GIL) shares the cores with the
     monitor's two threads as the machine allows, instead of running in turn with the first
-    stages. An exception of the reader reaches the consumer where its item would have; closing
-    the generator stops the reader (its file closed) before it returns."""
-    import queue
-    import threading
+    stages. An exception of the reader (also from ``iter(chunks)``) reaches the consumer where
+    its item would have; :meth:`close`, from any thread and at any time, stops the reader,
+    which closes its iterator on its own thread (an error there is dropped: the items the
+    consumer wanted are delivered or refused already)."""
 
-    q: queue.Queue[tuple[int, Any]] = queue.Queue(maxsize=max(int(depth), 1))
-    stop = threading.Event()
-    ITEM, END, ERROR = 0, 1, 2
+    _ITEM, _END, _ERROR = 0, 1, 2
+    _POLL_S = 0.1
 
-    def put(kind: int, value: Any) -> bool:
-        while not stop.is_set():
-            try:
-                q.put((kind, value), timeout=0.1)
-                return True
-            except queue.Full:
-                continue
-        return False
+    def __init__(self, chunks: Iterable[Any], depth: int = READ_AHEAD):
+        import queue
+        import threading
 
-    def work() -> None:
-        it = iter(chunks)
+        self._q: queue.Queue[tuple[int, Any]] = queue.Queue(maxsize=max(int(depth), 1))
+        self._stop = threading.Event()
+        self._done = False
+        # the thread holds the queue and the event, not this object: a consumer that drops it
+        # without closing it stops the reader too (__del__)
+        self._thread = threading.Thread(target=self._work, args=(chunks, self._q, self._stop),
+                                        name="fdi-expert-reader", daemon=True)
+        self._thread.start()
+
+    @classmethod
+    def _work(cls, chunks: Iterable[Any], q: Any, stop: Any) -> None:
+        import queue
+
+        def put(kind: int, value: Any) -> bool:
+            while not stop.is_set():
+                try:
+                    q.put((kind, value), timeout=cls._POLL_S)
+                    return True
+                except queue.Full:
+                    continue
+            return False
+
+        it: Any = None
         try:
+            it = iter(chunks)
             for item in it:
-                if not put(ITEM, item):
+                if not put(cls._ITEM, item):
                     break
             else:
-                put(END, None)
+                put(cls._END, None)
         except BaseException as exc:          # handed to the consumer, raised there
-            put(ERROR, exc)
+            put(cls._ERROR, exc)
         finally:
             close = getattr(it, "close", None)
             if close is not None:
-                close()
+                try:
+                    close()
+                except Exception:             # noqa: BLE001 - nothing left to tell it to
+                    pass
 
-    thread = threading.Thread(target=work, name="fdi-expert-reader", daemon=True)
-    thread.start()
-    try:
-        while True:
-            kind, value = q.get()
-            if kind == END:
-                return
-            if kind == ERROR:
+    def __del__(self) -> None:
+        self._stop.set()
+
+    def __iter__(self) -> read_ahead:
+        return self
+
+    def __next__(self) -> Any:
+        import queue
+        while not self._done:
+            try:
+                kind, value = self._q.get(timeout=self._POLL_S)
+            except queue.Empty:
+                if self._stop.is_set() or not self._thread.is_alive() and self._q.empty():
+                    self._done = True         # closed meanwhile, or the reader died silently
+                    break
+                continue
+            if kind == self._ITEM:
+                return value
+            self._done = True
+            if kind == self._ERROR:
                 raise value
-            yield value
-    finally:
-        stop.set()
-        thread.join()
+        raise StopIteration
+
+    def close(self) -> None:
+        """Stop the reader and wait for it (its iterator closed); safe from any thread."""
+        self._done = True
+        self._stop.set()
+        import threading
+        if self._thread is not threading.current_thread():
+            self._thread.join()
 
 
 

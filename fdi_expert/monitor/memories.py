@@ -49,37 +49,52 @@ class Readings(NamedTuple):
     removed: np.ndarray             # (n,) bool: a shared part was taken off the temperatures
 
 DEBIAS_TABLE_MAX = 1 << 22      # entries (32 MB) of the largest table :func:`debias` keeps
+DEBIAS_CACHE_BYTES = 64 << 20   # the tables kept together (cleared when a new one would pass)
 _DEBIAS: dict[float, np.ndarray] = {}
 
 
 def _debias_length(lam: float) -> int:
     """The first k from which 1 - (1 - lam)^k is 1.0 exactly (the power below 2^-56 rounds
-    away), or 0 when ``lam`` is outside (0, 1]."""
-    beta = 1.0 - lam
+    away), or 0 when there is no such table (``lam`` outside (0, 1], or so small that 1 - lam
+    is 1.0)."""
     if not 0.0 < lam <= 1.0:
+        return 0
+    beta = 1.0 - lam
+    if beta >= 1.0:
         return 0
     return 1 if beta == 0.0 else math.ceil(56.0 * math.log(2.0) / -math.log(beta)) + 2
 
 
+def _debias_table(lam: float, n: int) -> np.ndarray | None:
+    """The cached table of ``lam``, made when it is no longer than about four times the ``n``
+    elements asked for (a ``lam`` met once on a few elements costs no table)."""
+    t = _DEBIAS.get(lam)
+    if t is not None:
+        return t
+    K = _debias_length(lam)
+    if not 0 < K <= min(DEBIAS_TABLE_MAX, 4 * n):
+        return None
+    d = 1.0 - (1.0 - lam) ** np.arange(K + 1)
+    if d[-1] != 1.0:
+        return None
+    if sum(v.nbytes for v in _DEBIAS.values()) + d.nbytes > DEBIAS_CACHE_BYTES:
+        _DEBIAS.clear()
+    _DEBIAS[lam] = d
+    return d
+
+
 def debias(lam: float, k: np.ndarray) -> np.ndarray:
-    """1 - (1 - lam)^k elementwise, the debiasing factor of an EWMA after k updates: bit for
-    bit the power's, looked up in a table per ``lam`` once the elements asked for are about as
-    many as the table's (the power of every element of a chunk was a quarter of the monitor's
-    arithmetic); a few elements (one sample) or a ``lam`` met once get the power itself."""
+    """1 - (1 - lam)^k elementwise for an array ``k`` of update counts, the debiasing factor of
+    an EWMA after k updates: bit for bit the power's, looked up in a table per ``lam`` once the
+    elements asked for are about as many as the table's (the power of every element of a chunk
+    was a quarter of the monitor's arithmetic); a few elements (one sample), a ``lam`` met once,
+    counts that are not integers or not 0 or more, get the power itself."""
     k = np.asarray(k)
     lam = float(lam)
-    t = _DEBIAS.get(lam)
-    if t is None and k.dtype.kind in "iu":
-        K = _debias_length(lam)
-        if 0 < K <= min(DEBIAS_TABLE_MAX, 4 * k.size):
-            d = 1.0 - (1.0 - lam) ** np.arange(K + 1)
-            if d[-1] == 1.0:
-                if len(_DEBIAS) >= 64:
-                    _DEBIAS.clear()
-                t = _DEBIAS[lam] = d
-    if t is None or k.dtype.kind not in "iu" or (k.size and int(k.min()) < 0):
+    t = _debias_table(lam, k.size) if k.dtype.kind in "iu" and k.ndim else None
+    if t is None or (k.size and int(k.min()) < 0):
         return 1.0 - (1.0 - lam) ** k
-    return t[np.minimum(k, t.size - 1)]
+    return t[np.minimum(k.astype(np.int64, copy=False), t.size - 1)]
 
 
 
