@@ -225,8 +225,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "a row (condition)")
     q.add_argument("--threads", type=int, choices=(1, 2), default=None,
                    help="for a file: 2 overlaps the next chunk's first stages with this chunk's "
-                        "later stages and writing, on two cores (the same results); 1 keeps to "
-                        "one core (default: 2 where the machine has two cores or more)")
+                        "later stages and writing, and reads the file ahead, on two cores (the "
+                        "same results); 1 keeps to one core (default: 2 where the machine has "
+                        "two cores or more)")
     q.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     _fmt(q)
 

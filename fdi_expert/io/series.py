@@ -435,17 +435,13 @@ class _FieldCounts:
         lens = np.fromiter(map(len, lines), dtype=np.int64, count=len(lines))
         starts = np.zeros(len(lines), dtype=np.int64)
         np.cumsum(lens[:-1], out=starts[1:])
-        # bytes.strip()'s whitespace: a line of nothing else is blank
-        space = (a == 32) | ((a >= 9) & (a <= 13))
-        filled = np.add.reduceat(~space, starts, dtype=np.int64) > 0
         got = np.add.reduceat(a == 44, starts, dtype=np.int64) + 1
         for j in np.flatnonzero(np.add.reduceat(a == 34, starts, dtype=np.int64) > 0):  # as CSV
             got[j] = len(next(csv.reader([lines[j].decode("utf-8", errors="replace")])))
-        bad = np.flatnonzero(filled & (got < want))
-        if bad.size:
-            i = int(bad[0])
-            raise InputError(f"{self.header.source}:{first + i}: {int(got[i])} field(s); "
-                             f"expected {want} ({','.join(self.header.columns)})")
+        for i in np.flatnonzero(got < want):
+            if lines[i].strip():                          # a line of whitespace is blank
+                raise InputError(f"{self.header.source}:{first + int(i)}: {int(got[i])} "
+                                 f"field(s); expected {want} ({','.join(self.header.columns)})")
 
 
 class LineParser(CheckedReader):
