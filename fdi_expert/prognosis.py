@@ -369,11 +369,6 @@ def peers(h: History, fault: str) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _segment_start(h: History, fault: str) -> int:
-    """The first row of the fault's current stretch (:func:`_segment`)."""
-    return _segment(h, fault)[0]
-
-
 def _segment(h: History, fault: str) -> tuple[int, int | None]:
     """The first row of the fault's current stretch: after the last repair, a stretch of
     ``normal`` rows (no engine fault at all) between two of its rows, of at least
@@ -531,7 +526,7 @@ def trend_bins(h: History, fault: str, variant: str | None = None, *, model: Any
     points since the last repair, of ``variant`` when given, BIN_RUNNING_H bins, medians; with
     ``model`` and ``kb``, the readings' bins where the trend is theirs, ``trend_of``); empty
     when it has none."""
-    pts = _points(h, fault, variant, _segment_start(h, fault))
+    pts = _points(h, fault, variant, _segment(h, fault)[0])
     if not pts.size:
         return np.zeros(0), np.zeros(0)
     bins, ub, xb, yb = _bins(h, pts)

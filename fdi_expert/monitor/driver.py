@@ -186,8 +186,8 @@ class MonitorRun:
 
         source = read_ahead(chunks) if overlap else None
         try:
-            for text, res in self.mon.update_chunks(source or chunks, prepare,
-                                                    overlap=overlap):
+            for text, res in self.mon.update_chunks(chunks if source is None else source,
+                                                    prepare, overlap=overlap):
                 self.emit(res, text)
         finally:
             if source is not None:
