@@ -400,6 +400,9 @@ def test_rows_missing_here_and_there_leave_the_time_constant_and_the_fit_as_they
                       source="a.csv", sha256="")
     tau = model.file.sensors.temperature_tau_s
     assert abs(gapped.model.sensors.temperature_tau_s - tau) <= 0.05 * tau
+    # fitted per probe: no range of time constants it could not tell
+    assert gapped.model.sensors.thermocouple_tau_range_s is None
+    assert not any("time constants do not show" in w for w in gapped.warnings)
     h = healthy_data({k: np.asarray(v, dtype=float) for k, v in run.items()
                       if k in MEASURED or k == "time"},
                      idle_speed=model.file.operating_range.idle_speed, source="a.csv")
@@ -421,6 +424,37 @@ def test_without_time_the_prior_time_constant_is_kept(model):
     res = identify(run, prior=model.file, source="x.csv", sha256="0" * 64)
     assert res.model.sensors.temperature_tau_s == model.file.sensors.temperature_tau_s
     assert "kept from the prior" in res.model.provenance["temperature_tau"]
+    # the prior's time constant is another engine's: these probes may lie anywhere in 5-25 s,
+    # recorded in the model file (the monitor reads the temperatures against both ends) and
+    # said
+    assert res.model.sensors.thermocouple_tau_range_s == (5.0, 25.0)
+    assert any("time constants do not show" in w and "5-25 s" in w for w in res.warnings), \
+        res.warnings
+
+
+def test_a_model_file_records_the_time_constants_it_could_not_tell(model, tmp_path):
+    """The range round-trips through the file; a range the wrong way round is refused with
+    its key."""
+    import dataclasses
+
+    from fdi_expert.model import load_model
+    from fdi_expert.model.modelfile import dump_model
+
+    f = dataclasses.replace(model.file, sensors=dataclasses.replace(
+        model.file.sensors, thermocouple_tau_range_s=(5.0, 25.0)))
+    p = tmp_path / "m.yaml"
+    p.write_text(dump_model(f), encoding="utf-8")
+    assert load_model(p).sensors.thermocouple_tau_range_s == (5.0, 25.0)
+    text = p.read_text(encoding="utf-8")
+    assert "thermocouple_tau_range_s:" in text
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("thermocouple_tau_range_s:\n  - 5.0\n  - 25.0",
+                                "thermocouple_tau_range_s:\n  - 25.0\n  - 5.0"),
+                   encoding="utf-8")
+    with pytest.raises(ModelError, match=r"sensors\.thermocouple_tau_range_s: expected "
+                                         r"\[lowest, highest\]"):
+        load_model(bad)
+    assert model.file.sensors.thermocouple_tau_range_s is None      # the shipped model's 10 s
 
 
 def _plain_combustion_cost(prior, w, x, Po, T, weights, theta, bsfc_ref, w_ref, p_a, T_a, fit,

@@ -5,6 +5,8 @@ is split beyond ``episode_gap_s``."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -42,10 +44,11 @@ def _equal_from(a, b, t0=1800.0, *, top=True):
     return float(np.mean(same))
 
 
-def _stopped(model, t, d, start=GAP_AT, length=60.0, cool_tau=60.0):
+def _stopped(model, t, d, start=GAP_AT, length=60.0, cool_tau=60.0, probe_tau=None):
     """The bench data with the engine stopped for ``length`` s: speed and rack 0, no power, the
     fuel pressures at the overflow valve's, the temperatures cooling towards 60 °C and heating
-    again through each probe's lag once the engine runs."""
+    again through each probe's lag once the engine runs (the model's, or ``probe_tau``: one
+    per temperature channel)."""
     d = {ch: v.copy() for ch, v in d.items()}
     stop = (t >= start) & (t < start + length)
     after = t >= start + length
@@ -54,11 +57,11 @@ def _stopped(model, t, d, start=GAP_AT, length=60.0, cool_tau=60.0):
     d["engine_power"][stop] = 0.0
     for ch in ("fuel_filter_inlet_pressure", "pump_inlet_pressure"):
         d[ch][stop] = 0.9
-    for ch in TEMPERATURES:
+    for k, ch in enumerate(TEMPERATURES):
         t0 = d[ch][np.flatnonzero(stop)[0] - 1]
         cooled = 60.0 + (t0 - 60.0) * np.exp(-(t[stop] - start) / cool_tau)
         d[ch][stop] = cooled
-        tau = model.file.sensors.tau_of(ch)
+        tau = model.file.sensors.tau_of(ch) if probe_tau is None else probe_tau[k]
         gap = cooled[-1] - d[ch][after][0]
         d[ch][after] = d[ch][after] + gap * np.exp(-(t[after] - t[after][0]) / tau)
     return d
@@ -81,6 +84,71 @@ def test_a_stop_during_a_fault_leaves_the_rows_after_it_unchanged(dx, model, ben
     clog = [e for e in res.episodes if e.fault == "F3"]
     assert len(clog) == 1 and clog[0].end is not None and clog[0].end - 2200.0 <= 120.0
     assert not any(e.fault == "F2" for e in res.episodes), res.episodes
+
+
+def test_probes_other_than_the_model_says_are_no_symptom_where_it_allows_them(model, bench):
+    """A stop on a healthy engine whose thermocouples answer in 5 s and 22 s in turn, where
+    the model says 10 s: a model that knows its 10 s reads the probes reheating at their own
+    pace as symptoms of some cylinders. A model that could not tell its probes' time constants
+    (identified on a logbook or on means) allows 5-25 s and reads each probe against the
+    estimates through both ends: the rows after the stop are those of the run without it,
+    as they are where the probes answer as the model says."""
+    from fdi_expert import Diagnoser
+    from fdi_expert.model import EngineModel
+
+    t, d = bench
+    at = 500.0                                   # healthy: the bench's faults start at 950 s
+    taus = [22.0 if k % 2 else 5.0 for k in range(len(TEMPERATURES))]
+    mixed = _stopped(model, t, d, start=at, probe_tau=taus)
+    f = model.file
+    band = EngineModel(dataclasses.replace(f, sensors=dataclasses.replace(
+        f.sensors, thermocouple_tau_range_s=(5.0, 25.0))))
+    kb = load_diagnoser().kb
+    known, allowed = Diagnoser(model, kb), Diagnoser(band, kb)
+    healthy = (t >= at + 60.0) & (t < 950.0)
+
+    def alarms(res):
+        keep = healthy[np.searchsorted(t, res.time)]
+        return int(np.isin(res.status[keep], ("fault", "anomaly")).sum())
+
+    got = Monitor(allowed).run(t, mixed)
+    assert alarms(got) == 0, got.episodes
+    assert _equal_from(Monitor(allowed).run(t, d), got, t0=at + 120.0) >= 0.99
+    # the control: the model that knows 10 s takes the probes' own pace for symptoms
+    assert alarms(Monitor(known).run(t, mixed)) > 0
+    # where the probes answer as the model says, the band changes nothing after the stop
+    assert _equal_from(Monitor(allowed).run(t, d),
+                       Monitor(allowed).run(t, _stopped(model, t, d, start=at)),
+                       t0=at + 120.0) >= 0.99
+
+
+def test_a_model_with_a_range_of_time_constants_gives_the_whole_run_in_any_chunks(model, bench):
+    """The lags through both ends of the range are state: chunks of any size, saved and
+    restored through JSON between them, give the rows of one run, across a stop."""
+    import json
+
+    from fdi_expert import Diagnoser
+    from fdi_expert.model import EngineModel
+
+    t, d = bench
+    t, d = t[:1400], {ch: v[:1400] for ch, v in _stopped(model, t, d, start=500.0).items()}
+    f = model.file
+    dx = Diagnoser(EngineModel(dataclasses.replace(f, sensors=dataclasses.replace(
+        f.sensors, thermocouple_tau_range_s=(5.0, 25.0)))), load_diagnoser().kb)
+    whole = Monitor(dx).run(t, d)
+    mon, parts, a = Monitor(dx), [], 0
+    for size in [1, 7, 290, 3, 400, 1, 1000]:
+        b = min(a + size, t.size)
+        parts.append(mon.update(t[a:b], {ch: v[a:b] for ch, v in d.items()}))
+        a = b
+        state = json.loads(json.dumps(mon.state_dict(), allow_nan=False))
+        assert len(state["lag_band"]) == 2 and len(state["lag_band"][0]) == len(TEMPERATURES)
+        mon = Monitor.from_state(dx, state)
+    from fdi_expert.monitor.result import MonitorResult
+    got = MonitorResult.concat(parts)
+    assert got.status.tolist() == whole.status.tolist()
+    np.testing.assert_allclose(got.evidence, whole.evidence, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.p_no_fault, whole.p_no_fault, rtol=0, atol=1e-12)
 
 
 def test_a_long_gap_splits_the_episode(dx, bench):

@@ -79,11 +79,11 @@ XFAIL: dict[str, str] = {
     "logbook: 60 s stop: rough clog's episode ends within 120 s of its removal":
         "#19: logbook: 60 s stop: rough clog's episode ends within 120 s of its removal: measured 71-164 over the seeds (mean 95.8); 1 of 5 seeds out of bound",
     'historian: holds: time in fault or anomaly <= 0.5 %':
-        '#19: historian: holds: time in fault or anomaly <= 0.5 %: measured 0.0 %-1.3 % over the seeds (mean 0.4 %); 2 of 5 seeds out of bound',
+        '#19: historian: holds: time in fault or anomaly <= 0.5 %: measured 0.0 %-0.9 % over the seeds (mean 0.3 %); 2 of 5 seeds out of bound',
     'historian: voyage: time in fault or anomaly <= 0.5 %':
         '#19: historian: voyage: time in fault or anomaly <= 0.5 %: measured 0.0 %-1.9 % over the seeds (mean 0.5 %); 2 of 5 seeds out of bound',
     'historian: holds: no false episode':
-        '#19: historian: holds: no false episode: measured 0-1 over the seeds (mean 0.4); 2 of 5 seeds out of bound',
+        '#19: historian: holds: no false episode: measured 0-2 over the seeds (mean 0.6); 2 of 5 seeds out of bound',
     'historian: voyage: no false episode':
         '#19: historian: voyage: no false episode: measured 0-1 over the seeds (mean 0.4); 2 of 5 seeds out of bound',
     'historian: snapshots: false alarms <= 1 % (with charge air) at every intake offset':
@@ -94,8 +94,6 @@ XFAIL: dict[str, str] = {
         '#19: historian: bench: 1 % leak found within 300 s: measured none in 5; 5 of 5 seeds out of bound',
     'historian: bench: F1 alone found within 60 s':
         '#19: historian: bench: F1 alone found within 60 s: measured 48-102 over the seeds (mean 72.8); 4 of 5 seeds out of bound',
-    'historian: 60 s stop: rows from 1800 s decided as without it >= 99 %':
-        '#19: historian: 60 s stop: rows from 1800 s decided as without it >= 99 %: measured 94.3 %-100.0 % over the seeds (mean 98.0 %); 2 of 5 seeds out of bound',
 }
 """Targets missed today (issue #19): "<shape>: <bound>" -> the figure measured here."""
 

@@ -77,6 +77,11 @@ from .plausible import backwards
 from .uncertainty import Uncertainty, measure, shaped, total_correlation
 
 FOLDS = 5
+TAU_RANGE_FACTORS = (0.5, 2.5)
+"""Where the healthy data cannot show the thermocouples' time constants (rows settled minutes
+apart, or means), each probe may lie within these factors of the prior's time constant: a
+sheathed exhaust thermocouple answers in a few seconds to a few tens of seconds with its sheath
+diameter, its insertion and the gas velocity (10 s, the reference engine's: 5-25 s)."""
 MIN_INNER = 0.5          # the share of held-out rows inside their fold's envelope to measure on
 
 
@@ -171,7 +176,14 @@ def _physical_file(h: HealthyData, prior: ModelFile, ph: Physics, name: str) -> 
     if ph.taus_fitted:
         sensors = replace(sensors, temperature_tau_s=float(round(np.mean(ph.taus), 2)),
                           thermocouple_tau_s={ch: float(ph.taus[j])
-                                              for j, ch in enumerate(TEMPERATURES)})
+                                              for j, ch in enumerate(TEMPERATURES)},
+                          thermocouple_tau_range_s=None)
+    elif not prior.sensors.thermocouple_tau_s and prior.sensors.thermocouple_tau_range_s is None:
+        # the prior's one time constant is another engine's probes': these probes may lie
+        # anywhere in the range sheathed exhaust thermocouples span
+        tau = prior.sensors.temperature_tau_s
+        sensors = replace(sensors, thermocouple_tau_range_s=(
+            round(TAU_RANGE_FACTORS[0] * tau, 2), round(TAU_RANGE_FACTORS[1] * tau, 2)))
     return ModelFile(
         name=name, constants=ph.constants, noise=prior.noise, correlation_channels=ESTIMATED,
         correlation=prior.correlation, sensors=sensors, operating_range=rng, provenance={},
@@ -436,6 +448,14 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
                            if h.shape.kind == "logbook" else "the noise of these means is not "
                            "that of 1 Hz samples") + "; the monitor measures the live noise "
                         "of each channel and uses it")
+    band = model.physical.sensors.thermocouple_tau_range_s
+    if band is not None and not model.physics.taus_fitted:
+        warnings.append(f"the thermocouples' time constants do not show in these data: the "
+                        f"model keeps {model.physical.sensors.temperature_tau_s:g} s and "
+                        f"allows {band[0]:g}-{band[1]:g} s, and after a start with cooled "
+                        "probes or a change of load the monitor reads each temperature "
+                        "against the estimates through both (identify 1 Hz rows with "
+                        "changes of speed or rack to fit them)")
     if not any(uncertainty.channels[ch].wander_measured for ch in TEMPERATURES):
         warnings.append("no steady stretch of 10 min or more: the temperatures' slow wander "
                         "is the conservative default (2.4 K; identify a longer healthy run "

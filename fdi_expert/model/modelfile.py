@@ -15,7 +15,8 @@ engine is the default). Every constant carries its unit and where it came from. 
   bias, correction applied) and its correlation, for snapshots;
 * ``uncertainty`` (optional): the fast and slow parts of the residual and the autocorrelation
   of the fast part (:mod:`fdi_expert.model.uncertainty`), for the monitor's memories;
-* ``sensors``: noise and dynamics for simulation, the thermocouple time constant;
+* ``sensors``: noise and dynamics for simulation, the thermocouple time constants (or the
+  range they may lie in, where the healthy data could not show them);
 * ``operating_range``: where the constants were identified (speed, rack envelope, charge air);
 * ``provenance``.
 
@@ -68,13 +69,17 @@ class NoiseStats:
 class SensorSpec:
     """Sensor noise and dynamics (edge units, seconds). ``temperature_tau_s`` is the
     thermocouples' time constant; ``thermocouple_tau_s`` the identified one of each probe,
-    where known (probes differ)."""
+    where known (probes differ); ``thermocouple_tau_range_s`` (lowest, highest), where the
+    data a model was identified on could not show the probes' time constants (a logbook, a
+    historian's means): each probe may lie anywhere in it, and the monitor reads the
+    temperatures against the estimates through both ends (:mod:`fdi_expert.monitor.stages`)."""
 
     noise_std: dict[str, float]
     power_noise_rel: float
     temperature_tau_s: float
     probe_bias_std: float = 0.0
     thermocouple_tau_s: Mapping[str, float] = field(default_factory=dict)
+    thermocouple_tau_range_s: tuple[float, float] | None = None
 
     def tau_of(self, channel: str) -> float:
         """The time constant of one thermocouple (s)."""
@@ -290,7 +295,9 @@ def model_to_dict(m: ModelFile) -> dict[str, Any]:
                       "temperature_tau_s": m.sensors.temperature_tau_s,
                       "probe_bias_std": m.sensors.probe_bias_std,
                       **({"thermocouple_tau_s": dict(m.sensors.thermocouple_tau_s)}
-                         if m.sensors.thermocouple_tau_s else {})}
+                         if m.sensors.thermocouple_tau_s else {}),
+                      **({"thermocouple_tau_range_s": list(m.sensors.thermocouple_tau_range_s)}
+                         if m.sensors.thermocouple_tau_range_s is not None else {})}
     out["operating_range"] = {
         "engine_speed": list(rng.engine_speed), "rack_position": list(rng.rack_position),
         "idle_speed": rng.idle_speed,
@@ -350,6 +357,17 @@ def _constants(node: Node) -> tuple[Constants, dict[str, str]]:
     c = Constants(n_cyl=6, **scal, **vec, a_T=rows, filter=pipes["filter"],   # type: ignore[arg-type]
                   feed=pipes["feed"])
     return c, sources
+
+
+def _tau_range(s: Node) -> tuple[float, float] | None:
+    """The sensors' ``thermocouple_tau_range_s``: [lowest, highest] s, 0 < lowest <= highest."""
+    if not s.has("thermocouple_tau_range_s"):
+        return None
+    lo, hi = s.numbers("thermocouple_tau_range_s", n=2, lo=0.0, hi=600.0)
+    if not 0.0 < lo <= hi:
+        raise s.child("thermocouple_tau_range_s").fail(
+            "expected [lowest, highest] time constants (s) with 0 < lowest <= highest")
+    return (lo, hi)
 
 
 def _channel_matrix(node: Node, allowed: tuple[str, ...]) -> tuple[tuple[str, ...], np.ndarray]:
@@ -505,7 +523,8 @@ def load_model(path: str | Path) -> ModelFile:
     support = _support(root.child("support")) if root.has("support") else None
 
     s = root.child("sensors").mapping({"noise_std", "power_noise_rel", "temperature_tau_s",
-                                       "probe_bias_std", "thermocouple_tau_s"},
+                                       "probe_bias_std", "thermocouple_tau_s",
+                                       "thermocouple_tau_range_s"},
                                       required=("noise_std", "power_noise_rel",
                                                 "temperature_tau_s"))
     ns = s.child("noise_std").mapping(set(ESTIMATED + INPUTS + CHARGE_AIR))
@@ -516,7 +535,8 @@ def load_model(path: str | Path) -> ModelFile:
                          thermocouple_tau_s={
                              ch: n.number(lo=0.0, hi=600.0) for ch, n in
                              s.child("thermocouple_tau_s", default={})
-                             .mapping(set(TEMPERATURES)).items()})
+                             .mapping(set(TEMPERATURES)).items()},
+                         thermocouple_tau_range_s=_tau_range(s))
     o = root.child("operating_range").mapping(
         {"engine_speed", "rack_position", "idle_speed", "envelope", *CHARGE_AIR},
         required=("engine_speed", "rack_position", "idle_speed"))

@@ -55,6 +55,9 @@ class Context:
     # with two faults at once in the network: the faults (columns of p_fault) of each
     # ambiguity group, each with an episode of its own; () one fault at a time
     fault_sets: tuple[np.ndarray, ...] = ()
+    # the thermocouples' time constants the model could not tell (lowest, highest, s): the
+    # temperatures are read against the estimates through both (:func:`.stages.lag`)
+    tau_band: tuple[float, float] | None = None
     # ... and per fault, the hypotheses holding any fault of its group (n_H, F): the group's
     # probability is posterior @ any_of (the faults' marginals summed would count a pair of
     # two of them twice)
@@ -102,7 +105,8 @@ class Context:
             hf_noise=fast * np.sqrt(np.maximum((6.0 - 8.0 * rho1 + 2.0 * rho2) / 6.0, 0.1)),
             prior_noise=np.where(prior > 0, prior, fast),
             own_wander=np.array([u.own_wander(ch) for ch in channels]),
-            shared_band=SHARED_BAND * _shared_wander(u, channels))
+            shared_band=SHARED_BAND * _shared_wander(u, channels),
+            tau_band=sensors.thermocouple_tau_range_s if temp.size else None)
 
     def calibration(self, period_s: float) -> tuple[MemoryCalibration, MemoryCalibration]:
         """The (fast, slow) memory calibrations at a sampling period (computed once each)."""

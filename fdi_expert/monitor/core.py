@@ -166,8 +166,11 @@ class Monitor:
         st = MonitorState.from_dict(dict(state), identity=self.identity(), source=source)
         C = len(self.channels)
         m, ch, t, c, s = st.memory, st.change, st.transient, st.clock, st.status
-        if len(m.y) != 2 or any(len(r) != C for r in m.y) or len(st.lag.values) != len(
-                self.ctx.temp):
+        T = len(self.ctx.temp)
+        band_ok = (len(st.lag.low) == len(st.lag.high) == T if st.lag.low or st.lag.high
+                   else True)
+        if len(m.y) != 2 or any(len(r) != C for r in m.y) or len(st.lag.values) != T \
+                or not band_ok:
             raise InputError(f"{source}: the state does not match this knowledge base's channels")
         big = 2 ** 62
         counts_ok = all(0 <= v < big for v in (*[x for r in m.k for x in r], *ch.ref_n,
@@ -534,14 +537,15 @@ def front(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.n
     clock, clk = S_.clock(ctx, st.clock, time, sen.usable, sen.ok_inputs)
     usable = sen.usable
     E = columns([sen.est[ch] for ch in ctx.channels], n)
-    lag, E = S_.lag(ctx, st.lag, E, clk.segments, S_.measured(ctx, sen, data))
+    lag, E, band = S_.lag(ctx, st.lag, E, clk.segments, S_.cooled(ctx, sen, data), time)
     S_.revisit_dead_lagged(ctx, sen, data, E)
     speed = np.where(usable, data.get("engine_speed", nan), np.nan)
     rack = np.where(usable, data.get("rack_position", nan), np.nan)
-    transient_st, transient = S_.transients(ctx, st.transient, time, speed, rack, usable, clk)
+    transient_st, transient, settling = S_.transients(
+        ctx, st.transient, time, speed, rack, usable, clk, None if band is None else band[2])
     upd = usable & ~transient
     units_st, sen = S_.units(ctx, st.units, sen, data, E, upd)
-    res = S_.residuals(ctx, sen, E, S_.measured(ctx, sen, data))
+    res = S_.residuals(ctx, sen, E, S_.measured(ctx, sen, data), band, settling)
     noise_st, live = N.noise(ctx, st.noise, res.R, upd, time, clk.period)
     z = S_.clip(ctx, res.z, live.scale, res.sigma)
     memory, mem = M.memories(ctx, st.memory, z, upd, clk.segments, time, res.sigma,

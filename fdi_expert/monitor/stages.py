@@ -205,6 +205,19 @@ def measured(ctx: Context, sen: Sensors, data: Mapping[str, np.ndarray]) -> np.n
     return X
 
 
+def cooled(ctx: Context, sen: Sensors, data: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The readings a restart may start a probe's lag from, (n, C): the valid ones and those
+    read as dead (a probe that cooled during a stop reads below 120 °C on the engine running
+    again, as an open one does), NaN elsewhere."""
+    n = sen.usable.size
+    nan = np.full(n, np.nan)
+    X = columns([data.get(ch, nan) for ch in ctx.channels], n)
+    codes = sen.codes[:, ctx.channel_codes]
+    X = np.where((codes == 0) | (codes == CODE["dead"]), X, np.nan)
+    X[~sen.usable] = np.nan
+    return X
+
+
 def revisit_dead_lagged(ctx: Context, sen: Sensors, data: Mapping[str, np.ndarray],
                         E: np.ndarray) -> None:
     """Clear ``dead`` (in place, on ``sen.codes``) where the reading is within the validation's
@@ -225,35 +238,82 @@ def revisit_dead_lagged(ctx: Context, sen: Sensors, data: Mapping[str, np.ndarra
             sen.v.clean[ch][back] = raw[ch][back]
 
 
-def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.ndarray
-        ) -> tuple[LagState, np.ndarray]:
+def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.ndarray,
+        time: np.ndarray
+        ) -> tuple[LagState, np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
     """The temperature estimates through each probe's thermocouple lag (a copy of ``E`` (n, C)
     with its temperature columns lagged). A restart starts each probe's lag from its reading
     ``X`` (n, C) where it reads below the estimate (after a stop the probe has cooled: it reads
-    what it has cooled to, not what the model says now), else from the current estimate."""
+    what it has cooled to, not what the model says now), else from the current estimate.
+
+    Where the model could not tell the probes' time constants (``ctx.tau_band``), also the
+    estimates through the lowest and the highest of them, (n, len(ctx.temp)) each, for
+    :func:`residuals`, and at each row the time of the last restart where a probe started
+    cold (more than :data:`COLD_NOISE` times a single sample's healthy spread below the
+    estimate: it cooled in a stop, and heats at its own pace), for :func:`transients`; else
+    None."""
     cols = ctx.temp
     if cols.size == 0:
-        return st, E
+        return st, E, None
+    x = E[:, cols]
     E = E.copy()
-    lagged = np.array(st.values, dtype=float)
+    Xt = X[:, cols]
+    E[:, cols], last = _lagged(ctx.lag_groups, st.values, x, segments, Xt)
+    if ctx.tau_band is None:
+        return LagState(last), E, None
+    every = slice(None)
+    lo, last_lo = _lagged([(ctx.tau_band[0], every)], st.low or st.values, x, segments, Xt)
+    hi, last_hi = _lagged([(ctx.tau_band[1], every)], st.high or st.values, x, segments, Xt)
+    mid = E[:, cols]
+    # below the estimate by more than the healthy spread of a single sample allows (the
+    # model's bias taken off)
+    bias = ctx.dx.bias[cols]
+    spread = np.array([max(ctx.noise.get(ctx.channels[c], 0.0), ctx.prior_noise[c])
+                       for c in cols])
+    cold = np.full(time.size, -np.inf)
+    for a, _b, restarted, _p in segments:
+        if restarted and bool(np.any(Xt[a] - bias < x[a] - COLD_NOISE * spread)):  # not NaN
+            cold[a] = time[a]
+    c0 = st.cold_time if st.cold_time is not None else -np.inf
+    cold_time = np.maximum.accumulate(prepend(c0, cold))[1:]
+    last_cold = float(cold_time[-1]) if cold_time.size and np.isfinite(cold_time[-1]) \
+        else st.cold_time
+    band = (np.minimum(np.minimum(lo, hi), mid), np.maximum(np.maximum(lo, hi), mid),
+            cold_time)
+    return LagState(last, last_lo, last_hi, last_cold), E, band
+
+
+COLD_NOISE = 3.0
+"""A probe reading more than this many times a single sample's healthy spread below the
+estimate at a restart has cooled (:func:`lag`)."""
+
+
+def _lagged(groups: list[tuple[float, Any]], start: list[float], x: np.ndarray,
+            segments: Segments, X: np.ndarray) -> tuple[np.ndarray, list[float]]:
+    """``x`` (n, T) through first-order lags of the ``groups``' time constants, from ``start``
+    (T,), each restart of ``segments`` from a cooled probe's reading ``X`` (n, T) or the
+    estimate (:func:`lag`); rows outside the segments as they are. Also the lags' last values
+    (``start`` where there is no segment)."""
+    lagged = np.array(start, dtype=float)
+    out_all = x.copy()
     for a, b, restarted, p in segments:
-        x = E[a:b, cols]
-        out = np.empty_like(x)
-        for tau, j in ctx.lag_groups:        # probes of one time constant together
+        xs = x[a:b]
+        out = np.empty_like(xs)
+        for tau, j in groups:                # probes of one time constant together
             if tau <= 0:
-                out[:, j] = x[:, j]
+                out[:, j] = xs[:, j]
                 continue
             a_ = 1.0 - math.exp(-p / tau)
             if restarted:                  # start from a cooled probe's reading, or the estimate
-                x0 = X[a, cols][j]
-                out[0, j] = np.where(np.isfinite(x0), np.minimum(x0, x[0, j]), x[0, j])
+                x0 = X[a][j]
+                out[0, j] = np.where(np.isfinite(x0), np.minimum(x0, xs[0, j]), xs[0, j])
                 if b - a > 1:
-                    out[1:, j] = recursion(out[0, j], x[1:, j], a_)
+                    out[1:, j] = recursion(out[0, j], xs[1:, j], a_)
             else:
-                out[:, j] = recursion(lagged[j], x[:, j], a_)
-        E[a:b, cols] = out
+                out[:, j] = recursion(lagged[j], xs[:, j], a_)
+        out_all[a:b] = out
         lagged = out[-1].copy()
-    return LagState(lagged.tolist()), E
+    return out_all, lagged.tolist()
 
 
 def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndarray],
@@ -313,15 +373,37 @@ def _pressures_high(data: Mapping[str, np.ndarray], est: Mapping[str, np.ndarray
                            > PRESSURE_SCREEN * np.asarray(est[ch], dtype=float)[rows]))
 
 
-def residuals(ctx: Context, sen: Sensors, E: np.ndarray, X: np.ndarray) -> Residuals:
+SETTLE_TAUS = math.log(1000.0)
+"""A probe has settled to 0.1 % of a step after this many of its time constants."""
+
+
+def residuals(ctx: Context, sen: Sensors, E: np.ndarray, X: np.ndarray,
+              band: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+              settling: np.ndarray | None = None) -> Residuals:
     """Residuals of the valid readings ``X`` against the (lagged) estimates, normalised by the
     single-sample healthy spread (sensor noise plus model error, larger outside the envelope);
-    :func:`clip` limits them once the live noise is known."""
+    :func:`clip` limits them once the live noise is known.
+
+    With ``band`` (:func:`lag`: the lowest and highest of the estimates through every time
+    constant the model allows), on the ``settling`` rows (:func:`transients`: after a restart
+    with a cooled probe or a change of load, until the slowest probe the model allows has
+    settled), a
+    temperature's normalised residual is its distance from the band: a probe that heats after
+    a stop or follows a change of load as a probe of the allowed time constants does is no
+    symptom. Elsewhere the estimates through the band's ends differ by the estimate's own
+    noise only, and the residual is as without a band. ``R`` stays the reading less the
+    estimate (the live noise is measured on it)."""
     dx = ctx.dx
     R = X - E
     pred = sen.v.prediction
     sigma, slow_d = dx.uncertainty_at(pred.distance, pred.extrapolation, pred.data_distance)
-    return Residuals(R, (R - dx.bias) / sigma, sigma, slow_d)
+    if band is None or settling is None or not settling.any():
+        return Residuals(R, (R - dx.bias) / sigma, sigma, slow_d)
+    cols, rows = ctx.temp, np.flatnonzero(settling)
+    dev = R - dx.bias
+    Y = X[np.ix_(rows, cols)] - dx.bias[cols]
+    dev[np.ix_(rows, cols)] = Y - np.minimum(np.maximum(Y, band[0][rows]), band[1][rows])
+    return Residuals(R, dev / sigma, sigma, slow_d)
 
 
 def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray
@@ -336,11 +418,16 @@ def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray
 
 
 def transients(ctx: Context, st: TransientState, time: np.ndarray, speed: np.ndarray,
-               rack: np.ndarray, usable: np.ndarray, clk: Clock
-               ) -> tuple[TransientState, np.ndarray]:
+               rack: np.ndarray, usable: np.ndarray, clk: Clock,
+               cold_time: np.ndarray | None = None
+               ) -> tuple[TransientState, np.ndarray, np.ndarray | None]:
     """Rows in a transient: where the trailing moving average of speed or rack (over
     ``rate_window_s``, since the last restart) changes faster than the settings' rates, and
-    the ``hold_off_s`` after such a row and after every restart."""
+    the ``hold_off_s`` after such a row and after every restart. With ``cold_time``
+    (:func:`lag`, where the model could not tell its thermocouples' time constants), also the
+    rows within :data:`SETTLE_TAUS` of the slowest of them after such a row or after a
+    restart with a cooled probe (the probes may still be settling there: :func:`residuals`);
+    else None."""
     S = ctx.settings
     fast = np.zeros(speed.size, dtype=bool)
     bufs = [list(st.ma_speed), list(st.ma_rack)]
@@ -376,12 +463,16 @@ def transients(ctx: Context, st: TransientState, time: np.ndarray, speed: np.nda
     last_fast = np.maximum.accumulate(prepend(lf0, np.where(fast, time, -np.inf)))[1:]
     transient = usable & (((time - last_fast) <= S.hold_off_s)
                           | ((time - clk.restart_time) <= S.hold_off_s))
+    settling = None
+    if ctx.tau_band is not None and cold_time is not None:
+        w = SETTLE_TAUS * ctx.tau_band[1]
+        settling = usable & (((time - last_fast) <= w) | ((time - cold_time) <= w))
     lf = float(last_fast[-1]) if np.isfinite(last_fast[-1]) else None
     if clk.segments and clk.segments[-1][1] == speed.size:
         new = TransientState(bufs[0], bufs[1], prev, lf)
     else:                               # the chunk ends unusable: the next usable row restarts
         new = TransientState([], [], [float("nan"), float("nan")], lf)
-    return new, transient
+    return new, transient, settling
 
 
 SEVERITY_EVERY_S = 60.0

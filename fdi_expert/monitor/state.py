@@ -53,6 +53,16 @@ def _back(v: Any) -> float:
     return float("nan") if v is None else float(v)
 
 
+def _lag_state(d: dict[str, Any]) -> LagState:
+    """The lag's part of a saved state (``lag_band``: the lows and highs, where the model
+    allows a range of time constants)."""
+    values = [_back(v) for v in d["lag"]]
+    if "lag_band" not in d:
+        return LagState(values)
+    low, high = ([_back(v) for v in row] for row in d["lag_band"])
+    return LagState(values, low, high, _opt(d.get("lag_cold_time")))
+
+
 def _opt(v: Any) -> float | None:
     return None if v is None else float(v)
 
@@ -96,6 +106,11 @@ class ClockState:
 @dataclass(frozen=True, slots=True)
 class LagState:
     values: list[float] = field(default_factory=list)       # per temperature channel
+    # the same through the lowest and highest time constants the model allows, where it
+    # could not tell them (:func:`fdi_expert.monitor.stages.lag`); else empty
+    low: list[float] = field(default_factory=list)
+    high: list[float] = field(default_factory=list)
+    cold_time: float | None = None      # the last restart with a cooled probe (band only)
 
 
 @dataclass(frozen=True, slots=True)
@@ -191,7 +206,10 @@ class MonitorState:
             "kind": KIND, "version": STATE_VERSION, "identity": identity,
             "n_rows": c.n_rows, "last_time": _f(c.last_time), "dts": list(c.dts),
             "usable_prev": c.usable_prev, "restart_time": _f(c.restart_time),
-            "lag": [_f(v) for v in self.lag.values], "ma_speed": t.ma_speed,
+            "lag": [_f(v) for v in self.lag.values],
+            **({"lag_band": [[_f(v) for v in self.lag.low], [_f(v) for v in self.lag.high]],
+                "lag_cold_time": _f(self.lag.cold_time)} if self.lag.low else {}),
+            "ma_speed": t.ma_speed,
             "ma_rack": t.ma_rack, "ma_prev": [_f(v) for v in t.ma_prev],
             "last_fast": _f(t.last_fast),
             "y": [[_f(v) for v in row] for row in m.y], "k": m.k,
@@ -249,7 +267,7 @@ class MonitorState:
                                  _opt(d.get("last_blocked"))),
                 series={str(name): SeriesMemory(*(_back(x) for x in m))
                         for name, m in d["series"].items()},
-                lag=LagState([_back(v) for v in d["lag"]]),
+                lag=_lag_state(d),
                 transient=TransientState([float(x) for x in d["ma_speed"]],
                                          [float(x) for x in d["ma_rack"]],
                                          [_back(v) for v in d["ma_prev"]],
