@@ -432,6 +432,27 @@ def test_without_time_the_prior_time_constant_is_kept(model):
         res.warnings
 
 
+@pytest.mark.parametrize(("tau", "band"), [(0.0, None), (300.0, (150.0, 600.0))])
+def test_the_range_of_time_constants_stays_within_what_a_model_file_holds(model, tmp_path, tau,
+                                                                         band):
+    """A prior without a lag gives no range; one of 300 s a range cut at 600 s: either way the
+    model file identify writes loads again."""
+    import dataclasses
+
+    from fdi_expert.model import load_model
+    from fdi_expert.model.modelfile import dump_model
+    from fdi_expert.model.simulate import bench_scenario
+    run = simulate(model, bench_scenario(model, n_points=40, hold_s=40, seed=3))
+    run = {k: v for k, v in run.items() if k != "time"}
+    prior = dataclasses.replace(model.file, sensors=dataclasses.replace(
+        model.file.sensors, temperature_tau_s=tau))
+    res = identify(run, prior=prior, source="x.csv", sha256="0" * 64)
+    assert res.model.sensors.thermocouple_tau_range_s == band
+    p = tmp_path / "m.yaml"
+    p.write_text(dump_model(res.model), encoding="utf-8")
+    assert load_model(p).sensors.thermocouple_tau_range_s == band
+
+
 def test_a_model_file_records_the_time_constants_it_could_not_tell(model, tmp_path):
     """The range round-trips through the file; a range the wrong way round is refused with
     its key."""

@@ -61,31 +61,23 @@ XFAIL: dict[str, str] = {
     'logbook: snapshots: power 5 % low alone reported >= 90 %':
         '#19: logbook: snapshots: power 5 % low alone reported >= 90 %: measured 85.0 %-100.0 % over the seeds (mean 95.0 %); 1 of 5 seeds out of bound',
     'logbook: bench: no alarm row in the healthy stretches':
-        '#19: logbook: bench: no alarm row in the healthy stretches: measured 0-45 over the seeds (mean 9); 1 of 5 seeds out of bound',
+        '#19: logbook: bench: no alarm row in the healthy stretches: measured 0-44 over the seeds (mean 8.8); 1 of 5 seeds out of bound',
     'logbook: bench: soft clog found within 300 s':
-        '#19: logbook: bench: soft clog found within 300 s: measured 222-380 over the seeds (mean 284), none in 2; 3 of 5 seeds out of bound',
+        '#19: logbook: bench: soft clog found within 300 s: measured 222-380 over the seeds (mean 280), none in 2; 3 of 5 seeds out of bound',
     "logbook: bench: rough clog's episode ends within 120 s of its removal":
-        "#19: logbook: bench: rough clog's episode ends within 120 s of its removal: measured 71-165 over the seeds (mean 96); 1 of 5 seeds out of bound",
+        "#19: logbook: bench: rough clog's episode ends within 120 s of its removal: measured 71-164 over the seeds (mean 95.8); 1 of 5 seeds out of bound",
     'logbook: bench: 1 % leak found within 300 s':
         '#19: logbook: bench: 1 % leak found within 300 s: measured none in 5; 5 of 5 seeds out of bound',
     'logbook: bench: rough leak found within 60 s':
-        '#19: logbook: bench: rough leak found within 60 s: measured 111-484 over the seeds (mean 298), none in 2; 5 of 5 seeds out of bound',
+        '#19: logbook: bench: rough leak found within 60 s: measured 203-391 over the seeds (mean 297), none in 3; 5 of 5 seeds out of bound',
     'logbook: bench: F6 alone found within 60 s':
-        '#19: logbook: bench: F6 alone found within 60 s: measured 353-353 over the seeds (mean 353), none in 4; 5 of 5 seeds out of bound',
+        '#19: logbook: bench: F6 alone found within 60 s: measured 203-203 over the seeds (mean 203), none in 4; 5 of 5 seeds out of bound',
     'logbook: bench: F1 alone found within 60 s':
-        '#19: logbook: bench: F1 alone found within 60 s: measured 105-179 over the seeds (mean 143); 5 of 5 seeds out of bound',
+        '#19: logbook: bench: F1 alone found within 60 s: measured 414-414 over the seeds (mean 414), none in 4; 5 of 5 seeds out of bound',
     "logbook: 5 s gap: rough clog's episode ends within 120 s of its removal":
-        "#19: logbook: 5 s gap: rough clog's episode ends within 120 s of its removal: measured 71-164 over the seeds (mean 95.8); 1 of 5 seeds out of bound",
+        "#19: logbook: 5 s gap: rough clog's episode ends within 120 s of its removal: measured 71-163 over the seeds (mean 95.6); 1 of 5 seeds out of bound",
     "logbook: 60 s stop: rough clog's episode ends within 120 s of its removal":
-        "#19: logbook: 60 s stop: rough clog's episode ends within 120 s of its removal: measured 71-164 over the seeds (mean 95.8); 1 of 5 seeds out of bound",
-    'historian: holds: time in fault or anomaly <= 0.5 %':
-        '#19: historian: holds: time in fault or anomaly <= 0.5 %: measured 0.0 %-0.9 % over the seeds (mean 0.3 %); 2 of 5 seeds out of bound',
-    'historian: voyage: time in fault or anomaly <= 0.5 %':
-        '#19: historian: voyage: time in fault or anomaly <= 0.5 %: measured 0.0 %-1.9 % over the seeds (mean 0.5 %); 2 of 5 seeds out of bound',
-    'historian: holds: no false episode':
-        '#19: historian: holds: no false episode: measured 0-2 over the seeds (mean 0.6); 2 of 5 seeds out of bound',
-    'historian: voyage: no false episode':
-        '#19: historian: voyage: no false episode: measured 0-1 over the seeds (mean 0.4); 2 of 5 seeds out of bound',
+        "#19: logbook: 60 s stop: rough clog's episode ends within 120 s of its removal: measured 71-163 over the seeds (mean 95.6); 1 of 5 seeds out of bound",
     'historian: snapshots: false alarms <= 1 % (with charge air) at every intake offset':
         '#19: historian: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 0.2 %-1.3 % over the seeds (mean 0.4 %); 1 of 5 seeds out of bound',
     'historian: bench: soft clog found within 300 s':
@@ -93,7 +85,7 @@ XFAIL: dict[str, str] = {
     'historian: bench: 1 % leak found within 300 s':
         '#19: historian: bench: 1 % leak found within 300 s: measured none in 5; 5 of 5 seeds out of bound',
     'historian: bench: F1 alone found within 60 s':
-        '#19: historian: bench: F1 alone found within 60 s: measured 48-102 over the seeds (mean 72.8); 4 of 5 seeds out of bound',
+        '#19: historian: bench: F1 alone found within 60 s: measured 74-223 over the seeds (mean 148); 5 of 5 seeds out of bound',
 }
 """Targets missed today (issue #19): "<shape>: <bound>" -> the figure measured here."""
 

@@ -178,12 +178,15 @@ def _physical_file(h: HealthyData, prior: ModelFile, ph: Physics, name: str) -> 
                           thermocouple_tau_s={ch: float(ph.taus[j])
                                               for j, ch in enumerate(TEMPERATURES)},
                           thermocouple_tau_range_s=None)
-    elif not prior.sensors.thermocouple_tau_s and prior.sensors.thermocouple_tau_range_s is None:
+    elif not prior.sensors.thermocouple_tau_s and prior.sensors.thermocouple_tau_range_s is None \
+            and prior.sensors.temperature_tau_s > 0:
         # the prior's one time constant is another engine's probes': these probes may lie
-        # anywhere in the range sheathed exhaust thermocouples span
+        # anywhere in the range sheathed exhaust thermocouples span (within what a model file
+        # holds: 0 < lowest <= highest <= 600 s)
         tau = prior.sensors.temperature_tau_s
-        sensors = replace(sensors, thermocouple_tau_range_s=(
-            round(TAU_RANGE_FACTORS[0] * tau, 2), round(TAU_RANGE_FACTORS[1] * tau, 2)))
+        lo = min(max(round(TAU_RANGE_FACTORS[0] * tau, 2), 0.01), 600.0)
+        hi = min(max(round(TAU_RANGE_FACTORS[1] * tau, 2), lo), 600.0)
+        sensors = replace(sensors, thermocouple_tau_range_s=(lo, hi))
     return ModelFile(
         name=name, constants=ph.constants, noise=prior.noise, correlation_channels=ESTIMATED,
         correlation=prior.correlation, sensors=sensors, operating_range=rng, provenance={},
@@ -222,20 +225,30 @@ def _run(h: HealthyData, prior: ModelFile, *, rows: np.ndarray, name: str, sourc
 
 
 def _one_sample(physical: ModelFile, d: Mapping[str, np.ndarray], rows: np.ndarray,
-                sensors: Any) -> tuple[np.ndarray, np.ndarray]:
+                sensors: Any, *, lagged_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(std (C,), correlation (C, C)) over ESTIMATED of one sample's fast part: each channel's
     sensor noise (``sensors.noise_std``, the power's relative part at each row's power) and the
     noise of the speed and rack sensors carried through the model (its sensitivity to each at
-    every row, by finite differences), averaged over ``rows``."""
+    every row, by finite differences), averaged over ``rows``. With ``lagged_s`` (a sampling
+    period), the temperature estimates pass through each probe's thermocouple lag, which
+    averages the inputs' noise (a std ``sqrt(a / (2 - a))`` of it, ``a = 1 - exp(-period /
+    tau)``), as the monitor's do."""
     em = EngineModel(physical)
     base = {k: v[rows] for k, v in d.items()}
     e0 = em.predict(base).values
+    gain = np.ones(len(ESTIMATED))
+    if lagged_s is not None:
+        for j, ch in enumerate(ESTIMATED):
+            tau = physical.sensors.tau_of(ch) if ch in TEMPERATURES else 0.0
+            if tau > 0:
+                a = 1.0 - np.exp(-lagged_s / tau)
+                gain[j] = np.sqrt(a / (2.0 - a))
     J = []
     for inp in INPUTS:
         s = sensors.noise_std.get(inp, 0.0)
         step = {**base, inp: base[inp] + s}
         e1 = em.predict(step).values
-        J.append(np.stack([e1[ch] - e0[ch] for ch in ESTIMATED], axis=1))     # (n, C)
+        J.append(np.stack([e1[ch] - e0[ch] for ch in ESTIMATED], axis=1) * gain)   # (n, C)
     own = np.stack([np.full(int(rows.sum()), sensors.noise_std.get(ch, 0.0))
                     + (sensors.power_noise_rel * np.abs(base["engine_power"])
                        if ch == "engine_power" else 0.0) for ch in ESTIMATED], axis=1)
@@ -422,10 +435,21 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
     uncertainty, told = shaped(Uncertainty(u.period_s, chan_u, u.order, u.corr_fast,
                                            u.corr_slow), h.shape, prior=prior.sensors,
                                residuals=cv_u, time=t_u, groups=groups_i)
+    if h.shape.kind != "samples":
+        # the monitor reads one sample at a time: the common mode of its fast part is the
+        # speed and rack sensors' noise carried through the model (and the temperatures'
+        # lag), at 1 Hz. Means and single settled rows cannot show it; what correlates their
+        # temperatures from row to row is the wander they share and the model's error, which
+        # the common mode's removal would take off every temperature (a fuel-flow fault's
+        # drop with it) and whose small unique part would scale up what is left (x2-3)
+        _sd, corr_lagged = _one_sample(model.physical, h.d, usable, prior.sensors,
+                                       lagged_s=1.0)
+        assert tuple(uncertainty.order) == tuple(ESTIMATED)
+        uncertainty = replace(uncertainty, corr_fast=corr_lagged)
     if h.shape.kind == "means":
+        fast, corr_one = _one_sample(model.physical, h.d, usable, prior.sensors)
         # a snapshot is one sample, not a mean: its fast part is the sensors' own noise and the
         # speed and rack sensors' noise carried through the model, which the means averaged away
-        fast, corr_one = _one_sample(model.physical, h.d, usable, prior.sensors)
         snap = replace(snap, channels={ch: replace(c, fast=float(np.hypot(c.fast, fast[j])))
                                        for j, (ch, c) in enumerate(snap.channels.items())},
                        corr_fast=corr_one)
