@@ -26,6 +26,11 @@ def _shared_wander(u: Any, channels: tuple[str, ...]) -> float:
     return float(np.median(w)) * float(np.sqrt(max(u.wander_shared, WANDER_SHARED))) if w else 0.0
 
 
+COLD_NOISE = 3.0
+"""A probe reading more than this many times a single sample's healthy spread below the
+estimate at a restart has cooled (:func:`fdi_expert.monitor.stages.lag`)."""
+
+
 @dataclass(frozen=True, slots=True)
 class Context:
     """The fixed part of one engine's monitor (shared by its stages, safe across threads).
@@ -58,6 +63,9 @@ class Context:
     # the thermocouples' time constants the model could not tell (lowest, highest, s): the
     # temperatures are read against the estimates through both (:func:`.stages.lag`)
     tau_band: tuple[float, float] | None = None
+    # (len(temp),) with ``tau_band``: how far below its estimate (bias off) a probe reads at a
+    # restart when it has cooled, :data:`COLD_NOISE` times a single sample's healthy spread
+    cold_margin: np.ndarray | None = None
     # ... and per fault, the hypotheses holding any fault of its group (n_H, F): the group's
     # probability is posterior @ any_of (the faults' marginals summed would count a pair of
     # two of them twice)
@@ -78,6 +86,8 @@ class Context:
         lag_groups: list[tuple[float, Any]] = (
             [(tau_groups[0][0], slice(None))] if len(tau_groups) == 1 else tau_groups)
         F = len(dx.faults)
+        band = sensors.thermocouple_tau_range_s if temp.size else None
+        noise = {ch: dx.model.file.noise[ch].std for ch in ESTIMATED}
         u = dx.model.file.uncertainty or white_uncertainty(dx.model.file, channels)
         fast = np.array([u.channels[ch].fast for ch in channels])
         acf = [tuple(u.channels[ch].acf) + (0.0, 0.0) for ch in channels]
@@ -88,11 +98,12 @@ class Context:
         prior = np.array([sens.noise_std.get(ch, 0.0) + (sens.power_noise_rel * 0.5 * rated
                                                          if ch == "engine_power" else 0.0)
                           for ch in channels])
+        prior_noise = np.where(prior > 0, prior, fast)
         return cls(
             dx=dx, settings=settings, channels=channels, temp=temp,
             channel_codes=[CHANNEL_INDEX[ch] for ch in channels],
             input_codes=[CHANNEL_INDEX[ch] for ch in INPUTS], lag_groups=lag_groups,
-            noise={ch: dx.model.file.noise[ch].std for ch in ESTIMATED},
+            noise=noise,
             fault_ids=np.array(dx.faults, dtype=object),
             fault_groups=np.array([" ".join(dx.groups[f]) for f in dx.faults], dtype=object),
             groups=np.array([[g in dx.groups[f] for g in dx.faults] for f in dx.faults],
@@ -103,10 +114,12 @@ class Context:
             any_of=dx.group_any if dx.net.max_faults > 1 and dx.faults else None,
             uncertainty=u, fast=fast,
             hf_noise=fast * np.sqrt(np.maximum((6.0 - 8.0 * rho1 + 2.0 * rho2) / 6.0, 0.1)),
-            prior_noise=np.where(prior > 0, prior, fast),
+            prior_noise=prior_noise,
             own_wander=np.array([u.own_wander(ch) for ch in channels]),
             shared_band=SHARED_BAND * _shared_wander(u, channels),
-            tau_band=sensors.thermocouple_tau_range_s if temp.size else None)
+            tau_band=band,
+            cold_margin=None if band is None else COLD_NOISE * np.array(
+                [max(noise[channels[c]], prior_noise[c]) for c in temp]))
 
     def calibration(self, period_s: float) -> tuple[MemoryCalibration, MemoryCalibration]:
         """The (fast, slow) memory calibrations at a sampling period (computed once each)."""

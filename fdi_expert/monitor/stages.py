@@ -197,23 +197,25 @@ def _segments(usable: np.ndarray, restart: np.ndarray, period: np.ndarray) -> Se
 def measured(ctx: Context, sen: Sensors, data: Mapping[str, np.ndarray]) -> np.ndarray:
     """The valid readings of the knowledge base's channels, (n, C), NaN where invalid or not
     measured or the row is not usable."""
-    n = sen.usable.size
-    nan = np.full(n, np.nan)
-    X = columns([data.get(ch, nan) for ch in ctx.channels], n)
-    X = np.where(sen.codes[:, ctx.channel_codes] == 0, X, np.nan)
-    X[~sen.usable] = np.nan
-    return X
+    return _readings(ctx, sen, data, dead=False)
 
 
 def cooled(ctx: Context, sen: Sensors, data: Mapping[str, np.ndarray]) -> np.ndarray:
     """The readings a restart may start a probe's lag from, (n, C): the valid ones and those
     read as dead (a probe that cooled during a stop reads below 120 °C on the engine running
     again, as an open one does), NaN elsewhere."""
+    return _readings(ctx, sen, data, dead=True)
+
+
+def _readings(ctx: Context, sen: Sensors, data: Mapping[str, np.ndarray], *, dead: bool
+              ) -> np.ndarray:
+    """The readings of the knowledge base's channels, (n, C), on usable rows where valid (and,
+    with ``dead``, where read as dead), NaN elsewhere."""
     n = sen.usable.size
     nan = np.full(n, np.nan)
     X = columns([data.get(ch, nan) for ch in ctx.channels], n)
     codes = sen.codes[:, ctx.channel_codes]
-    X = np.where((codes == 0) | (codes == CODE["dead"]), X, np.nan)
+    X = np.where((codes == 0) | (codes == CODE["dead"]) if dead else codes == 0, X, np.nan)
     X[~sen.usable] = np.nan
     return X
 
@@ -249,9 +251,8 @@ def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.nda
     Where the model could not tell the probes' time constants (``ctx.tau_band``), also the
     estimates through the lowest and the highest of them, (n, len(ctx.temp)) each, for
     :func:`residuals`, and at each row the time of the last restart where a probe started
-    cold (more than :data:`COLD_NOISE` times a single sample's healthy spread below the
-    estimate: it cooled in a stop, and heats at its own pace), for :func:`transients`; else
-    None."""
+    cold (its bias taken off, more than ``ctx.cold_margin`` below the estimate: it cooled in a
+    stop, and heats at its own pace), for :func:`transients`; else None."""
     cols = ctx.temp
     if cols.size == 0:
         return st, E, None
@@ -265,14 +266,10 @@ def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.nda
     lo, last_lo = _lagged([(ctx.tau_band[0], every)], st.low or st.values, x, segments, Xt)
     hi, last_hi = _lagged([(ctx.tau_band[1], every)], st.high or st.values, x, segments, Xt)
     mid = E[:, cols]
-    # below the estimate by more than the healthy spread of a single sample allows (the
-    # model's bias taken off)
     bias = ctx.dx.bias[cols]
-    spread = np.array([max(ctx.noise.get(ctx.channels[c], 0.0), ctx.prior_noise[c])
-                       for c in cols])
     cold = np.full(time.size, -np.inf)
     for a, _b, restarted, _p in segments:
-        if restarted and bool(np.any(Xt[a] - bias < x[a] - COLD_NOISE * spread)):  # not NaN
+        if restarted and bool(np.any(Xt[a] - bias < x[a] - ctx.cold_margin)):  # not NaN
             cold[a] = time[a]
     c0 = st.cold_time if st.cold_time is not None else -np.inf
     cold_time = np.maximum.accumulate(prepend(c0, cold))[1:]
@@ -281,11 +278,6 @@ def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.nda
     band = (np.minimum(np.minimum(lo, hi), mid), np.maximum(np.maximum(lo, hi), mid),
             cold_time)
     return LagState(last, last_lo, last_hi, last_cold), E, band
-
-
-COLD_NOISE = 3.0
-"""A probe reading more than this many times a single sample's healthy spread below the
-estimate at a restart has cooled (:func:`lag`)."""
 
 
 def _lagged(groups: list[tuple[float, Any]], start: list[float], x: np.ndarray,
