@@ -151,6 +151,91 @@ def test_a_model_with_a_range_of_time_constants_gives_the_whole_run_in_any_chunk
     np.testing.assert_allclose(got.p_no_fault, whole.p_no_fault, rtol=0, atol=1e-12)
 
 
+def _range(model):
+    from fdi_expert import Diagnoser
+    from fdi_expert.model import EngineModel
+
+    f = model.file
+    return Diagnoser(EngineModel(dataclasses.replace(f, sensors=dataclasses.replace(
+        f.sensors, thermocouple_tau_range_s=(5.0, 25.0)))), load_diagnoser().kb)
+
+
+def _blank_restart(t, d, after, rows):
+    """``d`` with every temperature cell empty on the first ``rows`` usable rows after the
+    stop that ends at ``after`` (the row at ``after`` itself reads a jump of speed)."""
+    d = {ch: v.copy() for ch, v in d.items()}
+    i = int(np.flatnonzero(t > after)[0])
+    for ch in TEMPERATURES:
+        d[ch][i:i + rows] = np.nan
+    return d, i
+
+
+@pytest.mark.parametrize("rows", [1, 3])
+def test_a_restart_without_temperatures_starts_each_probe_from_its_first_reading(
+        model, bench, rows):
+    """After a stop the logger's first rows carry no temperature (the probes' module is still
+    starting): each probe's lag waits for its own first reading and starts from it, as it
+    would at the restart. Starting from the model's estimate read the cooled probes' reheat,
+    at 5 s and 22 s where the model says 10, as a faulty injector (49 alarm rows)."""
+    t, d = bench
+    at = 500.0
+    taus = [22.0 if k % 2 else 5.0 for k in range(len(TEMPERATURES))]
+    dx = _range(model)
+    blank, _i = _blank_restart(t, _stopped(model, t, d, start=at, probe_tau=taus),
+                               at + 60.0, rows)
+    got = Monitor(dx).run(t, blank)
+    healthy = (got.time >= at + 60.0) & (got.time < 950.0)
+    assert int(np.isin(got.status[healthy], ("fault", "anomaly")).sum()) == 0, got.episodes
+    # the same on the model of one time constant where the probes answer as it says
+    plain = _blank_restart(t, _stopped(model, t, d, start=at), at + 60.0, rows)[0]
+    res = Monitor(load_diagnoser()).run(t, plain)
+    keep = (res.time >= at + 60.0) & (res.time < 950.0)
+    assert int(np.isin(res.status[keep], ("fault", "anomaly")).sum()) == 0, res.episodes
+
+
+def test_a_probe_waiting_for_its_reading_is_state_across_chunks(model, bench):
+    """A chunk that ends on the rows without temperatures after a restart: the probes that
+    wait are saved in the JSON state (``lag_waiting``) and start from their reading in the
+    next chunk, as in one run; one probe that never reads again waits to the end."""
+    import json
+
+    from fdi_expert.monitor.result import MonitorResult
+
+    t, d = bench
+    d = {ch: v[:1000] for ch, v in _stopped(model, t, d, start=500.0).items()}
+    t = t[:1000]
+    d, i = _blank_restart(t, d, 560.0, 3)
+    d[TEMPERATURES[2]][i:] = np.nan                     # this probe reads no more
+    for dx in (_range(model), load_diagnoser()):
+        whole = Monitor(dx).run(t, d)
+        mon, parts = Monitor(dx), []
+        for a, b in [(0, i + 1), (i + 1, i + 2), (i + 2, t.size)]:
+            parts.append(mon.update(t[a:b], {ch: v[a:b] for ch, v in d.items()}))
+            state = json.loads(json.dumps(mon.state_dict(), allow_nan=False))
+            if b < t.size:
+                assert state["lag_waiting"] == [True] * len(TEMPERATURES)
+            else:
+                assert state["lag_waiting"] == [k == 2 for k in range(len(TEMPERATURES))]
+            mon = Monitor.from_state(dx, state)
+        got = MonitorResult.concat(parts)
+        assert got.status.tolist() == whole.status.tolist()
+        np.testing.assert_allclose(got.evidence, whole.evidence, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got.p_no_fault, whole.p_no_fault, rtol=0, atol=1e-12)
+
+
+def test_a_damaged_waiting_list_in_a_state_is_refused(model, bench):
+    from fdi_expert.errors import InputError
+
+    t, d = bench
+    mon = Monitor(load_diagnoser())
+    mon.update(t[:50], {ch: v[:50] for ch, v in d.items()})
+    state = mon.state_dict()
+    for bad in (["yes"] * len(TEMPERATURES), [True], 3):
+        state["lag_waiting"] = bad
+        with pytest.raises(InputError, match="damaged monitor state"):
+            Monitor.from_state(load_diagnoser(), state)
+
+
 def test_a_long_gap_splits_the_episode(dx, bench):
     t, d = bench
     shifted = np.where(t >= GAP_AT, t + 1200.0, t)            # 20 min without rows

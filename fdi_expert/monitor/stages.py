@@ -246,11 +246,14 @@ def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.nda
     """The temperature estimates through each probe's thermocouple lag (a copy of ``E`` (n, C)
     with its temperature columns lagged). A restart starts each probe's lag from its reading
     ``X`` (n, C) where it reads below the estimate (after a stop the probe has cooled: it reads
-    what it has cooled to, not what the model says now), else from the current estimate.
+    what it has cooled to, not what the model says now), else from the current estimate. A
+    probe without a reading at the restart waits for its first one (in this chunk or a later):
+    its lag starts there, from that reading, as at a restart (until then its estimate is the
+    model's, and it has no residual to read).
 
     Where the model could not tell the probes' time constants (``ctx.tau_band``), also the
     estimates through the lowest and the highest of them, (n, len(ctx.temp)) each, for
-    :func:`residuals`, and at each row the time of the last restart where a probe started
+    :func:`residuals`, and at each row the time of the last (re)start where a probe started
     cold (its bias taken off, more than ``ctx.cold_margin`` below the estimate: it cooled in a
     stop, and heats at its own pace), for :func:`transients`; else None."""
     cols = ctx.temp
@@ -259,17 +262,19 @@ def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.nda
     x = E[:, cols]
     E = E.copy()
     Xt = X[:, cols]
-    E[:, cols], last = _lagged(ctx.lag_groups, st.values, x, segments, Xt)
+    pieces, waiting = _pieces(segments, Xt, st.waiting)
+    E[:, cols], last = _lagged(ctx.lag_groups, st.values, x, pieces, Xt)
     if ctx.tau_band is None:
-        return LagState(last), E, None
+        return LagState(last, waiting=waiting), E, None
     every = slice(None)
-    lo, last_lo = _lagged([(ctx.tau_band[0], every)], st.low or st.values, x, segments, Xt)
-    hi, last_hi = _lagged([(ctx.tau_band[1], every)], st.high or st.values, x, segments, Xt)
+    lo, last_lo = _lagged([(ctx.tau_band[0], every)], st.low or st.values, x, pieces, Xt)
+    hi, last_hi = _lagged([(ctx.tau_band[1], every)], st.high or st.values, x, pieces, Xt)
     mid = E[:, cols]
     bias = ctx.dx.bias[cols]
+    margin = ctx.cold_margin if ctx.cold_margin is not None else np.zeros(cols.size)
     cold = np.full(time.size, -np.inf)
-    for a, _b, restarted, _p in segments:
-        if restarted and bool(np.any(Xt[a] - bias < x[a] - ctx.cold_margin)):  # not NaN
+    for a, _b, _p, start, _w in pieces:
+        if start.any() and bool(np.any((Xt[a] - bias < x[a] - margin)[start])):  # not NaN
             cold[a] = time[a]
     c0 = st.cold_time if st.cold_time is not None else -np.inf
     cold_time = np.maximum.accumulate(prepend(c0, cold))[1:]
@@ -277,18 +282,52 @@ def lag(ctx: Context, st: LagState, E: np.ndarray, segments: Segments, X: np.nda
         else st.cold_time
     band = (np.minimum(np.minimum(lo, hi), mid), np.maximum(np.maximum(lo, hi), mid),
             cold_time)
-    return LagState(last, last_lo, last_hi, last_cold), E, band
+    return LagState(last, last_lo, last_hi, last_cold, waiting), E, band
+
+
+Pieces = list[tuple[int, int, float, np.ndarray, np.ndarray]]
+"""Runs of rows the lag goes down in one recursion: (start, end, period, the probes whose lag
+starts at the run's first row, the probes that wait for a reading through the run)."""
+
+
+def _pieces(segments: Segments, X: np.ndarray, waiting: list[bool]
+            ) -> tuple[Pieces, list[bool]]:
+    """The segments cut where a waiting probe gets its first reading (:func:`lag`), and the
+    probes still waiting at the end ([] for none). A restart starts the probes that have a reading ``X``
+    (n, T) there and sets the others waiting."""
+    T = X.shape[1]
+    w = np.zeros(T, dtype=bool) if len(waiting) != T else np.array(waiting, dtype=bool)
+    out: Pieces = []
+    for a, b, restarted, p in segments:
+        fin = np.isfinite(X[a:b])
+        if restarted:
+            start, w = fin[0].copy(), ~fin[0]
+        else:
+            start, w = w & fin[0], w & ~fin[0]
+        cur = a
+        while True:
+            nxt = b
+            if w.any():
+                hit = np.flatnonzero(fin[cur - a + 1:, w].any(axis=1))
+                if hit.size:
+                    nxt = cur + 1 + int(hit[0])
+            out.append((cur, nxt, p, start, w.copy()))
+            if nxt >= b:
+                break
+            cur = nxt
+            start, w = w & fin[cur - a], w & ~fin[cur - a]
+    return out, (w.tolist() if w.any() else [])
 
 
 def _lagged(groups: list[tuple[float, Any]], start: list[float], x: np.ndarray,
-            segments: Segments, X: np.ndarray) -> tuple[np.ndarray, list[float]]:
+            pieces: Pieces, X: np.ndarray) -> tuple[np.ndarray, list[float]]:
     """``x`` (n, T) through first-order lags of the ``groups``' time constants, from ``start``
-    (T,), each restart of ``segments`` from a cooled probe's reading ``X`` (n, T) or the
-    estimate (:func:`lag`); rows outside the segments as they are. Also the lags' last values
-    (``start`` where there is no segment)."""
+    (T,), a probe starting at a piece's first row (:func:`_pieces`) from its cooled reading
+    ``X`` (n, T) or the estimate (:func:`lag`), a waiting probe at its estimate; rows outside
+    the pieces as they are. Also the lags' last values (``start`` where there is no piece)."""
     lagged = np.array(start, dtype=float)
     out_all = x.copy()
-    for a, b, restarted, p in segments:
+    for a, b, p, begin, wait in pieces:
         xs = x[a:b]
         out = np.empty_like(xs)
         for tau, j in groups:                # probes of one time constant together
@@ -296,13 +335,25 @@ def _lagged(groups: list[tuple[float, Any]], start: list[float], x: np.ndarray,
                 out[:, j] = xs[:, j]
                 continue
             a_ = 1.0 - math.exp(-p / tau)
-            if restarted:                  # start from a cooled probe's reading, or the estimate
+            m, w = begin[j], wait[j]
+            if m.all():                    # start from a cooled probe's reading, or the estimate
                 x0 = X[a][j]
                 out[0, j] = np.where(np.isfinite(x0), np.minimum(x0, xs[0, j]), xs[0, j])
                 if b - a > 1:
                     out[1:, j] = recursion(out[0, j], xs[1:, j], a_)
-            else:
+            elif not m.any() and not w.any():
                 out[:, j] = recursion(lagged[j], xs[:, j], a_)
+            else:                          # some start, some wait, the others go on
+                x0 = X[a][j]
+                on = recursion(lagged[j], xs[:1, j], a_)[0]
+                first = np.where(m, np.where(np.isfinite(x0), np.minimum(x0, xs[0, j]),
+                                             xs[0, j]), on)
+                got = np.empty((b - a,) + first.shape)
+                got[0] = first
+                if b - a > 1:
+                    got[1:] = recursion(first, xs[1:, j], a_)
+                got[:, w] = xs[:, j][:, w]
+                out[:, j] = got
         out_all[a:b] = out
         lagged = out[-1].copy()
     return out_all, lagged.tolist()

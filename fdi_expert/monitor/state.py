@@ -57,10 +57,14 @@ def _lag_state(d: dict[str, Any]) -> LagState:
     """The lag's part of a saved state (``lag_band``: the lows and highs, where the model
     allows a range of time constants)."""
     values = [_back(v) for v in d["lag"]]
+    waiting = [bool(v) for v in d.get("lag_waiting", [])]
+    if waiting and (len(waiting) != len(values)
+                    or not all(isinstance(v, bool) for v in d["lag_waiting"])):
+        raise ValueError("lag_waiting: expected one true or false per temperature")
     if "lag_band" not in d:
-        return LagState(values)
+        return LagState(values, waiting=waiting)
     low, high = ([_back(v) for v in row] for row in d["lag_band"])
-    return LagState(values, low, high, _opt(d.get("lag_cold_time")))
+    return LagState(values, low, high, _opt(d.get("lag_cold_time")), waiting)
 
 
 def _opt(v: Any) -> float | None:
@@ -111,6 +115,9 @@ class LagState:
     low: list[float] = field(default_factory=list)
     high: list[float] = field(default_factory=list)
     cold_time: float | None = None      # the last restart with a cooled probe (band only)
+    # per temperature channel: True while its probe waits for its first reading since a
+    # restart (its lag starts from that reading); empty: none waits
+    waiting: list[bool] = field(default_factory=list)
 
 
 @dataclass(frozen=True, slots=True)
@@ -209,6 +216,7 @@ class MonitorState:
             "lag": [_f(v) for v in self.lag.values],
             **({"lag_band": [[_f(v) for v in self.lag.low], [_f(v) for v in self.lag.high]],
                 "lag_cold_time": _f(self.lag.cold_time)} if self.lag.low else {}),
+            **({"lag_waiting": list(self.lag.waiting)} if any(self.lag.waiting) else {}),
             "ma_speed": t.ma_speed,
             "ma_rack": t.ma_rack, "ma_prev": [_f(v) for v in t.ma_prev],
             "last_fast": _f(t.last_fast),
