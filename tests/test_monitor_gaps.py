@@ -236,6 +236,27 @@ def test_a_damaged_waiting_list_in_a_state_is_refused(model, bench):
             Monitor.from_state(load_diagnoser(), state)
 
 
+def test_probes_cooled_in_a_stop_are_no_open_thermocouples_on_the_row_the_speed_jumps(
+        dx, model, bench):
+    """Probes that cooled below 120 °C in a stop read cold on the row where the speed jumps
+    back to running (a jump faster than physics: that speed reading is itself excluded). That
+    row cannot tell an open thermocouple: no probe is warned about. A probe really open, later,
+    still is, on every running row."""
+    t, d = bench
+    cold = _stopped(model, t, d, start=500.0, cool_tau=20.0)      # down to about 77 °C
+    i = int(np.flatnonzero(t >= 560.0)[0])
+    assert all(cold[ch][i] < 120.0 for ch in TEMPERATURES)
+    res = Monitor(dx).run(t, cold)
+    assert any("jump" in w and w.startswith("engine_speed") for w in res.warnings), res.warnings
+    assert not any("open or shorted" in w for w in res.warnings), res.warnings
+    opened = {ch: v.copy() for ch, v in cold.items()}
+    opened[TEMPERATURES[2]][t >= 700.0] = 25.0
+    warned = [w for w in Monitor(dx).run(t, opened).warnings if "open or shorted" in w]
+    assert len(warned) == 1 and warned[0].startswith(TEMPERATURES[2]), warned
+    running = int(((t >= 700.0) & (opened["engine_speed"] > 600.0)).sum())
+    assert warned[0].split(": ")[1].startswith(f"{running} row(s)"), (warned, running)
+
+
 def test_a_long_gap_splits_the_episode(dx, bench):
     t, d = bench
     shifted = np.where(t >= GAP_AT, t + 1200.0, t)            # 20 min without rows

@@ -104,7 +104,27 @@ def sensors(ctx: Context, series: dict[str, SeriesMemory], time: np.ndarray,
                           estimates={ch: est[ch] if every else np.where(usable0, est[ch], np.nan)
                                      for ch in raw if ch in ESTIMATED})
     ok_inputs = v.ok_inputs & np.all(codes[:, ctx.input_codes] == 0, axis=1)
+    if not ok_inputs.all():
+        _not_dead_unknown_speed(codes, v.clean, raw, ~ok_inputs)
     return series, Sensors(v, codes, est, ok_inputs, usable0 & ok_inputs, raw)
+
+
+def _not_dead_unknown_speed(codes: np.ndarray, clean: dict[str, np.ndarray],
+                            raw: Mapping[str, np.ndarray], rows: np.ndarray) -> None:
+    """Clear ``dead`` (in place) on ``rows`` whose speed or rack reading is itself a sensor
+    problem: "an ambient reading on a running engine" needs the engine known to run. The row
+    where the speed jumps from 0 back to running after a stop (a jump faster than physics
+    allows) read every probe, still cool, as an open thermocouple: eight warnings after every
+    stop."""
+    for ch, x in raw.items():
+        if ch not in TEMPERATURES:
+            continue
+        col = codes[:, CHANNEL_INDEX[ch]]
+        back = rows & (col == CODE["dead"])
+        if back.any():
+            col[back] = 0
+            if ch in clean:
+                clean[ch][back] = np.asarray(x, dtype=float)[back]
 
 
 def clock(ctx: Context, st: ClockState, time: np.ndarray, usable: np.ndarray,
