@@ -125,6 +125,29 @@ def test_an_episode_cut_by_a_stop_ends_where_the_monitor_ends_it(tmp_path):
             assert a.end == pytest.approx(b.end)
 
 
+def test_an_episode_across_a_short_stop_is_one_as_the_monitor_keeps_it(tmp_path):
+    """The bench test with the engine stopped for 60 s during the rough clog (the rows there
+    indeterminate, then warming up): the monitor keeps the clog's episode across it, and the
+    report reads back the same one episode, not one on each side of the stop."""
+    dx = load_diagnoser()
+    run = simulate(dx.model, load_scenario(shipped("scenarios/paper-bench.yaml"), dx.model))
+    data = {ch: run[ch].copy() for ch in PAPER_SENSORS}
+    stop = (run["time"] >= 1700.0) & (run["time"] < 1760.0)
+    data["engine_speed"][stop] = 0.0
+    data["rack_position"][stop] = 0.0
+    res = Monitor(dx).run(run["time"], data)
+    clog = [e for e in res.episodes if e.fault == "F3"]
+    assert len(clog) == 1 and clog[0].start < 1700.0 < 1760.0 < clog[0].end, res.episodes
+    path = tmp_path / "stop.csv"
+    write_csv(path, res.columns())
+    back = read_results(path).result.episodes
+    assert [(e.kind, e.fault) for e in back] == [(e.kind, e.fault) for e in res.episodes]
+    for a, b in zip(back, res.episodes):
+        assert a.start == pytest.approx(b.start) and (a.end is None) == (b.end is None)
+        if a.end is not None:
+            assert a.end == pytest.approx(b.end)
+
+
 @pytest.mark.parametrize("content, match", [
     ("time,engine_speed\n0,1500\n", r"column\(s\) status, p_no_fault, top_fault, group missing"
                                      r".*a series of readings: run 'fdi-expert monitor'"),

@@ -365,6 +365,9 @@ def _layout(df: Any, src: str) -> dict[str, Any]:
 
 
 GAP_FACTOR = MonitorSettings().gap_factor
+KEEP_ACROSS_S = MonitorSettings().episode_gap_s + MonitorSettings().hold_off_s
+"""An episode goes on across indeterminate rows of a stop or a gap this long (the monitor's
+``episode_gap_s``, and its hold-off after the restart)."""
 
 
 def _with_episodes(r: MonitorResult) -> MonitorResult:
@@ -384,9 +387,23 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
         j = i
         while j + 1 < n and st[j + 1] == st[i]:
             j += 1
+        spans = [np.arange(i, j + 1)]
+        # the monitor keeps an episode across a stop or a gap of at most episode_gap_s (its
+        # rows indeterminate, then warming up): the same status after such rows goes on
+        while True:
+            k = j + 1
+            while k < n and st[k] == "indeterminate":
+                k += 1
+            if not (j + 1 < k < n and st[k] == st[i]
+                    and float(r.time[k]) - float(r.time[j]) <= KEEP_ACROSS_S):
+                break
+            j = k
+            while j + 1 < n and st[j + 1] == st[i]:
+                j += 1
+            spans.append(np.arange(k, j + 1))
         end = (None if j == n - 1 else float(r.time[j]) if steps[j] > gap
                else float(r.time[j + 1]))
-        rows = slice(i, j + 1)
+        rows = np.concatenate(spans) if len(spans) > 1 else slice(i, j + 1)
         if st[i] == "fault":
             mean = np.nanmean(r.p_fault[rows], axis=0)
             k = int(np.nanargmax(mean)) if np.isfinite(mean).any() else 0
@@ -420,7 +437,8 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
             # units mistakes on most of the episode's rows: the one most of them note names it
             # (during a change of load a row of a kelvin log may read as °F or an offset)
             mistake = max(units, key=lambda u: units[u]) if units else ""
-            mistake = mistake if sum(units.values()) * 2 >= j + 1 - i else ""
+            count = j + 1 - i if isinstance(rows, slice) else rows.size
+            mistake = mistake if sum(units.values()) * 2 >= count else ""
             eps.append(Episode(float(r.time[i]), end, "anomaly", channels=chans, units=mistake,
                                mismatch=misfit and not chans and not mistake))
         i = j + 1
