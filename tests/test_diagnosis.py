@@ -227,6 +227,25 @@ def test_text_report_states_the_ambiguity_and_what_would_split_it(run_cli, model
         assert f"  {f} " in out
 
 
+def test_an_array_summary_gives_an_ambiguity_groups_own_probability(run_cli, model, tmp_path):
+    """A leak read among snapshots: the summary line names the group F4-F6 with the group's
+    probability (the JSON's ``groups``), not the probability of its most probable member."""
+    from fdi_expert.model.faults import fault_variation
+    p = tmp_path / "two.json"
+    leak = snapshot(model, fault_variation("F6", severity=0.05, speed_coupling=0.0))
+    p.write_text(json.dumps([{"measurements": snapshot(model)}, {"measurements": leak}]))
+    code, out, err = run_cli("diagnose", p)
+    assert code == 0, err
+    code, js, err = run_cli("diagnose", p, "--format", "json")
+    got = json.loads(js)
+    got = got if isinstance(got, list) else got["results"]
+    group = next(g for g in got[1]["groups"] if set(g["faults"]) == {"F4", "F5", "F6"})
+    line = next(ln for ln in out.splitlines() if ln.startswith("  [1]"))
+    assert "F4, F5, F6 (cannot be told apart; most probable" in line, line
+    assert line.endswith(f"p(group) = {group['probability']:.2f}"), (line, group)
+    assert got[1]["ranking"][0]["probability"] < group["probability"] - 0.05
+
+
 def test_unknown_null_nan_and_huge_values_degrade_as_documented(run_cli, model, tmp_path):
     s = snapshot(model)
     s["exhaust_temp_cyl7"] = 500.0                     # unknown channel: ignored, warned

@@ -172,10 +172,15 @@ def format_summary(results: Sequence[Any]) -> str:
             # the leading fault, and every other at 0.5 or more (two faults at once)
             shown = [d.ranking[0], *(r for r in d.ranking[1:] if r.probability >= 0.5)]
             parts = []
+            group_p = {tuple(g): p for g, p in getattr(d, "groups", ())}
             for r in shown:
-                what = (f"{', '.join(r.group)} (cannot be told apart)" if len(r.group) > 1
-                        else f"{r.fault} {r.name}{detail_text(r.detail)}")
-                parts.append(f"{what}, p = {r.probability:.2f}")
+                if len(r.group) > 1:          # the group's probability, as the JSON's groups
+                    p = group_p.get(tuple(r.group), r.probability)
+                    parts.append(f"{', '.join(r.group)} (cannot be told apart; most probable "
+                                 f"{r.fault}), p(group) = {p:.2f}")
+                else:
+                    parts.append(f"{r.fault} {r.name}{detail_text(r.detail)}, "
+                                 f"p = {r.probability:.2f}")
             lines.append(f"  [{i}] {who}: FAULT " + " and ".join(parts))
         elif d.status == "anomaly":
             what = ", ".join(f"{u.channel} {u.direction}" for u in d.unexplained)
