@@ -107,3 +107,36 @@ def test_a_temperature_that_never_varies_is_left_out_of_the_shared_share():
     stds, shared = got
     assert stds[TEMPERATURES[4]] == 0.0
     assert np.isfinite(shared) and 0.0 < shared <= 0.95
+
+
+def _historian(seed, wander_std, noise_std, holds=40, hold_s=900.0):
+    """1-min means of ``holds`` steady holds of ``hold_s`` one after another (each its own
+    operating region): the wander sampled every minute plus the noise of one mean."""
+    from fdi_expert.model.uncertainty import measure_wander
+
+    t = np.arange(0.0, holds * hold_s, 60.0)
+    rng = np.random.default_rng(seed)
+    w = (wander_series(t, Wander(wander_std), rng)[:, :4] if wander_std > 0
+         else np.zeros((t.size, 4)))
+    res = {ch: w[:, j] + rng.normal(0.0, noise_std, t.size)
+           for j, ch in enumerate(TEMPERATURES[:4])}
+    res["fuel_filter_inlet_pressure"] = rng.normal(0.0, 0.002, t.size)
+    got = measure_wander(res, time=t, groups=(t // hold_s).astype(int))
+    assert got is not None
+    return got[0]
+
+
+def test_the_noise_of_historian_means_is_not_counted_as_wander():
+    """On 1-min means of data with no wander, only the means' noise (0.6 K), over 40 holds of
+    15 min: the wander measured is small at every seed (the noise of the means, divided by the
+    share of the wander a 15-min stretch keeps, read as a wander of about 1.1 K before), and a
+    pressure without wander gets none either. With a wander of 1.75 K (2.2 K raw, the process
+    the residuals carry), the measure is near it."""
+    none = [max(_historian(s, 0.0, 0.6)[ch] for ch in TEMPERATURES[:4]) for s in range(6)]
+    assert max(none) < 0.5 and np.median(none) < 0.35, none
+    assert all(_historian(s, 0.0, 0.6)["fuel_filter_inlet_pressure"] < 0.0015
+               for s in range(3))
+    raw = Wander(1.75).raw_std_K
+    some = [np.mean([_historian(s, 1.75, 0.6)[ch] for ch in TEMPERATURES[:4]])
+            for s in range(6)]
+    assert abs(np.median(some) / raw - 1.0) < 0.2, (some, raw)

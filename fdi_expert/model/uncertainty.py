@@ -284,12 +284,19 @@ WANDER_BLOCK_S = 30.0
 def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
                    groups: np.ndarray) -> tuple[dict[str, float], float] | None:
     """The wander's std per channel, from the steady stretches of the held-out residuals (runs
-    of consecutive rows in one operating region, at least :data:`WANDER_MIN_STRETCH_S` long):
-    the variance of their 30-s means about each stretch's mean, divided by the share of the
-    wander's variance a stretch of that length keeps once its mean is removed (the wander's
-    autocorrelation :func:`wander_acf`); and the share of it the temperatures move by together
-    (the mean correlation of their 30-s means). None when the stretches add up to less than
-    :data:`WANDER_MIN_TOTAL_S`: the data cannot show it."""
+    of consecutive rows in one operating region, at least :data:`WANDER_MIN_STRETCH_S` long),
+    and the share of it the temperatures move by together (the mean correlation of their
+    30-s means). None when the stretches add up to less than :data:`WANDER_MIN_TOTAL_S`: the
+    data cannot show it.
+
+    Each stretch's 30-s means (or its rows, where they are further apart: a historian's
+    means) hold the wander and the noise of one such mean. About the stretch's own mean their
+    variance V keeps a share ``keep`` of the wander's variance w^2 (the wander's
+    autocorrelation :func:`wander_acf` over the stretch) and (1 - 1/k) of the noise's s^2
+    (k means); half their mean squared step D keeps s^2 and a share ``step`` = 1 - rho(one
+    step) of w^2. Over all stretches (weighted by their length) the two give w^2 and s^2.
+    Before, V / keep was taken for w^2 whole: the noise of the means counted as wander, a
+    wander of 1.1-1.2 K on 1-min means of data that had none (and on the pressures)."""
     from ..channels import TEMPERATURES
     t = np.asarray(time, dtype=float)
     n = t.size
@@ -299,8 +306,13 @@ def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
     cut = np.r_[True, (np.diff(t) > 1.5 * period) | (groups[1:] != groups[:-1])]
     ids = np.cumsum(cut) - 1
     m = max(int(round(WANDER_BLOCK_S / period)), 1)
-    num = {ch: 0.0 for ch in residuals}
-    den = 0.0
+    step = 1.0 - float(wander_acf(m * period))
+    # per channel the sums (over stretches, weighted by length) of V, D and their coefficients
+    sv = {ch: 0.0 for ch in residuals}
+    sd = {ch: 0.0 for ch in residuals}
+    a_v = {ch: 0.0 for ch in residuals}      # noise's coefficient in V
+    b_v = {ch: 0.0 for ch in residuals}      # wander's in V
+    w_t = {ch: 0.0 for ch in residuals}      # the weights of D (noise 1, wander ``step``)
     total = 0.0
     temps = [ch for ch in residuals if ch in TEMPERATURES]
     devs: list[np.ndarray] = []
@@ -319,26 +331,49 @@ def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
             x = np.asarray(r, dtype=float)[rows[:nb * m]].reshape(nb, m)
             b = np.nanmean(x, axis=1)
             blocks[ch] = b - np.nanmean(b)
-            b = b[np.isfinite(b)]
-            if b.size >= 4:
-                num[ch] += float(np.var(b)) * T
+            fin = np.isfinite(b)
+            if fin.sum() < 4:
+                continue
+            bf = b[fin]
+            d = np.diff(b)
+            d = d[np.isfinite(d)]
+            if d.size < 3:
+                continue
+            sv[ch] += float(np.var(bf)) * T
+            a_v[ch] += (1.0 - 1.0 / bf.size) * T
+            b_v[ch] += keep * T
+            sd[ch] += 0.5 * float(np.mean(d ** 2)) * T
+            w_t[ch] += T
         if len(temps) >= 2:
             devs.append(np.stack([blocks[ch] for ch in temps], axis=1))
-        den += keep * T
         total += T
-    if total < WANDER_MIN_TOTAL_S or den <= 0:
+    if total < WANDER_MIN_TOTAL_S:
         return None
+    out: dict[str, float] = {}
+    for ch in residuals:
+        if w_t[ch] <= 0 or b_v[ch] <= 0:
+            out[ch] = 0.0
+            continue
+        # V = a s^2 + b w^2 and D = s^2 + step w^2 (each per unit weight)
+        V, D = sv[ch] / w_t[ch], sd[ch] / w_t[ch]
+        a, b = a_v[ch] / w_t[ch], b_v[ch] / w_t[ch]
+        det = b - a * step
+        w2 = (V - a * D) / det if det > 1e-9 else V / b
+        s2 = D - step * w2
+        if s2 < 0.0:                                   # no noise left: all of V is wander
+            w2 = V / b
+        out[ch] = float(np.sqrt(max(w2, 0.0)))
     shared = WANDER_SHARED
     if devs:
-        D = np.vstack(devs)
-        D = D[np.isfinite(D).all(axis=1)]
+        Dm = np.vstack(devs)
+        Dm = Dm[np.isfinite(Dm).all(axis=1)]
         # a channel whose block means do not vary (held, or read at one value) has no
         # correlation with the others: left out, not a NaN carried into the model file
-        D = D[:, np.std(D, axis=0) > 0] if D.shape[0] else D
-        if D.shape[0] >= 10 and D.shape[1] >= 2:
-            Cm = np.corrcoef(D, rowvar=False)
-            shared = float(np.clip(np.mean(Cm[~np.eye(D.shape[1], dtype=bool)]), 0.0, 0.95))
-    return {ch: float(np.sqrt(num[ch] / den)) for ch in residuals}, shared
+        Dm = Dm[:, np.std(Dm, axis=0) > 0] if Dm.shape[0] else Dm
+        if Dm.shape[0] >= 10 and Dm.shape[1] >= 2:
+            Cm = np.corrcoef(Dm, rowvar=False)
+            shared = float(np.clip(np.mean(Cm[~np.eye(Dm.shape[1], dtype=bool)]), 0.0, 0.95))
+    return out, shared
 
 
 def shaped(u: Uncertainty, shape: Any, *, prior: Any, residuals: Mapping[str, np.ndarray],
