@@ -122,11 +122,10 @@ def test_probes_other_than_the_model_says_are_no_symptom_where_it_allows_them(mo
                        t0=at + 120.0) >= 0.99
 
 
-def test_a_model_with_a_range_of_time_constants_gives_the_whole_run_in_any_chunks(model, bench):
+def test_a_model_with_a_range_of_time_constants_gives_the_whole_run_in_any_chunks(model, bench,
+                                                                                  chunked):
     """The lags through both ends of the range are state: chunks of any size, saved and
     restored through JSON between them, give the rows of one run, across a stop."""
-    import json
-
     from fdi_expert import Diagnoser
     from fdi_expert.model import EngineModel
 
@@ -135,17 +134,9 @@ def test_a_model_with_a_range_of_time_constants_gives_the_whole_run_in_any_chunk
     f = model.file
     dx = Diagnoser(EngineModel(dataclasses.replace(f, sensors=dataclasses.replace(
         f.sensors, thermocouple_tau_range_s=(5.0, 25.0)))), load_diagnoser().kb)
-    whole = Monitor(dx).run(t, d)
-    mon, parts, a = Monitor(dx), [], 0
-    for size in [1, 7, 290, 3, 400, 1, 1000]:
-        b = min(a + size, t.size)
-        parts.append(mon.update(t[a:b], {ch: v[a:b] for ch, v in d.items()}))
-        a = b
-        state = json.loads(json.dumps(mon.state_dict(), allow_nan=False))
+    def check(state):
         assert len(state["lag_band"]) == 2 and len(state["lag_band"][0]) == len(TEMPERATURES)
-        mon = Monitor.from_state(dx, state)
-    from fdi_expert.monitor.result import MonitorResult
-    got = MonitorResult.concat(parts)
+    whole, got = chunked(dx, t, d, [1, 7, 290, 3, 400, 1, 1000], check)
     assert got.status.tolist() == whole.status.tolist()
     np.testing.assert_allclose(got.evidence, whole.evidence, rtol=0, atol=1e-12)
     np.testing.assert_allclose(got.p_no_fault, whole.p_no_fault, rtol=0, atol=1e-12)
@@ -255,6 +246,25 @@ def test_probes_cooled_in_a_stop_are_no_open_thermocouples_on_the_row_the_speed_
     assert len(warned) == 1 and warned[0].startswith(TEMPERATURES[2]), warned
     running = int(((t >= 700.0) & (opened["engine_speed"] > 600.0)).sum())
     assert warned[0].split(": ")[1].startswith(f"{running} row(s)"), (warned, running)
+
+
+def test_a_probe_as_fast_as_the_model_allows_reheating_is_no_spike(model, bench):
+    """A model that allows probes of 5-25 s: after a stop, 5 s probes cooled to about 77 °C
+    reheat by 65 K and more in their first second, which is what such a probe does, not a
+    sensor fault (more than the 60 K/s a spike is beyond for probes of 10 s). A spike of
+    250 K on one row is still one."""
+    t, d = bench
+    fast = _stopped(model, t, d, start=500.0, cool_tau=20.0,
+                    probe_tau=[5.0] * len(TEMPERATURES))
+    i = int(np.flatnonzero(t > 560.0)[0])
+    assert max(fast[ch][i + 1] - fast[ch][i] for ch in TEMPERATURES) > 60.0
+    res = Monitor(_range(model)).run(t, fast)
+    assert not any("jump" in w and w.split(":")[0] in TEMPERATURES for w in res.warnings), \
+        res.warnings
+    spiked = {ch: v.copy() for ch, v in fast.items()}
+    spiked[TEMPERATURES[3]][t == 800.0] += 250.0
+    warned = [w for w in Monitor(_range(model)).run(t, spiked).warnings if "jump" in w]
+    assert any(w.startswith(TEMPERATURES[3]) for w in warned), warned
 
 
 def test_a_long_gap_splits_the_episode(dx, bench):

@@ -3,6 +3,7 @@ channel layout, and the memories' calibration (computed once per sampling period
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 from dataclasses import dataclass, field
 from typing import Any
@@ -70,6 +71,9 @@ class Context:
     # probability is posterior @ any_of (the faults' marginals summed would count a pair of
     # two of them twice)
     any_of: np.ndarray | None = None
+    # the series checks' settings: a temperature may move as fast as the fastest probe the
+    # model allows can (:func:`probe_rate`)
+    validation: Any = None
     _cal: dict[float, tuple[MemoryCalibration, MemoryCalibration]] = field(
         default_factory=dict, repr=False, compare=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
@@ -118,6 +122,8 @@ class Context:
             own_wander=np.array([u.own_wander(ch) for ch in channels]),
             shared_band=SHARED_BAND * _shared_wander(u, channels),
             tau_band=band,
+            validation=series_settings(float(min(band[0] if band else np.inf,
+                                                 taus.min() if taus.size else np.inf))),
             cold_margin=None if band is None else COLD_NOISE * np.array(
                 [max(noise[channels[c]], prior_noise[c]) for c in temp]))
 
@@ -133,3 +139,23 @@ class Context:
                                                  memory_s=m, period_s=key)
                                        for m in self.settings.memories_s)
             return self._cal[key]
+
+
+PROBE_STEP_K = 400.0
+"""The largest difference between an exhaust probe and the gas it reads (one cooled to about
+100 °C in a stop, in a 500 °C exhaust once the engine runs)."""
+
+
+def series_settings(tau_fast: float) -> Any:
+    """The series checks' settings (:class:`fdi_expert.validation.ValidationSettings`) for
+    probes whose fastest time constant is ``tau_fast`` (s): a temperature's jump is a spike
+    beyond the default's 60 K/s or what such a probe does across :data:`PROBE_STEP_K`,
+    whichever is higher (a 5 s probe reheating after a stop moves 65-80 K in its first
+    second; a model that allows 5 s probes read that as a sensor problem)."""
+    from ..validation import ValidationSettings
+    s = ValidationSettings()
+    if not np.isfinite(tau_fast) or tau_fast <= 0:
+        return s
+    fast = PROBE_STEP_K / tau_fast
+    rates = tuple((ch, max(r, fast) if ch in TEMPERATURES else r) for ch, r in s.max_rate)
+    return dataclasses.replace(s, max_rate=rates) if rates != s.max_rate else s

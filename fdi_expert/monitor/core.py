@@ -547,7 +547,8 @@ def front(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.n
     units_st, sen = S_.units(ctx, st.units, sen, data, E, upd)
     res = S_.residuals(ctx, sen, E, S_.measured(ctx, sen, data), band, settling)
     noise_st, live = N.noise(ctx, st.noise, res.R, upd, time, clk.period)
-    z = S_.clip(ctx, res.z, live.scale, res.sigma)
+    recent, z = S_.clip(ctx, res.z, live.scale, res.sigma, upd, clk.segments,
+                        st.memory.recent)
     memory, mem = M.memories(ctx, st.memory, z, upd, clk.segments, time, res.sigma,
                              res.slow_d, live.scale)
     change_st, chg = M.change(ctx, st.change, mem, z, upd, speed, rack, usable, clk, time,
@@ -560,6 +561,7 @@ def front(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.n
         w = M.shared_weights(ctx, mem)
         alternative = (whole, w)
         read_whole = np.where((w > 0) & np.isfinite(whole) & np.isfinite(evidence), whole, np.nan)
+    memory = dataclasses.replace(memory, recent=recent)
     new = dataclasses.replace(st, clock=clock, series=series, lag=lag, transient=transient_st,
                               memory=memory, noise=noise_st, units=units_st, change=change_st)
     return Front(new, time, sen, clk, transient, res, live, evidence, read_whole, alternative,

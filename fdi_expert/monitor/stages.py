@@ -100,7 +100,7 @@ def sensors(ctx: Context, series: dict[str, SeriesMemory], time: np.ndarray,
     raw = {ch: a for ch, a in data.items() if ch in CHANNELS}
     views = {ch: codes[:, CHANNEL_INDEX[ch]] for ch in raw}   # columns: marked in place
     every = bool(usable0.all())
-    series = series_codes(time, raw, views, series, noise=ctx.noise,
+    series = series_codes(time, raw, views, series, noise=ctx.noise, settings=ctx.validation,
                           estimates={ch: est[ch] if every else np.where(usable0, est[ch], np.nan)
                                      for ch in raw if ch in ESTIMATED})
     ok_inputs = v.ok_inputs & np.all(codes[:, ctx.input_codes] == 0, axis=1)
@@ -469,15 +469,76 @@ def residuals(ctx: Context, sen: Sensors, E: np.ndarray, X: np.ndarray,
     return Residuals(R, dev / sigma, sigma, slow_d)
 
 
-def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray
-         ) -> np.ndarray:
+CLIP_WINDOW = 5
+"""Samples a channel's recent level is the median of (this one and the four before)."""
+CLIP_MIN_SAMPLES = 3
+"""Samples that window must hold for a level; with fewer, the level is 0 (the model's)."""
+
+
+def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray,
+         upd: np.ndarray, segments: Segments, recent: list[list[float]]
+         ) -> tuple[list[list[float]], np.ndarray]:
     """z clipped to ``clip_z`` of a single sample's healthy spread: its fast part (``sigma``
     (n, C), the std z was normalised by, or the identified one times ``fast_scale``, the live
     noise's factor, where that is wider) and its own wander; one sample moves a memory by at
-    most lambda times this."""
+    most lambda times this, away from the channel's recent level.
+
+    The recent level is the median of the channel's last :data:`CLIP_WINDOW` samples (this
+    one and those before it on the rows ``upd`` that update the memories, since the last
+    restart; ``recent``: those of the chunks before, (CLIP_WINDOW - 1, C), NaN-padded at the
+    front), where there are at least :data:`CLIP_MIN_SAMPLES`; else 0. A z within the clip
+    is kept as it is; one beyond it is clipped around that level: a lone outlier is held to
+    the clip, as before, while a step of the residual that persists for three samples passes
+    whole. Before, every sample of a persistent shift was clipped around 0: a 5 % injector
+    fault (a 21 K drop, on a model identified on a logbook whose single-sample spread is the
+    sensor's 1.5 K) was read as a 9 K drop. Returns (the window for the next chunk, the
+    clipped z)."""
     fast = np.maximum(ctx.fast[None, :] * fast_scale / sigma, 1.0)
     lim = ctx.settings.clip_z * np.sqrt(fast ** 2 + (ctx.own_wander[None, :] / sigma) ** 2)
-    return np.minimum(np.maximum(z, -lim), lim)
+    n, C = z.shape
+    H = CLIP_WINDOW - 1
+    hist = np.array(recent, dtype=float) if len(recent) == H and all(
+        len(r) == C for r in recent) else np.full((H, C), np.nan)
+    ext = np.concatenate([hist, np.where(upd[:, None], z, np.nan)])   # z's row r at r + H
+    start = np.zeros(n + H, dtype=np.int64)        # rows before the last restart: no window
+    for a, _b, restarted, _p in segments:
+        if restarted:
+            start[a + H] = a + H
+    start = np.maximum.accumulate(start)
+    fin = np.isfinite(ext)
+    out = np.minimum(np.maximum(z, -lim), lim)
+    with np.errstate(invalid="ignore"):
+        beyond = (np.abs(z) > lim) & upd[:, None]
+    last = ext[-H:]
+    if bool(fin[-H:].all()) and start[-1] <= n:      # the usual case: the last rows, whole
+        tail = last.copy()
+    else:
+        tail = np.full((H, C), np.nan)
+        for j in range(C):
+            p = np.flatnonzero(fin[:, j])
+            keep = p[p >= start[-1]][-H:]
+            if keep.size:
+                tail[H - keep.size:, j] = ext[keep, j]
+    for c in np.flatnonzero(beyond.any(axis=0)):
+        rows = np.flatnonzero(beyond[:, c])
+        p = np.flatnonzero(fin[:, c])              # the channel's samples, in ext rows
+        at = rows + H
+        k = np.searchsorted(p, at, side="right")   # samples up to each row, itself included
+        idx = k[:, None] - CLIP_WINDOW + np.arange(CLIP_WINDOW)[None, :]
+        ok = idx >= 0
+        src = p[np.maximum(idx, 0)]
+        ok &= src >= start[at][:, None]
+        win = np.where(ok, ext[src, c], np.nan)
+        count = ok.sum(axis=1)
+        srt = np.sort(win, axis=1)                 # NaN last
+        m = np.arange(rows.size)
+        lo = srt[m, np.maximum(count - 1, 0) // 2]
+        hi = srt[m, np.maximum(count, 1) // 2]
+        level = np.where(count >= CLIP_MIN_SAMPLES,
+                         np.where(count % 2 == 1, lo, 0.5 * (lo + hi)), 0.0)
+        d = lim[rows, c]
+        out[rows, c] = level + np.minimum(np.maximum(z[rows, c] - level, -d), d)
+    return tail.tolist(), out
 
 
 def transients(ctx: Context, st: TransientState, time: np.ndarray, speed: np.ndarray,

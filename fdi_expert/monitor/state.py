@@ -136,6 +136,9 @@ class MemoryState:
     # the last time each channel had a reading (a finite residual); NaN: none yet. Empty in a
     # state saved before it was kept: the first row fed counts as the last reading
     seen: list[float] = field(default_factory=list)
+    # the clip's window (:func:`fdi_expert.monitor.stages.clip`): the normalised residuals of
+    # the last rows before the next chunk (CLIP_WINDOW - 1 rows x channels; NaN: no sample)
+    recent: list[list[float]] = field(default_factory=list)
 
 
 @dataclass(frozen=True, slots=True)
@@ -223,6 +226,7 @@ class MonitorState:
             "y": [[_f(v) for v in row] for row in m.y], "k": m.k,
             "normal_since": [_f(v) for v in m.normal_since],
             "seen": [_f(v) for v in m.seen],
+            "clip_recent": [[_f(v) for v in row] for row in m.recent],
             "noise": {"y": [_f(v) for v in self.noise.y], "k": list(self.noise.k),
                       "prev": [_f(v) for v in self.noise.prev],
                       "prev_time": _f(self.noise.prev_time),
@@ -283,7 +287,8 @@ class MonitorState:
                 memory=MemoryState([[_back(v) for v in row] for row in d["y"]],
                                    [[int(v) for v in row] for row in d["k"]],
                                    [_back(v) for v in d["normal_since"]],
-                                   [_back(v) for v in d.get("seen", [])]),
+                                   [_back(v) for v in d.get("seen", [])],
+                                   [[_back(v) for v in row] for row in d.get("clip_recent", [])]),
                 noise=NoiseState([_back(v) for v in d["noise"]["y"]],
                                  [int(v) for v in d["noise"]["k"]],
                                  [_back(v) for v in d["noise"]["prev"]],
