@@ -520,6 +520,19 @@ def _readings(h: History, indicator: str, pts: np.ndarray, bins: np.ndarray, ub:
     return out
 
 
+def _reading_now(h: History, indicator: str, pts: np.ndarray) -> float:
+    """A measured indicator now: its median over the fault's points of the last BIN_RUNNING_H
+    running hours (NaN without any). Not the last bin's: a bin the history's end cuts after a
+    few rows is noise (a lift pump 11 running hours from its limit read past it on a last bin
+    of two rows, and was due now)."""
+    if not h.measured or indicator not in h.measured:
+        return math.nan
+    d = h.measured[indicator][pts]
+    x = h.running_h[pts]
+    d = d[x >= x[-1] - BIN_RUNNING_H]
+    return float(np.nanmedian(d)) if np.isfinite(d).any() else math.nan
+
+
 def trend_bins(h: History, fault: str, variant: str | None = None, *, model: Any = None,
                kb: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """(running hours, severity) of the bins the fault's current trend is fitted to (its
@@ -608,9 +621,10 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
         ind_now = float(indicator_value(model, lim.indicator, ispec, now[0])[0])
         out["indicator"] = {"name": iname, "id": lim.indicator, "now": round(ind_now, 4),
                             "limit": lim.value, "unit": iunit}
-        if (scale is not None or trended) and dpb is not None and np.isfinite(dpb[-1]):
+        last = _reading_now(h, lim.indicator, pts) if dpb is not None else math.nan
+        if (scale is not None or trended) and np.isfinite(last):
             # the engineer's indicator as the pressures read it, beside the model's
-            out["indicator"].update(now=round(float(dpb[-1]), 4), measured=True,
+            out["indicator"].update(now=round(last, 4), measured=True,
                                     model_now=round(ind_now, 4))
     if scale is not None:
         out["sizing_scale"] = round(scale, 4)
