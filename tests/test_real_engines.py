@@ -54,43 +54,37 @@ XFAIL: dict[str, str] = {
     'snapshots: false alarms <= 1 % with charge air, 2 % without, at every intake offset':
         '#19: snapshots: false alarms <= 1 % with charge air, 2 % without, at every intake offset: measured 0.1 %-3.8 % over the seeds (means 0.3 %-1.2 %); 2 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 19 0.022; physics-b without charge air, seed 35 0.038)',
     'snapshots: detection >= 65 %':
-        '#19: snapshots: detection >= 65 %: measured 58.6 %-67.6 % over the seeds (means 62.7 %-64.9 %); 14 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.64; physics-a with charge air, seed 19 0.617; physics-a with charge air, seed 35 0.597)',
+        '#19: snapshots: detection >= 65 %: measured 58.6 %-67.6 % over the seeds (means 62.7 %-65.5 %); 13 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.64; physics-a with charge air, seed 19 0.617; physics-a with charge air, seed 35 0.597)',
     'snapshots: isolation >= 93 %':
         '#19: snapshots: isolation >= 93 %: measured 91.9 %-98.0 % over the seeds (means 95.9 %-97.5 %); 2 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 11 0.92; physics-b without charge air, seed 11 0.919)',
     'snapshots: detection at 12 % >= 80 %':
-        '#19: snapshots: detection at 12 % >= 80 %: measured 79.0 %-87.1 % over the seeds (means 82.9 %-84.0 %); 1 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 19 0.79)',
+        '#19: snapshots: detection at 12 % >= 80 %: measured 79.0 %-87.1 % over the seeds (means 82.9 %-84.1 %); 1 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 19 0.79)',
     'snapshots: F1 detection >= 80 %':
-        '#19: snapshots: F1 detection >= 80 %: measured 70.6 %-79.2 % over the seeds (means 74.2 %-76.5 %); 20 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.756; physics-a with charge air, seed 11 0.756; physics-a with charge air, seed 19 0.706)',
+        '#19: snapshots: F1 detection >= 80 %: measured 70.6 %-79.4 % over the seeds (means 74.2 %-77.5 %); 20 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.756; physics-a with charge air, seed 11 0.756; physics-a with charge air, seed 19 0.706)',
     'snapshots: F5 detection >= 80 %':
         '#19: snapshots: F5 detection >= 80 %: measured 73.3 %-96.7 % over the seeds (means 83.3 %-88.0 %); 3 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 35 0.767; physics-b with charge air, seed 35 0.733; physics-b without charge air, seed 35 0.767)',
     'snapshots: F6 detection >= 80 %':
         '#19: snapshots: F6 detection >= 80 %: measured 76.7 %-90.0 % over the seeds (means 82.7 %-85.3 %); 1 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 35 0.767)',
     'snapshots: power 5 % low alone reported >= 90 %':
-        '#19: snapshots: power 5 % low alone reported >= 90 %: measured 0.0 %-96.7 % over the seeds (means 42.7 %-86.7 %); 14 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 19 0.767; physics-a with charge air, seed 35 0.7; physics-a without charge air, seed 11 0.0)',
+        '#19: snapshots: power 5 % low alone reported >= 90 %: measured 0.0 %-96.7 % over the seeds (means 42.7 %-86.7 %); 14 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 19 0.767; physics-a with charge air, seed 35 0.7; physics-a without charge air, seed 11 0)',
     'ideal detector: F1 and F4-F6 at least 98 %':
-        '#19: ideal detector: F1 and F4-F6 at least 98 %: measured 97.7 %-99.6 % over the seeds (means 98.6 %-99.2 %); 1 of 20 seed runs out of bound (e.g. physics-b with charge air, seed 35 0.977)',
+        '#19: ideal detector: F1 and F4-F6 at least 98 %: measured 0.977-0.996 over the seeds (means 0.986-0.992); 1 of 20 seed runs out of bound (e.g. physics-b with charge air, seed 35 0.977)',
     'snapshots: no fault detected more than 5 points above the ideal detector':
         '#19: snapshots: no fault detected more than 5 points above the ideal detector: measured -0.162-0.051 over the seeds (means -0.117--0.0798); 2 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 27 0.051; physics-a without charge air, seed 27 0.051)',
     'bench: soft clog found within 300 s':
         '#19: bench: soft clog found within 300 s: measured 93-443 over the seeds (means 187-209), none in 4; 6 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 35 None; physics-a without charge air, seed 3 None)',
     'bench: 1 % leak found within 300 s':
         '#19: bench: 1 % leak found within 300 s: measured 133-474 over the seeds (means 235-304, 2 mean(s) none), none in 17; 18 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 11 None; physics-a with charge air, seed 19 None)',
-    'bench: rough leak found within 60 s':
-        '#19: bench: rough leak found within 60 s: measured 0-61 over the seeds (means 13.4-28.6); 1 of 20 seed runs out of bound (e.g. physics-b without charge air, seed 27 61)',
     'bench: F6 alone found within 60 s':
-        '#19: bench: F6 alone found within 60 s: measured 21-70 over the seeds (means 31-47.8); 1 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 70)',
+        '#19: bench: F6 alone found within 60 s: measured 19-69 over the seeds (means 28.6-42.4); 1 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 69)',
     'bench: F1 alone found within 60 s':
-        '#19: bench: F1 alone found within 60 s: measured 60-263 over the seeds (means 85.8-167), none in 3; 19 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 122; physics-a with charge air, seed 11 80; physics-a with charge air, seed 19 256)',
+        '#19: bench: F1 alone found within 60 s: measured 59-354 over the seeds (means 76.8-155); 18 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 80; physics-a with charge air, seed 11 76; physics-a with charge air, seed 19 76)',
     'bench: power 5 % low alone reported, not normal at the end':
         '#19: bench: power 5 % low alone reported, not normal at the end: measured 3 false of 20; 3 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 false; physics-a without charge air, seed 35 false; physics-b without charge air, seed 27 false)',
-    '5 s gap: rows from 1800 s decided as without it >= 99 %':
-        '#19: 5 s gap: rows from 1800 s decided as without it >= 99 %: measured 98.6 %-100.0 % over the seeds (means 99.7 %-100.0 %); 1 of 20 seed runs out of bound (e.g. physics-b without charge air, seed 19 0.986)',
-    '60 s stop: rows from 1800 s decided as without it >= 99 %':
-        '#19: 60 s stop: rows from 1800 s decided as without it >= 99 %: measured 98.5 %-100.0 % over the seeds (means 99.7 %-100.0 %); 1 of 20 seed runs out of bound (e.g. physics-b without charge air, seed 19 0.985)',
     'monitor runs: F1, F3-F6 always detected':
-        '#19: monitor runs: F1, F3-F6 always detected: measured 0-1 over the seeds (means 0.3-0.8); 13 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 11 0.5; physics-a with charge air, seed 19 0.5; physics-a with charge air, seed 27 0.5)',
+        '#19: monitor runs: F1, F3-F6 always detected: measured 0.5-1 over the seeds (means 0.7-0.9); 9 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 11 0.5; physics-a with charge air, seed 19 0.5; physics-a with charge air, seed 27 0.5)',
     'troubleshooting: recommended order confirms >= 80 %':
-        '#19: troubleshooting: recommended order confirms >= 80 %: measured 67.0 %-87.0 % over the seeds (means 78.6 %-83.2 %); 6 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.79; physics-a with charge air, seed 11 0.77; physics-a with charge air, seed 19 0.74)',
+        '#19: troubleshooting: recommended order confirms >= 80 %: measured 67.0 %-86.0 % over the seeds (means 76.6 %-83.2 %); 8 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.79; physics-a with charge air, seed 11 0.77; physics-a with charge air, seed 19 0.74)',
 }
 """Bounds today's data break (issue #19): bound id -> the figure measured on this campaign
 ("seed runs": the 5 seeds of the 4 configurations that were identified)."""
