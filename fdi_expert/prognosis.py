@@ -520,16 +520,19 @@ def _readings(h: History, indicator: str, pts: np.ndarray, bins: np.ndarray, ub:
     return out
 
 
-def _reading_now(h: History, indicator: str, pts: np.ndarray) -> float:
-    """A measured indicator now: its median over the fault's points of the last BIN_RUNNING_H
-    running hours (NaN without any). Not the last bin's: a bin the history's end cuts after a
-    few rows is noise (a lift pump 11 running hours from its limit read past it on a last bin
-    of two rows, and was due now)."""
+def _reading_now(h: History, indicator: str, pts: np.ndarray, bins: np.ndarray,
+                 ub: np.ndarray, dpb: np.ndarray) -> float:
+    """A measured indicator now (where its last bin's reading is kept): its median over the
+    fault's points of the last BIN_RUNNING_H running hours, in the bins whose reading ``dpb``
+    (per bin of ``ub``) is kept (a bin set aside is not the indicator's now either). Not the
+    last bin's alone: a bin the history's end cuts after a few rows is noise (a lift pump 11
+    running hours from its limit read past it on a last bin of two rows, and was due now)."""
     if not h.measured or indicator not in h.measured:
         return math.nan
+    kept = np.isfinite(dpb)[np.searchsorted(ub, bins)]
     d = h.measured[indicator][pts]
     x = h.running_h[pts]
-    d = d[x >= x[-1] - BIN_RUNNING_H]
+    d = d[(x >= x[-1] - BIN_RUNNING_H) & kept]
     return float(np.nanmedian(d)) if np.isfinite(d).any() else math.nan
 
 
@@ -621,7 +624,8 @@ def prognose_fault(h: History, fault: str, *, model: Any, kb: Any, level: float 
         ind_now = float(indicator_value(model, lim.indicator, ispec, now[0])[0])
         out["indicator"] = {"name": iname, "id": lim.indicator, "now": round(ind_now, 4),
                             "limit": lim.value, "unit": iunit}
-        last = _reading_now(h, lim.indicator, pts) if dpb is not None else math.nan
+        last = (_reading_now(h, lim.indicator, pts, bins, ub, dpb)
+                if dpb is not None and np.isfinite(dpb[-1]) else math.nan)
         if (scale is not None or trended) and np.isfinite(last):
             # the engineer's indicator as the pressures read it, beside the model's
             out["indicator"].update(now=round(last, 4), measured=True,
