@@ -72,7 +72,7 @@ class Context:
     # two of them twice)
     any_of: np.ndarray | None = None
     # the series checks' settings: a temperature may move as fast as the fastest probe the
-    # model allows can (:func:`probe_rate`)
+    # model allows can (:func:`series_settings`)
     validation: Any = None
     _cal: dict[float, tuple[MemoryCalibration, MemoryCalibration]] = field(
         default_factory=dict, repr=False, compare=False)

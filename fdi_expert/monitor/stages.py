@@ -313,8 +313,8 @@ starts at the run's first row, the probes that wait for a reading through the ru
 def _pieces(segments: Segments, X: np.ndarray, waiting: list[bool]
             ) -> tuple[Pieces, list[bool]]:
     """The segments cut where a waiting probe gets its first reading (:func:`lag`), and the
-    probes still waiting at the end ([] for none). A restart starts the probes that have a reading ``X``
-    (n, T) there and sets the others waiting."""
+    probes still waiting at the end ([] for none). A restart starts the probes that have a
+    reading ``X`` (n, T) there and sets the others waiting."""
     T = X.shape[1]
     w = np.zeros(T, dtype=bool) if len(waiting) != T else np.array(waiting, dtype=bool)
     out: Pieces = []
@@ -509,9 +509,8 @@ def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray,
     out = np.minimum(np.maximum(z, -lim), lim)
     with np.errstate(invalid="ignore"):
         beyond = (np.abs(z) > lim) & upd[:, None]
-    last = ext[-H:]
     if bool(fin[-H:].all()) and start[-1] <= n:      # the usual case: the last rows, whole
-        tail = last.copy()
+        tail = ext[-H:].copy()
     else:
         tail = np.full((H, C), np.nan)
         for j in range(C):

@@ -370,6 +370,14 @@ KEEP_ACROSS_S = MonitorSettings().episode_gap_s + MonitorSettings().hold_off_s
 ``episode_gap_s``, and its hold-off after the restart)."""
 
 
+def _run_end(st: np.ndarray, i: int) -> int:
+    """The last row of the run of ``st[i]``'s status that starts at row ``i``."""
+    j = i
+    while j + 1 < st.size and st[j + 1] == st[i]:
+        j += 1
+    return j
+
+
 def _with_episodes(r: MonitorResult) -> MonitorResult:
     """Episodes as the status column shows them: each stretch of ``fault`` or ``anomaly``."""
     st = np.asarray(r.status)
@@ -384,9 +392,7 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
         if st[i] not in ("fault", "anomaly"):
             i += 1
             continue
-        j = i
-        while j + 1 < n and st[j + 1] == st[i]:
-            j += 1
+        j = _run_end(st, i)
         spans = [np.arange(i, j + 1)]
         # the monitor keeps an episode across a stop or a gap of at most episode_gap_s (its
         # rows indeterminate, then warming up): the same status after such rows goes on
@@ -397,13 +403,11 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
             if not (j + 1 < k < n and st[k] == st[i]
                     and float(r.time[k]) - float(r.time[j]) <= KEEP_ACROSS_S):
                 break
-            j = k
-            while j + 1 < n and st[j + 1] == st[i]:
-                j += 1
+            j = _run_end(st, k)
             spans.append(np.arange(k, j + 1))
         end = (None if j == n - 1 else float(r.time[j]) if steps[j] > gap
                else float(r.time[j + 1]))
-        rows = np.concatenate(spans) if len(spans) > 1 else slice(i, j + 1)
+        rows = np.concatenate(spans)
         if st[i] == "fault":
             mean = np.nanmean(r.p_fault[rows], axis=0)
             k = int(np.nanargmax(mean)) if np.isfinite(mean).any() else 0
@@ -437,8 +441,7 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
             # units mistakes on most of the episode's rows: the one most of them note names it
             # (during a change of load a row of a kelvin log may read as °F or an offset)
             mistake = max(units, key=lambda u: units[u]) if units else ""
-            count = j + 1 - i if isinstance(rows, slice) else rows.size
-            mistake = mistake if sum(units.values()) * 2 >= count else ""
+            mistake = mistake if sum(units.values()) * 2 >= rows.size else ""
             eps.append(Episode(float(r.time[i]), end, "anomaly", channels=chans, units=mistake,
                                mismatch=misfit and not chans and not mistake))
         i = j + 1

@@ -172,7 +172,7 @@ def format_summary(results: Sequence[Any]) -> str:
             # the leading fault, and every other at 0.5 or more (two faults at once)
             shown = [d.ranking[0], *(r for r in d.ranking[1:] if r.probability >= 0.5)]
             parts = []
-            group_p = {tuple(g): p for g, p in getattr(d, "groups", ())}
+            group_p = {tuple(g): p for g, p in d.groups}
             for r in shown:
                 if len(r.group) > 1:          # the group's probability, as the JSON's groups
                     p = group_p.get(tuple(r.group), r.probability)
