@@ -230,7 +230,7 @@ def test_rows_repeating_the_one_before_are_dropped_across_chunks_in_one_warning(
         read_series(p, require_monotonic=True, drop_repeats=True)
 
 
-@pytest.mark.parametrize("cell", ["garbage", "01/03/2026 00:08:20", "500"])
+@pytest.mark.parametrize("cell", ["garbage", "01/03/2026 00:08:20"])
 def test_a_bad_cell_in_an_iso_time_column_is_named_on_its_own_line(tmp_path, cell):
     """Not the first row's good ISO time: the cell that is not one, on its line."""
     rows = [f"2026-03-01T00:{k // 60:02d}:{k % 60:02d}+00:00,1500" for k in range(6)]
@@ -238,6 +238,31 @@ def test_a_bad_cell_in_an_iso_time_column_is_named_on_its_own_line(tmp_path, cel
     p = csv(tmp_path, "time,engine_speed\n" + "\n".join(rows) + "\n")
     with pytest.raises(InputError, match=rf"\.csv:5: column time: '{re.escape(cell)}' is "
                                          "neither seconds nor an ISO 8601 time"):
+        read_series(p)
+
+
+@pytest.mark.parametrize("chunk_rows", [1, 2, 3, 1000])
+@pytest.mark.parametrize("first", ["seconds", "iso"])
+def test_seconds_and_iso_times_in_one_column_are_mixed_formats_named_at_the_first_change(
+        tmp_path, chunk_rows, first):
+    """A column that changes from seconds to ISO 8601 times (or back) part-way is refused as
+    mixed formats on the line of the first cell in the other format, naming the line of the
+    first format, whether the change falls inside a chunk of the reader or between two; not
+    "neither seconds nor ISO" on the first line, and never read on from a new origin."""
+    from fdi_expert.io.series import CsvReader, concat_series
+    sec = [f"{k}" for k in range(6)]
+    iso = [f"2026-03-01T00:00:{k:02d}Z" for k in range(6)]
+    a, b = (sec, iso) if first == "seconds" else (iso, sec)
+    cells = a[:4] + b[4:]
+    p = csv(tmp_path, "time,engine_speed\n" + "".join(f"{c},1500\n" for c in cells))
+    name = {"seconds": "seconds", "iso": "an ISO 8601 time"}
+    other = "iso" if first == "seconds" else "seconds"
+    want = (rf"\.csv:6: column time: mixed formats: '{re.escape(cells[4])}' is {name[other]}, "
+            rf"line 2 has {name[first]} \('{re.escape(cells[0])}'\); expected one format")
+    with pytest.raises(InputError, match=want):
+        reader = CsvReader(p, chunk_rows=chunk_rows, require_monotonic=True)
+        concat_series(list(reader), reader.source)
+    with pytest.raises(InputError, match=want):
         read_series(p)
 
 

@@ -142,6 +142,11 @@ class ChunkConverter:
         self.warned: list[str] = []
         self.zone: str | None = None              # the zone of timestamps that had one
         self.integer = False                      # whole seconds (int64)
+        # what the time column holds ("seconds" or "iso"), fixed by the first chunk: a later
+        # chunk in the other format is refused as mixed formats, not read from a new origin
+        self.kind: str | None = "iso" if self.t0 is not None else None
+        self.kind_line = 0                        # the first cell read in that format
+        self.kind_text = str(time_origin or "")
 
     def convert(self, df: pd.DataFrame, lines: np.ndarray | None = None) -> Series:
         """Check and convert rows; ``lines`` holds the file line of each (by default the rows
@@ -250,6 +255,7 @@ class ChunkConverter:
                 i = int(np.argmax(ts_col.isna().to_numpy()))
                 raise InputError(f"{src}:{lines[i]}: column time: empty; every row needs a "
                                  "time")
+            self._kind("iso", lines[0], str(ts_col.iloc[0]))
             if self.t0 is None:
                 self.t0 = ts_col.iloc[0]
             return ((ts_col - self.t0).dt.total_seconds().to_numpy(dtype=float),
@@ -261,20 +267,31 @@ class ChunkConverter:
                 i = int(np.argmax(~np.isfinite(t)))
                 raise InputError(f"{src}:{lines[i]}: column time: empty; every row needs "
                                  "a time")
+            if len(t):
+                self._kind("seconds", lines[0], f"{t[0]:g}")
             return t, None
         s = col.astype(str).str.strip()
         num = pd.to_numeric(s, errors="coerce")
-        if num.notna().all() and self.t0 is None:
+        if num.notna().all() and self.kind != "iso":
+            if len(s):
+                self._kind("seconds", lines[0], s.iloc[0])
             return num.to_numpy(dtype=float), None
         try:
             ts = pd.to_datetime(s, utc=True, format="ISO8601")
         except (ValueError, TypeError):
-            # the first cell that is not what most of the column is (seconds or ISO times)
-            if self.t0 is None and num.notna().mean() > 0.5:
-                bad = num.isna().to_numpy()
-            else:
-                bad = pd.to_datetime(s, utc=True, format="ISO8601",
-                                     errors="coerce").isna().to_numpy()
+            iso = pd.to_datetime(s, utc=True, format="ISO8601", errors="coerce").notna()
+            is_num = num.notna() & ~iso
+            j = int(np.argmax(is_num.to_numpy())) if is_num.any() else None
+            k = int(np.argmax(iso.to_numpy())) if iso.any() else None
+            if self.kind is None and j is not None and k is not None:
+                # the first format met is what the column holds
+                self._kind(*(("seconds", lines[j], s.iloc[j]) if j < k
+                             else ("iso", lines[k], s.iloc[k])))
+            if self.kind == "seconds" and k is not None:
+                self._kind("iso", lines[k], s.iloc[k])
+            if self.kind == "iso" and j is not None:
+                self._kind("seconds", lines[j], s.iloc[j])
+            bad = (~iso & num.isna()).to_numpy()
             i = int(np.argmax(bad)) if bad.any() else 0
             raise InputError(f"{src}:{lines[i]}: column time: {s.iloc[i]!r} is neither "
                              "seconds nor an ISO 8601 time") from None
@@ -282,10 +299,29 @@ class ChunkConverter:
             i = int(np.argmax(ts.isna().to_numpy()))
             raise InputError(f"{src}:{lines[i]}: column time: empty; every row needs a "
                              "time")
+        if len(s):
+            self._kind("iso", lines[0], s.iloc[0])
         if self.t0 is None:
             self.t0 = ts.iloc[0]
         return ((ts - self.t0).dt.total_seconds().to_numpy(dtype=float),
                 s.to_numpy(dtype=object))
+
+
+    def _kind(self, kind: str, line: Any, text: str) -> None:
+        """Fix the column's format at its first cell; a cell in the other one is refused as
+        mixed formats, not read from a new origin."""
+        if self.kind is None:
+            self.kind, self.kind_line, self.kind_text = kind, int(line), str(text)
+            return
+        if self.kind == kind:
+            return
+        name = {"seconds": "seconds", "iso": "an ISO 8601 time"}
+        where = (f"line {self.kind_line} has {name[self.kind]} ({self.kind_text!r})"
+                 if self.kind_line else
+                 f"the resumed run's times are ISO 8601 (from {self.kind_text!r})")
+        raise InputError(f"{self.h.source}:{int(line)}: column time: mixed formats: "
+                         f"{str(text)!r} is {name[kind]}, {where}; expected one format in "
+                         "the whole column")
 
 
 def _origin(time_origin: Any, src: str) -> Any:
