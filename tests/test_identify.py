@@ -121,6 +121,35 @@ def test_cli_identify_prints_fit_and_writes_model(model, tmp_path, run_cli):
     assert code == 0, err
 
 
+def test_cli_identify_without_a_time_column_fits_independent_samples(model, tmp_path, run_cli):
+    """A logbook written without its time column: the rows are independent samples, as they
+    are with the times (not 1 s apart, which left one row outside "fast transients"); the
+    figures are those identified with the times, and the shape line says how it was read."""
+    import json
+
+    from fdi_expert.evaluate.campaign import IdentificationPlan
+    from fdi_expert.evaluate.engines import truth_engine
+    from fdi_expert.evaluate.runs import identification_data
+    truth = truth_engine("unseen-physics", model, seed=3)
+    data = identification_data(truth, IdentificationPlan(shape="logbook", rows=200),
+                               np.random.default_rng(4))
+    got = {}
+    for name, cols in (("timed", {"time": data["time"]}), ("untimed", {})):
+        csv = tmp_path / f"{name}.csv"
+        write_csv(csv, {**cols, **{ch: data[ch] for ch in MEASURED}})
+        code, stdout, err = run_cli("identify", csv, "--out", tmp_path / f"{name}.yaml",
+                                    "--format", "json")
+        assert code == 0, err
+        assert "1 s apart" not in err
+        got[name] = json.loads(stdout)["channels"]
+    assert got["untimed"] == got["timed"]
+    code, stdout, err = run_cli("identify", tmp_path / "untimed.csv", "--out",
+                                tmp_path / "u2.yaml")
+    assert code == 0, err
+    assert "no time column: rows taken as independent samples" in stdout
+    assert "--shape means --averaging" in stdout
+
+
 def test_cli_identify_refusal_is_one_line_exit_2_and_writes_nothing(tmp_path, run_cli):
     csv = tmp_path / "one.csv"
     csv.write_text("time,engine_speed,rack_position\n0,1500,70\n", encoding="utf-8")

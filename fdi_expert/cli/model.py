@@ -13,7 +13,7 @@ def cmd_identify(a: Any) -> int:
     """``fdi-expert identify``: fit a model file to healthy data; 0 when written."""
     from ..core.files import atomic_write_text, check_output, sha256_file
     from ..core.jsonout import dumps
-    from ..io.series import read_series
+    from ..io.series import no_time_warning, read_series
     from ..model import load_engine
     from ..model.identify import identify
     from ..model.modelfile import dump_model
@@ -27,7 +27,8 @@ def cmd_identify(a: Any) -> int:
     # overlap, is dropped with a warning): out of order, they are not a time series
     s = read_series(src, require_monotonic=True, drop_repeats=True)
     cal = read_series(cal_path, require_monotonic=True, drop_repeats=True) if cal_path else None
-    data = {"time": s.time, **s.channels}
+    # without a time column the rows are independent samples (a logbook), not 1 s apart
+    data = {"time": s.time, **s.channels} if s.time_given else dict(s.channels)
     res = identify(data, prior=prior, source=src, sha256=sha256_file(src),
                    name=a.name or Path(a.out).stem, correct=not a.no_correction,
                    shape=a.shape, averaging_s=a.averaging)
@@ -39,7 +40,8 @@ def cmd_identify(a: Any) -> int:
         model, notes = calibrate(res.model, {"time": cal.time, **cal.channels},
                                  source=str(cal_path))
         res = replace(res, model=model, fits=_calibrated_fits(res.fits, model))
-    for w in [*s.warnings, *(cal.warnings if cal else ())]:   # after the work: an error
+    reader_said = [w for w in s.warnings if s.time_given or w != no_time_warning(str(src))]
+    for w in [*reader_said, *(cal.warnings if cal else ())]:  # after the work: an error
         warn(w)                                               # stays the only line
     for w in res.warnings:
         warn(f"{src}: {w}")

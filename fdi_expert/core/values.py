@@ -63,6 +63,7 @@ class Series:
     errors: dict[str, np.ndarray] = field(default_factory=dict)
     time_zone: str | None = None        # timestamps with a zone (Parquet): that zone
     time_integer: bool = False          # the time column was whole numbers (int64)
+    time_given: bool = True             # False: no time column, rows taken 1 s apart from 0
 
     def results_time(self, rows: np.ndarray | None = None) -> Any:
         """The time column of the results of these rows (all, or a mask), as the input gave

@@ -39,6 +39,7 @@ from .series import (
     SeriesHeader,
     column_name,
     concat_series,
+    no_time_warning,
     repeats_warning,
 )
 
@@ -190,7 +191,7 @@ class ParquetReader(CheckedReader):
             self.header.warnings.append(f"{src}: ignored column(s) not in the channel table: "
                                         f"{', '.join(unknown)}")
         if not self.header.has_time:
-            self.header.warnings.append(f"{src}: no 'time' column; rows taken 1 s apart from 0")
+            self.header.warnings.append(no_time_warning(src))
         self.columns = [c for c in names if c == "time" or c in CHANNELS or status_channel(c)]
         self.chunk_rows = chunk_rows
         self.converter = ChunkConverter(self.header, require_monotonic=require_monotonic,

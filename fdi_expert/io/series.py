@@ -62,6 +62,11 @@ class SeriesHeader:
     warnings: list[str] = field(default_factory=list)
 
 
+def no_time_warning(src: str) -> str:
+    """What a reader says of a series without a time column."""
+    return f"{src}: no 'time' column; rows taken 1 s apart from 0"
+
+
 def _is_number(text: str) -> bool:
     try:
         float(text)
@@ -115,7 +120,7 @@ def _check_header(header: str, src: str) -> SeriesHeader:
         h.warnings.append(f"{src}: ignored column(s) not in the channel table: "
                           f"{', '.join(unknown)}{hint} (known: {describe_known()})")
     if not h.has_time:
-        h.warnings.append(f"{src}: no 'time' column; rows taken 1 s apart from 0")
+        h.warnings.append(no_time_warning(src))
     return h
 
 
@@ -215,7 +220,8 @@ class ChunkConverter:
         return Series(time=time, channels=channels, source=src, warnings=warnings,
                       time_monotonic=self.monotonic, time_text=time_text,
                       first_line=int(lines[0]) if n else 2, errors=errors,
-                      time_zone=self.zone, time_integer=self.integer)
+                      time_zone=self.zone, time_integer=self.integer,
+                      time_given=self.h.has_time)
 
     def _drop_repeats(self, time: np.ndarray, channels: dict[str, np.ndarray],
                       errors: dict[str, np.ndarray], time_text: np.ndarray | None,
@@ -547,7 +553,8 @@ def concat_series(parts: list[Series], source: str) -> Series:
                   time_monotonic=parts[-1].time_monotonic,
                   time_text=None if text[0] is None
                   else np.concatenate([t for t in text if t is not None]), errors=errors,
-                  time_zone=parts[-1].time_zone, time_integer=parts[-1].time_integer)
+                  time_zone=parts[-1].time_zone, time_integer=parts[-1].time_integer,
+                  time_given=parts[0].time_given)
 
 
 def column_numbers(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarray:

@@ -91,7 +91,8 @@ def detect_shape(t: np.ndarray | None, speed: np.ndarray, rack: np.ndarray, *,
                          f"each row a mean over {averaging_s:g} s, as given")
     if not np.isfinite(period):
         return DataShape("logbook", period, 0.0, share, "no time column: rows taken as "
-                         "independent samples")
+                         "independent samples (say --shape means --averaging S if each is a "
+                         "historian's mean over S seconds)")
     if period <= SAMPLE_PERIOD_MAX_S:
         return DataShape("samples", period, 0.0, share, f"recognised: a row every "
                          f"{period:g} s")
