@@ -37,12 +37,12 @@ def test_a_lone_outlier_is_held_to_the_clip_a_persistent_step_passes_whole():
     z[10, 0] = 30.0                                    # a lone outlier
     z[20:, 1] += 12.0                                  # a step that stays
     _tail, out = _clip(z)
-    assert out[10, 0] == pytest.approx(np.median(z[6:11, 0]) + LIM)
+    assert out[10, 0] == pytest.approx(max(np.median(z[6:11, 0]), 0.0) + LIM)
     assert out[10, 0] < 6.0
     # the step's first two samples are clipped around the level before it, from the third
     # (three of five samples at the new level) it passes as it is
     for r in (20, 21):
-        assert out[r, 1] == pytest.approx(np.median(z[r - 4:r + 1, 1]) + LIM)
+        assert out[r, 1] == pytest.approx(max(np.median(z[r - 4:r + 1, 1]), 0.0) + LIM)
         assert out[r, 1] < z[r, 1] - 4.0
     np.testing.assert_array_equal(out[22:, 1], z[22:, 1])
     # a z within the clip is never changed, whatever the level
@@ -112,3 +112,44 @@ def test_a_run_with_a_persistent_step_gives_the_whole_run_in_any_chunks(bench, c
     assert got.status.tolist() == whole.status.tolist()
     np.testing.assert_allclose(got.evidence, whole.evidence, rtol=0, atol=1e-12)
     np.testing.assert_allclose(got.p_no_fault, whole.p_no_fault, rtol=0, atol=1e-12)
+
+
+def test_the_clipped_z_is_monotone_between_the_level_and_zero_and_the_return_passes_whole():
+    """Around a level of 30 (a step that has persisted), a z between 0 and the level is kept
+    as it is, and beyond both ends it is clipped to the nearer one: the clipped z never falls
+    as z rises (before, z = 3.9 was kept and 4.1 read as 26, -30 as 26), and the residual's
+    return to 0 at a repair passes whole instead of being held at the level minus the clip."""
+    base = np.full((8, C), 30.0)
+    zs = np.linspace(-60.0, 60.0, 241)
+    got = []
+    for v in zs:
+        z = base.copy()
+        z[7, 0] = v
+        got.append(_clip(z)[1][7, 0])
+    got = np.array(got)
+    assert np.all(np.diff(got) >= 0.0)
+    np.testing.assert_allclose(got, np.clip(zs, -LIM, 30.0 + LIM))
+    z = np.vstack([np.full((10, C), 30.0), np.zeros((5, C))])            # the repair
+    np.testing.assert_array_equal(_clip(z)[1][10:, 0], 0.0)
+
+
+def test_a_channel_back_after_a_gap_of_its_own_starts_its_window_again():
+    """The paper bench's cylinder 2 without a reading from 650 to 800 s (its memories restart
+    when it reads again) and one bad sample (-30 K) on its return: its evidence there does not
+    depend on what it read before the gap (a -30 K offset from 600 to 650 s; before, it kept
+    its window, and the bad sample passed whole around the old level: -6.35 against -3.76)."""
+    dx = load_diagnoser()
+    run = simulate(dx.model, load_scenario(shipped("scenarios/paper-bench.yaml"), dx.model))
+    t = run["time"][:900]
+    d = {ch: run[ch][:900] for ch in ("engine_speed", "rack_position", *ESTIMATED)}
+    ch = "exhaust_temp_cyl2"
+    ev = []
+    for offset in (0.0, 30.0):
+        x = {k: v.copy() for k, v in d.items()}
+        x[ch][(t >= 600) & (t < 650)] -= offset
+        x[ch][(t >= 650) & (t < 800)] = np.nan
+        x[ch][t == 800.0] -= 30.0
+        res = Monitor(dx).run(t, x)
+        j = list(res.channels).index(ch)
+        ev.append(res.evidence[(res.time >= 800) & (res.time <= 804), j])
+    np.testing.assert_allclose(ev[1], ev[0], atol=0.05)

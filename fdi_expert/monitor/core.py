@@ -547,10 +547,10 @@ def front(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.n
     units_st, sen = S_.units(ctx, st.units, sen, data, E, upd)
     res = S_.residuals(ctx, sen, E, S_.measured(ctx, sen, data), band, settling)
     noise_st, live = N.noise(ctx, st.noise, res.R, upd, time, clk.period)
-    recent, z = S_.clip(ctx, res.z, live.scale, res.sigma, upd, clk.segments,
-                        st.memory.recent)
-    memory, mem = M.memories(ctx, st.memory, z, upd, clk.segments, time, res.sigma,
-                             res.slow_d, live.scale)
+    ret = M.returns(ctx, st.memory, res.z, clk.segments, time)
+    recent, z = S_.clip(ctx, res.z, live.scale, res.sigma, upd, ret[0], st.memory.recent)
+    memory, mem = M.memories(ctx, st.memory, z, upd, ret, time, res.sigma, res.slow_d,
+                             live.scale)
     change_st, chg = M.change(ctx, st.change, mem, z, upd, speed, rack, usable, clk, time,
                               res.sigma, res.slow_d, live.scale)
     evidence, whole = M.evidence(ctx, mem, clk.period, usable, chg)

@@ -98,12 +98,29 @@ def debias(lam: float, k: np.ndarray) -> np.ndarray:
 
 
 
-def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segments: Segments,
+Returns = tuple[list[tuple[int, int, "bool | np.ndarray", float]], np.ndarray, np.ndarray]
+"""What :func:`returns` gives: the segments cut where channels restart, the stale cells and
+the last reading of each channel."""
+
+
+def returns(ctx: Context, st: MemoryState, z: np.ndarray, segments: Segments,
+            time: np.ndarray) -> Returns:
+    """Where each channel restarts (every channel at a restart of the clock, one channel
+    reading again after a gap of its own): :func:`_returns` from the state's last readings;
+    the memories restart there, and the clip's window of recent samples starts again."""
+    C = z.shape[1]
+    seen0 = np.array(st.seen, dtype=float) if len(st.seen) == C else \
+        np.full(C, time[0] if z.shape[0] else np.nan)
+    return _returns(segments, z, time, seen0, ctx.settings)
+
+
+def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, ret: Returns,
              time: np.ndarray, sigma: np.ndarray, slow_d: np.ndarray, fast_scale: np.ndarray
              ) -> tuple[MemoryState, Readings]:
     """The fast and slow memories at every row, debiased and normalised by their own
     calibration (what the evidence and the change detector read); ``upd`` (n,) the rows that
-    update them; ``fast_scale`` (n, C) the live noise's factor on their fast part."""
+    update them; ``ret`` where the channels restart (:func:`returns`); ``fast_scale`` (n, C)
+    the live noise's factor on their fast part."""
     n, C = z.shape
     S = ctx.settings
     vals = np.full((2, n, C), np.nan)
@@ -115,9 +132,7 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, segm
     y = [np.array(st.y[0], dtype=float), np.array(st.y[1], dtype=float)]
     k = [np.array(st.k[0], dtype=np.int64), np.array(st.k[1], dtype=np.int64)]
     since = np.array(st.normal_since, dtype=float)
-    seen0 = np.array(st.seen, dtype=float) if len(st.seen) == C else \
-        np.full(C, time[0] if n else np.nan)
-    cut, stale, seen = _returns(segments, z, time, seen0, S)
+    cut, stale, seen = ret
     for a, b, restarted, p in cut:
         if restarted is not False:
             if restarted is True:

@@ -476,22 +476,25 @@ CLIP_MIN_SAMPLES = 3
 
 
 def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray,
-         upd: np.ndarray, segments: Segments, recent: list[list[float]]
-         ) -> tuple[list[list[float]], np.ndarray]:
+         upd: np.ndarray, cut: list[tuple[int, int, bool | np.ndarray, float]],
+         recent: list[list[float]]) -> tuple[list[list[float]], np.ndarray]:
     """z clipped to ``clip_z`` of a single sample's healthy spread: its fast part (``sigma``
     (n, C), the std z was normalised by, or the identified one times ``fast_scale``, the live
     noise's factor, where that is wider) and its own wander; one sample moves a memory by at
     most lambda times this, away from the channel's recent level.
 
     The recent level is the median of the channel's last :data:`CLIP_WINDOW` samples (this
-    one and those before it on the rows ``upd`` that update the memories, since the last
-    restart; ``recent``: those of the chunks before, (CLIP_WINDOW - 1, C), NaN-padded at the
-    front), where there are at least :data:`CLIP_MIN_SAMPLES`; else 0. A z within the clip
-    is kept as it is; one beyond it is clipped around that level: a lone outlier is held to
-    the clip, as before, while a step of the residual that persists for three samples passes
-    whole. Before, every sample of a persistent shift was clipped around 0: a 5 % injector
-    fault (a 21 K drop, on a model identified on a logbook whose single-sample spread is the
-    sensor's 1.5 K) was read as a 9 K drop. Returns (the window for the next chunk, the
+    one and those before it on the rows ``upd`` that update the memories, since the
+    channel's last restart: ``cut``, the segments of :func:`.memories.returns`, a restart of
+    every channel or of one back after a gap of its own, as its memories restart;
+    ``recent``: those of the chunks before, (CLIP_WINDOW - 1, C), NaN-padded at the front),
+    where there are at least :data:`CLIP_MIN_SAMPLES`; else 0. A z is kept as it is within
+    the clip around 0 or around that level, or between them, and clipped to the nearer end
+    beyond them (the clipped z is monotone in z): a lone outlier is held to the clip, as
+    before, while a step of the residual that persists for three samples passes whole, and so
+    does its return to 0. Before, every sample of a persistent shift was clipped around 0: a
+    5 % injector fault (a 21 K drop, on a model identified on a logbook whose single-sample
+    spread is the sensor's 1.5 K) was read as a 9 K drop. Returns (the window for the next chunk, the
     clipped z)."""
     fast = np.maximum(ctx.fast[None, :] * fast_scale / sigma, 1.0)
     lim = ctx.settings.clip_z * np.sqrt(fast ** 2 + (ctx.own_wander[None, :] / sigma) ** 2)
@@ -500,22 +503,25 @@ def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray,
     hist = np.array(recent, dtype=float) if len(recent) == H and all(
         len(r) == C for r in recent) else np.full((H, C), np.nan)
     ext = np.concatenate([hist, np.where(upd[:, None], z, np.nan)])   # z's row r at r + H
-    start = np.zeros(n + H, dtype=np.int64)        # rows before the last restart: no window
-    for a, _b, restarted, _p in segments:
-        if restarted:
+    # each channel's samples before its last restart are out of its window
+    start = np.zeros((n + H, C), dtype=np.int64)
+    for a, _b, restarted, _p in cut:
+        if restarted is True:
             start[a + H] = a + H
-    start = np.maximum.accumulate(start)
+        elif restarted is not False:
+            start[a + H, restarted] = a + H
+    start = np.maximum.accumulate(start, axis=0)
     fin = np.isfinite(ext)
     out = np.minimum(np.maximum(z, -lim), lim)
     with np.errstate(invalid="ignore"):
         beyond = (np.abs(z) > lim) & upd[:, None]
-    if bool(fin[-H:].all()) and start[-1] <= n:      # the usual case: the last rows, whole
+    if bool(fin[-H:].all()) and bool((start[-1] <= n).all()):  # usual: the last rows, whole
         tail = ext[-H:].copy()
     else:
         tail = np.full((H, C), np.nan)
         for j in range(C):
             p = np.flatnonzero(fin[:, j])
-            keep = p[p >= start[-1]][-H:]
+            keep = p[p >= start[-1, j]][-H:]
             if keep.size:
                 tail[H - keep.size:, j] = ext[keep, j]
     for c in np.flatnonzero(beyond.any(axis=0)):
@@ -526,7 +532,7 @@ def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray,
         idx = k[:, None] - CLIP_WINDOW + np.arange(CLIP_WINDOW)[None, :]
         ok = idx >= 0
         src = p[np.maximum(idx, 0)]
-        ok &= src >= start[at][:, None]
+        ok &= src >= start[at, c][:, None]
         win = np.where(ok, ext[src, c], np.nan)
         count = ok.sum(axis=1)
         srt = np.sort(win, axis=1)                 # NaN last
@@ -536,7 +542,8 @@ def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray,
         level = np.where(count >= CLIP_MIN_SAMPLES,
                          np.where(count % 2 == 1, lo, 0.5 * (lo + hi)), 0.0)
         d = lim[rows, c]
-        out[rows, c] = level + np.minimum(np.maximum(z[rows, c] - level, -d), d)
+        out[rows, c] = np.clip(z[rows, c], np.minimum(level, 0.0) - d,
+                               np.maximum(level, 0.0) + d)
     return tail.tolist(), out
 
 
