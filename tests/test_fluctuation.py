@@ -109,9 +109,10 @@ def test_a_temperature_that_never_varies_is_left_out_of_the_shared_share():
     assert np.isfinite(shared) and 0.0 < shared <= 0.95
 
 
-def _historian(seed, wander_std, noise_std, holds=40, hold_s=900.0):
+def _historian(seed, wander_std, noise_std, holds=40, hold_s=900.0, missing=None):
     """1-min means of ``holds`` steady holds of ``hold_s`` one after another (each its own
-    operating region): the wander sampled every minute plus the noise of one mean."""
+    operating region): the wander sampled every minute plus the noise of one mean; the
+    temperatures without a reading where ``missing`` (a mask of the rows) says."""
     from fdi_expert.model.uncertainty import measure_wander
 
     t = np.arange(0.0, holds * hold_s, 60.0)
@@ -120,6 +121,9 @@ def _historian(seed, wander_std, noise_std, holds=40, hold_s=900.0):
          else np.zeros((t.size, 4)))
     res = {ch: w[:, j] + rng.normal(0.0, noise_std, t.size)
            for j, ch in enumerate(TEMPERATURES[:4])}
+    if missing is not None:
+        for ch in TEMPERATURES[:4]:
+            res[ch][missing(t)] = np.nan
     res["fuel_filter_inlet_pressure"] = rng.normal(0.0, 0.002, t.size)
     got = measure_wander(res, time=t, groups=(t // hold_s).astype(int))
     assert got is not None
@@ -140,3 +144,20 @@ def test_the_noise_of_historian_means_is_not_counted_as_wander():
     some = [np.mean([_historian(s, 1.75, 0.6)[ch] for ch in TEMPERATURES[:4]])
             for s in range(6)]
     assert abs(np.median(some) / raw - 1.0) < 0.2, (some, raw)
+
+
+def test_the_wander_of_a_channel_missing_part_of_its_stretches_is_read_from_what_it_has():
+    """The second half of every 30-min hold without a temperature reading: the wander the
+    blocks read keep about their mean is that of the half they cover, so the measure is that
+    of the whole data (before: the whole stretch's share, 20 % low), at six seeds; a channel
+    without a reading on any stretch is left out (its default stands), not "measured" 0."""
+    raw = Wander(1.75).raw_std_K
+    half = lambda t: (t % 1800.0) >= 900.0                              # noqa: E731
+    whole = [np.mean([_historian(s, 1.75, 0.6, holds=20, hold_s=1800.0)[ch]
+                      for ch in TEMPERATURES[:4]]) for s in range(6)]
+    part = [np.mean([_historian(s, 1.75, 0.6, holds=20, hold_s=1800.0, missing=half)[ch]
+                     for ch in TEMPERATURES[:4]]) for s in range(6)]
+    assert abs(np.median(part) / np.median(whole) - 1.0) < 0.1, (part, whole)
+    assert abs(np.median(part) / raw - 1.0) < 0.2, (part, raw)
+    got = _historian(0, 1.75, 0.6, missing=lambda t: np.ones(t.size, dtype=bool))
+    assert not set(TEMPERATURES[:4]) & set(got) and "fuel_filter_inlet_pressure" in got

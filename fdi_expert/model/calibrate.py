@@ -81,7 +81,7 @@ def calibrate(model: ModelFile, data: Mapping[str, np.ndarray], *, source: str
         new = cu
         if noise_here:
             new = replace(new, fast=c.fast, acf=c.acf, noise_measured=True)
-        if got is not None:
+        if got is not None and ch in got[0]:
             new = replace(new, wander=got[0][ch], wander_measured=True)
         new = replace(new, slow=max(cu.slow, c.slow))
         chans[ch] = new
@@ -89,10 +89,13 @@ def calibrate(model: ModelFile, data: Mapping[str, np.ndarray], *, source: str
         notes.append(f"the fast noise of each channel measured on {source} at its "
                      f"{period:g} s sampling")
     if got is not None:
-        notes.append(f"the wander measured on {source}'s steady stretches (temperatures "
-                     f"{min(got[0][ch] for ch in TEMPERATURES):.2g}-"
-                     f"{max(got[0][ch] for ch in TEMPERATURES):.2g} K, {100 * got[1]:.0f} % "
-                     "shared)")
+        tw = [got[0][ch] for ch in TEMPERATURES if ch in got[0]]
+        left = [ch for ch in ESTIMATED if ch not in got[0]]
+        notes.append(f"the wander measured on {source}'s steady stretches"
+                     + (f" (temperatures {min(tw):.2g}-{max(tw):.2g} K, {100 * got[1]:.0f} % "
+                        "shared)" if tw else "")
+                     + (f"; not on {', '.join(left)} (no readings on enough of them: the "
+                        "wander stays as it was)" if left else ""))
     else:
         notes.append(f"{source} has no steady stretch of 10 min or more adding up to an hour: "
                      "the wander stays as it was")

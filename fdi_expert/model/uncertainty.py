@@ -41,6 +41,7 @@ the identified envelope it grows further with the envelope distance ``d``, ``(1 
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -287,7 +288,8 @@ def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
     of consecutive rows in one operating region, at least :data:`WANDER_MIN_STRETCH_S` long),
     and the share of it the temperatures move by together (the mean correlation of their
     30-s means). None when the stretches add up to less than :data:`WANDER_MIN_TOTAL_S`: the
-    data cannot show it.
+    data cannot show it; a channel without readings on enough of them is left out (its
+    default stands, not a wander of 0 "measured").
 
     Each stretch's 30-s means (or its rows, where they are further apart: a historian's
     means) hold the wander and the noise of one such mean. About the stretch's own mean their
@@ -323,14 +325,17 @@ def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
         if T < WANDER_MIN_STRETCH_S or nb < 4:
             continue
         lags = np.abs(np.arange(nb)[:, None] - np.arange(nb)[None, :]) * m * period
-        keep = 1.0 - float(np.mean(wander_acf(lags)))    # of the variance, mean removed
-        if keep <= 0.05:
+        acf = wander_acf(lags)
+        keep_all = 1.0 - float(np.mean(acf))              # of the variance, mean removed
+        if keep_all <= 0.05:
             continue
         blocks = {}
         for ch, r in residuals.items():
             x = np.asarray(r, dtype=float)[rows[:nb * m]].reshape(nb, m)
-            b = np.nanmean(x, axis=1)
-            blocks[ch] = b - np.nanmean(b)
+            with warnings.catch_warnings():               # a block without a reading: NaN
+                warnings.simplefilter("ignore", RuntimeWarning)
+                b = np.nanmean(x, axis=1)
+                blocks[ch] = b - np.nanmean(b)
             fin = np.isfinite(b)
             if fin.sum() < 4:
                 continue
@@ -338,6 +343,11 @@ def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
             d = np.diff(b)
             d = d[np.isfinite(d)]
             if d.size < 3:
+                continue
+            # the share of the wander the blocks read keep about their mean (not all the
+            # stretch's: a channel missing part of it keeps less)
+            keep = keep_all if fin.all() else 1.0 - float(np.mean(acf[np.ix_(fin, fin)]))
+            if keep <= 0.05:
                 continue
             sv[ch] += float(np.var(bf)) * T
             a_v[ch] += (1.0 - 1.0 / bf.size) * T
@@ -351,8 +361,7 @@ def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
         return None
     out: dict[str, float] = {}
     for ch in residuals:
-        if w_t[ch] <= 0 or b_v[ch] <= 0:
-            out[ch] = 0.0
+        if w_t[ch] <= 0 or b_v[ch] <= 0:     # no stretch of its own: not measured (default)
             continue
         # V = a s^2 + b w^2 and D = s^2 + step w^2 (each per unit weight)
         V, D = sv[ch] / w_t[ch], sd[ch] / w_t[ch]
