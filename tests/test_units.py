@@ -149,6 +149,9 @@ def test_the_monitor_reports_a_units_mistake_as_an_anomaly_episode(dx, model, mi
     (line,) = [w for w in res.warnings if f"likely units mistake ({mistake})" in w]
     if mistake == "kelvin":
         assert line.startswith(f"{len(notes)} row(s) from "), line
+        # why some rows read as another mistake: °F near 301 °C (steady rows: 309-312 °C
+        # here), an offset while the probes settle after a change of load
+        assert "read as fahrenheit" in line and "nearly the same readings" in line, line
         assert len([w for w in res.warnings if "likely units mistake" in w]) == 1
     assert notes.count(f"likely units mistake ({mistake})") > 0.8 * len(notes)
 

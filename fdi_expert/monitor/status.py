@@ -426,7 +426,10 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
         total = c[key] + sum(c[k] for k in others)
         since = min([first[key]] + [first[k] for k in others])
         parts = [f"{c[k]} of them read as {k.split(':')[1]}" for k in others]
-        also = (" (" + ", ".join(parts) + ", during changes of load where the probes lag)"
+        # (not only "during changes of load": near 301 °C a reading in kelvin and one in
+        # °F are within a kelvin of each other, on steady rows too)
+        also = (" (" + ", ".join(parts) + ": rows that mistake fits as well, where two "
+                "mistakes give nearly the same readings or a probe is still settling)"
                 if parts else "")
         before = max([n for k, n in by_units.items() if (k.split(":")[1] in PRESSURES)
                       == (what in PRESSURE_MISTAKES)], default=0)
