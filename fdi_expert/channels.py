@@ -163,6 +163,22 @@ RACK_FRACTION = "a fraction of travel? it is in % of travel, 0-100"
 """What a rack that reads at most 1 is likely logged as (the hint's words, wherever given)."""
 
 
+def channel_names(ids: tuple[str, ...]) -> str:
+    """Channels named in a message: consecutive cylinders' exhaust temperatures as a range.
+
+    >>> channel_names(("exhaust_temp_cyl1", "exhaust_temp_cyl2", "exhaust_temp_cyl3", "x"))
+    'exhaust_temp_cyl1..3, x'
+    >>> channel_names(("exhaust_temp_cyl1", "exhaust_temp_cyl3"))
+    'exhaust_temp_cyl1, exhaust_temp_cyl3'
+    """
+    cyl = sorted(int(i.removeprefix("exhaust_temp_cyl")) for i in ids
+                 if i.startswith("exhaust_temp_cyl") and i[16:].isdigit())
+    if len(cyl) > 2 and cyl == list(range(cyl[0], cyl[-1] + 1)):
+        rest = [i for i in ids if not (i.startswith("exhaust_temp_cyl") and i[16:].isdigit())]
+        return ", ".join([f"exhaust_temp_cyl{cyl[0]}..{cyl[-1]}", *rest])
+    return ", ".join(ids)
+
+
 def describe_known(ids: tuple[str, ...] = MEASURED) -> str:
     """A short list of known channel ids for error messages.
 

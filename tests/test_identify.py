@@ -141,13 +141,67 @@ def test_cli_identify_without_a_time_column_fits_independent_samples(model, tmp_
                                     "--format", "json")
         assert code == 0, err
         assert "1 s apart" not in err
-        got[name] = json.loads(stdout)["channels"]
+        d = json.loads(stdout)
+        got[name] = d["channels"]
+        # what was decided about the data, and every warning printed, in the JSON too
+        assert d["data"]["shape"] == "logbook" and d["data"]["averaging_s"] == 0
+        assert d["data"]["period_s"] == (600 if name == "timed" else None)
+        assert d["thermocouples"]["tau_s"] > 0 and "kept from the prior" in d[
+            "thermocouples"]["how"]
+        assert d["warnings"] and all(w in err for w in d["warnings"])
+        assert any("stored together as model error" in w for w in d["warnings"])
+        assert d["rows_complete"] == d["rows_fit"] == 200
     assert got["untimed"] == got["timed"]
     code, stdout, err = run_cli("identify", tmp_path / "untimed.csv", "--out",
                                 tmp_path / "u2.yaml")
     assert code == 0, err
     assert "no time column: rows taken as independent samples" in stdout
     assert "--shape means --averaging" in stdout
+    assert "held-out RMS above" not in stdout        # these figures add up
+
+
+def test_a_table_whose_held_out_figures_do_not_add_up_says_why(model):
+    """Held-out temperatures well above noise, model error and wander together (helper-26's
+    logbook: 5.3 K held out against 1.5, 2.3 and 2.4 K; the temperatures there share a shift
+    of 4.5 K, which the model error leaves to the conditions' hypothesis): a line after the
+    table names the channels and the two reasons; a channel that adds up is not named."""
+    from fdi_expert.model.identify import ChannelFit, IdentifyResult
+
+    def fit(ch, held):
+        return ChannelFit(ch, 1.0, 0.9, held, 0.8, 0.0, held, held, 1, 1.5, 2.27, 2.4)
+    res = IdentifyResult(model.file, (fit("exhaust_temp_cyl1", 5.34), fit("exhaust_temp_cyl2",
+                                                                          5.0),
+                                      fit("engine_power", 3.7)), 70, 70, 70, 30, (), None, 5)
+    (line,) = [ln for ln in res.format().splitlines() if ln.startswith("held-out RMS above")]
+    assert "(exhaust_temp_cyl1, exhaust_temp_cyl2)" in line and "engine_power" not in line
+    assert "conditions' hypothesis (C1)" in line and "'growth'" in line
+
+
+def test_identify_on_means_says_which_rows_it_left_out_and_why(model, tmp_path, run_cli):
+    """A historian's 1-min means: the means over a change of operating point (and the one
+    after each) are left out; a warning counts them and says why, the table's first line says
+    how many of the complete rows were used, and the JSON has the shape and the averaging."""
+    import json
+
+    from fdi_expert.evaluate.campaign import IdentificationPlan
+    from fdi_expert.evaluate.engines import truth_engine
+    from fdi_expert.evaluate.runs import identification_data
+    truth = truth_engine("unseen-physics", model, seed=3)
+    data = identification_data(truth, IdentificationPlan(shape="historian", rows=300),
+                               np.random.default_rng(4))
+    csv = tmp_path / "means.csv"
+    write_csv(csv, {"time": data["time"], **{ch: data[ch] for ch in MEASURED}})
+    code, stdout, err = run_cli("identify", csv, "--out", tmp_path / "m.yaml")
+    assert code == 0, err
+    (w,) = [w for w in err.splitlines() if "complete rows left out" in w]
+    left = int(w.split(".csv: ", 1)[1].split(" of ")[0])
+    assert 0 < left < 300 and "means over a change of operating point" in w, w
+    assert f"identified on {300 - left} rows of 300 complete ({left} left out" in stdout
+    code, stdout, err = run_cli("identify", csv, "--out", tmp_path / "m2.yaml", "--format",
+                                "json")
+    d = json.loads(stdout)
+    assert d["data"]["shape"] == "means" and d["data"]["averaging_s"] == 60
+    assert d["rows_complete"] - d["rows_fit"] == left
 
 
 def test_cli_identify_refusal_is_one_line_exit_2_and_writes_nothing(tmp_path, run_cli):

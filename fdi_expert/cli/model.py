@@ -41,19 +41,29 @@ def cmd_identify(a: Any) -> int:
                                  source=str(cal_path))
         res = replace(res, model=model, fits=_calibrated_fits(res.fits, model))
     reader_said = [w for w in s.warnings if s.time_given or w != no_time_warning(str(src))]
-    for w in [*reader_said, *(cal.warnings if cal else ())]:  # after the work: an error
-        warn(w)                                               # stays the only line
-    for w in res.warnings:
-        warn(f"{src}: {w}")
-    for n in notes:                     # after identification's: what the run changed
-        warn(f"calibration: {n}")
+    # after the work: an error stays the only line; calibration's after identification's
+    said = [*reader_said, *(cal.warnings if cal else ()), *(f"{src}: {w}" for w in res.warnings),
+            *(f"calibration: {n}" for n in notes)]
+    for w in said:
+        warn(w)
     header = f"# Identified by fdi-expert identify from {a.csv}\n"
     atomic_write_text(a.out, dump_model(res.model, header))
     if a.format == "json":
-        print_out(dumps({"out": a.out, "rows_fit": res.n_fit, "rows_held_out": res.n_held_out,
-                         "regions": res.n_regions, "inputs": list(res.model.inputs),
-                         "channels": [{k: getattr(f, k) for k in f.__slots__} for f in res.fits]},
-                        indent=2))
+        sh, sen = res.shape, res.model.sensors
+        print_out(dumps({
+            "out": a.out, "rows_complete": res.n_rows, "rows_fit": res.n_fit,
+            "rows_held_out": res.n_held_out,
+            "regions": res.n_regions, "folds": res.folds, "inputs": list(res.model.inputs),
+            "data": None if sh is None else {
+                "shape": sh.kind, "period_s": sh.period_s, "averaging_s": sh.averaging_s,
+                "steady_share": sh.steady_share, "how": sh.how, "described": sh.describe()},
+            "thermocouples": {
+                "tau_s": sen.temperature_tau_s, "tau_s_by_probe": dict(sen.thermocouple_tau_s),
+                "tau_range_s": (list(sen.thermocouple_tau_range_s)
+                                if sen.thermocouple_tau_range_s is not None else None),
+                "how": res.model.provenance.get("temperature_tau", "")},
+            "channels": [{k: getattr(f, k) for k in f.__slots__} for f in res.fits],
+            "warnings": said}, indent=2))
     else:
         print_out(res.format())
         print_out(f"wrote {a.out}")

@@ -61,6 +61,10 @@ class DataShape:
         return f"{what}{step}; {self.how}"
 
 
+TRANSIENT_HOLD_OFF_S = 5.0
+"""How long after a fast change of speed or rack identification leaves 1 Hz rows out."""
+
+
 def detect_shape(t: np.ndarray | None, speed: np.ndarray, rack: np.ndarray, *,
                  shape: str | None = None, averaging_s: float | None = None) -> DataShape:
     """The shape of the rows (see the module docstring); ``shape`` and ``averaging_s`` as
@@ -150,7 +154,7 @@ def healthy_data(data: Mapping[str, np.ndarray], *, idle_speed: float, source: s
                       averaging_s=averaging_s)
     if sh.kind == "samples" and t is not None:
         fast_rows = transient_rows(t, d["engine_speed"], d["rack_position"], speed_rate=3.0,
-                                   rack_rate=0.3, hold_off_s=5.0)
+                                   rack_rate=0.3, hold_off_s=TRANSIENT_HOLD_OFF_S)
     elif sh.kind == "means":
         # a mean over a change of operating point holds the change and the probes' settling,
         # and so does the next one: both left out
@@ -160,6 +164,12 @@ def healthy_data(data: Mapping[str, np.ndarray], *, idle_speed: float, source: s
     else:                    # settled samples: no transient within a row to leave out
         fast_rows = np.zeros(n, dtype=bool)
     usable = ~fast_rows
+    if fast_rows.any():
+        why = ("means over a change of operating point and the one after it (each holds part "
+               "of the change and the probes' settling)" if sh.kind == "means" else
+               f"in fast transients: speed or rack changing, and {TRANSIENT_HOLD_OFF_S:g} s "
+               "after (the probes lag there)")
+        warnings.append(f"{int(fast_rows.sum())} of {n} complete rows left out, {why}")
     if usable.sum() < MIN_ROWS:
         raise ModelError(f"{source}: only {int(usable.sum())} rows outside fast transients; "
                          f"identification needs at least {MIN_ROWS}")

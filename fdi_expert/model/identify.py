@@ -57,6 +57,7 @@ from ..channels import (
     INPUTS,
     RESIDUAL_CHANNELS,
     TEMPERATURES,
+    channel_names,
 )
 from ..errors import ModelError
 from .correction import (
@@ -119,7 +120,9 @@ class IdentifyResult:
     folds: int = 0
 
     def format(self) -> str:
-        lines = [f"identified on {self.n_fit} rows; every figure but 'RMS fit' held out: "
+        left = (f" of {self.n_rows} complete ({self.n_rows - self.n_fit} left out: see the "
+                "warnings)" if self.n_rows > self.n_fit else "")
+        lines = [f"identified on {self.n_fit} rows{left}; every figure but 'RMS fit' held out: "
                  f"{self.n_regions} operating regions in {self.folds} folds, each predicted "
                  "by constants and a correction fitted without it",
                  f"data: {self.shape.describe()}" if self.shape else "",
@@ -140,6 +143,22 @@ class IdentifyResult:
             lines.append(f"{', '.join(derived)}: derived (inlet minus pump inlet pressure), "
                          "shown for the physical model; no correction or uncertainty of its own "
                          "('-')")
+        # why the held-out figure can exceed the parts the model stores, added up
+        above = [f.channel for f in self.fits if f.channel not in DERIVED
+                 and np.isfinite(f.rms_held_out) and f.rms_held_out ** 2
+                 > 1.44 * (f.fast ** 2 + f.slow ** 2 + f.wander ** 2)]
+        if above:
+            temps = any(ch in TEMPERATURES for ch in above)
+            lines.append(f"held-out RMS above noise, model error and wander added up "
+                         f"({channel_names(tuple(above))}): "
+                         + ("a shift all the temperatures share (the intake air, or an error "
+                            "of the model common to every cylinder) is left to the conditions' "
+                            "hypothesis (C1), not counted as model error; and " if temps
+                            else "")
+                         + "the model error stored is the one near the rows fitted, growing "
+                         "with the distance from them (its 'growth' in the model file), while "
+                         "each held-out region lies farther from them than a point inside the "
+                         "data does")
         lines.append(self.model.provenance.get("temperature_tau", ""))
         return "\n".join(x for x in lines if x)
 
