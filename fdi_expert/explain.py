@@ -99,8 +99,13 @@ def unobserved_text(kb: KnowledgeBase, channel: str) -> str:
     """What a channel without a reading costs the diagnosis, after "diagnosed without it": the
     faults of the knowledge base that show on it ("; F2, F3 show on it and are harder to see
     there"), or nothing when none does."""
-    shown = sorted({v.fault for v in kb.variants if any(s.channel == channel for s in v.symptoms)})
+    shown = unobserved_faults(kb, channel)
     return f"; {', '.join(shown)} show on it and are harder to see there" if shown else ""
+
+
+def unobserved_faults(kb: KnowledgeBase, channel: str) -> list[str]:
+    """The faults of the knowledge base that show on a channel, sorted."""
+    return sorted({v.fault for v in kb.variants if any(s.channel == channel for s in v.symptoms)})
 
 
 def unexplained_text(unexplained: Sequence[Unexplained]) -> str:

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from fdi_expert.channels import ESTIMATED, TEMPERATURES
 from fdi_expert.diagnosis import load_diagnoser
 from fdi_expert.errors import InputError
 from fdi_expert.model.faults import FaultSpec
@@ -375,6 +376,12 @@ def test_a_channel_without_readings_is_told_never_a_silent_normal(dx, model):
     mon = Monitor(dx)
     rows = [mon.update(t[i], {ch: v[i] for ch, v in dies.items()}) for i in range(t.size)]
     assert MonitorResult.concat(rows).warnings == whole.warnings
+    # every temperature missing: one line for them, not eight alike
+    temps = Monitor(dx).run(t, {k: v for k, v in data.items() if k not in TEMPERATURES})
+    (w,) = [w for w in temps.warnings if "no reading" in w]
+    assert w.startswith("exhaust_temp_cyl1..6, turbine_inlet_temp_flywheel, "
+                        "turbine_inlet_temp_gear: no reading on "), w
+    assert "diagnosed without them; " in w and "F1" in w and "show on them" in w, w
 
 
 def test_a_channel_whose_readings_stop_is_no_evidence_after_a_gap_of_its_own(dx, model):
@@ -600,3 +607,27 @@ def test_a_reading_out_of_range_in_a_smaller_unit_is_named_so(model, dx, channel
     for a in range(0, 600, 150):
         mon.update(t[a:a + 150], {k: v[a:a + 150] for k, v in data.items()})
     assert w in mon.warnings(), mon.warnings()
+
+
+def test_the_plot_of_a_resumed_run_shades_an_episode_from_its_own_first_row(dx, model):
+    """A run resumed inside an episode (the paper bench's clog, resumed at 1500 s): the plot of
+    the rows after the restart shades the episode from their first row, not from its start
+    before them (which widened the axes to an empty stretch), and its label says when it
+    began."""
+    pytest.importorskip("matplotlib")
+    from fdi_expert.report.plot import monitor_figure
+    run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
+    keys = ("engine_speed", "rack_position", *ESTIMATED)
+    first = Monitor(dx)
+    a = run["time"] < 1500.0
+    first.update(run["time"][a], {k: run[k][a] for k in keys})
+    resumed = Monitor.from_state(dx, json.loads(json.dumps(first.state_dict())))
+    res = resumed.update(run["time"][~a], {k: run[k][~a] for k in keys})
+    (ep,) = [e for e in res.episodes if e.start < 1500.0]
+    fig = monitor_figure(res, threshold_z=3.0)
+    for ax in fig.axes:
+        for p in ax.patches:
+            x0 = p.get_x() if hasattr(p, "get_x") else np.asarray(p.get_xy())[:, 0].min()
+            assert x0 >= res.time[0] - 1e-9, x0
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert any(f"(since {ep.start:g} s, before these rows)" in t for t in texts), texts

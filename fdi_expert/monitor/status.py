@@ -14,10 +14,17 @@ from typing import Any
 import numpy as np
 
 from ..arrays import nan0, prepend
-from ..channels import CHANNEL_INDEX, CHANNELS, RACK_FRACTION, TEMPERATURES, describe_known
+from ..channels import (
+    CHANNEL_INDEX,
+    CHANNELS,
+    RACK_FRACTION,
+    TEMPERATURES,
+    channel_names,
+    describe_known,
+)
 from ..diagnosis import ANOMALY
 from ..diagnosis import NORMAL as NORMAL_CODE
-from ..explain import MISMATCH_AT, unobserved_text
+from ..explain import MISMATCH_AT, unobserved_faults, unobserved_text
 from ..units import MISTAKES, PRESSURE_MISTAKES, PRESSURES
 from ..units import TEXT as UNITS_TEXT
 from ..validation import REASONS, TEXT, unit_hint
@@ -453,10 +460,22 @@ def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
                          f"{CHANNELS[ch].unit}" for ch in live)
         out.append(f"the model was identified {why}: the fast noise of each channel is "
                    f"measured live ({what}) and used, before that the sensors' figures")
+    # channels without a reading on the same rows (a logger's temperatures all missing): one
+    # line for them, not one each
+    alike: dict[tuple[int, float], list[str]] = {}
     for key in sorted(k for k in c if k.startswith("unobserved:")):
-        ch = key.split(":")[1]
-        out.append(f"{ch}: no reading on {c[key]} decided row(s) from {format_time(first[key])}"
-                   ": diagnosed without it" + unobserved_text(dx.kb, ch))
+        alike.setdefault((c[key], first[key]), []).append(key.split(":")[1])
+    for (count, since), chans in sorted(alike.items(), key=lambda kv: kv[1][0]):
+        if len(chans) == 1:
+            out.append(f"{chans[0]}: no reading on {count} decided row(s) from "
+                       f"{format_time(since)}: diagnosed without it"
+                       + unobserved_text(dx.kb, chans[0]))
+            continue
+        shown = sorted({h for ch in chans for h in unobserved_faults(dx.kb, ch)})
+        out.append(f"{channel_names(tuple(chans))}: no reading on {count} decided row(s) from "
+                   f"{format_time(since)}: diagnosed without them"
+                   + (f"; {', '.join(shown)} show on them and are harder to see there"
+                      if shown else ""))
     sensor = sensor_counts(c)
     for key in sorted(k for k in sensor if k.startswith("invalid:")):
         _, ch, reason = key.split(":")

@@ -68,16 +68,21 @@ def monitor_figure(result: Any, *, threshold_z: float, title: str = "") -> Any:
             a2.plot(t, result.p_fault[:, k], lw=1.3 if ls != "-" else 1.0, ls=ls, color=colour,
                     label=f)
     handles: list[Any] = []
+    first = float(t[0]) if len(t) else 0.0
     for e in result.episodes:
         end = e.end if e.end is not None else float(t[-1])
+        # an episode begun before these rows (a resumed run's): shaded from its first row
+        start = max(e.start, first)
         colour = "#f4a582" if e.kind == "fault" else "#92c5de"
         for ax in (a1, a2):
-            ax.axvspan(e.start, end, color=colour, alpha=0.25, lw=0)
+            ax.axvspan(start, end, color=colour, alpha=0.25, lw=0)
         label = (f"{e.kind}: {', '.join(e.group)}" if e.kind == "fault" and len(e.group) > 1 else
                  f"{e.kind}: {e.fault}" if e.kind == "fault" else
                  f"units mistake ({e.units})" if e.units else
                  "fits no hypothesis" if e.mismatch else "unexplained anomaly")
-        a2.text(e.start, 1.03, label, fontsize=7, va="bottom", ha="left", clip_on=False)
+        if e.start < first:
+            label += f" (since {e.start:g} s, before these rows)"
+        a2.text(start, 1.03, label, fontsize=7, va="bottom", ha="left", clip_on=False)
     indet = np.asarray(result.status) == "indeterminate"
     for a, b in _spans(indet, t):
         for ax in (a1, a2):
