@@ -300,3 +300,17 @@ def test_time_errors_quote_the_time_as_written(tmp_path):
     with pytest.raises(InputError, match=r"s\.csv:2: time 1\.77e\+12: beyond \+-1e\+11 s; "
                                          r"expected seconds \(milliseconds since 1970\?"):
         read_series(p, require_monotonic=True)
+
+
+def test_the_truth_column_simulate_writes_is_not_warned_of_as_an_ignored_column(tmp_path):
+    """``fdi-expert simulate --truth`` adds ``true_fault``; the readers (CSV and Parquet) leave
+    it out without the "ignored column(s) not in the channel table" warning another unknown
+    column gets."""
+    from fdi_expert.io.parquet import write_parquet
+    p = csv(tmp_path, "time,engine_speed,true_fault,oil\n0,1500,none,1\n1,1500,F3,1\n")
+    (w,) = [w for w in read_series(p).warnings if "ignored column" in w]
+    assert "oil" in w and "true_fault" not in w
+    q = tmp_path / "s.parquet"
+    write_parquet(q, {"time": np.array([0.0, 1.0]), "engine_speed": np.array([1500.0, 1500.0]),
+                      "true_fault": np.array(["none", "F3"], dtype=object)})
+    assert not [w for w in read_series(q).warnings if "ignored column" in w]

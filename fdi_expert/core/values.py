@@ -29,6 +29,7 @@ MISSING = ("", "NaN", "nan", "NAN", "NA", "null")     # cells that mean "not mea
 
 
 STATUS_SUFFIX = "_status"    # column <channel>_status: the source's status of each value
+TRUTH_COLUMN = "true_fault"  # what 'fdi-expert simulate --truth' adds: not read, not warned of
 ERROR_STATUS = "error"       # ... "error": the source reported an error, not a value
 
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..channels import CHANNELS
 from ..core.files import atomic_path
-from ..core.values import Series, status_channel
+from ..core.values import TRUTH_COLUMN, Series, status_channel
 from ..errors import InputError
 from .series import (
     CHUNK_ROWS,
@@ -185,8 +185,9 @@ class ParquetReader(CheckedReader):
         if dup:
             raise InputError(f"{src}: duplicate column(s) {', '.join(dup)}")
         self.header = SeriesHeader(src, names, "time" in names)
-        unknown = [column_name(c, j) for j, c in enumerate(names) if c != "time"
-                   and c not in CHANNELS and not status_channel(c) and c not in used]
+        unknown = [column_name(c, j) for j, c in enumerate(names) if c not in
+                   ("time", TRUTH_COLUMN) and c not in CHANNELS and not status_channel(c)
+                   and c not in used]
         if unknown:
             self.header.warnings.append(f"{src}: ignored column(s) not in the channel table: "
                                         f"{', '.join(unknown)}")

@@ -37,6 +37,7 @@ from ..core.values import (
     MAX_TIME_S,
     MIN_STEP_S,
     MISSING,
+    TRUTH_COLUMN,
     Series,
     finite_or_nan,
     status_channel,
@@ -108,7 +109,7 @@ def _check_header(header: str, src: str) -> SeriesHeader:
                          f"{', '.join(c or 'without a name' for c in dup)}")
     h = SeriesHeader(src, cols, "time" in cols)
     unknown = [column_name(c, j) for j, c in enumerate(cols)
-               if c != "time" and c not in CHANNELS and not status_channel(c)]
+               if c not in ("time", TRUTH_COLUMN) and c not in CHANNELS and not status_channel(c)]
     like = [(c, m) for c in cols if c not in CHANNELS and (m := looks_like(c))]
     hint = ("; " + ", ".join(f"{c!r} looks like {m}" for c, m in like[:3])
             + (f" and {len(like) - 3} more" if len(like) > 3 else "")
