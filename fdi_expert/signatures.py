@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -73,16 +74,28 @@ def _sized(text: str, severity: float) -> str:
     return re.sub(r"(?<![\d.])1 %", f"{severity * 100:g} %", text)
 
 
+OPPOSITE_SHARE = 0.25
+"""A point where a variation moves a channel the other way makes its direction ambiguous (no
+symptom) only where it moves it by at least this share of the largest response."""
+
+
 def _symptoms(res: dict[str, np.ndarray], sigma: dict[str, float], severity: float,
               significance: float) -> tuple[dict[str, str], dict[str, float]]:
-    """Symptom directions and sensitivities (residual / sigma per 1 % at the largest point)."""
+    """Symptom directions and sensitivities (residual / sigma per 1 % at the largest point).
+
+    A channel the variation moves the other way at some speed has no symptom where that
+    response is significant and at least :data:`OPPOSITE_SHARE` of the largest: a response
+    that flattens out at the edge of the speed range and crosses zero there by a few
+    hundredths of the largest (more fuel in a cylinder heating its exhaust by 11 K per 1 % at
+    1000 rpm and cooling it by 0.2 K at 1800 rpm, an identified model's eq. 10 at the top of
+    its range) keeps its direction; before, it cost the injector fault its own cylinder."""
     symptoms, sens = {}, {}
     for ch in RESIDUAL_CHANNELS:
         z = res[ch] / sigma[ch] / (severity * 100)
         k = int(np.argmax(np.abs(z)))
-        big = np.abs(z) > significance
+        big = np.abs(z) > max(significance, OPPOSITE_SHARE * abs(float(z[k])))
         sign = np.sign(z[k])
-        if big[k] and not np.any(big & (np.sign(z) == -sign)):
+        if abs(z[k]) > significance and not np.any(big & (np.sign(z) == -sign)):
             symptoms[ch] = "+" if sign > 0 else "-"
         else:
             symptoms[ch] = "0"
@@ -90,13 +103,28 @@ def _symptoms(res: dict[str, np.ndarray], sigma: dict[str, float], severity: flo
     return symptoms, sens
 
 
+def _evaluation_points(model: EngineModel, speeds: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The speeds (and their propeller-law racks) a signature is read at: those inside the
+    model's operating range, as the diagnosis decides rows (with its margins), where at least
+    two are; else all of them. Outside its range an identified model extrapolates, and there
+    it can answer anything: a model of the campaign's never-seen engine identified without
+    the charge-air channels gave the temperatures 4e7 sigma per 1 % of a lower heating value
+    at 1000 rpm, below its data, which made their symptom "0" (the rows there are
+    indeterminate: no diagnosis reads them)."""
+    n = np.asarray(speeds, dtype=float)
+    x = propeller_rack(model, n)
+    ok = model.file.operating_range.inside(n, x)
+    if ok.sum() >= 2:
+        return n[ok], x[ok]
+    return n, x
+
+
 def signature_table(model: EngineModel, *, speeds=EVALUATION_SPEEDS,
                     significance: float = SIGNIFICANCE, severity: float = SEVERITY,
                     catalogue: Catalogue = CATALOGUE) -> list[Signature]:
     """Every variant of §IV.A of the paper (of the catalogue) -> its symptom directions on
     every residual channel, for a variation of ``severity`` (the paper's 1 %)."""
-    n = np.asarray(speeds, dtype=float)
-    x = propeller_rack(model, n)
+    n, x = _evaluation_points(model, speeds)
     sigma = {ch: model.file.noise[ch].std for ch in RESIDUAL_CHANNELS}
     rows = []
     for spec in catalogue.variants():
@@ -159,8 +187,7 @@ def pair_signature_table(model: EngineModel, pairs: tuple[tuple[str, str], ...],
     in the model (eq. 15-22 together), beside the signs the two single residuals give when
     added (what adding two rows of Table I would say). ``interaction`` is how far the pair's
     residual is from that sum, in sigmas."""
-    n = np.asarray(speeds, dtype=float)
-    x = propeller_rack(model, n)
+    n, x = _evaluation_points(model, speeds)
     sigma = {ch: model.file.noise[ch].std for ch in RESIDUAL_CHANNELS}
     by_fault: dict[str, list[FaultSpec]] = {}
     for spec in catalogue.variants():

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fdi_expert.channels import ESTIMATED, EXHAUST, RESIDUAL_CHANNELS, TURBINES
@@ -167,3 +169,68 @@ def test_cli_pairs_bad_input_is_one_line(run_cli, pairs, expected):
     code, out, err = run_cli("signatures", "--pairs", pairs)
     assert code == 2 and expected in err and len(err.strip().splitlines()) == 1
     assert "Traceback" not in err
+
+
+def test_a_response_crossing_zero_by_a_little_at_one_speed_keeps_its_direction():
+    """The signs across the evaluation speeds: a response that flattens at the top and
+    crosses zero by 2 % of the largest keeps its direction (an identified model's injector
+    heating its cylinder by 11 K per 1 % at 1000 rpm, cooling it by 0.2 K at 1800 rpm); one
+    that goes the other way by a quarter of the largest or more has no symptom; the
+    sensitivity is the largest point's."""
+    from fdi_expert.channels import RESIDUAL_CHANNELS
+    from fdi_expert.signatures import OPPOSITE_SHARE, _symptoms
+    base = {ch: np.zeros(5) for ch in RESIDUAL_CHANNELS}
+    sigma = {ch: 1.0 for ch in RESIDUAL_CHANNELS}
+    ch = "exhaust_temp_cyl1"
+    flat = dict(base, **{ch: np.array([11.0, 8.7, 6.2, 2.8, -0.2])})   # residual per 1 %
+    sym, sens = _symptoms(flat, sigma, 0.01, 0.01)
+    assert sym[ch] == "+" and sens[ch] == pytest.approx(11.0)
+    assert all(sym[k] == "0" for k in RESIDUAL_CHANNELS if k != ch)
+    both = dict(base, **{ch: np.array([1.0, 0.5, 0.0, -0.3, -OPPOSITE_SHARE - 0.05])})
+    sym, sens = _symptoms(both, sigma, 0.01, 0.01)
+    assert sym[ch] == "0" and sens[ch] == 0.0
+
+
+def test_the_injector_fault_of_an_identified_model_moves_its_own_cylinder():
+    """The engine never seen of seed 35, identified from 1 Hz holds: its eq. 10 flattens at
+    the top of the speed range, where a cylinder's own exhaust gets 0.2 K cooler per 1 % more
+    fuel. Every injector variant of the knowledge base built on it still has its own
+    cylinder's exhaust temperature as a symptom, in the variant's direction (before, none
+    had, and 19 % of its injector snapshots were detected)."""
+    from fdi_expert.evaluate import diagnosis_model, knowledge_for, load_campaign
+    from fdi_expert.evaluate.engines import truth_engine
+    from fdi_expert.model import load_default_model
+    from fdi_expert.resources import shipped
+    c = load_campaign(shipped("campaigns/unseen-engines.yaml")).with_seed(35)
+    c = dataclasses.replace(c, kb_from_model=True, identify=True)
+    ref = load_default_model()
+    truth = truth_engine("unseen-physics", ref, seed=35, fluctuation=True)
+    model, _ = diagnosis_model(c, truth, ref, charge_air=True, rng=np.random.default_rng(36),
+                               shape="holds")
+    kb = knowledge_for(c, model, None)
+    f1 = [v for v in kb.variants if v.fault == "F1"]
+    assert len(f1) == 12
+    for v in f1:
+        own = [s for s in v.symptoms if s.channel == f"exhaust_temp_cyl{v.detail['cylinder']}"]
+        assert own and own[0].direction == v.detail["direction"], (v.id, v.symptoms)
+
+
+def test_a_signature_is_read_inside_the_models_range_where_it_extrapolates_wildly_outside():
+    """The never-seen engine of seed 3, identified without the charge-air channels: at
+    1000 rpm, below its data's rack envelope, its temperatures answer a 1 % lower heating
+    value by about 4e7 sigma (the rows there are indeterminate: no diagnosis reads them).
+    Read inside its range, the lower heating value's row has its eight temperatures "-", as
+    Table I (before: "0", the wild point the other way)."""
+    from fdi_expert.channels import TEMPERATURES
+    from fdi_expert.evaluate import diagnosis_model, load_campaign
+    from fdi_expert.evaluate.engines import truth_engine
+    from fdi_expert.model import load_default_model
+    from fdi_expert.resources import shipped
+    c = load_campaign(shipped("campaigns/unseen-engines.yaml")).with_seed(3)
+    ref = load_default_model()
+    truth = truth_engine("unseen-physics", ref, seed=3, fluctuation=True)
+    model, _ = diagnosis_model(c, truth, ref, charge_air=False, rng=np.random.default_rng(4),
+                               shape="holds")
+    (lhv,) = [r for r in signature_table(model) if r.spec.fault == "F2"
+              and r.spec.mode == "lhv_down"]
+    assert all(lhv.symptoms[ch] == "-" for ch in TEMPERATURES), lhv.symptoms
