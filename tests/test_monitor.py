@@ -546,6 +546,53 @@ def test_cli_monitor_writes_the_contract_columns_and_a_plot(run_cli, tmp_path, m
     assert fig.stat().st_size > 10_000
 
 
+def test_the_json_summary_of_iso_input_gives_the_episodes_clock_times(run_cli, tmp_path,
+                                                                       model):
+    """The paper bench with ISO 8601 times from 06:00: the JSON summary's episodes keep
+    ``start``/``end`` in seconds from the first row, as the results do, and give the clock
+    times the text prints (``start_time``, ``end_time``, with ``time_origin``); a file starting
+    at 00:00 would otherwise give the same JSON. Seconds input has no such fields."""
+    import json
+
+    import pandas as pd
+
+    from fdi_expert.io.series import write_csv
+    t, data = _bench(model)
+    iso = (pd.Timestamp("2026-03-01T06:00:00Z") + pd.to_timedelta(t, unit="s")).strftime(
+        "%Y-%m-%dT%H:%M:%SZ")
+    p = tmp_path / "iso.csv"
+    pd.DataFrame({"time": iso, **data}).to_csv(p, index=False)
+    code, out, err = run_cli("monitor", p, "--out", tmp_path / "r.csv", "--format", "json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["time_origin"].startswith("2026-03-01T06:00:00")
+    (clog, *_) = d["episodes"]
+    assert clog["start"] == 1054.0 and clog["start_time"].startswith("2026-03-01T06:17:34")
+    assert clog["end_time"].startswith("2026-03-01T06:38:16")
+    assert d["episodes"][-1]["end"] is None and d["episodes"][-1]["end_time"] is None
+    s = tmp_path / "s.csv"
+    write_csv(s, {"time": t, **data})
+    code, out, err = run_cli("monitor", s, "--out", tmp_path / "r2.csv", "--format", "json")
+    d = json.loads(out)
+    assert "time_origin" not in d and "start_time" not in d["episodes"][0]
+
+
+def test_a_plot_of_a_resumed_run_with_no_new_row_is_said_not_written(run_cli, tmp_path, model):
+    """A resumed run whose rows the state already covers decides nothing: ``--plot`` writes
+    no figure and a warning says so (before: exit 0, no file, no word)."""
+    from fdi_expert.io.series import write_csv
+    t, data = hold(model, seconds=120)
+    p = tmp_path / "h.csv"
+    write_csv(p, {"time": t, **data})
+    args = ("monitor", p, "--out", tmp_path / "r.csv", "--state", tmp_path / "st.json")
+    code, _, err = run_cli(*args)
+    assert code == 0, err
+    code, _, err = run_cli(*args, "--plot", tmp_path / "again.png")
+    assert code == 0, err
+    assert "--plot: no row decided in this run" in err and "not written" in err
+    assert not (tmp_path / "again.png").exists()
+
+
 def test_iso_times_come_back_as_given(run_cli, tmp_path, model):
     import pandas as pd
     t, data = hold(model, seconds=120)

@@ -118,11 +118,24 @@ def cmd_monitor(a: Any) -> int:
         from ..report.plot import plot
         plot(figure.series(), a.plot, threshold_z=dx.kb.membership["threshold_z"],
              title=Path(source).name if source and source != "-" else str(a.can or "stdin"))
+    elif figure is not None:            # nothing decided this run: say so, not a silent exit
+        warn(f"{where}: --plot: no row decided in this run (all covered by the state or none "
+             f"read), {a.plot} not written")
     rows = run.summary.rows_out
+
+    def timed(e: Any) -> dict[str, Any]:
+        """An episode's JSON with, for ISO 8601 input, its start and end as the text gives them
+        (``start`` and ``end`` stay seconds from the first row, as in the results)."""
+        d = e.to_dict()
+        if run.time_origin:
+            d["start_time"] = when(e.start)
+            d["end_time"] = when(e.end) if e.end is not None else None
+        return d
     if a.format == "json":
         print_out(dumps({"rows": rows, "rows_skipped": run.summary.rows_skipped, "out": a.out,
-                         "episodes": [e.to_dict() for e in episodes],
-                         **({"fault_episodes": [e.to_dict() for e in faults]}
+                         **({"time_origin": run.time_origin} if run.time_origin else {}),
+                         "episodes": [timed(e) for e in episodes],
+                         **({"fault_episodes": [timed(e) for e in faults]}
                             if dx.net.max_faults > 1 else {}),
                          "warnings": list(mon.warnings())}, indent=2))
     elif not streaming or a.out:
