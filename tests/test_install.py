@@ -97,3 +97,15 @@ def test_the_core_commands_run_without_the_extras(tmp_path):
                  str(ROOT / "examples" / "snapshot.json"), "--format", "json")
     assert p.returncode == 0, p.stderr
     assert '"status"' in p.stdout
+
+
+def test_python_m_fdi_expert_is_the_command(tmp_path):
+    """``python -m fdi_expert`` runs the ``fdi-expert`` command (a checkout on PYTHONPATH,
+    without the console script), with its exit codes."""
+    p = subprocess.run([sys.executable, "-m", "fdi_expert", "diagnose",
+                        str(ROOT / "examples" / "snapshot.json")], capture_output=True, text=True,
+                       cwd=tmp_path)
+    assert p.returncode == 0 and "STATUS: NORMAL" in p.stdout, p.stderr
+    p = subprocess.run([sys.executable, "-m", "fdi_expert", "diagnose", "nothing.json"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert p.returncode == 2 and p.stderr.startswith("fdi-expert: error:"), p.stderr
