@@ -221,6 +221,40 @@ def test_a_units_mistake_is_named_as_the_monitor_named_it(model, run_cli_module,
     text = out.read_text(encoding="utf-8")
     assert "likely units mistake (kelvin)</span>: those readings excluded" in text
     assert "unexplained anomaly</span> ()" not in text
+    # its next checks are the logger's units, not the engine's (helper-28: filter dp, leak)
+    row = text[text.index("likely units mistake (kelvin)</span>"):].split("</tr>")[0]
+    assert "the logger's units first (kelvin)" in row and "[filter_dp_reading]" not in row
+    # and troubleshoot from it says the same and asks for no engine check
+    code, o, err = run_cli_module("troubleshoot", "--results", src, "--at", "500",
+                                  input="quit\n")
+    assert code == 0, err
+    assert "STATUS: ANOMALY" in o and "likely units mistake (kelvin)" in o, o
+    assert "Next check" not in o and "filter" not in o.split("STATUS:")[1], o
+
+
+def test_results_decided_with_another_knowledge_base_are_said_so(bench, run_cli_module,
+                                                                 tmp_path):
+    """The bench's results read with a knowledge base that is not the one the monitor used
+    (the shipped one with the clogged filter's prior 0.2 instead of 0.02): the report and
+    troubleshoot --results warn, naming a row whose probabilities their evidence does not give
+    back; with the monitor's own knowledge base, no warning (its rows come back to 1e-6)."""
+    kb = tmp_path / "other.yaml"
+    text = shipped("knowledge/injection.yaml").read_text(encoding="utf-8")
+    i = text.index("- id: F3")
+    j = text.index("prior:", i)
+    k = text.index("\n", j)
+    kb.write_text(text[:j] + "prior: 0.2" + text[k:], encoding="utf-8")
+    out = tmp_path / "r.html"
+    code, _o, err = run_cli_module("report", bench["results"], "--html", out, "--kb", kb)
+    assert code == 0, err
+    (w,) = [ln for ln in err.splitlines() if "decided with another knowledge base" in ln]
+    assert "give --model and --kb as the monitor had them" in w, w
+    assert "decided with another knowledge base" in out.read_text(encoding="utf-8")
+    code, _o, err = run_cli_module("troubleshoot", "--results", bench["results"], "--kb", kb,
+                                   input="quit\n")
+    assert "decided with another knowledge base" in err, err
+    code, _o, err = run_cli_module("report", bench["results"], "--html", tmp_path / "s.html")
+    assert code == 0 and "decided with another" not in err, err
 
 
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Chromium not installed "

@@ -8,7 +8,15 @@ import sys
 from typing import Any
 
 from ..errors import InputError
-from .common import diagnosis_kinds, fail_set, load_dx, observations, print_out, resolve
+from .common import (
+    diagnosis_kinds,
+    fail_set,
+    load_dx,
+    observations,
+    print_out,
+    resolve,
+    warn,
+)
 
 
 def cmd_diagnose(a: Any) -> int:
@@ -76,10 +84,31 @@ def cmd_troubleshoot(a: Any) -> int:
         raise InputError(f"{dx.kb.path}: this knowledge base has no checks (checks: in the "
                          "expert layer)")
     if a.results is not None:
+        from ..report.html import decided_elsewhere
+        other = decided_elsewhere(results, dx)
+        if other:
+            warn(other)
         if episode is not None:
             start += (", the strongest row of the episode " + episode.describe(
                 {f.id: f.name for f in dx.kb.faults},
                 functools.partial(format_time, origin=results.origin)).strip())
+        note = str(r.note[i]) if len(r.note) else ""
+        mistake = (episode.units if episode is not None and episode.units else
+                   note.removeprefix("likely units mistake (").split(")")[0]
+                   if note.startswith("likely units mistake (") else "")
+        if mistake:
+            # the logger's units first: the monitor excluded those readings, and checks on
+            # the engine from what is left would be read against a wrong picture
+            say = sys.stderr if a.format == "json" else sys.stdout
+            print(start, file=say)
+            print(f"STATUS: ANOMALY   the monitor read this row as a likely units mistake "
+                  f"({mistake}): those readings are excluded (check the logger's units and "
+                  "offsets). Mend the logger and run the monitor again; the engine is not "
+                  "troubleshot from these readings.", file=say, flush=True)
+            if a.format == "json":
+                print_out(dumps({"results": results.source, "at": at, "status": "anomaly",
+                                 "units": mistake, "ended": "units", "steps": []}, indent=2))
+            return 1 if fail_set(a) & {"anomaly"} else 0
         from ..monitor.memories import SHARED_MIX
         session = Session(dx, None, stop_at=a.stop_at, evidence=evidence, time=at,
                           whole=whole, whole_weight=SHARED_MIX)

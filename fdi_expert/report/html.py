@@ -649,13 +649,14 @@ table{border-collapse:collapse;width:100%;font-size:.9em}th,td{border:1px solid 
 text-align:left;vertical-align:top}th{background:#f3f3f3}.meta{color:#555;font-size:.9em}
 .key span{display:inline-block;padding:1px 8px;margin-right:6px;color:#fff;border-radius:3px}
 .fault{color:#b00}.anomaly{color:#246}.small{font-size:.85em;color:#444}ul{margin:.2em 0 .2em 1.2em;padding:0}
+.warn{background:#fff3cd;border:1px solid #e0c060;padding:4px 8px}
 """
 
 
 def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
-               title: str = "") -> str:
+               title: str = "", warnings: tuple[str, ...] = ()) -> str:
     """The HTML document (a string) of a monitor's results; ``dx`` (a Diagnoser) names the
-    faults and gives the next checks."""
+    faults and gives the next checks; ``warnings`` are shown under the title."""
     from .. import __version__
     from .plot import monitor_figure
     r, origin = results.result, results.origin
@@ -676,6 +677,7 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
            + (f"; knowledge base {esc(dx.kb.name)} ({esc(dx.kb.sha256[:12])}), model "
               f"{esc(dx.model.file.name)}" if dx is not None else "")
            + f"; fdi-expert {esc(__version__)}.</p>"]
+    out += [f'<p class="warn"><b>Warning:</b> {esc(w)}</p>' for w in warnings]
     out.append("<h2>Status</h2><p class=\"key\">" + "".join(
         f'<span style="background:{c}">{esc(s)} {100 * share[s]:.1f} %</span>'
         for s, c in STATUS_COLOURS.items()) + "</p>")
@@ -726,8 +728,10 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
                 chans = ", ".join(f"{c} {d}" for c, d in e.channels.items())
                 what = (f'<span class="anomaly">unexplained anomaly</span> ({esc(chans)}): no '
                         "fault of the knowledge base explains it")
-            checks = _checks_at(dx, r.channels, z_row, zw_row)
-            chk = "".join(
+            checks = [] if e.units else _checks_at(dx, r.channels, z_row, zw_row)
+            chk = (f"<li>the logger's units first ({esc(e.units)}): those readings are "
+                   "excluded, and the engine is judged without them until they are mended; "
+                   "then run the monitor again</li>" if e.units else "") + "".join(
                 f"<li><b>{esc(a.check.name)}</b> [{esc(a.id)}], {a.check.minutes:g} min"
                 f"{', engine stopped' if a.check.engine_stopped else ''}: "
                 + (f"settles it with probability {a.p_settles:.2f}; "
@@ -847,6 +851,61 @@ def _trends(results: Results, dx: Any) -> list[str]:
                "limits</code>), and the running hours left with their interval; "
                "<code>fdi-expert prognose</code> gives the same.</p>")
     return out
+
+
+DECIDED_TOLERANCE = 0.005
+"""How far a probability recomputed from a row's evidence (of no engine fault, of each fault)
+may be from the one the results give before they are said to be another knowledge base's or
+model's. Read with the knowledge base and model that decided them, a row's probabilities come
+back to within the float32 rounding of its evidence (1e-6); read with a knowledge base built
+on another engine's model, the bench's rows differ by up to 0.03."""
+DECIDED_ROWS = 60
+"""Rows :func:`decided_elsewhere` reads again besides the episodes' strongest."""
+
+
+def decided_elsewhere(results: Results, dx: Any, rows: list[int] | None = None) -> str | None:
+    """A warning when the results were not decided with ``dx``'s knowledge base (and model),
+    else None: at the episodes' strongest rows and :data:`DECIDED_ROWS` others spread over
+    the run (``rows``: those), the probabilities of no engine fault and of each fault
+    recomputed from the monitor's evidence, as ``troubleshoot --results`` reads a row, differ
+    from the results' by more than :data:`DECIDED_TOLERANCE`. A results file does not name
+    the knowledge base it was decided with; its rows tell."""
+    from ..monitor.memories import SHARED_MIX
+    r = results.result
+    p0 = np.asarray(r.p_no_fault, dtype=float)
+    if rows is None:
+        ok = np.flatnonzero(np.isfinite(p0))
+        spread = ok[np.linspace(0, ok.size - 1, min(ok.size, DECIDED_ROWS)).astype(int)] \
+            if ok.size else ok
+        rows = sorted({strongest_row(r, e, results.absmax) for e in r.episodes}
+                      | {int(i) for i in spread})
+    rows = [i for i in rows if np.isfinite(p0[i])]
+    worst: tuple[float, int, str, float, float] | None = None
+    for i, (z_row, zw_row) in (results.evidence_rows(rows).items() if rows else ()):
+        ev = {ch: float(v) for ch, v in zip(r.channels, z_row)}
+        if not np.isfinite(list(ev.values())).any():
+            continue
+        whole = (None if zw_row is None else
+                 {ch: float(v) for ch, v in zip(r.channels, zw_row)})
+        d, _ = dx.assess_evidence(ev, whole=whole, whole_weight=SHARED_MIX)
+        again = {"no engine fault": float(d.p_no_fault),
+                 **{x.fault: float(x.probability) for x in d.ranking}}
+        given = {"no engine fault": float(p0[i]),
+                 **{f: float(r.p_fault[i, k]) for k, f in enumerate(r.faults)}}
+        for what, p in given.items():
+            if not np.isfinite(p):
+                continue
+            diff = abs(again.get(what, 0.0) - p)
+            if worst is None or diff > worst[0]:
+                worst = (diff, i, what, p, again.get(what, 0.0))
+    if worst is None or worst[0] <= DECIDED_TOLERANCE:
+        return None
+    _, i, what, p, q = worst
+    return (f"{results.source}: these results were decided with another knowledge base or "
+            f"model than {dx.kb.name} ({dx.kb.sha256[:12]}) and {dx.model.file.name}: at "
+            f"{format_time(float(r.time[i]), results.origin)} the results give p({what}) "
+            f"{p:.3f}, their evidence read with these {q:.3f}; give --model and --kb as the "
+            "monitor had them (the next checks and trends here are this knowledge base's)")
 
 
 def write_html(results: Results, path: str | Path, **kwargs: Any) -> None:
