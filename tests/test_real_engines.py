@@ -52,39 +52,37 @@ troubleshooting: {cases: 100, outcomes: physics}
 
 XFAIL: dict[str, str] = {
     'snapshots: false alarms <= 1 % with charge air, 2 % without, at every intake offset':
-        '#19: snapshots: false alarms <= 1 % with charge air, 2 % without, at every intake offset: measured 0.1 %-3.8 % over the seeds (means 0.3 %-1.2 %); 2 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 19 0.022; physics-b without charge air, seed 35 0.038)',
+        '#19: snapshots: false alarms <= 1 % with charge air, 2 % without, at every intake offset: measured 0.1 %-3.8 % over the seeds (means 0.4 %-1.4 %); 2 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 19 0.022; physics-b without charge air, seed 35 0.038)',
     'snapshots: detection >= 65 %':
-        '#19: snapshots: detection >= 65 %: measured 58.6 %-67.6 % over the seeds (means 62.7 %-65.5 %); 13 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.64; physics-a with charge air, seed 19 0.617; physics-a with charge air, seed 35 0.597)',
-    'snapshots: isolation >= 93 %':
-        '#19: snapshots: isolation >= 93 %: measured 91.9 %-98.0 % over the seeds (means 95.9 %-97.5 %); 2 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 11 0.92; physics-b without charge air, seed 11 0.919)',
-    'snapshots: detection at 12 % >= 80 %':
-        '#19: snapshots: detection at 12 % >= 80 %: measured 79.0 %-87.1 % over the seeds (means 82.9 %-84.1 %); 1 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 19 0.79)',
+        '#19: snapshots: detection >= 65 %: measured 58.6 %-67.0 % over the seeds (means 62.7 %-65.3 %); 11 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.638; physics-a with charge air, seed 19 0.646; physics-a with charge air, seed 35 0.597)',
     'snapshots: F1 detection >= 80 %':
-        '#19: snapshots: F1 detection >= 80 %: measured 70.6 %-79.4 % over the seeds (means 74.2 %-77.5 %); 20 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.756; physics-a with charge air, seed 11 0.756; physics-a with charge air, seed 19 0.706)',
+        '#19: snapshots: F1 detection >= 80 %: measured 72.2 %-79.4 % over the seeds (means 74.7 %-77.2 %); 20 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.756; physics-a with charge air, seed 11 0.756; physics-a with charge air, seed 19 0.753)',
     'snapshots: F5 detection >= 80 %':
         '#19: snapshots: F5 detection >= 80 %: measured 73.3 %-96.7 % over the seeds (means 83.3 %-88.0 %); 3 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 35 0.767; physics-b with charge air, seed 35 0.733; physics-b without charge air, seed 35 0.767)',
     'snapshots: F6 detection >= 80 %':
         '#19: snapshots: F6 detection >= 80 %: measured 76.7 %-90.0 % over the seeds (means 82.7 %-85.3 %); 1 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 35 0.767)',
     'snapshots: power 5 % low alone reported >= 90 %':
-        '#19: snapshots: power 5 % low alone reported >= 90 %: measured 0.0 %-96.7 % over the seeds (means 42.7 %-86.7 %); 14 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 19 0.767; physics-a with charge air, seed 35 0.7; physics-a without charge air, seed 11 0)',
+        '#19: snapshots: power 5 % low alone reported >= 90 %: measured 0.0 %-96.7 % over the seeds (means 40.0 %-82.7 %); 15 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 11 0.833; physics-a with charge air, seed 19 0.667; physics-a with charge air, seed 35 0.7)',
     'ideal detector: F1 and F4-F6 at least 98 %':
         '#19: ideal detector: F1 and F4-F6 at least 98 %: measured 0.977-0.996 over the seeds (means 0.986-0.992); 1 of 20 seed runs out of bound (e.g. physics-b with charge air, seed 35 0.977)',
     'snapshots: no fault detected more than 5 points above the ideal detector':
         '#19: snapshots: no fault detected more than 5 points above the ideal detector: measured -0.162-0.051 over the seeds (means -0.117--0.0798); 2 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 27 0.051; physics-a without charge air, seed 27 0.051)',
     'bench: soft clog found within 300 s':
-        '#19: bench: soft clog found within 300 s: measured 93-443 over the seeds (means 187-209), none in 4; 6 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 35 None; physics-a without charge air, seed 3 None)',
+        '#19: bench: soft clog found within 300 s: measured 93-443 over the seeds (means 187-219), none in 4; 7 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 35 None; physics-a without charge air, seed 3 None)',
     'bench: 1 % leak found within 300 s':
-        '#19: bench: 1 % leak found within 300 s: measured 133-474 over the seeds (means 235-304, 2 mean(s) none), none in 17; 18 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 11 None; physics-a with charge air, seed 19 None)',
+        '#19: bench: 1 % leak found within 300 s: measured 133-458 over the seeds (means 235-296, 2 mean(s) none), none in 17; 18 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 11 None; physics-a with charge air, seed 19 None)',
     'bench: F6 alone found within 60 s':
-        '#19: bench: F6 alone found within 60 s: measured 19-69 over the seeds (means 28.6-42.4); 1 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 69)',
+        '#19: bench: F6 alone found within 60 s: measured 19-70 over the seeds (means 28.4-42.6); 1 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 70)',
     'bench: F1 alone found within 60 s':
         '#19: bench: F1 alone found within 60 s: measured 59-354 over the seeds (means 76.8-155); 18 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 80; physics-a with charge air, seed 11 76; physics-a with charge air, seed 19 76)',
     'bench: power 5 % low alone reported, not normal at the end':
         '#19: bench: power 5 % low alone reported, not normal at the end: measured 3 false of 20; 3 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 false; physics-a without charge air, seed 35 false; physics-b without charge air, seed 27 false)',
     'monitor runs: F1, F3-F6 always detected':
-        '#19: monitor runs: F1, F3-F6 always detected: measured 0.5-1 over the seeds (means 0.7-0.9); 9 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 11 0.5; physics-a with charge air, seed 19 0.5; physics-a with charge air, seed 27 0.5)',
+        '#19: monitor runs: F1, F3-F6 always detected: measured 0.5-1 over the seeds (means 0.7-0.9); 8 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 11 0.5; physics-a with charge air, seed 19 0.5; physics-a with charge air, seed 27 0.5)',
     'troubleshooting: recommended order confirms >= 80 %':
-        '#19: troubleshooting: recommended order confirms >= 80 %: measured 67.0 %-86.0 % over the seeds (means 76.6 %-83.2 %); 8 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.79; physics-a with charge air, seed 11 0.77; physics-a with charge air, seed 19 0.74)',
+        '#19: troubleshooting: recommended order confirms >= 80 %: measured 76.0 %-87.0 % over the seeds (means 80.2 %-83.2 %); 4 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.79; physics-a without charge air, seed 19 0.76; physics-a without charge air, seed 27 0.79)',
+    'troubleshooting: recommended confirms at most 3 points less than the fixed order':
+        '#19: troubleshooting: recommended confirms at most 3 points less than the fixed order: measured -0.04-0.01 over the seeds (means -0.008-0.004); 1 of 20 seed runs out of bound (e.g. physics-b without charge air, seed 19 -0.04)',
 }
 """Bounds today's data break (issue #19): bound id -> the figure measured on this campaign
 ("seed runs": the 5 seeds of the 4 configurations that were identified)."""

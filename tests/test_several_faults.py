@@ -148,16 +148,16 @@ TARGETS = {
 XFAIL = {
     "two-fault snapshots: both faults at >= 0.5 in >= 80 %":
         "#20: one hypothesis node: both listed in 0 % of two-fault snapshots at all 10 seed "
-        "runs (at least one 58.5-69.0 %; both by ambiguity group 0-19 %)",
+        "runs (at least one 62.0-67.0 %; both by ambiguity group 0 %)",
     "detected single faults: the true fault alone at >= 0.5 in >= 90 %":
-        "#20: 46.6-79.8 % over the seed runs (by ambiguity group 90.9-97.5 %: F4, F5 and F6 "
+        "#20: 75.9-79.8 % over the seed runs (by ambiguity group 94.0-97.6 %: F4, F5 and F6 "
         "share one signature, so one of them alone is at about 1/3)",
     "calibration: expected calibration error <= 0.05 (healthy, single, pairs)":
-        "#20: ECE 0.084-0.108 with the three kinds weighing alike (every snapshot alike "
-        "0.035-0.050; the pairs alone 0.209-0.222), Brier 0.085-0.107",
+        "#20: ECE 0.084-0.092 with the three kinds weighing alike (every snapshot alike "
+        "0.035-0.040; the pairs alone 0.207-0.220), Brier 0.085-0.092",
     "snapshot detection >= 90 % of the ideal detector's (this model, 1 % false alarms)":
-        "#20: 0.33-0.78 of it (detection 28-66 % against the ideal's 84-86 %; 28 % on the "
-        "unseen engine of seed 35)",
+        "#20: 0.62-0.78 of it (detection 52-66 % against the ideal's 84-86 %; 0.33 on the "
+        "unseen engine of seed 35 before the signatures were read inside its range)",
 }
 
 
@@ -194,10 +194,10 @@ def _side_by_side(report, pairs_report):
 def test_with_pairs_in_the_network_both_faults_are_named_and_calibration_improves(
         report, pairs_report):
     """Measured over the 10 seed runs of the campaign (``max_faults: 2`` against 1): both
-    faults at >= 0.5 in 26-43 % of the two-fault snapshots (0 % with one fault at a time),
-    clog + injector 60-94 %; the ECE 0.056-0.089 (0.084-0.108), lower at every seed run; the
-    true single fault alone at >= 0.5 in 54.5-85.0 % (46.6-79.8 %); false alarms and
-    detection the same to 0.1 %."""
+    faults at >= 0.5 in 31-43 % of the two-fault snapshots (0 % with one fault at a time),
+    clog + injector 84-94 %; the ECE 0.057-0.068 (0.084-0.092), lower at every seed run; the
+    true single fault alone at >= 0.5 in 80.0-85.9 % (75.9-79.8 %); false alarms the same to
+    0.1 %, detection to 0.7 %."""
     rows = list(_side_by_side(report, pairs_report))
     assert len(rows) == 2 * len(PAIR_SEEDS)
     for truth, s, one, two in rows:
@@ -214,15 +214,15 @@ def test_with_pairs_in_the_network_both_faults_are_named_and_calibration_improve
 
 PAIR_XFAIL = {
     "two-fault snapshots: both faults at >= 0.5 in >= 80 %":
-        "#20: with pairs in the network 26-43 % over the seed runs (clog + injector 60-94 %; "
-        "clog + leak 10-32 %, clog + fuel 2-30 %, injector + fuel 12-32 %: a symptom of one "
+        "#20: with pairs in the network 31-43 % over the seed runs (clog + injector 84-94 %; "
+        "clog + leak 0-32 %, clog + fuel 6-30 %, injector + fuel 22-32 %: a symptom of one "
         "masked by the other's, which directions alone cannot tell)",
     "detected single faults: the true fault alone at >= 0.5 in >= 90 %":
-        "#20: with pairs 54.5-85.0 % (by ambiguity group 88.6-97.5 %)",
+        "#20: with pairs 80.0-85.9 % (by ambiguity group 92.7-97.6 %)",
     "calibration: expected calibration error <= 0.05 (healthy, single, pairs)":
-        "#20: with pairs ECE 0.056-0.089 (the pairs alone 0.126-0.164), Brier 0.060-0.091",
+        "#20: with pairs ECE 0.057-0.068 (the pairs alone 0.132-0.149), Brier 0.060-0.069",
     "snapshot detection >= 90 % of the ideal detector's (this model, 1 % false alarms)":
-        "#20: the same with pairs: 0.33-0.78 of it",
+        "#20: the same with pairs: 0.62-0.77 of it",
 }
 
 

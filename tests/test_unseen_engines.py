@@ -46,20 +46,22 @@ long_runs:
 
 
 XFAIL: dict[str, str] = {
+    'holds: snapshots: false alarms <= 1 % (with charge air) at every intake offset':
+        '#19: holds: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 0.3 %-1.1 % over the seeds (mean 0.4 %); 1 of 5 seeds out of bound',
     'holds: snapshots: power 5 % low alone reported >= 90 %':
-        '#19: holds: snapshots: power 5 % low alone reported >= 90 %: measured 0.0 %-95.0 % over the seeds (mean 54.0 %); 3 of 5 seeds out of bound',
+        '#19: holds: snapshots: power 5 % low alone reported >= 90 %: measured 0.0 %-95.0 % over the seeds (mean 53.0 %); 4 of 5 seeds out of bound',
     'holds: bench: soft clog found within 300 s':
         '#19: holds: bench: soft clog found within 300 s: measured 123-413 over the seeds (mean 226), none in 1; 2 of 5 seeds out of bound',
     'holds: bench: 1 % leak found within 300 s':
-        '#19: holds: bench: 1 % leak found within 300 s: measured 167-190 over the seeds (mean 178), none in 3; 3 of 5 seeds out of bound',
+        '#19: holds: bench: 1 % leak found within 300 s: measured 190-196 over the seeds (mean 193), none in 3; 3 of 5 seeds out of bound',
     'holds: bench: F1 alone found within 60 s':
-        '#19: holds: bench: F1 alone found within 60 s: measured 59-94 over the seeds (mean 73), none in 1; 4 of 5 seeds out of bound',
+        '#19: holds: bench: F1 alone found within 60 s: measured 59-95 over the seeds (mean 77.4); 4 of 5 seeds out of bound',
     'holds: bench: power 5 % low alone reported':
-        '#19: holds: bench: power 5 % low alone reported: measured 28-144 over the seeds (mean 73), none in 1; 1 of 5 seeds out of bound',
+        '#19: holds: bench: power 5 % low alone reported: measured 28-143 over the seeds (mean 74.8), none in 1; 1 of 5 seeds out of bound',
     'logbook: snapshots: false alarms <= 1 % (with charge air) at every intake offset':
         '#19: logbook: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 0.2 %-2.7 % over the seeds (mean 0.8 %); 1 of 5 seeds out of bound',
     'logbook: snapshots: power 5 % low alone reported >= 90 %':
-        '#19: logbook: snapshots: power 5 % low alone reported >= 90 %: measured 85.0 %-100.0 % over the seeds (mean 95.0 %); 1 of 5 seeds out of bound',
+        '#19: logbook: snapshots: power 5 % low alone reported >= 90 %: measured 85.0 %-100.0 % over the seeds (mean 94.0 %); 1 of 5 seeds out of bound',
     'logbook: bench: no alarm row in the healthy stretches':
         '#19: logbook: bench: no alarm row in the healthy stretches: measured 0-46 over the seeds (mean 9.2); 1 of 5 seeds out of bound',
     'logbook: bench: soft clog found within 300 s':
@@ -68,10 +70,8 @@ XFAIL: dict[str, str] = {
         "#19: logbook: bench: rough clog's episode ends within 120 s of its removal: measured 75-166 over the seeds (mean 100); 1 of 5 seeds out of bound",
     'logbook: bench: 1 % leak found within 300 s':
         '#19: logbook: bench: 1 % leak found within 300 s: measured none in 5; 5 of 5 seeds out of bound',
-    'logbook: bench: rough leak found within 60 s':
-        '#19: logbook: bench: rough leak found within 60 s: measured 26-93 over the seeds (mean 51.2), none in 1; 2 of 5 seeds out of bound',
     'logbook: bench: F6 alone found within 60 s':
-        '#19: logbook: bench: F6 alone found within 60 s: measured 62-199 over the seeds (mean 90.6); 5 of 5 seeds out of bound',
+        '#19: logbook: bench: F6 alone found within 60 s: measured 39-65 over the seeds (mean 57.4); 3 of 5 seeds out of bound',
     'logbook: bench: F1 alone found within 60 s':
         '#19: logbook: bench: F1 alone found within 60 s: measured 152-218 over the seeds (mean 183); 5 of 5 seeds out of bound',
     "logbook: 5 s gap: rough clog's episode ends within 120 s of its removal":
