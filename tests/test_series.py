@@ -314,3 +314,25 @@ def test_the_truth_column_simulate_writes_is_not_warned_of_as_an_ignored_column(
     write_parquet(q, {"time": np.array([0.0, 1.0]), "engine_speed": np.array([1500.0, 1500.0]),
                       "true_fault": np.array(["none", "F3"], dtype=object)})
     assert not [w for w in read_series(q).warnings if "ignored column" in w]
+
+
+@pytest.mark.parametrize("chunk_rows", [7, 1000])
+def test_whole_seconds_of_four_digits_are_seconds_not_years(tmp_path, chunk_rows):
+    """pandas reads a four-digit number as an ISO 8601 year: whole seconds from 995 s with a
+    typo on one line are a bad cell on that line, not "mixed formats" at 1000 s; seconds of
+    four digits with one ISO cell among them are mixed formats, not years."""
+    from fdi_expert.io.series import CsvReader, concat_series
+    rows = [f"{995 + k},1500" for k in range(20)]
+    rows[14] = "1009x,1500"
+    p = csv(tmp_path, "time,engine_speed\n" + "\n".join(rows) + "\n")
+    with pytest.raises(InputError, match=r"\.csv:16: column time: '1009x' is neither seconds"):
+        reader = CsvReader(p, chunk_rows=chunk_rows, require_monotonic=True)
+        concat_series(list(reader), reader.source)
+    rows = [f"{1000 + k},1500" for k in range(20)]
+    rows[12] = "2026-03-01T00:00:12Z,1500"
+    p = csv(tmp_path, "time,engine_speed\n" + "\n".join(rows) + "\n")
+    with pytest.raises(InputError, match=r"\.csv:14: column time: mixed formats: "
+                                         r"'2026-03-01T00:00:12Z' is an ISO 8601 time, line 2 "
+                                         r"has seconds \('1000'\)"):
+        reader = CsvReader(p, chunk_rows=chunk_rows, require_monotonic=True)
+        concat_series(list(reader), reader.source)

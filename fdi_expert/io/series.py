@@ -283,25 +283,19 @@ class ChunkConverter:
             if len(s):
                 self._kind("seconds", lines[0], s.iloc[0])
             return num.to_numpy(dtype=float), None
+        # a cell that is a plain number is seconds, never an ISO time (pandas reads a
+        # four-digit number as a year: 8192 s would be the year 8192)
+        numeric = num.notna()
         try:
             ts = pd.to_datetime(s, utc=True, format="ISO8601")
         except (ValueError, TypeError):
             iso = pd.to_datetime(s, utc=True, format="ISO8601", errors="coerce").notna()
-            is_num = num.notna() & ~iso
-            j = int(np.argmax(is_num.to_numpy())) if is_num.any() else None
-            k = int(np.argmax(iso.to_numpy())) if iso.any() else None
-            if self.kind is None and j is not None and k is not None:
-                # the first format met is what the column holds
-                self._kind(*(("seconds", lines[j], s.iloc[j]) if j < k
-                             else ("iso", lines[k], s.iloc[k])))
-            if self.kind == "seconds" and k is not None:
-                self._kind("iso", lines[k], s.iloc[k])
-            if self.kind == "iso" and j is not None:
-                self._kind("seconds", lines[j], s.iloc[j])
-            bad = (~iso & num.isna()).to_numpy()
+            self._mixed(s, numeric, iso & ~numeric, lines)
+            bad = (~iso & ~numeric).to_numpy()
             i = int(np.argmax(bad)) if bad.any() else 0
             raise InputError(f"{src}:{lines[i]}: column time: {s.iloc[i]!r} is neither "
                              "seconds nor an ISO 8601 time") from None
+        self._mixed(s, numeric, ts.notna() & ~numeric, lines)
         if ts.isna().any():
             i = int(np.argmax(ts.isna().to_numpy()))
             raise InputError(f"{src}:{lines[i]}: column time: empty; every row needs a "
@@ -313,6 +307,22 @@ class ChunkConverter:
         return ((ts - self.t0).dt.total_seconds().to_numpy(dtype=float),
                 s.to_numpy(dtype=object))
 
+
+    def _mixed(self, s: pd.Series, numeric: pd.Series, iso: pd.Series,
+               lines: np.ndarray) -> None:
+        """Refuse a chunk that holds seconds and ISO 8601 times (``numeric`` and ``iso``,
+        masks of its cells), or the other format than the chunks before: the first cell in
+        the other format is named, with the first format's line."""
+        j = int(np.argmax(numeric.to_numpy())) if numeric.any() else None
+        k = int(np.argmax(iso.to_numpy())) if iso.any() else None
+        if self.kind is None and j is not None and k is not None:
+            # the first format met is what the column holds
+            self._kind(*(("seconds", lines[j], s.iloc[j]) if j < k
+                         else ("iso", lines[k], s.iloc[k])))
+        if self.kind == "seconds" and k is not None:
+            self._kind("iso", lines[k], s.iloc[k])
+        if self.kind == "iso" and j is not None:
+            self._kind("seconds", lines[j], s.iloc[j])
 
     def _kind(self, kind: str, line: Any, text: str) -> None:
         """Fix the column's format at its first cell; a cell in the other one is refused as
