@@ -4,6 +4,7 @@ Chromium when it is installed."""
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 import subprocess
@@ -230,6 +231,17 @@ def test_a_units_mistake_is_named_as_the_monitor_named_it(model, run_cli_module,
     assert code == 0, err
     assert "STATUS: ANOMALY" in o and "likely units mistake (kelvin)" in o, o
     assert "Next check" not in o and "filter" not in o.split("STATUS:")[1], o
+    # its JSON is the session's, ended "units"; it ends without a conclusion
+    code, o, err = run_cli_module("troubleshoot", "--results", src, "--at", "500", "--format",
+                                  "json", "--fail-on", "inconclusive", input="quit\n")
+    doc = json.loads(o)
+    assert code == 1 and doc["ended"] == "units" and doc["units"] == "kelvin", (code, doc)
+    assert doc["steps"] == [] and "stop_at" in doc
+    # the clog's fault episode (its temperatures excluded for the units) is troubleshot
+    code, o, err = run_cli_module("troubleshoot", "--results", src, "--at", "1500",
+                                  input="quit\n")
+    assert code == 0, err
+    assert "STATUS: FAULT" in o and "F3" in o and "[filter_dp_reading]" in o, o
 
 
 def test_results_decided_with_another_knowledge_base_are_said_so(bench, run_cli_module,

@@ -96,9 +96,14 @@ def cmd_troubleshoot(a: Any) -> int:
         mistake = (episode.units if episode is not None and episode.units else
                    note.removeprefix("likely units mistake (").split(")")[0]
                    if note.startswith("likely units mistake (") else "")
-        if mistake:
-            # the logger's units first: the monitor excluded those readings, and checks on
-            # the engine from what is left would be read against a wrong picture
+        from ..monitor.memories import SHARED_MIX
+        session = Session(dx, None, stop_at=a.stop_at, evidence=evidence, time=at,
+                          whole=whole, whole_weight=SHARED_MIX)
+        if mistake and str(r.status[i]) == "anomaly":
+            # the logger's units first: the monitor excluded those readings and called the
+            # row an anomaly for them; checks on the engine from what is left would be read
+            # against a wrong picture (a fault row with a units mistake is troubleshot: its
+            # fault shows without the readings excluded)
             say = sys.stderr if a.format == "json" else sys.stdout
             print(start, file=say)
             print(f"STATUS: ANOMALY   the monitor read this row as a likely units mistake "
@@ -106,12 +111,10 @@ def cmd_troubleshoot(a: Any) -> int:
                   "offsets). Mend the logger and run the monitor again; the engine is not "
                   "troubleshot from these readings.", file=say, flush=True)
             if a.format == "json":
-                print_out(dumps({"results": results.source, "at": at, "status": "anomaly",
-                                 "units": mistake, "ended": "units", "steps": []}, indent=2))
-            return 1 if fail_set(a) & {"anomaly"} else 0
-        from ..monitor.memories import SHARED_MIX
-        session = Session(dx, None, stop_at=a.stop_at, evidence=evidence, time=at,
-                          whole=whole, whole_weight=SHARED_MIX)
+                doc = session.to_dict()
+                doc.update(ended="units", units=mistake)
+                print_out(dumps(doc, indent=2))
+            return 1 if fail_set(a) & {"anomaly", "inconclusive"} else 0
     else:
         session = Session(dx, snaps[0], stop_at=a.stop_at)
     for cid, outcome in observations(a.observe).items():
