@@ -137,8 +137,9 @@ def test_cli_identify_without_a_time_column_fits_independent_samples(model, tmp_
     for name, cols in (("timed", {"time": data["time"]}), ("untimed", {})):
         csv = tmp_path / f"{name}.csv"
         write_csv(csv, {**cols, **{ch: data[ch] for ch in MEASURED}})
-        code, stdout, err = run_cli("identify", csv, "--out", tmp_path / f"{name}.yaml",
-                                    "--format", "json")
+        # the path as given, not as the reader names it (a doubled slash)
+        code, stdout, err = run_cli("identify", f"{tmp_path}//{name}.csv", "--out",
+                                    tmp_path / f"{name}.yaml", "--format", "json")
         assert code == 0, err
         assert "1 s apart" not in err
         d = json.loads(stdout)
@@ -158,6 +159,11 @@ def test_cli_identify_without_a_time_column_fits_independent_samples(model, tmp_
     assert "no time column: rows taken as independent samples" in stdout
     assert "--shape means --averaging" in stdout
     assert "held-out RMS above" not in stdout        # these figures add up
+    # a calibration run is a time series: one without a time column is refused
+    code, _, err = run_cli("identify", tmp_path / "timed.csv", "--out", tmp_path / "c.yaml",
+                           "--calibration", tmp_path / "untimed.csv")
+    assert code == 2 and "a calibration run needs a time column" in err, err
+    assert not (tmp_path / "c.yaml").exists()
 
 
 def test_a_table_whose_held_out_figures_do_not_add_up_says_why(model):

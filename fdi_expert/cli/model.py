@@ -37,10 +37,12 @@ def cmd_identify(a: Any) -> int:
         from dataclasses import replace
 
         from ..model.calibrate import calibrate
-        model, notes = calibrate(res.model, {"time": cal.time, **cal.channels},
+        # a calibration run is a time series: without a time column calibrate refuses it
+        model, notes = calibrate(res.model, {**({"time": cal.time} if cal.time_given else {}),
+                                             **cal.channels},
                                  source=str(cal_path))
         res = replace(res, model=model, fits=_calibrated_fits(res.fits, model))
-    reader_said = [w for w in s.warnings if s.time_given or w != no_time_warning(str(src))]
+    reader_said = [w for w in s.warnings if s.time_given or w != no_time_warning(s.source)]
     # after the work: an error stays the only line; calibration's after identification's
     said = [*reader_said, *(cal.warnings if cal else ()), *(f"{src}: {w}" for w in res.warnings),
             *(f"calibration: {n}" for n in notes)]
