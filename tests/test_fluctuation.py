@@ -161,3 +161,26 @@ def test_the_wander_of_a_channel_missing_part_of_its_stretches_is_read_from_what
     assert abs(np.median(part) / raw - 1.0) < 0.2, (part, raw)
     got = _historian(0, 1.75, 0.6, missing=lambda t: np.ones(t.size, dtype=bool))
     assert not set(TEMPERATURES[:4]) & set(got) and "fuel_filter_inlet_pressure" in got
+
+
+def test_a_probe_never_logged_leaves_the_share_of_the_others_and_a_short_read_no_wander():
+    """One thermocouple without a reading leaves the shared part measured on the others (it
+    fell back to the default 0.6 for them all: every block had a NaN), and a channel read
+    on 10 of 600 minutes is not "measured" (under the hour the measure needs of any
+    channel)."""
+    from fdi_expert.model.uncertainty import WANDER_SHARED, measure_wander
+    t = np.arange(0.0, 40 * 900.0, 60.0)
+    rng = np.random.default_rng(2)
+    w = wander_series(t, Wander(1.75), rng)[:, :6]
+    res = {ch: w[:, j] + rng.normal(0.0, 0.6, t.size) for j, ch in enumerate(TEMPERATURES[:6])}
+    groups = (t // 900.0).astype(int)
+    _, whole = measure_wander(res, time=t, groups=groups)
+    res[TEMPERATURES[5]] = np.full(t.size, np.nan)
+    got, shared = measure_wander(res, time=t, groups=groups)
+    assert whole is not None and shared is not None and abs(shared - whole) < 0.1, (
+        shared, whole)
+    assert abs(shared - WANDER_SHARED) > 0.05 or abs(whole - WANDER_SHARED) <= 0.05
+    short = dict(res)
+    short[TEMPERATURES[0]] = np.where(t < 600.0, res[TEMPERATURES[0]], np.nan)
+    got, _ = measure_wander(short, time=t, groups=groups)
+    assert TEMPERATURES[0] not in got and TEMPERATURES[1] in got

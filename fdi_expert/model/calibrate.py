@@ -92,8 +92,9 @@ def calibrate(model: ModelFile, data: Mapping[str, np.ndarray], *, source: str
         tw = [got[0][ch] for ch in TEMPERATURES if ch in got[0]]
         left = [ch for ch in ESTIMATED if ch not in got[0]]
         notes.append(f"the wander measured on {source}'s steady stretches"
-                     + (f" (temperatures {min(tw):.2g}-{max(tw):.2g} K, {100 * got[1]:.0f} % "
-                        "shared)" if tw else "")
+                     + (f" (temperatures {min(tw):.2g}-{max(tw):.2g} K"
+                        + (f", {100 * got[1]:.0f} % shared)" if got[1] is not None
+                           else "; the shared part as it was)") if tw else "")
                      + (f"; not on {', '.join(left)} (no readings on enough of them: the "
                         "wander stays as it was)" if left else ""))
     else:
@@ -103,6 +104,6 @@ def calibrate(model: ModelFile, data: Mapping[str, np.ndarray], *, source: str
                       cal.corr_fast if noise_here else u.corr_fast, u.corr_slow,
                       "samples" if noise_here else u.shape,
                       0.0 if noise_here else u.averaging_s,
-                      got[1] if got is not None else u.wander_shared)
+                      got[1] if got is not None and got[1] is not None else u.wander_shared)
     prov = {**model.provenance, "calibration": f"{source}: " + "; ".join(notes)}
     return replace(model, uncertainty=unc, provenance=prov), notes

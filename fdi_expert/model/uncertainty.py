@@ -283,13 +283,14 @@ WANDER_BLOCK_S = 30.0
 
 
 def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
-                   groups: np.ndarray) -> tuple[dict[str, float], float] | None:
+                   groups: np.ndarray) -> tuple[dict[str, float], float | None] | None:
     """The wander's std per channel, from the steady stretches of the held-out residuals (runs
     of consecutive rows in one operating region, at least :data:`WANDER_MIN_STRETCH_S` long),
     and the share of it the temperatures move by together (the mean correlation of their
     30-s means). None when the stretches add up to less than :data:`WANDER_MIN_TOTAL_S`: the
-    data cannot show it; a channel without readings on enough of them is left out (its
-    default stands, not a wander of 0 "measured").
+    data cannot show it; a channel that read less than that of them is left out (its default
+    stands, not a wander of 0 "measured"), and the share is None where fewer than two
+    temperatures were read on ten blocks (the default stands).
 
     Each stretch's 30-s means (or its rows, where they are further apart: a historian's
     means) hold the wander and the noise of one such mean. About the stretch's own mean their
@@ -349,11 +350,12 @@ def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
             keep = keep_all if fin.all() else 1.0 - float(np.mean(acf[np.ix_(fin, fin)]))
             if keep <= 0.05:
                 continue
-            sv[ch] += float(np.var(bf)) * T
-            a_v[ch] += (1.0 - 1.0 / bf.size) * T
-            b_v[ch] += keep * T
-            sd[ch] += 0.5 * float(np.mean(d ** 2)) * T
-            w_t[ch] += T
+            Tc = T * float(fin.mean())        # the part of the stretch the channel read
+            sv[ch] += float(np.var(bf)) * Tc
+            a_v[ch] += (1.0 - 1.0 / bf.size) * Tc
+            b_v[ch] += keep * Tc
+            sd[ch] += 0.5 * float(np.mean(d ** 2)) * Tc
+            w_t[ch] += Tc
         if len(temps) >= 2:
             devs.append(np.stack([blocks[ch] for ch in temps], axis=1))
         total += T
@@ -361,8 +363,8 @@ def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
         return None
     out: dict[str, float] = {}
     for ch in residuals:
-        if w_t[ch] <= 0 or b_v[ch] <= 0:     # no stretch of its own: not measured (default)
-            continue
+        if w_t[ch] < WANDER_MIN_TOTAL_S or b_v[ch] <= 0:
+            continue                  # too little of its own read: not measured (default)
         # V = a s^2 + b w^2 and D = s^2 + step w^2 (each per unit weight)
         V, D = sv[ch] / w_t[ch], sd[ch] / w_t[ch]
         a, b = a_v[ch] / w_t[ch], b_v[ch] / w_t[ch]
@@ -372,9 +374,12 @@ def measure_wander(residuals: Mapping[str, np.ndarray], *, time: np.ndarray,
         if s2 < 0.0:                                   # no noise left: all of V is wander
             w2 = V / b
         out[ch] = float(np.sqrt(max(w2, 0.0)))
-    shared = WANDER_SHARED
+    shared: float | None = None
     if devs:
         Dm = np.vstack(devs)
+        # a temperature read on under half the blocks is left out of the share, not every
+        # block where it has no reading (one probe never logged left no block at all)
+        Dm = Dm[:, np.isfinite(Dm).mean(axis=0) >= 0.5]
         Dm = Dm[np.isfinite(Dm).all(axis=1)]
         # a channel whose block means do not vary (held, or read at one value) has no
         # correlation with the others: left out, not a NaN carried into the model file
@@ -395,7 +400,8 @@ def shaped(u: Uncertainty, shape: Any, *, prior: Any, residuals: Mapping[str, np
     long steady stretches show it, else the conservative default. Also returns, per channel,
     what the data told apart (for ``identify``'s report)."""
     got = measure_wander(residuals, time=time, groups=groups) if time is not None else None
-    wander, shared = got if got is not None else (None, WANDER_SHARED)
+    wander, got_shared = got if got is not None else (None, None)
+    shared = WANDER_SHARED if got_shared is None else got_shared
     chans: dict[str, ChannelUncertainty] = {}
     told: dict[str, str] = {}
     for ch, cu in u.channels.items():
