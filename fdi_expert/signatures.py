@@ -106,17 +106,23 @@ def _symptoms(res: dict[str, np.ndarray], sigma: dict[str, float], severity: flo
 def _evaluation_points(model: EngineModel, speeds: Any) -> tuple[np.ndarray, np.ndarray]:
     """The speeds (and their propeller-law racks) a signature is read at: those inside the
     model's operating range, as the diagnosis decides rows (with its margins), where at least
-    two are; else all of them. Outside its range an identified model extrapolates, and there
-    it can answer anything: a model of the campaign's never-seen engine identified without
-    the charge-air channels gave the temperatures 4e7 sigma per 1 % of a lower heating value
-    at 1000 rpm, below its data, which made their symptom "0" (the rows there are
-    indeterminate: no diagnosis reads them)."""
+    two are and one is inside without them; else as many points spread over its own speed
+    range; else all of them. Outside
+    its range an identified model extrapolates, and there it can answer anything: a model of
+    the campaign's never-seen engine identified without the charge-air channels gave the
+    temperatures 4e7 sigma per 1 % of a lower heating value at 1000 rpm, below its data,
+    which made their symptom "0" (the rows there are indeterminate: no diagnosis reads
+    them)."""
+    rng = model.file.operating_range
     n = np.asarray(speeds, dtype=float)
-    x = propeller_rack(model, n)
-    ok = model.file.operating_range.inside(n, x)
-    if ok.sum() >= 2:
-        return n[ok], x[ok]
-    return n, x
+    for cand in (n, np.linspace(*rng.engine_speed, n.size)):
+        # a model identified over a narrow band of speed, with none of the speeds inside it
+        # but within the margins: points spread over its own range
+        x = propeller_rack(model, cand)
+        ok = rng.inside(cand, x)
+        if ok.sum() >= 2 and rng.inside(cand, x, margin_rpm=0.0, margin_rack=0.0).any():
+            return cand[ok], x[ok]
+    return n, propeller_rack(model, n)
 
 
 def signature_table(model: EngineModel, *, speeds=EVALUATION_SPEEDS,

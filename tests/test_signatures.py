@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from fdi_expert.channels import ESTIMATED, EXHAUST, RESIDUAL_CHANNELS, TURBINES
+from fdi_expert.model import EngineModel
 from fdi_expert.signatures import signature_table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -234,3 +235,37 @@ def test_a_signature_is_read_inside_the_models_range_where_it_extrapolates_wildl
     (lhv,) = [r for r in signature_table(model) if r.spec.fault == "F2"
               and r.spec.mode == "lhv_down"]
     assert all(lhv.symptoms[ch] == "-" for ch in TEMPERATURES), lhv.symptoms
+
+
+def test_a_model_identified_on_a_narrow_band_of_speed_is_read_inside_it(model):
+    """A model whose range is 1450-1550 rpm has none of the evaluation speeds (1000-1800) in
+    it: its signature is read at points spread over its own range, not at the five speeds it
+    extrapolates to."""
+    from fdi_expert.signatures import _evaluation_points
+    rng = dataclasses.replace(model.file.operating_range, engine_speed=(1450.0, 1550.0))
+    narrow = EngineModel(dataclasses.replace(model.file, operating_range=rng))
+    n, _x = _evaluation_points(narrow, (1000.0, 1200.0, 1400.0, 1600.0, 1800.0))
+    assert n.size >= 2 and n.min() >= 1450.0 - 1e-9 and n.max() <= 1550.0 + 1e-9, n
+
+
+def test_kb_build_refuses_a_model_whose_injectors_do_not_move_their_own_cylinder(tmp_path):
+    """The shipped model with an absurd air-flow coefficient (a_c1 -1281): its signature
+    table moves no exhaust temperature for any injector variant. kb build refuses it, naming
+    the variants (before the signatures were read as they are now, a sign flip at one speed
+    refused it by chance; the seed-35 model of the campaign, whose injectors lost their own
+    cylinder that way, was accepted)."""
+    import re
+
+    from fdi_expert.errors import KnowledgeBaseError
+    from fdi_expert.knowledge.build import build_checked
+    from fdi_expert.model import load_engine
+    from fdi_expert.resources import shipped
+    text = shipped("models/reference-engine.yaml").read_text(encoding="utf-8")
+    m = re.search(r"  a_c:\n    value:\n    - [^\n]+\n    - ([^\n]+)\n", text)
+    p = tmp_path / "m.yaml"
+    p.write_text(text.replace(m.group(0), m.group(0).replace(m.group(1), "-1281"), 1))
+    with pytest.raises(KnowledgeBaseError, match=r"F1\.cyl1\.increase, F1\.cyl1\.decrease, "
+                       r"F1\.cyl2\.increase and 9 more do not move their own cylinder's "
+                       r"exhaust temperature"):
+        build_checked(load_engine(p), str(shipped("knowledge/expert.yaml")), out="kb.yaml",
+                      channels=ESTIMATED)

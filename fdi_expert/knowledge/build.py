@@ -88,6 +88,23 @@ def simulated_layer(model: EngineModel, channels: tuple[str, ...], *,
                                  "directions; the model is implausible, check its constants (or "
                                  "identify it again, from points at more than one load for a "
                                  "speed)")
+    # more fuel in a cylinder heats its own exhaust, less cools it (Table I): a model whose
+    # table says otherwise at every point it is read at is implausible, and its knowledge
+    # base would read an injector fault as its neighbours' or the turbine's
+    own = [catalogue.variant_id(sig.spec) for sig in rows
+           if sig.spec.fault == "F1" and sig.spec.cylinder is not None
+           and f"exhaust_temp_cyl{sig.spec.cylinder}" in channels
+           and sig.symptoms[f"exhaust_temp_cyl{sig.spec.cylinder}"]
+           != ("+" if sig.spec.direction == "increase" else "-")]
+    if own:
+        raise KnowledgeBaseError(f"{model.file.path or model.file.name}: fault variant(s) "
+                                 f"{', '.join(own[:3])}"
+                                 + (f" and {len(own) - 3} more" if len(own) > 3 else "")
+                                 + " do not move their own cylinder's exhaust "
+                                 "temperature their way on this model's signature table (eq. "
+                                 "1-14 with its constants); the model is implausible, check "
+                                 "its constants (or identify it again, from points at more "
+                                 "than one load for a speed)")
     for f in faults.values():
         k = len(f["variants"])
         for var in f["variants"]:

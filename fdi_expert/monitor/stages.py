@@ -481,7 +481,7 @@ def clip(ctx: Context, z: np.ndarray, fast_scale: np.ndarray, sigma: np.ndarray,
     """z clipped to ``clip_z`` of a single sample's healthy spread: its fast part (``sigma``
     (n, C), the std z was normalised by, or the identified one times ``fast_scale``, the live
     noise's factor, where that is wider) and its own wander; one sample moves a memory by at
-    most lambda times this, away from the channel's recent level.
+    most lambda times this beyond the channel's recent level or 0, whichever is nearer.
 
     The recent level is the median of the channel's last :data:`CLIP_WINDOW` samples (this
     one and those before it on the rows ``upd`` that update the memories, since the
