@@ -84,6 +84,7 @@ def cmd_troubleshoot(a: Any) -> int:
         raise InputError(f"{dx.kb.path}: this knowledge base has no checks (checks: in the "
                          "expert layer)")
     if a.results is not None:
+        from ..monitor.status import units_of_note
         from ..report.html import decided_elsewhere
         other = decided_elsewhere(results, dx)
         if other:
@@ -93,9 +94,8 @@ def cmd_troubleshoot(a: Any) -> int:
                 {f.id: f.name for f in dx.kb.faults},
                 functools.partial(format_time, origin=results.origin)).strip())
         note = str(r.note[i]) if len(r.note) else ""
-        mistake = (episode.units if episode is not None and episode.units else
-                   note.removeprefix("likely units mistake (").split(")")[0]
-                   if note.startswith("likely units mistake (") else "")
+        mistake = (episode.units if episode is not None and episode.units
+                   else units_of_note(note))
         from ..monitor.memories import SHARED_MIX
         session = Session(dx, None, stop_at=a.stop_at, evidence=evidence, time=at,
                           whole=whole, whole_weight=SHARED_MIX)

@@ -307,7 +307,6 @@ class ChunkConverter:
         return ((ts - self.t0).dt.total_seconds().to_numpy(dtype=float),
                 s.to_numpy(dtype=object))
 
-
     def _mixed(self, s: pd.Series, numeric: pd.Series, iso: pd.Series,
                lines: np.ndarray) -> None:
         """Refuse a chunk that holds seconds and ISO 8601 times (``numeric`` and ``iso``,

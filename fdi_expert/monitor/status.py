@@ -40,6 +40,12 @@ NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below 
 MISMATCH_NOTE = "fits no hypothesis"     # P(M = mismatch) >= MISMATCH_AT on the row
 
 
+def units_of_note(text: str) -> str:
+    """The units mistake a results row's ``note`` names ("kelvin" of "likely units mistake
+    (kelvin)"), or "" where it names none."""
+    return text[len(UNITS_NOTE):-1] if text.startswith(UNITS_NOTE) and text.endswith(")") else ""
+
+
 def hysteresis(ctx: Context, st: StatusState, time: np.ndarray, clk: Any,
                determinate: np.ndarray, transient: np.ndarray, inf: dict[str, np.ndarray],
                units: np.ndarray | None = None

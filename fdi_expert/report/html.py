@@ -33,7 +33,7 @@ from ..monitor.result import (
     format_time,
 )
 from ..monitor.settings import MonitorSettings
-from ..monitor.status import MISMATCH_NOTE, UNITS_NOTE
+from ..monitor.status import MISMATCH_NOTE, units_of_note
 from ..prognosis import SECOND
 from .text import already_settled
 
@@ -435,8 +435,7 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
                     for part in text[len("unexplained: "):].split(", "):
                         ch, _, d = part.rpartition(" ")
                         chans.setdefault(ch, d)
-                elif text.startswith(UNITS_NOTE) and text.endswith(")"):
-                    what = text[len(UNITS_NOTE):-1]
+                elif what := units_of_note(text):
                     units[what] = units.get(what, 0) + 1
             # units mistakes on most of the episode's rows: the one most of them note names it
             # (during a change of load a row of a kelvin log may read as °F or an offset)
