@@ -222,8 +222,8 @@ def test_cli_identify_refusal_is_one_line_exit_2_and_writes_nothing(tmp_path, ru
 
 def test_cli_identify_drops_repeated_rows_refuses_times_out_of_order_and_counts_empty_cells(
         model, tmp_path, run_cli):
-    """A row repeating the one before it (an export's overlap) is dropped with a warning that
-    names its line, and the rows stay a time series (the thermocouple lag still fitted); a time
+    """A row repeating the one before it, or a block repeating earlier rows (an export's
+    overlap), is dropped with a warning that names its line, and the rows stay a time series (the thermocouple lag still fitted); a time
     going back is a one-line error naming the line, as in the monitor; the rows left out for an
     empty reading are counted per channel, not only in the row count."""
     import pandas as pd
@@ -238,13 +238,22 @@ def test_cli_identify_drops_repeated_rows_refuses_times_out_of_order_and_counts_
     code, stdout, err = run_cli("identify", csv, "--out", out)
     assert code == 0, err
     # line 102: the header is line 1, row 99 line 101, its first repeat line 102
-    assert "healthy.csv:102: 2 row(s) repeating the row before them" in err, err
+    assert "healthy.csv:102: 2 row(s) repeating an earlier row" in err, err
     assert "5 of 600 rows left out for an empty reading" in err, err
     assert "exhaust_temp_cyl3 4, engine_power 1" in err, err
     assert "a row every" in stdout and "time constants" in stdout and "fitted" in stdout
-    back = pd.concat([df.iloc[:100], df.iloc[95:96], df.iloc[100:]])
-    back.to_csv(csv, index=False)
+    # a block written twice (an export's overlap) is dropped in the same way
+    overlap = pd.concat([df.iloc[:100], df.iloc[90:100], df.iloc[100:]])
+    overlap.to_csv(csv, index=False)
     out.unlink()
+    code, _, err = run_cli("identify", csv, "--out", out)
+    assert code == 0 and "healthy.csv:102: 10 row(s) repeating an earlier row" in err, err
+    out.unlink()
+    # a time going back with other readings than the row first read at that time is refused
+    stray = df.iloc[95:96].copy()
+    stray["engine_speed"] += 1.0
+    back = pd.concat([df.iloc[:100], stray, df.iloc[100:]])
+    back.to_csv(csv, index=False)
     code, _, err = run_cli("identify", csv, "--out", out)
     assert code == 2 and err.count("\n") == 1, err
     assert "healthy.csv:102: time" in err and "does not increase" in err, err

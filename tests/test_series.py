@@ -222,12 +222,55 @@ def test_rows_repeating_the_one_before_are_dropped_across_chunks_in_one_warning(
     assert np.isnan(s.channels["rack_position"][1]) and s.errors["engine_power"].tolist() == [
         False, False, False, True, False, False]
     (w,) = [w for w in s.warnings if "repeating" in w]
-    assert w.startswith(f"{p}:4: 4 row(s) repeating the row before them"), w
+    assert w.startswith(f"{p}:4: 4 row(s) repeating an earlier row (the same time and "
+                        "readings"), w
     assert read_series(p, require_monotonic=True, drop_repeats=True).time.tolist() == [
         0, 1, 2, 3, 4, 5]
     p.write_text("time,engine_speed\n0,1500\n1,1501\n1,1502\n", encoding="utf-8")
     with pytest.raises(InputError, match=r"s\.csv:4: time 1 does not increase"):
         read_series(p, require_monotonic=True, drop_repeats=True)
+
+
+@pytest.mark.parametrize("chunk_rows", [3, 7, 1000])
+def test_a_repeated_block_of_rows_is_dropped_and_a_changed_row_in_it_is_refused(tmp_path,
+                                                                                chunk_rows):
+    """Two exports pasted one after the other with rows in common (an overlap of several rows,
+    empty cells and error flags among them): the repeated block is dropped, within a chunk or
+    across chunks, with one warning on its first line; the rows are those of the file without
+    the overlap. A row of the block that differs from the row first read at its time is a time
+    that does not increase, on its own line."""
+    from fdi_expert.io.series import CsvReader, concat_series, repeats_warning
+    head = "time,engine_speed,rack_position,engine_power_status\n"
+    rows = [f"{t},{1500 + t},{'' if t == 3 else 70 + t % 3},{'error' if t == 4 else ''}\n"
+            for t in range(12)]
+    p = tmp_path / "s.csv"
+    p.write_text(head + "".join(rows[:9] + rows[2:9] + rows[9:]), encoding="utf-8")
+    reader = CsvReader(p, chunk_rows=chunk_rows, require_monotonic=True)
+    reader.converter.drop_repeats = True
+    s = repeats_warning(concat_series(list(reader), reader.source), reader.converter)
+    assert s.time.tolist() == list(range(12))
+    assert np.isnan(s.channels["rack_position"][3]) and s.errors["engine_power"][4]
+    (w,) = [w for w in s.warnings if "repeating" in w]
+    assert w.startswith(f"{p}:11: 7 row(s) repeating an earlier row"), w   # line 11: time 2
+    changed = rows[:9] + rows[2:5] + ["5,1599,71,\n"] + rows[6:9] + rows[9:]
+    p.write_text(head + "".join(changed), encoding="utf-8")
+    with pytest.raises(InputError, match=r"s\.csv:14: time 5 does not increase"):
+        read_series(p, require_monotonic=True, drop_repeats=True)
+
+
+def test_rows_without_a_time_that_repeat_an_earlier_row_are_dropped(tmp_path):
+    """Without a time column (a logbook's independent samples), a row whose readings all equal
+    an earlier row's is the same sample written twice (a logbook pasted twice): dropped, with
+    one warning that says so; rows that differ in one reading stay."""
+    p = tmp_path / "log.csv"
+    body = "".join(f"{1400 + 10 * i},{60 + i},{150 + i}\n" for i in range(5))
+    p.write_text("engine_speed,rack_position,engine_power\n" + body + body
+                 + "1400,60,151\n", encoding="utf-8")
+    s = read_series(p, drop_repeats=True)
+    assert s.channels["engine_speed"].tolist() == [1400, 1410, 1420, 1430, 1440, 1400]
+    (w,) = [w for w in s.warnings if "repeating" in w]
+    assert w.startswith(f"{p}:7: 5 row(s) repeating an earlier row's readings exactly (no time "
+                        "column"), w
 
 
 @pytest.mark.parametrize("cell", ["garbage", "01/03/2026 00:08:20"])

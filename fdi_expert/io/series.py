@@ -49,6 +49,7 @@ if TYPE_CHECKING:
 
 MAX_CSV_BYTES = 20_000_000_000
 MAX_HEADER_CHARS = 65_536
+REPEAT_ROWS = 65536        # how far back a repeated row is looked for (an overlap's length)
 CHUNK_ROWS = 8192          # rows per chunk: bounded memory (about 200 MB for a file of any size)
 
 
@@ -134,10 +135,13 @@ class ChunkConverter:
 
         self.h = header
         self.require_monotonic = require_monotonic
-        # a row that repeats the one before it, time and readings (an export's overlap), is
+        # a row that repeats an earlier one, time and readings (an export's overlap), is
         # dropped with a warning instead of refused
         self.drop_repeats = drop_repeats
-        self.last_row: np.ndarray | None = None
+        # the rows kept (times, readings) a repeat is looked for among, and without a time
+        # column the hashes of every row's readings
+        self.kept: list[tuple[np.ndarray, np.ndarray]] = []
+        self.seen = np.empty(0, dtype=np.uint64)
         self.repeats = 0                          # rows dropped so, and the first one's line
         self.first_repeat = 0
         self.rows_before = 0
@@ -229,17 +233,27 @@ class ChunkConverter:
                       lines: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray],
                                                   dict[str, np.ndarray], np.ndarray | None,
                                                   np.ndarray]:
-        """The rows without those that repeat the row before them: the same time, the same
-        readings (empty cells alike) and the same error flags; counted for
-        :func:`repeats_warning`."""
+        """The rows without those that repeat an earlier row, counted for
+        :func:`repeats_warning`.
+
+        With a time column, a repeat is a row whose time does not increase and that equals the
+        row read before at that time: the same readings (empty cells alike) and error flags.
+        That is one row written twice, or a block (an export's overlap, two exports pasted with
+        rows in common), within a chunk or across chunks, as far back as the last
+        ``REPEAT_ROWS`` rows kept. A row at an earlier time with other readings stays, and is
+        then a time that does not increase. Without a time column (independent samples, a
+        logbook), a repeat is a row whose readings and flags all equal an earlier row's (a
+        logbook pasted twice): fourteen readings agreeing to the last digit are one sample
+        written twice, not two samples."""
         names = sorted(channels)
-        rows = np.column_stack([time] + [channels[c] for c in names]
-                               + [errors[c].astype(float) for c in sorted(errors)])
-        before = np.vstack([self.last_row if self.last_row is not None
-                            and self.last_row.shape == rows.shape[1:]
-                            else np.full(rows.shape[1], np.nan), rows[:-1]])
-        same = ((rows == before) | (np.isnan(rows) & np.isnan(before))).all(axis=1)
-        self.last_row = rows[-1].copy()
+        vals = np.column_stack([channels[c] for c in names]
+                               + [errors[c].astype(float) for c in sorted(errors)]
+                               + [np.zeros(time.size)]) + 0.0     # -0.0 reads as 0.0
+        vals = np.where(np.isnan(vals), np.nan, vals)             # one NaN for every NaN
+        if self.h.has_time:
+            same = self._timed_repeats(time, vals)
+        else:
+            same = self._untimed_repeats(vals)
         if not same.any():
             return time, channels, errors, time_text, lines
         keep = ~same
@@ -249,6 +263,42 @@ class ChunkConverter:
         return (time[keep], {c: v[keep] for c, v in channels.items()},
                 {c: v[keep] for c, v in errors.items()},
                 time_text[keep] if time_text is not None else None, lines[keep])
+
+    def _timed_repeats(self, time: np.ndarray, vals: np.ndarray) -> np.ndarray:
+        """Rows whose time does not pass every time before it and that equal the row kept at
+        that time (``self.kept``: the chunks of the last ``REPEAT_ROWS`` rows kept, times
+        increasing)."""
+        last = self.last_time if self.last_time is not None else -np.inf
+        before = np.maximum.accumulate(np.r_[last, time[:-1]])
+        back = ~(time > before) & np.isfinite(time)
+        same = np.zeros(time.size, dtype=bool)
+        kept = [(t, v) for t, v in self.kept if v.shape[1] == vals.shape[1]]
+        if back.any():
+            ahead = ~back
+            ref_t = np.concatenate([t for t, _ in kept] + [time[ahead]])
+            ref_v = np.vstack([v for _, v in kept] + [vals[ahead]])
+            if ref_t.size:
+                i = np.flatnonzero(back)
+                j = np.minimum(np.searchsorted(ref_t, time[i]), ref_t.size - 1)
+                eq = (ref_v[j] == vals[i]) | (np.isnan(ref_v[j]) & np.isnan(vals[i]))
+                same[i] = (ref_t[j] == time[i]) & eq.all(axis=1)
+        kept.append((time[~same], vals[~same]))
+        while sum(t.size for t, _ in kept[1:]) >= REPEAT_ROWS:
+            kept.pop(0)
+        self.kept = kept
+        return same
+
+    def _untimed_repeats(self, vals: np.ndarray) -> np.ndarray:
+        """Rows whose readings and flags equal an earlier row's, by a 64-bit hash of each row
+        (kept for every row read: 8 bytes a row)."""
+        import pandas as pd
+
+        h = pd.util.hash_pandas_object(pd.DataFrame(vals), index=False).to_numpy()
+        same = pd.Series(h).duplicated().to_numpy()
+        if self.seen.size:
+            same |= np.isin(h, self.seen)
+        self.seen = np.union1d(self.seen, h[~same])
+        return same
 
     def _time(self, col: pd.Series, lines: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         import pandas as pd
@@ -532,14 +582,18 @@ def repeats_warning(series: Series, converter: ChunkConverter) -> Series:
         return series
     return replace(series, warnings=series.warnings + (
         f"{converter.h.source}:{converter.first_repeat}: {converter.repeats} row(s) repeating "
-        "the row before them (the same time and readings) dropped, the first at this line",))
+        + ("an earlier row (the same time and readings: an export's overlap?)"
+           if converter.h.has_time else
+           "an earlier row's readings exactly (no time column: rows pasted twice?)")
+        + " dropped, the first at this line",))
 
 
 def read_series(path: str | os.PathLike[str], *, require_monotonic: bool = False,
                 drop_repeats: bool = False) -> Series:
     """A whole series in memory (CSV, or Parquet for a ``.parquet`` file). ``drop_repeats``
-    drops a row that repeats the one before it (time and readings) with a warning, before the
-    times are checked."""
+    drops a row that repeats an earlier one (time and readings; readings alone without a time
+    column: :meth:`ChunkConverter._drop_repeats`) with a warning, before the times are
+    checked."""
     if str(path).lower().endswith(".parquet"):
         from .parquet import read_parquet_series
         return read_parquet_series(path, require_monotonic=require_monotonic,
