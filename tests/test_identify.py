@@ -300,6 +300,14 @@ def test_identification_data_in_kelvin_are_warned_of_and_in_celsius_are_not(mode
                       prior=model.file, source="x.csv", sha256="")
     assert any("if they are in kelvin or °F, convert them first" in w
                for w in kelvin.warnings), kelvin.warnings
+    # a hotter engine's data in kelvin: its hottest readings are beyond the plausible range;
+    # the unit is warned of first, and those rows are put down to it, not to a sensor
+    hot = identify({k: v + 150.0 + 273.15 if k in TEMPERATURES else v for k, v in d.items()},
+                   prior=model.file, source="x.csv", sha256="")
+    assert "convert them first" in hot.warnings[0], hot.warnings
+    ranged = [w for w in hot.warnings if "outside the plausible range" in w]
+    assert ranged and all("likely the temperatures' unit" in w and "sensor problem" not in w
+                          for w in ranged), hot.warnings
 
 
 MANOEUVRES = """schema_version: 1

@@ -138,10 +138,14 @@ class HealthyData:
 
 def healthy_data(data: Mapping[str, np.ndarray], *, idle_speed: float, source: str,
                  shape: str | None = None, averaging_s: float | None = None,
-                 coverage: bool = True) -> HealthyData:
+                 coverage: bool = True, unit_doubt: bool = False) -> HealthyData:
     """The rows identification can use, their shape, and warnings; or a ModelError saying why
-    the data cannot identify a model (``coverage``: see :func:`check_identifiable`)."""
-    ok, warnings, with_ca = check_identifiable(data, source, idle_speed, coverage=coverage)
+    the data cannot identify a model (``coverage``: see :func:`check_identifiable`).
+    ``unit_doubt``: the exhaust temperatures read hotter than an exhaust runs (kelvin or °F?),
+    so temperature readings outside the plausible range are put down to that, not to a
+    sensor."""
+    ok, warnings, with_ca = check_identifiable(data, source, idle_speed, coverage=coverage,
+                                               unit_doubt=unit_doubt)
     chans = PAPER_SENSORS + (CHARGE_AIR if with_ca else ())
     d = {ch: np.asarray(data[ch], dtype=float)[ok] for ch in chans}
     n = len(d["engine_speed"])
@@ -179,10 +183,12 @@ def healthy_data(data: Mapping[str, np.ndarray], *, idle_speed: float, source: s
 
 
 def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: float, *,
-                       coverage: bool = True) -> tuple[np.ndarray, list[str], bool]:
+                       coverage: bool = True, unit_doubt: bool = False
+                       ) -> tuple[np.ndarray, list[str], bool]:
     """Rows usable for identification, warnings, and whether the charge air is used; or a
     ModelError saying why the data cannot identify the model (``coverage``: the rows must
-    span several operating points, as fitting the constants needs)."""
+    span several operating points, as fitting the constants needs; ``unit_doubt``: as
+    :func:`healthy_data`)."""
     missing = [ch for ch in PAPER_SENSORS if ch not in data]
     if missing:
         raise ModelError(f"{source}: missing column(s) {', '.join(missing)}; identification needs "
@@ -221,7 +227,7 @@ def check_identifiable(data: Mapping[str, np.ndarray], source: str, idle_speed: 
                         + ", ".join(f"{k} {empty[k]}" for k in worst[:4])
                         + (f" and {len(worst) - 4} more channel(s)" if len(worst) > 4 else ""))
     ok &= _valid_rows(data, PAPER_SENSORS + (CHARGE_AIR if with_ca else ()), source,
-                      idle_speed, warnings)
+                      idle_speed, warnings, unit_doubt=unit_doubt)
     running = data["engine_speed"] >= 0.9 * idle_speed
     if np.any(ok & ~running):
         warnings.append(f"{int(np.sum(ok & ~running))} rows below idle speed ignored")
@@ -260,13 +266,15 @@ inlets (the shipped model at 700 rpm), and identification must keep those rows."
 
 
 def _valid_rows(data: Mapping[str, np.ndarray], chans: tuple[str, ...], source: str,
-                idle_speed: float, warnings: list[str]) -> np.ndarray:
+                idle_speed: float, warnings: list[str], *, unit_doubt: bool = False
+                ) -> np.ndarray:
     """The rows whose readings pass the sensor validation the monitor applies to a row
     (:mod:`fdi_expert.validation`: the plausible range, a dead thermocouple on a running
     engine); each channel's invalid readings counted in a warning, the rows left out. A channel
     invalid on most of its readings is refused: another unit (W for kW), or a dead sensor,
-    which a fit would take in."""
-    from ..channels import CHANNELS
+    which a fit would take in. With ``unit_doubt``, a temperature's readings above its range
+    are put down to the temperatures' unit (:func:`healthy_data`)."""
+    from ..channels import CHANNELS, TEMPERATURES
     from ..validation import REASONS, TEXT, ValidationSettings, reason_matrix
 
     running = np.asarray(data["engine_speed"], dtype=float) >= 0.9 * idle_speed
@@ -289,8 +297,11 @@ def _valid_rows(data: Mapping[str, np.ndarray], chans: tuple[str, ...], source: 
                 f"{TEXT[why]} (median {np.nanmedian(V[:, j]):g} {unit}"
                 + (f"; plausible {lo:g} to {hi:g} {unit}" if why == "range" else "")
                 + "): another unit, or a dead sensor? identification needs it valid")
+        why_not = ("(likely the temperatures' unit, as warned above, not a sensor)"
+                   if unit_doubt and ch in TEMPERATURES and why == "range"
+                   else "(a sensor problem, not the engine)")
         warnings.append(f"{ch}: {int(bad.sum())} reading(s) {TEXT[why]}, their rows left out "
-                        "(a sensor problem, not the engine)")
+                        + why_not)
     if not names:
         return np.ones(len(data["engine_speed"]), dtype=bool)
     return np.asarray(~(code > 0).any(axis=1))

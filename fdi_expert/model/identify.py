@@ -367,8 +367,8 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
     """
     units = _units_mistakes(data, prior, source)
     h = healthy_data(data, idle_speed=prior.operating_range.idle_speed, source=source,
-                     shape=shape, averaging_s=averaging_s)
-    warnings = list(h.warnings) + units
+                     shape=shape, averaging_s=averaging_s, unit_doubt=bool(units))
+    warnings = units + list(h.warnings)           # the unit first: it explains what follows
     usable = h.usable
     feats_u = {k: v[usable] for k, v in h.features.items()}
     groups_u = (operating_groups(feats_u) if h.shape.kind == "samples" and h.t is not None
