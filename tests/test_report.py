@@ -216,6 +216,15 @@ def test_a_units_mistake_is_named_as_the_monitor_named_it(model, run_cli_module,
     back = read_results(src).result
     assert [(e.kind, e.units) for e in back.episodes if e.kind == "anomaly"] == \
         [(e.kind, e.units) for e in res.episodes if e.kind == "anomaly"]
+    # the clog's fault episode was decided without the temperatures: it says so too (its
+    # JSON said "units": null while they stayed excluded), live and read back
+    clog = [e for e in res.episodes if e.kind == "fault" and e.fault == "F3"]
+    assert clog and all(e.units == "kelvin" and e.to_dict()["units"] == "kelvin"
+                        for e in clog), res.episodes
+    assert "decided without the readings of a likely units mistake (kelvin)" in \
+        clog[0].describe({})
+    assert [(e.kind, e.fault, e.units) for e in back.episodes] == \
+        [(e.kind, e.fault, e.units) for e in res.episodes]
     out = tmp_path / "r.html"
     code, _o, err = run_cli_module("report", src, "--html", out)
     assert code == 0, err
@@ -225,6 +234,10 @@ def test_a_units_mistake_is_named_as_the_monitor_named_it(model, run_cli_module,
     # its next checks are the logger's units, not the engine's (helper-28: filter dp, leak)
     row = text[text.index("likely units mistake (kelvin)</span>"):].split("</tr>")[0]
     assert "the logger's units first (kelvin)" in row and "[filter_dp_reading]" not in row
+    # the clog's row names the units and still gives the engine's checks
+    row = text[text.index("F3 clogged fuel filter"):].split("</tr>")[0]
+    assert "decided without the readings of a likely units mistake (kelvin)" in row, row
+    assert "the logger's units first (kelvin)" in row and "[filter_dp_reading]" in row, row
     # and troubleshoot from it says the same and asks for no engine check
     code, o, err = run_cli_module("troubleshoot", "--results", src, "--at", "500",
                                   input="quit\n")

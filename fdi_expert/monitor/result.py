@@ -40,7 +40,8 @@ class Episode:
     peak_group_probability: float = float("nan")
     detail: dict[str, Any] = field(default_factory=dict)
     channels: dict[str, str] = field(default_factory=dict)     # anomaly: channel -> direction
-    units: str = ""                    # anomaly: a likely units mistake (fdi_expert.units)
+    units: str = ""                    # a likely units mistake on its rows (fdi_expert.units):
+    #                                    an anomaly's cause, or readings a fault was decided without
     mismatch: bool = False             # anomaly: the readings fit no hypothesis
 
     def to_dict(self) -> dict[str, Any]:
@@ -68,12 +69,14 @@ class Episode:
             return f"  {span}: unexplained anomaly ({chans}): no fault of the knowledge base " \
                    "explains it"
         det = "".join(f", {k} {v}" for k, v in self.detail.items())
+        without = (f"; decided without the readings of a likely units mistake ({self.units}): "
+                   "check the logger's units and offsets" if self.units else "")
         if len(self.group) > 1:
             return (f"  {span}: {', '.join(self.group)} (cannot be told apart by these sensors; "
                     f"most probable {self.fault}{det}), peak p(group) = "
-                    f"{self.peak_group_probability:.2f}")
+                    f"{self.peak_group_probability:.2f}{without}")
         return f"  {span}: {self.fault} {names.get(self.fault, '')}{det}, peak p = " \
-               f"{self.peak_probability:.2f}"
+               f"{self.peak_probability:.2f}{without}"
 
 
 MISMATCH_EPISODE = ("readings that fit no hypothesis of the knowledge base (the model may not "

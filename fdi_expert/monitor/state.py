@@ -46,7 +46,7 @@ def _episode(ep: Any) -> Episode_ | None:
                     [float(x) for x in ep["p_sum"]], [float(x) for x in ep["p_peak"]],
                     [float(x) for x in ep["g_peak"]], [float(x) for x in ep["post_sum"]],
                     {str(a): str(b) for a, b in ep["channels"].items()},
-                    str(ep.get("units", "")))
+                    str(ep.get("units", "")), int(ep.get("units_rows", 0)))
 
 
 def _back(v: Any) -> float:
@@ -84,15 +84,17 @@ class Episode_:
     post_sum: list[float] = field(default_factory=list)    # per hypothesis
     channels: dict[str, str] = field(default_factory=dict)
     units: str = ""                                        # a likely units mistake seen
+    units_rows: int = 0                                    # the rows it was seen on
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "start": self.start, "rows": self.rows, "p_sum": self.p_sum,
                 "p_peak": self.p_peak, "g_peak": self.g_peak, "post_sum": self.post_sum,
-                "channels": self.channels, "units": self.units}
+                "channels": self.channels, "units": self.units, "units_rows": self.units_rows}
 
     def copy(self) -> Episode_:
         return Episode_(self.kind, self.start, self.rows, list(self.p_sum), list(self.p_peak),
-                        list(self.g_peak), list(self.post_sum), dict(self.channels), self.units)
+                        list(self.g_peak), list(self.post_sum), dict(self.channels), self.units,
+                        self.units_rows)
 
 
 @dataclass(frozen=True, slots=True)

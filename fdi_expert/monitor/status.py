@@ -170,10 +170,11 @@ def episodes(ctx: Context, st: StatusState, time: np.ndarray, status: np.ndarray
                else nan0(inf["posterior"][rows]) @ ctx.any_of)
         ep.g_peak = list(np.maximum(ep.g_peak, grp.max(axis=0)))
         ep.post_sum = list(np.asarray(ep.post_sum) + nan0(inf["posterior"][rows]).sum(axis=0))
+        units = sen_units[rows] if sen_units is not None else np.zeros(0)
+        if units.any():
+            ep.units = MISTAKES[int(units[units > 0][-1])]
+            ep.units_rows += int(np.count_nonzero(units))
         if m == "anomaly":
-            units = sen_units[rows] if sen_units is not None else np.zeros(0)
-            if units.any():
-                ep.units = MISTAKES[int(units[units > 0][-1])]
             un = inf["unexplained"][rows]
             for c in np.flatnonzero((un != 0).any(axis=0)):
                 last = un[:, c][un[:, c] != 0][-1]
@@ -239,12 +240,16 @@ def episode_of(ctx: Context, ep: Episode_, end: float | None) -> Episode:
         return Episode(ep.start, end, ep.kind, channels=dict(ep.channels), units=ep.units,
                        mismatch=ep.kind == "anomaly" and not ep.channels and not ep.units)
     p_sum = np.asarray(ep.p_sum)
+    # a fault decided without the readings of a units mistake on most of its rows says so
+    # (as the report reads it from the rows' notes)
+    units = ep.units if 2 * ep.units_rows >= max(ep.rows, 1) else ""
     g_sum = ctx.groups @ p_sum                   # per fault: the mean of its group, times rows
     members = np.flatnonzero(ctx.groups[int(np.argmax(g_sum))] > 0)
     k = int(members[np.argmax(p_sum[members])])
     fid = dx.faults[k]
     return Episode(ep.start, end, "fault", fid, dx.groups[fid], float(ep.p_peak[k]),
-                   float(ep.g_peak[k]), dx.best_detail(fid, np.asarray(ep.post_sum)))
+                   float(ep.g_peak[k]), dx.best_detail(fid, np.asarray(ep.post_sum)),
+                   units=units)
 
 
 def labels(ctx: Context, sen: Any, determinate: np.ndarray, status: np.ndarray,

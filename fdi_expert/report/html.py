@@ -417,15 +417,16 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
             if f not in group:
                 group = (f,)
             cols = [r.faults.index(g) for g in group if g in r.faults]
+            mistake = _mistake_of(r.note[rows])
             eps.append(Episode(float(r.time[i]), end, "fault", f, group,
                                float(np.nanmax(r.p_fault[rows, k])),
                                # the group's probability (a pair of two of its faults
                                # would count twice in the sum)
                                float(np.minimum(np.nanmax(np.nansum(r.p_fault[rows][:, cols],
-                                                                    axis=1)), 1.0))))
+                                                                    axis=1)), 1.0)),
+                               units=mistake))
         else:
             chans: dict[str, str] = {}
-            units: dict[str, int] = {}
             misfit = False
             for note in r.note[rows]:
                 text = str(note)
@@ -435,16 +436,23 @@ def _with_episodes(r: MonitorResult) -> MonitorResult:
                     for part in text[len("unexplained: "):].split(", "):
                         ch, _, d = part.rpartition(" ")
                         chans.setdefault(ch, d)
-                elif what := units_of_note(text):
-                    units[what] = units.get(what, 0) + 1
-            # units mistakes on most of the episode's rows: the one most of them note names it
-            # (during a change of load a row of a kelvin log may read as °F or an offset)
-            mistake = max(units, key=lambda u: units[u]) if units else ""
-            mistake = mistake if sum(units.values()) * 2 >= rows.size else ""
+            mistake = _mistake_of(r.note[rows])
             eps.append(Episode(float(r.time[i]), end, "anomaly", channels=chans, units=mistake,
                                mismatch=misfit and not chans and not mistake))
         i = j + 1
     return dataclasses.replace(r, episodes=tuple(eps), fault_episodes=_group_episodes(r))
+
+
+def _mistake_of(notes: np.ndarray) -> str:
+    """The units mistake noted on most of an episode's rows ("" for none): the one most of
+    them name (during a change of load a row of a kelvin log may read as °F or an offset)."""
+    units: dict[str, int] = {}
+    for note in notes:
+        if what := units_of_note(str(note)):
+            units[what] = units.get(what, 0) + 1
+    if not units or sum(units.values()) * 2 < len(notes):
+        return ""
+    return max(units, key=lambda u: units[u])
 
 
 def _group_episodes(r: MonitorResult) -> tuple[Episode, ...]:
@@ -727,7 +735,11 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
                 chans = ", ".join(f"{c} {d}" for c, d in e.channels.items())
                 what = (f'<span class="anomaly">unexplained anomaly</span> ({esc(chans)}): no '
                         "fault of the knowledge base explains it")
-            checks = [] if e.units else _checks_at(dx, r.channels, z_row, zw_row)
+            units_only = bool(e.units) and e.kind == "anomaly"
+            if e.units and e.kind == "fault":
+                what += (f"; decided without the readings of a likely units mistake "
+                         f"({esc(e.units)})")
+            checks = [] if units_only else _checks_at(dx, r.channels, z_row, zw_row)
             chk = (f"<li>the logger's units first ({esc(e.units)}): those readings are "
                    "excluded, and the engine is judged without them until they are mended; "
                    "then run the monitor again</li>" if e.units else "") + "".join(
