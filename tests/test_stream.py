@@ -121,6 +121,29 @@ def test_sigkill_and_restart_lose_and_duplicate_nothing(bench, tmp_path, restart
     assert json.loads(state.read_text())["monitor"]["n_rows"] == len(bench["rows"])
 
 
+def test_a_replay_says_it_speaks_for_its_own_rows(bench, tmp_path):
+    """The same file run again with its state: no new row is decided, and the summary says
+    that a resumed run lists the episodes of its own rows (here the one still open from the
+    state) and where every episode is (helper-28: it listed only the open episode, as if the
+    bench had one); the JSON says ``resumed``."""
+    out, state = tmp_path / "r.csv", tmp_path / "state.json"
+    cmd = [*CLI, "monitor", str(bench["csv"]), "--out", str(out), "--state", str(state),
+           "--format", "json"]
+    first = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert first.returncode == 0, first.stderr
+    d = json.loads(first.stdout)
+    assert d["resumed"] is False and len(d["episodes"]) == 2, d
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    d = json.loads(again.stdout)
+    assert d["resumed"] is True and d["rows"] == 0 and d["rows_skipped"] == len(bench["rows"])
+    assert [e["end"] for e in d["episodes"]] == [None], d["episodes"]
+    text = subprocess.run(cmd[:-2], capture_output=True, text=True, timeout=300)
+    assert text.returncode == 0, text.stderr
+    head = text.stdout.splitlines()[0]
+    assert "a resumed run: no new row" in head and f"fdi-expert report {out}" in head, head
+    assert out.read_text(encoding="utf-8") == bench["ref"]
+
+
 def test_a_state_from_another_model_is_refused(bench, tmp_path):
     out, state = tmp_path / "r.csv", tmp_path / "state.json"
     _restart(bench, out, state, bench["rows"][:100])

@@ -100,6 +100,7 @@ def cmd_monitor(a: Any) -> int:
                     print(f"{PROG}: fault episode {e.describe(names, when).strip()}",
                           file=sys.stderr, flush=True)
 
+    resumed = bool(a.state) and Path(a.state).is_file()   # the summary: these rows' episodes
     bar = progress_bar(not a.no_progress and not streaming and sys.stderr.isatty())
     run = run_monitor(mon, source=source, can=a.can, out=a.out, state=a.state,
                       state_every_s=a.state_every, period_s=a.period, idle_exit_s=a.idle_exit,
@@ -132,7 +133,8 @@ def cmd_monitor(a: Any) -> int:
             d["end_time"] = when(e.end) if e.end is not None else None
         return d
     if a.format == "json":
-        print_out(dumps({"rows": rows, "rows_skipped": run.summary.rows_skipped, "out": a.out,
+        print_out(dumps({"rows": rows, "rows_skipped": run.summary.rows_skipped,
+                         "resumed": resumed, "out": a.out,
                          **({"time_origin": run.time_origin} if run.time_origin else {}),
                          "episodes": [timed(e) for e in episodes],
                          **({"fault_episodes": [timed(e) for e in faults]}
@@ -142,6 +144,14 @@ def cmd_monitor(a: Any) -> int:
         lines = [f"{rows} rows" + (f" ({run.summary.rows_skipped} already covered by the state, "
                                     "skipped)" if run.summary.rows_skipped else "")
                  + f", {len(episodes)} episode(s)" + (f"; results in {a.out}" if a.out else "")]
+        if resumed:
+            # a resumed run speaks for its own rows: the episodes that ended in them, and the
+            # one still open (begun in an earlier run, its start says when); the results file
+            # holds every episode of every run
+            lines[0] += (" (a resumed run: " + ("no new row; " if not rows else "")
+                         + "the episodes ended or still open in these rows; every episode is "
+                         "in the results" + (f": fdi-expert report {a.out} --html REPORT.html"
+                                             if a.out else "") + ")")
         for e in episodes:
             lines.append(e.describe(names, when))
             # two faults at once: the faults of the alarm, each with its own start and end
