@@ -317,6 +317,28 @@ def test_the_report_read_in_bounded_memory_says_what_the_whole_table_says(bench)
     assert np.nanmin(s.p_no_fault) == np.nanmin(whole.result.p_no_fault)
 
 
+def test_the_report_reads_the_rows_it_needs_again_once(bench, monkeypatch):
+    """``report`` asks for the episodes' strongest rows twice (whether another knowledge base
+    decided the results, then the table of episodes): the file is read again once, for the
+    rows the first asks, and the second finds them read (a pass over a large file each)."""
+    import fdi_expert.report.html as html
+    calls: list[list[int]] = []
+    real = html._rows_again
+
+    def counted(results, rows):
+        calls.append(list(rows))
+        return real(results, rows)
+    monkeypatch.setattr(html, "_rows_again", counted)
+    dx = load_diagnoser()
+    slim = read_results(bench["results"], evidence=False)
+    assert html.decided_elsewhere(slim, dx) is None
+    html.build_html(slim, dx=dx, threshold_z=dx.kb.membership["threshold_z"])
+    assert len(calls) == 1 and len(calls[0]) > len(slim.result.episodes), calls
+    whole = read_results(bench["results"])
+    assert html.build_html(whole, dx=dx, threshold_z=1.5) != ""      # from memory: no read
+    assert len(calls) == 1
+
+
 def test_results_out_of_time_order_or_with_empty_transient_cells(bench, run_cli_module,
                                                                  tmp_path):
     """Rows that go back in time are a one-line error naming the line (an episode is a stretch

@@ -116,6 +116,10 @@ def check_output(path: str | os.PathLike[str], *, option: str,
         raise InputError(f"{p}: {option}: cannot write in {parent}")
 
 
+CHECK_BLOCK_BYTES = 1 << 20
+"""The blocks :func:`_check_every_row` reads (a row longer than this is read across blocks)."""
+
+
 def _check_every_row(src: str, header: str, n_header: int, expected: str) -> None:
     """Refuse a row anywhere in the file with another number of fields than the header (a
     row cut short, two files joined): pyarrow's streaming reader checks every row's count while
@@ -126,11 +130,15 @@ def _check_every_row(src: str, header: str, n_header: int, expected: str) -> Non
     import pyarrow.csv as pc
     first = next(csv.reader([header]))[0]
     try:
-        reader = pc.open_csv(src, read_options=pc.ReadOptions(block_size=1 << 24),
+        # blocks of 1 MB: with 16 MB blocks the reader's read-ahead held 315 MB of a 326 MB
+        # results file (ten days at 1 Hz), the report's peak; 1 MB holds 115 MB, as fast
+        reader = pc.open_csv(src, read_options=pc.ReadOptions(block_size=CHECK_BLOCK_BYTES),
                              convert_options=pc.ConvertOptions(
                                  include_columns=[first], column_types={first: pa.string()}))
         for _batch in reader:
             pass
+        del reader
+        pa.default_memory_pool().release_unused()   # what the pool kept: not the report's
     except pa.ArrowInvalid as exc:
         if "columns" not in str(exc):
             return                              # not a count: the table's reader words it

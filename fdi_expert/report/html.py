@@ -58,6 +58,11 @@ class Results:
     sized: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
     # ... and the second fault sized (two faults at once): rows, fault, severity, variant
     second: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+    # the evidence of rows read again so far (row -> z*, zw*): the report asks for the
+    # episodes' strongest rows twice (whether another knowledge base decided them, and the
+    # table of episodes), and the file is read again only for rows not asked before
+    again: dict[int, tuple[np.ndarray, np.ndarray | None]] = dataclasses.field(
+        default_factory=dict, compare=False, repr=False)
 
     def evidence_rows(self, rows: list[int]) -> dict[int, tuple[np.ndarray, np.ndarray | None]]:
         """Row -> (its evidence z*, its evidence with the shared part kept, or None)."""
@@ -65,7 +70,10 @@ class Results:
         if self.absmax is None:
             whole = r.evidence_whole
             return {i: (r.evidence[i], None if whole is None else whole[i]) for i in rows}
-        return _rows_again(self, sorted(set(rows)))
+        new = sorted(set(rows) - self.again.keys())
+        if new:
+            self.again.update(_rows_again(self, new))
+        return {i: self.again[i] for i in rows if i in self.again}
 
 
 READ_ROWS = 25_000
