@@ -76,7 +76,17 @@ def _sized(text: str, severity: float) -> str:
 
 OPPOSITE_SHARE = 0.25
 """A point where a variation moves a channel the other way makes its direction ambiguous (no
-symptom) only where it moves it by at least this share of the largest response."""
+symptom) where it moves it by at least this share of the largest response, or
+(:data:`OPPOSITE_SHOWN_Z`) by enough to show the other way at a fault of a few percent."""
+OPPOSITE_SHOWN_Z = 1.5
+OPPOSITE_AT_PERCENT = 5.0
+"""... or where a fault of ``OPPOSITE_AT_PERCENT`` (the severity the knowledge base's strengths
+refer to) would move it the other way by ``OPPOSITE_SHOWN_Z`` sigma (the shipped expert
+layer's symptom threshold): a channel at 10, 6, 2, -1, -2.4 sigma per 1 % over the speeds
+would read -12 sigma at 1800 rpm under a 5 % fault, however small a share of the 10 that is.
+On the 60 distinct models of the campaigns and the shipped one (five seeds, every truth, shape
+and charge-air choice) the largest response the other way a symptom keeps is 0.27 sigma at
+5 %: none of their tables depends on this bound."""
 
 
 def _symptoms(res: dict[str, np.ndarray], sigma: dict[str, float], severity: float,
@@ -88,12 +98,15 @@ def _symptoms(res: dict[str, np.ndarray], sigma: dict[str, float], severity: flo
     that flattens out at the edge of the speed range and crosses zero there by a few
     hundredths of the largest (more fuel in a cylinder heating its exhaust by 11 K per 1 % at
     1000 rpm and cooling it by 0.2 K at 1800 rpm, an identified model's eq. 10 at the top of
-    its range) keeps its direction; before, it cost the injector fault its own cylinder."""
+    its range) keeps its direction; before, it cost the injector fault its own cylinder. One
+    that a fault of a few percent would show the other way (:data:`OPPOSITE_SHOWN_Z`) has none,
+    whatever its share."""
     symptoms, sens = {}, {}
     for ch in RESIDUAL_CHANNELS:
         z = res[ch] / sigma[ch] / (severity * 100)
         k = int(np.argmax(np.abs(z)))
-        big = np.abs(z) > max(significance, OPPOSITE_SHARE * abs(float(z[k])))
+        big = np.abs(z) > max(significance, min(OPPOSITE_SHARE * abs(float(z[k])),
+                                                OPPOSITE_SHOWN_Z / OPPOSITE_AT_PERCENT))
         sign = np.sign(z[k])
         if abs(z[k]) > significance and not np.any(big & (np.sign(z) == -sign)):
             symptoms[ch] = "+" if sign > 0 else "-"

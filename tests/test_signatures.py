@@ -190,6 +190,11 @@ def test_a_response_crossing_zero_by_a_little_at_one_speed_keeps_its_direction()
     both = dict(base, **{ch: np.array([1.0, 0.5, 0.0, -0.3, -OPPOSITE_SHARE - 0.05])})
     sym, sens = _symptoms(both, sigma, 0.01, 0.01)
     assert sym[ch] == "0" and sens[ch] == 0.0
+    # a small share of a large response, but one a 5 % fault shows the other way (-12
+    # sigma at the top): no direction either (it was "+" by the share alone)
+    large = dict(base, **{ch: np.array([10.0, 6.0, 2.0, -1.0, -2.4])})
+    sym, sens = _symptoms(large, sigma, 0.01, 0.01)
+    assert sym[ch] == "0" and sens[ch] == 0.0
 
 
 def test_the_injector_fault_of_an_identified_model_moves_its_own_cylinder():
@@ -248,24 +253,45 @@ def test_a_model_identified_on_a_narrow_band_of_speed_is_read_inside_it(model):
     assert n.size >= 2 and n.min() >= 1450.0 - 1e-9 and n.max() <= 1550.0 + 1e-9, n
 
 
-def test_kb_build_refuses_a_model_whose_injectors_do_not_move_their_own_cylinder(tmp_path):
-    """The shipped model with an absurd air-flow coefficient (a_c1 -1281): its signature
-    table moves no exhaust temperature for any injector variant. kb build refuses it, naming
-    the variants (before the signatures were read as they are now, a sign flip at one speed
-    refused it by chance; the seed-35 model of the campaign, whose injectors lost their own
-    cylinder that way, was accepted)."""
+def test_kb_build_refuses_a_model_whose_injectors_do_not_move_their_own_cylinder(
+        tmp_path, monkeypatch):
+    """A model whose signature table gives every injector variant its neighbour's exhaust
+    temperature instead of its own (the shipped table so edited): kb build refuses it, naming
+    the variants. Absurd constants are refused too (an air-flow coefficient of -1281: its
+    lower heating value moves no channel; before the signatures were read as they are now, a
+    sign flip at one speed refused it by chance); the seed-35 model of the campaign, whose
+    injectors lost their own cylinder to the old reading, is accepted (test above)."""
     import re
 
+    import fdi_expert.knowledge.build as build
     from fdi_expert.errors import KnowledgeBaseError
-    from fdi_expert.knowledge.build import build_checked
-    from fdi_expert.model import load_engine
+    from fdi_expert.model import load_default_model, load_engine
     from fdi_expert.resources import shipped
+    from fdi_expert.signatures import signature_table
+
+    def neighbours(model, **kw):
+        rows = []
+        for sig in signature_table(model, **kw):
+            if sig.spec.fault == "F1" and sig.spec.cylinder is not None:
+                own = f"exhaust_temp_cyl{sig.spec.cylinder}"
+                nxt = f"exhaust_temp_cyl{sig.spec.cylinder % 6 + 1}"
+                sym = dict(sig.symptoms, **{own: "0", nxt: sig.symptoms[own]})
+                sens = dict(sig.sensitivity, **{own: 0.0, nxt: sig.sensitivity[own]})
+                sig = dataclasses.replace(sig, symptoms=sym, sensitivity=sens)
+            rows.append(sig)
+        return rows
+    expert = str(shipped("knowledge/expert.yaml"))
+    with monkeypatch.context() as mp:
+        mp.setattr(build, "signature_table", neighbours)
+        with pytest.raises(KnowledgeBaseError, match=r"F1\.cyl1\.increase, F1\.cyl1\.decrease, "
+                           r"F1\.cyl2\.increase and 9 more do not move their own cylinder's "
+                           r"exhaust temperature"):
+            build.build_checked(load_default_model(), expert, out=str(tmp_path / "a.yaml"),
+                                channels=ESTIMATED)
     text = shipped("models/reference-engine.yaml").read_text(encoding="utf-8")
     m = re.search(r"  a_c:\n    value:\n    - [^\n]+\n    - ([^\n]+)\n", text)
     p = tmp_path / "m.yaml"
     p.write_text(text.replace(m.group(0), m.group(0).replace(m.group(1), "-1281"), 1))
-    with pytest.raises(KnowledgeBaseError, match=r"F1\.cyl1\.increase, F1\.cyl1\.decrease, "
-                       r"F1\.cyl2\.increase and 9 more do not move their own cylinder's "
-                       r"exhaust temperature"):
-        build_checked(load_engine(p), str(shipped("knowledge/expert.yaml")), out="kb.yaml",
-                      channels=ESTIMATED)
+    with pytest.raises(KnowledgeBaseError, match=r"the model is implausible"):
+        build.build_checked(load_engine(p), expert, out=str(tmp_path / "b.yaml"),
+                            channels=ESTIMATED)
