@@ -379,3 +379,33 @@ def test_whole_seconds_of_four_digits_are_seconds_not_years(tmp_path, chunk_rows
                                          r"has seconds \('1000'\)"):
         reader = CsvReader(p, chunk_rows=chunk_rows, require_monotonic=True)
         concat_series(list(reader), reader.source)
+
+
+@pytest.mark.parametrize("values", [
+    ["a", None, "b"], [None, None], ["x", 1.5, None], ["x", float("nan")], [b"by", "s"], [],
+    ["fault", "normal", "fault"]])
+def test_text_columns_are_written_as_str_gives_them(tmp_path, values):
+    """The writers' text columns (CSV: None as an empty cell; Parquet: None as a null), at once
+    for str and None, element by element otherwise: the same as their definition, and a
+    Parquet file (dictionary-encoded text only) reads back with the same values."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from fdi_expert.io.parquet import ParquetAppender
+    from fdi_expert.io.series import text_array
+    a = np.array(values, dtype=object)
+    assert text_array(a, nulls=True).to_pylist() == [
+        None if v is None else str(v) for v in values]
+    assert text_array(a, nulls=False).to_pylist() == [
+        "" if v is None else str(v) for v in values]
+    assert text_array(np.array(["u", "v"]), nulls=True).type == pa.string()
+    p = tmp_path / "r.parquet"
+    w = ParquetAppender(p)
+    cols = {"time": np.arange(float(len(values))), "note": a,
+            "p_F1": np.linspace(0.0, 1.0, len(values))}
+    w.write(cols)
+    w.write(cols)
+    w.close()
+    back = pq.read_table(p)
+    assert back.column("note").to_pylist() == 2 * [None if v is None else str(v) for v in values]
+    assert back.column("p_F1").to_pylist() == 2 * cols["p_F1"].tolist()

@@ -683,9 +683,16 @@ def _arrays(columns: Mapping[str, Any]) -> tuple[Any, bool]:
 
 
 def _strings(a: np.ndarray) -> Any:
-    """A column of text as a pyarrow string array, None as an empty string, anything else as
-    str() gives it: pyarrow converts an array of str (and None) at once; other columns (numbers
-    or bytes among the text, NaN, numpy bytes) element by element."""
+    """A column of text as a pyarrow string array for CSV, None as an empty string
+    (:func:`text_array`)."""
+    return text_array(a, nulls=False)
+
+
+def text_array(a: np.ndarray, *, nulls: bool) -> Any:
+    """A column of text as a pyarrow string array, None as a null (``nulls``) or an empty
+    string, anything else as str() gives it: pyarrow converts an array of str (and None) at
+    once; other columns (numbers or bytes among the text, NaN, numpy bytes) element by
+    element."""
     import pyarrow as pa
     from pandas.api.types import infer_dtype
 
@@ -699,8 +706,9 @@ def _strings(a: np.ndarray) -> Any:
             out = None
         # only None may become a null (anything else is written as str() gives it)
         if out is not None and out.null_count == values.count(None):
-            return out.fill_null("") if out.null_count else out
-    return pa.array([("" if v is None else str(v)) for v in values], type=pa.string())
+            return out.fill_null("") if out.null_count and not nulls else out
+    none = None if nulls else ""
+    return pa.array([none if v is None else str(v) for v in values], type=pa.string())
 
 
 def _header_bytes(names: list[str]) -> bytes:
