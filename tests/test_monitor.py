@@ -113,9 +113,10 @@ def test_paper_bench_finds_both_faults_and_keeps_healthy_stretches_quiet(mon, mo
     soft = res.top_fault[(t >= 2800) & (t < 3190)]
     assert np.mean(np.isin(soft, ["F4", "F5", "F6"])) >= 2 / 3
     assert set(res.top_fault[t >= 3250]) <= {"F4", "F5", "F6"}
-    # the clogging episode ends within 120 s of the clog's removal (the slow memory forgets)
+    # the clogging episode ends within 60 s of the clog's removal: the slow memory, still
+    # full of the clog the fast one has left, restarts from the fast one (96 s before)
     clog = next(e for e in res.episodes if e.fault == "F3")
-    assert clog.end is not None and 2200 < clog.end <= 2200 + 120, clog
+    assert clog.end is not None and 2200 < clog.end <= 2200 + 60, clog
     assert not np.any(res.status[(t >= 2320) & (t < 2595)] == "fault")
     assert set(res.episodes[-1].group) == {"F4", "F5", "F6"}
 
@@ -568,7 +569,7 @@ def test_the_json_summary_of_iso_input_gives_the_episodes_clock_times(run_cli, t
     assert d["time_origin"].startswith("2026-03-01T06:00:00")
     (clog, *_) = d["episodes"]
     assert clog["start"] == 1054.0 and clog["start_time"].startswith("2026-03-01T06:17:34")
-    assert clog["end_time"].startswith("2026-03-01T06:38:16")
+    assert clog["end_time"].startswith("2026-03-01T06:37:33")      # 2253 s
     assert d["episodes"][-1]["end"] is None and d["episodes"][-1]["end_time"] is None
     s = tmp_path / "s.csv"
     write_csv(s, {"time": t, **data})

@@ -153,3 +153,15 @@ def test_a_channel_back_after_a_gap_of_its_own_starts_its_window_again():
         j = list(res.channels).index(ch)
         ev.append(res.evidence[(res.time >= 800) & (res.time <= 804), j])
     np.testing.assert_allclose(ev[1], ev[0], atol=0.05)
+
+
+def test_a_slow_memory_left_behind_by_the_fast_one_is_told_from_one_that_agrees():
+    """The slow memory restarts from the fast one where it holds a deviation the fast one has
+    left (a fault removed): farther from healthy, on its own side, by more than alarm_sigma of
+    the two spreads without the model error. Not while a fault lasts (they agree), grows (the
+    fast one leads) or on the healthy side of the fast one, nor by less than that."""
+    from fdi_expert.monitor.memories import _left_behind
+    xs = np.array([44.0, 10.0, 10.0, -30.0, 5.0, 3.0, np.nan])
+    xf = np.array([2.0, 10.5, 20.0, -1.0, 7.0, 0.0, 0.0])
+    left = _left_behind(xs, np.full(7, 0.5), xf, np.full(7, 1.0), alarm_sigma=4.0)
+    assert left.tolist() == [True, False, False, True, False, False, False]

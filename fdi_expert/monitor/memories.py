@@ -157,8 +157,14 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, ret:
         nf[kf == 0] = np.nan
         normal = np.abs(nf) < S.reset_band
         sn = _since(since, normal, time[a:b])
+        # the fast memory as the slow one is compared with it: its debiased value (the
+        # shared part kept) and its spread without the model error both carry
+        fast_raw = np.where(kf > 0, yf / debias(lam_f, kf), np.nan)
+        fast_spread = fast_cal.scale(np.maximum(kf, 1), sigma[a:b], np.zeros_like(zz),
+                                     fast_scale=fs)
         ys_, ks_ = _slow_with_resets(y[1], k[1], zz, u, lam_s, xf, sn, time[a:b],
-                                     slow_cal, sigma[a:b], slow_d[a:b], S, fs)
+                                     slow_cal, sigma[a:b], slow_d[a:b], S, fs,
+                                     fast_raw, fast_spread)
         xs_, sf_s, q2_s, vs, ws, rs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b], fs,
                                                ctx, gone)
         vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
@@ -486,29 +492,53 @@ def _since(since0: np.ndarray, normal: np.ndarray, t: np.ndarray) -> np.ndarray:
 def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, lam: float,
                       x_fast: np.ndarray, since: np.ndarray, t: np.ndarray,
                       cal: MemoryCalibration, sigma: np.ndarray, slow_d: np.ndarray,
-                      S: MonitorSettings, fast_scale: np.ndarray
-                      ) -> tuple[np.ndarray, np.ndarray]:
+                      S: MonitorSettings, fast_scale: np.ndarray, fast_raw: np.ndarray,
+                      fast_spread: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The slow memory, restarted from the fast memory's reading where the fast memory has been
-    normal for ``reset_s`` while the slow one still alarms (called under the pipeline's
-    errstate: NaN readings are expected)."""
+    normal for ``reset_s`` while the slow one still alarms, or where the slow one holds a
+    deviation the fast one has left (:func:`_left_behind`: a fault removed, the slow memory
+    still full of it); called under the pipeline's errstate: NaN readings are expected."""
     m, C = z.shape
     y, k = ewma_frozen(y0, k0, z, u, lam)
+    zero = np.zeros_like(z)
+
+    def slow_reading(yc: np.ndarray, kc: np.ndarray, start: int, c: int | None
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """(the slow memory's whole reading, its spread without the model error), of every
+        channel (``c`` None) or of channel ``c`` from row ``start``."""
+        x = yc / debias(lam, kc)
+        if c is None:
+            kk = np.maximum(kc, 1)
+            return (x / cal.scale(kk, sigma, slow_d, fast_scale=fast_scale),
+                    cal.scale(kk, sigma, zero, fast_scale=fast_scale))
+        one = slice(c, c + 1)
+        kk = np.maximum(kc, 1)[:, None]
+        sig, fs = sigma[start:, one], fast_scale[start:, one]
+        whole = cal.scale(kk, sig, slow_d[start:, one], cols=[c], fast_scale=fs)[:, 0]
+        bare = cal.scale(kk, sig, zero[start:, one], cols=[c], fast_scale=fs)[:, 0]
+        return x / whole, bare
+
+    def left_behind(yc: np.ndarray, kc: np.ndarray, spread: np.ndarray, rows: slice,
+                    c: int | slice) -> np.ndarray:
+        x = yc / debias(lam, kc)
+        return _left_behind(x, spread, fast_raw[rows, c], fast_spread[rows, c], S.alarm_sigma)
+
     # which channels could restart at all in this stretch (one vectorised test first: most
     # stretches have none, and only those channels are walked row by row)
-    val = y / debias(lam, k) / cal.scale(np.maximum(k, 1), sigma, slow_d,
-                                                   fast_scale=fast_scale)
-    possible = u & (k > 0) & (np.abs(val) > S.alarm_sigma) & \
-        ((t[:, None] - since) >= S.reset_s) & np.isfinite(x_fast)
+    val, spread = slow_reading(y, k, 0, None)
+    possible = u & (k > 0) & np.isfinite(x_fast) & (
+        ((np.abs(val) > S.alarm_sigma) & ((t[:, None] - since) >= S.reset_s))
+        | left_behind(y, k, spread, slice(None), slice(None)))
     for c in np.flatnonzero(possible.any(axis=0)):
         start = 0
         while True:
+            rows = slice(start, m)
             yc, kc = y[start:, c], k[start:, c]
-            val = yc / debias(lam, kc) / cal.scale(
-                np.maximum(kc, 1)[:, None], sigma[start:, c:c + 1], slow_d[start:, c:c + 1],
-                cols=[int(c)], fast_scale=fast_scale[start:, c:c + 1])[:, 0]
-            cand = u[start:, c] & (kc > 0) & (np.abs(nan0(val)) > S.alarm_sigma) & \
-                np.isfinite(since[start:, c]) & (t[start:] - since[start:, c] >= S.reset_s) & \
-                np.isfinite(x_fast[start:, c])
+            val, spread = slow_reading(yc, kc, start, int(c))
+            cand = u[start:, c] & (kc > 0) & np.isfinite(x_fast[start:, c]) & (
+                ((np.abs(nan0(val)) > S.alarm_sigma) & np.isfinite(since[start:, c])
+                 & (t[start:] - since[start:, c] >= S.reset_s))
+                | left_behind(yc, kc, spread, rows, int(c)))
             hits = np.flatnonzero(cand)
             if hits.size == 0:
                 break
@@ -524,3 +554,17 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
             if start >= m:
                 break
     return y, k
+
+
+def _left_behind(x_slow: np.ndarray, s_slow: np.ndarray, x_fast: np.ndarray,
+                 s_fast: np.ndarray, alarm_sigma: float) -> np.ndarray:
+    """Where the slow memory holds a deviation the fast one has left: the slow one farther
+    from healthy than the fast one, on its own side, by more than ``alarm_sigma`` of the two
+    memories' spreads without the model error (which both carry alike). After a fault is
+    removed the fast memory comes back within a minute while the slow one keeps the fault for
+    many; while a fault lasts or grows the two agree, or the fast one leads; healthy, their
+    difference stays within their noise and wander."""
+    d = x_slow - x_fast
+    with np.errstate(invalid="ignore"):
+        return (np.nan_to_num(d * x_slow) > 0.0) & (
+            np.abs(nan0(d)) > alarm_sigma * np.sqrt(s_slow ** 2 + s_fast ** 2))
