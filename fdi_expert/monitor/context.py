@@ -77,6 +77,8 @@ class Context:
     _cal: dict[float, tuple[MemoryCalibration, MemoryCalibration]] = field(
         default_factory=dict, repr=False, compare=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
+    # small constants the per-sample stages derive from the fields above (:meth:`memo`)
+    _memo: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
     def of(cls, dx: Diagnoser, settings: MonitorSettings) -> Context:
@@ -126,6 +128,15 @@ class Context:
                                                  taus.min() if taus.size else np.inf))),
             cold_margin=None if band is None else COLD_NOISE * np.array(
                 [max(noise[channels[c]], prior_noise[c]) for c in temp]))
+
+    def memo(self, key: Any, make: Any) -> Any:
+        """``make()``, computed once per ``key`` (a constant of this context that a stage would
+        otherwise rebuild at every sample; two threads may both compute it, to the same
+        value)."""
+        got = self._memo.get(key)
+        if got is None:
+            got = self._memo[key] = make()
+        return got
 
     def calibration(self, period_s: float) -> tuple[MemoryCalibration, MemoryCalibration]:
         """The (fast, slow) memory calibrations at a sampling period (computed once each)."""

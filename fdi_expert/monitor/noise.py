@@ -29,7 +29,7 @@ The live figure only ever widens or sets the healthy spread; it is never evidenc
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -53,12 +53,26 @@ class Noise(NamedTuple):
 
 
 def comparable(ctx: Context, period_s: float) -> np.ndarray:
-    """Per channel, whether identification measured the noise of these samples (bool (C,))."""
+    """Per channel, whether identification measured the noise of these samples (bool (C,),
+    read-only: computed once per period)."""
+    return ctx.memo(("noise.comparable", float(period_s)), lambda: _comparable(ctx, period_s))
+
+
+def _comparable(ctx: Context, period_s: float) -> np.ndarray:
     u = ctx.uncertainty
     same_period = COMPARABLE[0] <= period_s / u.period_s <= COMPARABLE[1]
     ok = u.shape == "samples" and u.averaging_s <= 0.0 and same_period
-    return np.array([ok and u.channels[ch].noise_measured if ch in u.channels else False
-                     for ch in ctx.channels])
+    out = np.array([ok and u.channels[ch].noise_measured if ch in u.channels else False
+                    for ch in ctx.channels])
+    out.flags.writeable = False
+    return out
+
+
+def _limit(ctx: Context) -> np.ndarray:
+    """Per channel, the largest second difference counted as noise (read-only)."""
+    lim = CLIP * np.sqrt(6.0) * np.maximum(ctx.prior_noise, ctx.hf_noise)
+    lim.flags.writeable = False
+    return lim
 
 
 def noise(ctx: Context, st: NoiseState, R: np.ndarray, upd: np.ndarray, time: np.ndarray,
@@ -72,17 +86,18 @@ def noise(ctx: Context, st: NoiseState, R: np.ndarray, upd: np.ndarray, time: np
     # 1.5 periods breaks the chain, and so does a restart (its hold-off rows are not steady)
     prev = [np.array(p, dtype=float) if len(p) == C else nan for p in (st.prev2, st.prev)]
     Rx = np.vstack([prev[0][None, :], prev[1][None, :], R])
-    tx = np.r_[st.prev2_time if st.prev2_time is not None else -np.inf,
-               st.prev_time if st.prev_time is not None else -np.inf, time]
-    ux = np.r_[st.prev2_steady, st.prev_steady, upd]
-    step_ok = (tx[1:] - tx[:-1]) <= 1.5 * np.r_[period[:1], period] if n else np.zeros(0, bool)
+    tx = np.concatenate(([st.prev2_time if st.prev2_time is not None else -np.inf,
+                          st.prev_time if st.prev_time is not None else -np.inf], time))
+    ux = np.concatenate(([st.prev2_steady, st.prev_steady], upd))
+    step_ok = (tx[1:] - tx[:-1]) <= 1.5 * np.concatenate((period[:1], period)) if n \
+        else np.zeros(0, bool)
     i = np.arange(2, n + 2)
     chained = ux[i] & ux[i - 1] & ux[i - 2] & step_ok[i - 1] & step_ok[i - 2]
     # second differences: the noise, without the slow part, the wander, or a step of a
     # residual through the thermocouple lag (a fault's onset is not noise)
     d = np.abs(Rx[i] - 2.0 * Rx[i - 1] + Rx[i - 2])
     ok = chained[:, None] & np.isfinite(d)
-    lim = CLIP * np.sqrt(6.0) * np.maximum(ctx.prior_noise, ctx.hf_noise)
+    lim = ctx.memo("noise.limit", lambda: _limit(ctx))
     d = np.minimum(np.where(ok, d, 0.0), lim[None, :])
     # the memory's weight from each row's own period: a run's first rows have the period of
     # the steps seen so far (1 s before any), so one weight for a chunk would differ with
@@ -92,8 +107,13 @@ def noise(ctx: Context, st: NoiseState, R: np.ndarray, upd: np.ndarray, time: np
     mean_abs = np.empty((n, C))
     y0 = np.array(st.y, dtype=float) if len(st.y) == C else np.zeros(C)
     k0 = np.array(st.k, dtype=np.int64) if len(st.k) == C else np.zeros(C, np.int64)
-    edges = np.r_[np.flatnonzero(np.r_[True, period[1:] != period[:-1]]), n] if n \
-        else np.zeros(1, dtype=np.int64)
+    if n and (n == 1 or (period == period[0]).all()):
+        edges: Any = (0, n)                  # one stretch of one period (a stream: one row)
+    elif n:
+        edges = np.concatenate((np.flatnonzero(np.concatenate(([True], period[1:] != period[:-1]))),
+                                [n]))
+    else:
+        edges = np.zeros(1, dtype=np.int64)
     for a, b in zip(edges[:-1], edges[1:]):
         lam = 1.0 - math.exp(-float(period[a]) / S.noise_memory_s)
         y[a:b], k[a:b] = ewma_frozen(y0, k0, d[a:b], ok[a:b], lam)
