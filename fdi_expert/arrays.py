@@ -57,7 +57,10 @@ def row_nanmedian(x: np.ndarray) -> np.ndarray:
     >>> row_nanmedian(np.array([[3.0, np.nan, 1.0, 2.0], [np.nan] * 4, [4.0, 1.0, 2.0, 3.0]]))
     array([2. , nan, 2.5])
     """
-    a = np.sort(np.asarray(x, dtype=float), axis=1)
+    x = np.asarray(x, dtype=float)
+    if x.shape[0] == 1 and x.shape[1]:
+        return _one_row_nanmedian(x[0])
+    a = np.sort(x, axis=1)
     if a.shape[1] == 0:
         return np.full(a.shape[0], np.nan)
     k = np.sum(~np.isnan(a), axis=1)
@@ -67,6 +70,19 @@ def row_nanmedian(x: np.ndarray) -> np.ndarray:
     out = np.where(k % 2 == 1, lo, (lo + hi) / 2.0)
     out[k == 0] = np.nan
     return out
+
+
+def _one_row_nanmedian(x: np.ndarray) -> np.ndarray:
+    """:func:`row_nanmedian` of one row (the monitor's sample), on Python floats: the same
+    sort, the same middle values and the same mean of two (tests/test_arrays.py)."""
+    a = np.sort(x).tolist()
+    k = len(a)
+    while k and a[k - 1] != a[k - 1]:        # NaN sorts last: k finite values before them
+        k -= 1
+    if k == 0:
+        return np.array([np.nan])
+    lo, hi = a[(k - 1) // 2], a[k // 2]
+    return np.array([lo if k % 2 == 1 else (lo + hi) / 2.0])
 
 
 def labels(col: Any) -> np.ndarray:

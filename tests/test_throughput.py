@@ -106,6 +106,24 @@ def test_row_medians_are_numpys():
         assert np.array_equal(row_nanmedian(x), want, equal_nan=True)
 
 
+def test_one_row_medians_are_the_general_paths():
+    """One row (a streamed sample) takes a path of its own: bit for bit the many-row path's
+    median of that row, sign of zero included, on rows with NaN, infinities, ties and zeros."""
+    from fdi_expert.arrays import row_nanmedian
+    rng = np.random.default_rng(2)
+    pool = np.array([np.nan, np.inf, -np.inf, 0.0, -0.0, 1.0, -1.0, 2.5])
+    for _ in range(3000):
+        c = int(rng.integers(1, 12))
+        x = rng.normal(size=(1, c)) * 10 ** rng.uniform(-3, 3)
+        special = rng.random((1, c)) < 0.5
+        x[special] = rng.choice(pool, size=int(special.sum()))
+        one = row_nanmedian(x)
+        with np.errstate(invalid="ignore"):                     # inf + -inf in the mean of two
+            general = row_nanmedian(np.vstack([x, x]))[:1]      # two rows: the general path
+        assert one.shape == (1,) and one.dtype == general.dtype
+        assert one.tobytes() == general.tobytes() or (np.isnan(one) & np.isnan(general)).all()
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_the_figure_envelope_keeps_every_peak(seed):
     """Rows fed in random chunks: each bucket covers consecutive rows, keeps their exact minimum
