@@ -13,9 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from ..arrays import nan0, prepend
+from ..arrays import columns, nan0, prepend
 from ..channels import (
-    CHANNEL_INDEX,
     CHANNELS,
     RACK_FRACTION,
     TEMPERATURES,
@@ -314,13 +313,14 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
     # a channel of the knowledge base with no reading (absent, or an empty cell) on a decided
     # row: the diagnosis goes on without it, and the engineer is told (an invalid reading is
     # counted with its reason below)
-    for ch in ctx.channels:
-        x = v.clean.get(ch)
-        if x is None:
-            add(f"unobserved:{ch}", determinate)
-        else:
-            add(f"unobserved:{ch}", determinate & ~np.isfinite(x)
-                & (codes[:, CHANNEL_INDEX[ch]] == 0))
+    # (all the channels at once as columns; each column added as its own mask, in order)
+    n = time.size
+    absent = np.array([ch not in v.clean for ch in ctx.channels])
+    X = columns([v.clean.get(ch, np.nan) for ch in ctx.channels], n)
+    unobserved = determinate[:, None] & (absent | (~np.isfinite(X)
+                                                   & (codes[:, ctx.channel_codes] == 0)))
+    for q in np.flatnonzero(unobserved.any(axis=0)):
+        add(f"unobserved:{ctx.channels[q]}", unobserved[:, q])
     names = tuple(CHANNELS)
     warming = usable & ~determinate
     for j in np.flatnonzero(codes.any(axis=0)):           # channels with a code at all
@@ -354,14 +354,16 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
     # identification could not (means, a logbook, another period)
     comp = comparable(ctx, float(period[0])) if period.size else np.ones(len(ctx.channels), bool)
     ready = np.isfinite(live.live) & usable[:, None]
-    for q, ch in enumerate(ctx.channels):
+    wider = ready & (live.scale >= WIDER)
+    # the channels with something to count (all at once), then each in order
+    for q in np.flatnonzero(np.where(comp, wider.any(axis=0), ready.any(axis=0))):
+        ch = ctx.channels[q]
         if comp[q]:
-            wide = ready[:, q] & (live.scale[:, q] >= WIDER)
-            if wide.any():
-                add(f"noise:{ch}:wider", wide)
-                peaks[f"noise:{ch}"] = max(peaks.get(f"noise:{ch}", 0.0),
-                                           float(live.scale[wide, q].max()))
-        elif ready[:, q].any():
+            wide = wider[:, q]
+            add(f"noise:{ch}:wider", wide)
+            peaks[f"noise:{ch}"] = max(peaks.get(f"noise:{ch}", 0.0),
+                                       float(live.scale[wide, q].max()))
+        else:
             add(f"noise:{ch}:live", ready[:, q])
             peaks[f"noise:{ch}"] = float(live.live[ready[:, q], q][-1])
     return CountState(c, first, peaks)
