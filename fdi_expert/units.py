@@ -64,11 +64,25 @@ TEXT = {
 }
 
 
-def _share_within(R: np.ndarray, centre: np.ndarray, tol: np.ndarray) -> np.ndarray:
-    """Per row, the share of finite columns of R within ``tol`` of ``centre``."""
-    ok = np.isfinite(R)
-    near = ok & (np.abs(R - centre[:, None]) <= tol[:, None])
+def _share_within(R: np.ndarray, centre: np.ndarray | float, tol: np.ndarray | float,
+                  ok: np.ndarray | None = None) -> np.ndarray:
+    """Per row, the share of finite columns of R within ``tol`` of ``centre`` (per row, or one
+    for every row); ``ok``: ``np.isfinite(R)`` where the caller has it."""
+    if ok is None:
+        ok = np.isfinite(R)
+    c = centre[:, None] if isinstance(centre, np.ndarray) else centre
+    t = tol[:, None] if isinstance(tol, np.ndarray) else tol
+    near = ok & (np.abs(R - c) <= t)
     return near.sum(axis=1) / np.maximum(ok.sum(axis=1), 1)
+
+
+def _medians(x: np.ndarray, rows: np.ndarray, every: bool) -> np.ndarray:
+    """The row medians of ``x`` on ``rows`` (NaN elsewhere); ``every``: all the rows."""
+    if every:
+        return row_nanmedian(x)
+    out = np.full(x.shape[0], np.nan)
+    out[rows] = row_nanmedian(x[rows])
+    return out
 
 
 def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, np.ndarray]
@@ -85,19 +99,18 @@ def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, n
             M = np.stack([np.asarray(measured[ch], dtype=float) for ch in temps], axis=1)
             E = np.stack([np.asarray(estimates[ch], dtype=float) for ch in temps], axis=1)
             R = M - E
-            enough = np.isfinite(R).sum(axis=1) >= MIN_TEMPERATURES
+            fin = np.isfinite(R)
+            enough = fin.sum(axis=1) >= MIN_TEMPERATURES
             if enough.any():
-                med = np.full(n, np.nan)
-                med[enough] = row_nanmedian(R[enough])
+                every = bool(enough.all())
+                med = _medians(R, enough, every)
                 shift = med
-                spread = np.full(n, SPREAD_K)
                 kelvin = enough & (np.abs(med - 273.15) <= CONDITION_BOUND_K) & \
-                    (_share_within(R, np.full(n, 273.15), spread) >= 0.75)
+                    (_share_within(R, 273.15, SPREAD_K, fin) >= 0.75)
                 RF = M - (1.8 * E + 32.0)
-                medf = np.full(n, np.nan)
-                medf[enough] = row_nanmedian(RF[enough])
+                medf = _medians(RF, enough, every)
                 fahr = enough & (np.abs(medf) <= 1.8 * CONDITION_BOUND_K) & \
-                    (_share_within(RF, np.zeros(n), 1.8 * spread) >= 0.75)
+                    (_share_within(RF, 0.0, 1.8 * SPREAD_K) >= 0.75)
                 # where both fit (about 300 °C, where 1.8 E + 32 = E + 273), the closer wins
                 both = kelvin & fahr
                 kelvin &= ~both | (np.abs(med - 273.15) <= np.abs(medf) / 1.8)
@@ -105,12 +118,11 @@ def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, n
                 # readings that fit the model in °C better than in °F are in °C (where the
                 # model's exhaust is about 40 °C, 1.8 E + 32 is within the °F tolerance of E)
                 fahr &= np.abs(medf) < np.abs(med)
-                rise = np.full(n, np.nan)
-                rise[enough] = row_nanmedian(E[enough]) - INTAKE_C
+                rise = _medians(E, enough, every) - INTAKE_C
                 power_ok = _power_not_following(measured, estimates, med / np.maximum(rise, 1.0))
                 tol = np.maximum(25.0, 0.3 * np.abs(med))
                 offset = enough & ~kelvin & ~fahr & (np.abs(med) > CONDITION_BOUND_K) & \
-                    (_share_within(R, med, tol) >= 0.75) & power_ok
+                    (_share_within(R, med, tol, fin) >= 0.75) & power_ok
                 code[kelvin] = 1
                 code[fahr] = 2
                 code[offset] = 3

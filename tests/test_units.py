@@ -261,3 +261,16 @@ def test_readings_equal_to_the_model_at_light_load_are_not_fahrenheit(dx, model)
     snap = {ch: float(v[0]) for ch, v in est.items() if ch in ESTIMATED}
     d = dx.diagnose({"engine_speed": 800.0, "rack_position": float(lo[0]), **snap})
     assert d.status == "normal" and not d.units, (d.status, d.units)
+
+
+def test_no_estimates_find_no_mistake():
+    """Rows without estimates (none steady: the monitor's units stage then skips the check)
+    find no mistake and no shift, whatever the readings."""
+    from fdi_expert.units import PRESSURES, units_mistakes
+    rng = np.random.default_rng(0)
+    for n in (1, 5):
+        measured = {ch: rng.uniform(300.0, 900.0, n) for ch in TEMPERATURES}
+        measured.update({ch: rng.uniform(100.0, 200.0, n) for ch in PRESSURES})
+        measured["engine_power"] = rng.uniform(0.0, 300.0, n)
+        code, shift, _ = units_mistakes(measured, {ch: np.full(n, np.nan) for ch in measured})
+        assert code.dtype == np.int8 and not code.any() and np.isnan(shift).all()

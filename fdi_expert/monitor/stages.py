@@ -388,8 +388,11 @@ def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndar
     validation record (``v.units``)."""
     views = {ch: sen.codes[:, CHANNEL_INDEX[ch]] for ch in data if ch in CHANNEL_INDEX}
     est = {ch: E[:, c] for c, ch in enumerate(ctx.channels)}
-    found, shift = units_mistakes(data, {ch: np.where(steady, e, np.nan)
-                                          for ch, e in est.items()})[:2]
+    if steady.any():
+        found, shift = units_mistakes(data, {ch: np.where(steady, e, np.nan)
+                                              for ch, e in est.items()})[:2]
+    else:                       # no estimates to read the units against: what it finds then
+        found, shift = np.zeros(steady.size, dtype=np.int8), np.full(steady.size, np.nan)
     usable = sen.usable
     # the verdict of the last steady row holds on the rows that are not steady
     idx = np.where(steady, np.arange(found.size), -1)
