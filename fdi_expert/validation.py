@@ -303,25 +303,33 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
     m_val, m_time, m_start, m_est = np.array([memory.get(ch, _NO_MEMORY) for ch in chans],
                                              dtype=float).T
     fin = np.isfinite(V)
-    rows = np.arange(n)[:, None]
-    cols = np.arange(C)[None, :]
-    # last finite value before each row (from this chunk or the memory) and its time
-    idx = np.where(fin, rows, -1)
-    last = np.empty((n, C), dtype=np.int64)
-    last[0] = -1
-    if n > 1:
+    if n == 1:
+        # one row (a stream): what the general form below gives there, without its indexing:
+        # the last finite value is the memory's, and a run starts on this row or before it
+        prev_v, prev_t = m_val[None, :], m_time[None, :]
+        same = fin & (V == prev_v)
+        in_chunk = fin & ~same
+        run_start = np.where(in_chunk, t[0], m_start)
+        run_est = np.where(in_chunk, E, m_est)
+    else:
+        rows = np.arange(n)[:, None]
+        cols = np.arange(C)[None, :]
+        # last finite value before each row (from this chunk or the memory) and its time
+        idx = np.where(fin, rows, -1)
+        last = np.empty((n, C), dtype=np.int64)
+        last[0] = -1
         last[1:] = np.maximum.accumulate(idx[:-1], axis=0)
-    has = last >= 0
-    li = np.maximum(last, 0)
-    prev_v = np.where(has, V[li, cols], m_val)
-    prev_t = np.where(has, t[li], m_time)
-    same = fin & (V == prev_v)
-    # row where the run each row belongs to started (-1: it started in an earlier chunk)
-    run_row = np.maximum.accumulate(np.where(fin & ~same, rows, -1), axis=0)
-    in_chunk = run_row >= 0
-    ri = np.maximum(run_row, 0)
-    run_start = np.where(in_chunk, t[ri], m_start)
-    run_est = np.where(in_chunk, E[ri, cols], m_est)
+        has = last >= 0
+        li = np.maximum(last, 0)
+        prev_v = np.where(has, V[li, cols], m_val)
+        prev_t = np.where(has, t[li], m_time)
+        same = fin & (V == prev_v)
+        # row where the run each row belongs to started (-1: it started in an earlier chunk)
+        run_row = np.maximum.accumulate(np.where(fin & ~same, rows, -1), axis=0)
+        in_chunk = run_row >= 0
+        ri = np.maximum(run_row, 0)
+        run_start = np.where(in_chunk, t[ri], m_start)
+        run_est = np.where(in_chunk, E[ri, cols], m_est)
     noise_c = np.array([noise.get(ch, np.inf) for ch in chans])
     with np.errstate(invalid="ignore", divide="ignore"):
         moved = np.abs(E - run_est) > 3.0 * noise_c
@@ -335,6 +343,13 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
             code = codes[chans[col]]
             code[frozen[:, col] & (code == 0)] = CODE["frozen"]
             code[spike[:, col] & (code == 0)] = CODE["spike"]
+    if n == 1:                         # one row: each channel read there remembers it
+        t0 = float(t[0])
+        for j, (ok, v, r0, e0) in enumerate(zip(fin[0].tolist(), V[0].tolist(),
+                                                 run_start[0].tolist(), run_est[0].tolist())):
+            if ok:
+                out[chans[j]] = SeriesMemory(v, t0, r0, e0)
+        return out
     lastrow = np.max(np.where(fin, rows, -1), axis=0)
     seen = np.flatnonzero(lastrow >= 0)
     if seen.size:

@@ -112,6 +112,47 @@ def test_frozen_channel_and_spikes_in_a_series():
     assert np.array_equal(codes2["exhaust_temp_cyl1"], c) and mem == memory
 
 
+def test_series_checks_row_by_row_are_the_whole_series():
+    """One row at a time (a stream, the checks' one-row path) gives the verdicts and the memory
+    of the whole series (the general path): frozen runs, spikes, NaN gaps (a channel's last
+    value from rows before), a channel first read late, one without an estimate."""
+    n = 240
+    t = np.cumsum(np.r_[0.0, np.full(n - 1, 1.0) + np.linspace(0.0, 0.5, n - 1)])
+    rng = np.random.default_rng(3)
+    est = np.r_[np.full(80, 480.0), np.linspace(480.0, 540.0, n - 80)]
+    data = {"exhaust_temp_cyl1": est + rng.normal(0, 1.5, n),
+            "exhaust_temp_cyl2": est + rng.normal(0, 1.5, n),
+            "pump_inlet_pressure": 1.6 + rng.normal(0, 0.01, n),
+            "engine_speed": 1500.0 + rng.normal(0, 2.0, n)}
+    data["exhaust_temp_cyl1"][60:150] = 481.25                   # frozen while the load rises
+    data["exhaust_temp_cyl1"][[100, 101, 170]] = np.nan           # gaps inside and after it
+    data["exhaust_temp_cyl2"][:30] = np.nan                       # first read on row 30
+    data["exhaust_temp_cyl2"][200] = 900.0                        # a spike
+    data["pump_inlet_pressure"][[5, 6, 7, 120]] = np.nan
+    data["pump_inlet_pressure"][121] = 9.0                        # a jump after a gap
+    estimates = {"exhaust_temp_cyl1": est, "exhaust_temp_cyl2": est,
+                 "pump_inlet_pressure": np.full(n, 1.6)}
+    noise = {"exhaust_temp_cyl1": 1.5, "exhaust_temp_cyl2": 1.5, "pump_inlet_pressure": 0.01}
+
+    def codes_of():
+        return reason_codes(data, running=np.ones(n, bool))
+
+    whole = codes_of()
+    memory = series_codes(t, data, whole, {}, estimates=estimates, noise=noise)
+    assert (whole["exhaust_temp_cyl1"] == CODE["frozen"]).any()
+    assert (whole["exhaust_temp_cyl2"] == CODE["spike"]).any()
+    rows = codes_of()
+    mem: dict = {}
+    for i in range(n):
+        part = {ch: c[i:i + 1] for ch, c in rows.items()}
+        mem = series_codes(t[i:i + 1], {ch: v[i:i + 1] for ch, v in data.items()}, part, mem,
+                           estimates={ch: e[i:i + 1] for ch, e in estimates.items()},
+                           noise=noise)
+    for ch in data:
+        assert np.array_equal(rows[ch], whole[ch]), ch
+    assert repr(sorted(mem.items())) == repr(sorted(memory.items()))   # NaN compared as text
+
+
 def test_a_quantised_steady_channel_is_not_frozen():
     # J1939 resolution of SPN 94 is 0.04 bar: a steady pressure repeats one value honestly
     t = np.arange(300.0)
