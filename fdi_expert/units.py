@@ -36,7 +36,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .arrays import row_nanmedian
+from .arrays import columns, row_nanmedian
 from .channels import TEMPERATURES
 
 MISTAKES: tuple[str, ...] = ("", "kelvin", "fahrenheit", "offset", "kPa", "psi")
@@ -96,8 +96,8 @@ def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, n
     shift = np.full(n, np.nan)
     with np.errstate(invalid="ignore"):
         if len(temps) >= MIN_TEMPERATURES:
-            M = np.stack([np.asarray(measured[ch], dtype=float) for ch in temps], axis=1)
-            E = np.stack([np.asarray(estimates[ch], dtype=float) for ch in temps], axis=1)
+            M = columns([measured[ch] for ch in temps], n)
+            E = columns([estimates[ch] for ch in temps], n)
             R = M - E
             fin = np.isfinite(R)
             enough = fin.sum(axis=1) >= MIN_TEMPERATURES
@@ -127,11 +127,9 @@ def units_mistakes(measured: Mapping[str, np.ndarray], estimates: Mapping[str, n
                 code[fahr] = 2
                 code[offset] = 3
         if all(ch in measured and ch in estimates for ch in PRESSURES):
-            ratio = np.stack([np.asarray(measured[ch], dtype=float)
-                              / np.asarray(estimates[ch], dtype=float) for ch in PRESSURES],
-                             axis=1)
-            est_ok = np.all(np.stack([np.asarray(estimates[ch], dtype=float) > 0.3
-                                      for ch in PRESSURES], axis=1), axis=1)
+            EP = columns([estimates[ch] for ch in PRESSURES], n)
+            ratio = columns([measured[ch] for ch in PRESSURES], n) / EP
+            est_ok = np.all(EP > 0.3, axis=1)
             for c, factor in PRESSURE_FACTORS:
                 hit = est_ok & np.all(np.abs(ratio / factor - 1.0) <= 0.2, axis=1) & (code == 0)
                 code[hit] = c
