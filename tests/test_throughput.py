@@ -124,6 +124,25 @@ def test_one_row_medians_are_the_general_paths():
         assert one.tobytes() == general.tobytes() or (np.isnan(one) & np.isnan(general)).all()
 
 
+def test_one_row_memories_are_the_general_paths():
+    """The memories' EWMA on one row (a streamed sample) is the first row of the general path
+    on more rows, bit for bit: channels updated or not, NaN where not updated, all updated."""
+    from fdi_expert.monitor.memories import ewma_frozen
+    rng = np.random.default_rng(4)
+    for trial in range(400):
+        C = int(rng.integers(1, 12))
+        y0 = rng.normal(size=C) * 10 ** rng.uniform(-3, 2)
+        k0 = rng.integers(0, 5000, size=C)
+        z = rng.normal(size=(3, C)) * 4.0
+        u = np.ones((3, C), bool) if trial % 4 == 0 else rng.random((3, C)) < 0.6
+        z[~u & (rng.random((3, C)) < 0.5)] = np.nan
+        lam = float(rng.uniform(0.001, 0.5))
+        y1, k1 = ewma_frozen(y0, k0, z[:1], u[:1], lam)
+        yg, kg = ewma_frozen(y0, k0, z, u, lam)
+        assert y1.shape == (1, C) and k1.dtype == kg.dtype
+        assert y1.tobytes() == yg[:1].tobytes() and k1.tobytes() == kg[:1].tobytes()
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_the_figure_envelope_keeps_every_peak(seed):
     """Rows fed in random chunks: each bucket covers consecutive rows, keeps their exact minimum

@@ -395,6 +395,10 @@ def ewma_frozen(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, la
     """EWMA down the rows of z (m, C) from y0 (C,), updated only where ``u`` (m, C); frozen
     rows carry the last value. Returns (y, k) at every row, k the updates since the start."""
     m, C = z.shape
+    if m == 1:      # one row (a stream): the recursion's one step where updated, else carried
+        y1 = np.asarray(y0, dtype=float)[None, :]
+        return np.where(u, (1.0 - lam) * y1 + lam * np.asarray(z, dtype=float), y1), \
+            k0[None, :] + np.cumsum(u, axis=0)
     k = k0[None, :] + np.cumsum(u, axis=0)
     y = np.empty((m, C))
     cols = np.arange(C)
