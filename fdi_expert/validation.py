@@ -90,6 +90,9 @@ class ValidationSettings:
         *((ch, 60.0) for ch in TEMPERATURES))
 
 
+_DEFAULT_SETTINGS = ValidationSettings()      # frozen: one instance for the callers without
+
+
 def _code_table(chans: tuple[str, ...]) -> dict[str, np.ndarray]:
     """Per-channel parameters of the per-row checks, as arrays over ``chans``."""
     lo, hi = zip(*(CHANNELS[ch].valid_range for ch in chans))
@@ -114,7 +117,7 @@ def reason_matrix(data: dict[str, np.ndarray], *, running: np.ndarray,
                   ) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     """:func:`reason_codes` as arrays: (the channels checked, their values (n, C) as float,
     the codes (n, C) int8), column j for ``chans[j]``."""
-    s = settings or ValidationSettings()
+    s = settings or _DEFAULT_SETTINGS
     chans = tuple(ch for ch in data if ch in CHANNELS)
     if not chans:
         return chans, np.zeros((0, 0)), np.zeros((0, 0), dtype=np.int8)
@@ -181,7 +184,7 @@ def cross_check(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
                 codes: dict[str, np.ndarray], *, settings: ValidationSettings | None = None) -> None:
     """Flag turbine inlets that disagree with their bank (in place on ``codes``). The banks
     are checked together, as the columns of one array."""
-    s = settings or ValidationSettings()
+    s = settings or _DEFAULT_SETTINGS
     banks = [(turb, _BANK_CYLS[turb]) for turb in BANKS
              if turb in data and all(c in data for c in _BANK_CYLS[turb])]
     if not banks:
@@ -237,7 +240,7 @@ def implausible(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
                 settings: ValidationSettings | None = None) -> None:
     """Flag power and fuel pressures that the operating point makes impossible (in place).
     The channels are checked together, as the columns of one array."""
-    s = settings or ValidationSettings()
+    s = settings or _DEFAULT_SETTINGS
     chans = [(ch, m) for ch, m in s.implausible_margin if ch in data and ch in estimates]
     if not chans:
         return
@@ -284,7 +287,7 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
     not follow a change of load is stuck). A ``spike`` is a jump from the last finite value
     faster than ``max_rate``. All channels are checked together, column by column of one array.
     """
-    s = settings or ValidationSettings()
+    s = settings or _DEFAULT_SETTINGS
     rates = dict(s.max_rate)
     chans = [ch for ch in data if ch in codes and ch in CHANNELS
              and CHANNELS[ch].role != "derived"]

@@ -143,6 +143,29 @@ def test_one_row_memories_are_the_general_paths():
         assert y1.tobytes() == yg[:1].tobytes() and k1.tobytes() == kg[:1].tobytes()
 
 
+def test_warnings_are_worded_again_when_the_counts_change():
+    """The words of the last counts are kept for the next call (a stream's rows mostly add
+    nothing); counts that differ in any count, first time or peak get their own words."""
+    from fdi_expert import load_diagnoser
+    from fdi_expert.monitor.state import CountState
+    from fdi_expert.monitor.status import _warnings, warnings
+    ctx = Monitor(load_diagnoser()).ctx
+    states = [CountState({"warming": 31}, {"warming": 0.0}),
+              CountState({"warming": 32}, {"warming": 0.0}),
+              CountState({"warming": 32, "unobserved:engine_power": 3},
+                         {"warming": 0.0, "unobserved:engine_power": 40.0}),
+              CountState({"warming": 32, "unobserved:engine_power": 3},
+                         {"warming": 0.0, "unobserved:engine_power": 41.0}),
+              CountState({"invalid:engine_power:range": 2}, {"invalid:engine_power:range": 5.0},
+                         {"range:engine_power": 1e5}),
+              CountState({"invalid:engine_power:range": 2}, {"invalid:engine_power:range": 5.0},
+                         {"range:engine_power": 2e5})]
+    words = [_warnings(ctx, st) for st in states]
+    assert len(set(words)) == len(words)
+    for i in [0, 0, 1, 2, 2, 3, 1, 4, 5, 5, 4, 0]:
+        assert warnings(ctx, states[i]) == words[i]
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_the_figure_envelope_keeps_every_peak(seed):
     """Rows fed in random chunks: each bucket covers consecutive rows, keeps their exact minimum

@@ -400,7 +400,20 @@ def sensor_counts(counts: dict[str, int]) -> dict[str, int]:
 
 
 def warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
-    """What the monitor has seen that the engineer should know (counts so far)."""
+    """What the monitor has seen that the engineer should know (counts so far): worded again
+    only when the counts have changed since the last call (a stream's rows mostly add
+    nothing)."""
+    key = (tuple(st.counts.items()), tuple(st.first_seen.items()), tuple(st.peaks.items()))
+    last = ctx.memo("status.warnings", lambda: [None])     # [(key, words)] of the last call
+    got = last[0]                   # one read: another thread may write it meanwhile
+    if got is not None and got[0] == key:
+        return got[1]
+    out = _warnings(ctx, st)
+    last[0] = (key, out)
+    return out
+
+
+def _warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
     c, first = st.counts, st.first_seen
     dx = ctx.dx
     out = []
