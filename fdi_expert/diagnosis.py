@@ -440,7 +440,8 @@ class Diagnoser:
                                    "rack_position": np.where(inside, rack, 50.0),
                                    **{ch: np.where(inside, v, np.nan) for ch, v in ca.items()}})
         est = pred.values
-        revisit_dead(data, est, codes, rows=inside)
+        if (code == CODE["dead"]).any():    # the usual case: no dead reading to revisit
+            revisit_dead(data, est, codes, rows=inside)
         cross_check(data, est, codes)
         implausible(data, est, codes, running=running)
         if units:                           # a units mistake: those readings are excluded

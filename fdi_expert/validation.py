@@ -96,8 +96,9 @@ _DEFAULT_SETTINGS = ValidationSettings()      # frozen: one instance for the cal
 def _code_table(chans: tuple[str, ...]) -> dict[str, np.ndarray]:
     """Per-channel parameters of the per-row checks, as arrays over ``chans``."""
     lo, hi = zip(*(CHANNELS[ch].valid_range for ch in chans))
-    return {"lo": np.array(lo), "hi": np.array(hi),
-            "temp": np.array([1.0 if ch in TEMPERATURES else 0.0 for ch in chans])}
+    temp = np.array([1.0 if ch in TEMPERATURES else 0.0 for ch in chans])
+    return {"lo": np.array(lo), "hi": np.array(hi), "temp": temp,
+            "temp_cols": np.flatnonzero(temp)}
 
 
 _TABLES: dict[tuple[str, ...], dict[str, np.ndarray]] = {}
@@ -133,14 +134,14 @@ def reason_matrix(data: dict[str, np.ndarray], *, running: np.ndarray,
         dead = (code == 0) & (tab["temp"] > 0) & (V < s.dead_below_C) \
             & np.asarray(running, dtype=bool)[..., None]
         code[dead] = CODE["dead"]
-        _one_in_another_unit(V, code, tab["temp"] > 0)
+        _one_in_another_unit(V, code, tab["temp_cols"])
     return chans, V, code
 
 
-def _one_in_another_unit(V: np.ndarray, code: np.ndarray, temp: np.ndarray) -> None:
-    """Mark ``channel_unit`` (in place) on a temperature that reads like the others (at least
-    four valid ones on the row, their median) in kelvin or °F."""
-    cols = np.flatnonzero(temp)
+def _one_in_another_unit(V: np.ndarray, code: np.ndarray, cols: np.ndarray) -> None:
+    """Mark ``channel_unit`` (in place) on a temperature (``cols``: the temperatures' columns)
+    that reads like the others (at least four valid ones on the row, their median) in kelvin
+    or °F."""
     if cols.size < MIN_OTHERS + 1:
         return
     VT = V[..., cols].reshape(-1, cols.size)
