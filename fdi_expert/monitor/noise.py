@@ -85,7 +85,8 @@ def noise(ctx: Context, st: NoiseState, R: np.ndarray, upd: np.ndarray, time: np
     # the two rows before each row (from the last chunk for the first ones); a step longer than
     # 1.5 periods breaks the chain, and so does a restart (its hold-off rows are not steady)
     prev = [np.array(p, dtype=float) if len(p) == C else nan for p in (st.prev2, st.prev)]
-    Rx = np.vstack([prev[0][None, :], prev[1][None, :], R])
+    Rx = np.empty((n + 2, C))
+    Rx[0], Rx[1], Rx[2:] = prev[0], prev[1], R
     tx = np.concatenate(([st.prev2_time if st.prev2_time is not None else -np.inf,
                           st.prev_time if st.prev_time is not None else -np.inf], time))
     ux = np.concatenate(([st.prev2_steady, st.prev_steady], upd))

@@ -388,7 +388,9 @@ def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndar
     validation record (``v.units``)."""
     views = {ch: sen.codes[:, CHANNEL_INDEX[ch]] for ch in data if ch in CHANNEL_INDEX}
     est = {ch: E[:, c] for c, ch in enumerate(ctx.channels)}
-    if steady.any():
+    if steady.all():            # every row steady: every estimate read (units_mistakes
+        found, shift = units_mistakes(data, est)[:2]          # does not write into them)
+    elif steady.any():
         found, shift = units_mistakes(data, {ch: np.where(steady, e, np.nan)
                                               for ch, e in est.items()})[:2]
     else:                       # no estimates to read the units against: what it finds then
@@ -414,7 +416,7 @@ def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndar
             found = np.where(told, p_found, found).astype(np.int8)
     shift = np.where(usable, carried_shift, np.nan)
     temps = tuple(ch for ch in TEMPERATURES if ch in data)
-    for code in np.unique(found[found > 0]):
+    for code in (np.unique(found[found > 0]) if found.any() else ()):
         hit = found == code
         for ch in channels_of(int(code), temps):
             if ch in views:
