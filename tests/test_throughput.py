@@ -166,6 +166,26 @@ def test_warnings_are_worded_again_when_the_counts_change():
         assert warnings(ctx, states[i]) == words[i]
 
 
+def test_the_common_mode_is_removed_row_by_row():
+    """The evidence removes the common mode of both readings of the memories in one call: each
+    row's result is that of the row alone (rows with NaN, all-NaN rows, full rows)."""
+    from fdi_expert import load_diagnoser
+    ctx = Monitor(load_diagnoser()).ctx
+    cm = ctx.calibration(1.0)[0].common_mode
+    rng = np.random.default_rng(5)
+    C = len(ctx.channels)
+    z = rng.normal(size=(40, C)) * 3.0
+    z[rng.random((40, C)) < 0.2] = np.nan
+    z[7] = np.nan
+    extra = np.abs(rng.normal(size=(40, C)))
+    extra[rng.random((40, C)) < 0.1] = np.nan
+    with np.errstate(invalid="ignore"):
+        whole, f = cm.remove(z, extra=extra)
+        for i in range(40):
+            one, f1 = cm.remove(z[i:i + 1], extra=extra[i:i + 1])
+            assert one.tobytes() == whole[i:i + 1].tobytes() and f1.tobytes() == f[i:i + 1].tobytes()
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_the_figure_envelope_keeps_every_peak(seed):
     """Rows fed in random chunks: each bucket covers consecutive rows, keeps their exact minimum

@@ -253,7 +253,7 @@ def change(ctx: Context, st: ChangeState, mem: Readings, z: np.ndarray, upd: np.
     zz = np.where(np.isfinite(z), z, 0.0)
     # quiet rows: every memory inside its healthy spread (the whole of it, model error too)
     whole = np.abs(mem.val) / np.sqrt(1.0 + mem.q2)
-    quiet = ~np.any(nan0(whole) >= S.change_quiet_sigma, axis=(0, 2))
+    quiet = ~(whole >= S.change_quiet_sigma).any(axis=(0, 2))     # NaN: not beyond it
     since = clk.since_usable
     thresh = 0.5 * S.change_settle_s / period      # a reference needs this many quiet rows
     pos, searched_from = 0, 0
@@ -352,10 +352,10 @@ def evidence(ctx: Context, mem: Readings, period: np.ndarray, usable: np.ndarray
     fast memory, the slow memory or the slow memory's change since its reference, which
     ever departs most; and the same with the temperatures' shared part kept, where some was
     taken off (None where none was: :func:`shared_weights`)."""
-    z = _evidence(ctx, mem.val, mem.q2, period, usable, change)
     if not mem.removed.any():
-        return z, None
-    return z, _evidence(ctx, mem.val_whole, mem.q2, period, usable, change)
+        return _evidence(ctx, (mem.val,), mem.q2, period, usable, change)[0], None
+    z, whole = _evidence(ctx, (mem.val, mem.val_whole), mem.q2, period, usable, change)
+    return z, whole
 
 
 def shared_weights(ctx: Context, mem: Readings) -> np.ndarray:
@@ -371,23 +371,34 @@ def shared_weights(ctx: Context, mem: Readings) -> np.ndarray:
     return w
 
 
-def _evidence(ctx: Context, vals: np.ndarray, q2s: np.ndarray, period: np.ndarray,
-              usable: np.ndarray, change: np.ndarray | None) -> np.ndarray:
-    n, C = vals.shape[1:]
+def _evidence(ctx: Context, readings: tuple[np.ndarray, ...], q2s: np.ndarray,
+              period: np.ndarray, usable: np.ndarray, change: np.ndarray | None
+              ) -> list[np.ndarray]:
+    """The evidence of each reading of the memories (``readings``: each (2, n, C)), their
+    common mode removed in one call (row by row: the rows of one do not touch another's)."""
+    n, C = readings[0].shape[1:]
     # the fast and the slow memory normalised (their own calibration, in memories),
     # decorrelated together (one common mode: the fast correlation of the noise)
     cm = ctx.calibration(float(period[0]) if period.size else 1.0)[0].common_mode
     have_change = change is not None and bool(np.isfinite(change).any())
-    stack = [vals[0], vals[1]] + ([change] if have_change else [])
-    extra = [q2s[0], q2s[1]] + ([np.zeros((n, C))] if have_change else [])
+    stack: list[np.ndarray] = []
+    extra: list[np.ndarray] = []
+    for vals in readings:
+        stack += [vals[0], vals[1]] + ([change] if have_change else [])
+        extra += [q2s[0], q2s[1]] + ([np.zeros((n, C))] if have_change else [])
     zs, _ = cm.remove(np.concatenate(stack), extra=np.concatenate(extra))
-    best = zs[:n]
-    for part in range(1, len(stack)):
-        z = zs[part * n:(part + 1) * n]
-        take = np.isnan(best) | (np.abs(nan0(z)) > np.abs(nan0(best)))
-        best = np.where(take & np.isfinite(z), z, best)
-    best[~usable] = np.nan
-    return best * (ctx.dx.kb.membership["threshold_z"] / ctx.settings.alarm_sigma)
+    parts = len(stack) // len(readings)
+    out = []
+    for r in range(len(readings)):
+        zr = zs[r * parts * n:(r + 1) * parts * n]
+        best = zr[:n]
+        for part in range(1, parts):
+            z = zr[part * n:(part + 1) * n]
+            take = np.isnan(best) | (np.abs(nan0(z)) > np.abs(nan0(best)))
+            best = np.where(take & np.isfinite(z), z, best)
+        best[~usable] = np.nan
+        out.append(best * (ctx.dx.kb.membership["threshold_z"] / ctx.settings.alarm_sigma))
+    return out
 
 
 def ewma_frozen(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarray, lam: float
