@@ -186,6 +186,38 @@ def test_the_common_mode_is_removed_row_by_row():
             assert one.tobytes() == whole[i:i + 1].tobytes() and f1.tobytes() == f[i:i + 1].tobytes()
 
 
+def test_one_row_live_noise_is_the_general_paths():
+    """The live noise fed one row at a time (a stream: the stage's one-row path) gives the rows
+    and the state of the general path on the whole: steady and not, NaN residuals, steps
+    longer than 1.5 periods that break the chain, a first row without a state."""
+    import dataclasses
+
+    from fdi_expert import load_diagnoser
+    from fdi_expert.monitor.noise import noise
+    from fdi_expert.monitor.state import NoiseState
+    ctx = Monitor(load_diagnoser()).ctx
+    rng = np.random.default_rng(6)
+    n, C = 300, len(ctx.channels)
+    R = rng.normal(size=(n, C)) * ctx.fast
+    R[rng.random((n, C)) < 0.1] = np.nan
+    upd = rng.random(n) < 0.8
+    upd[100:140] = True
+    dt = np.ones(n)
+    dt[[50, 51, 200]] = [3.0, 1.6, 40.0]
+    time = np.cumsum(dt)
+    period = np.ones(n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        whole_st, whole = noise(ctx, NoiseState(), R, upd, time, period)
+        st, rows = NoiseState(), []
+        for i in range(n):
+            st, one = noise(ctx, st, R[i:i + 1], upd[i:i + 1], time[i:i + 1], period[i:i + 1])
+            rows.append(one)
+    assert np.vstack([r.scale for r in rows]).tobytes() == whole.scale.tobytes()
+    assert np.vstack([r.live for r in rows]).tobytes() == whole.live.tobytes()
+    assert repr(dataclasses.astuple(st)) == repr(dataclasses.astuple(whole_st))
+    assert np.isfinite(whole.live).any()
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_the_figure_envelope_keeps_every_peak(seed):
     """Rows fed in random chunks: each bucket covers consecutive rows, keeps their exact minimum

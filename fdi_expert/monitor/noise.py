@@ -29,7 +29,7 @@ The live figure only ever widens or sets the healthy spread; it is never evidenc
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -68,6 +68,18 @@ def _comparable(ctx: Context, period_s: float) -> np.ndarray:
     return out
 
 
+def _scale(ctx: Context, live: np.ndarray, period_s: float) -> np.ndarray:
+    """The factor on the identified fast part of rows of one sampling period, from their live
+    figure ``live`` (m, C)."""
+    comp = comparable(ctx, period_s)
+    # comparable: the ratio to what identification's figure implies of these differences,
+    # widening only; else the live figure itself, or the sensors' noise until it is ready
+    ratio = live / ctx.hf_noise[None, :]
+    wide = np.where(np.isfinite(ratio), np.maximum(ratio, 1.0), 1.0)
+    own = np.where(np.isfinite(live), live, ctx.prior_noise[None, :]) / ctx.fast[None, :]
+    return np.where(comp[None, :], wide, own)
+
+
 def _limit(ctx: Context) -> np.ndarray:
     """Per channel, the largest second difference counted as noise (read-only)."""
     lim = CLIP * np.sqrt(6.0) * np.maximum(ctx.prior_noise, ctx.hf_noise)
@@ -87,56 +99,64 @@ def noise(ctx: Context, st: NoiseState, R: np.ndarray, upd: np.ndarray, time: np
     prev = [np.array(p, dtype=float) if len(p) == C else nan for p in (st.prev2, st.prev)]
     Rx = np.empty((n + 2, C))
     Rx[0], Rx[1], Rx[2:] = prev[0], prev[1], R
-    tx = np.concatenate(([st.prev2_time if st.prev2_time is not None else -np.inf,
-                          st.prev_time if st.prev_time is not None else -np.inf], time))
-    ux = np.concatenate(([st.prev2_steady, st.prev_steady], upd))
-    step_ok = (tx[1:] - tx[:-1]) <= 1.5 * np.concatenate((period[:1], period)) if n \
-        else np.zeros(0, bool)
-    i = np.arange(2, n + 2)
-    chained = ux[i] & ux[i - 1] & ux[i - 2] & step_ok[i - 1] & step_ok[i - 2]
-    # second differences: the noise, without the slow part, the wander, or a step of a
-    # residual through the thermocouple lag (a fault's onset is not noise)
-    d = np.abs(Rx[i] - 2.0 * Rx[i - 1] + Rx[i - 2])
+    t2 = st.prev2_time if st.prev2_time is not None else -np.inf
+    t1 = st.prev_time if st.prev_time is not None else -np.inf
+    if n == 1:
+        # one row (a stream): the general form below on it, its chain in Python floats
+        p15 = 1.5 * float(period[0])
+        chained = np.array([bool(upd[0]) and bool(st.prev_steady) and bool(st.prev2_steady)
+                            and float(time[0]) - t1 <= p15 and t1 - t2 <= p15])
+        d = np.abs(R - 2.0 * Rx[1] + Rx[0])
+        last_times, last_steady = (float(t1), float(time[0])), (bool(st.prev_steady), bool(upd[0]))
+    else:
+        tx = np.concatenate(([t2, t1], time))
+        ux = np.concatenate(([st.prev2_steady, st.prev_steady], upd))
+        step_ok = (tx[1:] - tx[:-1]) <= 1.5 * np.concatenate((period[:1], period)) if n \
+            else np.zeros(0, bool)
+        i = np.arange(2, n + 2)
+        chained = ux[i] & ux[i - 1] & ux[i - 2] & step_ok[i - 1] & step_ok[i - 2]
+        # second differences: the noise, without the slow part, the wander, or a step of a
+        # residual through the thermocouple lag (a fault's onset is not noise)
+        d = np.abs(Rx[i] - 2.0 * Rx[i - 1] + Rx[i - 2])
+        last_times, last_steady = (float(tx[-2]), float(tx[-1])), (bool(ux[-2]), bool(ux[-1]))
     ok = chained[:, None] & np.isfinite(d)
     lim = ctx.memo("noise.limit", lambda: _limit(ctx))
     d = np.minimum(np.where(ok, d, 0.0), lim[None, :])
     # the memory's weight from each row's own period: a run's first rows have the period of
     # the steps seen so far (1 s before any), so one weight for a chunk would differ with
     # where the chunks start (stretches of one period: a few in a run's first rows, else one)
-    y = np.empty((n, C))
-    k = np.empty((n, C), dtype=np.int64)
-    mean_abs = np.empty((n, C))
     y0 = np.array(st.y, dtype=float) if len(st.y) == C else np.zeros(C)
     k0 = np.array(st.k, dtype=np.int64) if len(st.k) == C else np.zeros(C, np.int64)
-    if n and (n == 1 or (period == period[0]).all()):
-        edges: Any = (0, n)                  # one stretch of one period (a stream: one row)
-    elif n:
-        edges = np.concatenate((np.flatnonzero(np.concatenate(([True], period[1:] != period[:-1]))),
-                                [n]))
-    else:
-        edges = np.zeros(1, dtype=np.int64)
-    for a, b in zip(edges[:-1], edges[1:]):
-        lam = 1.0 - math.exp(-float(period[a]) / S.noise_memory_s)
-        y[a:b], k[a:b] = ewma_frozen(y0, k0, d[a:b], ok[a:b], lam)
-        y0, k0 = y[b - 1], k[b - 1]
+    one = n == 1 or (n > 1 and bool((period == period[0]).all()))
+    if one:                                  # one stretch of one period (a stream: one row)
+        lam = 1.0 - math.exp(-float(period[0]) / S.noise_memory_s)
+        y, k = ewma_frozen(y0, k0, d, ok, lam)
         with np.errstate(invalid="ignore", divide="ignore"):
-            mean_abs[a:b] = y[a:b] / debias(lam, k[a:b])
+            mean_abs = y / debias(lam, k)
+    else:
+        y = np.empty((n, C))
+        k = np.empty((n, C), dtype=np.int64)
+        mean_abs = np.empty((n, C))
+        edges = np.concatenate((np.flatnonzero(np.concatenate(([True], period[1:] != period[:-1]))),
+                                [n])) if n else np.zeros(1, dtype=np.int64)
+        for a, b in zip(edges[:-1], edges[1:]):
+            lam = 1.0 - math.exp(-float(period[a]) / S.noise_memory_s)
+            y[a:b], k[a:b] = ewma_frozen(y0, k0, d[a:b], ok[a:b], lam)
+            y0, k0 = y[b - 1], k[b - 1]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                mean_abs[a:b] = y[a:b] / debias(lam, k[a:b])
     live = np.where(k >= S.noise_min_samples, mean_abs * SQRT_PI_12, np.nan)
-    scale = np.ones((n, C))
-    for p in (period[:1] if n and (period == period[0]).all() else np.unique(period)):
-        rows = period == p
-        comp = comparable(ctx, float(p))
-        # comparable: the ratio to what identification's figure implies of these differences,
-        # widening only; else the live figure itself, or the sensors' noise until it is ready
-        ratio = live[rows] / ctx.hf_noise[None, :]
-        wide = np.where(np.isfinite(ratio), np.maximum(ratio, 1.0), 1.0)
-        own = np.where(np.isfinite(live[rows]), live[rows], ctx.prior_noise[None, :]) / \
-            ctx.fast[None, :]
-        scale[rows] = np.where(comp[None, :], wide, own)
+    if one:
+        scale = _scale(ctx, live, float(period[0]))
+    else:
+        scale = np.ones((n, C))
+        for p in np.unique(period):
+            rows = period == p
+            scale[rows] = _scale(ctx, live[rows], float(p))
     last = Rx[-2:]
     new = NoiseState(y=y[-1].tolist(), k=k[-1].tolist(), prev=last[1].tolist(),
-                     prev_time=float(tx[-1]), prev_steady=bool(ux[-1]),
+                     prev_time=last_times[1], prev_steady=last_steady[1],
                      prev2=last[0].tolist(),
-                     prev2_time=float(tx[-2]) if np.isfinite(tx[-2]) else None,
-                     prev2_steady=bool(ux[-2]))
+                     prev2_time=last_times[0] if np.isfinite(last_times[0]) else None,
+                     prev2_steady=last_steady[0])
     return new, Noise(nan0(scale, 1.0), live)
