@@ -33,6 +33,13 @@ def prepend(first: Any, rest: np.ndarray) -> np.ndarray:
 def columns(arrays: Sequence[Any], n: int) -> np.ndarray:
     """Arrays of length ``n`` as the columns of one (n, len(arrays)) float array
     (``np.stack(arrays, axis=1)``, at a fraction of its cost on a few rows)."""
+    if n == 1 and arrays and all(type(a) is np.ndarray and a.shape == (1,) for a in arrays):
+        # one row (a stream): one concatenation of the one-element arrays; anything else (a
+        # scalar, a longer array, text) goes the loop's way, which broadcasts or refuses it
+        try:
+            return np.concatenate(arrays, dtype=float).reshape(1, -1)
+        except (ValueError, TypeError):
+            pass
     out = np.empty((n, len(arrays)))
     for j, a in enumerate(arrays):
         out[:, j] = a

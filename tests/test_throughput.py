@@ -124,6 +124,31 @@ def test_one_row_medians_are_the_general_paths():
         assert one.tobytes() == general.tobytes() or (np.isnan(one) & np.isnan(general)).all()
 
 
+def test_one_row_columns_are_the_general_paths():
+    """Columns of one row (a stream) are those of the loop, bit for bit and as float, from
+    float, int8, bool and NaN columns; a scalar among them is broadcast as the loop does, a
+    longer column refused as it does."""
+    from fdi_expert.arrays import columns
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        c = int(rng.integers(1, 15))
+        cols = []
+        for _ in range(c):
+            kind = rng.integers(0, 4)
+            cols.append(np.array([rng.normal()]) if kind == 0 else
+                        np.array([rng.integers(-9, 9)], dtype=np.int8) if kind == 1 else
+                        np.array([rng.random() < 0.5]) if kind == 2 else np.array([np.nan]))
+        one = columns(cols, 1)
+        loop = np.empty((1, c))
+        for j, a in enumerate(cols):
+            loop[:, j] = a
+        assert one.dtype == loop.dtype and one.shape == (1, c)
+        assert one.tobytes() == loop.tobytes() and one.flags.c_contiguous
+    assert columns([np.array([1.0]), np.nan], 1).tolist()[0][0] == 1.0
+    with pytest.raises(ValueError):
+        columns([np.array([1.0, 2.0]), np.array([])], 1)
+
+
 def test_one_row_memories_are_the_general_paths():
     """The memories' EWMA on one row (a streamed sample) is the first row of the general path
     on more rows, bit for bit: channels updated or not, NaN where not updated, all updated."""
