@@ -438,7 +438,7 @@ class Monitor:
             return None
         if last is not None and (t <= last or t - last < MIN_STEP_S):
             return None
-        data: dict[str, np.ndarray] = {}
+        names, values = [], []
         for ch, v in samples.items():
             if ch not in CHANNELS:
                 continue
@@ -447,8 +447,10 @@ class Monitor:
             x = float(v)
             if math.isinf(x):
                 return None                    # the general path says where
-            data[str(ch)] = np.array([x])
-        return np.array([t]), data
+            names.append(str(ch))
+            values.append(x)
+        row = np.array(values)                 # one array, each channel a one-element view
+        return np.array([t]), {ch: row[j:j + 1] for j, ch in enumerate(names)}
 
     # -- the pipeline ------------------------------------------------------------------------
     def _process(self, st: MonitorState, time: np.ndarray, data: dict[str, np.ndarray],
@@ -554,7 +556,7 @@ def front(ctx: Context, st: MonitorState, time: np.ndarray, data: dict[str, np.n
     change_st, chg = M.change(ctx, st.change, mem, z, upd, speed, rack, usable, clk, time,
                               res.sigma, res.slow_d, live.scale)
     evidence, whole = M.evidence(ctx, mem, clk.period, usable, chg)
-    determinate = usable & np.any(np.isfinite(evidence), axis=1)
+    determinate = usable & np.isfinite(evidence).any(axis=1)
     if whole is None:
         alternative, read_whole = None, np.full(evidence.shape, np.nan)
     else:

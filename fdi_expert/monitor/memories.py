@@ -367,7 +367,9 @@ def shared_weights(ctx: Context, mem: Readings) -> np.ndarray:
     could hide is not read as a leak with the intake air warmer), while a cylinder that
     stands out of the others shows in both."""
     w = np.zeros((mem.removed.size, len(ctx.channels)))
-    w[np.ix_(mem.removed, ctx.temp)] = SHARED_MIX
+    rows = np.flatnonzero(mem.removed)
+    if rows.size:
+        w[rows[:, None], ctx.temp] = SHARED_MIX
     return w
 
 
