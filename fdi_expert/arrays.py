@@ -10,6 +10,7 @@ its index). On one row of the monitor they are called dozens of times.
 from __future__ import annotations
 
 import functools
+import operator
 from collections.abc import Sequence
 from typing import Any
 
@@ -30,15 +31,19 @@ def prepend(first: Any, rest: np.ndarray) -> np.ndarray:
     return out
 
 
+_SHAPE = operator.attrgetter("shape")
+
+
 def columns(arrays: Sequence[Any], n: int) -> np.ndarray:
     """Arrays of length ``n`` as the columns of one (n, len(arrays)) float array
     (``np.stack(arrays, axis=1)``, at a fraction of its cost on a few rows)."""
-    if n == 1 and arrays and all(type(a) is np.ndarray and a.shape == (1,) for a in arrays):
+    if n == 1 and arrays:
         # one row (a stream): one concatenation of the one-element arrays; anything else (a
         # scalar, a longer array, text) goes the loop's way, which broadcasts or refuses it
         try:
-            return np.concatenate(arrays, dtype=float).reshape(1, -1)
-        except (ValueError, TypeError):
+            if set(map(_SHAPE, arrays)) == {(1,)}:
+                return np.concatenate(arrays, dtype=float).reshape(1, -1)
+        except (AttributeError, ValueError, TypeError):
             pass
     out = np.empty((n, len(arrays)))
     for j, a in enumerate(arrays):
