@@ -10,6 +10,7 @@ its index). On one row of the monitor they are called dozens of times.
 from __future__ import annotations
 
 import functools
+import operator
 from collections.abc import Sequence
 from typing import Any
 
@@ -30,9 +31,20 @@ def prepend(first: Any, rest: np.ndarray) -> np.ndarray:
     return out
 
 
+_SHAPE = operator.attrgetter("shape")
+
+
 def columns(arrays: Sequence[Any], n: int) -> np.ndarray:
     """Arrays of length ``n`` as the columns of one (n, len(arrays)) float array
     (``np.stack(arrays, axis=1)``, at a fraction of its cost on a few rows)."""
+    if n == 1 and arrays:
+        # one row (a stream): one concatenation of the one-element arrays; anything else (a
+        # scalar, a longer array, text) goes the loop's way, which broadcasts or refuses it
+        try:
+            if set(map(_SHAPE, arrays)) == {(1,)}:
+                return np.concatenate(arrays, dtype=float).reshape(1, -1)
+        except (AttributeError, ValueError, TypeError):
+            pass
     out = np.empty((n, len(arrays)))
     for j, a in enumerate(arrays):
         out[:, j] = a
@@ -57,7 +69,10 @@ def row_nanmedian(x: np.ndarray) -> np.ndarray:
     >>> row_nanmedian(np.array([[3.0, np.nan, 1.0, 2.0], [np.nan] * 4, [4.0, 1.0, 2.0, 3.0]]))
     array([2. , nan, 2.5])
     """
-    a = np.sort(np.asarray(x, dtype=float), axis=1)
+    x = np.asarray(x, dtype=float)
+    if x.shape[0] == 1 and x.shape[1]:
+        return _one_row_nanmedian(x[0])
+    a = np.sort(x, axis=1)
     if a.shape[1] == 0:
         return np.full(a.shape[0], np.nan)
     k = np.sum(~np.isnan(a), axis=1)
@@ -67,6 +82,19 @@ def row_nanmedian(x: np.ndarray) -> np.ndarray:
     out = np.where(k % 2 == 1, lo, (lo + hi) / 2.0)
     out[k == 0] = np.nan
     return out
+
+
+def _one_row_nanmedian(x: np.ndarray) -> np.ndarray:
+    """:func:`row_nanmedian` of one row (the monitor's sample), on Python floats: the same
+    sort, the same middle values and the same mean of two (tests/test_arrays.py)."""
+    a = np.sort(x).tolist()
+    k = len(a)
+    while k and a[k - 1] != a[k - 1]:        # NaN sorts last: k finite values before them
+        k -= 1
+    if k == 0:
+        return np.array([np.nan])
+    lo, hi = a[(k - 1) // 2], a[k // 2]
+    return np.array([lo if k % 2 == 1 else (lo + hi) / 2.0])
 
 
 def labels(col: Any) -> np.ndarray:

@@ -90,11 +90,15 @@ class ValidationSettings:
         *((ch, 60.0) for ch in TEMPERATURES))
 
 
+_DEFAULT_SETTINGS = ValidationSettings()      # frozen: one instance for the callers without
+
+
 def _code_table(chans: tuple[str, ...]) -> dict[str, np.ndarray]:
     """Per-channel parameters of the per-row checks, as arrays over ``chans``."""
     lo, hi = zip(*(CHANNELS[ch].valid_range for ch in chans))
-    return {"lo": np.array(lo), "hi": np.array(hi),
-            "temp": np.array([1.0 if ch in TEMPERATURES else 0.0 for ch in chans])}
+    temp = np.array([1.0 if ch in TEMPERATURES else 0.0 for ch in chans])
+    return {"lo": np.array(lo), "hi": np.array(hi), "temp": temp,
+            "temp_cols": np.flatnonzero(temp)}
 
 
 _TABLES: dict[tuple[str, ...], dict[str, np.ndarray]] = {}
@@ -114,7 +118,7 @@ def reason_matrix(data: dict[str, np.ndarray], *, running: np.ndarray,
                   ) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     """:func:`reason_codes` as arrays: (the channels checked, their values (n, C) as float,
     the codes (n, C) int8), column j for ``chans[j]``."""
-    s = settings or ValidationSettings()
+    s = settings or _DEFAULT_SETTINGS
     chans = tuple(ch for ch in data if ch in CHANNELS)
     if not chans:
         return chans, np.zeros((0, 0)), np.zeros((0, 0), dtype=np.int8)
@@ -130,14 +134,14 @@ def reason_matrix(data: dict[str, np.ndarray], *, running: np.ndarray,
         dead = (code == 0) & (tab["temp"] > 0) & (V < s.dead_below_C) \
             & np.asarray(running, dtype=bool)[..., None]
         code[dead] = CODE["dead"]
-        _one_in_another_unit(V, code, tab["temp"] > 0)
+        _one_in_another_unit(V, code, tab["temp_cols"])
     return chans, V, code
 
 
-def _one_in_another_unit(V: np.ndarray, code: np.ndarray, temp: np.ndarray) -> None:
-    """Mark ``channel_unit`` (in place) on a temperature that reads like the others (at least
-    four valid ones on the row, their median) in kelvin or °F."""
-    cols = np.flatnonzero(temp)
+def _one_in_another_unit(V: np.ndarray, code: np.ndarray, cols: np.ndarray) -> None:
+    """Mark ``channel_unit`` (in place) on a temperature (``cols``: the temperatures' columns)
+    that reads like the others (at least four valid ones on the row, their median) in kelvin
+    or °F."""
     if cols.size < MIN_OTHERS + 1:
         return
     VT = V[..., cols].reshape(-1, cols.size)
@@ -181,7 +185,7 @@ def cross_check(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
                 codes: dict[str, np.ndarray], *, settings: ValidationSettings | None = None) -> None:
     """Flag turbine inlets that disagree with their bank (in place on ``codes``). The banks
     are checked together, as the columns of one array."""
-    s = settings or ValidationSettings()
+    s = settings or _DEFAULT_SETTINGS
     banks = [(turb, _BANK_CYLS[turb]) for turb in BANKS
              if turb in data and all(c in data for c in _BANK_CYLS[turb])]
     if not banks:
@@ -237,7 +241,7 @@ def implausible(data: dict[str, np.ndarray], estimates: dict[str, np.ndarray],
                 settings: ValidationSettings | None = None) -> None:
     """Flag power and fuel pressures that the operating point makes impossible (in place).
     The channels are checked together, as the columns of one array."""
-    s = settings or ValidationSettings()
+    s = settings or _DEFAULT_SETTINGS
     chans = [(ch, m) for ch, m in s.implausible_margin if ch in data and ch in estimates]
     if not chans:
         return
@@ -284,7 +288,7 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
     not follow a change of load is stuck). A ``spike`` is a jump from the last finite value
     faster than ``max_rate``. All channels are checked together, column by column of one array.
     """
-    s = settings or ValidationSettings()
+    s = settings or _DEFAULT_SETTINGS
     rates = dict(s.max_rate)
     chans = [ch for ch in data if ch in codes and ch in CHANNELS
              and CHANNELS[ch].role != "derived"]
@@ -303,25 +307,33 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
     m_val, m_time, m_start, m_est = np.array([memory.get(ch, _NO_MEMORY) for ch in chans],
                                              dtype=float).T
     fin = np.isfinite(V)
-    rows = np.arange(n)[:, None]
-    cols = np.arange(C)[None, :]
-    # last finite value before each row (from this chunk or the memory) and its time
-    idx = np.where(fin, rows, -1)
-    last = np.empty((n, C), dtype=np.int64)
-    last[0] = -1
-    if n > 1:
+    if n == 1:
+        # one row (a stream): what the general form below gives there, without its indexing:
+        # the last finite value is the memory's, and a run starts on this row or before it
+        prev_v, prev_t = m_val[None, :], m_time[None, :]
+        same = fin & (V == prev_v)
+        in_chunk = fin & ~same
+        run_start = np.where(in_chunk, t[0], m_start)
+        run_est = np.where(in_chunk, E, m_est)
+    else:
+        rows = np.arange(n)[:, None]
+        cols = np.arange(C)[None, :]
+        # last finite value before each row (from this chunk or the memory) and its time
+        idx = np.where(fin, rows, -1)
+        last = np.empty((n, C), dtype=np.int64)
+        last[0] = -1
         last[1:] = np.maximum.accumulate(idx[:-1], axis=0)
-    has = last >= 0
-    li = np.maximum(last, 0)
-    prev_v = np.where(has, V[li, cols], m_val)
-    prev_t = np.where(has, t[li], m_time)
-    same = fin & (V == prev_v)
-    # row where the run each row belongs to started (-1: it started in an earlier chunk)
-    run_row = np.maximum.accumulate(np.where(fin & ~same, rows, -1), axis=0)
-    in_chunk = run_row >= 0
-    ri = np.maximum(run_row, 0)
-    run_start = np.where(in_chunk, t[ri], m_start)
-    run_est = np.where(in_chunk, E[ri, cols], m_est)
+        has = last >= 0
+        li = np.maximum(last, 0)
+        prev_v = np.where(has, V[li, cols], m_val)
+        prev_t = np.where(has, t[li], m_time)
+        same = fin & (V == prev_v)
+        # row where the run each row belongs to started (-1: it started in an earlier chunk)
+        run_row = np.maximum.accumulate(np.where(fin & ~same, rows, -1), axis=0)
+        in_chunk = run_row >= 0
+        ri = np.maximum(run_row, 0)
+        run_start = np.where(in_chunk, t[ri], m_start)
+        run_est = np.where(in_chunk, E[ri, cols], m_est)
     noise_c = np.array([noise.get(ch, np.inf) for ch in chans])
     with np.errstate(invalid="ignore", divide="ignore"):
         moved = np.abs(E - run_est) > 3.0 * noise_c
@@ -335,6 +347,13 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
             code = codes[chans[col]]
             code[frozen[:, col] & (code == 0)] = CODE["frozen"]
             code[spike[:, col] & (code == 0)] = CODE["spike"]
+    if n == 1:                         # one row: each channel read there remembers it
+        t0 = float(t[0])
+        for j, (ok, v, r0, e0) in enumerate(zip(fin[0].tolist(), V[0].tolist(),
+                                                 run_start[0].tolist(), run_est[0].tolist())):
+            if ok:
+                out[chans[j]] = SeriesMemory(v, t0, r0, e0)
+        return out
     lastrow = np.max(np.where(fin, rows, -1), axis=0)
     seen = np.flatnonzero(lastrow >= 0)
     if seen.size:

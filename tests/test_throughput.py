@@ -106,6 +106,143 @@ def test_row_medians_are_numpys():
         assert np.array_equal(row_nanmedian(x), want, equal_nan=True)
 
 
+def test_one_row_medians_are_the_general_paths():
+    """One row (a streamed sample) takes a path of its own: bit for bit the many-row path's
+    median of that row, sign of zero included, on rows with NaN, infinities, ties and zeros."""
+    from fdi_expert.arrays import row_nanmedian
+    rng = np.random.default_rng(2)
+    pool = np.array([np.nan, np.inf, -np.inf, 0.0, -0.0, 1.0, -1.0, 2.5])
+    for _ in range(3000):
+        c = int(rng.integers(1, 12))
+        x = rng.normal(size=(1, c)) * 10 ** rng.uniform(-3, 3)
+        special = rng.random((1, c)) < 0.5
+        x[special] = rng.choice(pool, size=int(special.sum()))
+        one = row_nanmedian(x)
+        with np.errstate(invalid="ignore"):                     # inf + -inf in the mean of two
+            general = row_nanmedian(np.vstack([x, x]))[:1]      # two rows: the general path
+        assert one.shape == (1,) and one.dtype == general.dtype
+        assert one.tobytes() == general.tobytes() or (np.isnan(one) & np.isnan(general)).all()
+
+
+def test_one_row_columns_are_the_general_paths():
+    """Columns of one row (a stream) are those of the loop, bit for bit and as float, from
+    float, int8, bool and NaN columns; a scalar among them is broadcast as the loop does, a
+    longer column refused as it does."""
+    from fdi_expert.arrays import columns
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        c = int(rng.integers(1, 15))
+        cols = []
+        for _ in range(c):
+            kind = rng.integers(0, 4)
+            cols.append(np.array([rng.normal()]) if kind == 0 else
+                        np.array([rng.integers(-9, 9)], dtype=np.int8) if kind == 1 else
+                        np.array([rng.random() < 0.5]) if kind == 2 else np.array([np.nan]))
+        one = columns(cols, 1)
+        loop = np.empty((1, c))
+        for j, a in enumerate(cols):
+            loop[:, j] = a
+        assert one.dtype == loop.dtype and one.shape == (1, c)
+        assert one.tobytes() == loop.tobytes() and one.flags.c_contiguous
+    assert columns([np.array([1.0]), np.nan], 1).tolist()[0][0] == 1.0
+    with pytest.raises(ValueError):
+        columns([np.array([1.0, 2.0]), np.array([])], 1)
+
+
+def test_one_row_memories_are_the_general_paths():
+    """The memories' EWMA on one row (a streamed sample) is the first row of the general path
+    on more rows, bit for bit: channels updated or not, NaN where not updated, all updated."""
+    from fdi_expert.monitor.memories import ewma_frozen
+    rng = np.random.default_rng(4)
+    for trial in range(400):
+        C = int(rng.integers(1, 12))
+        y0 = rng.normal(size=C) * 10 ** rng.uniform(-3, 2)
+        k0 = rng.integers(0, 5000, size=C)
+        z = rng.normal(size=(3, C)) * 4.0
+        u = np.ones((3, C), bool) if trial % 4 == 0 else rng.random((3, C)) < 0.6
+        z[~u & (rng.random((3, C)) < 0.5)] = np.nan
+        lam = float(rng.uniform(0.001, 0.5))
+        y1, k1 = ewma_frozen(y0, k0, z[:1], u[:1], lam)
+        yg, kg = ewma_frozen(y0, k0, z, u, lam)
+        assert y1.shape == (1, C) and k1.dtype == kg.dtype
+        assert y1.tobytes() == yg[:1].tobytes() and k1.tobytes() == kg[:1].tobytes()
+
+
+def test_warnings_are_worded_again_when_the_counts_change():
+    """The words of the last counts are kept for the next call (a stream's rows mostly add
+    nothing); counts that differ in any count, first time or peak get their own words."""
+    from fdi_expert import load_diagnoser
+    from fdi_expert.monitor.state import CountState
+    from fdi_expert.monitor.status import _warnings, warnings
+    ctx = Monitor(load_diagnoser()).ctx
+    states = [CountState({"warming": 31}, {"warming": 0.0}),
+              CountState({"warming": 32}, {"warming": 0.0}),
+              CountState({"warming": 32, "unobserved:engine_power": 3},
+                         {"warming": 0.0, "unobserved:engine_power": 40.0}),
+              CountState({"warming": 32, "unobserved:engine_power": 3},
+                         {"warming": 0.0, "unobserved:engine_power": 41.0}),
+              CountState({"invalid:engine_power:range": 2}, {"invalid:engine_power:range": 5.0},
+                         {"range:engine_power": 1e5}),
+              CountState({"invalid:engine_power:range": 2}, {"invalid:engine_power:range": 5.0},
+                         {"range:engine_power": 2e5})]
+    words = [_warnings(ctx, st) for st in states]
+    assert len(set(words)) == len(words)
+    for i in [0, 0, 1, 2, 2, 3, 1, 4, 5, 5, 4, 0]:
+        assert warnings(ctx, states[i]) == words[i]
+
+
+def test_the_common_mode_is_removed_row_by_row():
+    """The evidence removes the common mode of both readings of the memories in one call: each
+    row's result is that of the row alone (rows with NaN, all-NaN rows, full rows)."""
+    from fdi_expert import load_diagnoser
+    ctx = Monitor(load_diagnoser()).ctx
+    cm = ctx.calibration(1.0)[0].common_mode
+    rng = np.random.default_rng(5)
+    C = len(ctx.channels)
+    z = rng.normal(size=(40, C)) * 3.0
+    z[rng.random((40, C)) < 0.2] = np.nan
+    z[7] = np.nan
+    extra = np.abs(rng.normal(size=(40, C)))
+    extra[rng.random((40, C)) < 0.1] = np.nan
+    with np.errstate(invalid="ignore"):
+        whole, f = cm.remove(z, extra=extra)
+        for i in range(40):
+            one, f1 = cm.remove(z[i:i + 1], extra=extra[i:i + 1])
+            assert one.tobytes() == whole[i:i + 1].tobytes() and f1.tobytes() == f[i:i + 1].tobytes()
+
+
+def test_one_row_live_noise_is_the_general_paths():
+    """The live noise fed one row at a time (a stream: the stage's one-row path) gives the rows
+    and the state of the general path on the whole: steady and not, NaN residuals, steps
+    longer than 1.5 periods that break the chain, a first row without a state."""
+    import dataclasses
+
+    from fdi_expert import load_diagnoser
+    from fdi_expert.monitor.noise import noise
+    from fdi_expert.monitor.state import NoiseState
+    ctx = Monitor(load_diagnoser()).ctx
+    rng = np.random.default_rng(6)
+    n, C = 300, len(ctx.channels)
+    R = rng.normal(size=(n, C)) * ctx.fast
+    R[rng.random((n, C)) < 0.1] = np.nan
+    upd = rng.random(n) < 0.8
+    upd[100:140] = True
+    dt = np.ones(n)
+    dt[[50, 51, 200]] = [3.0, 1.6, 40.0]
+    time = np.cumsum(dt)
+    period = np.ones(n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        whole_st, whole = noise(ctx, NoiseState(), R, upd, time, period)
+        st, rows = NoiseState(), []
+        for i in range(n):
+            st, one = noise(ctx, st, R[i:i + 1], upd[i:i + 1], time[i:i + 1], period[i:i + 1])
+            rows.append(one)
+    assert np.vstack([r.scale for r in rows]).tobytes() == whole.scale.tobytes()
+    assert np.vstack([r.live for r in rows]).tobytes() == whole.live.tobytes()
+    assert repr(dataclasses.astuple(st)) == repr(dataclasses.astuple(whole_st))
+    assert np.isfinite(whole.live).any()
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_the_figure_envelope_keeps_every_peak(seed):
     """Rows fed in random chunks: each bucket covers consecutive rows, keeps their exact minimum
