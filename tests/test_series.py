@@ -258,19 +258,26 @@ def test_a_repeated_block_of_rows_is_dropped_and_a_changed_row_in_it_is_refused(
         read_series(p, require_monotonic=True, drop_repeats=True)
 
 
-def test_rows_without_a_time_that_repeat_an_earlier_row_are_dropped(tmp_path):
+@pytest.mark.parametrize("chunk_rows", [2, 3, 1000])
+def test_rows_without_a_time_that_repeat_an_earlier_row_are_dropped(tmp_path, chunk_rows):
     """Without a time column (a logbook's independent samples), a row whose readings all equal
-    an earlier row's is the same sample written twice (a logbook pasted twice): dropped, with
-    one warning that says so; rows that differ in one reading stay."""
+    an earlier row's is the same sample written twice (a logbook pasted twice): dropped, within
+    a chunk and across the reader's chunks (a file of more than one chunk was refused as
+    'malformed' on pandas 3, review helper-31), with one warning that says so; rows that
+    differ in one reading stay."""
+    from fdi_expert.io.series import CsvReader, concat_series, repeats_warning
     p = tmp_path / "log.csv"
     body = "".join(f"{1400 + 10 * i},{60 + i},{150 + i}\n" for i in range(5))
     p.write_text("engine_speed,rack_position,engine_power\n" + body + body
                  + "1400,60,151\n", encoding="utf-8")
-    s = read_series(p, drop_repeats=True)
+    reader = CsvReader(p, chunk_rows=chunk_rows)
+    reader.converter.drop_repeats = True
+    s = repeats_warning(concat_series(list(reader), reader.source), reader.converter)
     assert s.channels["engine_speed"].tolist() == [1400, 1410, 1420, 1430, 1440, 1400]
     (w,) = [w for w in s.warnings if "repeating" in w]
     assert w.startswith(f"{p}:7: 5 row(s) repeating an earlier row's readings exactly (no time "
                         "column"), w
+    assert read_series(p, drop_repeats=True).channels["engine_speed"].size == 6
 
 
 @pytest.mark.parametrize("cell", ["garbage", "01/03/2026 00:08:20"])

@@ -294,7 +294,7 @@ class ChunkConverter:
         import pandas as pd
 
         h = pd.util.hash_pandas_object(pd.DataFrame(vals), index=False).to_numpy()
-        same = pd.Series(h).duplicated().to_numpy()
+        same = np.array(pd.Series(h).duplicated(), dtype=bool)    # writable (pandas 3: not)
         if self.seen.size:
             same |= np.isin(h, self.seen)
         self.seen = np.union1d(self.seen, h[~same])
