@@ -117,7 +117,9 @@ def check_output(path: str | os.PathLike[str], *, option: str,
 
 
 CHECK_BLOCK_BYTES = 1 << 20
-"""The blocks :func:`_check_every_row` reads (a row longer than this is read across blocks)."""
+"""The blocks :func:`_check_every_row` reads. A file with a row longer than this (no results
+row comes near) is not checked here: pyarrow cannot split the row, and the table's own reader
+says what it finds, as for any error but a field count."""
 
 
 def _check_every_row(src: str, header: str, n_header: int, expected: str) -> None:
