@@ -161,7 +161,9 @@ def test_a_slow_memory_left_behind_by_the_fast_one_is_told_from_one_that_agrees(
     the two spreads without the model error. Not while a fault lasts (they agree), grows (the
     fast one leads) or on the healthy side of the fast one, nor by less than that."""
     from fdi_expert.monitor.memories import _left_behind
-    xs = np.array([44.0, 10.0, 10.0, -30.0, 5.0, 3.0, np.nan])
-    xf = np.array([2.0, 10.5, 20.0, -1.0, 7.0, 0.0, 0.0])
-    left = _left_behind(xs, np.full(7, 0.5), xf, np.full(7, 1.0), alarm_sigma=4.0)
-    assert left.tolist() == [True, False, False, True, False, False, False]
+    # a slow memory back at healthy while the fast one still reads the fault (the sides
+    # apart) was taken for one left behind (review helper-31): the slow one must be farther
+    xs = np.array([44.0, 10.0, 10.0, -30.0, 5.0, 3.0, np.nan, -0.001, 6.0])
+    xf = np.array([2.0, 10.5, 20.0, -1.0, 7.0, 0.0, 0.0, 5.0, -0.5])
+    left = _left_behind(xs, np.full(9, 0.5), xf, np.full(9, 1.0), alarm_sigma=4.0)
+    assert left.tolist() == [True, False, False, True, False, False, False, False, True]

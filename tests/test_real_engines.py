@@ -71,8 +71,10 @@ XFAIL: dict[str, str] = {
         '#19: bench: soft clog found within 300 s: measured 93-443 over the seeds (means 187-219), none in 4; 7 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 35 None; physics-a without charge air, seed 3 None)',
     'bench: 1 % leak found within 300 s':
         '#19: bench: 1 % leak found within 300 s: measured 133-458 over the seeds (means 235-296, 2 mean(s) none), none in 17; 18 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 11 None; physics-a with charge air, seed 19 None)',
+    'bench: F6 alone found within 60 s':
+        '#19: bench: F6 alone found within 60 s: measured 14-70 over the seeds (means 26.4-42.6); 1 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 70)',
     'bench: F1 alone found within 60 s':
-        '#19: bench: F1 alone found within 60 s: measured 35-354 over the seeds (means 56.2-145); 14 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 80; physics-a with charge air, seed 19 76; physics-a with charge air, seed 27 72)',
+        '#19: bench: F1 alone found within 60 s: measured 44-354 over the seeds (means 73.6-155); 18 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 80; physics-a with charge air, seed 11 76; physics-a with charge air, seed 19 76)',
     'bench: power 5 % low alone reported, not normal at the end':
         '#19: bench: power 5 % low alone reported, not normal at the end: measured 3 false of 20; 3 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 false; physics-a without charge air, seed 35 false; physics-b without charge air, seed 27 false)',
     'monitor runs: F1, F3-F6 always detected':

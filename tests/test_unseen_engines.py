@@ -55,9 +55,9 @@ XFAIL: dict[str, str] = {
     'holds: bench: 1 % leak found within 300 s':
         '#19: holds: bench: 1 % leak found within 300 s: measured 96-190 over the seeds (mean 143), none in 3; 3 of 5 seeds out of bound',
     'holds: bench: F1 alone found within 60 s':
-        '#19: holds: bench: F1 alone found within 60 s: measured 34-94 over the seeds (mean 52.8); 1 of 5 seeds out of bound',
+        '#19: holds: bench: F1 alone found within 60 s: measured 49-95 over the seeds (mean 75.4); 4 of 5 seeds out of bound',
     'holds: bench: power 5 % low alone reported':
-        '#19: holds: bench: power 5 % low alone reported: measured 27-50 over the seeds (mean 35.2), none in 1; 1 of 5 seeds out of bound',
+        '#19: holds: bench: power 5 % low alone reported: measured 19-78 over the seeds (mean 49.5), none in 1; 1 of 5 seeds out of bound',
     'logbook: snapshots: false alarms <= 1 % (with charge air) at every intake offset':
         '#19: logbook: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 0.2 %-2.7 % over the seeds (mean 0.8 %); 1 of 5 seeds out of bound',
     'logbook: snapshots: power 5 % low alone reported >= 90 %':
@@ -67,9 +67,9 @@ XFAIL: dict[str, str] = {
     'logbook: bench: 1 % leak found within 300 s':
         '#19: logbook: bench: 1 % leak found within 300 s: measured none in 5; 5 of 5 seeds out of bound',
     'logbook: bench: F6 alone found within 60 s':
-        '#19: logbook: bench: F6 alone found within 60 s: measured 36-62 over the seeds (mean 48); 1 of 5 seeds out of bound',
+        '#19: logbook: bench: F6 alone found within 60 s: measured 39-65 over the seeds (mean 57.4); 3 of 5 seeds out of bound',
     'logbook: bench: F1 alone found within 60 s':
-        '#19: logbook: bench: F1 alone found within 60 s: measured 151-218 over the seeds (mean 178); 5 of 5 seeds out of bound',
+        '#19: logbook: bench: F1 alone found within 60 s: measured 152-218 over the seeds (mean 183); 5 of 5 seeds out of bound',
     'historian: snapshots: false alarms <= 1 % (with charge air) at every intake offset':
         '#19: historian: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 0.2 %-1.5 % over the seeds (mean 0.6 %); 1 of 5 seeds out of bound',
     'historian: bench: soft clog found within 300 s':
@@ -77,7 +77,7 @@ XFAIL: dict[str, str] = {
     'historian: bench: 1 % leak found within 300 s':
         '#19: historian: bench: 1 % leak found within 300 s: measured 93-476 over the seeds (mean 343), none in 2; 4 of 5 seeds out of bound',
     'historian: bench: F1 alone found within 60 s':
-        '#19: historian: bench: F1 alone found within 60 s: measured 39-68 over the seeds (mean 52.4); 2 of 5 seeds out of bound',
+        '#19: historian: bench: F1 alone found within 60 s: measured 40-74 over the seeds (mean 59.4); 3 of 5 seeds out of bound',
 }
 """Targets missed today (issue #19): "<shape>: <bound>" -> the figure measured here."""
 

@@ -164,7 +164,7 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, ret:
                                      fast_scale=fs)
         ys_, ks_ = _slow_with_resets(y[1], k[1], zz, u, lam_s, xf, sn, time[a:b],
                                      slow_cal, sigma[a:b], slow_d[a:b], S, fs,
-                                     fast_raw, fast_spread)
+                                     fast_raw, fast_spread, lam_f)
         xs_, sf_s, q2_s, vs, ws, rs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b], fs,
                                                ctx, gone)
         vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
@@ -510,11 +510,16 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
                       x_fast: np.ndarray, since: np.ndarray, t: np.ndarray,
                       cal: MemoryCalibration, sigma: np.ndarray, slow_d: np.ndarray,
                       S: MonitorSettings, fast_scale: np.ndarray, fast_raw: np.ndarray,
-                      fast_spread: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                      fast_spread: np.ndarray, lam_fast: float
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """The slow memory, restarted from the fast memory's reading where the fast memory has been
-    normal for ``reset_s`` while the slow one still alarms, or where the slow one holds a
+    normal for ``reset_s`` while the slow one still alarms (from the fast reading as the
+    evidence reads it, the temperatures' shared part removed), or where the slow one holds a
     deviation the fast one has left (:func:`_left_behind`: a fault removed, the slow memory
-    still full of it); called under the pipeline's errstate: NaN readings are expected."""
+    still full of it; from the fast memory's own value, the one compared). The second rule
+    needs a slow memory of more samples than the fast one's time constant (``1 / lam_fast``):
+    a younger one, a plain mean of its few samples, can run ahead of the fast one while a
+    fault grows. Called under the pipeline's errstate: NaN readings are expected."""
     m, C = z.shape
     y, k = ewma_frozen(y0, k0, z, u, lam)
     zero = np.zeros_like(z)
@@ -535,10 +540,13 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
         bare = cal.scale(kk, sig, zero[start:, one], cols=[c], fast_scale=fs)[:, 0]
         return x / whole, bare
 
+    old_enough = math.ceil(1.0 / lam_fast)
+
     def left_behind(yc: np.ndarray, kc: np.ndarray, spread: np.ndarray, rows: slice,
                     c: int | slice) -> np.ndarray:
         x = yc / debias(lam, kc)
-        return _left_behind(x, spread, fast_raw[rows, c], fast_spread[rows, c], S.alarm_sigma)
+        return (kc >= old_enough) & _left_behind(x, spread, fast_raw[rows, c],
+                                                 fast_spread[rows, c], S.alarm_sigma)
 
     # which channels could restart at all in this stretch (one vectorised test first: most
     # stretches have none, and only those channels are walked row by row)
@@ -552,16 +560,16 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
             rows = slice(start, m)
             yc, kc = y[start:, c], k[start:, c]
             val, spread = slow_reading(yc, kc, start, int(c))
-            cand = u[start:, c] & (kc > 0) & np.isfinite(x_fast[start:, c]) & (
-                ((np.abs(nan0(val)) > S.alarm_sigma) & np.isfinite(since[start:, c])
-                 & (t[start:] - since[start:, c] >= S.reset_s))
-                | left_behind(yc, kc, spread, rows, int(c)))
-            hits = np.flatnonzero(cand)
+            ok = u[start:, c] & (kc > 0) & np.isfinite(x_fast[start:, c])
+            first = ok & (np.abs(nan0(val)) > S.alarm_sigma) & np.isfinite(since[start:, c]) \
+                & (t[start:] - since[start:, c] >= S.reset_s)
+            second = ok & left_behind(yc, kc, spread, rows, int(c))
+            hits = np.flatnonzero(first | second)
             if hits.size == 0:
                 break
             j = start + int(hits[0])
             # the slow memory restarts with the fast memory's reading as its one sample
-            y_new = lam * x_fast[j, c]
+            y_new = lam * (x_fast[j, c] if first[j - start] else fast_raw[j, c])
             y[j, c], k[j, c] = y_new, 1
             if j + 1 < m:
                 yy, kk = ewma_frozen(np.array([y_new]), np.array([1]), z[j + 1:, c:c + 1],
@@ -583,5 +591,5 @@ def _left_behind(x_slow: np.ndarray, s_slow: np.ndarray, x_fast: np.ndarray,
     difference stays within their noise and wander."""
     d = x_slow - x_fast
     with np.errstate(invalid="ignore"):
-        return (np.nan_to_num(d * x_slow) > 0.0) & (
+        return (np.abs(nan0(x_slow)) > np.abs(nan0(x_fast))) & (nan0(d * x_slow) > 0.0) & (
             np.abs(nan0(d)) > alarm_sigma * np.sqrt(s_slow ** 2 + s_fast ** 2))
