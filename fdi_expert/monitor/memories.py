@@ -151,22 +151,22 @@ def memories(ctx: Context, st: MemoryState, z: np.ndarray, upd: np.ndarray, ret:
         fs = fast_scale[a:b]
         yf, kf = ewma_frozen(y[0], k[0], zz, u, lam_f)
         # the fast memory's normalised reading, and how long it has been normal
-        xf, sf_f, q2_f, vf, wf, rf = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b], fs,
-                                              ctx, gone)
+        xf, sf_f, q2_f, vf, wf, rf, xf0 = _reading(yf, kf, fast_cal, sigma[a:b], slow_d[a:b],
+                                                   fs, ctx, gone)
         nf = xf / (sf_f * np.sqrt(1.0 + q2_f))          # over its whole healthy spread
         nf[kf == 0] = np.nan
         normal = np.abs(nf) < S.reset_band
         sn = _since(since, normal, time[a:b])
         # the fast memory as the slow one is compared with it: its debiased value (the
         # shared part kept) and its spread without the model error both carry
-        fast_raw = np.where(kf > 0, yf / debias(lam_f, kf), np.nan)
+        fast_raw = np.where(kf > 0, xf0, np.nan)
         fast_spread = fast_cal.scale(np.maximum(kf, 1), sigma[a:b], np.zeros_like(zz),
                                      fast_scale=fs)
         ys_, ks_ = _slow_with_resets(y[1], k[1], zz, u, lam_s, xf, sn, time[a:b],
                                      slow_cal, sigma[a:b], slow_d[a:b], S, fs,
                                      fast_raw, fast_spread, lam_f)
-        xs_, sf_s, q2_s, vs, ws, rs = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b], fs,
-                                               ctx, gone)
+        xs_, sf_s, q2_s, vs, ws, rs, _ = _reading(ys_, ks_, slow_cal, sigma[a:b], slow_d[a:b],
+                                                  fs, ctx, gone)
         vals[0, a:b], q2s[0, a:b], vals[1, a:b], q2s[1, a:b] = vf, q2_f, vs, q2_s
         whole[0, a:b], whole[1, a:b], removed[a:b] = wf, ws, rf | rs
         x_slow[a:b], sf_slow[a:b] = xs_, sf_s
@@ -472,9 +472,10 @@ def _reading(y: np.ndarray, k: np.ndarray, cal: MemoryCalibration, sigma: np.nda
              gone: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """A memory as read: (debiased value x, its fast spread sf, (model error / sf)^2, x / sf
     with NaN before a first update, x / sf with the shared part kept, per row whether a
-    shared part was taken off); with ``ctx``, the temperatures' shared part removed as far as
-    the shared wander explains it (:func:`shared_removed`); ``gone`` (m, C): the channels
-    without a reading for longer than their gap, left out of it (NaN)."""
+    shared part was taken off, the debiased value with the shared part kept); with ``ctx``,
+    the temperatures' shared part removed as far as the shared wander explains it
+    (:func:`shared_removed`); ``gone`` (m, C): the channels without a reading for longer than
+    their gap, left out of it (NaN)."""
     x0 = y / debias(cal.lam, k)
     if gone is not None and gone.any():
         x0 = np.where(gone, np.nan, x0)
@@ -486,7 +487,7 @@ def _reading(y: np.ndarray, k: np.ndarray, cal: MemoryCalibration, sigma: np.nda
     w = v if x is x0 else x0 / sf
     if w is not v:
         w[k == 0] = np.nan
-    return x, sf, q2, v, w, removed
+    return x, sf, q2, v, w, removed, x0
 
 
 def _since(since0: np.ndarray, normal: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -525,45 +526,44 @@ def _slow_with_resets(y0: np.ndarray, k0: np.ndarray, z: np.ndarray, u: np.ndarr
     zero = np.zeros_like(z)
 
     def slow_reading(yc: np.ndarray, kc: np.ndarray, start: int, c: int | None
-                     ) -> tuple[np.ndarray, np.ndarray]:
-        """(the slow memory's whole reading, its spread without the model error), of every
-        channel (``c`` None) or of channel ``c`` from row ``start``."""
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(the slow memory's debiased value, its whole reading, its spread without the model
+        error), of every channel (``c`` None) or of channel ``c`` from row ``start``."""
         x = yc / debias(lam, kc)
         if c is None:
             kk = np.maximum(kc, 1)
-            return (x / cal.scale(kk, sigma, slow_d, fast_scale=fast_scale),
+            return (x, x / cal.scale(kk, sigma, slow_d, fast_scale=fast_scale),
                     cal.scale(kk, sigma, zero, fast_scale=fast_scale))
         one = slice(c, c + 1)
         kk = np.maximum(kc, 1)[:, None]
         sig, fs = sigma[start:, one], fast_scale[start:, one]
         whole = cal.scale(kk, sig, slow_d[start:, one], cols=[c], fast_scale=fs)[:, 0]
         bare = cal.scale(kk, sig, zero[start:, one], cols=[c], fast_scale=fs)[:, 0]
-        return x / whole, bare
+        return x, x / whole, bare
 
     old_enough = math.ceil(1.0 / lam_fast)
 
-    def left_behind(yc: np.ndarray, kc: np.ndarray, spread: np.ndarray, rows: slice,
+    def left_behind(x: np.ndarray, kc: np.ndarray, spread: np.ndarray, rows: slice,
                     c: int | slice) -> np.ndarray:
-        x = yc / debias(lam, kc)
         return (kc >= old_enough) & _left_behind(x, spread, fast_raw[rows, c],
                                                  fast_spread[rows, c], S.alarm_sigma)
 
     # which channels could restart at all in this stretch (one vectorised test first: most
     # stretches have none, and only those channels are walked row by row)
-    val, spread = slow_reading(y, k, 0, None)
+    x, val, spread = slow_reading(y, k, 0, None)
     possible = u & (k > 0) & np.isfinite(x_fast) & (
         ((np.abs(val) > S.alarm_sigma) & ((t[:, None] - since) >= S.reset_s))
-        | left_behind(y, k, spread, slice(None), slice(None)))
+        | left_behind(x, k, spread, slice(None), slice(None)))
     for c in np.flatnonzero(possible.any(axis=0)):
         start = 0
         while True:
             rows = slice(start, m)
             yc, kc = y[start:, c], k[start:, c]
-            val, spread = slow_reading(yc, kc, start, int(c))
+            x, val, spread = slow_reading(yc, kc, start, int(c))
             ok = u[start:, c] & (kc > 0) & np.isfinite(x_fast[start:, c])
             first = ok & (np.abs(nan0(val)) > S.alarm_sigma) & np.isfinite(since[start:, c]) \
                 & (t[start:] - since[start:, c] >= S.reset_s)
-            second = ok & left_behind(yc, kc, spread, rows, int(c))
+            second = ok & left_behind(x, kc, spread, rows, int(c))
             hits = np.flatnonzero(first | second)
             if hits.size == 0:
                 break
