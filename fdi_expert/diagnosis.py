@@ -529,14 +529,16 @@ class Diagnoser:
     def infer(self, z_star: np.ndarray, determinate: np.ndarray,
               extra_log: np.ndarray | None = None, units: np.ndarray | None = None,
               alternative: tuple[np.ndarray, np.ndarray] | None = None, *,
-              lean: bool = False) -> dict[str, np.ndarray]:
+              lean: bool = False, slope: np.ndarray | float | None = None
+              ) -> dict[str, np.ndarray]:
         """Evidence (decorrelated z*, NaN = unobserved; ``extra_log`` the log-likelihood of
         checks' outcomes per joint state; ``units`` (n,) a likely units mistake per row, whose
         readings are already excluded: such a row is at least an anomaly; ``alternative``
         (z_alt, w), both (n, C): another reading of the evidence, its memberships mixed in
         with weight w, as the monitor reads the temperatures with and without their shared
-        part) -> memberships, posteriors, status."""
-        mu = self.memberships(z_star, alternative)
+        part; ``slope``: the memberships' slope (one, or (C,) one per channel) instead of the
+        knowledge base's) -> memberships, posteriors, status."""
+        mu = self.memberships(z_star, alternative, slope=slope)
         if lean and self.net.max_faults > 1:
             # a table's columns only (``lean``): with two faults at once the posterior over
             # every hypothesis is wide, and the faults' marginals come without it
@@ -565,14 +567,17 @@ class Diagnoser:
                 "status": status.astype(np.int8), "p_mismatch": p_mis}
 
     def memberships(self, z_star: np.ndarray,
-                    alternative: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                    alternative: tuple[np.ndarray, np.ndarray] | None = None, *,
+                    slope: np.ndarray | float | None = None) -> np.ndarray:
         """The fuzzy memberships (n, C, 3) of evidence z* (n, C); with ``alternative``
         (z_alt, w), another reading's memberships mixed in with weight w where both readings
-        exist (see :meth:`infer`)."""
-        mu = memberships(z_star, **self.kb.membership)
+        exist (see :meth:`infer`); ``slope`` (one, or (C,)) instead of the knowledge base's."""
+        shape = self.kb.membership if slope is None else {
+            "threshold_z": self.kb.membership["threshold_z"], "slope": slope}
+        mu = memberships(z_star, **shape)
         if alternative is not None:
             z_alt, w = alternative
-            mu_alt = memberships(z_alt, **self.kb.membership)
+            mu_alt = memberships(z_alt, **shape)
             w = np.where(np.isfinite(z_alt) & np.isfinite(z_star), w, 0.0)[..., None]
             mu = np.where(w > 0, (1.0 - w) * mu + w * mu_alt, mu)
         return mu
@@ -726,7 +731,8 @@ class Diagnoser:
                         engine_id: str | None = None,
                         observations: Mapping[str, str] | None = None,
                         settle_at: float = SETTLE_AT,
-                        whole: Mapping[str, float] | None = None, whole_weight: float = 0.0
+                        whole: Mapping[str, float] | None = None, whole_weight: float = 0.0,
+                        slope: Mapping[str, float] | None = None
                         ) -> tuple[Diagnosis, np.ndarray | None]:
         """:meth:`assess` from evidence instead of measurements: ``evidence`` maps channels to
         the evidence z* (a monitor's ``z_<channel>`` at a row of its results; NaN or absent:
@@ -734,10 +740,13 @@ class Diagnoser:
         ``whole`` (the row's ``zw_<channel>``: the temperatures read with their shared part
         kept, NaN where the monitor did not) is mixed in at ``whole_weight`` as the monitor
         mixed it (``fdi_expert.monitor.memories.SHARED_MIX``), so that the row is diagnosed as
-        the monitor diagnosed it. The diagnosis has no residuals of its own (the evidence is
-        shown as ``normalized``)."""
+        the monitor diagnosed it; ``slope`` the memberships' slope per channel the monitor
+        read its evidence with (:func:`fdi_expert.monitor.monitor_slopes`; a channel not in
+        it, or None, the knowledge base's). The diagnosis has no residuals of its own (the
+        evidence is shown as ``normalized``)."""
         obs = {str(k): str(v) for k, v in (observations or {}).items()}
         extra = log_evidence(self.checks, obs)
+        base = float(self.kb.membership["slope"])
         z = np.array([[float(evidence.get(ch, np.nan)) for ch in self.kb.channels]])
         determinate = np.isfinite(z).any(axis=1)
         alternative = None
@@ -750,7 +759,10 @@ class Diagnoser:
                          determinate=determinate, ok_inputs=one, running=one, inside=one,
                          codes=np.zeros((1, len(CHANNELS)), dtype=np.int8), distance=zero,
                          charge_air_fallback=~one, units=no, units_shift=zero,
-                         **self.infer(z, determinate, extra, alternative=alternative))
+                         **self.infer(z, determinate, extra, alternative=alternative,
+                                      slope=None if slope is None else np.array(
+                                          [float(slope.get(ch, base)) for ch in
+                                           self.kb.channels])))
         snap = snapshot_from_mapping({}, time=time, engine_id=engine_id)
         snap = dataclasses.replace(snap, unobserved=tuple(
             ch for ch, v in zip(self.kb.channels, z[0]) if not np.isfinite(v)))

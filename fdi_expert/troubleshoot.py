@@ -56,6 +56,7 @@ class Session:
     time: float | str | None = None               # ... and that row's time
     whole: dict[str, float] | None = None         # ... its zw_ (assess_evidence's whole)
     whole_weight: float = 0.0                     # ... mixed in at this weight
+    slope: dict[str, float] | None = None         # ... read with these membership slopes
 
     def __post_init__(self) -> None:
         if not 0.5 <= self.stop_at < 1.0:
@@ -69,7 +70,8 @@ class Session:
         if self.evidence is not None:
             self.diagnosis, self.joint = self.dx.assess_evidence(
                 self.evidence, time=self.time, observations=self.observations,
-                settle_at=self.stop_at, whole=self.whole, whole_weight=self.whole_weight)
+                settle_at=self.stop_at, whole=self.whole, whole_weight=self.whole_weight,
+                slope=self.slope)
             return
         self.diagnosis, self.joint = self.dx.assess(self.snapshot,
                                                     observations=self.observations,

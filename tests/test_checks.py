@@ -354,13 +354,13 @@ def bench_results(tmp_path_factory):
 
 def test_troubleshoot_opens_on_the_strongest_row_of_an_episode_of_a_results_file(
         run_cli, bench_results):
-    """The monitor printed '1054 s - 2253 s: F3 clogged fuel filter': the engineer opens the
+    """The monitor printed '1019 s - 2257 s: F3 clogged fuel filter': the engineer opens the
     dialogue there, from the monitor's evidence at the episode's strongest row."""
-    code, out, err = run_cli("troubleshoot", "--results", bench_results, "--at", "1054",
+    code, out, err = run_cli("troubleshoot", "--results", bench_results, "--at", "1019",
                              input="high\n")
     assert code == 0, err
     assert re.search(r"r\.csv: the monitor's evidence at \d+ s, the strongest row of the "
-                     r"episode 1054 s - 2253 s: F3 clogged fuel filter, peak p = 0\.9\d", out), out
+                     r"episode 1019 s - 2257 s: F3 clogged fuel filter, peak p = 0\.9\d", out), out
     assert "STATUS: FAULT" in out and "CONCLUSION: F3 clogged fuel filter" in out
     code, out, err = run_cli("troubleshoot", "--results", bench_results, "--format", "json",
                              input="")

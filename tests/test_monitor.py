@@ -42,7 +42,8 @@ def run_scenario(mon, model, name, **changes):
 def test_a_results_row_diagnosed_again_gives_the_monitors_posterior(mon, model, dx, tmp_path):
     """troubleshoot --results and the report diagnose a row again from its z_ and zw_ columns:
     the temperatures read with and without their shared part, mixed as the monitor mixed them
-    (with z_ alone the bench's 1 % leak came back as F2 on the rows the monitor gives F6)."""
+    (with z_ alone the bench's 1 % leak came back as F2 on the rows the monitor gives F6), and
+    each channel's memberships as sharp as the monitor's (``monitor_slopes``)."""
     from fdi_expert.monitor.memories import SHARED_MIX
     from fdi_expert.report.html import read_results
     run, res = run_scenario(mon, model, "paper-bench")
@@ -53,10 +54,14 @@ def test_a_results_row_diagnosed_again_gives_the_monitors_posterior(mon, model, 
     assert np.isfinite(back.evidence_whole).any()
     t = back.time
     rows = np.flatnonzero((t >= 2700) & (t < 3300) & (back.status != "indeterminate"))[::7]
+    # ... and with the memberships' slopes the monitor read its evidence with
+    from fdi_expert.monitor import monitor_slopes
+    slope = monitor_slopes(dx, back.time)
+    assert slope["pump_inlet_pressure"] > dx.kb.membership["slope"]
     for i in rows:
         z = {ch: float(back.evidence[i, c]) for c, ch in enumerate(back.channels)}
         zw = {ch: float(back.evidence_whole[i, c]) for c, ch in enumerate(back.channels)}
-        d, _ = dx.assess_evidence(z, whole=zw, whole_weight=SHARED_MIX)
+        d, _ = dx.assess_evidence(z, whole=zw, whole_weight=SHARED_MIX, slope=slope)
         assert d.p_no_fault == pytest.approx(res.p_no_fault[i], abs=1e-6), t[i]
         got = {r.fault: r.probability for r in d.ranking}
         for k, f in enumerate(res.faults):
@@ -339,6 +344,13 @@ def test_state_is_versioned_plain_json_and_checked_on_restore(dx, model, tmp_pat
     bad = {**state, "y": "nonsense"}
     with pytest.raises(InputError, match=r"damaged monitor state"):
         mon.load_state(bad)
+    # a state saved before a setting existed (white_slope) resumes with its default; with the
+    # setting given otherwise it is refused
+    old = json.loads(text)
+    del old["identity"]["settings"]["white_slope"]
+    Monitor(dx).load_state(old)
+    with pytest.raises(InputError, match=r"state was saved with settings"):
+        Monitor(dx, MonitorSettings(white_slope=1.0)).load_state(old)
 
 
 @pytest.mark.parametrize(("time", "samples", "match"), [
@@ -568,8 +580,8 @@ def test_the_json_summary_of_iso_input_gives_the_episodes_clock_times(run_cli, t
     d = json.loads(out)
     assert d["time_origin"].startswith("2026-03-01T06:00:00")
     (clog, *_) = d["episodes"]
-    assert clog["start"] == 1054.0 and clog["start_time"].startswith("2026-03-01T06:17:34")
-    assert clog["end_time"].startswith("2026-03-01T06:37:33")      # 2253 s
+    assert clog["start"] == 1019.0 and clog["start_time"].startswith("2026-03-01T06:16:59")
+    assert clog["end_time"].startswith("2026-03-01T06:37:37")      # 2257 s
     assert d["episodes"][-1]["end"] is None and d["episodes"][-1]["end_time"] is None
     s = tmp_path / "s.csv"
     write_csv(s, {"time": t, **data})
@@ -679,3 +691,45 @@ def test_the_plot_of_a_resumed_run_shades_an_episode_from_its_own_first_row(dx, 
             assert x0 >= res.time[0] - 1e-9, x0
     texts = [t.get_text() for ax in fig.axes for t in ax.texts]
     assert any(f"(since {ep.start:g} s, before these rows)" in t for t in texts), texts
+
+
+def test_memberships_are_sharper_where_the_memories_average_white_noise(dx):
+    """The pressures' and the power's memories average white noise (no wander on the shipped
+    model): their memberships' slope is ``white_slope`` times the knowledge base's; the
+    temperatures' memories are mostly wander, and keep nearly the knowledge base's own."""
+    kb_slope = dx.kb.membership["slope"]
+    ctx = Monitor(dx).ctx
+    s = dict(zip(ctx.channels, ctx.slopes(1.0)))
+    for ch in ("engine_power", "fuel_filter_inlet_pressure", "pump_inlet_pressure"):
+        assert s[ch] == pytest.approx(2.0 * kb_slope), ch
+    for ch in TEMPERATURES:
+        assert kb_slope <= s[ch] <= 1.1 * kb_slope, (ch, s[ch])
+    flat = Monitor(dx, MonitorSettings(white_slope=1.0)).ctx.slopes(1.0)
+    assert np.all(flat == kb_slope)
+    with pytest.raises(InputError, match=r"MonitorSettings\.white_slope: expected a number > 0"):
+        MonitorSettings(white_slope=0)
+
+
+def test_the_sharper_slope_finds_the_benchs_soft_clog_sooner_and_nothing_in_health(dx, model):
+    """The paper bench read with the knowledge base's slope everywhere (``white_slope`` 1) and
+    with the default: the soft clog (2 %) is found sooner, the healthy stretches stay quiet in
+    both, and with a white slope of 1 the rows are diagnosed exactly as the knowledge base's
+    memberships read the monitor's evidence."""
+    run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
+    data = {k: v for k, v in run.items() if k not in ("time", "true_fault")}
+    flat = Monitor(dx, MonitorSettings(white_slope=1.0)).run(run["time"], data)
+    sharp = Monitor(dx).run(run["time"], data)
+    d_flat, d_sharp = first_fault(flat, 950, 1640), first_fault(sharp, 950, 1640)
+    assert d_sharp is not None and (d_flat is None or d_sharp < d_flat), (d_flat, d_sharp)
+    t = sharp.time
+    for res in (flat, sharp):
+        assert not np.any(res.status[t < 950] == "fault")
+        assert not np.any(res.status[(t >= 2320) & (t < 2595)] == "fault")
+    # white_slope 1: the knowledge base's memberships of the monitor's own evidence
+    from fdi_expert.monitor.memories import SHARED_MIX
+    rows = np.flatnonzero(flat.status != "indeterminate")[::97]
+    z = flat.evidence[rows]
+    zw = flat.evidence_whole[rows]
+    w = np.where(np.isfinite(zw), SHARED_MIX, 0.0)
+    again = dx.infer(z, np.ones(rows.size, dtype=bool), alternative=(zw, w))
+    np.testing.assert_allclose(again["p_no_fault"], flat.p_no_fault[rows], rtol=0, atol=1e-12)

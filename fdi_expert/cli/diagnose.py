@@ -96,9 +96,11 @@ def cmd_troubleshoot(a: Any) -> int:
         note = str(r.note[i]) if len(r.note) else ""
         mistake = (episode.units if episode is not None and episode.units
                    else units_of_note(note))
+        from ..monitor.context import monitor_slopes
         from ..monitor.memories import SHARED_MIX
         session = Session(dx, None, stop_at=a.stop_at, evidence=evidence, time=at,
-                          whole=whole, whole_weight=SHARED_MIX)
+                          whole=whole, whole_weight=SHARED_MIX,
+                          slope=monitor_slopes(dx, r.time))
         if mistake and str(r.status[i]) == "anomaly":
             # the logger's units first: the monitor excluded those readings and called the
             # row an anomaly for them; checks on the engine from what is left would be read

@@ -160,3 +160,27 @@ def calibrate(u: Uncertainty, channels: tuple[str, ...], *, memory_s: float,
     corr_fast, _ = u.submatrices(channels)
     return MemoryCalibration(lam, V, Wk[:, None] * wander[None, :] ** 2, fast, wander,
                              CommonMode.from_correlation(corr_fast))
+
+
+def membership_slopes(slope: float, white_slope: float,
+                      calibrations: tuple[MemoryCalibration, ...]) -> np.ndarray:
+    """(C,) the slope of each channel's memberships in the monitor: the knowledge base's
+    ``slope`` times ``1 + (white_slope - 1) (1 - w)``, ``w`` the wander's share of the variance
+    of the channel's memories in the long run, without the model error (the larger share of
+    the memories ``calibrations``; 0 where a memory has no spread at all).
+
+    A memory that averages white noise is near Gaussian, and its spread is measured on many
+    independent samples: a reading of six spreads is then far rarer than one of four, and a
+    sharper membership says so (the pressures' memories, and the power's). The wander of the
+    exhaust temperatures is correlated over minutes to tens of minutes: a memory holds a few
+    independent samples of it, its spread is known less well, and an excursion of one
+    cylinder's wander moves it and its turbine inlet as an injector fault does; there the
+    knowledge base's own slope stays (sharpened, the 8 h voyage of the unseen engines read
+    a cylinder's wander as F1 at 6 of 30 seed runs: docs/monitor.md, "Settings")."""
+    share = np.zeros(calibrations[0].fast.shape)
+    for cal in calibrations:
+        fast2 = cal.fast ** 2 * cal.V[-1]
+        w = cal.W[-1]
+        tot = fast2 + w
+        share = np.maximum(share, np.divide(w, tot, out=np.zeros_like(tot), where=tot > 0))
+    return slope * (1.0 + (white_slope - 1.0) * (1.0 - share))

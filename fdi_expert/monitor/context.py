@@ -13,7 +13,7 @@ import numpy as np
 from ..channels import CHANNEL_INDEX, ESTIMATED, INPUTS, TEMPERATURES
 from ..diagnosis import Diagnoser
 from ..model.uncertainty import WANDER_SHARED
-from .calibration import MemoryCalibration, calibrate, white_uncertainty
+from .calibration import MemoryCalibration, calibrate, membership_slopes, white_uncertainty
 from .settings import MonitorSettings
 
 SHARED_BAND = 3.0
@@ -129,6 +129,13 @@ class Context:
             cold_margin=None if band is None else COLD_NOISE * np.array(
                 [max(noise[channels[c]], prior_noise[c]) for c in temp]))
 
+    def slopes(self, period_s: float) -> np.ndarray:
+        """(C,) the slope of each channel's memberships at a sampling period
+        (:func:`.calibration.membership_slopes`, computed once per period)."""
+        return self.memo(("slopes", round(float(period_s), 9)), lambda: membership_slopes(
+            float(self.dx.kb.membership["slope"]), self.settings.white_slope,
+            self.calibration(period_s)))
+
     def memo(self, key: Any, make: Any) -> Any:
         """``make()``, computed once per ``key`` (a constant of this context that a stage would
         otherwise rebuild at every sample; two threads may both compute it, to the same
@@ -170,3 +177,20 @@ def series_settings(tau_fast: float) -> Any:
     fast = PROBE_STEP_K / tau_fast
     rates = tuple((ch, max(r, fast) if ch in TEMPERATURES else r) for ch, r in s.max_rate)
     return dataclasses.replace(s, max_rate=rates) if rates != s.max_rate else s
+
+
+def monitor_slopes(dx: Diagnoser, time: Any = None, settings: MonitorSettings | None = None
+                   ) -> dict[str, float]:
+    """The memberships' slope of each channel as a monitor with ``settings`` (the defaults)
+    reads its evidence (:func:`.calibration.membership_slopes`), at the sampling period of
+    ``time`` (the median of its first steps; 1 s without), so that a results row can be
+    diagnosed again as the monitor did (:meth:`fdi_expert.diagnosis.Diagnoser.assess_evidence`:
+    ``troubleshoot --results``, the report)."""
+    period = 1.0
+    if time is not None:
+        steps = np.diff(np.asarray(time[:1000], dtype=float))
+        steps = steps[np.isfinite(steps) & (steps > 0)]
+        if steps.size:
+            period = float(np.median(steps))
+    ctx = Context.of(dx, settings or MonitorSettings())
+    return {ch: float(s) for ch, s in zip(ctx.channels, ctx.slopes(period))}

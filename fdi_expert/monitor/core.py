@@ -578,7 +578,16 @@ def back(ctx: Context, st: MonitorState, fr: Front) -> tuple[MonitorState, Monit
     time, sen, clk, transient, res, live = fr.time, fr.sen, fr.clk, fr.transient, fr.res, fr.live
     evidence, determinate, speed, rack = fr.evidence, fr.determinate, fr.speed, fr.rack
     read_whole, unknown = fr.read_whole, fr.unknown
-    inf = dx.infer(evidence, determinate, units=sen.v.units, alternative=fr.alternative)
+    # the memberships' slope per channel: sharper where the memories average white noise (at
+    # each row's own sampling period: a chunk of a jittered clock decides as the whole run)
+    per = clk.period
+    if per.size == 0 or (per == per[0]).all():
+        slope = ctx.slopes(float(per[0]) if per.size else 1.0)
+    else:
+        uniq, inv = np.unique(per, return_inverse=True)
+        slope = np.stack([ctx.slopes(float(p)) for p in uniq])[inv.reshape(-1)]
+    inf = dx.infer(evidence, determinate, units=sen.v.units, alternative=fr.alternative,
+                   slope=slope)
     status_st, status, modes, changes, split_end = St.hysteresis(
         ctx, st.status, time, clk, determinate, transient, inf, sen.v.units)
     status_st, ended = St.episodes(ctx, status_st, time, status, modes, inf, sen.v.units,

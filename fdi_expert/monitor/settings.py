@@ -10,7 +10,7 @@ from typing import Any
 from ..errors import InputError
 
 POSITIVE = ("alarm_sigma", "clip_z", "change_alarm_sigma", "change_quiet_sigma", "gap_factor",
-            "rate_window_s", "change_radius", "noise_memory_s")
+            "rate_window_s", "change_radius", "noise_memory_s", "white_slope")
 """The settings that must be above 0 (the monitor divides by them, or a window of 0 holds
 nothing)."""
 
@@ -44,7 +44,11 @@ class MonitorSettings:
     ``episode_gap_s`` and ends at its last usable row beyond; ``noise_memory_s`` /
     ``noise_min_samples``: the live noise of each channel (:mod:`.noise`) is a mean over this
     much steady time, used once it has this many differences; ``period_s``: the
-    sampling period (None: the median of the first steps of the series).
+    sampling period (None: the median of the first steps of the series); ``white_slope``: the
+    membership's slope on a channel whose memories' healthy spread is white noise, as a
+    multiple of the knowledge base's ``slope``, falling to the knowledge base's own as the
+    wander's share of the spread grows (:func:`.calibration.membership_slopes`; 1: the
+    knowledge base's on every channel).
     """
 
     memories_s: tuple[float, float] = (20.0, 100.0)
@@ -69,6 +73,7 @@ class MonitorSettings:
     noise_memory_s: float = 3600.0
     noise_min_samples: int = 120
     period_s: float | None = None
+    white_slope: float = 2.0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

@@ -268,7 +268,11 @@ class MonitorState:
             raise InputError(f"{source}: damaged monitor state (identity: expected an object, "
                              f"got {type(saved).__name__})")
         for key, value in identity.items():
-            if saved.get(key) != value:
+            got = saved.get(key)
+            if key == "settings" and isinstance(got, dict) and isinstance(value, dict):
+                # a setting added since the state was saved (white_slope) has its default
+                got = {**settings_identity(_default_settings()), **got}
+            if got != value:
                 raise InputError(f"{source}: the state was saved with {key} {saved.get(key)!r}; "
                                  f"this monitor has {value!r} (start without the state, or use "
                                  "the model, knowledge base and settings it was saved with)")
@@ -314,6 +318,11 @@ class MonitorState:
         except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as exc:
             raise InputError(f"{source}: damaged monitor state ({type(exc).__name__}: {exc})") \
                 from None
+
+
+def _default_settings() -> Any:
+    from .settings import MonitorSettings
+    return MonitorSettings()
 
 
 def settings_identity(settings: Any) -> dict[str, Any]:

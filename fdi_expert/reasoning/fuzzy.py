@@ -11,14 +11,15 @@ from __future__ import annotations
 import numpy as np
 
 
-def sigmf(x, b: float, c: float):
+def sigmf(x, b: float, c: float | np.ndarray):
     """scikit-fuzzy's sigmoid membership 1 / (1 + exp(-c (x - b))), written as
     (1 + tanh(c (x - b) / 2)) / 2: the same function, faster, and never overflows."""
     return 0.5 + 0.5 * np.tanh((0.5 * c) * (x - b))
 
 
-def memberships(z, *, threshold_z: float, slope: float) -> np.ndarray:
-    """Memberships of z, shape z.shape + (3,): (decrease, normal, increase); NaN stays NaN."""
+def memberships(z, *, threshold_z: float, slope: float | np.ndarray) -> np.ndarray:
+    """Memberships of z, shape z.shape + (3,): (decrease, normal, increase); NaN stays NaN.
+    ``slope`` one number, or one per channel (the last axis of z)."""
     z = np.asarray(z, dtype=float)
     # clipped: memberships are 0 or 1 long before; exp stays finite (np.minimum/np.maximum:
     # np.clip's wrapper costs more than the work on the one row of a stream)

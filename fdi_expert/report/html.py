@@ -633,10 +633,21 @@ def row_at(results: Results, at: str | None) -> tuple[int, Episode | None]:
     return int(before[-1]), None
 
 
+def _monitor_slopes(dx: Any, time: np.ndarray) -> dict[str, float] | None:
+    """The memberships' slopes the monitor's default settings read the rows with
+    (:func:`fdi_expert.monitor.monitor_slopes`), None without a knowledge base."""
+    if dx is None:
+        return None
+    from ..monitor.context import monitor_slopes
+    return monitor_slopes(dx, time)
+
+
 def _checks_at(dx: Any, channels: tuple[str, ...], z_row: np.ndarray,
-               zw_row: np.ndarray | None) -> tuple[Any, ...]:
+               zw_row: np.ndarray | None, slope: dict[str, float] | None
+               ) -> tuple[Any, ...]:
     """The next checks from the monitor's evidence at a row (``z_row``; ``zw_row`` the
-    temperatures' with their shared part kept, or None)."""
+    temperatures' with their shared part kept, or None), read with the memberships' slopes
+    the monitor used (``slope``, :func:`_monitor_slopes`)."""
     if dx is None or not dx.kb.checks or not channels:
         return ()
     from ..monitor.memories import SHARED_MIX
@@ -653,7 +664,10 @@ def _checks_at(dx: Any, channels: tuple[str, ...], z_row: np.ndarray,
         return ()
     # the temperatures read as the monitor read them: with their shared part kept too
     alternative = (None if zw_row is None else (at_row(zw_row), np.full(z.shape, SHARED_MIX)))
-    ranked, _order = dx.advise(posterior(dx.net, dx.memberships(z, alternative)).reshape(-1))
+    slopes = None if slope is None else np.array(
+        [slope.get(ch, dx.kb.membership["slope"]) for ch in dx.kb.channels])
+    ranked, _order = dx.advise(posterior(dx.net, dx.memberships(z, alternative, slope=slopes))
+                               .reshape(-1))
     return ranked[:3]
 
 
@@ -720,6 +734,7 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
         out.append("<table><tr><th>#</th><th>from</th><th>to</th><th>duration</th>"
                    "<th>what</th><th>evidence at its strongest</th><th>next checks</th></tr>")
         strongest = [strongest_row(r, e, results.absmax) for e in eps]
+        slope = _monitor_slopes(dx, r.time) if dx is not None and dx.kb.checks else None
         at_rows = results.evidence_rows(strongest)
         for k, (e, i) in enumerate(zip(eps, strongest), 1):
             end = e.end if e.end is not None else float(r.time[-1])
@@ -747,7 +762,7 @@ def build_html(results: Results, *, dx: Any = None, threshold_z: float = 1.5,
             if e.units and e.kind == "fault":
                 what += (f"; decided without the readings of a likely units mistake "
                          f"({esc(e.units)})")
-            checks = [] if units_only else _checks_at(dx, r.channels, z_row, zw_row)
+            checks = [] if units_only else _checks_at(dx, r.channels, z_row, zw_row, slope)
             chk = (f"<li>the logger's units first ({esc(e.units)}): those readings are "
                    "excluded, and the engine is judged without them until they are mended; "
                    "then run the monitor again</li>" if e.units else "") + "".join(
@@ -899,6 +914,7 @@ def decided_elsewhere(results: Results, dx: Any, rows: list[int] | None = None) 
         rows = sorted({strongest_row(r, e, results.absmax) for e in r.episodes}
                       | {int(i) for i in spread})
     rows = [i for i in rows if np.isfinite(p0[i])]
+    slope = _monitor_slopes(dx, r.time) if rows else None
     worst: tuple[float, int, str, float, float] | None = None
     for i, (z_row, zw_row) in (results.evidence_rows(rows).items() if rows else ()):
         ev = {ch: float(v) for ch, v in zip(r.channels, z_row)}
@@ -906,7 +922,7 @@ def decided_elsewhere(results: Results, dx: Any, rows: list[int] | None = None) 
             continue
         whole = (None if zw_row is None else
                  {ch: float(v) for ch, v in zip(r.channels, zw_row)})
-        d, _ = dx.assess_evidence(ev, whole=whole, whole_weight=SHARED_MIX)
+        d, _ = dx.assess_evidence(ev, whole=whole, whole_weight=SHARED_MIX, slope=slope)
         again = {"no engine fault": float(d.p_no_fault),
                  **{x.fault: float(x.probability) for x in d.ranking}}
         given = {"no engine fault": float(p0[i]),
