@@ -344,6 +344,16 @@ def test_state_is_versioned_plain_json_and_checked_on_restore(dx, model, tmp_pat
     bad = {**state, "y": "nonsense"}
     with pytest.raises(InputError, match=r"damaged monitor state"):
         mon.load_state(bad)
+    # damaged parts are named, never a traceback at load or at the next rows (helper-32)
+    for damage, match in [({"units": []}, r"units: expected \[code, shift\]"),
+                          ({"last_time": None, "dts": None}, r"damaged monitor state"),
+                          ({"seen": [0.0] * 3}, r"seen of the wrong size")]:
+        with pytest.raises(InputError, match=match):
+            Monitor(dx).load_state({**state, **damage})
+    gone = dict(state)
+    del gone["last_time"]
+    with pytest.raises(InputError, match=r"the key 'last_time' is missing"):
+        Monitor(dx).load_state(gone)
     # a state saved before a setting existed (white_slope) resumes with its default; with the
     # setting given otherwise it is refused
     old = json.loads(text)
@@ -733,3 +743,19 @@ def test_the_sharper_slope_finds_the_benchs_soft_clog_sooner_and_nothing_in_heal
     w = np.where(np.isfinite(zw), SHARED_MIX, 0.0)
     again = dx.infer(z, np.ones(rows.size, dtype=bool), alternative=(zw, w))
     np.testing.assert_allclose(again["p_no_fault"], flat.p_no_fault[rows], rtol=0, atol=1e-12)
+
+
+def test_a_damaged_episode_in_a_saved_state_is_refused_at_load(dx, model):
+    """A state saved inside the bench's clog episode, its per-fault sums cut to three values:
+    refused when loaded (it was accepted, and the next rows raised a numpy broadcast error)."""
+    run = simulate(model, load_scenario(shipped("scenarios/paper-bench.yaml"), model))
+    keep = run["time"] < 1300
+    mon = Monitor(dx)
+    mon.update(run["time"][keep], {k: v[keep] for k, v in run.items()
+                                   if k not in ("time", "true_fault")})
+    state = mon.state_dict()
+    assert state["episode"] is not None
+    Monitor(dx).load_state(state)
+    bad = {**state, "episode": {**state["episode"], "p_sum": [1.0, 2.0, 3.0]}}
+    with pytest.raises(InputError, match=r"episode of the wrong size"):
+        Monitor(dx).load_state(bad)

@@ -186,13 +186,29 @@ class Monitor:
                  "dts": len(c.dts) <= PERIOD_SAMPLES and all(x > 0 for x in c.dts),
                  "n_rows": c.n_rows >= 0,
                  "fault_status": len(st.fault_status) in (0, len(self.ctx.fault_sets)) and all(
-                     0 <= g.run_on < big and 0 <= g.run_off < big for g in st.fault_status)}
+                     0 <= g.run_on < big and 0 <= g.run_off < big for g in st.fault_status),
+                 "seen": len(m.seen) in (0, C),
+                 "clip_recent": all(len(r) == C for r in m.recent),
+                 "noise": all(len(v) in (0, C) for v in (st.noise.y, st.noise.k, st.noise.prev,
+                                                         st.noise.prev2))
+                 and len(st.noise.y) == len(st.noise.k),
+                 "lag_waiting": len(st.lag.waiting) in (0, T),
+                 # an episode in progress: its sums per fault and per hypothesis
+                 "episode": all(self._episode_fits(e) for e in (
+                     s.episode, *(g.episode for g in st.fault_status)) if e is not None)}
         bad = [k for k, ok in sizes.items() if not ok]
         if bad:
             raise InputError(f"{source}: damaged monitor state ({', '.join(bad)} of the wrong "
                              "size or value)")
         with self._feed:
             self._state = st
+
+    def _episode_fits(self, e: Any) -> bool:
+        """A saved episode's sums have one value per fault (and per hypothesis, or none where
+        the network gives no posterior over them)."""
+        F, H = len(self.dx.faults), len(self.dx.net.hypotheses)
+        return (len(e.p_sum) == len(e.p_peak) == len(e.g_peak) == F
+                and len(e.post_sum) in (0, H) and e.rows >= 0)
 
     @classmethod
     def from_state(cls, dx: Diagnoser, state: Mapping[str, Any], *,

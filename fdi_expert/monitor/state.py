@@ -49,6 +49,13 @@ def _episode(ep: Any) -> Episode_ | None:
                     str(ep.get("units", "")), int(ep.get("units_rows", 0)))
 
 
+def _units_state(u: Any) -> UnitsState:
+    """The units stage's part of a saved state: [code, shift]."""
+    if not isinstance(u, list) or len(u) != 2:
+        raise ValueError(f"units: expected [code, shift], got {u!r}")
+    return UnitsState(int(u[0]), _back(u[1]))
+
+
 def _back(v: Any) -> float:
     return float("nan") if v is None else float(v)
 
@@ -302,7 +309,7 @@ class MonitorState:
                                  [_back(v) for v in d["noise"]["prev2"]],
                                  _opt(d["noise"]["prev2_time"]),
                                  bool(d["noise"]["prev2_steady"])),
-                units=UnitsState(int(d["units"][0]), _back(d["units"][1])),
+                units=_units_state(d["units"]),
                 change=ChangeState([_back(v) for v in d["anchor"]], _opt(d["anchor_time"]),
                                    [_back(v) for v in d["reference"]],
                                    [_back(v) for v in d["ref_sum"]],
@@ -315,7 +322,10 @@ class MonitorState:
                 fault_status=tuple(StatusState(str(g["mode"]), int(g["run_on"]),
                                                int(g["run_off"]), 0, _episode(g["episode"]))
                                    for g in d.get("fault_status", [])))
-        except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as exc:
+        except KeyError as exc:
+            raise InputError(f"{source}: damaged monitor state (the key {exc} is missing)") \
+                from None
+        except (TypeError, ValueError, AttributeError, OverflowError, IndexError) as exc:
             raise InputError(f"{source}: damaged monitor state ({type(exc).__name__}: {exc})") \
                 from None
 
