@@ -153,6 +153,24 @@ def test_series_checks_row_by_row_are_the_whole_series():
     assert repr(sorted(mem.items())) == repr(sorted(memory.items()))   # NaN compared as text
 
 
+def test_two_equal_readings_of_a_logbook_are_no_frozen_sensor():
+    """A logbook row every 10 min at a new operating point: two readings that agree to their
+    last decimal by chance were 'frozen' (the run lasted 600 s >= 30 s, the estimate moved);
+    three in a row are."""
+    t = np.arange(6) * 600.0
+    est = np.array([480.0, 500.0, 520.0, 540.0, 560.0, 580.0])
+    v = np.array([481.0, 499.0, 518.88, 518.88, 561.0, 579.0])
+    codes = reason_codes({"exhaust_temp_cyl5": v}, running=np.ones(6, bool))
+    series_codes(t, {"exhaust_temp_cyl5": v}, codes, {},
+                 estimates={"exhaust_temp_cyl5": est}, noise={"exhaust_temp_cyl5": 1.5})
+    assert not codes["exhaust_temp_cyl5"].any()
+    v[4] = 518.88                                       # a third reading of the same value
+    codes = reason_codes({"exhaust_temp_cyl5": v}, running=np.ones(6, bool))
+    series_codes(t, {"exhaust_temp_cyl5": v}, codes, {},
+                 estimates={"exhaust_temp_cyl5": est}, noise={"exhaust_temp_cyl5": 1.5})
+    assert codes["exhaust_temp_cyl5"][4] == CODE["frozen"] and codes["exhaust_temp_cyl5"][3] == 0
+
+
 def test_a_quantised_steady_channel_is_not_frozen():
     # J1939 resolution of SPN 94 is 0.04 bar: a steady pressure repeats one value honestly
     t = np.arange(300.0)
