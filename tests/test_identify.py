@@ -210,6 +210,29 @@ def test_identify_on_means_says_which_rows_it_left_out_and_why(model, tmp_path, 
     assert d["rows_complete"] - d["rows_fit"] == left
 
 
+def test_a_logbook_of_two_rows_per_point_read_as_means_says_how_to_say_otherwise(
+        model, tmp_path, run_cli):
+    """A logbook that wrote two settled rows at each point, 10 min apart: half its consecutive
+    rows at one point, so the rows are recognised as a historian's means, and the means at a
+    change of point are left out, leaving too few. The refusal said "only 2 rows outside fast
+    transients"; it now says how the rows were taken and to say --shape logbook, with which
+    the same file identifies (helper-32's trial)."""
+    from fdi_expert.evaluate.campaign import IdentificationPlan
+    from fdi_expert.evaluate.engines import truth_engine
+    from fdi_expert.evaluate.runs import identification_data
+    truth = truth_engine("unseen-physics", model, seed=3)
+    data = identification_data(truth, IdentificationPlan(shape="logbook", rows=60),
+                               np.random.default_rng(4))
+    pairs = {ch: np.repeat(data[ch], 2) for ch in MEASURED}        # each point logged twice
+    csv = tmp_path / "pairs.csv"
+    write_csv(csv, {"time": np.arange(pairs["engine_speed"].size) * 600.0, **pairs})
+    code, _, err = run_cli("identify", csv, "--out", tmp_path / "m.yaml")
+    assert code == 2 and err.count("\n") == 1, err
+    assert "taken as means over 600 s" in err and "say --shape logbook" in err, err
+    code, _, err = run_cli("identify", csv, "--shape", "logbook", "--out", tmp_path / "m.yaml")
+    assert code == 0, err
+
+
 def test_cli_identify_refusal_is_one_line_exit_2_and_writes_nothing(tmp_path, run_cli):
     csv = tmp_path / "one.csv"
     csv.write_text("time,engine_speed,rack_position\n0,1500,70\n", encoding="utf-8")

@@ -175,8 +175,18 @@ def healthy_data(data: Mapping[str, np.ndarray], *, idle_speed: float, source: s
                "after (the probes lag there)")
         warnings.append(f"{int(fast_rows.sum())} of {n} complete rows left out, {why}")
     if usable.sum() < MIN_ROWS:
-        raise ModelError(f"{source}: only {int(usable.sum())} rows outside fast transients; "
-                         f"identification needs at least {MIN_ROWS}")
+        # the rows' shape decides what is left out: say what was taken, and how to say
+        # otherwise when it was recognised (settled logbook rows read as means lose the rows
+        # at every change of point)
+        other = "" if sh.how == "as given" else (
+            "; if each row is a settled sample at its own point, say --shape logbook"
+            if sh.kind == "means" else
+            "; if the rows are a historian's means, say --shape means --averaging S"
+            if sh.kind == "samples" else "")
+        left = ("rows outside fast transients" if sh.kind == "samples" else
+                "rows away from a change of operating point" if sh.kind == "means" else "rows")
+        raise ModelError(f"{source}: only {int(usable.sum())} {left} (the rows taken as "
+                         f"{sh.describe()}); identification needs at least {MIN_ROWS}{other}")
     # rows minutes apart (a logbook, means): the lag has settled within each
     lag_t = t if sh.kind == "samples" else None
     return HealthyData(d, t, lag_t, usable, with_ca, sh, tuple(warnings))
