@@ -68,17 +68,17 @@ XFAIL: dict[str, str] = {
     'snapshots: no fault detected more than 5 points above the ideal detector':
         '#19: snapshots: no fault detected more than 5 points above the ideal detector: measured -0.162-0.051 over the seeds (means -0.117--0.0798); 2 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 27 0.051; physics-a without charge air, seed 27 0.051)',
     'bench: soft clog found within 300 s':
-        '#19: bench: soft clog found within 300 s: measured 93-443 over the seeds (means 187-219), none in 4; 7 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 35 None; physics-a without charge air, seed 3 None)',
+        '#19: bench: soft clog found within 300 s: measured 57-442 over the seeds (means 98.8-175); 2 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 415; physics-a without charge air, seed 3 442)',
     'bench: 1 % leak found within 300 s':
-        '#19: bench: 1 % leak found within 300 s: measured 133-458 over the seeds (means 235-296, 2 mean(s) none), none in 17; 18 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 11 None; physics-a with charge air, seed 19 None)',
+        '#19: bench: 1 % leak found within 300 s: measured 88-270 over the seeds (means 89.5-270, 1 mean(s) none), none in 16; 16 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 None; physics-a with charge air, seed 11 None; physics-a with charge air, seed 27 None)',
     'bench: F6 alone found within 60 s':
-        '#19: bench: F6 alone found within 60 s: measured 14-70 over the seeds (means 26.4-42.6); 1 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 70)',
+        '#19: bench: F6 alone found within 60 s: measured 14-70 over the seeds (means 22-40.4); 1 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 70)',
     'bench: F1 alone found within 60 s':
-        '#19: bench: F1 alone found within 60 s: measured 44-354 over the seeds (means 73.6-155); 18 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 80; physics-a with charge air, seed 11 76; physics-a with charge air, seed 19 76)',
+        '#19: bench: F1 alone found within 60 s: measured 44-351 over the seeds (means 73.6-155); 18 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 80; physics-a with charge air, seed 11 76; physics-a with charge air, seed 19 76)',
     'bench: power 5 % low alone reported, not normal at the end':
         '#19: bench: power 5 % low alone reported, not normal at the end: measured 3 false of 20; 3 of 20 seed runs out of bound (e.g. physics-a without charge air, seed 11 false; physics-a without charge air, seed 35 false; physics-b without charge air, seed 27 false)',
     'monitor runs: F1, F3-F6 always detected':
-        '#19: monitor runs: F1, F3-F6 always detected: measured 0.5-1 over the seeds (means 0.7-0.9); 8 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 11 0.5; physics-a with charge air, seed 19 0.5; physics-a with charge air, seed 27 0.5)',
+        '#19: monitor runs: F1, F3-F6 always detected: measured 0.5-1 over the seeds (means 0.7-0.9); 7 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 11 0.5; physics-a with charge air, seed 19 0.5; physics-a without charge air, seed 11 0.5)',
     'troubleshooting: recommended order confirms >= 80 %':
         '#19: troubleshooting: recommended order confirms >= 80 %: measured 76.0 %-87.0 % over the seeds (means 80.2 %-83.2 %); 4 of 20 seed runs out of bound (e.g. physics-a with charge air, seed 3 0.79; physics-a without charge air, seed 19 0.76; physics-a without charge air, seed 27 0.79)',
     'troubleshooting: recommended confirms at most 3 points less than the fixed order':

@@ -50,34 +50,32 @@ XFAIL: dict[str, str] = {
         '#19: holds: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 0.3 %-1.1 % over the seeds (mean 0.4 %); 1 of 5 seeds out of bound',
     'holds: snapshots: power 5 % low alone reported >= 90 %':
         '#19: holds: snapshots: power 5 % low alone reported >= 90 %: measured 0.0 %-95.0 % over the seeds (mean 53.0 %); 4 of 5 seeds out of bound',
-    'holds: bench: soft clog found within 300 s':
-        '#19: holds: bench: soft clog found within 300 s: measured 123-413 over the seeds (mean 226), none in 1; 2 of 5 seeds out of bound',
     'holds: bench: 1 % leak found within 300 s':
-        '#19: holds: bench: 1 % leak found within 300 s: measured 96-190 over the seeds (mean 143), none in 3; 3 of 5 seeds out of bound',
+        '#19: holds: bench: 1 % leak found within 300 s: measured 90-106 over the seeds (mean 98), none in 3; 3 of 5 seeds out of bound',
     'holds: bench: F1 alone found within 60 s':
-        '#19: holds: bench: F1 alone found within 60 s: measured 49-95 over the seeds (mean 75.4); 4 of 5 seeds out of bound',
+        '#19: holds: bench: F1 alone found within 60 s: measured 47-94 over the seeds (mean 74.2); 4 of 5 seeds out of bound',
     'holds: bench: power 5 % low alone reported':
-        '#19: holds: bench: power 5 % low alone reported: measured 19-78 over the seeds (mean 49.5), none in 1; 1 of 5 seeds out of bound',
+        '#19: holds: bench: power 5 % low alone reported: measured 17-78 over the seeds (mean 41), none in 1; 1 of 5 seeds out of bound',
     'logbook: snapshots: false alarms <= 1 % (with charge air) at every intake offset':
         '#19: logbook: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 0.2 %-2.7 % over the seeds (mean 0.8 %); 1 of 5 seeds out of bound',
     'logbook: snapshots: power 5 % low alone reported >= 90 %':
         '#19: logbook: snapshots: power 5 % low alone reported >= 90 %: measured 85.0 %-100.0 % over the seeds (mean 94.0 %); 1 of 5 seeds out of bound',
     'logbook: bench: soft clog found within 300 s':
-        '#19: logbook: bench: soft clog found within 300 s: measured 222-380 over the seeds (mean 280), none in 2; 3 of 5 seeds out of bound',
+        '#19: logbook: bench: soft clog found within 300 s: measured 87-220 over the seeds (mean 131), none in 1; 1 of 5 seeds out of bound',
     'logbook: bench: 1 % leak found within 300 s':
         '#19: logbook: bench: 1 % leak found within 300 s: measured none in 5; 5 of 5 seeds out of bound',
     'logbook: bench: F6 alone found within 60 s':
-        '#19: logbook: bench: F6 alone found within 60 s: measured 39-65 over the seeds (mean 57.4); 3 of 5 seeds out of bound',
+        '#19: logbook: bench: F6 alone found within 60 s: measured 34-63 over the seeds (mean 53.4); 1 of 5 seeds out of bound',
     'logbook: bench: F1 alone found within 60 s':
-        '#19: logbook: bench: F1 alone found within 60 s: measured 152-218 over the seeds (mean 183); 5 of 5 seeds out of bound',
+        '#19: logbook: bench: F1 alone found within 60 s: measured 153-209 over the seeds (mean 181); 5 of 5 seeds out of bound',
     'historian: snapshots: false alarms <= 1 % (with charge air) at every intake offset':
         '#19: historian: snapshots: false alarms <= 1 % (with charge air) at every intake offset: measured 0.2 %-1.5 % over the seeds (mean 0.6 %); 1 of 5 seeds out of bound',
     'historian: bench: soft clog found within 300 s':
-        '#19: historian: bench: soft clog found within 300 s: measured 57-114 over the seeds (mean 82.2), none in 1; 1 of 5 seeds out of bound',
+        '#19: historian: bench: soft clog found within 300 s: measured 30-69 over the seeds (mean 51.5), none in 1; 1 of 5 seeds out of bound',
     'historian: bench: 1 % leak found within 300 s':
-        '#19: historian: bench: 1 % leak found within 300 s: measured 93-476 over the seeds (mean 343), none in 2; 4 of 5 seeds out of bound',
+        '#19: historian: bench: 1 % leak found within 300 s: measured 82-459 over the seeds (mean 332), none in 2; 4 of 5 seeds out of bound',
     'historian: bench: F1 alone found within 60 s':
-        '#19: historian: bench: F1 alone found within 60 s: measured 40-74 over the seeds (mean 59.4); 3 of 5 seeds out of bound',
+        '#19: historian: bench: F1 alone found within 60 s: measured 40-74 over the seeds (mean 57.6); 3 of 5 seeds out of bound',
 }
 """Targets missed today (issue #19): "<shape>: <bound>" -> the figure measured here."""
 
