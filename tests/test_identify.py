@@ -711,3 +711,35 @@ def test_a_charge_air_column_without_a_number_is_not_logged(model):
                      source="x.csv")
     assert any(w.startswith("only charge_air_temp of charge_air_pressure and charge_air_temp is "
                             "logged") for w in h.warnings), h.warnings
+
+
+def test_the_wander_of_historian_means_is_measured_on_holds_at_a_cells_edge(model):
+    """1-min means of 20-min holds, two of them at 1000 rpm: the cross-validation's cells are
+    100 rpm wide, a hold there alternated between two of them, and the wander, read on
+    stretches in one region, found no stretch of 10 min and kept the default (helper-32's
+    trial: 10 holds of 40 min). It is read on stretches at one operating point."""
+    import pandas as pd
+
+    from fdi_expert.evaluate.engines import truth_engine
+    from fdi_expert.evaluate.physics import Conditions
+    truth = truth_engine("unseen-physics", model, seed=3)
+    points = [(1000.0, 1.0), (1000.0, 0.9), (1300.0, 1.0), (1300.0, 1.1), (1600.0, 1.0),
+              (1600.0, 0.9), (1800.0, 1.0)]
+    hold = 1200
+    speed = np.concatenate([np.full(hold, s) for s, _ in points])
+    rack = np.concatenate([np.full(hold, float(truth.propeller_rack([s])[0]) * f)
+                           for s, f in points])
+    t = np.arange(speed.size, dtype=float)
+    d = truth.measure(time=t, speed=speed, rack=rack, faults=[], conditions=Conditions(),
+                      rng=np.random.default_rng(5))
+    frame = pd.DataFrame({"time": t, "engine_speed": speed, "rack_position": rack,
+                          **{ch: d[ch] for ch in MEASURED if ch in d}})
+    frame = frame.groupby(frame["time"] // 60).mean()          # a historian's 1-min means
+    frame["time"] = (frame.index + 1) * 60.0
+    res = identify({c: frame[c].to_numpy() for c in frame.columns}, prior=model.file,
+                   source="means.csv", sha256="")
+    u = res.model.uncertainty
+    assert u is not None and u.shape == "means"
+    assert all(u.channels[ch].wander_measured for ch in TEMPERATURES), \
+        {ch: u.channels[ch].wander for ch in TEMPERATURES}
+    assert not any("no steady stretch" in w for w in res.warnings), res.warnings

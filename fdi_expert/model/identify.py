@@ -451,9 +451,15 @@ def identify(data: Mapping[str, np.ndarray], *, prior: ModelFile, source: str, s
     chan_u = {ch: replace(u.channels[ch], slow=max(u.channels[ch].slow, snap.channels[ch].slow),
                           growth=max(u.channels[ch].growth, snap.channels[ch].growth))
               for ch in ESTIMATED}
+    # the wander is read on stretches at one operating point in time order: the regions of
+    # the cross-validation are cells, and a hold of means whose point lies on a cell's edge
+    # (1000 rpm) alternated between two of them, cut into stretches of a few minutes, and
+    # the wander of 40-min holds was never measured (helper-32's trial)
+    at_point = (operating_groups(feats_i) if t_u is not None and h.shape.kind == "means"
+                else groups_i)
     uncertainty, told = shaped(Uncertainty(u.period_s, chan_u, u.order, u.corr_fast,
                                            u.corr_slow), h.shape, prior=prior.sensors,
-                               residuals=cv_u, time=t_u, groups=groups_i)
+                               residuals=cv_u, time=t_u, groups=at_point)
     if h.shape.kind != "samples":
         # the monitor reads one sample at a time: the common mode of its fast part is the
         # speed and rack sensors' noise carried through the model (and the temperatures'
