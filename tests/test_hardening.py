@@ -441,3 +441,70 @@ def test_an_engine_fault_with_a_conditions_signature_is_warned_of_not_a_tracebac
     assert len(res) == 40
     code, out, err = run_cli("diagnose", str(shipped("examples/snapshot.json")), "--kb", str(kb))
     assert code == 0 and "Traceback" not in err and "cannot be told apart" in err
+
+
+# -- Also: edited model files (trial 32, A) ------------------------------------------------------
+
+def _edited_model(tmp_path, edit):
+    """The shipped reference engine's file with ``edit(doc)`` applied, written to m.yaml."""
+    import yaml
+    doc = yaml.safe_load(shipped("models/reference-engine.yaml").read_text(encoding="utf-8"))
+    edit(doc)
+    p = tmp_path / "m.yaml"
+    p.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    return p
+
+
+def _set(*keys, value):
+    def edit(doc):
+        node = doc
+        for k in keys[:-1]:
+            node = node[k]
+        node[keys[-1]] = value
+    return edit
+
+
+@pytest.mark.parametrize("keys, value, match", [
+    # a scalar where the envelope's list of speeds was expected: a TypeError traceback
+    (("operating_range", "envelope", "engine_speed"), 1500.0,
+     r"operating_range\.envelope\.engine_speed: expected a list .*numbers, got 1500\.0"),
+    # a pipe 1e300 m wide: an OverflowError traceback at the first diagnosis
+    (("constants", "feed", "diameter", "value"), 1.0e300,
+     r"constants\.feed\.diameter\.value: 1e\+300 is not allowed; expected a number within"),
+    (("constants", "V_cyl", "value"), 1.0e300,
+     r"constants\.V_cyl\.value: 1e\+300 is not allowed"),
+    (("constants", "rho_c", "value"), 1.0e300, r"constants\.rho_c\.value: 1e\+300 is not"),
+    # polynomial coefficients have no range of their own: the equations at the operating range
+    # are not finite, and the constant that does it is named
+    (("constants", "filter", "b", "value", 0), 1.0e300,
+     r"constants\.filter: this constant gives a non-finite or absurd fuel_filter_inlet_pressure "
+     r"at \d+ rpm, rack \d+ % \(inside the operating range\); expected a physically plausible"),
+    (("constants", "d_c", "value", 0), 1.0e300, r"constants\.d_c: this constant gives .*"
+                                                  r"engine_power"),
+    # statistics of the residual whose square overflows in every diagnosis
+    (("noise", "engine_power", "std"), 1.0e300, r"noise\.engine_power\.std: 1e\+300 is not"),
+    (("uncertainty", "channels", "pump_inlet_pressure", "slow"), 1.0e300,
+     r"uncertainty\.channels\.pump_inlet_pressure\.slow: 1e\+300 is not"),
+])
+def test_an_edited_model_file_with_a_wrong_shape_or_an_absurd_constant_is_one_line(
+        tmp_path, run_cli, keys, value, match):
+    """Model files edited by hand gave tracebacks (a scalar for the envelope's speeds) or
+    overflow warnings and an OverflowError (a constant 1e300). Now each is refused when the
+    file is read, in one line naming the file, its line and the key, exit 2, no warning."""
+    p = _edited_model(tmp_path, _set(*keys, value=value))
+    code, out, err = run_cli("diagnose", shipped("examples/snapshot.json"), "--model", p)
+    assert code == 2 and out == "", err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert "Warning" not in err
+    assert re.search(r"m\.yaml:\d+: " + match, err), err
+    with pytest.raises(ModelError, match=match):
+        load_diagnoser(model=str(p))
+
+
+def test_the_shipped_model_passes_the_plausibility_checks(model):
+    """The ranges of the constants and the check of the estimates do not refuse a sound
+    model: the reference engine's estimates are finite everywhere in its range."""
+    from fdi_expert.model.modelfile import _absurd, _estimates_at
+    rng = model.file.operating_range
+    n = np.linspace(*rng.engine_speed, 5)
+    assert _absurd(_estimates_at(model.constants, n, rng.rack_limits(n)[1])) is None

@@ -26,20 +26,28 @@ Version 1 files (without ``rated``, ``inputs``, ``correction``, ``uncertainty``)
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..arrays import const_array, nan0
-from ..channels import CHARGE_AIR, ESTIMATED, INPUTS, RESIDUAL_CHANNELS, TEMPERATURES
+from ..channels import (
+    CHARGE_AIR,
+    ESTIMATED,
+    INPUTS,
+    RESIDUAL_CHANNELS,
+    TEMPERATURES,
+    from_si,
+    to_si,
+)
 from ..core.files import sha256_file
 from ..core.validate import Node
 from ..core.yamlio import dump_yaml, load_yaml, to_plain
 from ..errors import ModelError
 from .correction import FADE_SCALE, ChannelCorrection, Correction, Polynomial, Support
-from .equations import TEMP_ORDER, Constants, Pipe
+from .equations import TEMP_ORDER, Constants, Pipe, evaluate
 from .uncertainty import (
     SHAPES,
     WANDER_SHARED,
@@ -216,6 +224,22 @@ _SCALARS: dict[str, str] = {
     "n_cyl": "-", "V_cyl": "m^3", "p_a": "Pa", "T_a": "K", "r_air": "J/(kg K)", "LHV": "J/kg",
     "eta_m": "-", "rho_c": "kg/m^3", "mu_c": "Pa s", "P_ref": "Pa",
 }
+_PLAUSIBLE: dict[str, tuple[float, float]] = {
+    # wide enough for any Diesel (a two-stroke's 2 m^3 cylinder, heavy fuel's viscosity) and
+    # for what identification fits (the fictive pipes), narrow enough that an edited value
+    # mistyped by orders of magnitude (1.0e+300) is refused by name instead of overflowing the
+    # equations: (lowest, highest), SI as in _SCALARS; P_ref is gauge and may be below 0
+    "V_cyl": (1e-5, 5.0), "p_a": (5e4, 1e7), "T_a": (200.0, 600.0), "r_air": (200.0, 400.0),
+    "LHV": (5e6, 1.5e8), "eta_m": (0.05, 1.0), "rho_c": (300.0, 1500.0), "mu_c": (1e-5, 10.0),
+    "P_ref": (-1e5, 1e7),
+}
+_PIPE_PLAUSIBLE: dict[str, tuple[float, float]] = {"length": (1e-6, 1e6), "diameter": (1e-5, 10.0)}
+_OUTPUT_LIMIT = 1e6
+"""The largest magnitude a model's estimate may have in edge units anywhere in its operating
+range (kW, bar, °C): beyond it a constant is absurd, however finite. It bounds, too, what a
+model file gives in edge units (noise, bias, the uncertainty's parts, polynomial coefficients):
+a std of 1.0e+300 is a typing slip, and its square would overflow in every diagnosis."""
+
 _VECTORS: dict[str, tuple[int, str]] = {
     "b_c": (3, "kg/rad (x_rack as fraction of travel)"),
     "a_c": (3, "- (omega in rad/s)"),
@@ -335,7 +359,9 @@ def _constants(node: Node) -> tuple[Constants, dict[str, str]]:
     sources: dict[str, str] = {}
     scal: dict[str, float] = {}
     for k in _SCALARS:
-        scal[k] = _value(node, k, **({} if k == "P_ref" else {"positive": True}))
+        lo, hi = _PLAUSIBLE.get(k, (None, None))         # n_cyl: checked below
+        scal[k] = (_value(node, k, lo=lo, hi=hi) if k == "P_ref"
+                   else _value(node, k, positive=True, lo=lo, hi=hi))
         sources[k] = _source(node, k)
     vec = {k: _value_vector(node, k, n) for k, (n, _) in _VECTORS.items()}
     for k in list(_VECTORS) + ["a_T"]:
@@ -347,8 +373,12 @@ def _constants(node: Node) -> tuple[Constants, dict[str, str]]:
     for name in ("filter", "feed"):
         p = node.child(name).mapping({"length", "diameter", "b", "source"},
                                       required=("length", "diameter", "b"))
-        pipes[name] = Pipe(length=_value(p, "length", positive=True),
-                           diameter=_value(p, "diameter", positive=True),
+        pipes[name] = Pipe(length=_value(p, "length", positive=True,
+                                         lo=_PIPE_PLAUSIBLE["length"][0],
+                                         hi=_PIPE_PLAUSIBLE["length"][1]),
+                           diameter=_value(p, "diameter", positive=True,
+                                           lo=_PIPE_PLAUSIBLE["diameter"][0],
+                                           hi=_PIPE_PLAUSIBLE["diameter"][1]),
                            b=_value_vector(p, "b", 3))       # type: ignore[arg-type]
         sources[name] = _source(node, name)
     n_cyl = scal.pop("n_cyl")
@@ -357,6 +387,62 @@ def _constants(node: Node) -> tuple[Constants, dict[str, str]]:
     c = Constants(n_cyl=6, **scal, **vec, a_T=rows, filter=pipes["filter"],   # type: ignore[arg-type]
                   feed=pipes["feed"])
     return c, sources
+
+
+def _estimates_at(c: Constants, speed: np.ndarray, rack: np.ndarray) -> dict[str, np.ndarray]:
+    """The equations' power, fuel pressures and temperatures (edge units) at the points given;
+    an overflow is NaN (no warning: the caller judges what it got)."""
+    with np.errstate(all="ignore"):
+        try:
+            out = evaluate(c, to_si("engine_speed", speed), to_si("rack_position", rack))
+        except (OverflowError, ZeroDivisionError, ValueError):
+            return {"engine_power": np.full(speed.shape, np.nan)}
+        T = from_si(TEMPERATURES[0], out.T)            # columns in TEMP_ORDER
+        return {"engine_power": from_si("engine_power", out.Po_eng),
+                "fuel_filter_inlet_pressure": from_si("fuel_filter_inlet_pressure", out.P_efc),
+                "pump_inlet_pressure": from_si("pump_inlet_pressure", out.P_epi),
+                **{ch: T[:, k] for k, ch in enumerate(TEMPERATURES)}}
+
+
+def _absurd(est: Mapping[str, np.ndarray]) -> tuple[str, int] | None:
+    """(channel, point) of the first estimate that is not finite or beyond _OUTPUT_LIMIT."""
+    for ch, v in est.items():
+        bad = ~(np.abs(v) <= _OUTPUT_LIMIT)
+        if bad.any():
+            return ch, int(np.argmax(bad))
+    return None
+
+
+def _check_estimates(node: Node, c: Constants, rng: OperatingRange) -> None:
+    """Refuse constants that make the equations absurd inside the operating range.
+
+    Each constant is checked against a plausible range where it is read; polynomial
+    coefficients (b_c, a_c, d_c, a_T, the pipes' b) have none of their own, and a finite value
+    of each may still overflow the equations (an edited 1.0e+300). The equations are evaluated
+    on a grid of the operating range (speed, and the envelope's rack at each speed): an
+    estimate not finite or beyond any engine's (|value| > 1e6 kW, bar, °C) is refused with one
+    line naming the constant, found by putting back the shipped reference engine's value of
+    each constant in turn (the one that mends it), instead of overflow warnings and a traceback
+    at the first diagnosis."""
+    speed = np.repeat(np.linspace(rng.engine_speed[0], rng.engine_speed[1], 9), 9)
+    lo, hi = rng.rack_limits(speed)
+    share = np.tile(np.linspace(0.0, 1.0, 9), 9)
+    rack = lo + share * (hi - lo)
+    bad = _absurd(_estimates_at(c, speed, rack))
+    if bad is None:
+        return
+    ch, i = bad
+    where = (f"a non-finite or absurd {ch} at {speed[i]:g} rpm, rack {rack[i]:.0f} % (inside "
+             "the operating range)")
+    from ..resources import shipped
+    ref = load_model(shipped("models/reference-engine.yaml")).constants
+    for f in ("V_cyl", "p_a", "T_a", "r_air", "LHV", "eta_m", "rho_c", "mu_c", "P_ref", "b_c",
+              "a_c", "d_c", "a_T", "filter", "feed"):
+        if _absurd(_estimates_at(replace(c, **{f: getattr(ref, f)}), speed, rack)) is None:
+            raise node.child(f).fail(f"this constant gives {where}; expected a physically "
+                                     "plausible value (check its unit and exponent)")
+    raise node.fail(f"the constants give {where}; expected physically plausible constants "
+                    "(check their units and exponents)")
 
 
 def _tau_range(s: Node) -> tuple[float, float] | None:
@@ -388,14 +474,15 @@ def _polynomial(node: Node, features: tuple[str, ...], center: tuple[float, ...]
                 scale: tuple[float, ...]) -> Polynomial:
     powers = tuple(tuple(int(v) for v in p.numbers(n=len(features), lo=0, hi=6, min_items=0))
                    for p in node.list("powers", min_items=1))
-    coef = node.numbers("coef", n=len(powers))
+    coef = node.numbers("coef", n=len(powers), lo=-_OUTPUT_LIMIT, hi=_OUTPUT_LIMIT)
     return Polynomial(features, center, scale, powers, coef)
 
 
 def _features(node: Node) -> tuple[tuple[str, ...], tuple[float, ...], tuple[float, ...]]:
     f = node.child("features")
     names = f.value
-    if not isinstance(names, list) or not names or any(n not in FADE_SCALE for n in names):
+    if not isinstance(names, list) or not names or any(not isinstance(n, str)
+                                                      or n not in FADE_SCALE for n in names):
         raise f.fail(f"expected a list of inputs among {', '.join(FADE_SCALE)}")
     center = node.numbers("center", n=len(names))
     scale = node.numbers("scale", n=len(names), positive=True)
@@ -432,10 +519,11 @@ def _uncertainty(node: Node) -> Uncertainty:
         # a file written before the wander was measured: the conservative default
         measured = cn.flag("wander_measured", default=False)
         chans[ch] = ChannelUncertainty(
-            cn.number("fast", positive=True), cn.number("slow", lo=0.0),
+            cn.number("fast", positive=True, hi=_OUTPUT_LIMIT),
+            cn.number("slow", lo=0.0, hi=_OUTPUT_LIMIT),
             cn.numbers("acf", lo=-1.0, hi=1.0, min_items=0, default=()),
-            cn.number("growth", lo=0.0, default=0.0),
-            cn.number("wander", lo=0.0, default=default_wander(ch)), measured,
+            cn.number("growth", lo=0.0, hi=_OUTPUT_LIMIT, default=0.0),
+            cn.number("wander", lo=0.0, hi=_OUTPUT_LIMIT, default=default_wander(ch)), measured,
             cn.flag("noise_measured", default=True))
     order_f, Rf = _channel_matrix(node.child("correlation_fast"), ESTIMATED)
     order_s, Rs = _channel_matrix(node.child("correlation_slow"), ESTIMATED)
@@ -457,9 +545,11 @@ def _support(node: Node) -> Support:
     node.mapping({"features", "unit", "points"}, required=("features", "points"))
     f = node.child("features")
     names = f.value
-    if not isinstance(names, list) or not names or any(n not in FADE_SCALE for n in names):
+    if not isinstance(names, list) or not names or any(not isinstance(n, str)
+                                                      or n not in FADE_SCALE for n in names):
         raise f.fail(f"expected a list of inputs among {', '.join(FADE_SCALE)}")
-    pts = [p.numbers(n=len(names)) for p in node.list("points", min_items=1)]
+    pts = [p.numbers(n=len(names), lo=-_OUTPUT_LIMIT, hi=_OUTPUT_LIMIT)
+           for p in node.list("points", min_items=1)]
     return Support(tuple(names), np.array(pts, dtype=float))
 
 
@@ -515,8 +605,9 @@ def load_model(path: str | Path) -> ModelFile:
 
     noise_n = root.child("noise").mapping(set(RESIDUAL_CHANNELS), required=RESIDUAL_CHANNELS)
     noise = {ch: NoiseStats(std=noise_n.child(ch).mapping({"std", "bias"}, required=("std", "bias"))
-                            .number("std", positive=True),
-                            bias=noise_n.child(ch).number("bias"))
+                            .number("std", positive=True, hi=_OUTPUT_LIMIT),
+                            bias=noise_n.child(ch).number("bias", lo=-_OUTPUT_LIMIT,
+                                                          hi=_OUTPUT_LIMIT))
              for ch in RESIDUAL_CHANNELS}
     chans, M = _channel_matrix(root.child("correlation"), ESTIMATED)
     uncertainty = _uncertainty(root.child("uncertainty")) if root.has("uncertainty") else None
@@ -528,10 +619,12 @@ def load_model(path: str | Path) -> ModelFile:
                                       required=("noise_std", "power_noise_rel",
                                                 "temperature_tau_s"))
     ns = s.child("noise_std").mapping(set(ESTIMATED + INPUTS + CHARGE_AIR))
-    sensors = SensorSpec(noise_std={ch: n.number(lo=0.0) for ch, n in ns.items()},
+    sensors = SensorSpec(noise_std={ch: n.number(lo=0.0, hi=_OUTPUT_LIMIT)
+                                    for ch, n in ns.items()},
                          power_noise_rel=s.number("power_noise_rel", lo=0.0, hi=1.0),
                          temperature_tau_s=s.number("temperature_tau_s", lo=0.0, hi=600.0),
-                         probe_bias_std=s.number("probe_bias_std", lo=0.0, default=0.0),
+                         probe_bias_std=s.number("probe_bias_std", lo=0.0, hi=_OUTPUT_LIMIT,
+                                                 default=0.0),
                          thermocouple_tau_s={
                              ch: n.number(lo=0.0, hi=600.0) for ch, n in
                              s.child("thermocouple_tau_s", default={})
@@ -543,7 +636,7 @@ def load_model(path: str | Path) -> ModelFile:
     env: dict[str, tuple[float, ...]] = {"engine_speed": (), "rack_min": (), "rack_max": ()}
     if o.has("envelope"):
         e = o.child("envelope").mapping(set(env), required=tuple(env))
-        k = len(e.get("engine_speed") or [])
+        k = len(e.numbers("engine_speed", min_items=0))     # a list first: its length rules
         env = {key: e.numbers(key, n=k, min_items=0) for key in env}
         if k and (k < 2 or np.any(np.diff(env["engine_speed"]) <= 0)):
             raise e.child("engine_speed").fail("expected at least 2 increasing speeds")
@@ -561,6 +654,7 @@ def load_model(path: str | Path) -> ModelFile:
                          idle_speed=o.number("idle_speed", lo=0.0, hi=5000.0),
                          envelope_speed=env["engine_speed"], envelope_rack_min=env["rack_min"],
                          envelope_rack_max=env["rack_max"], charge_air=ca_rng)
+    _check_estimates(root.child("constants"), constants, rng)
     prov = root.child("provenance").mapping()
     name = root.text("name", default=Path(path).stem)
     return ModelFile(name=name, constants=constants, noise=noise, correlation_channels=chans,
