@@ -103,6 +103,15 @@ class Session:
         d = self.diagnosis
         return d is not None and bool(np.nan_to_num(d.p_mismatch) >= MISMATCH_AT)
 
+    @property
+    def excluded(self) -> dict[str, str]:
+        """The channels the diagnosis excluded (channel -> validation reason: a sensor problem
+        or a units mistake). A conclusion is about what the readings left show: with any
+        excluded, 'no fault' clears the engine as far as those readings go, never the excluded
+        sensors (``to_dict``'s conclusion lists them)."""
+        d = self.diagnosis
+        return dict(d.invalid) if d is not None else {}
+
     def advice(self) -> tuple[CheckAdvice, ...]:
         if self.joint is None:
             return ()
@@ -150,7 +159,9 @@ class Session:
         return {"stop_at": self.stop_at, "steps": [s.to_dict() for s in self.steps],
                 "minutes": self.minutes,
                 "conclusion": None if c is None else {"hypothesis": c[0],
-                                                      "probability": round(c[1], 6)},
+                                                      "probability": round(c[1], 6),
+                                                      **({"excluded": self.excluded}
+                                                         if self.excluded else {})},
                 "probabilities": {k: round(v, 6) for k, v in self.probabilities.items()},
                 "diagnosis": self.diagnosis.to_dict() if self.diagnosis else None}
 

@@ -274,3 +274,47 @@ def test_no_estimates_find_no_mistake():
         measured["engine_power"] = rng.uniform(0.0, 300.0, n)
         code, shift, _ = units_mistakes(measured, {ch: np.full(n, np.nan) for ch in measured})
         assert code.dtype == np.int8 and not code.any() and np.isnan(shift).all()
+
+
+def test_troubleshoot_on_a_snapshot_with_a_units_mistake_ends_units_not_healthy(
+        model, tmp_path, run_cli):
+    """A snapshot in kelvin: the diagnosis is an anomaly naming the mistake, and troubleshoot
+    concluded "no fault (a healthy engine and sensors), p = 0.96, after 0 check(s)" from the
+    readings left. Now it ends as on a monitor's row (troubleshoot --results): the logger's
+    units, no engine check and no conclusion (JSON ended 'units')."""
+    m = _healthy(model, 1500.0, 70.0)
+    snap = tmp_path / "kelvin.json"
+    snap.write_text(json.dumps({"measurements": {ch: (v + 273.15 if ch in TEMPERATURES else v)
+                                                 for ch, v in m.items()}}))
+    code, out, err = run_cli("troubleshoot", snap, input="")
+    assert code == 0, err
+    assert "STATUS: ANOMALY" in out and "likely units mistake (kelvin)" in out
+    assert "CONCLUSION" not in out and "healthy engine" not in out, out
+    assert "Not troubleshot: the snapshot reads as a likely units mistake (kelvin)" in out
+    code, out, err = run_cli("troubleshoot", snap, "--format", "json", input="")
+    t = json.loads(out)
+    assert code == 0 and t["ended"] == "units" and t["units"] == "kelvin", err
+    assert t["conclusion"] is None and t["steps"] == []
+    code, _, _ = run_cli("troubleshoot", snap, "--fail-on", "inconclusive", input="")
+    assert code == 1
+
+
+def test_troubleshoot_never_clears_the_sensors_it_excluded(model, tmp_path, run_cli):
+    """Both fuel pressures out of their plausible range (sensor problems, excluded): troubleshoot
+    concluded "no fault (a healthy engine and sensors)". Now the conclusion is about the engine
+    as far as the readings left show it, and names the sensors excluded, not cleared."""
+    m = _healthy(model, 1500.0, 70.0)
+    m.update({ch: -5.0 for ch in PRESSURES})
+    snap = tmp_path / "bad_pressures.json"
+    snap.write_text(json.dumps({"measurements": m}))
+    code, out, err = run_cli("troubleshoot", snap, input="")
+    assert code == 0, err
+    assert "healthy engine and sensors" not in out, out
+    assert "CONCLUSION: no engine fault in the readings left" in out
+    assert ("not seen (excluded from the diagnosis): fuel_filter_inlet_pressure (outside the "
+            "plausible range), pump_inlet_pressure (outside the plausible range); check those "
+            "sensors: they are not cleared") in out
+    code, out, err = run_cli("troubleshoot", snap, "--format", "json", input="")
+    t = json.loads(out)
+    assert t["ended"] == "conclusion" and t["conclusion"]["hypothesis"] == "no_fault"
+    assert t["conclusion"]["excluded"] == {ch: "range" for ch in PRESSURES}

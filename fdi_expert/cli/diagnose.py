@@ -52,6 +52,7 @@ def cmd_troubleshoot(a: Any) -> int:
     from ..monitor.result import format_time
     from ..report.text import format_checks, format_diagnosis
     from ..troubleshoot import Session
+    from ..validation import TEXT
 
     if (a.snapshot is None) == (a.results is None):
         raise InputError("troubleshoot: give a snapshot (SNAPSHOT.json, or '-') or --results "
@@ -112,7 +113,7 @@ def cmd_troubleshoot(a: Any) -> int:
                   "troubleshot from these readings.", file=say, flush=True)
             if a.format == "json":
                 doc = session.to_dict()
-                doc.update(ended="units", units=mistake)
+                doc.update(ended="units", units=mistake, conclusion=None)
                 print_out(dumps(doc, indent=2))
             return 1 if fail_set(a) & {"anomaly", "inconclusive"} else 0
     else:
@@ -137,14 +138,37 @@ def cmd_troubleshoot(a: Any) -> int:
             doc["ended"] = "indeterminate"
             print_out(dumps(doc, indent=2))
         return 1 if fail_set(a) & (diagnosis_kinds(d) | {"inconclusive"}) else 0
+    if d.units and d.status == "anomaly" and not start:
+        # a snapshot read as a units mistake is not troubleshot, as a monitor's row is not
+        # (--results above): its readings are excluded and the answer is the logger's units;
+        # the network's 'no fault' from what is left would clear an engine it never saw
+        mistake = ", ".join(u.mistake for u in d.units)
+        emit(f"\nNot troubleshot: the snapshot reads as a likely units mistake ({mistake}): "
+             "those readings are excluded (check the logger's units and offsets). Mend the "
+             "logger and diagnose again; the engine is not troubleshot from these readings.")
+        if a.format == "json":
+            doc = session.to_dict()
+            doc.update(ended="units", units=mistake, conclusion=None)   # no engine conclusion
+            print_out(dumps(doc, indent=2))
+        return 1 if fail_set(a) & (diagnosis_kinds(d) | {"inconclusive"}) else 0
     ended = "answers ended"
     while True:
         c = session.conclusion
         if c is not None:
-            who = ("no fault (a healthy engine and sensors)" if c[0] == "no_fault"
-                   else " and ".join(f"{f} {dx.kb.fault(f).name}" for f in c[0].split("+")))
+            excluded = session.excluded
+            if c[0] == "no_fault" and excluded:
+                # the excluded channels were not seen: nothing is said of those sensors, and
+                # of the engine only what the readings left show
+                who = "no engine fault in the readings left"
+            else:
+                who = ("no fault (a healthy engine and sensors)" if c[0] == "no_fault"
+                       else " and ".join(f"{f} {dx.kb.fault(f).name}" for f in c[0].split("+")))
             emit(f"\nCONCLUSION: {who}, p = {c[1]:.2f}, after {len(session.steps)} check(s), "
                  f"{session.minutes:g} min")
+            if excluded:
+                emit("  not seen (excluded from the diagnosis): " + ", ".join(
+                    f"{ch} ({TEXT.get(r, r)})" for ch, r in excluded.items())
+                     + "; check those sensors: they are not cleared")
             ended = ""
             break
         ranked = session.advice()             # what is left (entered and skipped ones out)
