@@ -131,7 +131,7 @@ class Unexplained:
 @dataclass(frozen=True, slots=True)
 class UnitsMistake:
     """Readings in another unit than their channel's (:mod:`fdi_expert.units`): ``mistake`` is
-    kelvin, fahrenheit, offset, kPa or psi; those ``channels`` are excluded from the diagnosis;
+    kelvin, fahrenheit, offset, kPa, psi or Pa; those ``channels`` are excluded from the diagnosis;
     ``shift`` the temperatures' common shift from the model (K)."""
 
     mistake: str

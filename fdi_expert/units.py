@@ -1,6 +1,6 @@
 """Units mistakes: readings whose pattern says "wrong unit", never "a change of conditions".
 
-A logger set to kelvin or °F, a pressure transmitter scaled in kPa or psi, a probe channel with
+A logger set to kelvin or °F, a pressure transmitter scaled in kPa, psi or Pa, a probe channel with
 a wrong offset: the readings are plausible numbers, and every temperature moving together looks
 like warmer intake air (the knowledge base's condition C1) unless something bounds what the
 condition can do. Intake air moves the exhaust temperatures by tens of kelvin at most
@@ -19,7 +19,8 @@ Per row, on the raw readings ``M`` and the model's estimates ``E`` (edge units),
   ``max(25 K, 30 %)`` of the median shift), the power not following them (a fuel-flow fault
   large enough to move every temperature's rise above the intake air by some share moves the
   power by about as much, the same way);
-* ``kPa`` / ``psi``: both fuel pressures read 100 (14.5) times their estimate, within 20 %.
+* ``kPa`` / ``psi`` / ``Pa``: both fuel pressures read 100 (14.5, 100,000) times their
+  estimate, within 20 % (a transmitter's raw SI value, pascals, is as common a slip as kPa).
 
 >>> import numpy as np
 >>> E = {f"exhaust_temp_cyl{k}": np.array([480.0]) for k in range(1, 7)}
@@ -39,8 +40,9 @@ import numpy as np
 from .arrays import columns, row_nanmedian
 from .channels import TEMPERATURES
 
-MISTAKES: tuple[str, ...] = ("", "kelvin", "fahrenheit", "offset", "kPa", "psi")
-"""Code -> the likely mistake (0: none)."""
+MISTAKES: tuple[str, ...] = ("", "kelvin", "fahrenheit", "offset", "kPa", "psi", "Pa")
+"""Code -> the likely mistake (0: none). New ones go at the end: the codes are kept in a
+monitor's state."""
 CONDITION_BOUND_K = 40.0
 """What a change of intake air can move every temperature by, at most (K)."""
 SPREAD_K = 60.0
@@ -48,9 +50,10 @@ MIN_TEMPERATURES = 4
 PRESSURES: tuple[str, ...] = ("fuel_filter_inlet_pressure", "pump_inlet_pressure")
 INTAKE_C = 40.0          # about where the exhaust temperatures rise from
 POWER_SHARE = 0.3        # a power moving by this share of the temperatures' move follows them
-PRESSURE_MISTAKES: tuple[str, ...] = ("kPa", "psi")
+PRESSURE_MISTAKES: tuple[str, ...] = ("kPa", "psi", "Pa")
 """The mistakes of the fuel pressures (the others are the temperatures')."""
-PRESSURE_FACTORS = ((MISTAKES.index("kPa"), 100.0), (MISTAKES.index("psi"), 14.5038))
+PRESSURE_FACTORS = ((MISTAKES.index("kPa"), 100.0), (MISTAKES.index("psi"), 14.5038),
+                    (MISTAKES.index("Pa"), 1e5))
 """Each pressure mistake's code and how many times bar it reads."""
 
 TEXT = {
@@ -61,6 +64,7 @@ TEXT = {
               "reading taken during a change of load, the thermocouples lagging)",
     "kPa": "read about 100 x the model: they look like kPa, not bar",
     "psi": "read about 14.5 x the model: they look like psi, not bar",
+    "Pa": "read about 100,000 x the model: they look like Pa, not bar",
 }
 
 

@@ -21,7 +21,7 @@ Checks, each with a reason code that reports name:
   impossible, whatever the fault (zero power at 1500 rpm and 70 % rack, zero fuel pressure on a
   running engine): a dead or disconnected transmitter;
 * ``units``: readings in another unit (every temperature in kelvin or °F, or shifted further
-  than intake air can move them; fuel pressures in kPa or psi), decided by
+  than intake air can move them; fuel pressures in kPa, psi or Pa), decided by
   :mod:`fdi_expert.units` on the readings together (the diagnoser marks them);
 * series only (:class:`fdi_expert.monitor`): ``frozen`` (the exact same value for ``frozen_s``
   seconds or more, on a channel whose noise never repeats a value) and ``spike`` (a jump from
@@ -365,7 +365,8 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
 
 
 _OTHER_UNITS = {"kW": (("W", (1e-3,)),),
-                "bar": ((" or ".join(PRESSURE_MISTAKES), tuple(1.0 / f for _c, f in PRESSURE_FACTORS)),)}
+                "bar": tuple((m, (1.0 / f,)) for m, (_c, f) in zip(PRESSURE_MISTAKES,
+                                                                  PRESSURE_FACTORS))}
 """Smaller units a reading of a channel in this unit is often logged in, and their factors to
 it (a reading above the range that one of them brings into it)."""
 
@@ -379,10 +380,10 @@ def unit_hint(ch: str, value: float | None) -> str:
     unit = CHANNELS[ch].unit
     if value <= hi:
         return ""
-    for other, factors in _OTHER_UNITS.get(unit, ()):
-        if any(lo < value * f <= hi for f in factors):
-            return f"; in {other}? this channel is in {unit}"
-    return ""
+    fits = [other for other, factors in _OTHER_UNITS.get(unit, ())
+            if any(lo < value * f <= hi for f in factors)]
+    # only the units that bring the reading in: 176200 bar is Pa, 176 bar kPa or psi
+    return f"; in {' or '.join(fits)}? this channel is in {unit}" if fits else ""
 
 
 def describe(ch: str, code: int, value: float | None = None,

@@ -263,6 +263,7 @@ def test_cli_identify_drops_repeated_rows_refuses_times_out_of_order_and_counts_
 @pytest.mark.parametrize(("mistake", "convert"), [
     ("kPa", lambda d: {**d, **{ch: 100.0 * d[ch] for ch in PRESSURES}}),
     ("psi", lambda d: {**d, **{ch: 14.5038 * d[ch] for ch in PRESSURES}}),
+    ("Pa", lambda d: {**d, **{ch: 1e5 * d[ch] for ch in PRESSURES}}),   # was 'out of range'
 ])
 def test_identification_data_with_pressures_in_another_unit_are_refused(model, mistake,
                                                                           convert):

@@ -1,5 +1,5 @@
 """Units mistakes (fdi_expert/units.py): readings in kelvin, °F, shifted further than intake air
-can move them, or pressures in kPa or psi are never a normal engine and never a change of
+can move them, or pressures in kPa, psi or Pa are never a normal engine and never a change of
 conditions; the diagnosis names the likely mistake and goes on without those readings."""
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ MISTAKES = {
     "offset": (TEMPERATURES, lambda v: v - 150.0),
     "kPa": (PRESSURES, lambda v: 100.0 * v),
     "psi": (PRESSURES, lambda v: 14.5038 * v),
+    "Pa": (PRESSURES, lambda v: 1e5 * v),     # out of the plausible range: was 'sensor problem'
 }
 
 
@@ -123,7 +124,7 @@ def test_the_json_names_the_mistake(run_cli, model, tmp_path):
     assert d["units"][0]["shift"] == pytest.approx(273.15, abs=1.0)
 
 
-@pytest.mark.parametrize("mistake", ["kelvin", "kPa"])
+@pytest.mark.parametrize("mistake", ["kelvin", "kPa", "Pa"])
 def test_the_monitor_reports_a_units_mistake_as_an_anomaly_episode(dx, model, mistake):
     from fdi_expert.model.simulate import bench_scenario, simulate
     run = simulate(model, bench_scenario(model, n_points=3, hold_s=120.0, seed=2))
@@ -132,7 +133,7 @@ def test_the_monitor_reports_a_units_mistake_as_an_anomaly_episode(dx, model, mi
     def wrong(ch, v):
         if mistake == "kelvin":
             return v + 273.15 if ch in TEMPERATURES else v
-        return v * 100.0 if ch in pressures else v
+        return v * {"kPa": 100.0, "Pa": 1e5}[mistake] if ch in pressures else v
     data = {ch: wrong(ch, run[ch]) for ch in ("engine_speed", "rack_position", *ESTIMATED)}
     res = Monitor(dx).run(run["time"], data)
     # every decided row is an anomaly from the first: a units mistake waits no on_s to show
@@ -318,3 +319,23 @@ def test_troubleshoot_never_clears_the_sensors_it_excluded(model, tmp_path, run_
     t = json.loads(out)
     assert t["ended"] == "conclusion" and t["conclusion"]["hypothesis"] == "no_fault"
     assert t["conclusion"]["excluded"] == {ch: "range" for ch in PRESSURES}
+
+
+def test_fuel_pressures_in_pa_are_a_units_mistake_not_a_sensor_problem(model, tmp_path,
+                                                                       run_cli):
+    """Fuel pressures logged in Pa (x 100,000) read far outside the plausible range: they were
+    two sensor problems with no unit named (W for kW, kPa and psi were), STATUS: NORMAL, and a
+    monitor's rows normal. Now Pa is named as kPa and psi are, the rows are anomalies, and a
+    single reading out of range says which smaller unit brings it in."""
+    m = _healthy(model, 1500.0, 70.0)
+    snap = tmp_path / "pa.json"
+    snap.write_text(json.dumps({"measurements": {ch: (1e5 * v if ch in PRESSURES else v)
+                                                 for ch, v in m.items()}}))
+    code, out, err = run_cli("diagnose", snap)
+    assert code == 0, err
+    assert "STATUS: ANOMALY" in out and "likely units mistake (Pa)" in out, out
+    assert "look like Pa, not bar" in out and "sensor problem" not in out, out
+    one = tmp_path / "one_pa.json"          # one pressure in Pa: out of range, Pa suggested
+    one.write_text(json.dumps({"measurements": {**m, PRESSURES[1]: 1e5 * m[PRESSURES[1]]}}))
+    code, out, err = run_cli("diagnose", one)
+    assert code == 0 and "; in Pa? this channel is in bar" in out, out

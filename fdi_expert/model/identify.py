@@ -22,7 +22,7 @@ correction fitted without it, so every model-error figure stored and printed is 
 fold starts from the whole data's solution and keeps its thermocouple time constants, a
 property of the probes, not of the operating point).
 
-Checks on the data and on what was fitted: a fuel pressure in kPa or psi (against the prior,
+Checks on the data and on what was fitted: a fuel pressure in kPa, psi or Pa (against the prior,
 which the overflow valve makes a fair reference), a channel invalid on most of its readings (out
 of its plausible range: a charge air in kelvin or kPa, a power in W; a dead thermocouple; one
 temperature reading like the others in kelvin or °F: :mod:`fdi_expert.validation`, as the
@@ -317,7 +317,14 @@ def _units_mistakes(data: Mapping[str, np.ndarray], prior: ModelFile, source: st
     validation, as is one temperature reading like the others in kelvin or °F). The exhaust
     temperatures differ too much between engines for that (the prior extrapolated to another
     engine's rack is no reference): a median above any exhaust's is a warning, returned."""
-    from ..units import MISTAKES, PRESSURE_MISTAKES, PRESSURES, channels_of, units_mistakes
+    from ..units import (
+        MISTAKES,
+        PRESSURE_FACTORS,
+        PRESSURE_MISTAKES,
+        PRESSURES,
+        channels_of,
+        units_mistakes,
+    )
 
     # the rows with the engine running and the inputs read, before any other check (a range
     # check would refuse the pressures without naming the unit)
@@ -339,7 +346,7 @@ def _units_mistakes(data: Mapping[str, np.ndarray], prior: ModelFile, source: st
             raise ModelError(
                 f"{source}: likely units mistake ({what}): the fuel pressures "
                 f"({', '.join(channels_of(c, temps))}) read about "
-                f"{'100' if what == 'kPa' else '14.5'} x the prior model's on "
+                f"{round(dict(PRESSURE_FACTORS)[c], 1):,g} x the prior model's on "
                 f"{100 * np.mean(code == c):.0f} % of the rows: they look like {what}, not bar; "
                 "identify takes bar (convert them first)")
     if not all(ch in data for ch in EXHAUST):

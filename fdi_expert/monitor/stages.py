@@ -405,7 +405,7 @@ def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndar
     other = usable & ~steady
     if other.any() and all(ch in data and ch in est for ch in PRESSURES) and \
             _pressures_high(data, est, other):
-        # the fuel pressures lag nothing: a pressure in kPa or psi is told on every usable
+        # the fuel pressures lag nothing: a pressure in kPa, psi or Pa is told on every usable
         # row (warming up after a start, a change of load), where no temperature mistake is
         # carried (one mistake a row: the temperatures' stands)
         p_found = units_mistakes({ch: data[ch] for ch in PRESSURES},
@@ -429,8 +429,8 @@ def units(ctx: Context, st: UnitsState, sen: Sensors, data: Mapping[str, np.ndar
 
 
 PRESSURE_SCREEN = 10.0
-"""A fuel pressure at least this many times the model's on a row: kPa (100 x) or psi (14.5 x)
-may be what it is in, and the units check looks (a cheap test first)."""
+"""A fuel pressure at least this many times the model's on a row: kPa (100 x), psi (14.5 x)
+or Pa (100,000 x) may be what it is in, and the units check looks (a cheap test first)."""
 
 
 def _pressures_high(data: Mapping[str, np.ndarray], est: Mapping[str, np.ndarray],
