@@ -679,3 +679,33 @@ def test_the_plot_of_a_resumed_run_shades_an_episode_from_its_own_first_row(dx, 
             assert x0 >= res.time[0] - 1e-9, x0
     texts = [t.get_text() for ax in fig.axes for t in ax.texts]
     assert any(f"(since {ep.start:g} s, before these rows)" in t for t in texts), texts
+
+
+def test_a_series_of_speed_and_rack_alone_has_nothing_to_compare_not_warming_up(
+        model, dx, tmp_path, run_cli):
+    """A log with only time, engine_speed and rack_position (trial 32, D): every row was
+    'warming up' and no warning said that no channel the model estimates was there (one
+    missing channel is named). Now the rows are indeterminate for that reason, one warning
+    says so, and --fail-on indeterminate counts them (they are not a hold-off)."""
+    from fdi_expert.io.series import write_csv
+    t, data = _bench(model)
+    t, data = t[:300], {k: data[k][:300] for k in ("engine_speed", "rack_position")}
+    res = Monitor(dx).run(t, data)
+    assert set(res.status) == {"indeterminate"}
+    assert set(res.note) == {"nothing to compare: no channel the model estimates was measured "
+                             "(or valid)"}, set(res.note)
+    assert not any("warming up" in w for w in res.warnings), res.warnings
+    (w,) = [w for w in res.warnings if "nothing to compare" in w]
+    assert w.startswith("300 row(s) from 0 s: no channel the model estimates"), w
+    src = tmp_path / "only_inputs.csv"
+    write_csv(src, {"time": t, **data})
+    code, out, err = run_cli("monitor", src, "--out", tmp_path / "r.csv", "--no-progress",
+                             "--fail-on", "indeterminate")
+    assert code == 1, err
+    assert "nothing to compare the model with" in err and "warming up" not in err, err
+    # a log missing the temperatures alone still warms up and decides (no such warning)
+    full = dict(_bench(model)[1])
+    part = {k: v[:300] for k, v in full.items() if k not in TEMPERATURES}
+    res = Monitor(dx).run(t, part)
+    assert "normal" in set(res.status) and not any("nothing to compare" in w
+                                                   for w in res.warnings)

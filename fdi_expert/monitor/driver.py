@@ -40,7 +40,7 @@ from ..core.values import Series
 from ..errors import InputError
 from .core import Monitor, two_threads
 from .result import Episode, MonitorResult, StatusChange, format_time
-from .status import sensor_counts
+from .status import NOTES, sensor_counts
 
 RUN_KIND = "fdi-expert-monitor-run"
 RUN_VERSION = 1
@@ -212,10 +212,12 @@ class MonitorRun:
             self.writer.write(cols)
         self._covered = (self.mon.current_state, *self._written())
         self.summary.rows_out += len(res)
-        # a row warming up (the hold-off after a start or a gap) is a transient row
+        # a row warming up (the hold-off after a start or a gap) is a transient row; one with
+        # nothing to compare (no estimated channel read) is indeterminate however it stands
         undecided = res.status == "indeterminate"
-        self.summary.indeterminate_rows += int(np.sum(undecided & ~res.transient))
-        self.summary.warming_rows += int(np.sum(undecided & res.transient))
+        warming = undecided & res.transient & (res.note != NOTES[5])
+        self.summary.indeterminate_rows += int(np.sum(undecided & ~warming))
+        self.summary.warming_rows += int(np.sum(warming))
         self.summary.episodes += [e for e in res.episodes if e.end is not None]
         self.summary.fault_episodes += [e for e in res.fault_episodes if e.end is not None]
         if self.on_result:

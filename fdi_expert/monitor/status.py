@@ -35,7 +35,22 @@ from .state import CountState, Episode_, StatusState
 UNITS_NOTE = "likely units mistake ("
 """A row's note on a likely units mistake: this, the mistake (units.MISTAKES), ")"."""
 NOTES = ("", "no valid engine_speed or rack_position", "engine stopped or below idle",
-         "outside the model's identified range", "warming up after a start or a gap")
+         "outside the model's identified range", "warming up after a start or a gap",
+         "nothing to compare: no channel the model estimates was measured (or valid)")
+"""Why a row is indeterminate (its ``note``); the last is diagnose's (diagnosis.FRAME_NOTES):
+a row with speed and rack alone has no evidence however long it is steady, and is not
+'warming up'."""
+
+
+def nothing_to_compare(ctx: Context, sen: Any, rows: np.ndarray) -> np.ndarray:
+    """Of ``rows``, those on which no channel the model estimates has a valid reading (absent,
+    empty or excluded, every one): no residual, nothing to compare the model with."""
+    v = sen.v
+    n = rows.size
+    if not rows.any():
+        return rows
+    X = columns([v.clean.get(ch, np.nan) for ch in ctx.channels], n)
+    return rows & ~np.isfinite(X).any(axis=1)
 MISMATCH_NOTE = "fits no hypothesis"     # P(M = mismatch) >= MISMATCH_AT on the row
 
 
@@ -263,6 +278,7 @@ def labels(ctx: Context, sen: Any, determinate: np.ndarray, status: np.ndarray,
         note[ok_inputs & ~v.running] = NOTES[2]
         note[ok_inputs & v.running & ~v.inside] = NOTES[3]
         note[usable & ~determinate] = NOTES[4]
+        note[nothing_to_compare(ctx, sen, usable & ~determinate)] = NOTES[5]
     unexplained = inf["unexplained"] != 0
     anomalous = (np.flatnonzero(unexplained.any(axis=1) & determinate) if unexplained.any()
                  else ())
@@ -312,7 +328,9 @@ def counts(ctx: Context, st: CountState, time: np.ndarray, sen: Any, determinate
     if rack is not None and out_rows.any():
         with np.errstate(invalid="ignore"):
             add("rack_fraction", out_rows & (rack > 0.0) & (rack <= 1.0))
-    add("warming", usable & ~determinate)
+    nothing = nothing_to_compare(ctx, sen, usable & ~determinate)
+    add("nothing", nothing)
+    add("warming", usable & ~determinate & ~nothing)
     add("charge_air_fallback", v.prediction.charge_air_fallback & usable)
     add("beyond_envelope", (v.prediction.distance > 0.05) & usable)
     # a channel of the knowledge base with no reading (absent, or an empty cell) on a decided
@@ -432,6 +450,11 @@ def _warnings(ctx: Context, st: CountState) -> tuple[str, ...]:
                    "idle: indeterminate"
                    + (f" ({c['rack_fraction']} of them with rack_position at most 1: "
                       f"{RACK_FRACTION})" if c.get("rack_fraction") else ""))
+    if c.get("nothing"):
+        out.append(f"{c['nothing']} row(s) from {format_time(first['nothing'])}: no channel the "
+                   "model estimates was measured (or valid): nothing to compare the model with, "
+                   "indeterminate (speed and rack are its inputs; log engine_power, the fuel "
+                   "pressures or the exhaust temperatures)")
     if c.get("warming"):
         out.append(f"{c['warming']} row(s) warming up: after a start or a gap the monitor "
                    f"waits {ctx.settings.hold_off_s:g} s of steady data before it decides "
