@@ -416,3 +416,35 @@ def test_text_columns_are_written_as_str_gives_them(tmp_path, values):
     back = pq.read_table(p)
     assert back.column("note").to_pylist() == 2 * [None if v is None else str(v) for v in values]
     assert back.column("p_F1").to_pylist() == 2 * cols["p_F1"].tolist()
+
+
+@pytest.mark.parametrize(("rows", "where"), [
+    # 'n/a' in engine_power at line 4, '---' in rack_position (a column to its left) at line 6:
+    # a file named line 6 (the first bad cell of the leftmost bad column), a pipe line 4
+    ({4: ("70", "n/a"), 6: ("---", "190")}, r":4: column engine_power: 'n/a' is not a number"),
+    # on one line, the leftmost column
+    ({5: ("---", "n/a")}, r":5: column rack_position: '---' is not a number"),
+    # a time going back at line 3 comes before a bad number at line 6
+    ({3: ("70", "191", "0"), 6: ("---", "190")}, r":3: time 0 does not increase"),
+    # an infinite value counts as a bad cell too
+    ({5: ("70", "inf"), 7: ("---", "190")}, r":5: column engine_power: inf "),
+], ids=["lines", "columns", "time-first", "inf"])
+def test_the_first_bad_cell_in_file_order_is_named_from_a_file_and_a_pipe(
+        tmp_path, run_cli, rows, where):
+    """Docs promise the same errors from a file as from a pipe; a file named the first bad
+    cell of the first bad column (trial 32, E). Now both name the first bad cell in file
+    order: the lowest line, then the leftmost column."""
+    lines = ["time,engine_speed,rack_position,engine_power"]
+    for n in range(2, 40):
+        rack, power, *t = rows.get(n, ("70", "190"))
+        lines.append(f"{t[0] if t else n - 2},1500,{rack},{power}")
+    src = csv(tmp_path, "\n".join(lines) + "\n", name="order.csv")
+    with pytest.raises(InputError, match=r"order\.csv" + where):
+        read_series(src, require_monotonic=True)           # as the monitor reads it
+    code, _, err = run_cli("monitor", src, "--out", tmp_path / "r.csv", "--no-progress")
+    assert code == 2 and re.search(r"order\.csv" + where, err), err
+    assert not (tmp_path / "r.csv").exists()
+    code, _, err = run_cli("monitor", "-", "--no-progress", input=src.read_text())
+    assert code == 2 and re.search(r"<stdin>" + where, err), err
+    code, _, err = run_cli("identify", src, "--out", tmp_path / "m.yaml")
+    assert code == 2 and re.search(r"order\.csv" + where, err), err

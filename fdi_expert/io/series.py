@@ -166,15 +166,29 @@ class ChunkConverter:
         if lines is None:
             lines = 2 + self.rows_before + np.arange(len(df))
         df.columns = [str(c).strip() for c in df.columns]
-        channels = {ch: column_numbers(df[ch], src, ch, lines) for ch in df.columns
-                    if ch in MEASURED}
+        # every column is checked before one is refused: the error is the first bad cell in
+        # file order (the lowest line, then the leftmost column), as a pipe read in small
+        # chunks finds it, not the first bad cell of the first column that has one
+        channels: dict[str, np.ndarray] = {}
         errors = {}
-        for col in df.columns:
+        failed: list[tuple[int, int, InputError]] = []
+        for j, col in enumerate(df.columns):
             ch = status_channel(col)
-            if ch is not None:
-                errors[ch] = status_mask(df[col], src, col, lines)
-                if ch in channels:
-                    channels[ch][errors[ch]] = np.nan      # an error is not a value
+            try:
+                if col in MEASURED:
+                    channels[col] = column_numbers(df[col], src, col, lines)
+                elif ch is not None:
+                    errors[ch] = status_mask(df[col], src, col, lines)
+            except InputError as e:
+                failed.append((first_bad_cell(df[col], status=col not in MEASURED), j, e))
+        if failed:
+            k, _j, err = min(failed, key=lambda f: (f[0], f[1]))
+            if k > 0:     # the rows before it, their times too, may hold an earlier error
+                self.convert(df.iloc[:k].copy(), lines[:k])
+            raise err
+        for ch, mask in errors.items():
+            if ch in channels:
+                channels[ch][mask] = np.nan                # an error is not a value
         n = len(df)
         time_text = None
         if self.h.has_time:
@@ -639,6 +653,24 @@ def column_numbers(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np
                          "expected a number or an empty cell")
     arr = np.array(out.to_numpy(dtype=float), dtype=float, copy=True)
     return finite_or_nan(arr, lambda i: f"{src}:{lines[i]}: column {name}")
+
+
+def first_bad_cell(col: pd.Series, *, status: bool = False) -> int:
+    """The row of the first cell :func:`column_numbers` (``status``: :func:`status_mask`)
+    refuses in ``col`` (only asked of a column it refused)."""
+    import pandas as pd
+
+    if status:
+        t = col.astype(str).str.strip().mask(col.isna(), "")
+        bad = ~t.mask(t.isin(MISSING), "").isin(("", ERROR_STATUS))
+    elif col.dtype.kind in "fiu":
+        bad = pd.Series(np.isinf(col.to_numpy(dtype=float)))
+    else:
+        t = col.astype(str).str.strip()
+        t = t.mask(t.isin(MISSING))
+        num = pd.to_numeric(t, errors="coerce")
+        bad = (num.isna() & t.notna()) | np.isinf(num.to_numpy(dtype=float))
+    return int(np.argmax(np.asarray(bad, dtype=bool)))
 
 
 def status_mask(col: pd.Series, src: str, name: str, lines: np.ndarray) -> np.ndarray:
