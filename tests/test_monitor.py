@@ -706,14 +706,14 @@ def test_the_plot_of_a_resumed_run_shades_an_episode_from_its_own_first_row(dx, 
 def test_memberships_are_sharper_where_the_memories_average_white_noise(dx):
     """The pressures' and the power's memories average white noise (no wander on the shipped
     model): their memberships' slope is ``white_slope`` times the knowledge base's; the
-    temperatures' memories are mostly wander, and keep nearly the knowledge base's own."""
+    temperatures' memories are mostly wander, and keep the knowledge base's own."""
     kb_slope = dx.kb.membership["slope"]
     ctx = Monitor(dx).ctx
     s = dict(zip(ctx.channels, ctx.slopes(1.0)))
     for ch in ("engine_power", "fuel_filter_inlet_pressure", "pump_inlet_pressure"):
         assert s[ch] == pytest.approx(2.0 * kb_slope), ch
     for ch in TEMPERATURES:
-        assert kb_slope <= s[ch] <= 1.1 * kb_slope, (ch, s[ch])
+        assert s[ch] == kb_slope, (ch, s[ch])
     flat = Monitor(dx, MonitorSettings(white_slope=1.0)).ctx.slopes(1.0)
     assert np.all(flat == kb_slope)
     with pytest.raises(InputError, match=r"MonitorSettings\.white_slope: expected a number > 0"):

@@ -165,9 +165,11 @@ def calibrate(u: Uncertainty, channels: tuple[str, ...], *, memory_s: float,
 def membership_slopes(slope: float, white_slope: float,
                       calibrations: tuple[MemoryCalibration, ...]) -> np.ndarray:
     """(C,) the slope of each channel's memberships in the monitor: the knowledge base's
-    ``slope`` times ``1 + (white_slope - 1) (1 - w)``, ``w`` the wander's share of the variance
-    of the channel's memories in the long run, without the model error (the larger share of
-    the memories ``calibrations``; 0 where a memory has no spread at all).
+    ``slope`` times ``1 + (white_slope - 1) max(0, 1 - 2 w)``, ``w`` the wander's share of the
+    variance of the channel's memories in the long run, without the model error (the larger
+    share of the memories ``calibrations``; 0 where a memory has no spread at all): sharpened
+    in full where the memories are white noise, not at all where the wander is half of them
+    or more.
 
     A memory that averages white noise is near Gaussian, and its spread is measured on many
     independent samples: a reading of six spreads is then far rarer than one of four, and a
@@ -176,11 +178,13 @@ def membership_slopes(slope: float, white_slope: float,
     independent samples of it, its spread is known less well, and an excursion of one
     cylinder's wander moves it and its turbine inlet as an injector fault does; there the
     knowledge base's own slope stays (sharpened, the 8 h voyage of the unseen engines read
-    a cylinder's wander as F1 at 6 of 30 seed runs: docs/monitor.md, "Settings")."""
+    a cylinder's wander as F1 at 6 of 30 seed runs; sharpened by their few percent of white
+    noise, 2.50-2.56 against 2.5, 12 days of healthy service at one prognosis seed had four
+    minutes of F1: docs/monitor.md, "Settings")."""
     share = np.zeros(calibrations[0].fast.shape)
     for cal in calibrations:
         fast2 = cal.fast ** 2 * cal.V[-1]
         w = cal.W[-1]
         tot = fast2 + w
         share = np.maximum(share, np.divide(w, tot, out=np.zeros_like(tot), where=tot > 0))
-    return slope * (1.0 + (white_slope - 1.0) * (1.0 - share))
+    return slope * (1.0 + (white_slope - 1.0) * np.maximum(1.0 - 2.0 * share, 0.0))
