@@ -292,6 +292,18 @@ def _check_threshold(threshold: Any) -> float:
     return t
 
 
+
+def _observations(observations: Any) -> dict[str, str]:
+    """Checks' outcomes as given by a caller: a mapping of check id to outcome (None: none);
+    anything else is an input error naming what was expected (a list of check ids was an
+    AttributeError)."""
+    if observations is None:
+        return {}
+    if not isinstance(observations, Mapping):
+        raise InputError(f"observations: expected a mapping of check id to outcome (e.g. "
+                         f"{{'leak_inspection': 'not_found'}}), got {type(observations).__name__}")
+    return {str(k): str(v) for k, v in observations.items()}
+
 class Diagnoser:
     """A model and a knowledge base, compiled once; immutable, safe to share between threads.
 
@@ -706,7 +718,7 @@ class Diagnoser:
         the knowledge base, and the report's ``next_checks`` leave them out; ``settle_at`` is
         the probability at which a check's outcome "settles it".
         """
-        obs = {str(k): str(v) for k, v in (observations or {}).items()}
+        obs = _observations(observations)
         extra = log_evidence(self.checks, obs)
         if isinstance(measurements, Snapshot):
             snap = measurements
@@ -744,7 +756,7 @@ class Diagnoser:
         read its evidence with (:func:`fdi_expert.monitor.monitor_slopes`; a channel not in
         it, or None, the knowledge base's). The diagnosis has no residuals of its own (the
         evidence is shown as ``normalized``)."""
-        obs = {str(k): str(v) for k, v in (observations or {}).items()}
+        obs = _observations(observations)
         extra = log_evidence(self.checks, obs)
         base = float(self.kb.membership["slope"])
         z = np.array([[float(evidence.get(ch, np.nan)) for ch in self.kb.channels]])

@@ -491,3 +491,14 @@ def test_outcomes_skip_and_quit_are_taken_in_any_case(run_cli, dx):
     with pytest.raises(InputError, match=r"unknown check 'leak_inspecton'; known: .*"
                                          r"leak_inspection"):
         s.skip("leak_inspecton")
+
+
+@pytest.mark.parametrize("observations", [["leak_inspection"], "leak_inspection=found", 3])
+def test_observations_that_are_no_mapping_are_an_input_error(dx, leak, observations):
+    """``observations`` given as a list of check ids (helper-32's trial) was an
+    AttributeError out of the library; every caller error is an FdiError naming what was
+    expected."""
+    from fdi_expert.errors import InputError
+    with pytest.raises(InputError, match=r"observations: expected a mapping of check id"):
+        dx.diagnose(leak, observations=observations)
+    assert dx.diagnose(leak, observations=None).status == dx.diagnose(leak).status
