@@ -364,3 +364,24 @@ def test_results_out_of_time_order_or_with_empty_transient_cells(bench, run_cli_
     df.to_csv(tmp_path / "blank.csv", index=False)
     code, _o, err = run_cli_module("report", tmp_path / "blank.csv", "--html", tmp_path / "c.html")
     assert code == 0 and "Warning" not in err, err
+
+
+@pytest.mark.parametrize("column, value, match", [
+    ("p_F3", "7", r"column p_F3: 7 is not a probability; expected a number from 0 to 1"),
+    ("p_no_fault", "-0.5", r"column p_no_fault: -0.5 is not a probability"),
+    ("top_fault", "F9", r"column top_fault: 'F9' is not a hypothesis of this table"),
+])
+def test_report_refuses_an_edited_probability_or_fault_naming_its_line(
+        run_cli_module, bench, tmp_path, column, value, match):
+    """One cell of the bench's results edited (helper-32's trial: p_F3 = 7 and top_fault = F9
+    were drawn and summed as they stood): refused, naming the file line, nothing written."""
+    import pandas as pd
+    df = pd.read_csv(bench["results"], keep_default_na=False, dtype=str)
+    df.loc[1498, column] = value                    # file line 1500 (the header is line 1)
+    bad = tmp_path / "edited.csv"
+    df.to_csv(bad, index=False)
+    out = tmp_path / "r.html"
+    code, _o, err = run_cli_module("report", bad, "--html", out)
+    assert code == 2 and err.count("\n") == 1, err
+    assert "edited.csv:1500:" in err and re.search(match, err), err
+    assert not out.exists()

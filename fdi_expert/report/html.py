@@ -301,17 +301,31 @@ def _arrays(df: Any, lines: np.ndarray, layout: dict[str, Any], src: str, t: np.
     def numbers(col: str) -> np.ndarray:
         return column_numbers(df[col], src, col, lines)
 
+    def probability(col: str) -> np.ndarray:
+        """A probability column: NaN (undecided) or within [0, 1] (an edited or foreign cell
+        such as p_F3 = 7 was drawn and summed as it stood)."""
+        v = numbers(col)
+        with np.errstate(invalid="ignore"):
+            bad = np.flatnonzero((v < -1e-9) | (v > 1.0 + 1e-9))
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(f"{src}:{lines[i]}: column {col}: {v[i]:g} is not a probability; "
+                             "expected a number from 0 to 1 (or an empty cell), as 'fdi-expert "
+                             "monitor' writes it")
+        return v
+
     def stack(cols: tuple[str, ...], prefix: str) -> np.ndarray:
         if not cols:
             return np.empty((len(df), 0))
-        return np.column_stack([numbers(prefix + c) for c in cols])
+        return np.column_stack([probability(prefix + c) if prefix == "p_" else
+                                numbers(prefix + c) for c in cols])
 
     def text(col: str) -> np.ndarray:
         if col not in df.columns:
             return np.full(len(df), "", dtype=object)
         return labels(df[col])
 
-    got = {"time": t, "status": status, "p_no_fault": numbers("p_no_fault"),
+    got = {"time": t, "status": status, "p_no_fault": probability("p_no_fault"),
            "p_fault": stack(layout["faults"], "p_"),
            "p_sensor": stack(layout["sensors"], "p_"),
            "p_condition": stack(layout["conds"], "p_"),
@@ -320,7 +334,15 @@ def _arrays(df: Any, lines: np.ndarray, layout: dict[str, Any], src: str, t: np.
                              else np.zeros(len(df))).astype(np.int8),
            "evidence": stack(layout["chans"], "z_")}
     if "p_mismatch" in df.columns:              # results written before it: None
-        got["p_mismatch"] = numbers("p_mismatch")
+        got["p_mismatch"] = probability("p_mismatch")
+    # the fault in front is one of the table's own hypotheses (its p_ columns), or none
+    known = {"", *layout["faults"], *layout["sensors"], *layout["conds"]}
+    odd = [i for i, f in enumerate(got["top_fault"]) if f not in known]
+    if odd:
+        i = odd[0]
+        raise InputError(f"{src}:{lines[i]}: column top_fault: {got['top_fault'][i]!r} is not "
+                         f"a hypothesis of this table; expected one of its p_ columns' names "
+                         f"({', '.join(sorted(known - {''}))}) or an empty cell")
     if "fault_groups" in df.columns:            # two faults at once in the network
         got["fault_groups"] = text("fault_groups")
     if layout["severity"]:
