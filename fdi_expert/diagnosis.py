@@ -744,7 +744,7 @@ class Diagnoser:
                         observations: Mapping[str, str] | None = None,
                         settle_at: float = SETTLE_AT,
                         whole: Mapping[str, float] | None = None, whole_weight: float = 0.0,
-                        slope: Mapping[str, float] | None = None
+                        slope: Mapping[str, float] | np.ndarray | None = None
                         ) -> tuple[Diagnosis, np.ndarray | None]:
         """:meth:`assess` from evidence instead of measurements: ``evidence`` maps channels to
         the evidence z* (a monitor's ``z_<channel>`` at a row of its results; NaN or absent:
@@ -758,7 +758,6 @@ class Diagnoser:
         evidence is shown as ``normalized``)."""
         obs = _observations(observations)
         extra = log_evidence(self.checks, obs)
-        base = float(self.kb.membership["slope"])
         z = np.array([[float(evidence.get(ch, np.nan)) for ch in self.kb.channels]])
         determinate = np.isfinite(z).any(axis=1)
         alternative = None
@@ -772,15 +771,27 @@ class Diagnoser:
                          codes=np.zeros((1, len(CHANNELS)), dtype=np.int8), distance=zero,
                          charge_air_fallback=~one, units=no, units_shift=zero,
                          **self.infer(z, determinate, extra, alternative=alternative,
-                                      slope=None if slope is None else np.array(
-                                          [float(slope.get(ch, base)) for ch in
-                                           self.kb.channels])))
+                                      slope=self._slopes_of(slope)))
         snap = snapshot_from_mapping({}, time=time, engine_id=engine_id)
         snap = dataclasses.replace(snap, unobserved=tuple(
             ch for ch, v in zip(self.kb.channels, z[0]) if not np.isfinite(v)))
         joint = self.joint_posterior(out, 0, extra) if determinate[0] else None
         return (self._record(out, 0, snap, observed=obs, joint=joint, settle_at=settle_at),
                 joint)
+
+    def _slopes_of(self, slope: Any) -> np.ndarray | None:
+        """The memberships' slopes per channel of the knowledge base, from a mapping (a
+        channel not in it: the knowledge base's slope) or one value per channel."""
+        if slope is None:
+            return None
+        base = float(self.kb.membership["slope"])
+        if isinstance(slope, Mapping):
+            return np.array([float(slope.get(ch, base)) for ch in self.kb.channels])
+        arr = np.asarray(slope, dtype=float).reshape(-1)
+        if arr.size != len(self.kb.channels) or not np.all(np.isfinite(arr) & (arr > 0)):
+            raise InputError(f"slope: expected a mapping of channel to slope or one positive "
+                             f"number per channel ({len(self.kb.channels)}), got {slope!r}")
+        return arr
 
     def diagnose_frame(self, frame: pd.DataFrame | Mapping[str, Any], *,
                        threads: int | None = None) -> pd.DataFrame:

@@ -107,12 +107,19 @@ class Session:
 
     @property
     def excluded(self) -> dict[str, str]:
-        """The channels the diagnosis excluded (channel -> validation reason: a sensor problem
-        or a units mistake). A conclusion is about what the readings left show: with any
-        excluded, 'no fault' clears the engine as far as those readings go, never the excluded
-        sensors (``to_dict``'s conclusion lists them)."""
+        """The channels the diagnosis did not see (channel -> why: a validation reason, a
+        sensor problem or a units mistake, or ``no reading``: not in the snapshot, or no
+        evidence at the results row, where the monitor excluded it or it was not logged). A
+        conclusion is about what the readings left show: with any not seen, 'no fault' clears
+        the engine as far as those readings go, never those sensors (``to_dict``'s conclusion
+        lists them)."""
         d = self.diagnosis
-        return dict(d.invalid) if d is not None else {}
+        if d is None:
+            return {}
+        out = dict(d.invalid)
+        for ch in d.unobserved:
+            out.setdefault(ch, "no reading")
+        return out
 
     def advice(self) -> tuple[CheckAdvice, ...]:
         if self.joint is None:

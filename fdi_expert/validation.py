@@ -283,7 +283,7 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
     Causal: a row's verdict depends on that row and the rows before it only (with ``memory``
     holding what the previous chunk left), so a series cut into any chunks gives the same
     verdicts as the whole. A channel is ``frozen`` when it has repeated one value for
-    ``frozen_s`` and at least two steps while the model's estimate of it moved by more than 3
+    ``frozen_s`` and for twice its last step while the model's estimate of it moved by more than 3
     healthy standard deviations (a quantised sensor on a steady engine repeats values honestly;
     one that does not follow a change of load is stuck). A ``spike`` is a jump from the last finite value
     faster than ``max_rate``. All channels are checked together, column by column of one array.
@@ -337,8 +337,9 @@ def series_codes(time: np.ndarray, data: dict[str, np.ndarray], codes: dict[str,
     noise_c = np.array([noise.get(ch, np.inf) for ch in chans])
     with np.errstate(invalid="ignore", divide="ignore"):
         moved = np.abs(E - run_est) > 3.0 * noise_c
-        # the run lasts frozen_s and at least two steps (three readings of one value): two
-        # readings of a logbook, 10 min apart, may agree to their last decimal by chance
+        # the run lasts frozen_s and at least twice its last step (two readings of one value
+        # 10 min apart in a logbook may agree to their last decimal by chance; at 1 Hz the
+        # rule is frozen_s, but for a row after a gap longer than half the run)
         lasted = t[:, None] - run_start
         frozen = same & (lasted >= s.frozen_s) & (lasted >= 2.0 * (t[:, None] - prev_t)) \
             & moved

@@ -74,9 +74,11 @@ def test_default_campaign_snapshots_on_an_unseen_identified_engine(campaign_repo
 
 
 @pytest.mark.parametrize("seed", _seeds({
-    19: "default campaign, seed 19: monitor runs with F3 detected in 9 of 10 (bound: all)",
-    "mean": "default campaign, mean over the seeds: monitor runs with F3 detected in 98 % "
-            "(seed 19: 9 of 10; bound: all)"}))
+    **{s: f"default campaign, seed {s}: monitor runs with F1 detected in 9 of 10 (bound: all; "
+          "all before the pressures' and the power's memberships were made sharper, which "
+          "found F3 in all of seed 19's runs, 9 of 10 before)" for s in (3, 11)},
+    "mean": "default campaign, mean over the seeds: monitor runs with F1 detected in 96 % "
+            "(seeds 3 and 11: 9 of 10; bound: all)"}))
 def test_default_campaign_monitor_runs_on_an_unseen_identified_engine(campaign_report, seed):
     series = _record(campaign_report, seed)["series"]
     # monitor runs at 3 and 5 %: no false alarm; F1 and F3-F6 always found and isolated, the
@@ -89,15 +91,15 @@ def test_default_campaign_monitor_runs_on_an_unseen_identified_engine(campaign_r
             assert row["max_delay_s"] <= (400 if f == "F3" else 60), (f, row)
 
 
-_F1_SLOW = {3: 382, 11: 250, 19: 275, 27: 280, 35: 189}
+_F1_SLOW = {3: 368, 11: 112, 19: 246, 27: 266, 35: 189}
 
 
 @pytest.mark.parametrize("seed", _seeds({
     **{s: f"default campaign, seed {s}: an injector fault (3 or 5 %) found after {d} s at worst (bound "
-          "60 s; medians 62-74 s): the temperatures' wander the model assumes when its "
+          "60 s; medians 38-69 s): the temperatures' wander the model assumes when its "
           "identification data (holds of 120 s) cannot show it (2.4 K) slows F1, the "
           "one-cylinder symptom" for s, d in _F1_SLOW.items()},
-    "mean": "default campaign, mean over the seeds: F1 found after 275 s at worst (bound 60 s)"}))
+    "mean": "default campaign, mean over the seeds: F1 found after 236 s at worst (bound 60 s)"}))
 def test_default_campaign_monitor_finds_an_injector_within_60_s(campaign_report, seed):
     row = _record(campaign_report, seed)["series"]["per_fault"]["F1"]
     assert row["max_delay_s"] <= 60, row

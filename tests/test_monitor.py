@@ -347,7 +347,11 @@ def test_state_is_versioned_plain_json_and_checked_on_restore(dx, model, tmp_pat
     # damaged parts are named, never a traceback at load or at the next rows (helper-32)
     for damage, match in [({"units": []}, r"units: expected \[code, shift\]"),
                           ({"last_time": None, "dts": None}, r"damaged monitor state"),
-                          ({"seen": [0.0] * 3}, r"seen of the wrong size")]:
+                          ({"seen": [0.0] * 3}, r"seen of the wrong size"),
+                          ({"units": [99, 0.0]}, r"units: code 99 is none of the units"),
+                          ({"units": [1e308, 0.0]}, r"damaged monitor state"),
+                          ({"noise": {**state["noise"], "k": [10 ** 30] * len(
+                              state["noise"]["k"])}}, r"counts of the wrong size or value")]:
         with pytest.raises(InputError, match=match):
             Monitor(dx).load_state({**state, **damage})
     gone = dict(state)
@@ -716,6 +720,12 @@ def test_memberships_are_sharper_where_the_memories_average_white_noise(dx):
         assert s[ch] == kb_slope, (ch, s[ch])
     flat = Monitor(dx, MonitorSettings(white_slope=1.0)).ctx.slopes(1.0)
     assert np.all(flat == kb_slope)
+    # only where a memory averages: rows 10 s apart still do, one row in 10 min is a snapshot
+    # (review helper-34: every channel was sharpened there, the turbine inlets to 3.9)
+    at = {p: dict(zip(ctx.channels, ctx.slopes(p))) for p in (10.0, 60.0, 600.0)}
+    assert at[10.0]["pump_inlet_pressure"] == pytest.approx(2.0 * kb_slope)
+    assert kb_slope < at[60.0]["pump_inlet_pressure"] < 2.0 * kb_slope
+    assert all(v == pytest.approx(kb_slope) for v in at[600.0].values()), at[600.0]
     with pytest.raises(InputError, match=r"MonitorSettings\.white_slope: expected a number > 0"):
         MonitorSettings(white_slope=0)
 

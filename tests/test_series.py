@@ -428,7 +428,10 @@ def test_text_columns_are_written_as_str_gives_them(tmp_path, values):
     ({3: ("70", "191", "0"), 6: ("---", "190")}, r":3: time 0 does not increase"),
     # an infinite value counts as a bad cell too
     ({5: ("70", "inf"), 7: ("---", "190")}, r":5: column engine_power: inf "),
-], ids=["lines", "columns", "time-first", "inf"])
+    # an infinite value above a text cell of its own column: the cell found first is named
+    # (its column's own error named the text cell below it: review helper-34)
+    ({3: ("70", "inf"), 5: ("xx", "190"), 7: ("70", "abc")}, r":3: column engine_power: inf "),
+], ids=["lines", "columns", "time-first", "inf", "inf-above-text"])
 def test_the_first_bad_cell_in_file_order_is_named_from_a_file_and_a_pipe(
         tmp_path, run_cli, rows, where):
     """Docs promise the same errors from a file as from a pipe; a file named the first bad

@@ -312,7 +312,8 @@ def test_troubleshoot_never_clears_the_sensors_it_excluded(model, tmp_path, run_
     assert code == 0, err
     assert "healthy engine and sensors" not in out, out
     assert "CONCLUSION: no engine fault in the readings left" in out
-    assert ("not seen (excluded from the diagnosis): fuel_filter_inlet_pressure (outside the "
+    assert ("not seen (excluded from the diagnosis, or without a reading): "
+            "fuel_filter_inlet_pressure (outside the "
             "plausible range), pump_inlet_pressure (outside the plausible range); check those "
             "sensors: they are not cleared") in out
     code, out, err = run_cli("troubleshoot", snap, "--format", "json", input="")
@@ -339,3 +340,17 @@ def test_fuel_pressures_in_pa_are_a_units_mistake_not_a_sensor_problem(model, tm
     one.write_text(json.dumps({"measurements": {**m, PRESSURES[1]: 1e5 * m[PRESSURES[1]]}}))
     code, out, err = run_cli("diagnose", one)
     assert code == 0 and "; in Pa? this channel is in bar" in out, out
+
+
+def test_a_results_row_without_evidence_on_some_channels_never_clears_them():
+    """troubleshoot --results on a row whose fuel pressures have no evidence (the monitor
+    excluded them, or they were not logged): the session concluded no fault with nothing
+    excluded, 'a healthy engine and sensors' (review helper-34); those channels are not seen."""
+    from fdi_expert.diagnosis import load_diagnoser
+    from fdi_expert.troubleshoot import Session
+    dx = load_diagnoser()
+    ev = {ch: 0.0 for ch in dx.kb.channels}
+    ev.update({ch: float("nan") for ch in PRESSURES if ch in ev})
+    s = Session(dx, None, evidence=ev)
+    assert s.conclusion is not None and s.conclusion[0] == "no_fault"
+    assert s.excluded == {ch: "no reading" for ch in PRESSURES if ch in ev}

@@ -168,7 +168,7 @@ def cmd_troubleshoot(a: Any) -> int:
             emit(f"\nCONCLUSION: {who}, p = {c[1]:.2f}, after {len(session.steps)} check(s), "
                  f"{session.minutes:g} min")
             if excluded:
-                emit("  not seen (excluded from the diagnosis): " + ", ".join(
+                emit("  not seen (excluded from the diagnosis, or without a reading): " + ", ".join(
                     f"{ch} ({TEXT.get(r, r)})" for ch, r in excluded.items())
                      + "; check those sensors: they are not cleared")
             ended = ""

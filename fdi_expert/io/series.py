@@ -182,9 +182,20 @@ class ChunkConverter:
             except InputError as e:
                 failed.append((first_bad_cell(df[col], status=col not in MEASURED), j, e))
         if failed:
-            k, _j, err = min(failed, key=lambda f: (f[0], f[1]))
+            k, j, err = min(failed, key=lambda f: (f[0], f[1]))
             if k > 0:     # the rows before it, their times too, may hold an earlier error
                 self.convert(df.iloc[:k].copy(), lines[:k])
+            # the error of that cell itself (a column's own error names its first text cell
+            # before an infinite one, which may lie below the cell found first)
+            col = df.columns[j]
+            one = df[col].iloc[k:k + 1]
+            try:
+                if col in MEASURED:
+                    column_numbers(one, src, col, lines[k:k + 1])
+                else:
+                    status_mask(one, src, col, lines[k:k + 1])
+            except InputError as cell:
+                raise cell from None
             raise err
         for ch, mask in errors.items():
             if ch in channels:

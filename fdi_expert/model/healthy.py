@@ -178,7 +178,7 @@ def healthy_data(data: Mapping[str, np.ndarray], *, idle_speed: float, source: s
         # the rows' shape decides what is left out: say what was taken, and how to say
         # otherwise when it was recognised (settled logbook rows read as means lose the rows
         # at every change of point)
-        other = "" if sh.how == "as given" else (
+        other = "" if sh.how.endswith("as given") else (
             "; if each row is a settled sample at its own point, say --shape logbook"
             if sh.kind == "means" else
             "; if the rows are a historian's means, say --shape means --averaging S"

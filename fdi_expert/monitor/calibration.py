@@ -169,7 +169,8 @@ def membership_slopes(slope: float, white_slope: float,
     variance of the channel's memories in the long run, without the model error (the larger
     share of the memories ``calibrations``; 0 where a memory has no spread at all): sharpened
     in full where the memories are white noise, not at all where the wander is half of them
-    or more.
+    or more; and in proportion to the independent samples the longer memory averages, in full
+    from :data:`WHITE_SAMPLES` (1 Hz to 0.1 Hz rows), not at all for rows minutes apart.
 
     A memory that averages white noise is near Gaussian, and its spread is measured on many
     independent samples: a reading of six spreads is then far rarer than one of four, and a
@@ -182,9 +183,20 @@ def membership_slopes(slope: float, white_slope: float,
     noise, 2.50-2.56 against 2.5, 12 days of healthy service at one prognosis seed had four
     minutes of F1: docs/monitor.md, "Settings")."""
     share = np.zeros(calibrations[0].fast.shape)
+    n_eff = np.ones(calibrations[0].fast.shape)
     for cal in calibrations:
         fast2 = cal.fast ** 2 * cal.V[-1]
         w = cal.W[-1]
         tot = fast2 + w
         share = np.maximum(share, np.divide(w, tot, out=np.zeros_like(tot), where=tot > 0))
-    return slope * (1.0 + (white_slope - 1.0) * np.maximum(1.0 - 2.0 * share, 0.0))
+        n_eff = np.maximum(n_eff, 1.0 / np.maximum(cal.V[-1], 1e-12))
+    # ... and only where a memory averages: in full from WHITE_SAMPLES independent samples of
+    # the fast part, none at one (rows minutes apart: each memory a single sample, a snapshot)
+    averages = np.clip((n_eff - 1.0) / (WHITE_SAMPLES - 1.0), 0.0, 1.0)
+    return slope * (1.0 + (white_slope - 1.0) * np.maximum(1.0 - 2.0 * share, 0.0) * averages)
+
+
+WHITE_SAMPLES = 10.0
+"""The independent samples of its fast part (1 / V in the long run) a memory must average for
+its channel's memberships to be sharpened in full (:func:`membership_slopes`): the slow
+memory holds 200 at 1 Hz, 20 at 0.1 Hz, 3.4 at one row a minute and 1 at one row in 10 min."""

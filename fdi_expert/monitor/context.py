@@ -183,14 +183,18 @@ def monitor_slopes(dx: Diagnoser, time: Any = None, settings: MonitorSettings | 
                    ) -> dict[str, float]:
     """The memberships' slope of each channel as a monitor with ``settings`` (the defaults)
     reads its evidence (:func:`.calibration.membership_slopes`), at the sampling period of
-    ``time`` (the median of its first steps; 1 s without), so that a results row can be
-    diagnosed again as the monitor did (:meth:`fdi_expert.diagnosis.Diagnoser.assess_evidence`:
-    ``troubleshoot --results``, the report)."""
-    period = 1.0
-    if time is not None:
-        steps = np.diff(np.asarray(time[:1000], dtype=float))
+    ``time`` (the period the monitor takes from its first steps; 1 s without), so that a
+    results row can be diagnosed again as the monitor did
+    (:meth:`fdi_expert.diagnosis.Diagnoser.assess_evidence`: ``troubleshoot --results``, the
+    report). Settings a results file does not record (a run with another ``white_slope`` or
+    ``period_s``) are not known here."""
+    from .stages import PERIOD_SAMPLES, period_of
+    S = settings or MonitorSettings()
+    period = 1.0 if S.period_s is None else float(S.period_s)
+    if time is not None and S.period_s is None:
+        steps = np.diff(np.asarray(time[:PERIOD_SAMPLES + 1], dtype=float))
         steps = steps[np.isfinite(steps) & (steps > 0)]
-        if steps.size:
-            period = float(np.median(steps))
-    ctx = Context.of(dx, settings or MonitorSettings())
+        if steps.size:                  # the period the monitor settles on, from the same steps
+            period = period_of(tuple(float(x) for x in steps[:PERIOD_SAMPLES]))
+    ctx = Context.of(dx, S)
     return {ch: float(s) for ch, s in zip(ctx.channels, ctx.slopes(period))}

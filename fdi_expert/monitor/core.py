@@ -174,6 +174,7 @@ class Monitor:
             raise InputError(f"{source}: the state does not match this knowledge base's channels")
         big = 2 ** 62
         counts_ok = all(0 <= v < big for v in (*[x for r in m.k for x in r], *ch.ref_n,
+                                               *st.noise.k,
                                                s.run_on, s.run_off, s.run_anomaly,
                                                c.n_rows, *st.counts.counts.values()))
         sizes = {"k": (len(m.k) == 2 and all(len(r) == C for r in m.k)),

@@ -51,9 +51,14 @@ def _episode(ep: Any) -> Episode_ | None:
 
 def _units_state(u: Any) -> UnitsState:
     """The units stage's part of a saved state: [code, shift]."""
+    from ..units import MISTAKES
     if not isinstance(u, list) or len(u) != 2:
         raise ValueError(f"units: expected [code, shift], got {u!r}")
-    return UnitsState(int(u[0]), _back(u[1]))
+    code = int(u[0])
+    if not 0 <= code < len(MISTAKES):
+        raise ValueError(f"units: code {u[0]!r} is none of the units mistakes (0 to "
+                         f"{len(MISTAKES) - 1})")
+    return UnitsState(code, _back(u[1]))
 
 
 def _back(v: Any) -> float:
