@@ -292,6 +292,10 @@ def test_kb_build_refuses_a_model_whose_injectors_do_not_move_their_own_cylinder
     m = re.search(r"  a_c:\n    value:\n    - [^\n]+\n    - ([^\n]+)\n", text)
     p = tmp_path / "m.yaml"
     p.write_text(text.replace(m.group(0), m.group(0).replace(m.group(1), "-1281"), 1))
-    with pytest.raises(KnowledgeBaseError, match=r"the model is implausible"):
-        build.build_checked(load_engine(p), expert, out=str(tmp_path / "b.yaml"),
-                            channels=ESTIMATED)
+    # such a model is now refused where it is loaded, naming the constant (its equations give
+    # an absurd power inside the operating range), before a knowledge base is built on it; the
+    # build's own implausibility rule: test_identify's opposite-variants test
+    from fdi_expert.errors import ModelError
+    with pytest.raises(ModelError, match=r"m\.yaml:\d+: constants\.a_c: this constant gives a "
+                       r"non-finite or absurd engine_power"):
+        load_engine(p)
